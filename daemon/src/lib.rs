@@ -1,0 +1,9 @@
+//! lsc-daemon: the LSC simulation engine (DEM of spheres and multisphere grains with the paper's
+//! visco-elastic Hertz–Mindlin contacts), its scenes, verification cases and benchmarks, used by
+//! the `lscd` binary.
+
+pub mod analysis;
+pub mod math;
+pub mod physics;
+pub mod scene;
+pub mod shape;

@@ -1,0 +1,250 @@
+//! The paper's visco-elastic Hertz–Mindlin contact law (DESIGN §3.2), as composable parts: the
+//! normal law is always the visco-elastic Hertz force; the tangential law is chosen per scene
+//! ([`Frictionless`] stores no history, [`MindlinCoulomb`] keeps an incremental spring per
+//! contact). The force loop is generic over the tangential law, so a scene pays only for what it
+//! uses (static dispatch, chosen once by a `match` when the engine is built).
+
+use super::material::PairCoefficients;
+use crate::math::{Vec3, ZERO, add, cross, dot, norm2, scale, sub};
+
+/// Visco-elastic Hertz normal force magnitude, N: `max(0, ρ ξ^{3/2} + (3/2) A_n ρ √ξ ξ̇)` with
+/// `ρ = (4/3) E* √R*`. Never attractive: the damping may cancel the elastic part, never exceed it.
+#[inline(always)]
+pub fn hertz_normal_force(coef: &PairCoefficients, effective_radius: f64, overlap: f64, overlap_rate: f64) -> f64 {
+    let rho = (4.0 / 3.0) * coef.effective_youngs_modulus * effective_radius.sqrt();
+    let sqrt_xi = overlap.sqrt();
+    let f = rho * sqrt_xi * (overlap + 1.5 * coef.normal_damping * overlap_rate);
+    f.max(0.0)
+}
+
+/// A tangential contact law: what it stores per contact and how it turns the tangential relative
+/// velocity into a force.
+pub trait TangentialLaw: Copy + Send + Sync + 'static {
+    /// Per-contact state carried from step to step (and through neighbour-list rebuilds).
+    type History: Copy + Default + Send + Sync + PartialEq + std::fmt::Debug;
+    /// False when the law never produces a tangential force (no torques, no spin integration).
+    const ACTIVE: bool;
+    /// Short name for the start-up log.
+    const NAME: &'static str;
+
+    /// Tangential force on sphere i, N. `normal` is the unit normal from j to i, `tangential_velocity`
+    /// the tangential part of the relative velocity of i's contact point to j's, m/s;
+    /// `normal_force` the magnitude of the normal force, N; `dt` the step, s.
+    #[allow(clippy::too_many_arguments)]
+    fn force(
+        history: &mut Self::History,
+        coef: &PairCoefficients,
+        effective_radius: f64,
+        overlap: f64,
+        normal_force: f64,
+        normal: Vec3,
+        tangential_velocity: Vec3,
+        dt: f64,
+    ) -> Vec3;
+
+    /// The elastic part of the stored history as a force (N), for diagnostics and tests.
+    fn stored_force(history: &Self::History) -> Vec3;
+}
+
+/// No tangential force (μ = 0): nothing stored, nothing computed.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Frictionless;
+
+impl TangentialLaw for Frictionless {
+    type History = ();
+    const ACTIVE: bool = false;
+    const NAME: &'static str = "frictionless";
+
+    #[inline(always)]
+    fn force(_: &mut (), _: &PairCoefficients, _: f64, _: f64, _: f64, _: Vec3, _: Vec3, _: f64) -> Vec3 {
+        ZERO
+    }
+
+    fn stored_force(_: &()) -> Vec3 {
+        ZERO
+    }
+}
+
+/// Incremental Mindlin no-slip spring `k_t = 8 G* √(R* ξ)` plus damping `A_t √(R* ξ) v_t`, the sum
+/// capped at `μ |F_n|`. When capped, the stored elastic force is reset so that elastic plus
+/// damping equals the capped force (the LAMMPS / LIGGGHTS / MercuryDPM convention). The stored
+/// force is rotated into the current tangent plane each step with its length preserved.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MindlinCoulomb;
+
+impl TangentialLaw for MindlinCoulomb {
+    /// The elastic tangential force on sphere i, N (it lies in the tangent plane).
+    type History = Vec3;
+    const ACTIVE: bool = true;
+    const NAME: &'static str = "Mindlin spring + Coulomb cap";
+
+    #[inline(always)]
+    fn force(
+        history: &mut Vec3,
+        coef: &PairCoefficients,
+        effective_radius: f64,
+        overlap: f64,
+        normal_force: f64,
+        normal: Vec3,
+        tangential_velocity: Vec3,
+        dt: f64,
+    ) -> Vec3 {
+        // Keep the spring in the tangent plane as the contact rotates, its length preserved.
+        let mut elastic = *history;
+        let old2 = norm2(elastic);
+        if old2 > 0.0 {
+            elastic = sub(elastic, scale(normal, dot(elastic, normal)));
+            let new2 = norm2(elastic);
+            if new2 > 0.0 {
+                elastic = scale(elastic, (old2 / new2).sqrt());
+            }
+        }
+        let contact_radius = (effective_radius * overlap).sqrt();
+        let stiffness = 8.0 * coef.effective_shear_modulus * contact_radius;
+        let damping = coef.tangential_damping * contact_radius;
+        elastic = sub(elastic, scale(tangential_velocity, stiffness * dt));
+        let damping_force = scale(tangential_velocity, -damping);
+        let mut total = add(elastic, damping_force);
+        let cap = coef.friction * normal_force;
+        let total2 = norm2(total);
+        if total2 > cap * cap {
+            total = if total2 > 0.0 { scale(total, cap / total2.sqrt()) } else { ZERO };
+            elastic = sub(total, damping_force);
+        }
+        *history = elastic;
+        total
+    }
+
+    fn stored_force(history: &Vec3) -> Vec3 {
+        *history
+    }
+}
+
+/// Force on sphere i and the tangential part (for the torques) of one contact.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactForce {
+    /// Total contact force on i, N (j receives the opposite).
+    pub force_on_i: Vec3,
+    /// `e_n × F_t`, N; the torque on a sphere is `−a · (e_n × F_t)` with `a` the distance from its
+    /// centre to the contact point (the same sign for both partners).
+    pub normal_cross_tangential: Vec3,
+}
+
+/// Geometry and kinematics of one contact as the force law needs them.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactKinematics {
+    /// Unit normal from j to i.
+    pub normal: Vec3,
+    /// Overlap ξ > 0, m.
+    pub overlap: f64,
+    /// R* = R_i R_j / (R_i + R_j) (R_i for a plane), m.
+    pub effective_radius: f64,
+    /// Distance from i's centre to the contact point, m.
+    pub arm_i: f64,
+    /// Distance from j's centre to the contact point (0 for a plane), m.
+    pub arm_j: f64,
+    /// v_i − v_j of the centres, m/s.
+    pub relative_velocity: Vec3,
+    /// Angular velocity of i, rad/s.
+    pub omega_i: Vec3,
+    /// Angular velocity of j, rad/s (zero for a plane).
+    pub omega_j: Vec3,
+}
+
+/// Evaluate the full contact law for one touching pair.
+#[inline(always)]
+pub fn contact_force<T: TangentialLaw>(
+    k: &ContactKinematics,
+    coef: &PairCoefficients,
+    history: &mut T::History,
+    dt: f64,
+) -> ContactForce {
+    let n = k.normal;
+    let vn = dot(k.relative_velocity, n);
+    // ξ = R_i + R_j − |r_i − r_j| ⇒ ξ̇ = −(v_i − v_j)·e_n.
+    let normal_force = hertz_normal_force(coef, k.effective_radius, k.overlap, -vn);
+    let mut force = scale(n, normal_force);
+    let mut nxt = ZERO;
+    if T::ACTIVE {
+        // Velocity of i's material point at the contact relative to j's.
+        let spin = add(scale(k.omega_i, k.arm_i), scale(k.omega_j, k.arm_j));
+        let v_contact = sub(k.relative_velocity, cross(spin, n));
+        let v_t = sub(v_contact, scale(n, dot(v_contact, n)));
+        let ft = T::force(history, coef, k.effective_radius, k.overlap, normal_force, n, v_t, dt);
+        force = add(force, ft);
+        nxt = cross(n, ft);
+    }
+    ContactForce {
+        force_on_i: force,
+        normal_cross_tangential: nxt,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::norm;
+    use lsc_shared::scene::Material;
+
+    fn coef() -> PairCoefficients {
+        let m = Material::default();
+        PairCoefficients::new(&m, &m)
+    }
+
+    fn kin(vrel: Vec3) -> ContactKinematics {
+        ContactKinematics {
+            normal: [0.0, 0.0, 1.0],
+            overlap: 1e-5,
+            effective_radius: 2e-3,
+            arm_i: 4e-3,
+            arm_j: 4e-3,
+            relative_velocity: vrel,
+            omega_i: ZERO,
+            omega_j: ZERO,
+        }
+    }
+
+    #[test]
+    fn normal_force_is_never_attractive() {
+        let c = coef();
+        // Fast separation: the damping term outweighs the elastic one.
+        assert_eq!(hertz_normal_force(&c, 2e-3, 1e-5, -10.0), 0.0);
+        let rho = (4.0 / 3.0) * c.effective_youngs_modulus * (2e-3f64).sqrt();
+        let elastic = rho * (1e-5f64).powf(1.5);
+        assert!((hertz_normal_force(&c, 2e-3, 1e-5, 0.0) / elastic - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn sliding_contact_is_capped_and_spring_reset_to_cap_minus_damping() {
+        let c = coef();
+        let mut h = ZERO;
+        let k = kin([1.0, 0.0, 0.0]); // strong tangential slip
+        let f = contact_force::<MindlinCoulomb>(&k, &c, &mut h, 1e-5);
+        let fn_ = f.force_on_i[2];
+        let ft = [f.force_on_i[0], f.force_on_i[1], 0.0];
+        assert!((norm(ft) / (c.friction * fn_) - 1.0).abs() < 1e-12);
+        assert!(ft[0] < 0.0, "friction opposes the slip");
+        // elastic + damping = capped total
+        let damping = c.tangential_damping * (k.effective_radius * k.overlap).sqrt();
+        assert!(((h[0] - damping * 1.0) - ft[0]).abs() < 1e-12 * ft[0].abs());
+    }
+
+    #[test]
+    fn stored_spring_is_rotated_into_the_new_tangent_plane_with_length_kept() {
+        let c = coef();
+        let mut h: Vec3 = [1e-4, 0.0, 1e-5]; // has a normal component after the contact rotated
+        let mut k = kin(ZERO);
+        k.overlap = 1e-4; // large cap: no sliding
+        let _ = contact_force::<MindlinCoulomb>(&k, &c, &mut h, 1e-5);
+        assert!(h[2].abs() < 1e-20);
+        assert!((norm(h) / (1e-8f64 + 1e-10).sqrt() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn frictionless_law_has_no_tangential_force() {
+        let c = coef();
+        let f = contact_force::<Frictionless>(&kin([1.0, 0.0, 0.0]), &c, &mut (), 1e-5);
+        assert_eq!(f.force_on_i[0], 0.0);
+        assert_eq!(f.normal_cross_tangential, ZERO);
+    }
+}

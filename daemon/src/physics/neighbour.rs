@@ -1,0 +1,322 @@
+//! Neighbour search: a linked-cell grid builds a half Verlet list (pairs i < j closer than
+//! R_i + R_j + skin), stored row-wise (CSR) with its transpose, so forces can be gathered per
+//! sphere in a fixed order — the same bits for any number of threads. The list is rebuilt once
+//! a sphere has moved more than half the skin; per-contact history is carried over.
+
+use super::boundary::Periodicity;
+use super::state::SphereState;
+use crate::math::{Vec3, norm2, sub};
+use rayon::prelude::*;
+
+/// Spheres per parallel work item. Fixed (not derived from the thread count) so that every
+/// reduction is summed in the same order whatever the pool size.
+pub const CHUNK: usize = 256;
+
+/// Half Verlet list with per-pair history `H`.
+#[derive(Debug, Clone)]
+pub struct VerletList<H> {
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Pairs of sphere i are `row_start[i]..row_start[i+1]`.
+    pub row_start: Vec<u32>,
+    /// First sphere of each pair.
+    pub first: Vec<u32>,
+    /// Second sphere of each pair (ascending within a row).
+    pub second: Vec<u32>,
+    /// Per-pair contact history, aligned with `first`/`second`.
+    pub history: Vec<H>,
+    /// Pairs in which sphere j is the second partner: `incoming[incoming_start[j]..incoming_start[j+1]]`.
+    pub incoming_start: Vec<u32>,
+    /// Pair indices, see `incoming_start`.
+    pub incoming: Vec<u32>,
+    /// Positions at the last build (for the displacement criterion), m.
+    pub position_at_build: Vec<Vec3>,
+    /// Number of builds so far.
+    pub builds: u64,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl<H: Copy + Default + Send + Sync> VerletList<H> {
+    /// An empty list with the given skin (m).
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            row_start: vec![0],
+            first: Vec::new(),
+            second: Vec::new(),
+            history: Vec::new(),
+            incoming_start: vec![0],
+            incoming: Vec::new(),
+            position_at_build: Vec::new(),
+            builds: 0,
+            cell_start: Vec::new(),
+            cell_items: Vec::new(),
+            cell_of: Vec::new(),
+        }
+    }
+
+    /// Number of listed pairs.
+    pub fn len(&self) -> usize {
+        self.first.len()
+    }
+
+    /// True when no pair is listed.
+    pub fn is_empty(&self) -> bool {
+        self.first.is_empty()
+    }
+
+    /// Squared largest displacement since the last build, m².
+    pub fn max_displacement2(&self, positions: &[Vec3], periodicity: &Periodicity) -> f64 {
+        if self.position_at_build.len() != positions.len() {
+            return f64::INFINITY;
+        }
+        positions
+            .par_chunks(CHUNK)
+            .zip(self.position_at_build.par_chunks(CHUNK))
+            .map(|(p, q)| {
+                p.iter()
+                    .zip(q)
+                    .map(|(a, b)| norm2(periodicity.min_image(sub(*a, *b))))
+                    .fold(0.0f64, f64::max)
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+
+    /// Rebuild the list from scratch for the current positions (which must already be wrapped
+    /// into the box along periodic axes), carrying the history of pairs listed before.
+    pub fn rebuild(&mut self, state: &SphereState, periodicity: &Periodicity) {
+        let n = state.len();
+        let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
+        let reach = 2.0 * max_radius + self.skin;
+        // Cell grid: at least `reach` per cell so neighbours are within the 27 around.
+        let mut cells = [1usize; 3];
+        for (a, c) in cells.iter_mut().enumerate() {
+            *c = ((periodicity.length[a] / reach).floor() as usize).clamp(1, 1 << 10);
+        }
+        let cell_size: Vec3 = [
+            periodicity.length[0] / cells[0] as f64,
+            periodicity.length[1] / cells[1] as f64,
+            periodicity.length[2] / cells[2] as f64,
+        ];
+        let cell_index = |p: &Vec3| -> [usize; 3] {
+            let mut c = [0usize; 3];
+            for a in 0..3 {
+                let f = ((p[a] - periodicity.lo[a]) / cell_size[a]).floor();
+                c[a] = if f.is_finite() { f.clamp(0.0, (cells[a] - 1) as f64) as usize } else { 0 };
+            }
+            c
+        };
+        let ncells = cells[0] * cells[1] * cells[2];
+        let flat = |c: [usize; 3]| (c[2] * cells[1] + c[1]) * cells[0] + c[0];
+        // Counting sort of spheres into cells (ascending index within a cell).
+        self.cell_of.clear();
+        self.cell_of.extend(state.position.iter().map(|p| flat(cell_index(p)) as u32));
+        self.cell_start.clear();
+        self.cell_start.resize(ncells + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        let mut fill = self.cell_start.clone();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.cell_items[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+
+        // Neighbouring cells of each cell, deduplicated (small periodic grids wrap onto themselves).
+        let neighbour_cells = |c: [usize; 3]| -> ([u32; 27], usize) {
+            let mut out = [0u32; 27];
+            let mut count = 0;
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let d = [dx, dy, dz];
+                        let mut q = [0usize; 3];
+                        let mut valid = true;
+                        for a in 0..3 {
+                            let v = c[a] as i64 + d[a];
+                            let m = cells[a] as i64;
+                            if v < 0 || v >= m {
+                                if periodicity.periodic[a] {
+                                    q[a] = v.rem_euclid(m) as usize;
+                                } else {
+                                    valid = false;
+                                }
+                            } else {
+                                q[a] = v as usize;
+                            }
+                        }
+                        if valid {
+                            let f = flat(q) as u32;
+                            if !out[..count].contains(&f) {
+                                out[count] = f;
+                                count += 1;
+                            }
+                        }
+                    }
+                }
+            }
+            (out, count)
+        };
+
+        let cell_start = &self.cell_start;
+        let cell_items = &self.cell_items;
+        let skin = self.skin;
+        // Rows, chunk by chunk in parallel; each chunk returns its row lengths and partners.
+        let rows: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                let lo = chunk * CHUNK;
+                let hi = (lo + CHUNK).min(n);
+                let mut counts = Vec::with_capacity(hi - lo);
+                let mut partners = Vec::new();
+                for i in lo..hi {
+                    let start = partners.len();
+                    let pi = state.position[i];
+                    let ri = state.radius[i];
+                    let (nc, count) = neighbour_cells(cell_index(&pi));
+                    for &c in &nc[..count] {
+                        for &j in &cell_items[cell_start[c as usize] as usize..cell_start[c as usize + 1] as usize] {
+                            let j = j as usize;
+                            if j <= i
+                                || state.body[i] == state.body[j]
+                                || (state.kinematic[i] && state.kinematic[j])
+                            {
+                                continue;
+                            }
+                            let cut = ri + state.radius[j] + skin;
+                            if norm2(periodicity.min_image(sub(pi, state.position[j]))) < cut * cut {
+                                partners.push(j as u32);
+                            }
+                        }
+                    }
+                    partners[start..].sort_unstable();
+                    counts.push((partners.len() - start) as u32);
+                }
+                (counts, partners)
+            })
+            .collect();
+
+        let total: usize = rows.iter().map(|r| r.1.len()).sum();
+        let mut row_start = Vec::with_capacity(n + 1);
+        let mut first = Vec::with_capacity(total);
+        let mut second = Vec::with_capacity(total);
+        row_start.push(0u32);
+        let mut i = 0u32;
+        for (counts, partners) in &rows {
+            let mut off = 0usize;
+            for &c in counts {
+                for &j in &partners[off..off + c as usize] {
+                    first.push(i);
+                    second.push(j);
+                }
+                off += c as usize;
+                row_start.push(row_start.last().copied().unwrap_or(0) + c);
+                i += 1;
+            }
+        }
+
+        // Carry history: look each new pair up in the old row of its first sphere.
+        let old_row_start = std::mem::take(&mut self.row_start);
+        let old_second = std::mem::take(&mut self.second);
+        let old_history = std::mem::take(&mut self.history);
+        let history: Vec<H> = if std::mem::size_of::<H>() == 0 || old_history.is_empty() {
+            vec![H::default(); total]
+        } else {
+            first
+                .par_iter()
+                .zip(second.par_iter())
+                .map(|(&i, &j)| {
+                    let i = i as usize;
+                    if i + 1 >= old_row_start.len() {
+                        return H::default();
+                    }
+                    let (lo, hi) = (old_row_start[i] as usize, old_row_start[i + 1] as usize);
+                    match old_second[lo..hi].binary_search(&j) {
+                        Ok(k) => old_history[lo + k],
+                        Err(_) => H::default(),
+                    }
+                })
+                .collect()
+        };
+
+        // Transpose: pairs by their second sphere, in ascending pair order.
+        let mut incoming_start = vec![0u32; n + 1];
+        for &j in &second {
+            incoming_start[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            incoming_start[j + 1] += incoming_start[j];
+        }
+        let mut incoming = vec![0u32; total];
+        let mut fill = incoming_start.clone();
+        for (k, &j) in second.iter().enumerate() {
+            incoming[fill[j as usize] as usize] = k as u32;
+            fill[j as usize] += 1;
+        }
+
+        self.row_start = row_start;
+        self.first = first;
+        self.second = second;
+        self.history = history;
+        self.incoming_start = incoming_start;
+        self.incoming = incoming;
+        self.position_at_build.clear();
+        self.position_at_build.extend_from_slice(&state.position);
+        self.builds += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::state::SphereInit;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn list_matches_brute_force_with_periodic_images() {
+        let per = Periodicity {
+            lo: [0.0; 3],
+            length: [1.0, 0.7, 2.0],
+            periodic: [true, true, false],
+        };
+        let mut s = SphereState::default();
+        let mut seed = 7;
+        for _ in 0..600 {
+            let p = [lcg(&mut seed), 0.7 * lcg(&mut seed), 2.0 * lcg(&mut seed)];
+            s.push(SphereInit {
+                position: p,
+                velocity: [0.0; 3],
+                omega: [0.0; 3],
+                radius: 0.02 + 0.02 * lcg(&mut seed),
+                density: 1.0,
+                material: 0,
+                kinematic: false,
+            });
+        }
+        let mut list = VerletList::<()>::new(0.01);
+        list.rebuild(&s, &per);
+        let mut brute = Vec::new();
+        for i in 0..s.len() {
+            for j in i + 1..s.len() {
+                let cut = s.radius[i] + s.radius[j] + 0.01;
+                if norm2(per.min_image(sub(s.position[i], s.position[j]))) < cut * cut {
+                    brute.push((i as u32, j as u32));
+                }
+            }
+        }
+        let got: Vec<(u32, u32)> = list.first.iter().cloned().zip(list.second.iter().cloned()).collect();
+        assert_eq!(got, brute);
+        assert!(!got.is_empty());
+    }
+}

@@ -1,0 +1,118 @@
+//! Time-step selection (DESIGN §3.6): the Hertz contact time at the largest expected impact speed,
+//! the Rayleigh time of the smallest sphere, the linear stability limit of the integrator on the
+//! stiffest contact, and the automatic step chosen from them.
+
+use super::material::PairCoefficients;
+use std::f64::consts::PI;
+
+/// Steps per elastic Hertz contact time that `dt = "auto"` aims for.
+pub const STEPS_PER_CONTACT: f64 = 50.0;
+/// Fraction of the Rayleigh time that `dt = "auto"` never exceeds.
+pub const RAYLEIGH_FRACTION: f64 = 0.2;
+
+/// Elastic Hertz contact time, s: `2.868 (m*² / (R* E*² v))^{1/5}` for an impact at `speed` (m/s).
+pub fn hertz_contact_time(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+    2.868 * (effective_mass.powi(2) / (effective_radius * effective_youngs.powi(2) * speed)).powf(0.2)
+}
+
+/// Elastic Hertz maximum overlap, m: `[15 m* v² / (16 E* √R*)]^{2/5}`.
+pub fn hertz_max_overlap(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+    (15.0 * effective_mass * speed * speed / (16.0 * effective_youngs * effective_radius.sqrt())).powf(0.4)
+}
+
+/// Rayleigh time of a sphere, s: `π R √(ρ/G) / (0.1631 ν + 0.8766)`.
+pub fn rayleigh_time(radius: f64, density: f64, shear_modulus: f64, poisson_ratio: f64) -> f64 {
+    PI * radius * (density / shear_modulus).sqrt() / (0.1631 * poisson_ratio + 0.8766)
+}
+
+/// Linear stability limit of velocity Verlet (central differences) for the Hertz contact
+/// linearised at its maximum overlap for an impact at `speed`, s: `(2/ω)(√(1+ζ²) − ζ)` with
+/// `ω² = k/m*`, `k = (3/2) ρ √ξ_max` and damping ratio `ζ = A_n ω / 2` (the paper's damping is
+/// `A_n` times the stiffness).
+pub fn contact_stability_limit(effective_mass: f64, effective_radius: f64, coef: &PairCoefficients, speed: f64) -> f64 {
+    let e = coef.effective_youngs_modulus;
+    let xi = hertz_max_overlap(effective_mass, effective_radius, e, speed);
+    let rho = 4.0 / 3.0 * e * effective_radius.sqrt();
+    let k = 1.5 * rho * xi.sqrt();
+    let omega = (k / effective_mass).sqrt();
+    let zeta = coef.normal_damping * omega / 2.0;
+    2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
+}
+
+/// The time-step figures a run reports at start-up.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TimeStepReport {
+    /// Largest impact speed assumed, m/s.
+    pub impact_speed: f64,
+    /// Shortest elastic Hertz contact time among the scene's contact kinds at that speed, s.
+    pub contact_time: f64,
+    /// Rayleigh time of the smallest mobile sphere, s.
+    pub rayleigh_time: f64,
+    /// Stability limit: the smaller of the contact stability limit and the Rayleigh time, s.
+    pub stability_limit: f64,
+    /// The step used, s.
+    pub dt: f64,
+    /// `stability_limit / dt`.
+    pub safety_factor: f64,
+    /// True when the step was chosen automatically.
+    pub automatic: bool,
+}
+
+impl TimeStepReport {
+    /// The automatic step for the given limits: `min(t_c / 50, 0.2 t_R)`, never above the limit.
+    pub fn automatic_dt(contact_time: f64, rayleigh_time: f64, stability_limit: f64) -> f64 {
+        (contact_time / STEPS_PER_CONTACT)
+            .min(RAYLEIGH_FRACTION * rayleigh_time)
+            .min(stability_limit)
+    }
+}
+
+impl std::fmt::Display for TimeStepReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "time step: Hertz contact time {:.4e} s at impact speed {:.4} m/s, Rayleigh time {:.4e} s, \
+             stability limit {:.4e} s; dt = {:.4e} s ({}), safety factor {:.2}",
+            self.contact_time,
+            self.impact_speed,
+            self.rayleigh_time,
+            self.stability_limit,
+            self.dt,
+            if self.automatic {
+                format!("auto: min(t_c/{STEPS_PER_CONTACT}, {RAYLEIGH_FRACTION} t_R)")
+            } else {
+                "user".to_string()
+            },
+            self.safety_factor
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lsc_shared::scene::Material;
+
+    /// references.md: paper material, two free spheres: t_c = 1.07 ms at 0.038 m/s, 0.64 ms at
+    /// 0.5 m/s; t_R = 0.218 ms (quoted to 2–3 digits, so 1 % tolerance).
+    #[test]
+    fn paper_material_times_match_the_reference_notes() {
+        let m = Material::default();
+        let c = PairCoefficients::new(&m, &m);
+        let r = 8.55e-3 / 2.0;
+        let mass = m.density * 4.0 / 3.0 * PI * r.powi(3);
+        let tc = |v| hertz_contact_time(mass / 2.0, r / 2.0, c.effective_youngs_modulus, v);
+        assert!((tc(0.038) / 1.07e-3 - 1.0).abs() < 0.01, "{}", tc(0.038));
+        assert!((tc(0.5) / 0.64e-3 - 1.0).abs() < 0.01, "{}", tc(0.5));
+        let tr = rayleigh_time(r, m.density, m.shear_modulus(), m.poisson_ratio);
+        assert!((tr / 0.218e-3 - 1.0).abs() < 0.01, "{tr}");
+    }
+
+    #[test]
+    fn contact_time_is_consistent_with_max_overlap() {
+        // t_c = 2.94 δ_max / v (references.md)
+        let (m, r, e, v) = (1e-3, 1e-3, 1e8, 0.3);
+        let ratio = hertz_contact_time(m, r, e, v) / (2.94 * hertz_max_overlap(m, r, e, v) / v);
+        assert!((ratio - 1.0).abs() < 2e-3, "{ratio}");
+    }
+}

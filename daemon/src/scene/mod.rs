@@ -1,0 +1,277 @@
+//! From a validated [`Scene`] to a running engine: materials to ids, generated spheres placed,
+//! the time step chosen (or a user step checked against the stability limit), the tangential law
+//! picked (no history when μ = 0), initial overlaps checked.
+
+mod generate;
+
+pub use generate::{Rng, place_spheres};
+
+use crate::math::{Vec3, norm};
+use crate::physics::timestep::{contact_stability_limit, hertz_contact_time, rayleigh_time};
+use crate::physics::{
+    Engine, EngineSettings, Frictionless, MindlinCoulomb, PairTable, Periodicity, PlaneWall, Simulation, SphereInit,
+    SphereState, TimeStepReport,
+};
+use lsc_shared::scene::{DEFAULT_MATERIAL, Material, Scene, SceneError, TimeStep};
+
+/// Choices made on the command line rather than in the scene.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BuildOptions {
+    /// Accept a user time step above the stability limit.
+    pub force_dt: bool,
+}
+
+/// A scene made ready to run.
+pub struct BuiltScene {
+    /// The engine.
+    pub simulation: Box<dyn Simulation>,
+    /// How the time step was chosen.
+    pub timestep: TimeStepReport,
+    /// Names of the materials by id.
+    pub material_names: Vec<String>,
+}
+
+/// Material list with ids: the default one is id 0, then the named ones in key order.
+fn material_table(scene: &Scene) -> (Vec<String>, Vec<Material>) {
+    let mut names = vec![DEFAULT_MATERIAL.to_string()];
+    let mut mats = vec![scene.material];
+    for (k, m) in &scene.materials {
+        names.push(k.clone());
+        mats.push(*m);
+    }
+    (names, mats)
+}
+
+fn material_id(names: &[String], name: &str) -> u16 {
+    names.iter().position(|n| n == name).unwrap_or(0) as u16
+}
+
+/// All spheres of the scene in output order: the explicit ones, then each generated block.
+fn collect_spheres(scene: &Scene, names: &[String], mats: &[Material]) -> Result<SphereState, SceneError> {
+    let mut state = SphereState::default();
+    for s in &scene.spheres {
+        let m = material_id(names, &s.material);
+        state.push(SphereInit {
+            position: s.position,
+            velocity: s.velocity,
+            omega: s.angular_velocity,
+            radius: 0.5 * s.diameter,
+            density: mats[m as usize].density,
+            material: m,
+            kinematic: s.fixed,
+        });
+    }
+    let mut rng = Rng::new(scene.seed);
+    for (b, g) in scene.generated.iter().enumerate() {
+        let m = material_id(names, &g.material);
+        let centres = place_spheres(g, &state, scene, &mut rng).map_err(|placed| {
+            SceneError::new(
+                format!("generate[{b}].count"),
+                g.count,
+                format!(
+                    "at most {placed} spheres of diameter {} fit without overlap in that region",
+                    g.diameter
+                ),
+            )
+        })?;
+        for c in centres {
+            state.push(SphereInit {
+                position: c,
+                velocity: g.velocity,
+                omega: [0.0; 3],
+                radius: 0.5 * g.diameter,
+                density: mats[m as usize].density,
+                material: m,
+                kinematic: false,
+            });
+        }
+    }
+    Ok(state)
+}
+
+/// The default impact speed: the largest of the initial and prescribed speeds and the free-fall
+/// speed from the highest starting point down to the box floor (along gravity), m/s.
+fn default_impact_speed(scene: &Scene, state: &SphereState, planes: &[PlaneWall]) -> f64 {
+    let mut v: f64 = 0.0;
+    for i in 0..state.len() {
+        v = v.max(norm(state.velocity[i]) + norm(state.omega[i]) * state.radius[i]);
+    }
+    for p in planes {
+        v = v.max(norm(p.velocity));
+    }
+    let g = norm(scene.domain.gravity);
+    if g > 0.0 {
+        let down: Vec3 = scene.domain.gravity.map(|c| c / g);
+        // Height above the lowest point of the box along gravity.
+        let floor = (0..3)
+            .map(|a| if down[a] > 0.0 { scene.domain.max[a] * down[a] } else { scene.domain.min[a] * down[a] })
+            .sum::<f64>();
+        let mut drop: f64 = 0.0;
+        for i in 0..state.len() {
+            if !state.kinematic[i] {
+                let depth = crate::math::dot(state.position[i], down);
+                drop = drop.max(floor - depth);
+            }
+        }
+        v = v.max((2.0 * g * drop.max(0.0)).sqrt());
+    }
+    if v > 0.0 { v } else { 0.01 }
+}
+
+/// Contact time, Rayleigh time and stability limit over every kind of contact in the scene.
+fn timestep_limits(state: &SphereState, planes: &[PlaneWall], mats: &[Material], table: &PairTable, speed: f64) -> (f64, f64, f64) {
+    // Distinct (radius, material, kinematic) kinds; contacts are judged between kinds.
+    let mut kinds: Vec<(f64, u16, bool, f64)> = Vec::new();
+    for i in 0..state.len() {
+        let k = (state.radius[i], state.material[i], state.kinematic[i], state.mass[i]);
+        if !kinds.iter().any(|q| q.0 == k.0 && q.1 == k.1 && q.2 == k.2) {
+            kinds.push(k);
+        }
+    }
+    let mut contact_time = f64::INFINITY;
+    let mut limit = f64::INFINITY;
+    let mut rayleigh = f64::INFINITY;
+    let mut consider = |m_eff: f64, r_eff: f64, mi: u16, mj: u16| {
+        let c = table.get(mi, mj);
+        contact_time = contact_time.min(hertz_contact_time(m_eff, r_eff, c.effective_youngs_modulus, speed));
+        limit = limit.min(contact_stability_limit(m_eff, r_eff, c, speed));
+    };
+    for (a, ka) in kinds.iter().enumerate() {
+        if ka.2 {
+            continue;
+        }
+        let m = &mats[ka.1 as usize];
+        rayleigh = rayleigh.min(rayleigh_time(ka.0, m.density, m.shear_modulus(), m.poisson_ratio));
+        for kb in &kinds[a..] {
+            let m_eff = if kb.2 { ka.3 } else { ka.3 * kb.3 / (ka.3 + kb.3) };
+            consider(m_eff, ka.0 * kb.0 / (ka.0 + kb.0), ka.1, kb.1);
+        }
+        for p in planes {
+            consider(ka.3, ka.0, ka.1, p.material);
+        }
+    }
+    (contact_time, rayleigh, limit.min(rayleigh))
+}
+
+/// Build the engine of a validated scene.
+pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneError> {
+    scene.validate()?;
+    let (names, mats) = material_table(scene);
+    let table = PairTable::new(&mats);
+    let state = collect_spheres(scene, &names, &mats)?;
+    if state.mobile_count() == 0 {
+        return Err(SceneError::new("sphere", "no mobile sphere", "at least one sphere with fixed = false"));
+    }
+    let planes: Vec<PlaneWall> = scene
+        .planes
+        .iter()
+        .map(|p| {
+            let n = norm(p.normal);
+            PlaneWall {
+                point: p.point,
+                normal: p.normal.map(|c| c / n),
+                velocity: p.velocity,
+                material: material_id(&names, &p.material),
+            }
+        })
+        .collect();
+
+    let speed = scene.time.impact_speed.unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
+    let (contact_time, rayleigh, stability_limit) = timestep_limits(&state, &planes, &mats, &table, speed);
+    let (dt, automatic) = match scene.time.dt {
+        TimeStep::Auto => (TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit), true),
+        TimeStep::Fixed(dt) => {
+            if dt > stability_limit && !options.force_dt {
+                return Err(SceneError::new(
+                    "time.dt",
+                    format!("{dt:e} s"),
+                    format!(
+                        "at most the stability limit {stability_limit:.4e} s (contact time {contact_time:.4e} s at \
+                         {speed:.3} m/s, Rayleigh time {rayleigh:.4e} s); use --force-dt to run anyway"
+                    ),
+                ));
+            }
+            (dt, false)
+        }
+    };
+    let timestep = TimeStepReport {
+        impact_speed: speed,
+        contact_time,
+        rayleigh_time: rayleigh,
+        stability_limit,
+        dt,
+        safety_factor: stability_limit / dt,
+        automatic,
+    };
+
+    let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
+    let skin = scene.neighbour.skin_fraction * 2.0 * max_radius;
+    let d = &scene.domain;
+    let length = [d.max[0] - d.min[0], d.max[1] - d.min[1], d.max[2] - d.min[2]];
+    for a in 0..3 {
+        let reach = 2.0 * max_radius + skin;
+        if d.periodic[a] && length[a] < 2.0 * reach {
+            return Err(SceneError::new(
+                "domain.max",
+                format!("{:?} (length {:.4e} m along axis {a})", d.max, length[a]),
+                format!(
+                    "periodic lengths of at least 2 (largest diameter + skin) = {:.4e} m",
+                    2.0 * reach
+                ),
+            ));
+        }
+    }
+    let total_mass: f64 = state.mass.iter().sum();
+    let max_mass = state.mass.iter().cloned().fold(0.0, f64::max);
+    let settings = EngineSettings {
+        dt,
+        periodicity: Periodicity {
+            lo: d.min,
+            length,
+            periodic: d.periodic,
+        },
+        gravity: d.gravity,
+        planes,
+        pairs: table.clone(),
+        skin,
+        guard: scene.guard,
+        energy_floor: 0.5 * speed * speed * (1e-3 * total_mass + max_mass),
+    };
+    let explicit = scene.spheres.len();
+    let simulation: Box<dyn Simulation> = if table.any_friction() {
+        Box::new(Engine::<MindlinCoulomb>::new(state, settings, 0.0))
+    } else {
+        Box::new(Engine::<Frictionless>::new(state, settings, 0.0))
+    };
+    let worst = simulation.stats().max_overlap;
+    if worst.fraction > scene.guard.max_overlap_fraction {
+        let field = |i: usize| {
+            if i < explicit {
+                format!("sphere[{i}].position")
+            } else {
+                format!("generated sphere {i}")
+            }
+        };
+        let partner = match worst.partner {
+            Some(j) => field(j),
+            None => "a plane".to_string(),
+        };
+        return Err(SceneError::new(
+            field(worst.sphere),
+            format!(
+                "{:?} (overlaps {partner} by {:.2} % of the smaller radius)",
+                simulation.state().position[worst.sphere],
+                100.0 * worst.fraction
+            ),
+            format!(
+                "initial overlaps up to guard.max_overlap_fraction = {} of the smaller radius",
+                scene.guard.max_overlap_fraction
+            ),
+        ));
+    }
+    Ok(BuiltScene {
+        simulation,
+        timestep,
+        material_names: names,
+    })
+}

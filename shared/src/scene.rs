@@ -1,0 +1,602 @@
+//! Scene description: the TOML file a user writes (SI units throughout), its defaults (the paper's
+//! Table I) and its validation. Every field is range-checked here, once, so that the engine never
+//! sees a value it cannot handle; errors name the field, the value and what is allowed.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Name of the material that `[material]` defines and that particles use unless told otherwise.
+pub const DEFAULT_MATERIAL: &str = "default";
+
+/// A whole scene: materials, domain, time settings and the particles and walls in it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Human-readable name (the daemon's default service name); defaults to "scene".
+    #[serde(default = "default_scene_name")]
+    pub name: String,
+    /// Seed of every random choice the scene makes (generated positions); same seed, same scene.
+    #[serde(default)]
+    pub seed: u64,
+    /// The default material (Table I of the paper unless overridden).
+    #[serde(default)]
+    pub material: Material,
+    /// Further named materials that particles and walls may refer to.
+    #[serde(default)]
+    pub materials: BTreeMap<String, Material>,
+    /// Simulation box, periodic axes and gravity.
+    pub domain: Domain,
+    /// Time step and end time.
+    #[serde(default)]
+    pub time: TimeSettings,
+    /// Neighbour-search settings.
+    #[serde(default)]
+    pub neighbour: NeighbourSettings,
+    /// Stability-guard thresholds.
+    #[serde(default)]
+    pub guard: GuardSettings,
+    /// Explicitly listed spheres, in output order.
+    #[serde(default, rename = "sphere", skip_serializing_if = "Vec::is_empty")]
+    pub spheres: Vec<SphereSpec>,
+    /// Blocks of generated spheres, listed after the explicit ones.
+    #[serde(default, rename = "generate", skip_serializing_if = "Vec::is_empty")]
+    pub generated: Vec<GenerateSpec>,
+    /// Flat rigid walls (infinite planes).
+    #[serde(default, rename = "plane", skip_serializing_if = "Vec::is_empty")]
+    pub planes: Vec<PlaneSpec>,
+}
+
+fn default_scene_name() -> String {
+    "scene".to_string()
+}
+
+/// Material constants of one species (paper Table I by default).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Material {
+    /// Young's modulus E, Pa (default 1e7).
+    pub youngs_modulus: f64,
+    /// Poisson ratio ν, in (−1, 0.5) (default 0.35).
+    pub poisson_ratio: f64,
+    /// Sliding (Coulomb) friction coefficient μ ≥ 0 (default 0.3); 0 switches tangential forces off.
+    pub friction: f64,
+    /// Mass density, kg/m³ (default 850).
+    pub density: f64,
+    /// Normal dissipative constant A_n of the visco-elastic Hertz law, s (default 3e-4); 0 is elastic.
+    pub normal_damping: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 1.0e7,
+            poisson_ratio: 0.35,
+            friction: 0.3,
+            density: 850.0,
+            normal_damping: 3.0e-4,
+        }
+    }
+}
+
+impl Material {
+    /// Shear modulus G = E / (2 (1 + ν)), Pa.
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+    }
+}
+
+/// The simulation box: its corners, which axes are periodic, and gravity.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Lower corner, m.
+    pub min: [f64; 3],
+    /// Upper corner, m.
+    pub max: [f64; 3],
+    /// Periodic axes (x, y, z); along a non-periodic axis the box only bounds the neighbour grid.
+    #[serde(default)]
+    pub periodic: [bool; 3],
+    /// Gravitational acceleration, m/s² (default 0, −9.81 along z for the shear cell).
+    #[serde(default)]
+    pub gravity: [f64; 3],
+}
+
+/// How the time step is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStep {
+    /// From the Hertz contact time and the Rayleigh time (see the engine's `timestep` module).
+    Auto,
+    /// A fixed step, s.
+    Fixed(f64),
+}
+
+impl Serialize for TimeStep {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            TimeStep::Auto => s.serialize_str("auto"),
+            TimeStep::Fixed(dt) => s.serialize_f64(*dt),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TimeStep {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeStep;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"auto\" or a time step in seconds")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<TimeStep, E> {
+                if v == "auto" {
+                    Ok(TimeStep::Auto)
+                } else {
+                    Err(E::custom(format!(
+                        "time.dt = \"{v}\": allowed \"auto\" or a number of seconds"
+                    )))
+                }
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<TimeStep, E> {
+                Ok(TimeStep::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<TimeStep, E> {
+                Ok(TimeStep::Fixed(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<TimeStep, E> {
+                Ok(TimeStep::Fixed(v as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Time step, end time and the speed that sets the automatic step.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeSettings {
+    /// "auto" or seconds (default "auto").
+    pub dt: TimeStep,
+    /// Simulated end time, s (default 1.0); `lscd run --until` overrides it.
+    pub until: f64,
+    /// Largest impact speed expected, m/s; sets the Hertz contact time for dt = "auto". Default:
+    /// the largest of the initial speeds, the prescribed speeds and the free-fall speed over the
+    /// height the particles start above the box floor.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact_speed: Option<f64>,
+}
+
+impl Default for TimeSettings {
+    fn default() -> Self {
+        Self {
+            dt: TimeStep::Auto,
+            until: 1.0,
+            impact_speed: None,
+        }
+    }
+}
+
+/// Verlet-list settings.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct NeighbourSettings {
+    /// Verlet skin as a fraction of the largest sphere diameter (default 0.25): pairs closer than
+    /// the sum of radii plus the skin are listed; the list is rebuilt once any sphere has moved
+    /// half the skin.
+    pub skin_fraction: f64,
+}
+
+impl Default for NeighbourSettings {
+    fn default() -> Self {
+        Self {
+            skin_fraction: 0.25,
+        }
+    }
+}
+
+/// Thresholds of the stability guard that stops a run before it produces garbage.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuardSettings {
+    /// Largest allowed overlap as a fraction of the smaller radius of the pair (default 0.1).
+    pub max_overlap_fraction: f64,
+    /// Kinetic energy may not grow by more than this factor between two checks (default 10).
+    pub kinetic_energy_jump: f64,
+    /// Steps between kinetic-energy jump checks (default 10).
+    pub check_interval: u32,
+}
+
+impl Default for GuardSettings {
+    fn default() -> Self {
+        Self {
+            max_overlap_fraction: 0.1,
+            kinetic_energy_jump: 10.0,
+            check_interval: 10,
+        }
+    }
+}
+
+/// One explicitly placed sphere.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    /// Diameter, m.
+    pub diameter: f64,
+    /// Centre, m.
+    pub position: [f64; 3],
+    /// Velocity, m/s; for a fixed sphere its prescribed constant velocity.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s; for a fixed sphere its prescribed spin.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+    /// Kinematic (infinitely massive): moves only with its prescribed velocity.
+    #[serde(default)]
+    pub fixed: bool,
+    /// Material name (default "default").
+    #[serde(default = "default_material_name")]
+    pub material: String,
+}
+
+fn default_material_name() -> String {
+    DEFAULT_MATERIAL.to_string()
+}
+
+/// How generated spheres are placed in their region.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Arrangement {
+    /// Random sequential addition: uniform random positions, rejected if they overlap.
+    Random,
+    /// A simple-cubic lattice of spacing 1.05 d filled layer by layer from the region's bottom,
+    /// each centre displaced randomly by up to 2 % of d: a dense start that settles quickly.
+    Lattice,
+}
+
+/// A block of generated spheres of one size and material.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GenerateSpec {
+    /// Number of spheres.
+    pub count: usize,
+    /// Diameter, m.
+    pub diameter: f64,
+    /// Lower corner of the region that holds the sphere centres' extents, m.
+    pub region_min: [f64; 3],
+    /// Upper corner of that region, m.
+    pub region_max: [f64; 3],
+    /// Placement (default random).
+    #[serde(default = "default_arrangement")]
+    pub arrangement: Arrangement,
+    /// Initial velocity of every generated sphere, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Material name (default "default").
+    #[serde(default = "default_material_name")]
+    pub material: String,
+}
+
+fn default_arrangement() -> Arrangement {
+    Arrangement::Random
+}
+
+/// An infinite flat wall through `point` with unit `normal` pointing into the domain.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSpec {
+    /// A point of the plane, m.
+    pub point: [f64; 3],
+    /// Normal pointing to the side where the particles are (normalised on load).
+    pub normal: [f64; 3],
+    /// Wall velocity, m/s (in-plane motion drags particles through friction).
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Material name (default "default").
+    #[serde(default = "default_material_name")]
+    pub material: String,
+}
+
+/// A value that is out of range: which field, what it was, what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// Dotted path of the field, e.g. `sphere[3].diameter`.
+    pub field: String,
+    /// The offending value as written.
+    pub value: String,
+    /// What would have been accepted.
+    pub allowed: String,
+}
+
+impl SceneError {
+    /// Build an error for `field` with `value`, saying what is `allowed`.
+    pub fn new(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{} = {}: allowed {}", self.field, self.value, self.allowed)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn vec_str(v: [f64; 3]) -> String {
+    format!("[{}, {}, {}]", v[0], v[1], v[2])
+}
+
+fn check_positive(field: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::new(field, v, "a finite number > 0"))
+    }
+}
+
+fn check_non_negative(field: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::new(field, v, "a finite number >= 0"))
+    }
+}
+
+fn check_finite3(field: &str, v: [f64; 3]) -> Result<(), SceneError> {
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(SceneError::new(field, vec_str(v), "three finite numbers"))
+    }
+}
+
+impl Material {
+    /// Check every constant; `prefix` is the field path of this material in the scene.
+    pub fn validate(&self, prefix: &str) -> Result<(), SceneError> {
+        check_positive(&format!("{prefix}.youngs_modulus"), self.youngs_modulus)?;
+        let nu = self.poisson_ratio;
+        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+            return Err(SceneError::new(
+                format!("{prefix}.poisson_ratio"),
+                nu,
+                "a number in (-1, 0.5)",
+            ));
+        }
+        let mu = self.friction;
+        if !(mu.is_finite() && (0.0..=10.0).contains(&mu)) {
+            return Err(SceneError::new(format!("{prefix}.friction"), mu, "a number in [0, 10]"));
+        }
+        check_positive(&format!("{prefix}.density"), self.density)?;
+        check_non_negative(&format!("{prefix}.normal_damping"), self.normal_damping)?;
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// Parse a scene from TOML text and validate it; unknown keys are rejected.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let scene: Scene = toml::from_str(text).map_err(|e| e.to_string())?;
+        scene.validate().map_err(|e| e.to_string())?;
+        Ok(scene)
+    }
+
+    /// The scene as TOML text (what `--dump-scene` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# could not serialise: {e}\n"))
+    }
+
+    /// All materials by name, the default one included.
+    pub fn material_named(&self, name: &str) -> Option<&Material> {
+        if name == DEFAULT_MATERIAL {
+            Some(&self.material)
+        } else {
+            self.materials.get(name)
+        }
+    }
+
+    fn check_material_name(&self, field: &str, name: &str) -> Result<(), SceneError> {
+        if self.material_named(name).is_some() {
+            Ok(())
+        } else {
+            let mut known: Vec<&str> = vec![DEFAULT_MATERIAL];
+            known.extend(self.materials.keys().map(|k| k.as_str()));
+            Err(SceneError::new(
+                field,
+                format!("\"{name}\""),
+                format!("one of the defined materials: {}", known.join(", ")),
+            ))
+        }
+    }
+
+    /// Range-check every field; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        self.material.validate("material")?;
+        for (name, m) in &self.materials {
+            if name == DEFAULT_MATERIAL {
+                return Err(SceneError::new(
+                    "materials",
+                    format!("\"{name}\""),
+                    "names other than \"default\" (that one is [material])",
+                ));
+            }
+            m.validate(&format!("materials.{name}"))?;
+        }
+        let d = &self.domain;
+        check_finite3("domain.min", d.min)?;
+        check_finite3("domain.max", d.max)?;
+        check_finite3("domain.gravity", d.gravity)?;
+        for a in 0..3 {
+            if d.max[a] <= d.min[a] {
+                return Err(SceneError::new(
+                    "domain.max",
+                    vec_str(d.max),
+                    format!("every component larger than domain.min = {}", vec_str(d.min)),
+                ));
+            }
+        }
+        match self.time.dt {
+            TimeStep::Auto => {}
+            TimeStep::Fixed(dt) => check_positive("time.dt", dt)?,
+        }
+        check_non_negative("time.until", self.time.until)?;
+        if let Some(v) = self.time.impact_speed {
+            check_positive("time.impact_speed", v)?;
+        }
+        let s = self.neighbour.skin_fraction;
+        if !(s.is_finite() && s > 0.0 && s <= 2.0) {
+            return Err(SceneError::new("neighbour.skin_fraction", s, "a number in (0, 2]"));
+        }
+        let g = &self.guard;
+        if !(g.max_overlap_fraction.is_finite() && g.max_overlap_fraction > 0.0 && g.max_overlap_fraction <= 0.5)
+        {
+            return Err(SceneError::new(
+                "guard.max_overlap_fraction",
+                g.max_overlap_fraction,
+                "a number in (0, 0.5]",
+            ));
+        }
+        if !(g.kinetic_energy_jump.is_finite() && g.kinetic_energy_jump > 1.0) {
+            return Err(SceneError::new(
+                "guard.kinetic_energy_jump",
+                g.kinetic_energy_jump,
+                "a finite number > 1",
+            ));
+        }
+        if g.check_interval == 0 {
+            return Err(SceneError::new("guard.check_interval", 0, "an integer >= 1"));
+        }
+        for (i, sp) in self.spheres.iter().enumerate() {
+            let f = |k: &str| format!("sphere[{i}].{k}");
+            check_positive(&f("diameter"), sp.diameter)?;
+            check_finite3(&f("position"), sp.position)?;
+            check_finite3(&f("velocity"), sp.velocity)?;
+            check_finite3(&f("angular_velocity"), sp.angular_velocity)?;
+            self.check_material_name(&f("material"), &sp.material)?;
+            for a in 0..3 {
+                if sp.position[a] < d.min[a] || sp.position[a] > d.max[a] {
+                    return Err(SceneError::new(
+                        f("position"),
+                        vec_str(sp.position),
+                        format!("a point inside the domain {} .. {}", vec_str(d.min), vec_str(d.max)),
+                    ));
+                }
+            }
+        }
+        for (i, block) in self.generated.iter().enumerate() {
+            let f = |k: &str| format!("generate[{i}].{k}");
+            check_positive(&f("diameter"), block.diameter)?;
+            check_finite3(&f("region_min"), block.region_min)?;
+            check_finite3(&f("region_max"), block.region_max)?;
+            check_finite3(&f("velocity"), block.velocity)?;
+            self.check_material_name(&f("material"), &block.material)?;
+            for a in 0..3 {
+                if block.region_max[a] - block.region_min[a] < block.diameter {
+                    return Err(SceneError::new(
+                        f("region_max"),
+                        vec_str(block.region_max),
+                        format!(
+                            "at least one diameter ({}) beyond region_min = {} on every axis",
+                            block.diameter,
+                            vec_str(block.region_min)
+                        ),
+                    ));
+                }
+                if block.region_min[a] < d.min[a] || block.region_max[a] > d.max[a] {
+                    return Err(SceneError::new(
+                        f("region_min"),
+                        format!("{} .. {}", vec_str(block.region_min), vec_str(block.region_max)),
+                        format!("a region inside the domain {} .. {}", vec_str(d.min), vec_str(d.max)),
+                    ));
+                }
+            }
+        }
+        for (i, p) in self.planes.iter().enumerate() {
+            let f = |k: &str| format!("plane[{i}].{k}");
+            check_finite3(&f("point"), p.point)?;
+            check_finite3(&f("normal"), p.normal)?;
+            check_finite3(&f("velocity"), p.velocity)?;
+            let n2: f64 = p.normal.iter().map(|c| c * c).sum();
+            if n2 <= 0.0 {
+                return Err(SceneError::new(f("normal"), vec_str(p.normal), "a non-zero vector"));
+            }
+            self.check_material_name(&f("material"), &p.material)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n";
+
+    #[test]
+    fn defaults_are_the_papers_table_one() {
+        let s = Scene::from_toml(MINIMAL).unwrap();
+        assert_eq!(s.material.youngs_modulus, 1.0e7);
+        assert_eq!(s.material.poisson_ratio, 0.35);
+        assert_eq!(s.material.friction, 0.3);
+        assert_eq!(s.material.density, 850.0);
+        assert_eq!(s.material.normal_damping, 3.0e-4);
+        assert_eq!(s.time.dt, TimeStep::Auto);
+    }
+
+    #[test]
+    fn unknown_key_is_rejected_with_its_name() {
+        let e = Scene::from_toml(&format!("{MINIMAL}[material]\nyoungs = 3\n")).unwrap_err();
+        assert!(e.contains("youngs"), "{e}");
+    }
+
+    #[test]
+    fn poisson_ratio_out_of_range_names_field_value_and_range() {
+        let e = Scene::from_toml(&format!("{MINIMAL}[material]\npoisson_ratio = 0.5\n")).unwrap_err();
+        assert!(e.contains("material.poisson_ratio = 0.5"), "{e}");
+        assert!(e.contains("(-1, 0.5)"), "{e}");
+    }
+
+    #[test]
+    fn non_positive_modulus_and_diameter_are_rejected() {
+        let e = Scene::from_toml(&format!("{MINIMAL}[material]\nyoungs_modulus = 0\n")).unwrap_err();
+        assert!(e.contains("material.youngs_modulus = 0"), "{e}");
+        let e = Scene::from_toml(&format!(
+            "{MINIMAL}[[sphere]]\ndiameter = -1\nposition = [0.5, 0.5, 0.5]\n"
+        ))
+        .unwrap_err();
+        assert!(e.contains("sphere[0].diameter = -1"), "{e}");
+    }
+
+    #[test]
+    fn dt_accepts_auto_or_seconds_only() {
+        let s = Scene::from_toml(&format!("{MINIMAL}[time]\ndt = 1e-5\n")).unwrap();
+        assert_eq!(s.time.dt, TimeStep::Fixed(1e-5));
+        let e = Scene::from_toml(&format!("{MINIMAL}[time]\ndt = \"fast\"\n")).unwrap_err();
+        assert!(e.contains("time.dt"), "{e}");
+        let e = Scene::from_toml(&format!("{MINIMAL}[time]\ndt = -1.0\n")).unwrap_err();
+        assert!(e.contains("time.dt = -1"), "{e}");
+    }
+
+    #[test]
+    fn unknown_material_name_lists_the_known_ones() {
+        let e = Scene::from_toml(&format!(
+            "{MINIMAL}[[sphere]]\ndiameter = 0.1\nposition = [0.5, 0.5, 0.5]\nmaterial = \"steel\"\n"
+        ))
+        .unwrap_err();
+        assert!(e.contains("sphere[0].material = \"steel\""), "{e}");
+        assert!(e.contains("default"), "{e}");
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let text = format!(
+            "{MINIMAL}[[sphere]]\ndiameter = 0.1\nposition = [0.5, 0.5, 0.5]\n[[plane]]\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\n"
+        );
+        let s = Scene::from_toml(&text).unwrap();
+        let again = Scene::from_toml(&s.to_toml()).unwrap();
+        assert_eq!(s, again);
+    }
+}
