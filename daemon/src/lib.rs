@@ -3,7 +3,10 @@
 //! the `lscd` binary.
 
 pub mod analysis;
+pub mod bench;
 pub mod math;
 pub mod physics;
+pub mod run;
 pub mod scene;
 pub mod shape;
+pub mod verify;

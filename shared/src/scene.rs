@@ -309,7 +309,11 @@ pub struct SceneError {
 
 impl SceneError {
     /// Build an error for `field` with `value`, saying what is `allowed`.
-    pub fn new(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+    pub fn new(
+        field: impl Into<String>,
+        value: impl fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
         Self {
             field: field.into(),
             value: value.to_string(),
@@ -320,7 +324,11 @@ impl SceneError {
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        write!(f, "{} = {}: allowed {}", self.field, self.value, self.allowed)
+        write!(
+            f,
+            "{} = {}: allowed {}",
+            self.field, self.value, self.allowed
+        )
     }
 }
 
@@ -368,7 +376,11 @@ impl Material {
         }
         let mu = self.friction;
         if !(mu.is_finite() && (0.0..=10.0).contains(&mu)) {
-            return Err(SceneError::new(format!("{prefix}.friction"), mu, "a number in [0, 10]"));
+            return Err(SceneError::new(
+                format!("{prefix}.friction"),
+                mu,
+                "a number in [0, 10]",
+            ));
         }
         check_positive(&format!("{prefix}.density"), self.density)?;
         check_non_negative(&format!("{prefix}.normal_damping"), self.normal_damping)?;
@@ -434,7 +446,10 @@ impl Scene {
                 return Err(SceneError::new(
                     "domain.max",
                     vec_str(d.max),
-                    format!("every component larger than domain.min = {}", vec_str(d.min)),
+                    format!(
+                        "every component larger than domain.min = {}",
+                        vec_str(d.min)
+                    ),
                 ));
             }
         }
@@ -448,10 +463,16 @@ impl Scene {
         }
         let s = self.neighbour.skin_fraction;
         if !(s.is_finite() && s > 0.0 && s <= 2.0) {
-            return Err(SceneError::new("neighbour.skin_fraction", s, "a number in (0, 2]"));
+            return Err(SceneError::new(
+                "neighbour.skin_fraction",
+                s,
+                "a number in (0, 2]",
+            ));
         }
         let g = &self.guard;
-        if !(g.max_overlap_fraction.is_finite() && g.max_overlap_fraction > 0.0 && g.max_overlap_fraction <= 0.5)
+        if !(g.max_overlap_fraction.is_finite()
+            && g.max_overlap_fraction > 0.0
+            && g.max_overlap_fraction <= 0.5)
         {
             return Err(SceneError::new(
                 "guard.max_overlap_fraction",
@@ -467,7 +488,11 @@ impl Scene {
             ));
         }
         if g.check_interval == 0 {
-            return Err(SceneError::new("guard.check_interval", 0, "an integer >= 1"));
+            return Err(SceneError::new(
+                "guard.check_interval",
+                0,
+                "an integer >= 1",
+            ));
         }
         for (i, sp) in self.spheres.iter().enumerate() {
             let f = |k: &str| format!("sphere[{i}].{k}");
@@ -481,7 +506,11 @@ impl Scene {
                     return Err(SceneError::new(
                         f("position"),
                         vec_str(sp.position),
-                        format!("a point inside the domain {} .. {}", vec_str(d.min), vec_str(d.max)),
+                        format!(
+                            "a point inside the domain {} .. {}",
+                            vec_str(d.min),
+                            vec_str(d.max)
+                        ),
                     ));
                 }
             }
@@ -508,8 +537,16 @@ impl Scene {
                 if block.region_min[a] < d.min[a] || block.region_max[a] > d.max[a] {
                     return Err(SceneError::new(
                         f("region_min"),
-                        format!("{} .. {}", vec_str(block.region_min), vec_str(block.region_max)),
-                        format!("a region inside the domain {} .. {}", vec_str(d.min), vec_str(d.max)),
+                        format!(
+                            "{} .. {}",
+                            vec_str(block.region_min),
+                            vec_str(block.region_max)
+                        ),
+                        format!(
+                            "a region inside the domain {} .. {}",
+                            vec_str(d.min),
+                            vec_str(d.max)
+                        ),
                     ));
                 }
             }
@@ -521,7 +558,11 @@ impl Scene {
             check_finite3(&f("velocity"), p.velocity)?;
             let n2: f64 = p.normal.iter().map(|c| c * c).sum();
             if n2 <= 0.0 {
-                return Err(SceneError::new(f("normal"), vec_str(p.normal), "a non-zero vector"));
+                return Err(SceneError::new(
+                    f("normal"),
+                    vec_str(p.normal),
+                    "a non-zero vector",
+                ));
             }
             self.check_material_name(&f("material"), &p.material)?;
         }
@@ -554,14 +595,16 @@ mod tests {
 
     #[test]
     fn poisson_ratio_out_of_range_names_field_value_and_range() {
-        let e = Scene::from_toml(&format!("{MINIMAL}[material]\npoisson_ratio = 0.5\n")).unwrap_err();
+        let e =
+            Scene::from_toml(&format!("{MINIMAL}[material]\npoisson_ratio = 0.5\n")).unwrap_err();
         assert!(e.contains("material.poisson_ratio = 0.5"), "{e}");
         assert!(e.contains("(-1, 0.5)"), "{e}");
     }
 
     #[test]
     fn non_positive_modulus_and_diameter_are_rejected() {
-        let e = Scene::from_toml(&format!("{MINIMAL}[material]\nyoungs_modulus = 0\n")).unwrap_err();
+        let e =
+            Scene::from_toml(&format!("{MINIMAL}[material]\nyoungs_modulus = 0\n")).unwrap_err();
         assert!(e.contains("material.youngs_modulus = 0"), "{e}");
         let e = Scene::from_toml(&format!(
             "{MINIMAL}[[sphere]]\ndiameter = -1\nposition = [0.5, 0.5, 0.5]\n"

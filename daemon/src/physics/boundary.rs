@@ -14,12 +14,20 @@ pub struct Periodicity {
 }
 
 impl Periodicity {
-    /// Minimum-image form of a separation vector.
+    /// Minimum-image form of a separation vector whose components are within 1.5 box lengths
+    /// (always true here: positions are wrapped at every neighbour-list build and move less than
+    /// half the skin between builds). Branches instead of `round`, which is a libm call on the
+    /// baseline x86-64 target.
     #[inline(always)]
     pub fn min_image(&self, mut d: Vec3) -> Vec3 {
         for a in 0..3 {
             if self.periodic[a] {
-                d[a] -= self.length[a] * (d[a] / self.length[a]).round();
+                let l = self.length[a];
+                if d[a] > 0.5 * l {
+                    d[a] -= l;
+                } else if d[a] < -0.5 * l {
+                    d[a] += l;
+                }
             }
         }
         d

@@ -10,7 +10,12 @@ use crate::math::{Vec3, ZERO, add, cross, dot, norm2, scale, sub};
 /// Visco-elastic Hertz normal force magnitude, N: `max(0, ρ ξ^{3/2} + (3/2) A_n ρ √ξ ξ̇)` with
 /// `ρ = (4/3) E* √R*`. Never attractive: the damping may cancel the elastic part, never exceed it.
 #[inline(always)]
-pub fn hertz_normal_force(coef: &PairCoefficients, effective_radius: f64, overlap: f64, overlap_rate: f64) -> f64 {
+pub fn hertz_normal_force(
+    coef: &PairCoefficients,
+    effective_radius: f64,
+    overlap: f64,
+    overlap_rate: f64,
+) -> f64 {
     let rho = (4.0 / 3.0) * coef.effective_youngs_modulus * effective_radius.sqrt();
     let sqrt_xi = overlap.sqrt();
     let f = rho * sqrt_xi * (overlap + 1.5 * coef.normal_damping * overlap_rate);
@@ -56,7 +61,16 @@ impl TangentialLaw for Frictionless {
     const NAME: &'static str = "frictionless";
 
     #[inline(always)]
-    fn force(_: &mut (), _: &PairCoefficients, _: f64, _: f64, _: f64, _: Vec3, _: Vec3, _: f64) -> Vec3 {
+    fn force(
+        _: &mut (),
+        _: &PairCoefficients,
+        _: f64,
+        _: f64,
+        _: f64,
+        _: Vec3,
+        _: Vec3,
+        _: f64,
+    ) -> Vec3 {
         ZERO
     }
 
@@ -108,7 +122,11 @@ impl TangentialLaw for MindlinCoulomb {
         let cap = coef.friction * normal_force;
         let total2 = norm2(total);
         if total2 > cap * cap {
-            total = if total2 > 0.0 { scale(total, cap / total2.sqrt()) } else { ZERO };
+            total = if total2 > 0.0 {
+                scale(total, cap / total2.sqrt())
+            } else {
+                ZERO
+            };
             elastic = sub(total, damping_force);
         }
         *history = elastic;
@@ -170,7 +188,16 @@ pub fn contact_force<T: TangentialLaw>(
         let spin = add(scale(k.omega_i, k.arm_i), scale(k.omega_j, k.arm_j));
         let v_contact = sub(k.relative_velocity, cross(spin, n));
         let v_t = sub(v_contact, scale(n, dot(v_contact, n)));
-        let ft = T::force(history, coef, k.effective_radius, k.overlap, normal_force, n, v_t, dt);
+        let ft = T::force(
+            history,
+            coef,
+            k.effective_radius,
+            k.overlap,
+            normal_force,
+            n,
+            v_t,
+            dt,
+        );
         force = add(force, ft);
         nxt = cross(n, ft);
     }

@@ -8,12 +8,9 @@ use super::guard::GuardTrip;
 use super::material::PairTable;
 use super::neighbour::{CHUNK, VerletList};
 use super::state::SphereState;
-use crate::math::{Vec3, ZERO, add, add_assign, is_finite, norm2, scale, sub};
+use crate::math::{Vec3, ZERO, add, is_finite, norm2, scale, sub};
 use lsc_shared::scene::GuardSettings;
 use rayon::prelude::*;
-
-/// Pairs per parallel work item of the force pass (fixed, see [`CHUNK`]).
-const PAIR_CHUNK: usize = 1024;
 
 /// What the force pass of one pair leaves for the gather pass.
 #[derive(Debug, Clone, Copy, Default)]
@@ -44,7 +41,8 @@ impl OverlapRecord {
     /// depend on how the work was split.
     fn max(self, other: Self) -> Self {
         if other.fraction > self.fraction
-            || (other.fraction == self.fraction && (other.sphere, other.partner) < (self.sphere, self.partner))
+            || (other.fraction == self.fraction
+                && (other.sphere, other.partner) < (self.sphere, self.partner))
         {
             other
         } else {
@@ -109,6 +107,8 @@ pub trait Simulation: Send {
     fn history_bytes(&self) -> usize;
     /// Stored elastic tangential force of the listed pair (i, j), N, if it is listed.
     fn tangential_spring(&self, i: usize, j: usize) -> Option<Vec3>;
+    /// Bytes held by the state, the neighbour list, the pair buffers and the contact history.
+    fn memory_bytes(&self) -> usize;
 }
 
 /// The engine for tangential law `T`.
@@ -151,8 +151,8 @@ impl<T: TangentialLaw> Engine<T> {
             max_overlap: OverlapRecord::default(),
         };
         engine.rebuild();
-        engine.compute_forces();
-        engine.kinetic_energy = engine.measure_kinetic_energy();
+        engine.pair_pass();
+        engine.sphere_pass(0.0);
         engine.kinetic_energy_at_check = engine.kinetic_energy;
         engine
     }
@@ -168,67 +168,112 @@ impl<T: TangentialLaw> Engine<T> {
             per.wrap(p);
         }
         self.list.rebuild(&self.state, &per);
-        self.pair_output.resize(self.list.len(), PairOutput::default());
+        self.pair_output
+            .resize(self.list.len(), PairOutput::default());
     }
 
-    /// Forces and torques on every sphere at the current positions and (half-step) velocities.
-    fn compute_forces(&mut self) {
+    /// Pass 1 of the force evaluation: every listed pair once, row by row in parallel over fixed
+    /// chunks of spheres. The first sphere of each pair sums its row's forces directly into
+    /// `force`/`torque`; what the second sphere needs is left in `pair_output` for pass 2.
+    fn pair_pass(&mut self) {
         let dt = self.settings.dt;
         let per = self.settings.periodicity;
         let table = &self.settings.pairs;
-        let st = &self.state;
+        let n = self.state.len();
         let list = &mut self.list;
-
-        // 1. Pair pass: every listed pair once, in parallel over fixed chunks of pairs.
-        let (contacts, max_overlap) = self
-            .pair_output
-            .par_chunks_mut(PAIR_CHUNK)
-            .zip(list.history.par_chunks_mut(PAIR_CHUNK))
-            .zip(list.first.par_chunks(PAIR_CHUNK))
-            .zip(list.second.par_chunks(PAIR_CHUNK))
-            .map(|(((out, hist), first), second)| {
+        let row_start = &list.row_start[..];
+        let second = &list.second[..];
+        // Pair ranges of the sphere chunks (whole rows), as disjoint mutable slices.
+        let chunks = n.div_ceil(CHUNK);
+        let mut parts = Vec::with_capacity(chunks);
+        let (mut out_rest, mut hist_rest) = (&mut self.pair_output[..], &mut list.history[..]);
+        for c in 0..chunks {
+            let len = (row_start[((c + 1) * CHUNK).min(n)] - row_start[c * CHUNK]) as usize;
+            let (out, o_rest) = out_rest.split_at_mut(len);
+            let (hist, h_rest) = hist_rest.split_at_mut(len);
+            parts.push((out, hist));
+            (out_rest, hist_rest) = (o_rest, h_rest);
+        }
+        let SphereState {
+            position,
+            velocity,
+            omega,
+            force,
+            torque,
+            radius,
+            material,
+            ..
+        } = &mut self.state;
+        let (position, velocity, omega, radius, material) =
+            (&*position, &*velocity, &*omega, &*radius, &*material);
+        let (contacts, max_overlap) = force
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks_mut(CHUNK))
+            .zip(parts.into_par_iter())
+            .enumerate()
+            .map(|(c, ((force, torque), (out, hist)))| {
                 let mut contacts = 0usize;
                 let mut worst = OverlapRecord::default();
-                for k in 0..out.len() {
-                    let (i, j) = (first[k] as usize, second[k] as usize);
-                    let d = per.min_image(sub(st.position[i], st.position[j]));
-                    let r2 = norm2(d);
-                    let (ri, rj) = (st.radius[i], st.radius[j]);
-                    let rsum = ri + rj;
-                    if r2 >= rsum * rsum {
-                        out[k] = PairOutput::default();
-                        hist[k] = T::History::default();
-                        continue;
+                let base = row_start[c * CHUNK] as usize;
+                for o in 0..force.len() {
+                    let i = c * CHUNK + o;
+                    let (pi, ri, vi, wi, mi) =
+                        (position[i], radius[i], velocity[i], omega[i], material[i]);
+                    let mut fi = ZERO;
+                    let mut ti = ZERO;
+                    for k in row_start[i] as usize..row_start[i + 1] as usize {
+                        let local = k - base;
+                        let j = second[k] as usize;
+                        let d = per.min_image(sub(pi, position[j]));
+                        let r2 = norm2(d);
+                        let rj = radius[j];
+                        let rsum = ri + rj;
+                        if r2 >= rsum * rsum {
+                            out[local] = PairOutput::default();
+                            hist[local] = T::History::default();
+                            continue;
+                        }
+                        let r = r2.sqrt();
+                        let overlap = rsum - r;
+                        let half = 0.5 * overlap;
+                        let kin = ContactKinematics {
+                            normal: scale(d, 1.0 / r),
+                            overlap,
+                            effective_radius: ri * rj / rsum,
+                            arm_i: ri - half,
+                            arm_j: rj - half,
+                            relative_velocity: sub(vi, velocity[j]),
+                            omega_i: wi,
+                            omega_j: omega[j],
+                        };
+                        let cf = contact_force::<T>(
+                            &kin,
+                            table.get(mi, material[j]),
+                            &mut hist[local],
+                            dt,
+                        );
+                        fi = add(fi, cf.force_on_i);
+                        if T::ACTIVE {
+                            ti = sub(ti, scale(cf.normal_cross_tangential, ri - half));
+                        }
+                        out[local] = PairOutput {
+                            force: cf.force_on_i,
+                            normal_cross_tangential: cf.normal_cross_tangential,
+                            half_overlap: half,
+                        };
+                        contacts += 1;
+                        let fraction = overlap / ri.min(rj);
+                        if fraction > worst.fraction {
+                            worst = OverlapRecord {
+                                fraction,
+                                overlap,
+                                sphere: i,
+                                partner: Some(j),
+                            };
+                        }
                     }
-                    let r = r2.sqrt();
-                    let overlap = rsum - r;
-                    let normal = scale(d, 1.0 / r);
-                    let half = 0.5 * overlap;
-                    let kin = ContactKinematics {
-                        normal,
-                        overlap,
-                        effective_radius: ri * rj / rsum,
-                        arm_i: ri - half,
-                        arm_j: rj - half,
-                        relative_velocity: sub(st.velocity[i], st.velocity[j]),
-                        omega_i: st.omega[i],
-                        omega_j: st.omega[j],
-                    };
-                    let coef = table.get(st.material[i], st.material[j]);
-                    let cf = contact_force::<T>(&kin, coef, &mut hist[k], dt);
-                    out[k] = PairOutput {
-                        force: cf.force_on_i,
-                        normal_cross_tangential: cf.normal_cross_tangential,
-                        half_overlap: half,
-                    };
-                    contacts += 1;
-                    let rec = OverlapRecord {
-                        fraction: overlap / ri.min(rj),
-                        overlap,
-                        sphere: i,
-                        partner: Some(j),
-                    };
-                    worst = worst.max(rec);
+                    force[o] = fi;
+                    torque[o] = ti;
                 }
                 (contacts, worst)
             })
@@ -236,164 +281,170 @@ impl<T: TangentialLaw> Engine<T> {
                 || (0, OverlapRecord::default()),
                 |a, b| (a.0 + b.0, a.1.max(b.1)),
             );
-
-        // 2. Gather pass: each sphere sums its pairs in list order (rows, then incoming).
-        let pair_output = &self.pair_output;
-        let list = &self.list;
-        let radius = &self.state.radius;
-        self.state
-            .force
-            .par_chunks_mut(CHUNK)
-            .zip(self.state.torque.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(c, (force, torque))| {
-                for (o, (f_out, t_out)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    let i = c * CHUNK + o;
-                    let ri = radius[i];
-                    let mut f = ZERO;
-                    let mut t = ZERO;
-                    for k in list.row_start[i] as usize..list.row_start[i + 1] as usize {
-                        let p = &pair_output[k];
-                        f = add(f, p.force);
-                        if T::ACTIVE {
-                            t = sub(t, scale(p.normal_cross_tangential, ri - p.half_overlap));
-                        }
-                    }
-                    for &k in &list.incoming[list.incoming_start[i] as usize..list.incoming_start[i + 1] as usize] {
-                        let p = &pair_output[k as usize];
-                        f = sub(f, p.force);
-                        if T::ACTIVE {
-                            t = sub(t, scale(p.normal_cross_tangential, ri - p.half_overlap));
-                        }
-                    }
-                    *f_out = f;
-                    *t_out = t;
-                }
-            });
-
-        // 3. Plane walls, per sphere (only when the scene has any).
-        let mut plane_contacts = 0;
-        let mut plane_worst = OverlapRecord::default();
-        if !self.settings.planes.is_empty() {
-            let planes = &self.settings.planes;
-            let time = self.start_time + self.steps as f64 * dt;
-            let np = planes.len();
-            let SphereState {
-                position,
-                velocity,
-                omega,
-                force,
-                torque,
-                radius,
-                material,
-                kinematic,
-                ..
-            } = &mut self.state;
-            let (position, velocity, omega, radius, material, kinematic) =
-                (&*position, &*velocity, &*omega, &*radius, &*material, &*kinematic);
-            // Contacts of sphere i with every plane; `hist` holds its springs (empty without friction).
-            let evaluate = |i: usize, hist: &mut [T::History]| -> (Vec3, Vec3, usize, OverlapRecord) {
-                let mut f = ZERO;
-                let mut t = ZERO;
-                let mut count = 0;
-                let mut worst = OverlapRecord::default();
-                if kinematic[i] {
-                    return (f, t, count, worst);
-                }
-                let ri = radius[i];
-                for (p, plane) in planes.iter().enumerate() {
-                    let overlap = ri - plane.distance(position[i], time);
-                    if overlap <= 0.0 {
-                        if T::ACTIVE {
-                            hist[p] = T::History::default();
-                        }
-                        continue;
-                    }
-                    let kin = ContactKinematics {
-                        normal: plane.normal,
-                        overlap,
-                        effective_radius: ri,
-                        arm_i: ri - 0.5 * overlap,
-                        arm_j: 0.0,
-                        relative_velocity: sub(velocity[i], plane.velocity),
-                        omega_i: omega[i],
-                        omega_j: ZERO,
-                    };
-                    let coef = table.get(material[i], plane.material);
-                    let mut unused = T::History::default();
-                    let h = if T::ACTIVE { &mut hist[p] } else { &mut unused };
-                    let cf = contact_force::<T>(&kin, coef, h, dt);
-                    f = add(f, cf.force_on_i);
-                    if T::ACTIVE {
-                        t = sub(t, scale(cf.normal_cross_tangential, ri - 0.5 * overlap));
-                    }
-                    count += 1;
-                    worst = worst.max(OverlapRecord {
-                        fraction: overlap / ri,
-                        overlap,
-                        sphere: i,
-                        partner: None,
-                    });
-                }
-                (f, t, count, worst)
-            };
-            let apply = |c: usize, force: &mut [Vec3], torque: &mut [Vec3], hist: &mut [T::History]| {
-                let mut count = 0;
-                let mut worst = OverlapRecord::default();
-                let stride = if T::ACTIVE { np } else { 0 };
-                for o in 0..force.len() {
-                    let (f, t, k, w) = evaluate(c * CHUNK + o, &mut hist[o * stride..(o + 1) * stride]);
-                    add_assign(&mut force[o], f);
-                    add_assign(&mut torque[o], t);
-                    count += k;
-                    worst = worst.max(w);
-                }
-                (count, worst)
-            };
-            let reduce = |a: (usize, OverlapRecord), b: (usize, OverlapRecord)| (a.0 + b.0, a.1.max(b.1));
-            let forces = force.par_chunks_mut(CHUNK).zip(torque.par_chunks_mut(CHUNK)).enumerate();
-            (plane_contacts, plane_worst) = if T::ACTIVE {
-                forces
-                    .zip(self.plane_history.par_chunks_mut(CHUNK * np))
-                    .map(|((c, (f, t)), h)| apply(c, f, t, h))
-                    .reduce(|| (0, OverlapRecord::default()), reduce)
-            } else {
-                forces
-                    .map(|(c, (f, t))| apply(c, f, t, &mut []))
-                    .reduce(|| (0, OverlapRecord::default()), reduce)
-            };
-        }
-        self.contacts = contacts + plane_contacts;
-        self.max_overlap = max_overlap.max(plane_worst);
+        self.contacts = contacts;
+        self.max_overlap = max_overlap;
     }
 
-    /// Kinetic energy of the mobile spheres, J, summed chunk by chunk in a fixed order.
-    fn measure_kinetic_energy(&mut self) -> f64 {
-        let st = &self.state;
-        self.kinetic_partials
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(c, partial)| {
-                let lo = c * CHUNK;
-                let hi = (lo + CHUNK).min(st.len());
-                let mut e = 0.0;
-                for i in lo..hi {
-                    if !st.kinematic[i] {
-                        e += 0.5 * st.mass[i] * norm2(st.velocity[i]);
-                        e += 0.5 * norm2(st.omega[i]) / st.inv_inertia[i];
-                    }
-                }
-                *partial = e;
-            });
-        self.kinetic_partials.iter().sum()
-    }
-
-    /// Half kick: v += h (F/m + g), ω += h τ/I for the mobile spheres.
-    fn kick(&mut self, h: f64) {
+    /// Pass 2: per sphere, add the forces of the pairs where it is second (in list order) to its
+    /// row sum, add the plane walls, then kick the velocity by `h` (s) and sum the kinetic
+    /// energy of the chunk. `h = 0` only evaluates.
+    fn sphere_pass(&mut self, h: f64) {
+        let dt = self.settings.dt;
+        let time = self.time();
         let g = self.settings.gravity;
-        let spin = T::ACTIVE;
+        let planes = &self.settings.planes[..];
+        let np = planes.len();
+        let table = &self.settings.pairs;
+        let pair_output = &self.pair_output[..];
+        let list = &self.list;
+        let SphereState {
+            position,
+            velocity,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inv_mass,
+            inv_inertia,
+            material,
+            kinematic,
+            ..
+        } = &mut self.state;
+        let (position, radius, mass, inv_mass, inv_inertia, material, kinematic) = (
+            &*position,
+            &*radius,
+            &*mass,
+            &*inv_mass,
+            &*inv_inertia,
+            &*material,
+            &*kinematic,
+        );
+        let plane_stride = if T::ACTIVE { np } else { 0 };
+
+        // One chunk of spheres; `plane_history` holds their plane springs (empty without friction).
+        let chunk = |c: usize,
+                     force: &mut [Vec3],
+                     torque: &mut [Vec3],
+                     velocity: &mut [Vec3],
+                     omega: &mut [Vec3],
+                     plane_history: &mut [T::History]|
+         -> (f64, usize, OverlapRecord) {
+            let mut energy = 0.0;
+            let mut contacts = 0;
+            let mut worst = OverlapRecord::default();
+            for o in 0..force.len() {
+                let i = c * CHUNK + o;
+                let ri = radius[i];
+                // The row sums of pass 1, minus the pairs where this sphere is second.
+                let mut f = force[o];
+                let mut t = torque[o];
+                for &k in &list.incoming
+                    [list.incoming_start[i] as usize..list.incoming_start[i + 1] as usize]
+                {
+                    let p = &pair_output[k as usize];
+                    f = sub(f, p.force);
+                    if T::ACTIVE {
+                        t = sub(t, scale(p.normal_cross_tangential, ri - p.half_overlap));
+                    }
+                }
+                if np > 0 && !kinematic[i] {
+                    let hist = &mut plane_history[o * plane_stride..(o + 1) * plane_stride];
+                    for (p, plane) in planes.iter().enumerate() {
+                        let overlap = ri - plane.distance(position[i], time);
+                        if overlap <= 0.0 {
+                            if T::ACTIVE {
+                                hist[p] = T::History::default();
+                            }
+                            continue;
+                        }
+                        let kin = ContactKinematics {
+                            normal: plane.normal,
+                            overlap,
+                            effective_radius: ri,
+                            arm_i: ri - 0.5 * overlap,
+                            arm_j: 0.0,
+                            relative_velocity: sub(velocity[o], plane.velocity),
+                            omega_i: omega[o],
+                            omega_j: ZERO,
+                        };
+                        let coef = table.get(material[i], plane.material);
+                        let mut unused = T::History::default();
+                        let spring = if T::ACTIVE { &mut hist[p] } else { &mut unused };
+                        let cf = contact_force::<T>(&kin, coef, spring, dt);
+                        f = add(f, cf.force_on_i);
+                        if T::ACTIVE {
+                            t = sub(t, scale(cf.normal_cross_tangential, ri - 0.5 * overlap));
+                        }
+                        contacts += 1;
+                        if overlap / ri > worst.fraction {
+                            worst = OverlapRecord {
+                                fraction: overlap / ri,
+                                overlap,
+                                sphere: i,
+                                partner: None,
+                            };
+                        }
+                    }
+                }
+                force[o] = f;
+                torque[o] = t;
+                if !kinematic[i] {
+                    velocity[o] = add(velocity[o], scale(add(scale(f, inv_mass[i]), g), h));
+                    if T::ACTIVE {
+                        omega[o] = add(omega[o], scale(t, h * inv_inertia[i]));
+                    }
+                    energy +=
+                        0.5 * mass[i] * norm2(velocity[o]) + 0.5 * norm2(omega[o]) / inv_inertia[i];
+                }
+            }
+            (energy, contacts, worst)
+        };
+
+        let spheres = (
+            force.par_chunks_mut(CHUNK),
+            torque.par_chunks_mut(CHUNK),
+            velocity.par_chunks_mut(CHUNK),
+            omega.par_chunks_mut(CHUNK),
+            self.kinetic_partials.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate();
+        let reduce =
+            |a: (usize, OverlapRecord), b: (usize, OverlapRecord)| (a.0 + b.0, a.1.max(b.1));
+        let (plane_contacts, plane_worst) = if T::ACTIVE && np > 0 {
+            spheres
+                .zip(self.plane_history.par_chunks_mut(CHUNK * np))
+                .map(|((c, (f, t, v, w, e)), hist)| {
+                    let (energy, k, worst) = chunk(c, f, t, v, w, hist);
+                    *e = energy;
+                    (k, worst)
+                })
+                .reduce(|| (0, OverlapRecord::default()), reduce)
+        } else {
+            spheres
+                .map(|(c, (f, t, v, w, e))| {
+                    let (energy, k, worst) = chunk(c, f, t, v, w, &mut []);
+                    *e = energy;
+                    (k, worst)
+                })
+                .reduce(|| (0, OverlapRecord::default()), reduce)
+        };
+        self.contacts += plane_contacts;
+        self.max_overlap = self.max_overlap.max(plane_worst);
+        // Fixed chunk order: the same sum for any thread count.
+        self.kinetic_energy = self.kinetic_partials.iter().sum();
+    }
+
+    /// First half kick and drift, fused: v += h (F/m + g), ω += h τ/I, x += dt v; returns the
+    /// squared largest displacement since the last neighbour-list build, m².
+    fn kick_drift(&mut self) -> f64 {
+        let dt = self.settings.dt;
+        let h = 0.5 * dt;
+        let g = self.settings.gravity;
         let st = &mut self.state;
         (
+            st.position.par_chunks_mut(CHUNK),
             st.velocity.par_chunks_mut(CHUNK),
             st.omega.par_chunks_mut(CHUNK),
             st.force.par_chunks(CHUNK),
@@ -401,33 +452,24 @@ impl<T: TangentialLaw> Engine<T> {
             st.inv_mass.par_chunks(CHUNK),
             st.inv_inertia.par_chunks(CHUNK),
             st.kinematic.par_chunks(CHUNK),
+            self.list.position_at_build.par_chunks(CHUNK),
         )
             .into_par_iter()
-            .for_each(|(v, w, f, t, im, ii, kin)| {
-                for k in 0..v.len() {
-                    if kin[k] {
-                        continue;
-                    }
-                    v[k] = add(v[k], scale(add(scale(f[k], im[k]), g), h));
-                    if spin {
-                        w[k] = add(w[k], scale(t[k], h * ii[k]));
-                    }
-                }
-            });
-    }
-
-    /// Drift: x += dt v for every sphere (kinematic ones with their prescribed velocity).
-    fn drift(&mut self) {
-        let dt = self.settings.dt;
-        let st = &mut self.state;
-        st.position
-            .par_chunks_mut(CHUNK)
-            .zip(st.velocity.par_chunks(CHUNK))
-            .for_each(|(x, v)| {
+            .map(|(x, v, w, f, t, im, ii, kin, x0)| {
+                let mut worst: f64 = 0.0;
                 for k in 0..x.len() {
+                    if !kin[k] {
+                        v[k] = add(v[k], scale(add(scale(f[k], im[k]), g), h));
+                        if T::ACTIVE {
+                            w[k] = add(w[k], scale(t[k], h * ii[k]));
+                        }
+                    }
                     x[k] = add(x[k], scale(v[k], dt));
+                    worst = worst.max(norm2(sub(x[k], x0[k])));
                 }
-            });
+                worst
+            })
+            .reduce(|| 0.0, f64::max)
     }
 
     fn check_guard(&mut self) -> Result<(), GuardTrip> {
@@ -464,7 +506,9 @@ impl<T: TangentialLaw> Engine<T> {
                 quantity,
             });
         }
-        if self.max_overlap.fraction > g.max_overlap_fraction || !self.max_overlap.fraction.is_finite() {
+        if self.max_overlap.fraction > g.max_overlap_fraction
+            || !self.max_overlap.fraction.is_finite()
+        {
             let m = self.max_overlap;
             return Err(GuardTrip::Overlap {
                 step,
@@ -504,16 +548,14 @@ impl<T: TangentialLaw> Engine<T> {
 impl<T: TangentialLaw> Simulation for Engine<T> {
     fn step(&mut self) -> Result<(), GuardTrip> {
         let dt = self.settings.dt;
-        self.kick(0.5 * dt);
-        self.drift();
+        let displacement2 = self.kick_drift();
         self.steps += 1;
         let half_skin = 0.5 * self.settings.skin;
-        if self.list.max_displacement2(&self.state.position, &self.settings.periodicity) > half_skin * half_skin {
+        if displacement2 > half_skin * half_skin {
             self.rebuild();
         }
-        self.compute_forces();
-        self.kick(0.5 * dt);
-        self.kinetic_energy = self.measure_kinetic_energy();
+        self.pair_pass();
+        self.sphere_pass(0.5 * dt);
         self.check_guard()
     }
 
@@ -590,9 +632,40 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
         (self.list.history.len() + self.plane_history.len()) * std::mem::size_of::<T::History>()
     }
 
+    fn memory_bytes(&self) -> usize {
+        fn bytes<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        let s = &self.state;
+        let l = &self.list;
+        bytes(&s.position)
+            + bytes(&s.velocity)
+            + bytes(&s.omega)
+            + bytes(&s.force)
+            + bytes(&s.torque)
+            + bytes(&s.radius)
+            + bytes(&s.mass)
+            + bytes(&s.inv_mass)
+            + bytes(&s.inv_inertia)
+            + bytes(&s.material)
+            + bytes(&s.body)
+            + bytes(&s.kinematic)
+            + bytes(&l.row_start)
+            + bytes(&l.first)
+            + bytes(&l.second)
+            + bytes(&l.incoming_start)
+            + bytes(&l.incoming)
+            + bytes(&l.position_at_build)
+            + bytes(&self.pair_output)
+            + self.history_bytes()
+    }
+
     fn tangential_spring(&self, i: usize, j: usize) -> Option<Vec3> {
         let (i, j) = if i < j { (i, j) } else { (j, i) };
-        let (lo, hi) = (self.list.row_start[i] as usize, self.list.row_start[i + 1] as usize);
+        let (lo, hi) = (
+            self.list.row_start[i] as usize,
+            self.list.row_start[i + 1] as usize,
+        );
         let k = self.list.second[lo..hi].binary_search(&(j as u32)).ok()?;
         Some(T::stored_force(&self.list.history[lo + k]))
     }

@@ -25,7 +25,8 @@ impl PairCoefficients {
             / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus
                 + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus);
         let g_star = 1.0
-            / ((2.0 - a.poisson_ratio) / a.shear_modulus() + (2.0 - b.poisson_ratio) / b.shear_modulus());
+            / ((2.0 - a.poisson_ratio) / a.shear_modulus()
+                + (2.0 - b.poisson_ratio) / b.shear_modulus());
         let normal_damping = 0.5 * (a.normal_damping + b.normal_damping);
         Self {
             effective_youngs_modulus: e_star,

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 /// Spheres per parallel work item. Fixed (not derived from the thread count) so that every
 /// reduction is summed in the same order whatever the pool size.
-pub const CHUNK: usize = 256;
+pub const CHUNK: usize = 32;
 
 /// Half Verlet list with per-pair history `H`.
 #[derive(Debug, Clone)]
@@ -67,23 +67,6 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         self.first.is_empty()
     }
 
-    /// Squared largest displacement since the last build, m².
-    pub fn max_displacement2(&self, positions: &[Vec3], periodicity: &Periodicity) -> f64 {
-        if self.position_at_build.len() != positions.len() {
-            return f64::INFINITY;
-        }
-        positions
-            .par_chunks(CHUNK)
-            .zip(self.position_at_build.par_chunks(CHUNK))
-            .map(|(p, q)| {
-                p.iter()
-                    .zip(q)
-                    .map(|(a, b)| norm2(periodicity.min_image(sub(*a, *b))))
-                    .fold(0.0f64, f64::max)
-            })
-            .reduce(|| 0.0, f64::max)
-    }
-
     /// Rebuild the list from scratch for the current positions (which must already be wrapped
     /// into the box along periodic axes), carrying the history of pairs listed before.
     pub fn rebuild(&mut self, state: &SphereState, periodicity: &Periodicity) {
@@ -104,7 +87,11 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
             let mut c = [0usize; 3];
             for a in 0..3 {
                 let f = ((p[a] - periodicity.lo[a]) / cell_size[a]).floor();
-                c[a] = if f.is_finite() { f.clamp(0.0, (cells[a] - 1) as f64) as usize } else { 0 };
+                c[a] = if f.is_finite() {
+                    f.clamp(0.0, (cells[a] - 1) as f64) as usize
+                } else {
+                    0
+                };
             }
             c
         };
@@ -112,7 +99,8 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         let flat = |c: [usize; 3]| (c[2] * cells[1] + c[1]) * cells[0] + c[0];
         // Counting sort of spheres into cells (ascending index within a cell).
         self.cell_of.clear();
-        self.cell_of.extend(state.position.iter().map(|p| flat(cell_index(p)) as u32));
+        self.cell_of
+            .extend(state.position.iter().map(|p| flat(cell_index(p)) as u32));
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
         for &c in &self.cell_of {
@@ -182,7 +170,9 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
                     let ri = state.radius[i];
                     let (nc, count) = neighbour_cells(cell_index(&pi));
                     for &c in &nc[..count] {
-                        for &j in &cell_items[cell_start[c as usize] as usize..cell_start[c as usize + 1] as usize] {
+                        for &j in &cell_items
+                            [cell_start[c as usize] as usize..cell_start[c as usize + 1] as usize]
+                        {
                             let j = j as usize;
                             if j <= i
                                 || state.body[i] == state.body[j]
@@ -191,7 +181,8 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
                                 continue;
                             }
                             let cut = ri + state.radius[j] + skin;
-                            if norm2(periodicity.min_image(sub(pi, state.position[j]))) < cut * cut {
+                            if norm2(periodicity.min_image(sub(pi, state.position[j]))) < cut * cut
+                            {
                                 partners.push(j as u32);
                             }
                         }
@@ -279,7 +270,9 @@ mod tests {
     use crate::physics::state::SphereInit;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -315,7 +308,12 @@ mod tests {
                 }
             }
         }
-        let got: Vec<(u32, u32)> = list.first.iter().cloned().zip(list.second.iter().cloned()).collect();
+        let got: Vec<(u32, u32)> = list
+            .first
+            .iter()
+            .cloned()
+            .zip(list.second.iter().cloned())
+            .collect();
         assert_eq!(got, brute);
         assert!(!got.is_empty());
     }

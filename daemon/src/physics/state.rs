@@ -91,9 +91,4 @@ impl SphereState {
     pub fn mobile_count(&self) -> usize {
         self.kinematic.iter().filter(|k| !**k).count()
     }
-
-    /// Bytes of state held per sphere (the arrays above).
-    pub fn bytes_per_sphere() -> usize {
-        5 * std::mem::size_of::<Vec3>() + 4 * std::mem::size_of::<f64>() + 2 + 4 + 1
-    }
 }

@@ -11,13 +11,25 @@ pub const STEPS_PER_CONTACT: f64 = 50.0;
 pub const RAYLEIGH_FRACTION: f64 = 0.2;
 
 /// Elastic Hertz contact time, s: `2.868 (m*² / (R* E*² v))^{1/5}` for an impact at `speed` (m/s).
-pub fn hertz_contact_time(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
-    2.868 * (effective_mass.powi(2) / (effective_radius * effective_youngs.powi(2) * speed)).powf(0.2)
+pub fn hertz_contact_time(
+    effective_mass: f64,
+    effective_radius: f64,
+    effective_youngs: f64,
+    speed: f64,
+) -> f64 {
+    2.868
+        * (effective_mass.powi(2) / (effective_radius * effective_youngs.powi(2) * speed)).powf(0.2)
 }
 
 /// Elastic Hertz maximum overlap, m: `[15 m* v² / (16 E* √R*)]^{2/5}`.
-pub fn hertz_max_overlap(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
-    (15.0 * effective_mass * speed * speed / (16.0 * effective_youngs * effective_radius.sqrt())).powf(0.4)
+pub fn hertz_max_overlap(
+    effective_mass: f64,
+    effective_radius: f64,
+    effective_youngs: f64,
+    speed: f64,
+) -> f64 {
+    (15.0 * effective_mass * speed * speed / (16.0 * effective_youngs * effective_radius.sqrt()))
+        .powf(0.4)
 }
 
 /// Rayleigh time of a sphere, s: `π R √(ρ/G) / (0.1631 ν + 0.8766)`.
@@ -29,7 +41,12 @@ pub fn rayleigh_time(radius: f64, density: f64, shear_modulus: f64, poisson_rati
 /// linearised at its maximum overlap for an impact at `speed`, s: `(2/ω)(√(1+ζ²) − ζ)` with
 /// `ω² = k/m*`, `k = (3/2) ρ √ξ_max` and damping ratio `ζ = A_n ω / 2` (the paper's damping is
 /// `A_n` times the stiffness).
-pub fn contact_stability_limit(effective_mass: f64, effective_radius: f64, coef: &PairCoefficients, speed: f64) -> f64 {
+pub fn contact_stability_limit(
+    effective_mass: f64,
+    effective_radius: f64,
+    coef: &PairCoefficients,
+    speed: f64,
+) -> f64 {
     let e = coef.effective_youngs_modulus;
     let xi = hertz_max_overlap(effective_mass, effective_radius, e, speed);
     let rho = 4.0 / 3.0 * e * effective_radius.sqrt();

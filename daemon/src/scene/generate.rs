@@ -61,7 +61,12 @@ const TRIALS_PER_SPHERE: usize = 2000;
 
 /// Centres for one generated block that overlap neither each other nor the spheres already in
 /// `existing`. On failure returns how many could be placed.
-pub fn place_spheres(spec: &GenerateSpec, existing: &SphereState, scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3>, usize> {
+pub fn place_spheres(
+    spec: &GenerateSpec,
+    existing: &SphereState,
+    scene: &Scene,
+    rng: &mut Rng,
+) -> Result<Vec<Vec3>, usize> {
     match spec.arrangement {
         Arrangement::Lattice => lattice(spec, scene, rng),
         Arrangement::Random => random(spec, existing, scene, rng),
@@ -86,7 +91,8 @@ fn lattice(spec: &GenerateSpec, scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3
             start[ax] = spec.region_min[ax] + 0.5 * spacing[ax];
         } else {
             count[ax] = ((len - d) / a).floor() as usize + 1;
-            start[ax] = spec.region_min[ax] + 0.5 * d + 0.5 * (len - d - (count[ax] - 1) as f64 * a);
+            start[ax] =
+                spec.region_min[ax] + 0.5 * d + 0.5 * (len - d - (count[ax] - 1) as f64 * a);
         }
     }
     let available = count[0] * count[1] * count[2];
@@ -103,7 +109,9 @@ fn lattice(spec: &GenerateSpec, scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3
                 let idx = [i, j, k];
                 let mut p = [0.0; 3];
                 for ax in 0..3 {
-                    p[ax] = start[ax] + idx[ax] as f64 * spacing[ax] + rng.range(-LATTICE_JITTER, LATTICE_JITTER) * d;
+                    p[ax] = start[ax]
+                        + idx[ax] as f64 * spacing[ax]
+                        + rng.range(-LATTICE_JITTER, LATTICE_JITTER) * d;
                 }
                 out.push(p);
             }
@@ -112,7 +120,12 @@ fn lattice(spec: &GenerateSpec, scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3
     Ok(out)
 }
 
-fn random(spec: &GenerateSpec, existing: &SphereState, scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3>, usize> {
+fn random(
+    spec: &GenerateSpec,
+    existing: &SphereState,
+    scene: &Scene,
+    rng: &mut Rng,
+) -> Result<Vec<Vec3>, usize> {
     let r = 0.5 * spec.diameter;
     let dom = &scene.domain;
     let max_r = existing.radius.iter().cloned().fold(r, f64::max);
@@ -131,7 +144,8 @@ fn random(spec: &GenerateSpec, existing: &SphereState, scene: &Scene, rng: &mut 
         }
         c
     };
-    let flat = |c: [i64; 3]| ((c[2] as usize * cells[1]) + c[1] as usize) * cells[0] + c[0] as usize;
+    let flat =
+        |c: [i64; 3]| ((c[2] as usize * cells[1]) + c[1] as usize) * cells[0] + c[0] as usize;
     let mut grid: Vec<Vec<(Vec3, f64)>> = vec![Vec::new(); cells[0] * cells[1] * cells[2]];
     for i in 0..existing.len() {
         grid[flat(cell_of(&existing.position[i]))].push((existing.position[i], existing.radius[i]));

@@ -9,8 +9,8 @@ pub use generate::{Rng, place_spheres};
 use crate::math::{Vec3, norm};
 use crate::physics::timestep::{contact_stability_limit, hertz_contact_time, rayleigh_time};
 use crate::physics::{
-    Engine, EngineSettings, Frictionless, MindlinCoulomb, PairTable, Periodicity, PlaneWall, Simulation, SphereInit,
-    SphereState, TimeStepReport,
+    Engine, EngineSettings, Frictionless, MindlinCoulomb, PairTable, Periodicity, PlaneWall,
+    Simulation, SphereInit, SphereState, TimeStepReport,
 };
 use lsc_shared::scene::{DEFAULT_MATERIAL, Material, Scene, SceneError, TimeStep};
 
@@ -47,7 +47,11 @@ fn material_id(names: &[String], name: &str) -> u16 {
 }
 
 /// All spheres of the scene in output order: the explicit ones, then each generated block.
-fn collect_spheres(scene: &Scene, names: &[String], mats: &[Material]) -> Result<SphereState, SceneError> {
+fn collect_spheres(
+    scene: &Scene,
+    names: &[String],
+    mats: &[Material],
+) -> Result<SphereState, SceneError> {
     let mut state = SphereState::default();
     for s in &scene.spheres {
         let m = material_id(names, &s.material);
@@ -104,7 +108,13 @@ fn default_impact_speed(scene: &Scene, state: &SphereState, planes: &[PlaneWall]
         let down: Vec3 = scene.domain.gravity.map(|c| c / g);
         // Height above the lowest point of the box along gravity.
         let floor = (0..3)
-            .map(|a| if down[a] > 0.0 { scene.domain.max[a] * down[a] } else { scene.domain.min[a] * down[a] })
+            .map(|a| {
+                if down[a] > 0.0 {
+                    scene.domain.max[a] * down[a]
+                } else {
+                    scene.domain.min[a] * down[a]
+                }
+            })
             .sum::<f64>();
         let mut drop: f64 = 0.0;
         for i in 0..state.len() {
@@ -119,11 +129,22 @@ fn default_impact_speed(scene: &Scene, state: &SphereState, planes: &[PlaneWall]
 }
 
 /// Contact time, Rayleigh time and stability limit over every kind of contact in the scene.
-fn timestep_limits(state: &SphereState, planes: &[PlaneWall], mats: &[Material], table: &PairTable, speed: f64) -> (f64, f64, f64) {
+fn timestep_limits(
+    state: &SphereState,
+    planes: &[PlaneWall],
+    mats: &[Material],
+    table: &PairTable,
+    speed: f64,
+) -> (f64, f64, f64) {
     // Distinct (radius, material, kinematic) kinds; contacts are judged between kinds.
     let mut kinds: Vec<(f64, u16, bool, f64)> = Vec::new();
     for i in 0..state.len() {
-        let k = (state.radius[i], state.material[i], state.kinematic[i], state.mass[i]);
+        let k = (
+            state.radius[i],
+            state.material[i],
+            state.kinematic[i],
+            state.mass[i],
+        );
         if !kinds.iter().any(|q| q.0 == k.0 && q.1 == k.1 && q.2 == k.2) {
             kinds.push(k);
         }
@@ -133,7 +154,12 @@ fn timestep_limits(state: &SphereState, planes: &[PlaneWall], mats: &[Material],
     let mut rayleigh = f64::INFINITY;
     let mut consider = |m_eff: f64, r_eff: f64, mi: u16, mj: u16| {
         let c = table.get(mi, mj);
-        contact_time = contact_time.min(hertz_contact_time(m_eff, r_eff, c.effective_youngs_modulus, speed));
+        contact_time = contact_time.min(hertz_contact_time(
+            m_eff,
+            r_eff,
+            c.effective_youngs_modulus,
+            speed,
+        ));
         limit = limit.min(contact_stability_limit(m_eff, r_eff, c, speed));
     };
     for (a, ka) in kinds.iter().enumerate() {
@@ -141,9 +167,18 @@ fn timestep_limits(state: &SphereState, planes: &[PlaneWall], mats: &[Material],
             continue;
         }
         let m = &mats[ka.1 as usize];
-        rayleigh = rayleigh.min(rayleigh_time(ka.0, m.density, m.shear_modulus(), m.poisson_ratio));
+        rayleigh = rayleigh.min(rayleigh_time(
+            ka.0,
+            m.density,
+            m.shear_modulus(),
+            m.poisson_ratio,
+        ));
         for kb in &kinds[a..] {
-            let m_eff = if kb.2 { ka.3 } else { ka.3 * kb.3 / (ka.3 + kb.3) };
+            let m_eff = if kb.2 {
+                ka.3
+            } else {
+                ka.3 * kb.3 / (ka.3 + kb.3)
+            };
             consider(m_eff, ka.0 * kb.0 / (ka.0 + kb.0), ka.1, kb.1);
         }
         for p in planes {
@@ -160,7 +195,11 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
     let table = PairTable::new(&mats);
     let state = collect_spheres(scene, &names, &mats)?;
     if state.mobile_count() == 0 {
-        return Err(SceneError::new("sphere", "no mobile sphere", "at least one sphere with fixed = false"));
+        return Err(SceneError::new(
+            "sphere",
+            "no mobile sphere",
+            "at least one sphere with fixed = false",
+        ));
     }
     let planes: Vec<PlaneWall> = scene
         .planes
@@ -176,10 +215,17 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
         })
         .collect();
 
-    let speed = scene.time.impact_speed.unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
-    let (contact_time, rayleigh, stability_limit) = timestep_limits(&state, &planes, &mats, &table, speed);
+    let speed = scene
+        .time
+        .impact_speed
+        .unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
+    let (contact_time, rayleigh, stability_limit) =
+        timestep_limits(&state, &planes, &mats, &table, speed);
     let (dt, automatic) = match scene.time.dt {
-        TimeStep::Auto => (TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit), true),
+        TimeStep::Auto => (
+            TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit),
+            true,
+        ),
         TimeStep::Fixed(dt) => {
             if dt > stability_limit && !options.force_dt {
                 return Err(SceneError::new(
@@ -207,7 +253,11 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
     let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
     let skin = scene.neighbour.skin_fraction * 2.0 * max_radius;
     let d = &scene.domain;
-    let length = [d.max[0] - d.min[0], d.max[1] - d.min[1], d.max[2] - d.min[2]];
+    let length = [
+        d.max[0] - d.min[0],
+        d.max[1] - d.min[1],
+        d.max[2] - d.min[2],
+    ];
     for a in 0..3 {
         let reach = 2.0 * max_radius + skin;
         if d.periodic[a] && length[a] < 2.0 * reach {
