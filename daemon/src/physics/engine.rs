@@ -109,6 +109,25 @@ pub trait Simulation: Send {
     fn tangential_spring(&self, i: usize, j: usize) -> Option<Vec3>;
     /// Bytes held by the state, the neighbour list, the pair buffers and the contact history.
     fn memory_bytes(&self) -> usize;
+    /// Every touching contact of the last force evaluation, in a fixed order (pairs in list
+    /// order, then sphere–plane contacts by sphere): for stress and fabric analysis.
+    fn contacts(&self) -> Vec<ContactView>;
+}
+
+/// One contact as the analysis sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactView {
+    /// First sphere.
+    pub sphere: usize,
+    /// Second sphere, or `None` for a plane wall.
+    pub partner: Option<usize>,
+    /// Force on the first sphere from the partner, N.
+    pub force: Vec3,
+    /// Branch vector r_i − r_j (minimum image), m; for a plane, from the contact point on the
+    /// plane to the sphere centre.
+    pub branch: Vec3,
+    /// Point of contact, m (midway through the overlap).
+    pub point: Vec3,
 }
 
 /// The engine for tangential law `T`.
@@ -117,7 +136,10 @@ pub struct Engine<T: TangentialLaw> {
     settings: EngineSettings,
     list: VerletList<T::History>,
     pair_output: Vec<PairOutput>,
+    /// Springs of the sphere–plane contacts, `planes` per sphere (zero-sized without friction).
     plane_history: Vec<T::History>,
+    /// Force on each sphere from each plane in the last evaluation, `planes` per sphere, N.
+    plane_force: Vec<Vec3>,
     kinetic_partials: Vec<f64>,
     steps: u64,
     start_time: f64,
@@ -141,7 +163,8 @@ impl<T: TangentialLaw> Engine<T> {
             settings,
             list: VerletList::new(skin),
             pair_output: Vec::new(),
-            plane_history: vec![T::History::default(); if T::ACTIVE { n * planes } else { 0 }],
+            plane_history: vec![T::History::default(); n * planes],
+            plane_force: vec![ZERO; n * planes],
             kinetic_partials: vec![0.0; n.div_ceil(CHUNK)],
             steps: 0,
             start_time,
@@ -320,7 +343,6 @@ impl<T: TangentialLaw> Engine<T> {
             &*material,
             &*kinematic,
         );
-        let plane_stride = if T::ACTIVE { np } else { 0 };
 
         // One chunk of spheres; `plane_history` holds their plane springs (empty without friction).
         let chunk = |c: usize,
@@ -328,7 +350,8 @@ impl<T: TangentialLaw> Engine<T> {
                      torque: &mut [Vec3],
                      velocity: &mut [Vec3],
                      omega: &mut [Vec3],
-                     plane_history: &mut [T::History]|
+                     plane_history: &mut [T::History],
+                     plane_force: &mut [Vec3]|
          -> (f64, usize, OverlapRecord) {
             let mut energy = 0.0;
             let mut contacts = 0;
@@ -349,13 +372,13 @@ impl<T: TangentialLaw> Engine<T> {
                     }
                 }
                 if np > 0 && !kinematic[i] {
-                    let hist = &mut plane_history[o * plane_stride..(o + 1) * plane_stride];
+                    let hist = &mut plane_history[o * np..(o + 1) * np];
+                    let wall = &mut plane_force[o * np..(o + 1) * np];
                     for (p, plane) in planes.iter().enumerate() {
                         let overlap = ri - plane.distance(position[i], time);
                         if overlap <= 0.0 {
-                            if T::ACTIVE {
-                                hist[p] = T::History::default();
-                            }
+                            hist[p] = T::History::default();
+                            wall[p] = ZERO;
                             continue;
                         }
                         let kin = ContactKinematics {
@@ -369,9 +392,8 @@ impl<T: TangentialLaw> Engine<T> {
                             omega_j: ZERO,
                         };
                         let coef = table.get(material[i], plane.material);
-                        let mut unused = T::History::default();
-                        let spring = if T::ACTIVE { &mut hist[p] } else { &mut unused };
-                        let cf = contact_force::<T>(&kin, coef, spring, dt);
+                        let cf = contact_force::<T>(&kin, coef, &mut hist[p], dt);
+                        wall[p] = cf.force_on_i;
                         f = add(f, cf.force_on_i);
                         if T::ACTIVE {
                             t = sub(t, scale(cf.normal_cross_tangential, ri - 0.5 * overlap));
@@ -412,11 +434,12 @@ impl<T: TangentialLaw> Engine<T> {
             .enumerate();
         let reduce =
             |a: (usize, OverlapRecord), b: (usize, OverlapRecord)| (a.0 + b.0, a.1.max(b.1));
-        let (plane_contacts, plane_worst) = if T::ACTIVE && np > 0 {
+        let (plane_contacts, plane_worst) = if np > 0 {
             spheres
                 .zip(self.plane_history.par_chunks_mut(CHUNK * np))
-                .map(|((c, (f, t, v, w, e)), hist)| {
-                    let (energy, k, worst) = chunk(c, f, t, v, w, hist);
+                .zip(self.plane_force.par_chunks_mut(CHUNK * np))
+                .map(|(((c, (f, t, v, w, e)), hist), wall)| {
+                    let (energy, k, worst) = chunk(c, f, t, v, w, hist, wall);
                     *e = energy;
                     (k, worst)
                 })
@@ -424,7 +447,7 @@ impl<T: TangentialLaw> Engine<T> {
         } else {
             spheres
                 .map(|(c, (f, t, v, w, e))| {
-                    let (energy, k, worst) = chunk(c, f, t, v, w, &mut []);
+                    let (energy, k, worst) = chunk(c, f, t, v, w, &mut [], &mut []);
                     *e = energy;
                     (k, worst)
                 })
@@ -657,7 +680,54 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             + bytes(&l.incoming)
             + bytes(&l.position_at_build)
             + bytes(&self.pair_output)
+            + bytes(&self.plane_force)
             + self.history_bytes()
+    }
+
+    fn contacts(&self) -> Vec<ContactView> {
+        let st = &self.state;
+        let per = self.settings.periodicity;
+        let mut out = Vec::with_capacity(self.contacts);
+        for (k, p) in self.pair_output.iter().enumerate() {
+            if p.half_overlap <= 0.0 {
+                continue;
+            }
+            let (i, j) = (self.list.first[k] as usize, self.list.second[k] as usize);
+            let branch = per.min_image(sub(st.position[i], st.position[j]));
+            let r = norm2(branch).sqrt();
+            out.push(ContactView {
+                sphere: i,
+                partner: Some(j),
+                force: p.force,
+                branch,
+                point: sub(
+                    st.position[i],
+                    scale(branch, (st.radius[i] - p.half_overlap) / r),
+                ),
+            });
+        }
+        let time = self.time();
+        for i in 0..st.len() {
+            if st.kinematic[i] {
+                continue;
+            }
+            for (pi, plane) in self.settings.planes.iter().enumerate() {
+                let dist = plane.distance(st.position[i], time);
+                let overlap = st.radius[i] - dist;
+                if overlap <= 0.0 {
+                    continue;
+                }
+                let branch = scale(plane.normal, dist);
+                out.push(ContactView {
+                    sphere: i,
+                    partner: None,
+                    force: self.plane_force[i * self.settings.planes.len() + pi],
+                    branch,
+                    point: sub(st.position[i], branch),
+                });
+            }
+        }
+        out
     }
 
     fn tangential_spring(&self, i: usize, j: usize) -> Option<Vec3> {

@@ -12,7 +12,7 @@ pub mod timestep;
 
 pub use boundary::{Periodicity, PlaneWall};
 pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
-pub use engine::{Engine, EngineSettings, OverlapRecord, Simulation, StepStats};
+pub use engine::{ContactView, Engine, EngineSettings, OverlapRecord, Simulation, StepStats};
 pub use guard::GuardTrip;
 pub use material::{PairCoefficients, PairTable};
 pub use state::{SphereInit, SphereState};
