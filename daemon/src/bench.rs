@@ -17,7 +17,9 @@ pub const REFERENCE_SPHERES: usize = 4318;
 /// Time step of the anchor, s.
 pub const BENCH_DT: f64 = 2.0e-5;
 /// Simulated settling time before measuring, s.
-pub const SETTLE_TIME: f64 = 0.2;
+pub const SETTLE_TIME: f64 = 0.5;
+/// The measured loop is timed in this many equal segments; the median segment gives the figure.
+pub const SEGMENTS: u64 = 5;
 
 /// Benchmark figures (`--json` prints this).
 #[derive(Debug, Clone, Serialize)]
@@ -30,8 +32,10 @@ pub struct BenchReport {
     pub steps: u64,
     /// Wall seconds of the measured loop.
     pub wall_seconds: f64,
-    /// Mobile spheres × steps / wall seconds.
+    /// Mobile spheres × steps / wall seconds: the median over the timed segments.
     pub particle_steps_per_second: f64,
+    /// Slowest and fastest segment, particle-steps/s (the spread shows how quiet the machine was).
+    pub particle_steps_per_second_range: [f64; 2],
     /// Touching pairs per mobile sphere at the end (each pair counted once).
     pub contacts_per_particle: f64,
     /// Neighbour-list builds during the measured loop.
@@ -120,25 +124,36 @@ pub fn run_bench(particles: usize, steps: u64) -> Result<BenchReport, SceneError
     }
     let settle_wall_seconds = settle_start.elapsed().as_secs_f64();
     let builds_before = sim.stats().neighbour_builds;
+    let mobile = sim.state().mobile_count();
+    let segment_steps = steps.div_ceil(SEGMENTS).max(1);
+    let mut rates = Vec::new();
+    let mut done = 0;
     let start = Instant::now();
-    for _ in 0..steps {
-        if let Err(trip) = sim.step() {
-            return Err(SceneError::new(
-                "bench",
-                trip.to_string(),
-                "a stable measured run",
-            ));
+    while done < steps {
+        let n = segment_steps.min(steps - done);
+        let t0 = Instant::now();
+        for _ in 0..n {
+            if let Err(trip) = sim.step() {
+                return Err(SceneError::new(
+                    "bench",
+                    trip.to_string(),
+                    "a stable measured run",
+                ));
+            }
         }
+        rates.push(mobile as f64 * n as f64 / t0.elapsed().as_secs_f64());
+        done += n;
     }
     let wall_seconds = start.elapsed().as_secs_f64();
+    rates.sort_by(f64::total_cmp);
     let stats = sim.stats();
-    let mobile = sim.state().mobile_count();
     Ok(BenchReport {
         particles: mobile,
         threads: rayon::current_num_threads(),
         steps,
         wall_seconds,
-        particle_steps_per_second: mobile as f64 * steps as f64 / wall_seconds,
+        particle_steps_per_second: rates[rates.len() / 2],
+        particle_steps_per_second_range: [rates[0], rates[rates.len() - 1]],
         contacts_per_particle: stats.contacts as f64 / mobile as f64,
         neighbour_rebuilds: stats.neighbour_builds - builds_before,
         bytes_per_sphere: bytes_per_sphere(sim.as_ref()),

@@ -2,6 +2,9 @@
 //! visco-elastic Hertz–Mindlin contacts), its scenes, verification cases and benchmarks, used by
 //! the `lscd` binary.
 
+// Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
+#![allow(clippy::needless_range_loop)]
+
 pub mod analysis;
 pub mod bench;
 pub mod math;

@@ -3,6 +3,9 @@
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
 //! 1 anything else (including a run stopped by the stability guard).
 
+// Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
+#![allow(clippy::needless_range_loop)]
+
 use clap::{Parser, Subcommand};
 use lsc_daemon::run::{FinalState, format_duration, progress_line, run_until};
 use lsc_daemon::scene::{BuildOptions, build};
@@ -33,7 +36,7 @@ enum Command {
         #[arg(long)]
         scene: Option<PathBuf>,
         /// Simulated end time, s (overrides the scene's time.until).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Worker threads of the force computation (default: all cores).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
@@ -246,13 +249,17 @@ fn bench_in_pool(json: bool, particles: usize, steps: u64) -> Result<(), Failure
         );
     } else {
         println!(
-            "particles {}  threads {}  steps {}  wall {:.3} s\nparticle-steps/s {:.4e}  contacts/particle {:.3}  \
-             neighbour rebuilds {}  bytes/sphere {:.0}  (settling took {:.1} s)",
+            "particles {}  threads {}  steps {}  wall {:.3} s\nparticle-steps/s {:.4e} (median of {} segments, \
+             range {:.3e} .. {:.3e})  contacts/particle {:.3}  neighbour rebuilds {}  bytes/sphere {:.0}  \
+             (settling took {:.1} s)",
             r.particles,
             r.threads,
             r.steps,
             r.wall_seconds,
             r.particle_steps_per_second,
+            bench::SEGMENTS,
+            r.particle_steps_per_second_range[0],
+            r.particle_steps_per_second_range[1],
             r.contacts_per_particle,
             r.neighbour_rebuilds,
             r.bytes_per_sphere,

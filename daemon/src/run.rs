@@ -33,13 +33,15 @@ pub fn run_until(
     let start = Instant::now();
     let mut last_report = 0.0;
     let mut stopped_by_guard = None;
-    while sim.stats().time < until - 0.5 * dt {
+    // Whole steps to reach `until` (the last one may end slightly past it).
+    let remaining = ((until - sim.stats().time) / dt - 1e-9).ceil().max(0.0) as u64;
+    for _ in 0..remaining {
         if let Err(trip) = sim.step() {
             stopped_by_guard = Some(trip);
             break;
         }
         // Look at the clock only every few steps; it is cheap but not free.
-        if sim.stats().steps % 64 == 0 {
+        if sim.stats().steps.is_multiple_of(64) {
             let wall = start.elapsed().as_secs_f64();
             if wall - last_report >= progress_interval {
                 last_report = wall;

@@ -1,4 +1,7 @@
 //! lsc-shared: what the LSC daemon (`lscd`) and its client (`lsc`) both need to agree on —
 //! the scene description and its validation (SI units throughout).
 
+// Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
+#![allow(clippy::needless_range_loop)]
+
 pub mod scene;

@@ -543,7 +543,7 @@ impl<T: TangentialLaw> Engine<T> {
                 limit: g.max_overlap_fraction,
             });
         }
-        if step % g.check_interval as u64 == 0 {
+        if step.is_multiple_of(g.check_interval as u64) {
             let before = self.kinetic_energy_at_check;
             let after = self.kinetic_energy;
             self.kinetic_energy_at_check = after;

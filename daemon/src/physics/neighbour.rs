@@ -317,4 +317,59 @@ mod tests {
         assert_eq!(got, brute);
         assert!(!got.is_empty());
     }
+
+    #[test]
+    fn history_survives_a_rebuild_and_new_pairs_start_empty() {
+        let per = Periodicity {
+            lo: [0.0; 3],
+            length: [1.0, 1.0, 1.0],
+            periodic: [true, false, false],
+        };
+        let mut s = SphereState::default();
+        for k in 0..20 {
+            s.push(SphereInit {
+                position: [0.05 * k as f64, 0.5, 0.5],
+                velocity: [0.0; 3],
+                omega: [0.0; 3],
+                radius: 0.026,
+                density: 1.0,
+                material: 0,
+                kinematic: false,
+            });
+        }
+        let mut list = VerletList::<[f64; 3]>::new(0.01);
+        list.rebuild(&s, &per);
+        for k in 0..list.len() {
+            list.history[k] = [list.first[k] as f64, list.second[k] as f64, 1.0];
+        }
+        // A new sphere joins the neighbourhood of sphere 0; the old pairs keep their springs.
+        s.push(SphereInit {
+            position: [0.0, 0.55, 0.5],
+            velocity: [0.0; 3],
+            omega: [0.0; 3],
+            radius: 0.026,
+            density: 1.0,
+            material: 0,
+            kinematic: false,
+        });
+        list.rebuild(&s, &per);
+        let mut carried = 0;
+        for k in 0..list.len() {
+            let (i, j) = (list.first[k], list.second[k]);
+            if j == 20 {
+                assert_eq!(list.history[k], [0.0; 3]);
+            } else {
+                assert_eq!(list.history[k], [i as f64, j as f64, 1.0]);
+                carried += 1;
+            }
+        }
+        assert!(carried >= 19, "{carried}");
+        // The periodic pair (0, 19) across x = 0 / x = 1 is listed.
+        assert!(
+            list.first
+                .iter()
+                .zip(&list.second)
+                .any(|(&i, &j)| i == 0 && j == 19)
+        );
+    }
 }

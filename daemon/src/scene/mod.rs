@@ -295,19 +295,19 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
     };
     let worst = simulation.stats().max_overlap;
     if worst.fraction > scene.guard.max_overlap_fraction {
-        let field = |i: usize| {
+        let name = |i: usize| {
             if i < explicit {
-                format!("sphere[{i}].position")
+                format!("sphere[{i}]")
             } else {
                 format!("generated sphere {i}")
             }
         };
         let partner = match worst.partner {
-            Some(j) => field(j),
+            Some(j) => name(j),
             None => "a plane".to_string(),
         };
         return Err(SceneError::new(
-            field(worst.sphere),
+            format!("{}.position", name(worst.sphere)),
             format!(
                 "{:?} (overlaps {partner} by {:.2} % of the smaller radius)",
                 simulation.state().position[worst.sphere],

@@ -1,0 +1,198 @@
+//! End-to-end tests of the `lscd` command line: headless runs, final state, verification output
+//! and the handling of bad input (exit status 2, a message naming field, value and range).
+
+use lsc_tests::{lscd, scratch, stderr};
+
+const SPHERES: &str = r#"
+name = "pair"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.1]
+[time]
+until = 0.002
+[[sphere]]
+diameter = 0.01
+position = [0.03, 0.05, 0.05]
+velocity = [0.1, 0.0, 0.0]
+[[sphere]]
+diameter = 0.01
+position = [0.0415, 0.05, 0.05]
+"#;
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn headless_run_writes_the_final_state_and_reports_progress() {
+    let dir = scratch("run");
+    let out = dir.join("final.json");
+    let o = lscd(&[
+        "run",
+        "--scene",
+        "../daemon/scenes/example.toml",
+        "--until",
+        "0.004",
+        "--final-state",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    for needle in [
+        "Hertz contact time",
+        "Rayleigh time",
+        "safety factor",
+        "stage: tangential law",
+        "done: t =",
+    ] {
+        assert!(err.contains(needle), "missing {needle:?} in\n{err}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    assert_eq!(v["particles"].as_array().unwrap().len(), 1200);
+    let dt = v["dt"].as_f64().unwrap();
+    let steps = v["steps"].as_u64().unwrap();
+    assert!((v["time"].as_f64().unwrap() - steps as f64 * dt).abs() < 1e-12);
+    assert!(v["time"].as_f64().unwrap() >= 0.004 - 1e-12);
+    assert!(v["wall_seconds"].as_f64().unwrap() > 0.0);
+    let p0 = &v["particles"][0];
+    for key in [
+        "id",
+        "position",
+        "velocity",
+        "angular_velocity",
+        "orientation",
+    ] {
+        assert!(p0.get(key).is_some(), "particle lacks {key}");
+    }
+}
+
+#[test]
+fn default_scene_can_be_dumped_and_read_back() {
+    let o = lscd(&["run", "--dump-scene"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(lsc_shared_parse(&text), "{text}");
+}
+
+fn lsc_shared_parse(text: &str) -> bool {
+    // The dumped scene must itself be a valid scene file.
+    let dir = scratch("dump");
+    let p = write(&dir, "dumped.toml", text);
+    let o = lscd(&["run", "--scene", &p, "--until", "0", "--threads", "1"]);
+    o.status.success()
+}
+
+/// Each bad scene is rejected with exit status 2 and a message containing every needle.
+#[test]
+fn bad_scenes_are_rejected_with_field_value_and_range() {
+    let dir = scratch("bad");
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "malformed",
+            "[domain\nmin = [0,0,0]".into(),
+            vec!["scene", "line"],
+        ),
+        (
+            "unknown key",
+            SPHERES.replace("until = 0.002", "until = 0.002\nspeed = 3"),
+            vec!["unknown field", "speed"],
+        ),
+        (
+            "poisson",
+            format!("{SPHERES}\n[material]\npoisson_ratio = 0.7\n"),
+            vec!["material.poisson_ratio = 0.7", "(-1, 0.5)"],
+        ),
+        (
+            "modulus",
+            format!("{SPHERES}\n[material]\nyoungs_modulus = -5\n"),
+            vec!["material.youngs_modulus = -5", "> 0"],
+        ),
+        (
+            "diameter",
+            SPHERES.replacen("diameter = 0.01", "diameter = 0", 1),
+            vec!["sphere[0].diameter = 0", "> 0"],
+        ),
+        (
+            "overlap",
+            SPHERES.replace("0.0415", "0.037"),
+            vec![
+                "sphere[0].position",
+                "overlaps sphere[1]",
+                "guard.max_overlap_fraction",
+            ],
+        ),
+        (
+            "unstable dt",
+            SPHERES.replace("until = 0.002", "until = 0.002\ndt = 1e-3"),
+            vec!["time.dt = 1e-3", "stability limit", "--force-dt"],
+        ),
+    ];
+    for (what, text, needles) in cases {
+        let p = write(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
+        let o = lscd(&["run", "--scene", &p]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: missing {n:?} in {err}");
+        }
+    }
+    let o = lscd(&["run", "--scene", "/nonexistent/scene.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--scene = /nonexistent/scene.toml"));
+    let o = lscd(&["run", "--until", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--until = -1"));
+}
+
+#[test]
+fn forced_unstable_dt_is_caught_by_the_guard_and_writes_no_nan() {
+    let dir = scratch("force");
+    let p = write(
+        &dir,
+        "fast.toml",
+        &SPHERES.replace("until = 0.002", "until = 0.05\ndt = 2e-3"),
+    );
+    let out = dir.join("final.json");
+    let o = lscd(&[
+        "run",
+        "--scene",
+        &p,
+        "--force-dt",
+        "--final-state",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("stability guard"), "{err}");
+    let text = std::fs::read_to_string(out).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v["stopped_by_guard"].is_object(), "{text}");
+}
+
+#[test]
+fn verify_json_lists_every_case_with_its_fields() {
+    let o = lscd(&["verify", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cases = v.as_array().unwrap();
+    assert!(cases.len() >= 20);
+    for c in cases {
+        for key in [
+            "name",
+            "quantity",
+            "expected",
+            "measured",
+            "rel_error",
+            "tolerance",
+            "passed",
+        ] {
+            assert!(c.get(key).is_some(), "case lacks {key}: {c}");
+        }
+        assert_eq!(c["passed"], true, "{c}");
+    }
+}
