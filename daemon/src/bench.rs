@@ -104,6 +104,9 @@ pub fn bench_scene(particles: usize) -> Scene {
                 material: "default".into(),
             },
         ],
+        bodies: Vec::new(),
+        fills: Vec::new(),
+        cell: None,
     }
 }
 

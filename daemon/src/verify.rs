@@ -218,6 +218,9 @@ impl Collision {
             ],
             generated: Vec::new(),
             planes: Vec::new(),
+            bodies: Vec::new(),
+            fills: Vec::new(),
+            cell: None,
         }
     }
 

@@ -45,6 +45,15 @@ pub struct Scene {
     /// Flat rigid walls (infinite planes).
     #[serde(default, rename = "plane", skip_serializing_if = "Vec::is_empty")]
     pub planes: Vec<PlaneSpec>,
+    /// Explicitly placed multisphere bodies.
+    #[serde(default, rename = "body", skip_serializing_if = "Vec::is_empty")]
+    pub bodies: Vec<BodySpec>,
+    /// Blocks of bodies inserted at random.
+    #[serde(default, rename = "fill", skip_serializing_if = "Vec::is_empty")]
+    pub fills: Vec<FillSpec>,
+    /// The split-bottom shear cell, if the scene has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<CellSpec>,
 }
 
 fn default_scene_name() -> String {
@@ -296,6 +305,124 @@ pub struct PlaneSpec {
     pub material: String,
 }
 
+/// How the subspheres of a multisphere shape are arranged along its axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Layout {
+    /// Adjacent subspheres overlap: spacing `s = (AR − 1)·d_s / (n − 1) < d_s`.
+    Overlapping,
+    /// Adjacent subspheres touch at a point: spacing `s = d_s`, so `n = AR`.
+    Touching,
+}
+
+impl Layout {
+    /// Lowercase name, identical to the serde representation.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Layout::Overlapping => "overlapping",
+            Layout::Touching => "touching",
+        }
+    }
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A multisphere shape before scaling to its volume: n equal collinear subspheres (the daemon's
+/// `shape` module checks the combination and computes the exact union volume and inertia).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapeSpec {
+    /// End-to-end length divided by subsphere diameter, in [1, 5].
+    pub aspect_ratio: f64,
+    /// Touching or overlapping arrangement of the subspheres.
+    pub layout: Layout,
+    /// Number of subspheres n ≥ 1.
+    pub subspheres: usize,
+}
+
+/// One explicitly placed rigid multisphere body.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// The shape.
+    pub shape: ShapeSpec,
+    /// Diameter of the sphere of equal volume, m.
+    pub equivalent_diameter: f64,
+    /// Centre of mass, m.
+    pub position: [f64; 3],
+    /// Orientation quaternion [w, x, y, z] taking the body axis (x) to space (normalised on load).
+    #[serde(default = "identity_quaternion")]
+    pub orientation: [f64; 4],
+    /// Centre-of-mass velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Angular velocity in the space frame, rad/s.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+    /// Material name (default "default").
+    #[serde(default = "default_material_name")]
+    pub material: String,
+}
+
+fn identity_quaternion() -> [f64; 4] {
+    [1.0, 0.0, 0.0, 0.0]
+}
+
+/// A block of bodies inserted at random non-overlapping positions and orientations.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FillSpec {
+    /// Number of bodies.
+    pub count: usize,
+    /// The shape.
+    pub shape: ShapeSpec,
+    /// Diameter of the sphere of equal volume, m.
+    pub equivalent_diameter: f64,
+    /// Lower corner of the region the bodies must lie in, m.
+    pub region_min: [f64; 3],
+    /// Upper corner of that region, m.
+    pub region_max: [f64; 3],
+    /// Material name (default "default").
+    #[serde(default = "default_material_name")]
+    pub material: String,
+}
+
+/// The linear split-bottom shear cell (DESIGN §3.4): two L-shaped walls of kinematic spheres on a
+/// square lattice, split at y = 0, the left one (y < 0) moving at −V/2 along x, the right one at
+/// +V/2; periodic along x; open top. The domain is derived from it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CellSpec {
+    /// Periodic length along x, m (paper: 25 d_p).
+    pub length: f64,
+    /// Width between the side walls along y, m (paper: 25 d_p).
+    pub width: f64,
+    /// Height of the side walls above the floor, m.
+    pub wall_height: f64,
+    /// Diameter and lattice spacing of the wall spheres, m (paper: d_p).
+    pub wall_sphere_diameter: f64,
+    /// Shear velocity V, m/s: the walls move at ∓V/2 (paper: 0.038).
+    pub shear_velocity: f64,
+    /// The walls start once the mean kinetic energy per mobile body is below this, J (default
+    /// 1e-4 m g d_p of the first body kind: the grains are at rest on the shear scale).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_kinetic_energy: Option<f64>,
+    /// Start the walls at this simulated time at the latest, even if not settled, s (default 5).
+    #[serde(default = "default_settle_max_time")]
+    pub settle_max_time: f64,
+    /// Material of the wall spheres (default "default").
+    #[serde(default = "default_material_name")]
+    pub material: String,
+}
+
+fn default_settle_max_time() -> f64 {
+    5.0
+}
+
 /// A value that is out of range: which field, what it was, what is allowed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneError {
@@ -389,6 +516,27 @@ impl Material {
 }
 
 impl Scene {
+    /// A scene with every optional part at its default and nothing in it but `domain`; build
+    /// scenes in code as `Scene { spheres, ..Scene::with_domain(domain) }`.
+    pub fn with_domain(domain: Domain) -> Self {
+        Self {
+            name: default_scene_name(),
+            seed: 0,
+            material: Material::default(),
+            materials: BTreeMap::new(),
+            domain,
+            time: TimeSettings::default(),
+            neighbour: NeighbourSettings::default(),
+            guard: GuardSettings::default(),
+            spheres: Vec::new(),
+            generated: Vec::new(),
+            planes: Vec::new(),
+            bodies: Vec::new(),
+            fills: Vec::new(),
+            cell: None,
+        }
+    }
+
     /// Parse a scene from TOML text and validate it; unknown keys are rejected.
     pub fn from_toml(text: &str) -> Result<Self, String> {
         let scene: Scene = toml::from_str(text).map_err(|e| e.to_string())?;
@@ -549,6 +697,71 @@ impl Scene {
                         ),
                     ));
                 }
+            }
+        }
+        for (i, b) in self.bodies.iter().enumerate() {
+            let f = |k: &str| format!("body[{i}].{k}");
+            check_positive(&f("equivalent_diameter"), b.equivalent_diameter)?;
+            check_finite3(&f("position"), b.position)?;
+            check_finite3(&f("velocity"), b.velocity)?;
+            check_finite3(&f("angular_velocity"), b.angular_velocity)?;
+            let q2: f64 = b.orientation.iter().map(|c| c * c).sum();
+            if !(q2.is_finite() && q2 > 0.0) {
+                return Err(SceneError::new(
+                    f("orientation"),
+                    format!("{:?}", b.orientation),
+                    "a non-zero quaternion [w, x, y, z]",
+                ));
+            }
+            self.check_material_name(&f("material"), &b.material)?;
+        }
+        for (i, fill) in self.fills.iter().enumerate() {
+            let f = |k: &str| format!("fill[{i}].{k}");
+            check_positive(&f("equivalent_diameter"), fill.equivalent_diameter)?;
+            check_finite3(&f("region_min"), fill.region_min)?;
+            check_finite3(&f("region_max"), fill.region_max)?;
+            for a in 0..3 {
+                if fill.region_max[a] <= fill.region_min[a] {
+                    return Err(SceneError::new(
+                        f("region_max"),
+                        vec_str(fill.region_max),
+                        format!("every component larger than region_min = {}", vec_str(fill.region_min)),
+                    ));
+                }
+            }
+            self.check_material_name(&f("material"), &fill.material)?;
+        }
+        if let Some(c) = &self.cell {
+            check_positive("cell.length", c.length)?;
+            check_positive("cell.width", c.width)?;
+            check_positive("cell.wall_height", c.wall_height)?;
+            check_positive("cell.wall_sphere_diameter", c.wall_sphere_diameter)?;
+            let v = c.shear_velocity;
+            if !(v.is_finite() && v.abs() <= 10.0) {
+                return Err(SceneError::new("cell.shear_velocity", v, "a number of m/s in [-10, 10]"));
+            }
+            if let Some(e) = c.settle_kinetic_energy {
+                check_positive("cell.settle_kinetic_energy", e)?;
+            }
+            check_non_negative("cell.settle_max_time", c.settle_max_time)?;
+            self.check_material_name("cell.material", &c.material)?;
+            let cells_x = c.length / c.wall_sphere_diameter;
+            if (cells_x - cells_x.round()).abs() > 1e-6 || cells_x.round() < 3.0 {
+                return Err(SceneError::new(
+                    "cell.length",
+                    c.length,
+                    format!(
+                        "a whole number (>= 3) of wall sphere diameters ({} m)",
+                        c.wall_sphere_diameter
+                    ),
+                ));
+            }
+            if c.width < 2.0 * c.wall_sphere_diameter {
+                return Err(SceneError::new(
+                    "cell.width",
+                    c.width,
+                    format!("at least two wall sphere diameters ({} m)", 2.0 * c.wall_sphere_diameter),
+                ));
             }
         }
         for (i, p) in self.planes.iter().enumerate() {

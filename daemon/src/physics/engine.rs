@@ -2,6 +2,7 @@
 //! (computed per pair in parallel, then gathered per sphere in a fixed order, so 1 and N threads
 //! give the same bits), plane walls, gravity, and the stability guard.
 
+use super::body::BodySet;
 use super::boundary::{Periodicity, PlaneWall};
 use super::contact::{ContactKinematics, TangentialLaw, contact_force};
 use super::guard::GuardTrip;
@@ -70,6 +71,9 @@ pub struct EngineSettings {
     pub guard: GuardSettings,
     /// Kinetic energy below which the jump criterion is not applied, J.
     pub energy_floor: f64,
+    /// Groups of kinematic spheres whose prescribed velocity can be changed while running (the
+    /// shear cell's two walls), as sphere index ranges.
+    pub kinematic_groups: Vec<std::ops::Range<usize>>,
 }
 
 /// Figures of the last step, for progress lines, status and benchmarks.
@@ -112,6 +116,13 @@ pub trait Simulation: Send {
     /// Every touching contact of the last force evaluation, in a fixed order (pairs in list
     /// order, then sphere–plane contacts by sphere): for stress and fabric analysis.
     fn contacts(&self) -> Vec<ContactView>;
+    /// The rigid bodies (empty for a scene of spheres).
+    fn bodies(&self) -> &BodySet;
+    /// Index of the first subsphere of a body (the sphere count when there are none).
+    fn member_start(&self) -> usize;
+    /// Set the prescribed velocity (m/s) of kinematic group `group`; it takes effect at the next
+    /// step. Errors say why (unknown group).
+    fn set_group_velocity(&mut self, group: usize, velocity: Vec3) -> Result<(), String>;
 }
 
 /// One contact as the analysis sees it.
@@ -133,6 +144,9 @@ pub struct ContactView {
 /// The engine for tangential law `T`.
 pub struct Engine<T: TangentialLaw> {
     state: SphereState,
+    /// Rigid bodies; their subspheres are the spheres from `member_start` on.
+    bodies: BodySet,
+    member_start: usize,
     settings: EngineSettings,
     list: VerletList<T::History>,
     pair_output: Vec<PairOutput>,
@@ -150,16 +164,17 @@ pub struct Engine<T: TangentialLaw> {
 }
 
 impl<T: TangentialLaw> Engine<T> {
-    /// Build the engine, list the neighbours and evaluate the initial forces.
-    pub fn new(mut state: SphereState, settings: EngineSettings, start_time: f64) -> Self {
+    /// Build the engine, list the neighbours and evaluate the initial forces. The subspheres of
+    /// `bodies` must be the last spheres of `state`, body by body.
+    pub fn new(state: SphereState, bodies: BodySet, settings: EngineSettings, start_time: f64) -> Self {
         let n = state.len();
-        for p in state.position.iter_mut() {
-            settings.periodicity.wrap(p);
-        }
+        let member_start = bodies.first_sphere.first().copied().unwrap_or(n);
         let skin = settings.skin;
         let planes = settings.planes.len();
         let mut engine = Self {
             state,
+            bodies,
+            member_start,
             settings,
             list: VerletList::new(skin),
             pair_output: Vec::new(),
@@ -176,6 +191,7 @@ impl<T: TangentialLaw> Engine<T> {
         engine.rebuild();
         engine.pair_pass();
         engine.sphere_pass(0.0);
+        engine.body_pass(0.0);
         engine.kinetic_energy_at_check = engine.kinetic_energy;
         engine
     }
@@ -185,14 +201,44 @@ impl<T: TangentialLaw> Engine<T> {
         self.start_time + self.steps as f64 * self.settings.dt
     }
 
+    /// Wrap into the box (spheres one by one, bodies by their centre so they stay whole) and
+    /// rebuild the neighbour list.
     fn rebuild(&mut self) {
         let per = self.settings.periodicity;
-        for p in self.state.position.iter_mut() {
+        for p in self.state.position[..self.member_start].iter_mut() {
             per.wrap(p);
+        }
+        if !self.bodies.is_empty() {
+            for x in self.bodies.position.iter_mut() {
+                per.wrap(x);
+            }
+            self.place_members();
         }
         self.list.rebuild(&self.state, &per);
         self.pair_output
             .resize(self.list.len(), PairOutput::default());
+    }
+
+    /// Put the subspheres where their bodies are.
+    fn place_members(&mut self) {
+        let m = self.member_start;
+        let st = &mut self.state;
+        self.bodies
+            .place_spheres(&mut st.position[m..], &mut st.velocity[m..], &mut st.omega[m..]);
+    }
+
+    /// Bodies after the sphere pass: sum their subsphere forces, kick by `h` (s), add their
+    /// kinetic energy.
+    fn body_pass(&mut self, h: f64) {
+        if self.bodies.is_empty() {
+            return;
+        }
+        let st = &self.state;
+        self.bodies.gather(&st.position, &st.force, &st.torque);
+        if h != 0.0 {
+            self.bodies.kick(h, self.settings.gravity);
+        }
+        self.kinetic_energy += self.bodies.kinetic_energy();
     }
 
     /// Pass 1 of the force evaluation: every listed pair once, row by row in parallel over fixed
@@ -318,6 +364,7 @@ impl<T: TangentialLaw> Engine<T> {
         let planes = &self.settings.planes[..];
         let np = planes.len();
         let table = &self.settings.pairs;
+        let member_start = self.member_start;
         let pair_output = &self.pair_output[..];
         let list = &self.list;
         let SphereState {
@@ -411,7 +458,7 @@ impl<T: TangentialLaw> Engine<T> {
                 }
                 force[o] = f;
                 torque[o] = t;
-                if !kinematic[i] {
+                if !kinematic[i] && i < member_start {
                     velocity[o] = add(velocity[o], scale(add(scale(f, inv_mass[i]), g), h));
                     if T::ACTIVE {
                         omega[o] = add(omega[o], scale(t, h * inv_inertia[i]));
@@ -465,6 +512,7 @@ impl<T: TangentialLaw> Engine<T> {
         let dt = self.settings.dt;
         let h = 0.5 * dt;
         let g = self.settings.gravity;
+        let member_start = self.member_start;
         let st = &mut self.state;
         (
             st.position.par_chunks_mut(CHUNK),
@@ -478,9 +526,12 @@ impl<T: TangentialLaw> Engine<T> {
             self.list.position_at_build.par_chunks(CHUNK),
         )
             .into_par_iter()
-            .map(|(x, v, w, f, t, im, ii, kin, x0)| {
+            .enumerate()
+            .map(|(c, (x, v, w, f, t, im, ii, kin, x0))| {
                 let mut worst: f64 = 0.0;
-                for k in 0..x.len() {
+                // Subspheres of bodies move with their bodies (see `step`).
+                let len = x.len().min(member_start.saturating_sub(c * CHUNK));
+                for k in 0..len {
                     if !kin[k] {
                         v[k] = add(v[k], scale(add(scale(f[k], im[k]), g), h));
                         if T::ACTIVE {
@@ -571,7 +622,19 @@ impl<T: TangentialLaw> Engine<T> {
 impl<T: TangentialLaw> Simulation for Engine<T> {
     fn step(&mut self) -> Result<(), GuardTrip> {
         let dt = self.settings.dt;
-        let displacement2 = self.kick_drift();
+        let mut displacement2 = self.kick_drift();
+        if !self.bodies.is_empty() {
+            self.bodies.kick(0.5 * dt, self.settings.gravity);
+            self.bodies.drift(dt);
+            self.place_members();
+            let m = self.member_start;
+            let moved = self.state.position[m..]
+                .par_chunks(CHUNK)
+                .zip(self.list.position_at_build[m..].par_chunks(CHUNK))
+                .map(|(x, x0)| x.iter().zip(x0).map(|(a, b)| norm2(sub(*a, *b))).fold(0.0, f64::max))
+                .reduce(|| 0.0, f64::max);
+            displacement2 = displacement2.max(moved);
+        }
         self.steps += 1;
         let half_skin = 0.5 * self.settings.skin;
         if displacement2 > half_skin * half_skin {
@@ -579,6 +642,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
         }
         self.pair_pass();
         self.sphere_pass(0.5 * dt);
+        self.body_pass(0.5 * dt);
         self.check_guard()
     }
 
@@ -625,6 +689,15 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
                 " (no history, no spin update)"
             }
         ));
+        if self.bodies.is_empty() {
+            out.push("rigid bodies: none (no quaternion update)".to_string());
+        } else {
+            out.push(format!(
+                "rigid bodies: {} multisphere bodies of {} subspheres (quaternions, DLM splitting)",
+                self.bodies.len(),
+                self.state.len() - self.member_start
+            ));
+        }
         if !s.planes.is_empty() {
             out.push(format!("plane walls: {}", s.planes.len()));
         }
@@ -728,6 +801,30 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             }
         }
         out
+    }
+
+    fn bodies(&self) -> &BodySet {
+        &self.bodies
+    }
+
+    fn member_start(&self) -> usize {
+        self.member_start
+    }
+
+    fn set_group_velocity(&mut self, group: usize, velocity: Vec3) -> Result<(), String> {
+        let range = self
+            .settings
+            .kinematic_groups
+            .get(group)
+            .cloned()
+            .ok_or_else(|| format!("kinematic group {group} does not exist ({} groups)", self.settings.kinematic_groups.len()))?;
+        if !is_finite(velocity) {
+            return Err(format!("velocity {velocity:?} is not finite"));
+        }
+        for v in &mut self.state.velocity[range] {
+            *v = velocity;
+        }
+        Ok(())
     }
 
     fn tangential_spring(&self, i: usize, j: usize) -> Option<Vec3> {

@@ -1,6 +1,7 @@
 //! The physics engine: sphere state, contact laws, neighbour search, boundaries, integration,
 //! time-step selection and the stability guard (DESIGN §3).
 
+pub mod body;
 pub mod boundary;
 pub mod contact;
 pub mod engine;
@@ -10,6 +11,7 @@ pub mod neighbour;
 pub mod state;
 pub mod timestep;
 
+pub use body::BodySet;
 pub use boundary::{Periodicity, PlaneWall};
 pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
 pub use engine::{ContactView, Engine, EngineSettings, OverlapRecord, Simulation, StepStats};

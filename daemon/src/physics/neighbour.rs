@@ -87,10 +87,13 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
             let mut c = [0usize; 3];
             for a in 0..3 {
                 let f = ((p[a] - periodicity.lo[a]) / cell_size[a]).floor();
-                c[a] = if f.is_finite() {
-                    f.clamp(0.0, (cells[a] - 1) as f64) as usize
-                } else {
+                c[a] = if !f.is_finite() {
                     0
+                } else if periodicity.periodic[a] {
+                    // Subspheres of a body wrapped by its centre may lie just outside the box.
+                    (f as i64).rem_euclid(cells[a] as i64) as usize
+                } else {
+                    f.clamp(0.0, (cells[a] - 1) as f64) as usize
                 };
             }
             c

@@ -2,7 +2,10 @@
 //! the time step chosen (or a user step checked against the stability limit), the tangential law
 //! picked (no history when μ = 0), initial overlaps checked.
 
+mod bodies;
 mod generate;
+
+pub use bodies::template;
 
 pub use generate::{Rng, place_spheres};
 
@@ -23,6 +26,8 @@ pub struct BuildOptions {
 
 /// A scene made ready to run.
 pub struct BuiltScene {
+    /// Kinematic groups of the shear cell's walls (left, right), if the scene has a cell.
+    pub cell_walls: Option<(usize, usize)>,
     /// The engine.
     pub simulation: Box<dyn Simulation>,
     /// How the time step was chosen.
@@ -48,6 +53,7 @@ fn material_id(names: &[String], name: &str) -> u16 {
 
 /// All spheres of the scene in output order: the explicit ones, then each generated block.
 fn collect_spheres(
+    rng: &mut Rng,
     scene: &Scene,
     names: &[String],
     mats: &[Material],
@@ -65,10 +71,9 @@ fn collect_spheres(
             kinematic: s.fixed,
         });
     }
-    let mut rng = Rng::new(scene.seed);
     for (b, g) in scene.generated.iter().enumerate() {
         let m = material_id(names, &g.material);
-        let centres = place_spheres(g, &state, scene, &mut rng).map_err(|placed| {
+        let centres = place_spheres(g, &state, scene, rng).map_err(|placed| {
             SceneError::new(
                 format!("generate[{b}].count"),
                 g.count,
@@ -128,27 +133,57 @@ fn default_impact_speed(scene: &Scene, state: &SphereState, planes: &[PlaneWall]
     if v > 0.0 { v } else { 0.01 }
 }
 
+/// A kind of contact partner for the time-step estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ContactKind {
+    /// Sphere radius, m.
+    radius: f64,
+    /// Material id.
+    material: u16,
+    /// Prescribed motion (infinite mass).
+    kinematic: bool,
+    /// Mass the contact moves, kg: the sphere's, or a body's effective mass at its tip.
+    mass: f64,
+}
+
+/// The distinct contact kinds of a scene: free and kinematic spheres, and each body's subspheres
+/// with the body's effective mass at its tip.
+fn contact_kinds(state: &SphereState, bodies: &crate::physics::BodySet) -> Vec<ContactKind> {
+    let member_start = bodies.first_sphere.first().copied().unwrap_or(state.len());
+    let mut kinds: Vec<ContactKind> = Vec::new();
+    let mut add = |k: ContactKind| {
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    };
+    for i in 0..member_start {
+        add(ContactKind {
+            radius: state.radius[i],
+            material: state.material[i],
+            kinematic: state.kinematic[i],
+            mass: state.mass[i],
+        });
+    }
+    for b in 0..bodies.len() {
+        let s = bodies.first_sphere[b];
+        add(ContactKind {
+            radius: state.radius[s],
+            material: state.material[s],
+            kinematic: false,
+            mass: bodies::tip_effective_mass(bodies, b),
+        });
+    }
+    kinds
+}
+
 /// Contact time, Rayleigh time and stability limit over every kind of contact in the scene.
 fn timestep_limits(
-    state: &SphereState,
+    kinds: &[ContactKind],
     planes: &[PlaneWall],
     mats: &[Material],
     table: &PairTable,
     speed: f64,
 ) -> (f64, f64, f64) {
-    // Distinct (radius, material, kinematic) kinds; contacts are judged between kinds.
-    let mut kinds: Vec<(f64, u16, bool, f64)> = Vec::new();
-    for i in 0..state.len() {
-        let k = (
-            state.radius[i],
-            state.material[i],
-            state.kinematic[i],
-            state.mass[i],
-        );
-        if !kinds.iter().any(|q| q.0 == k.0 && q.1 == k.1 && q.2 == k.2) {
-            kinds.push(k);
-        }
-    }
     let mut contact_time = f64::INFINITY;
     let mut limit = f64::INFINITY;
     let mut rayleigh = f64::INFINITY;
@@ -163,26 +198,21 @@ fn timestep_limits(
         limit = limit.min(contact_stability_limit(m_eff, r_eff, c, speed));
     };
     for (a, ka) in kinds.iter().enumerate() {
-        if ka.2 {
+        if ka.kinematic {
             continue;
         }
-        let m = &mats[ka.1 as usize];
-        rayleigh = rayleigh.min(rayleigh_time(
-            ka.0,
-            m.density,
-            m.shear_modulus(),
-            m.poisson_ratio,
-        ));
-        for kb in &kinds[a..] {
-            let m_eff = if kb.2 {
-                ka.3
+        let m = &mats[ka.material as usize];
+        rayleigh = rayleigh.min(rayleigh_time(ka.radius, m.density, m.shear_modulus(), m.poisson_ratio));
+        for kb in kinds[a..].iter().chain(kinds[..a].iter().filter(|k| k.kinematic)) {
+            let m_eff = if kb.kinematic {
+                ka.mass
             } else {
-                ka.3 * kb.3 / (ka.3 + kb.3)
+                ka.mass * kb.mass / (ka.mass + kb.mass)
             };
-            consider(m_eff, ka.0 * kb.0 / (ka.0 + kb.0), ka.1, kb.1);
+            consider(m_eff, ka.radius * kb.radius / (ka.radius + kb.radius), ka.material, kb.material);
         }
         for p in planes {
-            consider(ka.3, ka.0, ka.1, p.material);
+            consider(ka.mass, ka.radius, ka.material, p.material);
         }
     }
     (contact_time, rayleigh, limit.min(rayleigh))
@@ -193,7 +223,25 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
     scene.validate()?;
     let (names, mats) = material_table(scene);
     let table = PairTable::new(&mats);
-    let state = collect_spheres(scene, &names, &mats)?;
+    let mut rng = Rng::new(scene.seed);
+    let mut state = collect_spheres(&mut rng, scene, &names, &mats)?;
+    let mut kinematic_groups = Vec::new();
+    let mut cell_walls = None;
+    if let Some(cell) = &scene.cell {
+        let d = &scene.domain;
+        if !d.periodic[0] || ((d.max[0] - d.min[0]) / cell.length - 1.0).abs() > 1e-9 {
+            return Err(SceneError::new(
+                "domain",
+                format!("x from {} to {} m, periodic = {}", d.min[0], d.max[0], d.periodic[0]),
+                format!("periodic along x with length cell.length = {} m", cell.length),
+            ));
+        }
+        let (left, right) = bodies::add_cell_walls(cell, material_id(&names, &cell.material), &mut state);
+        kinematic_groups.push(left);
+        kinematic_groups.push(right);
+        cell_walls = Some((0, 1));
+    }
+    let bodies = bodies::add_bodies(scene, &mats, &|n| material_id(&names, n), &mut state, &mut rng)?;
     if state.mobile_count() == 0 {
         return Err(SceneError::new(
             "sphere",
@@ -220,7 +268,7 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
         .impact_speed
         .unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
     let (contact_time, rayleigh, stability_limit) =
-        timestep_limits(&state, &planes, &mats, &table, speed);
+        timestep_limits(&contact_kinds(&state, &bodies), &planes, &mats, &table, speed);
     let (dt, automatic) = match scene.time.dt {
         TimeStep::Auto => (
             TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit),
@@ -271,8 +319,9 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
             ));
         }
     }
-    let total_mass: f64 = state.mass.iter().sum();
-    let max_mass = state.mass.iter().cloned().fold(0.0, f64::max);
+    let member_start = bodies.first_sphere.first().copied().unwrap_or(state.len());
+    let total_mass: f64 = state.mass[..member_start].iter().chain(&bodies.mass).sum();
+    let max_mass = state.mass[..member_start].iter().chain(&bodies.mass).cloned().fold(0.0, f64::max);
     let settings = EngineSettings {
         dt,
         periodicity: Periodicity {
@@ -286,12 +335,13 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
         skin,
         guard: scene.guard,
         energy_floor: 0.5 * speed * speed * (1e-3 * total_mass + max_mass),
+        kinematic_groups,
     };
     let explicit = scene.spheres.len();
     let simulation: Box<dyn Simulation> = if table.any_friction() {
-        Box::new(Engine::<MindlinCoulomb>::new(state, settings, 0.0))
+        Box::new(Engine::<MindlinCoulomb>::new(state, bodies, settings, 0.0))
     } else {
-        Box::new(Engine::<Frictionless>::new(state, settings, 0.0))
+        Box::new(Engine::<Frictionless>::new(state, bodies, settings, 0.0))
     };
     let worst = simulation.stats().max_overlap;
     if worst.fraction > scene.guard.max_overlap_fraction {
@@ -320,6 +370,7 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
         ));
     }
     Ok(BuiltScene {
+        cell_walls,
         simulation,
         timestep,
         material_names: names,

@@ -17,9 +17,8 @@
 
 use std::f64::consts::PI;
 use std::fmt;
-use std::str::FromStr;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// Volume-equivalent sphere diameter used for every shape in the paper, m.
 pub const PAPER_EQUIVALENT_DIAMETER: f64 = 8.55e-3;
@@ -30,59 +29,7 @@ pub const MAX_SUBSPHERES: usize = 1000;
 /// Smallest and largest accepted aspect ratio (the range studied in the paper).
 const ASPECT_RATIO_RANGE: (f64, f64) = (1.0, 5.0);
 
-/// How the subspheres of a template are arranged along the axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Layout {
-    /// Adjacent subspheres overlap: spacing `s = (AR − 1)·d_s / (n − 1) < d_s`.
-    Overlapping,
-    /// Adjacent subspheres touch at a point: spacing `s = d_s`, so `n = AR`.
-    Touching,
-}
-
-impl Layout {
-    /// Lowercase name, identical to the serde representation.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Layout::Overlapping => "overlapping",
-            Layout::Touching => "touching",
-        }
-    }
-}
-
-impl fmt::Display for Layout {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Layout {
-    type Err = ShapeError;
-
-    /// Parses `"overlapping"` or `"touching"` (the serde names).
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "overlapping" => Ok(Layout::Overlapping),
-            "touching" => Ok(Layout::Touching),
-            other => Err(ShapeError::new(
-                "layout",
-                format!("{other:?}"),
-                "\"overlapping\" or \"touching\"",
-            )),
-        }
-    }
-}
-
-/// User-facing description of a shape, before scaling to a given volume.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ShapeSpec {
-    /// End-to-end length divided by subsphere diameter, dimensionless, in [1, 5].
-    pub aspect_ratio: f64,
-    /// Touching or overlapping arrangement of the subspheres.
-    pub layout: Layout,
-    /// Number of subspheres `n`, ≥ 1.
-    pub subspheres: usize,
-}
+pub use lsc_shared::scene::{Layout, ShapeSpec};
 
 /// Invalid shape parameter: which field, the offending value and what would be accepted.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -546,9 +493,6 @@ mod tests {
             err.to_string(),
             "shape.subspheres = 2: allowed 3 (equal to aspect_ratio) for layout touching"
         );
-        assert_eq!("touching".parse::<Layout>(), Ok(Layout::Touching));
-        assert_eq!("overlapping".parse::<Layout>(), Ok(Layout::Overlapping));
-        assert_eq!("sphere".parse::<Layout>().unwrap_err().field, "layout");
     }
 
     #[test]

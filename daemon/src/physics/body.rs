@@ -1,0 +1,343 @@
+//! Rigid multisphere bodies: the centre-of-mass state, the orientation as a unit quaternion and
+//! the body-frame angular momentum of each body, and the placement of its subspheres.
+//!
+//! Rotation is integrated with the symplectic, time-reversible splitting of Dullweber, Leimkuhler
+//! & McLachlan (J. Chem. Phys. 107, 5840, 1997): a half kick of the body-frame angular momentum by
+//! the torque, then the free rotor as the exact rotations R_x(dt/2) R_y(dt/2) R_z(dt) R_y(dt/2)
+//! R_x(dt/2) about the principal axes, then the second half kick. It keeps |π| exactly in free
+//! flight and the energy without drift; translation is velocity Verlet as for spheres.
+
+use crate::math::{Vec3, add, cross, scale, sub};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+/// Bodies per parallel work item (fixed, independent of the thread count).
+pub const BODY_CHUNK: usize = 16;
+
+/// State of all rigid bodies (structure of arrays, one entry per body).
+#[derive(Debug, Clone, Default)]
+pub struct BodySet {
+    /// Centre of mass, m.
+    pub position: Vec<Vec3>,
+    /// Centre-of-mass velocity, m/s.
+    pub velocity: Vec<Vec3>,
+    /// Orientation: body frame → space frame, [w, x, y, z].
+    pub orientation: Vec<[f64; 4]>,
+    /// Angular momentum in the body (principal) frame, kg m²/s.
+    pub angular_momentum: Vec<Vec3>,
+    /// Mass, kg.
+    pub mass: Vec<f64>,
+    /// Principal moments of inertia (body x = long axis first), kg m².
+    pub inertia: Vec<Vec3>,
+    /// Total force of the last evaluation, N.
+    pub force: Vec<Vec3>,
+    /// Total torque about the centre of mass of the last evaluation, N m.
+    pub torque: Vec<Vec3>,
+    /// Subspheres of body b are spheres `first_sphere[b]..first_sphere[b + 1]` (contiguous).
+    pub first_sphere: Vec<usize>,
+    /// Subsphere centres in the body frame, m, per sphere (indexed like the sphere arrays minus
+    /// `first_sphere[0]`).
+    pub offsets: Vec<Vec3>,
+}
+
+/// The rotation of a [w, x, y, z] quaternion as nalgebra's unit quaternion.
+#[inline]
+pub fn unit_quaternion(q: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+#[inline]
+fn to_array(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+#[inline]
+fn rotate(q: &UnitQuaternion<f64>, v: Vec3) -> Vec3 {
+    let r = q.transform_vector(&Vector3::new(v[0], v[1], v[2]));
+    [r.x, r.y, r.z]
+}
+
+#[inline]
+fn rotate_back(q: &UnitQuaternion<f64>, v: Vec3) -> Vec3 {
+    let r = q.inverse_transform_vector(&Vector3::new(v[0], v[1], v[2]));
+    [r.x, r.y, r.z]
+}
+
+/// Exact free rotation about body axis `axis` for time `h`: the body turns by φ = h π_a / I_a and
+/// the body-frame angular momentum turns by −φ about the same axis.
+#[inline]
+fn rotate_about_principal_axis(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inertia: Vec3, axis: usize, h: f64) {
+    let phi = h * pi[axis] / inertia[axis];
+    if phi == 0.0 {
+        return;
+    }
+    let (s, c) = phi.sin_cos();
+    let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+    let (pa, pb) = (pi[a], pi[b]);
+    pi[a] = c * pa + s * pb;
+    pi[b] = -s * pa + c * pb;
+    let mut e = Vector3::zeros();
+    e[axis] = 1.0;
+    let step = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(e), phi);
+    *q = UnitQuaternion::new_normalize(q.into_inner() * step.into_inner());
+}
+
+impl BodySet {
+    /// Number of bodies.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// True when there are no bodies.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Append a body whose subspheres are the next `offsets.len()` spheres starting at
+    /// `first_sphere` (the caller adds them to the sphere state).
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        position: Vec3,
+        velocity: Vec3,
+        orientation: [f64; 4],
+        angular_velocity_space: Vec3,
+        mass: f64,
+        inertia: Vec3,
+        first_sphere: usize,
+        offsets: &[Vec3],
+    ) {
+        let q = UnitQuaternion::new_normalize(Quaternion::new(
+            orientation[0],
+            orientation[1],
+            orientation[2],
+            orientation[3],
+        ));
+        let w_body = rotate_back(&q, angular_velocity_space);
+        self.position.push(position);
+        self.velocity.push(velocity);
+        self.orientation.push(to_array(&q));
+        self.angular_momentum
+            .push([w_body[0] * inertia[0], w_body[1] * inertia[1], w_body[2] * inertia[2]]);
+        self.mass.push(mass);
+        self.inertia.push(inertia);
+        self.force.push([0.0; 3]);
+        self.torque.push([0.0; 3]);
+        if self.first_sphere.is_empty() {
+            self.first_sphere.push(first_sphere);
+        }
+        self.first_sphere.push(first_sphere + offsets.len());
+        self.offsets.extend_from_slice(offsets);
+    }
+
+    /// Angular velocity of body b in the space frame, rad/s.
+    pub fn angular_velocity(&self, b: usize) -> Vec3 {
+        let q = unit_quaternion(self.orientation[b]);
+        let pi = self.angular_momentum[b];
+        let i = self.inertia[b];
+        rotate(&q, [pi[0] / i[0], pi[1] / i[1], pi[2] / i[2]])
+    }
+
+    /// Body axis (the long axis, body x) in the space frame.
+    pub fn axis(&self, b: usize) -> Vec3 {
+        rotate(&unit_quaternion(self.orientation[b]), [1.0, 0.0, 0.0])
+    }
+
+    /// Kinetic energy of the bodies (translation + rotation), J, in a fixed summation order.
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .map(|b| {
+                let v = self.velocity[b];
+                let p = self.angular_momentum[b];
+                let i = self.inertia[b];
+                0.5 * self.mass[b] * crate::math::norm2(v)
+                    + 0.5 * (p[0] * p[0] / i[0] + p[1] * p[1] / i[1] + p[2] * p[2] / i[2])
+            })
+            .sum()
+    }
+
+    /// Sum the subsphere forces and torques of every body: F = Σ F_s, τ = Σ τ_s + (r_s − x) × F_s.
+    pub fn gather(&mut self, sphere_position: &[Vec3], sphere_force: &[Vec3], sphere_torque: &[Vec3]) {
+        let first = &self.first_sphere;
+        let position = &self.position;
+        (self.force.par_chunks_mut(BODY_CHUNK), self.torque.par_chunks_mut(BODY_CHUNK))
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, (force, torque))| {
+                for o in 0..force.len() {
+                    let b = c * BODY_CHUNK + o;
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    for s in first[b]..first[b + 1] {
+                        f = add(f, sphere_force[s]);
+                        let arm = sub(sphere_position[s], position[b]);
+                        t = add(t, add(sphere_torque[s], cross(arm, sphere_force[s])));
+                    }
+                    force[o] = f;
+                    torque[o] = t;
+                }
+            });
+    }
+
+    /// Half kick by `h` (s): v += h (F/m + g), π += h Rᵀ τ.
+    pub fn kick(&mut self, h: f64, gravity: Vec3) {
+        (
+            self.velocity.par_chunks_mut(BODY_CHUNK),
+            self.angular_momentum.par_chunks_mut(BODY_CHUNK),
+            self.force.par_chunks(BODY_CHUNK),
+            self.torque.par_chunks(BODY_CHUNK),
+            self.mass.par_chunks(BODY_CHUNK),
+            self.orientation.par_chunks(BODY_CHUNK),
+        )
+            .into_par_iter()
+            .for_each(|(v, pi, f, t, m, q)| {
+                for o in 0..v.len() {
+                    v[o] = add(v[o], scale(add(scale(f[o], 1.0 / m[o]), gravity), h));
+                    let tb = rotate_back(&unit_quaternion(q[o]), t[o]);
+                    pi[o] = add(pi[o], scale(tb, h));
+                }
+            });
+    }
+
+    /// Drift by `dt` (s): x += dt v and the free-rotor splitting for the orientation.
+    pub fn drift(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        (
+            self.position.par_chunks_mut(BODY_CHUNK),
+            self.orientation.par_chunks_mut(BODY_CHUNK),
+            self.angular_momentum.par_chunks_mut(BODY_CHUNK),
+            self.velocity.par_chunks(BODY_CHUNK),
+            self.inertia.par_chunks(BODY_CHUNK),
+        )
+            .into_par_iter()
+            .for_each(|(x, q, pi, v, inertia)| {
+                for o in 0..x.len() {
+                    x[o] = add(x[o], scale(v[o], dt));
+                    let mut uq = unit_quaternion(q[o]);
+                    for (axis, step) in [(0, h), (1, h), (2, dt), (1, h), (0, h)] {
+                        rotate_about_principal_axis(&mut uq, &mut pi[o], inertia[o], axis, step);
+                    }
+                    q[o] = to_array(&uq);
+                }
+            });
+    }
+
+    /// Put every subsphere where its body is: r_s = x + R offset, v_s = v + ω × (r_s − x), ω_s = ω.
+    /// `position`, `velocity`, `omega` are the sphere arrays from `first_sphere[0]` on.
+    pub fn place_spheres(&self, position: &mut [Vec3], velocity: &mut [Vec3], omega: &mut [Vec3]) {
+        let base = self.first_sphere.first().copied().unwrap_or(0);
+        let bounds: Vec<usize> = (0..self.len().div_ceil(BODY_CHUNK))
+            .map(|c| self.first_sphere[c * BODY_CHUNK] - base)
+            .chain(std::iter::once(self.first_sphere[self.len()] - base))
+            .collect();
+        let parts = split_by_bounds(position, &bounds)
+            .into_iter()
+            .zip(split_by_bounds(velocity, &bounds))
+            .zip(split_by_bounds(omega, &bounds));
+        let parts: Vec<_> = parts.collect();
+        parts.into_par_iter().enumerate().for_each(|(c, ((x, v), w))| {
+            let lo = c * BODY_CHUNK;
+            let hi = (lo + BODY_CHUNK).min(self.len());
+            let chunk_base = self.first_sphere[lo];
+            for b in lo..hi {
+                let q = unit_quaternion(self.orientation[b]);
+                let pi = self.angular_momentum[b];
+                let i = self.inertia[b];
+                let omega_space = rotate(&q, [pi[0] / i[0], pi[1] / i[1], pi[2] / i[2]]);
+                for s in self.first_sphere[b]..self.first_sphere[b + 1] {
+                    let arm = rotate(&q, self.offsets[s - base]);
+                    let k = s - chunk_base;
+                    x[k] = add(self.position[b], arm);
+                    v[k] = add(self.velocity[b], cross(omega_space, arm));
+                    w[k] = omega_space;
+                }
+            }
+        });
+    }
+}
+
+/// Split `slice` into consecutive pieces `bounds[k]..bounds[k + 1]` (bounds ascending, starting
+/// at 0 and ending at the slice length), for parallel work on variable-size groups.
+pub fn split_by_bounds<'a, T>(mut slice: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
+    let mut parts = Vec::with_capacity(bounds.len().saturating_sub(1));
+    for w in bounds.windows(2) {
+        let (head, tail) = slice.split_at_mut(w[1] - w[0]);
+        parts.push(head);
+        slice = tail;
+    }
+    parts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::norm;
+
+    fn rod() -> BodySet {
+        let mut b = BodySet::default();
+        let offsets = [[-0.01, 0.0, 0.0], [0.0, 0.0, 0.0], [0.01, 0.0, 0.0]];
+        b.push(
+            [0.0; 3],
+            [0.0; 3],
+            [1.0, 0.0, 0.0, 0.0],
+            [3.0, 20.0, -7.0],
+            1.0,
+            [1e-5, 4e-5, 4.5e-5],
+            0,
+            &offsets,
+        );
+        b
+    }
+
+    fn space_angular_momentum(b: &BodySet) -> Vec3 {
+        rotate(&unit_quaternion(b.orientation[0]), b.angular_momentum[0])
+    }
+
+    /// A torque-free asymmetric top: the splitting keeps |L| exactly and its direction and the
+    /// energy to round-off over 1e5 steps.
+    #[test]
+    fn free_rotor_conserves_angular_momentum_and_energy() {
+        let mut b = rod();
+        let l0 = space_angular_momentum(&b);
+        let e0 = b.kinetic_energy();
+        let dt = 1e-4;
+        let mut worst_energy: f64 = 0.0;
+        for _ in 0..100_000 {
+            b.kick(0.5 * dt, [0.0; 3]);
+            b.drift(dt);
+            b.kick(0.5 * dt, [0.0; 3]);
+            worst_energy = worst_energy.max((b.kinetic_energy() / e0 - 1.0).abs());
+        }
+        let l1 = space_angular_momentum(&b);
+        assert!(norm(sub(l1, l0)) / norm(l0) < 1e-10, "{l0:?} {l1:?}");
+        // Splitting error is bounded (no drift); 1e-3 relative at ω dt ≈ 0.05.
+        assert!(worst_energy < 1e-3, "{worst_energy}");
+    }
+
+    #[test]
+    fn spin_about_the_long_axis_keeps_the_axis_fixed() {
+        let mut b = BodySet::default();
+        b.push([0.0; 3], [0.0; 3], [1.0, 0.0, 0.0, 0.0], [50.0, 0.0, 0.0], 1.0, [1e-5, 4e-5, 4e-5], 0, &[[0.0; 3]]);
+        for _ in 0..10_000 {
+            b.drift(1e-4);
+        }
+        let axis = b.axis(0);
+        assert!((axis[0] - 1.0).abs() < 1e-12 && axis[1].abs() < 1e-12 && axis[2].abs() < 1e-12, "{axis:?}");
+        let w = b.angular_velocity(0);
+        assert!((w[0] - 50.0).abs() < 1e-9, "{w:?}");
+    }
+
+    #[test]
+    fn subspheres_follow_the_body() {
+        let b = rod();
+        let mut x = vec![[0.0; 3]; 3];
+        let mut v = vec![[0.0; 3]; 3];
+        let mut w = vec![[0.0; 3]; 3];
+        b.place_spheres(&mut x, &mut v, &mut w);
+        assert_eq!(x[2], [0.01, 0.0, 0.0]);
+        // v = ω × r for the end sphere.
+        let omega = b.angular_velocity(0);
+        let expect = cross(omega, [0.01, 0.0, 0.0]);
+        assert!(norm(sub(v[2], expect)) < 1e-15);
+    }
+}

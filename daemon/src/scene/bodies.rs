@@ -1,0 +1,324 @@
+//! Multisphere bodies and the shear cell in a scene: explicit bodies, random filling with
+//! non-overlapping positions and orientations, and the two L-shaped walls of kinematic spheres.
+
+use super::generate::Rng;
+use crate::math::{Vec3, add, norm2, sub};
+use crate::physics::{BodySet, SphereInit, SphereState};
+use crate::shape::ShapeTemplate;
+use lsc_shared::scene::{CellSpec, Material, Scene, SceneError, ShapeSpec};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// A body to add: its template, pose and motion.
+struct BodyInit {
+    template: ShapeTemplate,
+    position: Vec3,
+    orientation: [f64; 4],
+    velocity: Vec3,
+    angular_velocity: Vec3,
+    material: u16,
+    density: f64,
+}
+
+/// Template of a shape, with scene field names in the error.
+pub fn template(spec: ShapeSpec, equivalent_diameter: f64, field: &str) -> Result<ShapeTemplate, SceneError> {
+    ShapeTemplate::new(spec, equivalent_diameter).map_err(|e| {
+        SceneError::new(format!("{field}.shape.{}", e.field), e.value, e.allowed)
+    })
+}
+
+/// Subsphere centres of a body in space.
+fn subsphere_centres(t: &ShapeTemplate, position: Vec3, orientation: [f64; 4]) -> Vec<Vec3> {
+    let q = UnitQuaternion::new_normalize(Quaternion::new(
+        orientation[0],
+        orientation[1],
+        orientation[2],
+        orientation[3],
+    ));
+    t.offsets
+        .iter()
+        .map(|o| {
+            let r = q.transform_vector(&Vector3::new(o[0], o[1], o[2]));
+            add(position, [r.x, r.y, r.z])
+        })
+        .collect()
+}
+
+/// Uniformly random unit quaternion (Shoemake 1992).
+fn random_orientation(rng: &mut Rng) -> [f64; 4] {
+    let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
+    let tau = 2.0 * std::f64::consts::PI;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    [a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos()]
+}
+
+/// Hash grid of sphere centres for overlap checks during insertion.
+struct InsertionGrid {
+    lo: Vec3,
+    size: Vec3,
+    cells: [usize; 3],
+    periodic: [bool; 3],
+    length: Vec3,
+    items: Vec<Vec<(Vec3, f64)>>,
+}
+
+impl InsertionGrid {
+    fn new(scene: &Scene, reach: f64) -> Self {
+        let d = &scene.domain;
+        let mut cells = [1usize; 3];
+        let mut size = [0.0; 3];
+        let mut length = [0.0; 3];
+        for a in 0..3 {
+            length[a] = d.max[a] - d.min[a];
+            cells[a] = ((length[a] / reach).floor() as usize).clamp(1, 256);
+            size[a] = length[a] / cells[a] as f64;
+        }
+        Self {
+            lo: d.min,
+            size,
+            cells,
+            periodic: d.periodic,
+            length,
+            items: vec![Vec::new(); cells[0] * cells[1] * cells[2]],
+        }
+    }
+
+    fn cell(&self, p: Vec3) -> [i64; 3] {
+        let mut c = [0i64; 3];
+        for a in 0..3 {
+            let f = ((p[a] - self.lo[a]) / self.size[a]).floor() as i64;
+            c[a] = if self.periodic[a] {
+                f.rem_euclid(self.cells[a] as i64)
+            } else {
+                f.clamp(0, self.cells[a] as i64 - 1)
+            };
+        }
+        c
+    }
+
+    fn flat(&self, c: [i64; 3]) -> usize {
+        (c[2] as usize * self.cells[1] + c[1] as usize) * self.cells[0] + c[0] as usize
+    }
+
+    fn insert(&mut self, p: Vec3, r: f64) {
+        let k = self.flat(self.cell(p));
+        self.items[k].push((p, r));
+    }
+
+    fn overlaps(&self, p: Vec3, r: f64) -> bool {
+        let c = self.cell(p);
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let mut q = [c[0] + dx, c[1] + dy, c[2] + dz];
+                    let mut inside = true;
+                    for a in 0..3 {
+                        let m = self.cells[a] as i64;
+                        if q[a] < 0 || q[a] >= m {
+                            if self.periodic[a] {
+                                q[a] = q[a].rem_euclid(m);
+                            } else {
+                                inside = false;
+                            }
+                        }
+                    }
+                    if !inside {
+                        continue;
+                    }
+                    for (o, ro) in &self.items[self.flat(q)] {
+                        let mut d = sub(p, *o);
+                        for a in 0..3 {
+                            if self.periodic[a] {
+                                d[a] -= self.length[a] * (d[a] / self.length[a]).round();
+                            }
+                        }
+                        if norm2(d) < (r + ro) * (r + ro) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
+/// Random trials per body before the filling gives up.
+const TRIALS_PER_BODY: usize = 5000;
+
+/// Wall spheres of the cell (kinematic, at rest until the walls start), as two groups: the left
+/// L (y < 0: half the floor and the side wall at y = −W/2) and the right L.
+pub fn add_cell_walls(
+    cell: &CellSpec,
+    material: u16,
+    state: &mut SphereState,
+) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+    let d = cell.wall_sphere_diameter;
+    let nx = (cell.length / d).round() as usize;
+    let half_rows = (cell.width / (2.0 * d)).floor() as usize;
+    let nz = (cell.wall_height / d).ceil() as usize;
+    let add_side = |state: &mut SphereState, sign: f64| {
+        for i in 0..nx {
+            let x = (i as f64 + 0.5) * d;
+            // Floor: rows of this half, centres half a diameter below z = 0.
+            for k in 0..half_rows {
+                let y = sign * (k as f64 + 0.5) * d;
+                state.push(wall_sphere([x, y, -0.5 * d], d, material));
+            }
+            // Side wall: centres half a diameter outside y = ±W/2, from the floor up.
+            for k in 0..nz {
+                let y = sign * (0.5 * cell.width + 0.5 * d);
+                state.push(wall_sphere([x, y, (k as f64 + 0.5) * d - 0.5 * d], d, material));
+            }
+        }
+    };
+    let left_start = state.len();
+    add_side(state, -1.0);
+    let right_start = state.len();
+    add_side(state, 1.0);
+    (left_start..right_start, right_start..state.len())
+}
+
+fn wall_sphere(position: Vec3, diameter: f64, material: u16) -> SphereInit {
+    SphereInit {
+        position,
+        velocity: [0.0; 3],
+        omega: [0.0; 3],
+        radius: 0.5 * diameter,
+        density: 0.0,
+        material,
+        kinematic: true,
+    }
+}
+
+/// Add the scene's explicit bodies and fill blocks to `state` (as its last spheres) and return
+/// the body set. `material_id` maps names to ids.
+pub fn add_bodies(
+    scene: &Scene,
+    materials: &[Material],
+    material_id: &dyn Fn(&str) -> u16,
+    state: &mut SphereState,
+    rng: &mut Rng,
+) -> Result<BodySet, SceneError> {
+    let mut inits = Vec::new();
+    for (i, b) in scene.bodies.iter().enumerate() {
+        let m = material_id(&b.material);
+        inits.push(BodyInit {
+            template: template(b.shape, b.equivalent_diameter, &format!("body[{i}]"))?,
+            position: b.position,
+            orientation: b.orientation,
+            velocity: b.velocity,
+            angular_velocity: b.angular_velocity,
+            material: m,
+            density: materials[m as usize].density,
+        });
+    }
+    // Random filling: subsphere overlap checked against everything placed so far.
+    let max_radius = state
+        .radius
+        .iter()
+        .cloned()
+        .chain(inits.iter().map(|b| 0.5 * b.template.subsphere_diameter))
+        .chain(scene.fills.iter().map(|f| f.equivalent_diameter))
+        .fold(0.0, f64::max);
+    let mut grid = InsertionGrid::new(scene, 2.0 * max_radius);
+    for i in 0..state.len() {
+        grid.insert(state.position[i], state.radius[i]);
+    }
+    for b in &inits {
+        for c in subsphere_centres(&b.template, b.position, b.orientation) {
+            grid.insert(c, 0.5 * b.template.subsphere_diameter);
+        }
+    }
+    for (fi, fill) in scene.fills.iter().enumerate() {
+        let field = format!("fill[{fi}]");
+        let t = template(fill.shape, fill.equivalent_diameter, &field)?;
+        let m = material_id(&fill.material);
+        let r = 0.5 * t.subsphere_diameter;
+        let reach = 0.5 * t.length;
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        for a in 0..3 {
+            let full_periodic = scene.domain.periodic[a];
+            lo[a] = fill.region_min[a] + if full_periodic { 0.0 } else { reach };
+            hi[a] = fill.region_max[a] - if full_periodic { 0.0 } else { reach };
+            if hi[a] <= lo[a] {
+                return Err(SceneError::new(
+                    format!("{field}.region_max"),
+                    format!("{:?}", fill.region_max),
+                    format!("a region longer than the body ({:.4e} m) on every non-periodic axis", t.length),
+                ));
+            }
+        }
+        let mut placed = 0;
+        let mut trials = 0;
+        while placed < fill.count {
+            if trials == TRIALS_PER_BODY * fill.count.max(1) {
+                return Err(SceneError::new(
+                    format!("{field}.count"),
+                    fill.count,
+                    format!("at most about {placed} bodies fit without overlap in that region (random insertion)"),
+                ));
+            }
+            trials += 1;
+            let p = [rng.range(lo[0], hi[0]), rng.range(lo[1], hi[1]), rng.range(lo[2], hi[2])];
+            let q = random_orientation(rng);
+            let centres = subsphere_centres(&t, p, q);
+            if centres.iter().any(|c| grid.overlaps(*c, r)) {
+                continue;
+            }
+            for c in &centres {
+                grid.insert(*c, r);
+            }
+            inits.push(BodyInit {
+                template: t.clone(),
+                position: p,
+                orientation: q,
+                velocity: [0.0; 3],
+                angular_velocity: [0.0; 3],
+                material: m,
+                density: materials[m as usize].density,
+            });
+            placed += 1;
+        }
+    }
+    let mut bodies = BodySet::default();
+    let member_start = state.len();
+    for (b, init) in inits.iter().enumerate() {
+        let t = &init.template;
+        let first = state.len();
+        for c in subsphere_centres(t, init.position, init.orientation) {
+            let s = state.push(SphereInit {
+                position: c,
+                velocity: init.velocity,
+                omega: init.angular_velocity,
+                radius: 0.5 * t.subsphere_diameter,
+                density: init.density,
+                material: init.material,
+                kinematic: false,
+            });
+            // Spheres of one body share an id that no other sphere has.
+            state.body[s] = (member_start + b) as u32;
+        }
+        let moments = t.principal_moments(init.density);
+        bodies.push(
+            init.position,
+            init.velocity,
+            init.orientation,
+            init.angular_velocity,
+            t.mass(init.density),
+            moments,
+            first,
+            &t.offsets,
+        );
+    }
+    Ok(bodies)
+}
+
+/// Effective mass of a body at its tip for a contact normal across the axis, kg:
+/// 1/(1/m + a²/I_t) with a the distance of the outermost subsphere centre from the centre.
+pub fn tip_effective_mass(bodies: &BodySet, b: usize) -> f64 {
+    let lo = bodies.first_sphere[b] - bodies.first_sphere[0];
+    let hi = bodies.first_sphere[b + 1] - bodies.first_sphere[0];
+    let arm2 = bodies.offsets[lo..hi].iter().map(|o| norm2(*o)).fold(0.0, f64::max);
+    1.0 / (1.0 / bodies.mass[b] + arm2 / bodies.inertia[b][1])
+}
