@@ -108,6 +108,67 @@ pub fn sphere_prism_overlap_volume(
     v * radius * radius * radius
 }
 
+/// Exact volumes (m³) of one sphere inside every cell of a rectilinear block of cells:
+/// cell `(i, j)` is `y ∈ [y_edges[i], y_edges[i + 1]]`, `z ∈ [z_edges[j], z_edges[j + 1]]`
+/// (x unbounded) and its volume is written to `volumes[j * (y_edges.len() − 1) + i]`;
+/// `volumes` is resized to the number of cells.
+///
+/// Same values as [`sphere_prism_overlap_volume`] cell by cell (to round-off), but the
+/// quadrant volumes `Q` of the module documentation are evaluated once per grid node
+/// and shared by the four cells meeting there, which costs a quarter of the `sqrt` and
+/// `atan2` calls when a sphere covers several cells (the coarse-graining case). The
+/// node values telescope: the cell volumes of the block sum to the sphere's volume
+/// inside the whole block to a few units of round-off of `(4/3)π·radius³`.
+/// `nodes` is scratch space (resized to the number of nodes), passed in so that a
+/// caller looping over many spheres allocates nothing.
+///
+/// Edges must be finite and non-decreasing; otherwise, or for a non-finite or
+/// non-positive radius or centre, every volume is `0.0`. Never panics or returns NaN.
+pub fn sphere_block_overlap_volumes(
+    radius: f64,
+    centre_y: f64,
+    centre_z: f64,
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+    volumes: &mut Vec<f64>,
+) {
+    let cells_y = y_edges.len().saturating_sub(1);
+    let cells_z = z_edges.len().saturating_sub(1);
+    volumes.clear();
+    volumes.resize(cells_y * cells_z, 0.0);
+    let ordered = |e: &[f64]| e.iter().all(|v| v.is_finite()) && e.windows(2).all(|w| w[0] <= w[1]);
+    let valid = radius.is_finite()
+        && radius > 0.0
+        && centre_y.is_finite()
+        && centre_z.is_finite()
+        && ordered(y_edges)
+        && ordered(z_edges);
+    if !valid || volumes.is_empty() {
+        return;
+    }
+    let nodes_y = y_edges.len();
+    nodes.clear();
+    nodes.reserve(nodes_y * z_edges.len());
+    for &z in z_edges {
+        let b = clamp_unit((z - centre_z) / radius);
+        for &y in y_edges {
+            nodes.push(quadrant(clamp_unit((y - centre_y) / radius), b));
+        }
+    }
+    let r3 = radius * radius * radius;
+    for j in 0..cells_z {
+        for i in 0..cells_y {
+            let k = j * nodes_y + i;
+            let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
+            let v = v.clamp(0.0, UNIT_SPHERE_VOLUME);
+            if v > 0.0 {
+                volumes[j * cells_y + i] = v * r3;
+            }
+        }
+    }
+}
+
 /// Fraction (dimensionless, in `[0, 1]`) of the segment from `p` to `q` that lies
 /// inside the rectangle `y ∈ [y0, y1)`, `z ∈ [z0, z1)`; points are `[y, z]` in
 /// metres (any consistent unit).
@@ -697,6 +758,58 @@ mod tests {
             1.0,
         );
         assert!((f - 0.5).abs() < 1e-15, "{f}");
+    }
+
+    #[test]
+    fn block_volumes_match_cell_by_cell_and_conserve() {
+        let mut rng = Rng(77);
+        let (mut nodes, mut volumes) = (Vec::new(), Vec::new());
+        for _ in 0..2000 {
+            let r = 10f64.powf(rng.range(-4.0, 0.0));
+            let (cy, cz) = (rng.range(-3.0, 3.0) * r, rng.range(-3.0, 3.0) * r);
+            let h = rng.range(0.15, 2.5) * r;
+            let (oy, oz) = (rng.range(-1.0, 1.0) * h, rng.range(-1.0, 1.0) * h);
+            let n = ((2.0 * r / h).ceil() as usize) + 3;
+            let y: Vec<f64> = (0..=n).map(|i| cy - r - h + oy + i as f64 * h).collect();
+            let z: Vec<f64> = (0..=n).map(|j| cz - r - h + oz + j as f64 * h).collect();
+            sphere_block_overlap_volumes(r, cy, cz, &y, &z, &mut nodes, &mut volumes);
+            assert_eq!(volumes.len(), n * n);
+            let vol = sphere_volume(r);
+            let mut sum = 0.0;
+            for j in 0..n {
+                for i in 0..n {
+                    let v = volumes[j * n + i];
+                    let single =
+                        sphere_prism_overlap_volume(r, cy, cz, y[i], y[i + 1], z[j], z[j + 1]);
+                    assert!((v - single).abs() <= 1e-13 * vol, "{v} vs {single}");
+                    sum += v;
+                }
+            }
+            assert!(rel_err(sum, vol) <= 1e-13, "sum {sum} vs {vol}");
+        }
+        // Degenerate input: zeros, no panic.
+        sphere_block_overlap_volumes(
+            f64::NAN,
+            0.0,
+            0.0,
+            &[0.0, 1.0],
+            &[0.0, 1.0],
+            &mut nodes,
+            &mut volumes,
+        );
+        assert_eq!(volumes, vec![0.0]);
+        sphere_block_overlap_volumes(
+            1.0,
+            0.0,
+            0.0,
+            &[1.0, 0.0],
+            &[0.0, 1.0],
+            &mut nodes,
+            &mut volumes,
+        );
+        assert_eq!(volumes, vec![0.0]);
+        sphere_block_overlap_volumes(1.0, 0.0, 0.0, &[], &[0.0, 1.0], &mut nodes, &mut volumes);
+        assert!(volumes.is_empty());
     }
 
     #[test]

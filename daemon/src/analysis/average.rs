@@ -1,0 +1,562 @@
+//! Time averages of the coarse-grained fields with batch-means standard errors (DESIGN §4).
+//!
+//! A [`RunningAverage`] samples the simulation every K steps inside a window of simulated time
+//! (the paper averages from 80 s to 100 s) and keeps
+//!
+//! * the running sum of every primary quantity, so the average of a field is the field derived
+//!   from the averaged primary quantities (e.g. μ = ⟨τ⟩/⟨P⟩ per cell, v = ⟨ρv⟩/⟨ρ⟩), and
+//! * for the error, consecutive *batches* of `batch_duration` seconds: when a batch is complete
+//!   its derived fields are computed and folded into per-value running statistics (Welford), so
+//!   memory does not grow with the run length. The standard error of a value is
+//!   `s_B / √B` with `s_B` the standard deviation of its B batch values: valid when batches are
+//!   longer than the correlation time, which a user checks by seeing the error settle as batches
+//!   are added (and can cross-check by doubling `batch_duration`).
+//!
+//! The value reported includes the samples of the batch in progress; the error uses complete
+//! batches only (NaN until two are complete). Everything returned is plain `serde::Serialize`
+//! data for the daemon's publisher and recorder.
+
+use super::fields::{CoarseGrainer, DeriveSettings, Derived, Field, Sample};
+use super::grid::{AnalysisError, Grid};
+use super::orientation::BodyAxis;
+use crate::physics::Simulation;
+use serde::Serialize;
+use std::fmt;
+
+/// When and how often to sample, and the batch length of the error estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AveragingSettings {
+    /// Samples are taken from this simulated time on, s (paper: 80 s).
+    pub start_time: f64,
+    /// … and up to this time, s (paper: 100 s); `f64::INFINITY` averages until the run ends.
+    pub end_time: f64,
+    /// A sample every this many steps (at least 1).
+    pub sample_every_steps: u64,
+    /// Length of one batch of the batch-means error, s (longer than the correlation time of the
+    /// fields; at least 10 batches in the window give a usable error).
+    pub batch_duration: f64,
+}
+
+impl Default for AveragingSettings {
+    /// From t = 0 on, a sample every 100 steps, batches of 1 s.
+    fn default() -> Self {
+        Self {
+            start_time: 0.0,
+            end_time: f64::INFINITY,
+            sample_every_steps: 100,
+            batch_duration: 1.0,
+        }
+    }
+}
+
+impl AveragingSettings {
+    /// Check the settings.
+    pub fn validate(&self) -> Result<(), AnalysisError> {
+        if !self.start_time.is_finite() {
+            return Err(AnalysisError::new(
+                "average.start_time",
+                self.start_time,
+                "a finite time (s)",
+            ));
+        }
+        if self.end_time.is_nan() || self.end_time <= self.start_time {
+            return Err(AnalysisError::new(
+                "average.end_time",
+                self.end_time,
+                "a time after start_time (s), or infinity",
+            ));
+        }
+        if self.sample_every_steps == 0 {
+            return Err(AnalysisError::new(
+                "average.sample_every_steps",
+                self.sample_every_steps,
+                "at least 1",
+            ));
+        }
+        if !(self.batch_duration.is_finite() && self.batch_duration > 0.0) {
+            return Err(AnalysisError::new(
+                "average.batch_duration",
+                self.batch_duration,
+                "a finite duration > 0 (s)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A time-averaged field with its standard error, value by value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AveragedValues {
+    /// Name, e.g. `packing_fraction`.
+    pub name: &'static str,
+    /// SI unit, `1` for dimensionless.
+    pub unit: &'static str,
+    /// Average per cell (index `iz * ny + iy`) or per y cell for a profile.
+    pub value: Vec<f64>,
+    /// Batch-means standard error of each value (NaN until two batches are complete).
+    pub standard_error: Vec<f64>,
+}
+
+/// A time-averaged headline scalar with its standard error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AveragedScalar {
+    /// Name, e.g. `theta_x_mean`.
+    pub name: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    /// Average.
+    pub value: f64,
+    /// Batch-means standard error (NaN until two batches are complete).
+    pub standard_error: f64,
+}
+
+impl fmt::Display for AveragedScalar {
+    /// `name = value ± error unit`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} = {:.5e} ± {:.2e} {}",
+            self.name, self.value, self.standard_error, self.unit
+        )
+    }
+}
+
+/// Everything a publisher or recorder needs about the current averages.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FieldAverages {
+    /// The grid (cell edges in y and z, the x length).
+    pub grid: Grid,
+    /// Fields asked for.
+    pub requested: Vec<Field>,
+    /// Fields computed (the request and what it needs); all of them are reported.
+    pub computed: Vec<Field>,
+    /// Sampling settings.
+    pub settings: AveragingSettings,
+    /// Constants of the derived fields.
+    pub derive: DeriveSettings,
+    /// Samples averaged.
+    pub samples: u64,
+    /// Complete batches behind the errors.
+    pub complete_batches: u64,
+    /// Simulated time of the first and last sample, s (NaN before the first).
+    pub first_sample_time: f64,
+    /// See `first_sample_time`.
+    pub last_sample_time: f64,
+    /// Simulated time spanned by the samples, s.
+    pub averaged_time: f64,
+    /// Conservation diagnostics of the last sample.
+    pub last_sample: Option<Sample>,
+    /// Fields over the cells.
+    pub cell_fields: Vec<AveragedValues>,
+    /// Profiles over y.
+    pub profiles: Vec<AveragedValues>,
+    /// Headline scalars.
+    pub scalars: Vec<AveragedScalar>,
+}
+
+impl FieldAverages {
+    /// The cell field called `name`.
+    pub fn cell_field(&self, name: &str) -> Option<&AveragedValues> {
+        self.cell_fields.iter().find(|f| f.name == name)
+    }
+
+    /// The profile called `name`.
+    pub fn profile(&self, name: &str) -> Option<&AveragedValues> {
+        self.profiles.iter().find(|f| f.name == name)
+    }
+
+    /// The scalar called `name`.
+    pub fn scalar(&self, name: &str) -> Option<&AveragedScalar> {
+        self.scalars.iter().find(|s| s.name == name)
+    }
+}
+
+/// Welford running mean and squared deviations, value by value; non-finite values are skipped.
+#[derive(Debug, Clone, Default)]
+struct RunningStatistics {
+    count: Vec<u32>,
+    mean: Vec<f64>,
+    squared_deviations: Vec<f64>,
+}
+
+impl RunningStatistics {
+    fn add(&mut self, values: &[f64]) {
+        if self.mean.len() != values.len() {
+            // First batch (the derived layout is fixed by the selection).
+            *self = Self {
+                count: vec![0; values.len()],
+                mean: vec![0.0; values.len()],
+                squared_deviations: vec![0.0; values.len()],
+            };
+        }
+        for (k, &x) in values.iter().enumerate() {
+            if !x.is_finite() {
+                continue;
+            }
+            self.count[k] += 1;
+            let delta = x - self.mean[k];
+            self.mean[k] += delta / f64::from(self.count[k]);
+            self.squared_deviations[k] += delta * (x - self.mean[k]);
+        }
+    }
+
+    /// Standard error of the mean of value `k`.
+    fn standard_error(&self, k: usize) -> f64 {
+        match self.count.get(k) {
+            Some(&n) if n >= 2 => {
+                let n = f64::from(n);
+                (self.squared_deviations[k] / (n - 1.0) / n).sqrt()
+            }
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// All values of a [`Derived`] in one fixed order: cell fields, profiles, scalars.
+fn flatten(d: &Derived) -> Vec<f64> {
+    let mut out = Vec::new();
+    for f in d.cell_fields.iter().chain(&d.profiles) {
+        out.extend_from_slice(&f.values);
+    }
+    out.extend(d.scalars.iter().map(|s| s.value));
+    out
+}
+
+/// Sums of the primary quantities over some samples.
+#[derive(Debug, Clone, Default)]
+struct PrimarySums {
+    sum: Vec<f64>,
+    samples: u64,
+}
+
+impl PrimarySums {
+    fn add(&mut self, values: &[f64]) {
+        if self.sum.len() != values.len() {
+            self.sum = vec![0.0; values.len()];
+            self.samples = 0;
+        }
+        for (s, v) in self.sum.iter_mut().zip(values) {
+            *s += v;
+        }
+        self.samples += 1;
+    }
+
+    fn mean(&self) -> Vec<f64> {
+        let n = self.samples.max(1) as f64;
+        self.sum.iter().map(|s| s / n).collect()
+    }
+
+    fn clear(&mut self) {
+        self.sum.iter_mut().for_each(|s| *s = 0.0);
+        self.samples = 0;
+    }
+}
+
+/// Time averages of coarse-grained fields with batch-means errors.
+#[derive(Debug, Clone)]
+pub struct RunningAverage {
+    grainer: CoarseGrainer,
+    settings: AveragingSettings,
+    derive: DeriveSettings,
+    total: PrimarySums,
+    batch: PrimarySums,
+    /// Index of the batch in progress, counted from the first sample.
+    batch_index: u64,
+    batch_statistics: RunningStatistics,
+    complete_batches: u64,
+    first_sample_time: Option<f64>,
+    last_sample_time: Option<f64>,
+    last_sample: Option<Sample>,
+}
+
+impl RunningAverage {
+    /// Averages of what `grainer` computes, with `derive` for the derived fields.
+    pub fn new(
+        grainer: CoarseGrainer,
+        settings: AveragingSettings,
+        derive: DeriveSettings,
+    ) -> Result<Self, AnalysisError> {
+        settings.validate()?;
+        Ok(Self {
+            grainer,
+            settings,
+            derive,
+            total: PrimarySums::default(),
+            batch: PrimarySums::default(),
+            batch_index: 0,
+            batch_statistics: RunningStatistics::default(),
+            complete_batches: 0,
+            first_sample_time: None,
+            last_sample_time: None,
+            last_sample: None,
+        })
+    }
+
+    /// The coarse-grainer.
+    pub fn grainer(&self) -> &CoarseGrainer {
+        &self.grainer
+    }
+
+    /// The sampling settings.
+    pub fn settings(&self) -> &AveragingSettings {
+        &self.settings
+    }
+
+    /// Whether a state after `step` steps at `time` s is due for a sample.
+    pub fn is_due(&self, step: u64, time: f64) -> bool {
+        step.is_multiple_of(self.settings.sample_every_steps)
+            && time >= self.settings.start_time
+            && time <= self.settings.end_time
+    }
+
+    /// Sample `sim` if it is due (call after every step); returns whether it sampled. Bodies are
+    /// taken as none (sphere scenes); see [`RunningAverage::observe_with_bodies`].
+    pub fn observe(&mut self, sim: &dyn Simulation) -> bool {
+        self.observe_with_bodies(sim, &[])
+    }
+
+    /// Like [`RunningAverage::observe`], with the axes of the rigid bodies for θx.
+    pub fn observe_with_bodies(&mut self, sim: &dyn Simulation, bodies: &[BodyAxis]) -> bool {
+        let stats = sim.stats();
+        if !self.is_due(stats.steps, stats.time) {
+            return false;
+        }
+        let contacts = if self.grainer.needs_contacts() {
+            sim.contacts()
+        } else {
+            Vec::new()
+        };
+        let sample = self
+            .grainer
+            .sample(stats.time, sim.state(), &contacts, bodies);
+        self.add(sample);
+        true
+    }
+
+    /// Add a sample made by this average's coarse-grainer (ignored otherwise, or when its time
+    /// is not finite or goes back in time).
+    pub fn add(&mut self, sample: Sample) {
+        if sample.values().len() != self.grainer.sample_len() || !sample.time.is_finite() {
+            return;
+        }
+        if self.last_sample_time.is_some_and(|t| sample.time < t) {
+            return;
+        }
+        let first = *self.first_sample_time.get_or_insert(sample.time);
+        // Batch of this sample, by time since the first sample (a hair of tolerance so that
+        // samples falling exactly on a boundary start the next batch despite rounding).
+        let index = ((sample.time - first) / self.settings.batch_duration + 1e-9).floor();
+        let index = if index.is_finite() && index >= 0.0 {
+            index as u64
+        } else {
+            0
+        };
+        if index != self.batch_index {
+            self.close_batch();
+            self.batch_index = index;
+        }
+        self.total.add(sample.values());
+        self.batch.add(sample.values());
+        self.last_sample_time = Some(sample.time);
+        self.last_sample = Some(Sample {
+            values: Vec::new(),
+            ..sample
+        });
+    }
+
+    /// Fold the batch in progress into the error statistics.
+    fn close_batch(&mut self) {
+        if self.batch.samples == 0 {
+            return;
+        }
+        let derived = self.grainer.derive(&self.batch.mean(), &self.derive);
+        self.batch_statistics.add(&flatten(&derived));
+        self.complete_batches += 1;
+        self.batch.clear();
+    }
+
+    /// Forget every sample (e.g. after the user changed the flow), keeping the settings.
+    pub fn reset(&mut self) {
+        self.total = PrimarySums::default();
+        self.batch = PrimarySums::default();
+        self.batch_index = 0;
+        self.batch_statistics = RunningStatistics::default();
+        self.complete_batches = 0;
+        self.first_sample_time = None;
+        self.last_sample_time = None;
+        self.last_sample = None;
+    }
+
+    /// Samples averaged so far.
+    pub fn samples(&self) -> u64 {
+        self.total.samples
+    }
+
+    /// The current averages with their standard errors.
+    pub fn averages(&self) -> FieldAverages {
+        let derived = if self.total.samples > 0 {
+            self.grainer.derive(&self.total.mean(), &self.derive)
+        } else {
+            Derived::default()
+        };
+        let stats = &self.batch_statistics;
+        let mut k = 0;
+        let mut with_errors = |f: &super::fields::NamedValues| {
+            let standard_error = (0..f.values.len())
+                .map(|i| stats.standard_error(k + i))
+                .collect();
+            k += f.values.len();
+            AveragedValues {
+                name: f.name,
+                unit: f.unit,
+                value: f.values.clone(),
+                standard_error,
+            }
+        };
+        let cell_fields: Vec<AveragedValues> =
+            derived.cell_fields.iter().map(&mut with_errors).collect();
+        let profiles: Vec<AveragedValues> = derived.profiles.iter().map(&mut with_errors).collect();
+        let scalars = derived
+            .scalars
+            .iter()
+            .map(|s| {
+                let e = stats.standard_error(k);
+                k += 1;
+                AveragedScalar {
+                    name: s.name,
+                    unit: s.unit,
+                    value: s.value,
+                    standard_error: e,
+                }
+            })
+            .collect();
+        let first = self.first_sample_time.unwrap_or(f64::NAN);
+        let last = self.last_sample_time.unwrap_or(f64::NAN);
+        FieldAverages {
+            grid: self.grainer.grid().clone(),
+            requested: self.grainer.requested().fields().collect(),
+            computed: self.grainer.selection().fields().collect(),
+            settings: self.settings,
+            derive: self.derive,
+            samples: self.total.samples,
+            complete_batches: self.complete_batches,
+            first_sample_time: first,
+            last_sample_time: last,
+            averaged_time: if self.total.samples > 0 {
+                last - first
+            } else {
+                0.0
+            },
+            last_sample: self.last_sample.clone(),
+            cell_fields,
+            profiles,
+            scalars,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::fields::{FieldSelection, SamplingOptions};
+    use crate::analysis::grid::GridSpec;
+    use crate::physics::{SphereInit, SphereState};
+
+    fn one_sphere(vx: f64) -> SphereState {
+        let mut s = SphereState::default();
+        s.push(SphereInit {
+            position: [0.0, 0.5, 0.5],
+            velocity: [vx, 0.0, 0.0],
+            omega: [0.0; 3],
+            radius: 0.1,
+            density: 1000.0,
+            material: 0,
+            kinematic: false,
+        });
+        s
+    }
+
+    #[test]
+    fn batch_means_error_of_known_batches() {
+        let grid = GridSpec {
+            x_length: 1.0,
+            y_range: [0.0, 1.0],
+            z_range: [0.0, 1.0],
+            cell_size: [1.0, 1.0],
+            y_periodic: false,
+        }
+        .build()
+        .unwrap_or_else(|e| panic!("{e}"));
+        let grainer = CoarseGrainer::new(
+            grid,
+            FieldSelection::from_iter([Field::Velocity]),
+            SamplingOptions::default(),
+        );
+        let settings = AveragingSettings {
+            start_time: 0.0,
+            end_time: f64::INFINITY,
+            sample_every_steps: 1,
+            batch_duration: 0.5,
+        };
+        let derive = DeriveSettings::for_spheres(&one_sphere(0.0));
+        let mut avg =
+            RunningAverage::new(grainer, settings, derive).unwrap_or_else(|e| panic!("{e}"));
+        assert!(avg.averages().cell_fields.is_empty());
+        // Batch k (5 samples, 0.1 s apart) has v_x = k + 1; the fourth stays in progress.
+        for k in 0..4 {
+            for s in 0..5 {
+                let t = 0.5 * k as f64 + 0.1 * s as f64;
+                let state = one_sphere(k as f64 + 1.0);
+                let sample = avg.grainer.sample(t, &state, &[], &[]);
+                avg.add(sample);
+            }
+        }
+        let a = avg.averages();
+        assert_eq!(a.samples, 20);
+        assert_eq!(a.complete_batches, 3);
+        let v = a
+            .cell_field("velocity_x")
+            .unwrap_or_else(|| panic!("no velocity"));
+        assert!((v.value[0] - 2.5).abs() < 1e-12, "{}", v.value[0]);
+        // Batch values 1, 2, 3: s = 1, error 1/√3.
+        assert!((v.standard_error[0] - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+        let vy = a
+            .cell_field("velocity_y")
+            .unwrap_or_else(|| panic!("no velocity"));
+        assert_eq!(vy.standard_error[0], 0.0);
+        assert!((a.averaged_time - 1.9).abs() < 1e-12);
+        // Samples going back in time are refused; reset forgets everything.
+        let stale = avg.grainer.sample(0.0, &one_sphere(9.0), &[], &[]);
+        avg.add(stale);
+        assert_eq!(avg.samples(), 20);
+        avg.reset();
+        assert_eq!(avg.samples(), 0);
+        assert!(avg.averages().cell_fields.is_empty());
+    }
+
+    #[test]
+    fn settings_are_checked() {
+        let ok = AveragingSettings::default();
+        assert!(ok.validate().is_ok());
+        for bad in [
+            AveragingSettings {
+                sample_every_steps: 0,
+                ..ok
+            },
+            AveragingSettings {
+                batch_duration: 0.0,
+                ..ok
+            },
+            AveragingSettings {
+                end_time: -1.0,
+                ..ok
+            },
+            AveragingSettings {
+                start_time: f64::NAN,
+                ..ok
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
+    }
+}

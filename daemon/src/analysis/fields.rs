@@ -1,0 +1,1272 @@
+//! Coarse-grained fields on the y–z grid (DESIGN §4, paper §IV–V).
+//!
+//! A [`CoarseGrainer`] turns one state of the simulation into a [`Sample`]: the *primary*
+//! quantities, which are plain sums over particles and contacts and therefore average
+//! correctly over time. [`CoarseGrainer::derive`] turns (time-averaged) primary quantities into
+//! the fields a user looks at. Only the requested fields, and what they need, are computed
+//! ([`FieldSelection::resolved`]).
+//!
+//! # Primary quantities of one sample (cell c of volume V_c, sphere i of volume V_i, mass m_i)
+//!
+//! * packing fraction `φ_c = Σ_i V_ic / V_c`, with `V_ic` the exact volume of sphere i inside
+//!   the cell (the cell spans the periodic x, so this is an exact y–z integral);
+//! * mass density `ρ_c = Σ_i w_ic / V_c` with the mass share `w_ic = m_i V_ic / V_i`;
+//! * momentum density `(ρv)_c = Σ_i w_ic v_i / V_c`;
+//! * kinetic stress `σᵏ_c = Σ_i w_ic (v_i − u_c) ⊗ (v_i − u_c) / V_c`, the velocity
+//!   fluctuations about the local mean `u_c = (ρv)_c / ρ_c` *of the same sample*;
+//! * contact stress `σᶜ_c = Σ_contacts s_c f ⊗ r / V_c` with f the force on the first sphere
+//!   from its partner and r = r_i − r_j the branch vector (minimum image; a periodic-x partner
+//!   needs no y–z shift because r already is the short vector), and `s_c` the fraction of the
+//!   segment from r_j to r_i, projected on the y–z plane, inside the cell. A wall contact (a
+//!   plane, or a kinematic sphere, which is not material) uses the segment from the contact point
+//!   to the centre and r = centre − contact point.
+//!
+//! Sign convention (DESIGN §4, MercuryDPM): compression positive, `σ_ab = Σ f_a r_b / V`, so a
+//! resting packing has σ_zz > 0 equal to the weight above per area and P > 0.
+//!
+//! # Derived fields (from the averaged primary quantities)
+//!
+//! * velocity `v = (ρv)/ρ` (mass-weighted over particles and samples);
+//! * strain rate `γ̇ = ½ √((∂_y v_x)² + (∂_z v_x)²)`: the split-bottom convention, i.e. the norm
+//!   `√(D_xy² + D_xz²)` of the shear part of the strain-rate tensor `D = ½(∇v + ∇vᵀ)` for a flow
+//!   `v_x(y, z)`. Derivatives are central differences of the cell-centred v_x, one-sided where a
+//!   neighbour is missing (grid edge or a cell without mass), NaN when both neighbours along an
+//!   axis are missing; an axis with a single cell contributes 0. Periodic y wraps;
+//! * stress `σ = σᵏ + σᶜ` (full 3 × 3, not symmetrised), shear stress `τ = √(σ_xy² + σ_xz²)`,
+//!   pressure `P = tr σ / 3`, friction `μ = τ/P`, viscosity `η = τ/γ̇`, inertial number
+//!   `I = γ̇ d_p / √(P/ρ_p)`, normal stress differences `N1 = σxx − σyy`, `N2 = σyy − σzz`,
+//!   `N3 = σzz − σxx`;
+//! * alignment θx per cell (mean over the bodies whose centre is in it), its profile θx(y)
+//!   (averaged over x and z) and the global ⟨θx⟩;
+//! * shear band: cells with `γ̇ > 0.8 γ̇_max(z)` (the row maximum), among cells dense enough to
+//!   be bulk, and the band averages of the other fields.
+//!
+//! Values that are undefined (no mass in a cell, P ≤ 0, γ̇ = 0, …) are NaN, which JSON writes
+//! as `null`.
+
+use super::grid::{Grid, GridScratch};
+use super::orientation::{BodyAxis, alignment_angle};
+use crate::math::{Vec3, sub};
+use crate::physics::{ContactView, SphereState};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Spheres per parallel task when computing volume shares.
+const SPHERES_PER_TASK: usize = 256;
+/// Contacts per parallel task when computing segment shares.
+const CONTACTS_PER_TASK: usize = 1024;
+
+/// Volume of a sphere of radius `r`, m³.
+fn sphere_volume(r: f64) -> f64 {
+    4.0 / 3.0 * PI * r * r * r
+}
+
+/// Shares of a run of items (spheres or contacts), computed by one parallel task: `(cell,
+/// share)` pairs item after item, `ends` holding (item, end of its shares).
+#[derive(Debug, Default)]
+struct ShareRun {
+    shares: Vec<(u32, f64)>,
+    ends: Vec<(usize, usize)>,
+    /// Volume of the spheres (m³) or number of contacts of the run.
+    total: f64,
+    /// Part of `total` inside the grid.
+    inside: f64,
+}
+
+impl ShareRun {
+    /// Calls `apply(item, its shares)` in order.
+    fn for_each(&self, mut apply: impl FnMut(usize, &[(u32, f64)])) {
+        let mut from = 0;
+        for &(item, to) in &self.ends {
+            apply(item, &self.shares[from..to]);
+            from = to;
+        }
+    }
+}
+
+/// A quantity a user can ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Field {
+    /// Packing (solid volume) fraction φ, 1.
+    PackingFraction,
+    /// Mass density ρ = ρ_p φ, kg/m³.
+    MassDensity,
+    /// Mass-weighted mean velocity, m/s.
+    Velocity,
+    /// Strain rate γ̇ = ½ √((∂_y v_x)² + (∂_z v_x)²), 1/s.
+    StrainRate,
+    /// Kinetic stress ρ⟨v′v′⟩ (6 symmetric components), Pa.
+    KineticStress,
+    /// Contact stress Σ f ⊗ r / V (9 components), Pa.
+    ContactStress,
+    /// Total stress σ = kinetic + contact (9 components), Pa.
+    Stress,
+    /// τ = √(σ_xy² + σ_xz²), Pa.
+    ShearStress,
+    /// P = tr σ / 3, Pa.
+    Pressure,
+    /// μ = τ / P, 1.
+    FrictionCoefficient,
+    /// η = τ / γ̇, Pa·s.
+    Viscosity,
+    /// I = γ̇ d_p / √(P / ρ_p), 1.
+    InertialNumber,
+    /// N1 = σxx − σyy, N2 = σyy − σzz, N3 = σzz − σxx, Pa.
+    NormalStressDifferences,
+    /// θx per cell, its y profile and ⟨θx⟩, rad (needs bodies with an axis).
+    AlignmentAngle,
+    /// The shear band mask and band averages of the other selected fields.
+    ShearBand,
+}
+
+impl Field {
+    /// Every field, in output order.
+    pub const ALL: [Field; 15] = [
+        Field::PackingFraction,
+        Field::MassDensity,
+        Field::Velocity,
+        Field::StrainRate,
+        Field::KineticStress,
+        Field::ContactStress,
+        Field::Stress,
+        Field::ShearStress,
+        Field::Pressure,
+        Field::FrictionCoefficient,
+        Field::Viscosity,
+        Field::InertialNumber,
+        Field::NormalStressDifferences,
+        Field::AlignmentAngle,
+        Field::ShearBand,
+    ];
+
+    fn bit(self) -> u32 {
+        1 << (self as u32)
+    }
+
+    /// The fields this one is computed from.
+    pub fn requires(self) -> &'static [Field] {
+        use Field::*;
+        match self {
+            PackingFraction | MassDensity | ContactStress | AlignmentAngle => &[],
+            Velocity => &[MassDensity],
+            StrainRate | KineticStress => &[Velocity],
+            Stress => &[KineticStress, ContactStress],
+            ShearStress | Pressure | NormalStressDifferences => &[Stress],
+            FrictionCoefficient => &[ShearStress, Pressure],
+            Viscosity => &[ShearStress, StrainRate],
+            InertialNumber => &[StrainRate, Pressure],
+            ShearBand => &[StrainRate, PackingFraction],
+        }
+    }
+}
+
+/// A set of [`Field`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FieldSelection {
+    bits: u32,
+}
+
+impl FieldSelection {
+    /// No field.
+    pub const fn empty() -> Self {
+        Self { bits: 0 }
+    }
+
+    /// Every field.
+    pub fn all() -> Self {
+        Field::ALL.into_iter().collect()
+    }
+
+    /// This selection plus `field`.
+    pub fn with(self, field: Field) -> Self {
+        Self {
+            bits: self.bits | field.bit(),
+        }
+    }
+
+    /// Whether `field` is in the selection.
+    pub fn contains(self, field: Field) -> bool {
+        self.bits & field.bit() != 0
+    }
+
+    /// The selection closed under [`Field::requires`]: what has to be computed.
+    pub fn resolved(self) -> Self {
+        let mut out = self;
+        loop {
+            let mut next = out;
+            for f in out.fields() {
+                for &r in f.requires() {
+                    next = next.with(r);
+                }
+            }
+            if next == out {
+                return out;
+            }
+            out = next;
+        }
+    }
+
+    /// The fields in the selection, in [`Field::ALL`] order.
+    pub fn fields(self) -> impl Iterator<Item = Field> {
+        Field::ALL.into_iter().filter(move |f| self.contains(*f))
+    }
+}
+
+impl FromIterator<Field> for FieldSelection {
+    fn from_iter<I: IntoIterator<Item = Field>>(iter: I) -> Self {
+        iter.into_iter()
+            .fold(FieldSelection::empty(), FieldSelection::with)
+    }
+}
+
+/// Components of the symmetric kinetic stress, in storage order.
+const SYMMETRIC: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+
+/// Where each primary quantity lives in a sample's flat value vector: the offset of a block of
+/// `components` values per cell, interleaved (component k of cell c at `offset + components·c +
+/// k`, so one share touches neighbouring memory), or of single values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Layout {
+    cells: usize,
+    volume: Option<usize>,
+    mass: Option<usize>,
+    /// 3 per cell: x, y, z.
+    momentum: Option<usize>,
+    /// 6 per cell in [`SYMMETRIC`] order.
+    kinetic: Option<usize>,
+    /// 9 per cell, component (a, b) at 3a + b.
+    contact: Option<usize>,
+    /// Two blocks of one value per cell (θx sum, body count), then the θx sum and body count of
+    /// all bodies (inside the grid or not).
+    orientation: Option<usize>,
+    len: usize,
+}
+
+impl Layout {
+    fn new(cells: usize, selection: FieldSelection) -> Self {
+        let mut l = Layout {
+            cells,
+            ..Default::default()
+        };
+        let mut next = 0;
+        let mut take = |wanted: bool, size: usize| {
+            wanted.then(|| {
+                let at = next;
+                next += size;
+                at
+            })
+        };
+        l.volume = take(selection.contains(Field::PackingFraction), cells);
+        l.mass = take(selection.contains(Field::MassDensity), cells);
+        l.momentum = take(selection.contains(Field::Velocity), 3 * cells);
+        l.kinetic = take(selection.contains(Field::KineticStress), 6 * cells);
+        l.contact = take(selection.contains(Field::ContactStress), 9 * cells);
+        l.orientation = take(selection.contains(Field::AlignmentAngle), 2 * cells + 2);
+        l.len = next;
+        l
+    }
+
+    /// Component `k` of `components` per cell of the quantity at `start`, gathered over cells.
+    fn component(
+        &self,
+        values: &[f64],
+        start: Option<usize>,
+        components: usize,
+        k: usize,
+    ) -> Option<Vec<f64>> {
+        start.map(|s| {
+            (0..self.cells)
+                .map(|c| values[s + components * c + k])
+                .collect()
+        })
+    }
+}
+
+/// What goes into a sample besides the selection.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SamplingOptions {
+    /// Count kinematic spheres (walls made of spheres, driven spheres) as material: their volume
+    /// enters φ (they carry no mass) and contacts with them use the full branch vector. Default
+    /// false: they are boundaries, like planes.
+    pub kinematic_as_material: bool,
+}
+
+/// The primary quantities of one state of the simulation (see the module documentation), plus
+/// conservation diagnostics.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sample {
+    /// Simulated time of the state, s.
+    pub time: f64,
+    /// Volume of the spheres that were coarse-grained, m³.
+    pub solid_volume: f64,
+    /// Part of it inside the grid, m³ (equal to `solid_volume` to round-off when the grid
+    /// covers every sphere).
+    pub solid_volume_in_grid: f64,
+    /// Contacts coarse-grained.
+    pub contacts: usize,
+    /// Sum over those contacts of the fraction of their segment inside the grid (equal to
+    /// `contacts` to round-off when the grid covers every contact).
+    pub contact_weight_in_grid: f64,
+    /// Bodies with an axis that entered θx.
+    pub bodies: usize,
+    /// Flat primary values (layout private to the coarse-grainer that made it).
+    #[serde(skip)]
+    pub(crate) values: Vec<f64>,
+}
+
+impl Sample {
+    /// The flat primary values, for averaging.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+}
+
+/// Constants the derived fields need.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DeriveSettings {
+    /// Particle diameter d_p in the inertial number, m (volume-equivalent for multisphere bodies).
+    pub particle_diameter: f64,
+    /// Particle (material) density ρ_p in the inertial number, kg/m³.
+    pub particle_density: f64,
+    /// Band cells have γ̇ above this fraction of the row maximum γ̇_max(z) (paper: 0.8).
+    pub band_strain_rate_fraction: f64,
+    /// Cells with a packing fraction below this are not bulk: they neither set γ̇_max(z) nor join
+    /// the band or the outside-band averages (keeps the dilute surface layer out), 1.
+    pub bulk_min_packing_fraction: f64,
+}
+
+impl DeriveSettings {
+    /// Default band settings (fraction 0.8, bulk φ ≥ 0.3) with d_p and ρ_p of the mobile spheres
+    /// of `state`: the mean diameter and total mass over total volume. NaN when there is no
+    /// mobile sphere.
+    pub fn for_spheres(state: &SphereState) -> Self {
+        let (mut count, mut diameter, mut mass, mut volume) = (0usize, 0.0, 0.0, 0.0);
+        for i in 0..state.len() {
+            if !state.kinematic[i] {
+                let r = state.radius[i];
+                count += 1;
+                diameter += 2.0 * r;
+                mass += state.mass[i];
+                volume += 4.0 / 3.0 * PI * r * r * r;
+            }
+        }
+        let (d, rho) = if count > 0 && volume > 0.0 {
+            (diameter / count as f64, mass / volume)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        Self {
+            particle_diameter: d,
+            particle_density: rho,
+            band_strain_rate_fraction: 0.8,
+            bulk_min_packing_fraction: 0.3,
+        }
+    }
+}
+
+/// One derived field over the grid cells (index `iz * ny + iy`) or over y (profiles).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NamedValues {
+    /// Name, e.g. `stress_xz`.
+    pub name: &'static str,
+    /// SI unit, `1` for dimensionless.
+    pub unit: &'static str,
+    /// One value per cell (or per y cell for a profile).
+    pub values: Vec<f64>,
+}
+
+/// One derived scalar (a headline number).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NamedScalar {
+    /// Name, e.g. `friction_coefficient_band`.
+    pub name: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    /// Value.
+    pub value: f64,
+}
+
+/// Derived fields of one set of primary values.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Derived {
+    /// Fields over the cells.
+    pub cell_fields: Vec<NamedValues>,
+    /// Profiles over the y cells (averaged over x and z).
+    pub profiles: Vec<NamedValues>,
+    /// Headline scalars.
+    pub scalars: Vec<NamedScalar>,
+}
+
+impl Derived {
+    /// The cell field called `name`.
+    pub fn cell_field(&self, name: &str) -> Option<&[f64]> {
+        self.cell_fields
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| &f.values[..])
+    }
+
+    /// The profile called `name`.
+    pub fn profile(&self, name: &str) -> Option<&[f64]> {
+        self.profiles
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| &f.values[..])
+    }
+
+    /// The scalar called `name`.
+    pub fn scalar(&self, name: &str) -> Option<f64> {
+        self.scalars
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| s.value)
+    }
+}
+
+/// Coarse-grains states of the simulation onto a grid.
+#[derive(Debug, Clone)]
+pub struct CoarseGrainer {
+    grid: Grid,
+    requested: FieldSelection,
+    selection: FieldSelection,
+    layout: Layout,
+    options: SamplingOptions,
+    cell_volume: Vec<f64>,
+}
+
+impl CoarseGrainer {
+    /// A coarse-grainer computing `requested` and what it needs.
+    pub fn new(grid: Grid, requested: FieldSelection, options: SamplingOptions) -> Self {
+        let selection = requested.resolved();
+        let layout = Layout::new(grid.len(), selection);
+        let cell_volume = (0..grid.len()).map(|c| grid.cell_volume(c)).collect();
+        Self {
+            grid,
+            requested,
+            selection,
+            layout,
+            options,
+            cell_volume,
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The fields asked for.
+    pub fn requested(&self) -> FieldSelection {
+        self.requested
+    }
+
+    /// The fields computed (the request and what it needs).
+    pub fn selection(&self) -> FieldSelection {
+        self.selection
+    }
+
+    /// Whether samples need the contact list (so a caller can skip building it).
+    pub fn needs_contacts(&self) -> bool {
+        self.layout.contact.is_some()
+    }
+
+    /// Whether samples need body axes.
+    pub fn needs_bodies(&self) -> bool {
+        self.layout.orientation.is_some()
+    }
+
+    /// Length of a sample's flat value vector.
+    pub fn sample_len(&self) -> usize {
+        self.layout.len
+    }
+
+    /// Whether sphere `i` is a boundary rather than material.
+    fn is_boundary(&self, state: &SphereState, i: usize) -> bool {
+        state.kinematic.get(i).copied().unwrap_or(true) && !self.options.kinematic_as_material
+    }
+
+    /// Coarse-grain one state: spheres from `state`, contacts from `contacts` (ignored unless a
+    /// stress is selected), bodies from `bodies` (ignored unless θx is selected; pass `&[]` for
+    /// spheres). Time in s.
+    pub fn sample(
+        &self,
+        time: f64,
+        state: &SphereState,
+        contacts: &[ContactView],
+        bodies: &[BodyAxis],
+    ) -> Sample {
+        let mut sample = Sample {
+            time,
+            solid_volume: 0.0,
+            solid_volume_in_grid: 0.0,
+            contacts: 0,
+            contact_weight_in_grid: 0.0,
+            bodies: 0,
+            values: vec![0.0; self.layout.len],
+        };
+        self.sample_spheres(state, &mut sample);
+        if self.needs_contacts() {
+            self.sample_contacts(state, contacts, &mut sample);
+        }
+        if self.needs_bodies() {
+            self.sample_bodies(bodies, &mut sample);
+        }
+        // Sums → densities.
+        let per_cell = [
+            (self.layout.volume, 1),
+            (self.layout.mass, 1),
+            (self.layout.momentum, 3),
+            (self.layout.kinetic, 6),
+            (self.layout.contact, 9),
+        ];
+        for (start, components) in per_cell {
+            if let Some(s) = start {
+                let block = &mut sample.values[s..s + components * self.layout.cells];
+                for (chunk, volume) in block.chunks_exact_mut(components).zip(&self.cell_volume) {
+                    chunk.iter_mut().for_each(|v| *v /= volume);
+                }
+            }
+        }
+        sample
+    }
+
+    /// Volume, mass, momentum and kinetic-stress sums of the material spheres. The exact shares
+    /// (the expensive part) are computed in parallel over fixed runs of spheres and applied in
+    /// sphere order, so the result does not depend on the number of threads.
+    fn sample_spheres(&self, state: &SphereState, sample: &mut Sample) {
+        let l = self.layout;
+        if l.volume.is_none() && l.mass.is_none() {
+            return;
+        }
+        let n = state
+            .len()
+            .min(state.radius.len())
+            .min(state.velocity.len())
+            .min(state.mass.len());
+        let material: Vec<usize> = (0..n)
+            .filter(|&i| !self.is_boundary(state, i) && sphere_volume(state.radius[i]) > 0.0)
+            .collect();
+        let grid = &self.grid;
+        let runs: Vec<ShareRun> = material
+            .par_chunks(SPHERES_PER_TASK)
+            .map(|chunk| {
+                let mut scratch = GridScratch::new();
+                let mut run = ShareRun::default();
+                for &i in chunk {
+                    let (p, r) = (state.position[i], state.radius[i]);
+                    run.total += sphere_volume(r);
+                    let shares = &mut run.shares;
+                    run.inside += grid.sphere_shares(r, p[1], p[2], &mut scratch, |c, v| {
+                        shares.push((c as u32, v));
+                    });
+                    run.ends.push((i, run.shares.len()));
+                }
+                run
+            })
+            .collect();
+        let values = &mut sample.values;
+        for run in &runs {
+            sample.solid_volume += run.total;
+            sample.solid_volume_in_grid += run.inside;
+            run.for_each(|i, shares| {
+                let mass_per_volume = state.mass[i] / sphere_volume(state.radius[i]);
+                let v = state.velocity[i];
+                for &(c, vol) in shares {
+                    let c = c as usize;
+                    if let Some(s) = l.volume {
+                        values[s + c] += vol;
+                    }
+                    let w = mass_per_volume * vol;
+                    if let Some(s) = l.mass {
+                        values[s + c] += w;
+                    }
+                    if let Some(s) = l.momentum {
+                        for a in 0..3 {
+                            values[s + 3 * c + a] += w * v[a];
+                        }
+                    }
+                }
+            });
+        }
+        let (Some(kin), Some(mass), Some(mom)) = (l.kinetic, l.mass, l.momentum) else {
+            return;
+        };
+        // Second pass: fluctuations about this sample's local mean velocity.
+        for run in &runs {
+            run.for_each(|i, shares| {
+                let mass_per_volume = state.mass[i] / sphere_volume(state.radius[i]);
+                let v = state.velocity[i];
+                for &(c, vol) in shares {
+                    let c = c as usize;
+                    let m = values[mass + c];
+                    if m.is_nan() || m <= 0.0 {
+                        continue;
+                    }
+                    let mut dv = [0.0; 3];
+                    for a in 0..3 {
+                        dv[a] = v[a] - values[mom + 3 * c + a] / m;
+                    }
+                    let w = mass_per_volume * vol;
+                    for (k, &(a, b)) in SYMMETRIC.iter().enumerate() {
+                        values[kin + 6 * c + k] += w * dv[a] * dv[b];
+                    }
+                }
+            });
+        }
+    }
+
+    /// The stress contribution `f ⊗ r` of one contact and the y–z segment it is shared along
+    /// (from, to), or `None` for a contact between two boundaries or with bad indices.
+    fn contact_tensor(
+        &self,
+        state: &SphereState,
+        c: &ContactView,
+    ) -> Option<([f64; 9], [f64; 2], [f64; 2])> {
+        let n = state.len().min(state.position.len());
+        let i = c.sphere;
+        if i >= n {
+            return None;
+        }
+        let pi = state.position[i];
+        // (force on the material sphere, its centre, the other end of the segment)
+        let (force, centre, other_end): (Vec3, Vec3, Vec3) = match c.partner {
+            None => (c.force, pi, c.point),
+            Some(j) if j < n => {
+                // Partner's image next to sphere i (r_j itself for a non-periodic pair).
+                let pj = sub(pi, c.branch);
+                match (self.is_boundary(state, i), self.is_boundary(state, j)) {
+                    (false, false) => (c.force, pi, pj),
+                    (false, true) => (c.force, pi, c.point),
+                    (true, false) => ([-c.force[0], -c.force[1], -c.force[2]], pj, c.point),
+                    (true, true) => return None,
+                }
+            }
+            Some(_) => return None,
+        };
+        let branch = sub(centre, other_end);
+        let mut tensor = [0.0; 9];
+        for a in 0..3 {
+            for b in 0..3 {
+                tensor[3 * a + b] = force[a] * branch[b];
+            }
+        }
+        tensor.iter().all(|t| t.is_finite()).then_some((
+            tensor,
+            [other_end[1], other_end[2]],
+            [centre[1], centre[2]],
+        ))
+    }
+
+    /// Contact-stress sums: the segment shares in parallel over fixed runs of contacts, applied
+    /// in contact order.
+    fn sample_contacts(&self, state: &SphereState, contacts: &[ContactView], sample: &mut Sample) {
+        let Some(start) = self.layout.contact else {
+            return;
+        };
+        let grid = &self.grid;
+        let runs: Vec<(Vec<[f64; 9]>, ShareRun)> = contacts
+            .par_chunks(CONTACTS_PER_TASK)
+            .map(|chunk| {
+                let mut tensors = Vec::with_capacity(chunk.len());
+                let mut run = ShareRun::default();
+                for c in chunk {
+                    let Some((tensor, from, to)) = self.contact_tensor(state, c) else {
+                        continue;
+                    };
+                    let shares = &mut run.shares;
+                    run.inside += grid.segment_shares(from, to, |cell, f| {
+                        shares.push((cell as u32, f));
+                    });
+                    run.total += 1.0;
+                    run.ends.push((tensors.len(), run.shares.len()));
+                    tensors.push(tensor);
+                }
+                (tensors, run)
+            })
+            .collect();
+        let values = &mut sample.values;
+        for (tensors, run) in &runs {
+            sample.contacts += run.ends.len();
+            sample.contact_weight_in_grid += run.inside;
+            run.for_each(|k, shares| {
+                let t = &tensors[k];
+                for &(c, fraction) in shares {
+                    let at = start + 9 * c as usize;
+                    for (v, tk) in values[at..at + 9].iter_mut().zip(t) {
+                        *v += fraction * tk;
+                    }
+                }
+            });
+        }
+    }
+
+    fn sample_bodies(&self, bodies: &[BodyAxis], sample: &mut Sample) {
+        let Some(start) = self.layout.orientation else {
+            return;
+        };
+        let cells = self.layout.cells;
+        for b in bodies {
+            let Some(theta) = alignment_angle(b.axis) else {
+                continue;
+            };
+            sample.bodies += 1;
+            sample.values[start + 2 * cells] += theta;
+            sample.values[start + 2 * cells + 1] += 1.0;
+            if let Some(c) = self.grid.locate(b.centre[1], b.centre[2]) {
+                sample.values[start + c] += theta;
+                sample.values[start + cells + c] += 1.0;
+            }
+        }
+    }
+
+    /// The derived fields of primary values `values` (one sample's, or a time average of
+    /// samples of this coarse-grainer). Returns an empty result if `values` has the wrong length.
+    pub fn derive(&self, values: &[f64], settings: &DeriveSettings) -> Derived {
+        let mut out = Derived::default();
+        let l = &self.layout;
+        if values.len() != l.len {
+            return out;
+        }
+        let sel = self.selection;
+        let cells = l.cells;
+        let component = |start: Option<usize>, n: usize, k: usize| l.component(values, start, n, k);
+        let mut push = |name: &'static str, unit: &'static str, v: Vec<f64>| {
+            out.cell_fields.push(NamedValues {
+                name,
+                unit,
+                values: v,
+            })
+        };
+
+        let phi = component(l.volume, 1, 0);
+        if let Some(phi) = &phi {
+            push("packing_fraction", "1", phi.clone());
+        }
+        let rho = component(l.mass, 1, 0);
+        if let Some(rho) = &rho {
+            push("mass_density", "kg/m^3", rho.clone());
+        }
+        let mut velocity: Option<[Vec<f64>; 3]> = None;
+        if let (Some(rho), Some(_)) = (&rho, l.momentum) {
+            let v = [0, 1, 2].map(|a| {
+                let mom = component(l.momentum, 3, a).unwrap_or_default();
+                rho.iter()
+                    .zip(&mom)
+                    .map(|(&m, &p)| if m > 0.0 { p / m } else { f64::NAN })
+                    .collect::<Vec<f64>>()
+            });
+            for (a, name) in ["velocity_x", "velocity_y", "velocity_z"]
+                .into_iter()
+                .enumerate()
+            {
+                push(name, "m/s", v[a].clone());
+            }
+            velocity = Some(v);
+        }
+        let strain_rate = match (&velocity, sel.contains(Field::StrainRate)) {
+            (Some(v), true) => {
+                let g = strain_rate(&self.grid, &v[0]);
+                push("strain_rate", "1/s", g.clone());
+                Some(g)
+            }
+            _ => None,
+        };
+        let kinetic: Option<Vec<Vec<f64>>> = (0..6)
+            .map(|k| component(l.kinetic, 6, k))
+            .collect::<Option<_>>();
+        if let Some(kin) = &kinetic {
+            for (k, name) in KINETIC_NAMES.into_iter().enumerate() {
+                push(name, "Pa", kin[k].clone());
+            }
+        }
+        let contact: Option<Vec<Vec<f64>>> = (0..9)
+            .map(|k| component(l.contact, 9, k))
+            .collect::<Option<_>>();
+        if let Some(con) = &contact {
+            for (k, c) in con.iter().enumerate() {
+                push(CONTACT_NAMES[k], "Pa", c.clone());
+            }
+        }
+        // Total stress, component (a, b) at 3a + b.
+        let stress: Option<Vec<Vec<f64>>> = match (&kinetic, &contact, sel.contains(Field::Stress))
+        {
+            (Some(kin), Some(con), true) => Some(
+                (0..9)
+                    .map(|k| {
+                        let (a, b) = (k / 3, k % 3);
+                        let s = SYMMETRIC
+                            .iter()
+                            .position(|&(p, q)| (p, q) == (a.min(b), a.max(b)))
+                            .unwrap_or(0);
+                        con[k].iter().zip(&kin[s]).map(|(c, k)| c + k).collect()
+                    })
+                    .collect(),
+            ),
+            _ => None,
+        };
+        if let Some(st) = &stress {
+            for (k, s) in st.iter().enumerate() {
+                push(STRESS_NAMES[k], "Pa", s.clone());
+            }
+        }
+        let map = |f: &dyn Fn(usize) -> f64| (0..cells).map(f).collect::<Vec<f64>>();
+        let mut shear = None;
+        let mut pressure = None;
+        if let Some(st) = &stress {
+            let s = |a: usize, b: usize, c: usize| st[3 * a + b][c];
+            if sel.contains(Field::ShearStress) {
+                let t = map(&|c| s(0, 1, c).hypot(s(0, 2, c)));
+                push("shear_stress", "Pa", t.clone());
+                shear = Some(t);
+            }
+            if sel.contains(Field::Pressure) {
+                let p = map(&|c| (s(0, 0, c) + s(1, 1, c) + s(2, 2, c)) / 3.0);
+                push("pressure", "Pa", p.clone());
+                pressure = Some(p);
+            }
+            if sel.contains(Field::NormalStressDifferences) {
+                push("n1", "Pa", map(&|c| s(0, 0, c) - s(1, 1, c)));
+                push("n2", "Pa", map(&|c| s(1, 1, c) - s(2, 2, c)));
+                push("n3", "Pa", map(&|c| s(2, 2, c) - s(0, 0, c)));
+            }
+        }
+        if let (Some(t), Some(p), true) =
+            (&shear, &pressure, sel.contains(Field::FrictionCoefficient))
+        {
+            push(
+                "friction_coefficient",
+                "1",
+                map(&|c| if p[c] > 0.0 { t[c] / p[c] } else { f64::NAN }),
+            );
+        }
+        if let (Some(t), Some(g), true) = (&shear, &strain_rate, sel.contains(Field::Viscosity)) {
+            push(
+                "viscosity",
+                "Pa s",
+                map(&|c| if g[c] > 0.0 { t[c] / g[c] } else { f64::NAN }),
+            );
+        }
+        if let (Some(p), Some(g), true) =
+            (&pressure, &strain_rate, sel.contains(Field::InertialNumber))
+        {
+            let (d, rho_p) = (settings.particle_diameter, settings.particle_density);
+            push(
+                "inertial_number",
+                "1",
+                map(&|c| {
+                    if p[c] > 0.0 {
+                        g[c] * d / (p[c] / rho_p).sqrt()
+                    } else {
+                        f64::NAN
+                    }
+                }),
+            );
+        }
+        if let Some(o) = l.orientation {
+            let theta_sum = &values[o..o + cells];
+            let count = &values[o + cells..o + 2 * cells];
+            push(
+                "theta_x",
+                "rad",
+                map(&|c| {
+                    if count[c] > 0.0 {
+                        theta_sum[c] / count[c]
+                    } else {
+                        f64::NAN
+                    }
+                }),
+            );
+            let (ny, nz) = (self.grid.ny(), self.grid.nz());
+            let profile = (0..ny)
+                .map(|iy| {
+                    let (mut s, mut n) = (0.0, 0.0);
+                    for iz in 0..nz {
+                        let c = self.grid.index(iy, iz);
+                        s += theta_sum[c];
+                        n += count[c];
+                    }
+                    if n > 0.0 { s / n } else { f64::NAN }
+                })
+                .collect();
+            out.profiles.push(NamedValues {
+                name: "theta_x_profile",
+                unit: "rad",
+                values: profile,
+            });
+            let (total, n) = (values[o + 2 * cells], values[o + 2 * cells + 1]);
+            out.scalars.push(NamedScalar {
+                name: "theta_x_mean",
+                unit: "rad",
+                value: if n > 0.0 { total / n } else { f64::NAN },
+            });
+        }
+        if let (Some(g), Some(phi), true) = (&strain_rate, &phi, sel.contains(Field::ShearBand)) {
+            let band = band_mask(&self.grid, g, phi, settings);
+            out.cell_fields.push(NamedValues {
+                name: "shear_band",
+                unit: "1",
+                values: band.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect(),
+            });
+            let bulk: Vec<bool> = phi
+                .iter()
+                .map(|&f| f >= settings.bulk_min_packing_fraction)
+                .collect();
+            let mut band_scalars = Vec::new();
+            for f in &out.cell_fields {
+                if let Some(name) = band_average_name(f.name) {
+                    band_scalars.push(NamedScalar {
+                        name,
+                        unit: f.unit,
+                        value: masked_mean(&f.values, |c| band[c]),
+                    });
+                }
+            }
+            band_scalars.push(NamedScalar {
+                name: "packing_fraction_outside_band",
+                unit: "1",
+                value: masked_mean(phi, |c| bulk[c] && !band[c]),
+            });
+            band_scalars.push(NamedScalar {
+                name: "band_cell_fraction",
+                unit: "1",
+                value: {
+                    let n_bulk = bulk.iter().filter(|b| **b).count();
+                    let n_band = band.iter().filter(|b| **b).count();
+                    if n_bulk > 0 {
+                        n_band as f64 / n_bulk as f64
+                    } else {
+                        f64::NAN
+                    }
+                },
+            });
+            if let Some(o) = l.orientation {
+                // Body-weighted θx inside and outside the band.
+                let (theta_sum, count) = (&values[o..o + cells], &values[o + cells..o + 2 * cells]);
+                let weighted = |inside: bool| {
+                    let (mut s, mut n) = (0.0, 0.0);
+                    for c in 0..cells {
+                        if band[c] == inside && (inside || bulk[c]) {
+                            s += theta_sum[c];
+                            n += count[c];
+                        }
+                    }
+                    if n > 0.0 { s / n } else { f64::NAN }
+                };
+                band_scalars.push(NamedScalar {
+                    name: "theta_x_band",
+                    unit: "rad",
+                    value: weighted(true),
+                });
+                band_scalars.push(NamedScalar {
+                    name: "theta_x_outside_band",
+                    unit: "rad",
+                    value: weighted(false),
+                });
+            }
+            out.scalars.extend(band_scalars);
+        }
+        out
+    }
+}
+
+const KINETIC_NAMES: [&str; 6] = [
+    "kinetic_stress_xx",
+    "kinetic_stress_yy",
+    "kinetic_stress_zz",
+    "kinetic_stress_xy",
+    "kinetic_stress_xz",
+    "kinetic_stress_yz",
+];
+
+const CONTACT_NAMES: [&str; 9] = [
+    "contact_stress_xx",
+    "contact_stress_xy",
+    "contact_stress_xz",
+    "contact_stress_yx",
+    "contact_stress_yy",
+    "contact_stress_yz",
+    "contact_stress_zx",
+    "contact_stress_zy",
+    "contact_stress_zz",
+];
+
+const STRESS_NAMES: [&str; 9] = [
+    "stress_xx",
+    "stress_xy",
+    "stress_xz",
+    "stress_yx",
+    "stress_yy",
+    "stress_yz",
+    "stress_zx",
+    "stress_zy",
+    "stress_zz",
+];
+
+/// Name of the band average of a cell field, for the fields the paper reports over band cells.
+fn band_average_name(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "packing_fraction" => "packing_fraction_band",
+        "shear_stress" => "shear_stress_band",
+        "pressure" => "pressure_band",
+        "friction_coefficient" => "friction_coefficient_band",
+        "viscosity" => "viscosity_band",
+        "inertial_number" => "inertial_number_band",
+        "n1" => "n1_band",
+        "n2" => "n2_band",
+        "n3" => "n3_band",
+        "strain_rate" => "strain_rate_band",
+        _ => return None,
+    })
+}
+
+/// Mean of the finite values of the cells where `keep` holds; NaN if there is none.
+fn masked_mean(values: &[f64], keep: impl Fn(usize) -> bool) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (c, &v) in values.iter().enumerate() {
+        if keep(c) && v.is_finite() {
+            s += v;
+            n += 1;
+        }
+    }
+    if n > 0 { s / n as f64 } else { f64::NAN }
+}
+
+/// Band cells: bulk cells (φ ≥ the bulk minimum) whose γ̇ exceeds the band fraction of the
+/// largest bulk γ̇ of their row (constant z).
+fn band_mask(grid: &Grid, strain_rate: &[f64], phi: &[f64], s: &DeriveSettings) -> Vec<bool> {
+    let (ny, nz) = (grid.ny(), grid.nz());
+    let mut band = vec![false; grid.len()];
+    let bulk = |c: usize| phi[c] >= s.bulk_min_packing_fraction && strain_rate[c].is_finite();
+    for iz in 0..nz {
+        let row = (0..ny).map(|iy| grid.index(iy, iz));
+        let max = row
+            .clone()
+            .filter(|&c| bulk(c))
+            .map(|c| strain_rate[c])
+            .fold(0.0, f64::max);
+        if max > 0.0 {
+            for c in row {
+                band[c] = bulk(c) && strain_rate[c] > s.band_strain_rate_fraction * max;
+            }
+        }
+    }
+    band
+}
+
+/// γ̇ = ½ √((∂_y v_x)² + (∂_z v_x)²) on the cell centres (see the module documentation for the
+/// finite differences).
+fn strain_rate(grid: &Grid, vx: &[f64]) -> Vec<f64> {
+    let (ny, nz) = (grid.ny(), grid.nz());
+    let yc = grid.y_centres();
+    let zc = grid.z_centres();
+    let period = grid.y_period();
+    let mut out = vec![f64::NAN; grid.len()];
+    for iz in 0..nz {
+        for iy in 0..ny {
+            let c = grid.index(iy, iz);
+            if !vx[c].is_finite() {
+                continue;
+            }
+            // Neighbours along y (wrapping if periodic) with their signed distance.
+            let y_neighbour = |step: isize| -> Option<(f64, f64)> {
+                let j = iy as isize + step;
+                let (j, shift) = if j < 0 {
+                    if !grid.y_periodic {
+                        return None;
+                    }
+                    (j + ny as isize, -period)
+                } else if j >= ny as isize {
+                    if !grid.y_periodic {
+                        return None;
+                    }
+                    (j - ny as isize, period)
+                } else {
+                    (j, 0.0)
+                };
+                let j = j as usize;
+                let v = vx[grid.index(j, iz)];
+                (v.is_finite() && j != iy).then(|| (yc[j] + shift - yc[iy], v))
+            };
+            let z_neighbour = |step: isize| -> Option<(f64, f64)> {
+                let k = iz as isize + step;
+                if k < 0 || k >= nz as isize {
+                    return None;
+                }
+                let k = k as usize;
+                let v = vx[grid.index(iy, k)];
+                v.is_finite().then(|| (zc[k] - zc[iz], v))
+            };
+            let dy = if ny > 1 {
+                derivative(vx[c], y_neighbour(-1), y_neighbour(1))
+            } else {
+                0.0
+            };
+            let dz = if nz > 1 {
+                derivative(vx[c], z_neighbour(-1), z_neighbour(1))
+            } else {
+                0.0
+            };
+            out[c] = 0.5 * dy.hypot(dz);
+        }
+    }
+    out
+}
+
+/// Derivative at a point of value `centre` from neighbours (signed distance, value): central
+/// when both exist, one-sided when one does, NaN when none does.
+fn derivative(centre: f64, below: Option<(f64, f64)>, above: Option<(f64, f64)>) -> f64 {
+    match (below, above) {
+        (Some((hb, vb)), Some((ha, va))) => (va - vb) / (ha - hb),
+        (Some((hb, vb)), None) => (centre - vb) / -hb,
+        (None, Some((ha, va))) => (va - centre) / ha,
+        (None, None) => f64::NAN,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::grid::GridSpec;
+
+    fn grid(ny: usize, nz: usize, y_periodic: bool) -> Grid {
+        GridSpec {
+            x_length: 1.0,
+            y_range: [0.0, ny as f64 * 0.1],
+            z_range: [0.0, nz as f64 * 0.1],
+            cell_size: [0.1, 0.1],
+            y_periodic,
+        }
+        .build()
+        .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn selection_pulls_in_what_a_field_needs() {
+        let s = FieldSelection::empty()
+            .with(Field::InertialNumber)
+            .resolved();
+        for f in [
+            Field::InertialNumber,
+            Field::StrainRate,
+            Field::Velocity,
+            Field::MassDensity,
+            Field::Pressure,
+            Field::Stress,
+            Field::KineticStress,
+            Field::ContactStress,
+        ] {
+            assert!(s.contains(f), "{f:?}");
+        }
+        assert!(!s.contains(Field::PackingFraction));
+        assert!(!s.contains(Field::AlignmentAngle));
+        let phi_only = FieldSelection::from_iter([Field::PackingFraction]).resolved();
+        assert_eq!(
+            phi_only.fields().collect::<Vec<_>>(),
+            vec![Field::PackingFraction]
+        );
+        assert_eq!(FieldSelection::all().fields().count(), Field::ALL.len());
+    }
+
+    #[test]
+    fn strain_rate_of_a_linear_shear_is_exact_and_handles_gaps() {
+        // v_x = a y + b z on a 5 × 5 grid: γ̇ = ½ √(a² + b²) everywhere (central and one-sided
+        // differences are exact for a linear field).
+        let g = grid(5, 5, false);
+        let (a, b) = (3.0, -4.0);
+        let (yc, zc) = (g.y_centres(), g.z_centres());
+        let mut vx: Vec<f64> = (0..g.len())
+            .map(|c| {
+                let (iy, iz) = g.cell(c);
+                a * yc[iy] + b * zc[iz]
+            })
+            .collect();
+        let rate = strain_rate(&g, &vx);
+        for r in &rate {
+            assert!((r - 2.5).abs() < 1e-12, "{r}");
+        }
+        // An empty cell (no mass) gets NaN and its neighbours switch to one-sided differences.
+        let hole = g.index(2, 2);
+        vx[hole] = f64::NAN;
+        let rate = strain_rate(&g, &vx);
+        assert!(rate[hole].is_nan());
+        for (c, r) in rate.iter().enumerate() {
+            if c != hole {
+                assert!((r - 2.5).abs() < 1e-12, "cell {c}: {r}");
+            }
+        }
+        // An isolated cell has no derivative.
+        let g1 = grid(3, 1, false);
+        let rate = strain_rate(&g1, &[f64::NAN, 1.0, f64::NAN]);
+        assert!(rate[1].is_nan());
+        // A single column: only ∂_z counts.
+        let col = grid(1, 3, false);
+        let rate = strain_rate(&col, &[0.0, 0.2, 0.4]);
+        assert!(rate.iter().all(|r| (r - 1.0).abs() < 1e-12), "{rate:?}");
+    }
+
+    #[test]
+    fn periodic_strain_rate_wraps_around() {
+        // v_x = sin(2π y / L) sampled on a periodic grid: the central difference across the
+        // periodic edge matches the interior formula.
+        let g = grid(8, 1, true);
+        let l = g.y_period();
+        let yc = g.y_centres();
+        let vx: Vec<f64> = yc.iter().map(|y| (2.0 * PI * y / l).sin()).collect();
+        let rate = strain_rate(&g, &vx);
+        let h = 0.1;
+        for (iy, r) in rate.iter().enumerate() {
+            let exact = 0.5
+                * ((2.0 * PI * (yc[iy] + h) / l).sin() - (2.0 * PI * (yc[iy] - h) / l).sin()).abs()
+                / (2.0 * h);
+            assert!((r - exact).abs() < 1e-12, "{iy}: {r} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn derived_stress_quantities_follow_their_definitions() {
+        // One cell, contact stress only set by hand through a sample's values.
+        let g = grid(1, 1, false);
+        let grainer = CoarseGrainer::new(g, FieldSelection::all(), SamplingOptions::default());
+        let l = grainer.layout;
+        let mut values = vec![0.0; l.len];
+        let sigma = [[5.0, 1.0, 2.0], [1.0, 4.0, 0.5], [2.0, 0.5, 3.0]];
+        let contact = l.contact.unwrap_or(0);
+        for a in 0..3 {
+            for b in 0..3 {
+                values[contact + 3 * a + b] = sigma[a][b];
+            }
+        }
+        values[l.mass.unwrap_or(0)] = 500.0;
+        values[l.volume.unwrap_or(0)] = 0.6;
+        let settings = DeriveSettings {
+            particle_diameter: 0.01,
+            particle_density: 1000.0,
+            band_strain_rate_fraction: 0.8,
+            bulk_min_packing_fraction: 0.3,
+        };
+        let d = grainer.derive(&values, &settings);
+        let get = |n: &str| d.cell_field(n).map(|v| v[0]).unwrap_or(f64::NAN);
+        let tau = 5f64.sqrt();
+        assert!((get("shear_stress") - tau).abs() < 1e-12);
+        assert!((get("pressure") - 4.0).abs() < 1e-12);
+        assert!((get("friction_coefficient") - tau / 4.0).abs() < 1e-12);
+        assert_eq!(get("n1"), 1.0);
+        assert_eq!(get("n2"), 1.0);
+        assert_eq!(get("n3"), -2.0);
+        assert_eq!(get("stress_xz"), 2.0);
+        assert_eq!(get("packing_fraction"), 0.6);
+        // No velocity gradient on one cell: γ̇ = 0, so η is undefined and I = 0.
+        assert_eq!(get("strain_rate"), 0.0);
+        assert!(get("viscosity").is_nan());
+        assert_eq!(get("inertial_number"), 0.0);
+        // Wrong length: nothing, no panic.
+        assert!(
+            grainer
+                .derive(&values[1..], &settings)
+                .cell_fields
+                .is_empty()
+        );
+    }
+}

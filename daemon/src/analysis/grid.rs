@@ -1,0 +1,521 @@
+//! The y–z coarse-graining grid: cells are prisms `[y0, y1) × [z0, z1)` spanning the whole
+//! periodic length in x, so fields are averaged over x by construction (DESIGN §4).
+//!
+//! The grid distributes two kinds of particle data over its cells, both exactly:
+//! a sphere's volume by [`sphere_block_overlap_volumes`] (the shares of one sphere inside the
+//! grid sum to its volume to round-off), and a contact's branch segment by
+//! [`segment_rectangle_overlap_fraction`] (the fractions sum to 1). Along a periodic y axis a
+//! sphere or segment that sticks out of one side is wrapped onto the other side.
+
+use super::overlap::{segment_rectangle_overlap_fraction, sphere_block_overlap_volumes};
+use lsc_shared::scene::Scene;
+use serde::Serialize;
+use std::fmt;
+
+/// Default cell edge as a fraction of the particle diameter d_p.
+pub const DEFAULT_CELL_SIZE_IN_DIAMETERS: f64 = 0.5;
+
+/// Largest number of cells a grid may have (a guard against a mistyped cell size).
+pub const MAX_CELLS: usize = 4_000_000;
+
+/// Why a grid or an analysis could not be set up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisError {
+    /// The setting at fault, e.g. `grid.cell_size`.
+    pub field: String,
+    /// Its value.
+    pub value: String,
+    /// What is allowed.
+    pub allowed: String,
+}
+
+impl AnalysisError {
+    pub(crate) fn new(
+        field: impl Into<String>,
+        value: impl fmt::Debug,
+        allowed: impl Into<String>,
+    ) -> Self {
+        Self {
+            field: field.into(),
+            value: format!("{value:?}"),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+impl fmt::Display for AnalysisError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} = {}: allowed {}",
+            self.field, self.value, self.allowed
+        )
+    }
+}
+
+impl std::error::Error for AnalysisError {}
+
+/// What the user asks for: ranges and a target cell size. [`GridSpec::build`] turns it into a
+/// [`Grid`] whose cells fill the ranges exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GridSpec {
+    /// Length of every cell along x (the periodic length of the domain), m.
+    pub x_length: f64,
+    /// Lower and upper edge of the grid in y, m.
+    pub y_range: [f64; 2],
+    /// Lower and upper edge of the grid in z, m.
+    pub z_range: [f64; 2],
+    /// Largest wanted cell edge in (y, z), m; the edges used are the largest that divide the
+    /// ranges into whole cells, so they are at most this.
+    pub cell_size: [f64; 2],
+    /// Whether y is periodic with period `y_range[1] − y_range[0]` (volumes and segments that
+    /// stick out of one side are wrapped onto the other).
+    pub y_periodic: bool,
+}
+
+impl GridSpec {
+    /// The grid over a scene's whole box with square cells of `cell_size` m, or of
+    /// [`DEFAULT_CELL_SIZE_IN_DIAMETERS`] × the largest particle diameter of the scene when
+    /// `None`; y is periodic when the box is.
+    pub fn for_scene(scene: &Scene, cell_size: Option<f64>) -> Self {
+        let largest_diameter = scene
+            .spheres
+            .iter()
+            .map(|s| s.diameter)
+            .chain(scene.generated.iter().map(|g| g.diameter))
+            .fold(0.0, f64::max);
+        let size = cell_size.unwrap_or(DEFAULT_CELL_SIZE_IN_DIAMETERS * largest_diameter);
+        let d = &scene.domain;
+        Self {
+            x_length: d.max[0] - d.min[0],
+            y_range: [d.min[1], d.max[1]],
+            z_range: [d.min[2], d.max[2]],
+            cell_size: [size, size],
+            y_periodic: d.periodic[1],
+        }
+    }
+
+    /// Check the spec and lay out the cells.
+    pub fn build(&self) -> Result<Grid, AnalysisError> {
+        if !(self.x_length.is_finite() && self.x_length > 0.0) {
+            return Err(AnalysisError::new(
+                "grid.x_length",
+                self.x_length,
+                "a finite length > 0 (m)",
+            ));
+        }
+        let y_edges = edges("grid.y_range", self.y_range, self.cell_size[0])?;
+        let z_edges = edges("grid.z_range", self.z_range, self.cell_size[1])?;
+        let cells = (y_edges.len() - 1).saturating_mul(z_edges.len() - 1);
+        if cells > MAX_CELLS {
+            return Err(AnalysisError::new(
+                "grid.cell_size",
+                self.cell_size,
+                format!("a size giving at most {MAX_CELLS} cells (this gives {cells})"),
+            ));
+        }
+        Ok(Grid {
+            x_length: self.x_length,
+            y_edges,
+            z_edges,
+            y_periodic: self.y_periodic,
+        })
+    }
+}
+
+/// Edges of whole cells of at most `size` filling `range`; the last edge is `range[1]` exactly.
+fn edges(field: &str, range: [f64; 2], size: f64) -> Result<Vec<f64>, AnalysisError> {
+    let [lo, hi] = range;
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return Err(AnalysisError::new(
+            field,
+            range,
+            "finite [lower, upper] with upper > lower (m)",
+        ));
+    }
+    if !(size.is_finite() && size > 0.0) {
+        return Err(AnalysisError::new(
+            "grid.cell_size",
+            size,
+            "a finite size > 0 (m)",
+        ));
+    }
+    let wanted = ((hi - lo) / size * (1.0 - 1e-12)).ceil();
+    if !(wanted >= 1.0 && wanted <= MAX_CELLS as f64) {
+        return Err(AnalysisError::new(
+            "grid.cell_size",
+            size,
+            format!("a size giving 1 to {MAX_CELLS} cells along {field}"),
+        ));
+    }
+    let n = wanted as usize;
+    let step = (hi - lo) / n as f64;
+    let mut e: Vec<f64> = (0..n).map(|k| lo + k as f64 * step).collect();
+    e.push(hi);
+    Ok(e)
+}
+
+/// The laid-out grid. Cell `(iy, iz)` is `[y_edges[iy], y_edges[iy + 1]) × [z_edges[iz],
+/// z_edges[iz + 1])` over the whole x length; fields store it at index `iz * ny + iy` (rows of
+/// constant z, y fastest).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Grid {
+    /// Length of every cell along x, m.
+    pub x_length: f64,
+    /// Cell edges in y, m (`ny + 1` values, increasing).
+    pub y_edges: Vec<f64>,
+    /// Cell edges in z, m (`nz + 1` values, increasing).
+    pub z_edges: Vec<f64>,
+    /// Whether y wraps around (period `y_edges[ny] − y_edges[0]`).
+    pub y_periodic: bool,
+}
+
+/// Largest number of cells along one axis that one sphere or one segment is expected to touch
+/// in the scratch buffers; more is handled, only with a reallocation.
+const TYPICAL_SPAN: usize = 8;
+
+impl Grid {
+    /// Cells along y.
+    pub fn ny(&self) -> usize {
+        self.y_edges.len() - 1
+    }
+
+    /// Cells along z.
+    pub fn nz(&self) -> usize {
+        self.z_edges.len() - 1
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.ny() * self.nz()
+    }
+
+    /// Always false: a built grid has at least one cell.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Flat index of cell `(iy, iz)`.
+    #[inline]
+    pub fn index(&self, iy: usize, iz: usize) -> usize {
+        iz * self.ny() + iy
+    }
+
+    /// `(iy, iz)` of a flat index.
+    #[inline]
+    pub fn cell(&self, index: usize) -> (usize, usize) {
+        (index % self.ny(), index / self.ny())
+    }
+
+    /// Volume of a cell, m³.
+    #[inline]
+    pub fn cell_volume(&self, index: usize) -> f64 {
+        let (iy, iz) = self.cell(index);
+        self.x_length
+            * (self.y_edges[iy + 1] - self.y_edges[iy])
+            * (self.z_edges[iz + 1] - self.z_edges[iz])
+    }
+
+    /// Centres of the cells along y, m.
+    pub fn y_centres(&self) -> Vec<f64> {
+        self.y_edges
+            .windows(2)
+            .map(|w| 0.5 * (w[0] + w[1]))
+            .collect()
+    }
+
+    /// Centres of the cells along z, m.
+    pub fn z_centres(&self) -> Vec<f64> {
+        self.z_edges
+            .windows(2)
+            .map(|w| 0.5 * (w[0] + w[1]))
+            .collect()
+    }
+
+    /// Period in y, m.
+    pub fn y_period(&self) -> f64 {
+        self.y_edges[self.ny()] - self.y_edges[0]
+    }
+
+    /// Total volume of the grid, m³.
+    pub fn volume(&self) -> f64 {
+        self.x_length * self.y_period() * (self.z_edges[self.nz()] - self.z_edges[0])
+    }
+
+    /// The cell containing the point (y, z) (half-open cells), after wrapping y if periodic;
+    /// `None` outside the grid.
+    pub fn locate(&self, y: f64, z: f64) -> Option<usize> {
+        let y = if self.y_periodic {
+            let lo = self.y_edges[0];
+            let period = self.y_period();
+            let w = lo + (y - lo).rem_euclid(period);
+            // rem_euclid can round up to the period itself.
+            if w >= self.y_edges[self.ny()] { lo } else { w }
+        } else {
+            y
+        };
+        let iy = slot(&self.y_edges, y)?;
+        let iz = slot(&self.z_edges, z)?;
+        Some(self.index(iy, iz))
+    }
+
+    /// The y shifts (0 and, along a periodic y, ± the period) under which the interval
+    /// `[lo, hi]` meets the grid's y range.
+    fn y_images(&self, lo: f64, hi: f64) -> impl Iterator<Item = f64> {
+        let (y0, y1) = (self.y_edges[0], self.y_edges[self.ny()]);
+        let period = self.y_period();
+        let shifts = if self.y_periodic {
+            [Some(0.0), Some(-period), Some(period)]
+        } else {
+            [Some(0.0), None, None]
+        };
+        shifts
+            .into_iter()
+            .flatten()
+            .filter(move |s| hi + s >= y0 && lo + s <= y1)
+    }
+
+    /// Calls `share(cell, volume_m3)` for every cell the sphere of `radius` m at (y, z) overlaps,
+    /// with the exact overlap volume; the shares of a sphere inside the grid sum to its volume to
+    /// round-off. Returns the volume inside the grid, m³. `scratch` holds reusable buffers.
+    pub fn sphere_shares(
+        &self,
+        radius: f64,
+        centre_y: f64,
+        centre_z: f64,
+        scratch: &mut GridScratch,
+        mut share: impl FnMut(usize, f64),
+    ) -> f64 {
+        let mut inside = 0.0;
+        if !(radius > 0.0 && centre_y.is_finite() && centre_z.is_finite()) {
+            return inside;
+        }
+        let Some((iz0, iz1)) = span(&self.z_edges, centre_z - radius, centre_z + radius) else {
+            return inside;
+        };
+        for shift in self.y_images(centre_y - radius, centre_y + radius) {
+            let cy = centre_y + shift;
+            let Some((iy0, iy1)) = span(&self.y_edges, cy - radius, cy + radius) else {
+                continue;
+            };
+            let GridScratch { nodes, volumes } = scratch;
+            sphere_block_overlap_volumes(
+                radius,
+                cy,
+                centre_z,
+                &self.y_edges[iy0..=iy1 + 1],
+                &self.z_edges[iz0..=iz1 + 1],
+                nodes,
+                volumes,
+            );
+            let width = iy1 + 1 - iy0;
+            for (k, &v) in volumes.iter().enumerate() {
+                if v > 0.0 {
+                    inside += v;
+                    share(self.index(iy0 + k % width, iz0 + k / width), v);
+                }
+            }
+        }
+        inside
+    }
+
+    /// Calls `share(cell, fraction)` for every cell crossed by the segment from `p` to `q`
+    /// (points `[y, z]`, m), with the fraction of the segment inside it; the fractions of a
+    /// segment inside the grid sum to 1 to round-off. Returns the fraction inside the grid.
+    pub fn segment_shares(
+        &self,
+        p: [f64; 2],
+        q: [f64; 2],
+        mut share: impl FnMut(usize, f64),
+    ) -> f64 {
+        let mut inside = 0.0;
+        let (zlo, zhi) = (p[1].min(q[1]), p[1].max(q[1]));
+        let Some((iz0, iz1)) = span(&self.z_edges, zlo, zhi) else {
+            return inside;
+        };
+        let (ylo, yhi) = (p[0].min(q[0]), p[0].max(q[0]));
+        for shift in self.y_images(ylo, yhi) {
+            let Some((iy0, iy1)) = span(&self.y_edges, ylo + shift, yhi + shift) else {
+                continue;
+            };
+            let (ps, qs) = ([p[0] + shift, p[1]], [q[0] + shift, q[1]]);
+            for iz in iz0..=iz1 {
+                for iy in iy0..=iy1 {
+                    let f = segment_rectangle_overlap_fraction(
+                        ps,
+                        qs,
+                        self.y_edges[iy],
+                        self.y_edges[iy + 1],
+                        self.z_edges[iz],
+                        self.z_edges[iz + 1],
+                    );
+                    if f > 0.0 {
+                        inside += f;
+                        share(self.index(iy, iz), f);
+                    }
+                }
+            }
+        }
+        inside
+    }
+}
+
+/// Reusable buffers for [`Grid::sphere_shares`].
+#[derive(Debug, Clone, Default)]
+pub struct GridScratch {
+    nodes: Vec<f64>,
+    volumes: Vec<f64>,
+}
+
+impl GridScratch {
+    /// Buffers sized for the usual spans.
+    pub fn new() -> Self {
+        Self {
+            nodes: Vec::with_capacity((TYPICAL_SPAN + 1) * (TYPICAL_SPAN + 1)),
+            volumes: Vec::with_capacity(TYPICAL_SPAN * TYPICAL_SPAN),
+        }
+    }
+}
+
+/// Index of the half-open cell `[e[k], e[k + 1])` containing `v`, or `None` outside.
+fn slot(e: &[f64], v: f64) -> Option<usize> {
+    let n = e.len() - 1;
+    if !(v >= e[0] && v < e[n]) {
+        return None;
+    }
+    let mut k = (((v - e[0]) / (e[n] - e[0])) * n as f64) as usize;
+    k = k.min(n - 1);
+    // The uniform guess can be off by one at an edge; settle it against the stored edges.
+    while k > 0 && e[k] > v {
+        k -= 1;
+    }
+    while k + 1 < n && e[k + 1] <= v {
+        k += 1;
+    }
+    Some(k)
+}
+
+/// First and last cell (inclusive) of edges `e` meeting the closed interval `[lo, hi]`, or
+/// `None` when it misses the grid. Cells touching the interval only at an edge may be included;
+/// they receive zero shares.
+fn span(e: &[f64], lo: f64, hi: f64) -> Option<(usize, usize)> {
+    let n = e.len() - 1;
+    let meets = hi >= e[0] && lo <= e[n] && lo <= hi;
+    if !meets {
+        return None;
+    }
+    let first = slot(e, lo.max(e[0])).unwrap_or(0);
+    let last = slot(e, hi).unwrap_or(n - 1);
+    Some((first, last.max(first)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn spec(y_periodic: bool) -> GridSpec {
+        GridSpec {
+            x_length: 0.02,
+            y_range: [0.0, 0.1],
+            z_range: [-0.01, 0.05],
+            cell_size: [0.012, 0.01],
+            y_periodic,
+        }
+    }
+
+    #[test]
+    fn cells_fill_the_ranges_and_are_no_larger_than_asked() {
+        let g = spec(false).build().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(g.ny(), 9);
+        assert_eq!(g.nz(), 6);
+        assert_eq!(g.y_edges[9], 0.1);
+        assert_eq!(g.z_edges[0], -0.01);
+        assert!(g.y_edges.windows(2).all(|w| w[1] - w[0] <= 0.012));
+        let total: f64 = (0..g.len()).map(|c| g.cell_volume(c)).sum();
+        assert!((total - g.volume()).abs() <= 1e-15 * g.volume());
+        assert_eq!(g.cell(g.index(4, 3)), (4, 3));
+        // Exactly divisible ranges keep the size.
+        let mut s = spec(false);
+        s.cell_size = [0.025, 0.015];
+        let g = s.build().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((g.ny(), g.nz()), (4, 4));
+    }
+
+    #[test]
+    fn bad_specs_are_rejected_with_the_field_named() {
+        let mut s = spec(false);
+        s.cell_size = [0.0, 0.01];
+        assert_eq!(s.build().map_err(|e| e.field), Err("grid.cell_size".into()));
+        let mut s = spec(false);
+        s.y_range = [0.1, 0.1];
+        assert_eq!(s.build().map_err(|e| e.field), Err("grid.y_range".into()));
+        let mut s = spec(false);
+        s.x_length = f64::NAN;
+        assert_eq!(s.build().map_err(|e| e.field), Err("grid.x_length".into()));
+        let mut s = spec(false);
+        s.cell_size = [1e-9, 1e-9];
+        assert_eq!(s.build().map_err(|e| e.field), Err("grid.cell_size".into()));
+    }
+
+    #[test]
+    fn locate_uses_half_open_cells_and_wraps_periodic_y() {
+        let g = spec(true).build().unwrap_or_else(|e| panic!("{e}"));
+        let h = g.y_edges[1];
+        assert_eq!(g.locate(0.0, -0.01), Some(g.index(0, 0)));
+        assert_eq!(g.locate(h, -0.01), Some(g.index(1, 0)));
+        assert_eq!(g.locate(-0.5 * h, 0.0), Some(g.index(8, 1)));
+        assert_eq!(g.locate(0.1 + 0.5 * h, 0.0), Some(g.index(0, 1)));
+        assert_eq!(g.locate(0.0, 0.05), None);
+        let open = spec(false).build().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(open.locate(-1e-6, 0.0), None);
+        assert_eq!(open.locate(f64::NAN, 0.0), None);
+    }
+
+    #[test]
+    fn spheres_across_a_periodic_edge_keep_their_whole_volume() {
+        let r = 0.004;
+        let vol = 4.0 / 3.0 * PI * r * r * r;
+        let mut scratch = GridScratch::new();
+        for y in [-0.003, 0.0, 0.001, 0.0995, 0.1, 0.1021] {
+            let g = spec(true).build().unwrap_or_else(|e| panic!("{e}"));
+            let mut per_cell = vec![0.0; g.len()];
+            let inside = g.sphere_shares(r, y, 0.02, &mut scratch, |c, v| per_cell[c] += v);
+            let summed: f64 = per_cell.iter().sum();
+            assert!(
+                (inside - vol).abs() <= 1e-14 * vol,
+                "y = {y}: {inside} vs {vol}"
+            );
+            assert!((summed - vol).abs() <= 1e-14 * vol);
+            // Without periodicity only the part inside [0, 0.1] is kept.
+            let open = spec(false).build().unwrap_or_else(|e| panic!("{e}"));
+            let kept = open.sphere_shares(r, y, 0.02, &mut scratch, |_, _| {});
+            let t = ((y.min(0.1 - y)) / r).clamp(-1.0, 1.0);
+            let expected = vol - PI / 3.0 * (1.0 - t).powi(2) * (2.0 + t) * r * r * r;
+            assert!(
+                (kept - expected).abs() <= 1e-13 * vol,
+                "y = {y}: {kept} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn segments_across_a_periodic_edge_are_shared_along_their_length() {
+        let g = spec(true).build().unwrap_or_else(|e| panic!("{e}"));
+        let mut per_cell = vec![0.0; g.len()];
+        // From y = 0.095 to y = 0.105 ≡ 0.005 at constant z: half in the last column, half in
+        // the first.
+        let inside = g.segment_shares([0.095, 0.001], [0.105, 0.001], |c, f| per_cell[c] += f);
+        assert!((inside - 1.0).abs() <= 1e-14);
+        let (last, first) = (g.index(8, 1), g.index(0, 1));
+        assert!((per_cell[last] - 0.5).abs() <= 1e-12, "{}", per_cell[last]);
+        assert!(
+            (per_cell[first] - 0.5).abs() <= 1e-12,
+            "{}",
+            per_cell[first]
+        );
+        // A segment leaving the top of the grid keeps only its inside part.
+        let kept = g.segment_shares([0.05, 0.04], [0.05, 0.06], |_, _| {});
+        assert!((kept - 0.5).abs() <= 1e-12);
+    }
+}
