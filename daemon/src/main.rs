@@ -53,9 +53,20 @@ enum Command {
     },
     /// Run the built-in verification cases against analytic results.
     Verify {
-        /// Print the cases as a JSON list.
+        /// Print the cases as a JSON list (or the chosen report as JSON).
         #[arg(long)]
         json: bool,
+        /// Run the stiff and extreme cases instead: one row per case, passed, refused, caught or
+        /// pending, with the reason.
+        #[arg(long, conflicts_with = "work_precision")]
+        stability: bool,
+        /// Report error against run time over a sweep of time steps instead, with the observed
+        /// orders of convergence.
+        #[arg(long)]
+        work_precision: bool,
+        /// With --work-precision: also draw error against wall-clock time (log–log) to this SVG.
+        #[arg(long, value_name = "FILE", requires = "work_precision")]
+        svg: Option<PathBuf>,
     },
     /// Measure throughput on a settled bed of spheres (the LIGGGHTS anchor scene).
     Bench {
@@ -205,7 +216,47 @@ fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Re
     }
 }
 
-fn cmd_verify(json: bool) -> Result<(), Failure> {
+fn cmd_verify(
+    json: bool,
+    stability: bool,
+    work_precision: bool,
+    svg: Option<PathBuf>,
+) -> Result<(), Failure> {
+    if stability {
+        let report = lsc_daemon::stability::run_matrix();
+        if json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&report).map_err(|e| other(e.to_string()))?
+            );
+        } else {
+            print!("{}", lsc_daemon::stability::format_matrix(&report));
+        }
+        return if report.all_as_expected() {
+            Ok(())
+        } else {
+            Err(other("a stability case did not have its expected outcome"))
+        };
+    }
+    if work_precision {
+        use lsc_daemon::precision;
+        let report = precision::run_work_precision(&precision::WorkPrecisionSettings::default());
+        if json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&report).map_err(|e| other(e.to_string()))?
+            );
+        } else {
+            print!("{}", precision::format_work_precision(&report));
+        }
+        if let Some(path) = svg {
+            let text = precision::plot_svg(&report).map_err(other)?;
+            std::fs::write(&path, text)
+                .map_err(|e| other(format!("--svg = {}: cannot write it: {e}", path.display())))?;
+            eprintln!("lscd: plot written to {}", path.display());
+        }
+        return Ok(());
+    }
     let report = verify::run_all();
     if json {
         println!(
@@ -331,7 +382,12 @@ fn main() -> ExitCode {
             force_dt,
             dump_scene,
         } => cmd_run(scene, until, threads, final_state, force_dt, dump_scene),
-        Command::Verify { json } => cmd_verify(json),
+        Command::Verify {
+            json,
+            stability,
+            work_precision,
+            svg,
+        } => cmd_verify(json, stability, work_precision, svg),
         Command::Bench {
             json,
             threads,
