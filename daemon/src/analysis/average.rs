@@ -18,7 +18,6 @@
 
 use super::fields::{CoarseGrainer, DeriveSettings, Derived, Field, Sample};
 use super::grid::{AnalysisError, Grid};
-use super::orientation::BodyAxis;
 use crate::physics::Simulation;
 use serde::Serialize;
 use std::fmt;
@@ -309,14 +308,8 @@ impl RunningAverage {
             && time <= self.settings.end_time
     }
 
-    /// Sample `sim` if it is due (call after every step); returns whether it sampled. Bodies are
-    /// taken as none (sphere scenes); see [`RunningAverage::observe_with_bodies`].
+    /// Sample `sim` if it is due (call after every step); returns whether it sampled.
     pub fn observe(&mut self, sim: &dyn Simulation) -> bool {
-        self.observe_with_bodies(sim, &[])
-    }
-
-    /// Like [`RunningAverage::observe`], with the axes of the rigid bodies for θx.
-    pub fn observe_with_bodies(&mut self, sim: &dyn Simulation, bodies: &[BodyAxis]) -> bool {
         let stats = sim.stats();
         if !self.is_due(stats.steps, stats.time) {
             return false;
@@ -328,7 +321,7 @@ impl RunningAverage {
         };
         let sample = self
             .grainer
-            .sample(stats.time, sim.state(), &contacts, bodies);
+            .sample(stats.time, sim.state(), sim.bodies(), &contacts);
         self.add(sample);
         true
     }
@@ -460,7 +453,7 @@ mod tests {
     use super::*;
     use crate::analysis::fields::{FieldSelection, SamplingOptions};
     use crate::analysis::grid::GridSpec;
-    use crate::physics::{SphereInit, SphereState};
+    use crate::physics::{BodySet, SphereInit, SphereState};
 
     fn one_sphere(vx: f64) -> SphereState {
         let mut s = SphereState::default();
@@ -498,7 +491,7 @@ mod tests {
             sample_every_steps: 1,
             batch_duration: 0.5,
         };
-        let derive = DeriveSettings::for_spheres(&one_sphere(0.0));
+        let derive = DeriveSettings::for_particles(&one_sphere(0.0), &BodySet::default());
         let mut avg =
             RunningAverage::new(grainer, settings, derive).unwrap_or_else(|e| panic!("{e}"));
         assert!(avg.averages().cell_fields.is_empty());
@@ -507,7 +500,7 @@ mod tests {
             for s in 0..5 {
                 let t = 0.5 * k as f64 + 0.1 * s as f64;
                 let state = one_sphere(k as f64 + 1.0);
-                let sample = avg.grainer.sample(t, &state, &[], &[]);
+                let sample = avg.grainer.sample(t, &state, &BodySet::default(), &[]);
                 avg.add(sample);
             }
         }
@@ -526,7 +519,9 @@ mod tests {
         assert_eq!(vy.standard_error[0], 0.0);
         assert!((a.averaged_time - 1.9).abs() < 1e-12);
         // Samples going back in time are refused; reset forgets everything.
-        let stale = avg.grainer.sample(0.0, &one_sphere(9.0), &[], &[]);
+        let stale = avg
+            .grainer
+            .sample(0.0, &one_sphere(9.0), &BodySet::default(), &[]);
         avg.add(stale);
         assert_eq!(avg.samples(), 20);
         avg.reset();

@@ -17,9 +17,18 @@
 //! * contact stress `σᶜ_c = Σ_contacts s_c f ⊗ r / V_c` with f the force on the first sphere
 //!   from its partner and r = r_i − r_j the branch vector (minimum image; a periodic-x partner
 //!   needs no y–z shift because r already is the short vector), and `s_c` the fraction of the
-//!   segment from r_j to r_i, projected on the y–z plane, inside the cell. A wall contact (a
-//!   plane, or a kinematic sphere, which is not material) uses the segment from the contact point
-//!   to the centre and r = centre − contact point.
+//!   segment from r_j to r_i, projected on the y–z plane, inside the cell (the path is taken as
+//!   r_j → contact point → r_i, which for spheres is the same straight segment). A wall contact
+//!   (a plane, or a kinematic sphere, which is not material) uses the segment from the contact
+//!   point to the centre and r = centre − contact point.
+//!
+//! Subspheres of a rigid multisphere body: each carries `m_b / Σ_s m_s` of its own volume and
+//! mass, so a body with overlapping subspheres counts its true volume and mass once (the share
+//! of a cell is then approximate where subspheres overlap, the totals exact); its shares move
+//! with the body's centre-of-mass velocity (for the momentum and the kinetic stress); and the
+//! branch of its contacts runs from the body's centre of mass to the contact point, so that
+//! `Σ f ⊗ (X_a − X_b)` counts what the rigid body transmits internally and the momentum balance
+//! holds as for spheres.
 //!
 //! Sign convention (DESIGN §4, MercuryDPM): compression positive, `σ_ab = Σ f_a r_b / V`, so a
 //! resting packing has σ_zz > 0 equal to the weight above per area and P > 0.
@@ -36,8 +45,9 @@
 //!   pressure `P = tr σ / 3`, friction `μ = τ/P`, viscosity `η = τ/γ̇`, inertial number
 //!   `I = γ̇ d_p / √(P/ρ_p)`, normal stress differences `N1 = σxx − σyy`, `N2 = σyy − σzz`,
 //!   `N3 = σzz − σxx`;
-//! * alignment θx per cell (mean over the bodies whose centre is in it), its profile θx(y)
-//!   (averaged over x and z) and the global ⟨θx⟩;
+//! * alignment θx per cell (mean over the rigid bodies whose centre of mass is in it; θx of the
+//!   body's long axis, see [`alignment_angle`]), its profile θx(y) (averaged over x and z) and
+//!   the global ⟨θx⟩; for a scene of spheres there are no bodies and these are NaN;
 //! * shear band: cells with `γ̇ > 0.8 γ̇_max(z)` (the row maximum), among cells dense enough to
 //!   be bulk, and the band averages of the other fields.
 //!
@@ -45,9 +55,9 @@
 //! as `null`.
 
 use super::grid::{Grid, GridScratch};
-use super::orientation::{BodyAxis, alignment_angle};
-use crate::math::{Vec3, sub};
-use crate::physics::{ContactView, SphereState};
+use super::orientation::alignment_angle;
+use crate::math::{Vec3, add, sub};
+use crate::physics::{BodySet, ContactView, SphereState};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -72,6 +82,109 @@ struct ShareRun {
     total: f64,
     /// Part of `total` inside the grid.
     inside: f64,
+}
+
+/// One leg of a contact's stress path (see [`CoarseGrainer::contact_legs`]).
+#[derive(Debug, Clone, Copy)]
+struct ContactLeg {
+    /// `f ⊗ (to − from)`, component (a, b) at 3a + b, N·m.
+    tensor: [f64; 9],
+    /// Start of the segment in y–z, m.
+    from: [f64; 2],
+    /// End of the segment in y–z, m.
+    to: [f64; 2],
+}
+
+/// Which rigid body each sphere belongs to, for the mass, velocity and centre its shares use.
+/// A subsphere carries `body mass / Σ subsphere masses` of its own volume and mass (so
+/// overlapping subspheres are not counted twice and a body's shares sum to its true volume and
+/// mass), moves with the body's centre-of-mass velocity (rotation is not a streaming velocity),
+/// and its contacts reach to the body's centre of mass.
+struct Particles<'a> {
+    /// Spheres that can be indexed safely in every array used.
+    spheres: usize,
+    /// Bodies, when their description is consistent with the sphere state.
+    bodies: Option<&'a BodySet>,
+    /// Body of each sphere (`u32::MAX` for none).
+    body_of: Vec<u32>,
+    /// Volume and mass scale of each body's subspheres.
+    body_scale: Vec<f64>,
+}
+
+impl<'a> Particles<'a> {
+    fn new(state: &SphereState, bodies: &'a BodySet) -> Self {
+        let spheres = state
+            .len()
+            .min(state.position.len())
+            .min(state.radius.len())
+            .min(state.velocity.len())
+            .min(state.mass.len())
+            .min(state.kinematic.len());
+        let nb = bodies.len();
+        let consistent = nb > 0
+            && bodies.first_sphere.len() == nb + 1
+            && bodies.first_sphere.windows(2).all(|w| w[0] <= w[1])
+            && bodies.first_sphere[nb] <= spheres
+            && [
+                bodies.velocity.len(),
+                bodies.mass.len(),
+                bodies.orientation.len(),
+            ]
+            .iter()
+            .all(|&len| len == nb);
+        let mut body_of = Vec::new();
+        let mut body_scale = Vec::new();
+        if consistent {
+            body_of = vec![u32::MAX; spheres];
+            for b in 0..nb {
+                let members = bodies.first_sphere[b]..bodies.first_sphere[b + 1];
+                let member_mass: f64 = state.mass[members.clone()].iter().sum();
+                body_scale.push(if member_mass > 0.0 {
+                    bodies.mass[b] / member_mass
+                } else {
+                    1.0
+                });
+                for s in members {
+                    body_of[s] = b as u32;
+                }
+            }
+        }
+        Self {
+            spheres,
+            bodies: consistent.then_some(bodies),
+            body_of,
+            body_scale,
+        }
+    }
+
+    fn body(&self, i: usize) -> Option<usize> {
+        match self.body_of.get(i) {
+            Some(&b) if b != u32::MAX => Some(b as usize),
+            _ => None,
+        }
+    }
+
+    /// Scale of sphere i's volume and mass shares.
+    fn volume_scale(&self, i: usize) -> f64 {
+        self.body(i).map_or(1.0, |b| self.body_scale[b])
+    }
+
+    /// Velocity carried by sphere i's shares, m/s.
+    fn velocity(&self, state: &SphereState, i: usize) -> Vec3 {
+        match (self.body(i), self.bodies) {
+            (Some(b), Some(set)) => set.velocity[b],
+            _ => state.velocity[i],
+        }
+    }
+
+    /// From sphere i's centre to its particle's centre (zero for a free sphere), m. Bodies are
+    /// kept whole across periodic edges, so this is the short vector.
+    fn arm(&self, state: &SphereState, i: usize) -> Vec3 {
+        match (self.body(i), self.bodies) {
+            (Some(b), Some(set)) => sub(set.position[b], state.position[i]),
+            _ => [0.0; 3],
+        }
+    }
 }
 
 impl ShareRun {
@@ -115,7 +228,7 @@ pub enum Field {
     InertialNumber,
     /// N1 = σxx − σyy, N2 = σyy − σzz, N3 = σzz − σxx, Pa.
     NormalStressDifferences,
-    /// θx per cell, its y profile and ⟨θx⟩, rad (needs bodies with an axis).
+    /// θx per cell, its y profile and ⟨θx⟩, rad (rigid bodies only; NaN for spheres).
     AlignmentAngle,
     /// The shear band mask and band averages of the other selected fields.
     ShearBand,
@@ -338,28 +451,44 @@ pub struct DeriveSettings {
 }
 
 impl DeriveSettings {
-    /// Default band settings (fraction 0.8, bulk φ ≥ 0.3) with d_p and ρ_p of the mobile spheres
-    /// of `state`: the mean diameter and total mass over total volume. NaN when there is no
-    /// mobile sphere.
-    pub fn for_spheres(state: &SphereState) -> Self {
-        let (mut count, mut diameter, mut mass, mut volume) = (0usize, 0.0, 0.0, 0.0);
-        for i in 0..state.len() {
+    /// Default band settings (fraction 0.8, bulk φ ≥ 0.3) with d_p and ρ_p of the mobile
+    /// particles: ρ_p = mass / volume of the mobile spheres, d_p the mean over particles of the
+    /// diameter of free spheres and the volume-equivalent diameter `(6 m_b / (π ρ_p))^(1/3)` of
+    /// rigid bodies. NaN when there is no mobile particle.
+    pub fn for_particles(state: &SphereState, bodies: &BodySet) -> Self {
+        let particles = Particles::new(state, bodies);
+        let (mut mass, mut volume) = (0.0, 0.0);
+        for i in 0..particles.spheres {
             if !state.kinematic[i] {
-                let r = state.radius[i];
-                count += 1;
-                diameter += 2.0 * r;
                 mass += state.mass[i];
-                volume += 4.0 / 3.0 * PI * r * r * r;
+                volume += sphere_volume(state.radius[i]);
             }
         }
-        let (d, rho) = if count > 0 && volume > 0.0 {
-            (diameter / count as f64, mass / volume)
+        let density = if volume > 0.0 {
+            mass / volume
         } else {
-            (f64::NAN, f64::NAN)
+            f64::NAN
         };
+        let (mut count, mut diameters) = (0usize, 0.0);
+        for i in 0..particles.spheres {
+            if !state.kinematic[i] && particles.body(i).is_none() {
+                count += 1;
+                diameters += 2.0 * state.radius[i];
+            }
+        }
+        if let Some(set) = particles.bodies {
+            for &m in &set.mass {
+                count += 1;
+                diameters += (6.0 * m / (PI * density)).cbrt();
+            }
+        }
         Self {
-            particle_diameter: d,
-            particle_density: rho,
+            particle_diameter: if count > 0 {
+                diameters / count as f64
+            } else {
+                f64::NAN
+            },
+            particle_density: density,
             band_strain_rate_fraction: 0.8,
             bulk_min_packing_fraction: 0.3,
         }
@@ -472,7 +601,7 @@ impl CoarseGrainer {
         self.layout.contact.is_some()
     }
 
-    /// Whether samples need body axes.
+    /// Whether samples use the bodies' axes (θx).
     pub fn needs_bodies(&self) -> bool {
         self.layout.orientation.is_some()
     }
@@ -487,15 +616,15 @@ impl CoarseGrainer {
         state.kinematic.get(i).copied().unwrap_or(true) && !self.options.kinematic_as_material
     }
 
-    /// Coarse-grain one state: spheres from `state`, contacts from `contacts` (ignored unless a
-    /// stress is selected), bodies from `bodies` (ignored unless θx is selected; pass `&[]` for
-    /// spheres). Time in s.
+    /// Coarse-grain one state: spheres from `state`, the rigid bodies their subspheres belong to
+    /// from `bodies` (empty for a scene of spheres), contacts from `contacts` (ignored unless a
+    /// stress is selected). Time in s.
     pub fn sample(
         &self,
         time: f64,
         state: &SphereState,
+        bodies: &BodySet,
         contacts: &[ContactView],
-        bodies: &[BodyAxis],
     ) -> Sample {
         let mut sample = Sample {
             time,
@@ -506,12 +635,13 @@ impl CoarseGrainer {
             bodies: 0,
             values: vec![0.0; self.layout.len],
         };
-        self.sample_spheres(state, &mut sample);
+        let particles = Particles::new(state, bodies);
+        self.sample_spheres(state, &particles, &mut sample);
         if self.needs_contacts() {
-            self.sample_contacts(state, contacts, &mut sample);
+            self.sample_contacts(state, &particles, contacts, &mut sample);
         }
         if self.needs_bodies() {
-            self.sample_bodies(bodies, &mut sample);
+            self.sample_bodies(&particles, &mut sample);
         }
         // Sums → densities.
         let per_cell = [
@@ -535,16 +665,12 @@ impl CoarseGrainer {
     /// Volume, mass, momentum and kinetic-stress sums of the material spheres. The exact shares
     /// (the expensive part) are computed in parallel over fixed runs of spheres and applied in
     /// sphere order, so the result does not depend on the number of threads.
-    fn sample_spheres(&self, state: &SphereState, sample: &mut Sample) {
+    fn sample_spheres(&self, state: &SphereState, particles: &Particles, sample: &mut Sample) {
         let l = self.layout;
         if l.volume.is_none() && l.mass.is_none() {
             return;
         }
-        let n = state
-            .len()
-            .min(state.radius.len())
-            .min(state.velocity.len())
-            .min(state.mass.len());
+        let n = particles.spheres;
         let material: Vec<usize> = (0..n)
             .filter(|&i| !self.is_boundary(state, i) && sphere_volume(state.radius[i]) > 0.0)
             .collect();
@@ -556,11 +682,13 @@ impl CoarseGrainer {
                 let mut run = ShareRun::default();
                 for &i in chunk {
                     let (p, r) = (state.position[i], state.radius[i]);
-                    run.total += sphere_volume(r);
+                    let scale = particles.volume_scale(i);
+                    run.total += scale * sphere_volume(r);
                     let shares = &mut run.shares;
-                    run.inside += grid.sphere_shares(r, p[1], p[2], &mut scratch, |c, v| {
-                        shares.push((c as u32, v));
+                    let inside = grid.sphere_shares(r, p[1], p[2], &mut scratch, |c, v| {
+                        shares.push((c as u32, scale * v));
                     });
+                    run.inside += scale * inside;
                     run.ends.push((i, run.shares.len()));
                 }
                 run
@@ -571,14 +699,15 @@ impl CoarseGrainer {
             sample.solid_volume += run.total;
             sample.solid_volume_in_grid += run.inside;
             run.for_each(|i, shares| {
-                let mass_per_volume = state.mass[i] / sphere_volume(state.radius[i]);
-                let v = state.velocity[i];
+                // Mass per (scaled) volume: the sphere's density.
+                let density = state.mass[i] / sphere_volume(state.radius[i]);
+                let v = particles.velocity(state, i);
                 for &(c, vol) in shares {
                     let c = c as usize;
                     if let Some(s) = l.volume {
                         values[s + c] += vol;
                     }
-                    let w = mass_per_volume * vol;
+                    let w = density * vol;
                     if let Some(s) = l.mass {
                         values[s + c] += w;
                     }
@@ -596,8 +725,8 @@ impl CoarseGrainer {
         // Second pass: fluctuations about this sample's local mean velocity.
         for run in &runs {
             run.for_each(|i, shares| {
-                let mass_per_volume = state.mass[i] / sphere_volume(state.radius[i]);
-                let v = state.velocity[i];
+                let density = state.mass[i] / sphere_volume(state.radius[i]);
+                let v = particles.velocity(state, i);
                 for &(c, vol) in shares {
                     let c = c as usize;
                     let m = values[mass + c];
@@ -608,7 +737,7 @@ impl CoarseGrainer {
                     for a in 0..3 {
                         dv[a] = v[a] - values[mom + 3 * c + a] / m;
                     }
-                    let w = mass_per_volume * vol;
+                    let w = density * vol;
                     for (k, &(a, b)) in SYMMETRIC.iter().enumerate() {
                         values[kin + 6 * c + k] += w * dv[a] * dv[b];
                     }
@@ -617,51 +746,74 @@ impl CoarseGrainer {
         }
     }
 
-    /// The stress contribution `f ⊗ r` of one contact and the y–z segment it is shared along
-    /// (from, to), or `None` for a contact between two boundaries or with bad indices.
-    fn contact_tensor(
+    /// The legs of one contact: up to two (tensor `f ⊗ leg`, segment start, segment end in
+    /// y–z), from the partner's particle centre to the contact point and from there to the
+    /// sphere's particle centre (one leg for a boundary partner). For two free spheres the two
+    /// legs lie on the line of centres and add up to `f ⊗ (r_i − r_j)`; for subspheres of rigid
+    /// bodies the centres are the bodies' centres of mass, so the stress includes what the body
+    /// transmits internally. `None` for a contact between two boundaries or with bad indices.
+    fn contact_legs(
         &self,
         state: &SphereState,
+        particles: &Particles,
         c: &ContactView,
-    ) -> Option<([f64; 9], [f64; 2], [f64; 2])> {
-        let n = state.len().min(state.position.len());
+    ) -> Option<[Option<ContactLeg>; 2]> {
+        let n = particles.spheres;
         let i = c.sphere;
         if i >= n {
             return None;
         }
         let pi = state.position[i];
-        // (force on the material sphere, its centre, the other end of the segment)
-        let (force, centre, other_end): (Vec3, Vec3, Vec3) = match c.partner {
-            None => (c.force, pi, c.point),
+        let point = c.point;
+        let negated = [-c.force[0], -c.force[1], -c.force[2]];
+        // (force on the material particle, its centre, the other centre if it is material too)
+        let (force, centre, other): (Vec3, Vec3, Option<Vec3>) = match c.partner {
+            None => (c.force, add(pi, particles.arm(state, i)), None),
             Some(j) if j < n => {
-                // Partner's image next to sphere i (r_j itself for a non-periodic pair).
+                // Partner's image next to sphere i.
                 let pj = sub(pi, c.branch);
+                let ci = add(pi, particles.arm(state, i));
+                let cj = add(pj, particles.arm(state, j));
                 match (self.is_boundary(state, i), self.is_boundary(state, j)) {
-                    (false, false) => (c.force, pi, pj),
-                    (false, true) => (c.force, pi, c.point),
-                    (true, false) => ([-c.force[0], -c.force[1], -c.force[2]], pj, c.point),
+                    (false, false) => (c.force, ci, Some(cj)),
+                    (false, true) => (c.force, ci, None),
+                    (true, false) => (negated, cj, None),
                     (true, true) => return None,
                 }
             }
             Some(_) => return None,
         };
-        let branch = sub(centre, other_end);
-        let mut tensor = [0.0; 9];
-        for a in 0..3 {
-            for b in 0..3 {
-                tensor[3 * a + b] = force[a] * branch[b];
+        let leg = |from: Vec3, to: Vec3| {
+            let arm = sub(to, from);
+            let mut tensor = [0.0; 9];
+            for a in 0..3 {
+                for b in 0..3 {
+                    tensor[3 * a + b] = force[a] * arm[b];
+                }
             }
+            tensor.iter().all(|t| t.is_finite()).then_some(ContactLeg {
+                tensor,
+                from: [from[1], from[2]],
+                to: [to[1], to[2]],
+            })
+        };
+        let inner = leg(point, centre);
+        let outer = other.and_then(|o| leg(o, point));
+        if inner.is_none() || (other.is_some() && outer.is_none()) {
+            return None;
         }
-        tensor.iter().all(|t| t.is_finite()).then_some((
-            tensor,
-            [other_end[1], other_end[2]],
-            [centre[1], centre[2]],
-        ))
+        Some([inner, outer])
     }
 
     /// Contact-stress sums: the segment shares in parallel over fixed runs of contacts, applied
     /// in contact order.
-    fn sample_contacts(&self, state: &SphereState, contacts: &[ContactView], sample: &mut Sample) {
+    fn sample_contacts(
+        &self,
+        state: &SphereState,
+        particles: &Particles,
+        contacts: &[ContactView],
+        sample: &mut Sample,
+    ) {
         let Some(start) = self.layout.contact else {
             return;
         };
@@ -669,26 +821,40 @@ impl CoarseGrainer {
         let runs: Vec<(Vec<[f64; 9]>, ShareRun)> = contacts
             .par_chunks(CONTACTS_PER_TASK)
             .map(|chunk| {
-                let mut tensors = Vec::with_capacity(chunk.len());
+                let mut tensors = Vec::with_capacity(2 * chunk.len());
                 let mut run = ShareRun::default();
                 for c in chunk {
-                    let Some((tensor, from, to)) = self.contact_tensor(state, c) else {
+                    let Some(legs) = self.contact_legs(state, particles, c) else {
                         continue;
                     };
-                    let shares = &mut run.shares;
-                    run.inside += grid.segment_shares(from, to, |cell, f| {
-                        shares.push((cell as u32, f));
-                    });
                     run.total += 1.0;
-                    run.ends.push((tensors.len(), run.shares.len()));
-                    tensors.push(tensor);
+                    let mut length_in_grid = 0.0;
+                    let mut length = 0.0;
+                    for leg in legs.into_iter().flatten() {
+                        let shares = &mut run.shares;
+                        let inside = grid.segment_shares(leg.from, leg.to, |cell, f| {
+                            shares.push((cell as u32, f));
+                        });
+                        let l = (leg.to[0] - leg.from[0]).hypot(leg.to[1] - leg.from[1]);
+                        length += l;
+                        length_in_grid += inside * l;
+                        run.ends.push((tensors.len(), run.shares.len()));
+                        tensors.push(leg.tensor);
+                    }
+                    // Fraction of the contact's y–z path inside the grid (1 for a path of zero
+                    // projected length inside it).
+                    run.inside += if length > 0.0 {
+                        length_in_grid / length
+                    } else {
+                        1.0
+                    };
                 }
                 (tensors, run)
             })
             .collect();
         let values = &mut sample.values;
         for (tensors, run) in &runs {
-            sample.contacts += run.ends.len();
+            sample.contacts += run.total as usize;
             sample.contact_weight_in_grid += run.inside;
             run.for_each(|k, shares| {
                 let t = &tensors[k];
@@ -702,19 +868,24 @@ impl CoarseGrainer {
         }
     }
 
-    fn sample_bodies(&self, bodies: &[BodyAxis], sample: &mut Sample) {
+    /// θx sums of the rigid bodies, per cell of their centre of mass and in total.
+    fn sample_bodies(&self, particles: &Particles, sample: &mut Sample) {
         let Some(start) = self.layout.orientation else {
             return;
         };
         let cells = self.layout.cells;
-        for b in bodies {
-            let Some(theta) = alignment_angle(b.axis) else {
+        let Some(bodies) = particles.bodies else {
+            return;
+        };
+        for b in 0..bodies.len() {
+            let Some(theta) = alignment_angle(bodies.axis(b)) else {
                 continue;
             };
             sample.bodies += 1;
             sample.values[start + 2 * cells] += theta;
             sample.values[start + 2 * cells + 1] += 1.0;
-            if let Some(c) = self.grid.locate(b.centre[1], b.centre[2]) {
+            let x = bodies.position[b];
+            if let Some(c) = self.grid.locate(x[1], x[2]) {
                 sample.values[start + c] += theta;
                 sample.values[start + cells + c] += 1.0;
             }

@@ -25,4 +25,4 @@ pub use fields::{
     Sample, SamplingOptions,
 };
 pub use grid::{AnalysisError, DEFAULT_CELL_SIZE_IN_DIAMETERS, Grid, GridScratch, GridSpec};
-pub use orientation::{BodyAxis, FLOW_DIRECTION, alignment_angle};
+pub use orientation::{FLOW_DIRECTION, alignment_angle};

@@ -1,23 +1,14 @@
 //! Particle alignment with the flow (paper §V.A): the angle θx between a body's principal axis
 //! and the flow direction x, folded so that an axis and its reverse give the same angle.
 //!
-//! Spheres have no axis, so for sphere-only scenes this stage is not run; multisphere bodies will
-//! pass their principal axis (e.g. the line through the end spheres) as [`BodyAxis`].
+//! Spheres have no axis, so for sphere-only scenes this stage has nothing to do; rigid bodies
+//! pass their long axis (body x in the space frame, `BodySet::axis`).
 
 use crate::math::{Vec3, norm};
 use std::f64::consts::FRAC_PI_2;
 
 /// The flow direction X of the shear cell.
 pub const FLOW_DIRECTION: Vec3 = [1.0, 0.0, 0.0];
-
-/// What the alignment stage needs of one rigid body.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BodyAxis {
-    /// Centre of mass, m (the body is counted in the cell containing it).
-    pub centre: Vec3,
-    /// Principal axis P_v (any length, either sign).
-    pub axis: Vec3,
-}
 
 /// θx of a body with principal axis `axis`, rad, in `[0, π/2]`: the paper's
 /// `θx = π/2 − |π/2 − arccos(P_v·X / (|P_v| |X|))|` with X the flow direction x. 0 means aligned
