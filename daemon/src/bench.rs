@@ -6,8 +6,8 @@ use crate::physics::Simulation;
 use crate::scene::{BuildOptions, build};
 use crate::verify::PAPER_DIAMETER;
 use lsc_shared::scene::{
-    Arrangement, Domain, GenerateSpec, Material, PlaneSpec, Scene, SceneError, TimeSettings,
-    TimeStep,
+    Arrangement, BodySpec, Domain, GenerateSpec, Layout, Material, PlaneSpec, Scene, SceneError,
+    ShapeSpec, TimeSettings, TimeStep,
 };
 use serde::Serialize;
 use std::time::Instant;
@@ -24,8 +24,12 @@ pub const SEGMENTS: u64 = 5;
 /// Benchmark figures (`--json` prints this).
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchReport {
-    /// Mobile spheres.
+    /// Mobile spheres (all subspheres of the bodies included).
     pub particles: usize,
+    /// Multisphere bodies (0 for a bed of spheres).
+    pub bodies: usize,
+    /// Time step, s.
+    pub dt: f64,
     /// Rayon threads.
     pub threads: usize,
     /// Measured steps.
@@ -36,6 +40,10 @@ pub struct BenchReport {
     pub particle_steps_per_second: f64,
     /// Slowest and fastest segment, particle-steps/s (the spread shows how quiet the machine was).
     pub particle_steps_per_second_range: [f64; 2],
+    /// Body-steps per second (bodies × steps / s), when there are bodies.
+    pub body_steps_per_second: Option<f64>,
+    /// Projected wall time of the scene's whole run at the measured rate, s (presets).
+    pub projected_wall_seconds: Option<f64>,
     /// Touching pairs per mobile sphere at the end (each pair counted once).
     pub contacts_per_particle: f64,
     /// Neighbour-list builds during the measured loop.
@@ -112,11 +120,112 @@ pub fn bench_scene(particles: usize) -> Scene {
 
 /// Settle the bed, then time `steps` steps.
 pub fn run_bench(particles: usize, steps: u64) -> Result<BenchReport, SceneError> {
-    let scene = bench_scene(particles);
-    let mut sim = build(&scene, BuildOptions::default())?.simulation;
+    run_scene_bench(&bench_scene(particles), SETTLE_TIME, steps, None)
+}
+
+/// The LAMMPS anchor's rod bed (`../shared/anchors/lammps/make_rods.py`): 4318 rigid rods of 5
+/// overlapping spheres of d = 8.55 mm spaced d/2 (AR 3), in layers alternately along x and y on
+/// a loose lattice (gap 0.05 d, jitter 2 % d), 25 d × 25 d, periodic x, flat floor and side walls.
+pub fn rods_scene() -> Result<Scene, SceneError> {
+    let d = PAPER_DIAMETER;
+    let shape = ShapeSpec {
+        aspect_ratio: 3.0,
+        layout: Layout::Overlapping,
+        subspheres: 5,
+    };
+    // The equivalent diameter that makes the subspheres d wide.
+    let unit = crate::scene::template(shape, d, "rods")?;
+    let equivalent = d * d / unit.subsphere_diameter;
+    let mut scene = bench_scene(REFERENCE_SPHERES);
+    scene.name = "rods".into();
+    scene.generated.clear();
+    let l = 25.0 * d;
+    let mut rng = crate::scene::Rng::new(12345);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let mut z = 0.55 * d;
+    let mut layer = 0;
+    let mut centres: Vec<([f64; 3], [f64; 4])> = Vec::new();
+    while centres.len() < REFERENCE_SPHERES {
+        if layer % 2 == 0 {
+            for j in 0..23 {
+                for i in 0..8 {
+                    centres.push((
+                        [
+                            (i as f64 + 0.5) * l / 8.0,
+                            0.55 * d + j as f64 * 1.05 * d,
+                            z,
+                        ],
+                        [1.0, 0.0, 0.0, 0.0],
+                    ));
+                }
+            }
+        } else {
+            for i in 0..24 {
+                for j in 0..8 {
+                    centres.push((
+                        [(i as f64 + 0.5) * l / 24.0, (j as f64 + 0.5) * l / 8.0, z],
+                        [h, 0.0, 0.0, h],
+                    ));
+                }
+            }
+        }
+        z += 1.05 * d;
+        layer += 1;
+    }
+    centres.truncate(REFERENCE_SPHERES);
+    for (mut p, q) in centres {
+        p[0] += rng.range(-0.02, 0.02) * d;
+        p[1] += rng.range(-0.02, 0.02) * d;
+        scene.bodies.push(BodySpec {
+            shape,
+            equivalent_diameter: equivalent,
+            position: p,
+            orientation: q,
+            velocity: [0.0; 3],
+            angular_velocity: [0.0; 3],
+            material: "default".into(),
+        });
+    }
+    Ok(scene)
+}
+
+/// A preset made ready for benchmarking: its filling inserted into a region 2.5 times the height
+/// of the settled bed (instead of the preset's tall one), so that it settles in a short time.
+pub fn preset_bench_scene(name: &str) -> Result<Scene, SceneError> {
+    let preset = crate::scene::presets::preset(name).map_err(|known| {
+        SceneError::new("--preset", name, format!("one of {}", known.join(", ")))
+    })?;
+    let mut scene = preset.scene;
+    let area = (scene.domain.max[0] - scene.domain.min[0])
+        * scene
+            .cell
+            .as_ref()
+            .map_or(scene.domain.max[1] - scene.domain.min[1], |c| c.width);
+    let volume = std::f64::consts::PI / 6.0 * PAPER_DIAMETER.powi(3);
+    for f in &mut scene.fills {
+        f.region_max[2] = f.region_min[2] + 2.5 * f.count as f64 * volume / (0.6 * area);
+    }
+    for g in &mut scene.generated {
+        g.region_max[2] = g.region_min[2] + 2.5 * g.count as f64 * volume / (0.6 * area);
+    }
+    Ok(scene)
+}
+
+/// Settle `scene` for `settle` simulated seconds (a cell's walls start when settled, as in a
+/// run), then time `steps` steps in segments. `until`, if given, is the simulated end time whose
+/// wall time is projected from the measured rate.
+pub fn run_scene_bench(
+    scene: &Scene,
+    settle: f64,
+    steps: u64,
+    until: Option<f64>,
+) -> Result<BenchReport, SceneError> {
+    let built = build(scene, BuildOptions::default())?;
+    let mut sim = built.simulation;
+    let mut schedule = built.schedule;
     let settle_start = Instant::now();
-    let settle_steps = (SETTLE_TIME / BENCH_DT).round() as u64;
-    for _ in 0..settle_steps {
+    let settle_steps = (settle / sim.dt()).round() as u64;
+    for k in 0..settle_steps {
         if let Err(trip) = sim.step() {
             return Err(SceneError::new(
                 "bench",
@@ -124,10 +233,25 @@ pub fn run_bench(particles: usize, steps: u64) -> Result<BenchReport, SceneError
                 "a stable settling run",
             ));
         }
+        if k % 64 == 0
+            && let Some(s) = schedule.as_mut()
+        {
+            s.update(sim.as_mut())
+                .map_err(|e| SceneError::new("bench", e, "walls that can start"))?;
+        }
+    }
+    if let Some(s) = schedule.as_mut()
+        && s.started_at.is_none()
+    {
+        // Benchmark the sheared state even if the bed has not quite come to rest.
+        let v = s.shear_velocity;
+        s.set_walls(sim.as_mut(), v)
+            .map_err(|e| SceneError::new("bench", e, "walls that can start"))?;
     }
     let settle_wall_seconds = settle_start.elapsed().as_secs_f64();
     let builds_before = sim.stats().neighbour_builds;
     let mobile = sim.state().mobile_count();
+    let bodies = sim.bodies().len();
     let segment_steps = steps.div_ceil(SEGMENTS).max(1);
     let mut rates = Vec::new();
     let mut done = 0;
@@ -150,17 +274,23 @@ pub fn run_bench(particles: usize, steps: u64) -> Result<BenchReport, SceneError
     let wall_seconds = start.elapsed().as_secs_f64();
     rates.sort_by(f64::total_cmp);
     let stats = sim.stats();
+    let median = rates[rates.len() / 2];
+    let dt = sim.dt();
     Ok(BenchReport {
         particles: mobile,
+        bodies,
         threads: rayon::current_num_threads(),
         steps,
+        dt,
         wall_seconds,
-        particle_steps_per_second: rates[rates.len() / 2],
+        particle_steps_per_second: median,
         particle_steps_per_second_range: [rates[0], rates[rates.len() - 1]],
+        body_steps_per_second: (bodies > 0).then(|| median * bodies as f64 / mobile as f64),
         contacts_per_particle: stats.contacts as f64 / mobile as f64,
         neighbour_rebuilds: stats.neighbour_builds - builds_before,
         bytes_per_sphere: bytes_per_sphere(sim.as_ref()),
         settle_wall_seconds,
+        projected_wall_seconds: until.map(|t| t / dt * mobile as f64 / median),
     })
 }
 

@@ -8,14 +8,14 @@
 
 use clap::{Parser, Subcommand};
 use lsc_daemon::run::{FinalState, format_duration, progress_line, run_until};
-use lsc_daemon::scene::{BuildOptions, build};
+use lsc_daemon::scene::{BuildOptions, build, presets};
 use lsc_daemon::{bench, shape, verify};
 use lsc_shared::scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// The scene run when none is given (also in the repository as daemon/scenes/example.toml).
-const DEFAULT_SCENE: &str = include_str!("../scenes/example.toml");
+/// The preset run when neither a scene nor a preset is given.
+const DEFAULT_PRESET: &str = "demo";
 
 #[derive(Parser)]
 #[command(
@@ -33,8 +33,11 @@ enum Command {
     /// Run a scene headless to its end time (default: the embedded example scene).
     Run {
         /// Scene file (TOML, SI units; see README).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "preset")]
         scene: Option<PathBuf>,
+        /// A preset compiled into the binary (`lscd presets` lists them; default: demo).
+        #[arg(long)]
+        preset: Option<String>,
         /// Simulated end time, s (overrides the scene's time.until).
         #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
@@ -82,6 +85,21 @@ enum Command {
         /// Measured steps (default 20000, as the anchor).
         #[arg(long, default_value_t = 20_000)]
         steps: u64,
+        /// Benchmark a preset's cell instead (filled, settled, then sheared), e.g. paper-ar5-overlap.
+        #[arg(long, conflicts_with = "rods")]
+        preset: Option<String>,
+        /// Benchmark the LAMMPS anchor's bed of 4318 AR-3 rods of 5 overlapping spheres.
+        #[arg(long)]
+        rods: bool,
+        /// Simulated settling time before timing, s (default 0.5 for spheres and rods, 0.3 for presets).
+        #[arg(long)]
+        settle: Option<f64>,
+    },
+    /// List the presets compiled into the binary.
+    Presets {
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// List the multisphere shapes of the paper.
     Shapes {
@@ -124,9 +142,17 @@ fn with_threads<R: Send>(threads: Option<u32>, f: impl FnOnce() -> R + Send) -> 
     Ok(pool.install(f))
 }
 
-fn load_scene(path: Option<&PathBuf>) -> Result<Scene, Failure> {
+fn load_scene(path: Option<&PathBuf>, preset: Option<&str>) -> Result<Scene, Failure> {
     match path {
-        None => Scene::from_toml(DEFAULT_SCENE).map_err(|e| other(format!("embedded scene: {e}"))),
+        None => {
+            let name = preset.unwrap_or(DEFAULT_PRESET);
+            presets::preset(name).map(|p| p.scene).map_err(|known| {
+                bad_input(format!(
+                    "--preset = {name}: allowed one of {}",
+                    known.join(", ")
+                ))
+            })
+        }
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|e| {
                 bad_input(format!("--scene = {}: cannot read it: {e}", p.display()))
@@ -145,15 +171,17 @@ fn write_json(path: &PathBuf, value: &impl serde::Serialize) -> Result<(), Failu
         .map_err(|e| other(format!("cannot write {}: {e}", path.display())))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn cmd_run(
     scene_path: Option<PathBuf>,
+    preset: Option<String>,
     until: Option<f64>,
     threads: Option<u32>,
     final_state: Option<PathBuf>,
     force_dt: bool,
     dump_scene: bool,
 ) -> Result<(), Failure> {
-    let mut scene = load_scene(scene_path.as_ref())?;
+    let mut scene = load_scene(scene_path.as_ref(), preset.as_deref())?;
     if let Some(t) = until {
         if !(t.is_finite() && t >= 0.0) {
             return Err(bad_input(format!(
@@ -191,9 +219,32 @@ fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Re
     let steps_needed = ((until - sim.stats().time) / sim.dt()).max(0.0).ceil();
     eprintln!("lscd: running to t = {until} s ({steps_needed} steps)");
     let (steps0, time0) = (sim.stats().steps, sim.stats().time);
-    let report = run_until(sim.as_mut(), until, 2.0, &mut |stats, wall| {
-        eprintln!("lscd: {}", progress_line(stats, wall, steps0, time0, until));
-    });
+    let mut schedule = built.schedule;
+    if let Some(s) = &schedule {
+        eprintln!(
+            "lscd: shear cell: walls at rest until the mean kinetic energy per grain is below {:.3e} J \
+             (or t = {} s), then moving at ∓{:.4} m/s",
+            s.settle_kinetic_energy,
+            s.settle_max_time,
+            0.5 * s.shear_velocity
+        );
+    }
+    let report = run_until(
+        sim.as_mut(),
+        until,
+        2.0,
+        schedule.as_mut(),
+        &mut |stats, wall| {
+            eprintln!("lscd: {}", progress_line(stats, wall, steps0, time0, until));
+        },
+        &mut |sim| {
+            let stats = sim.stats();
+            eprintln!(
+                "lscd: filling settled at t = {:.4} s (kinetic energy {:.3e} J): walls started",
+                stats.time, stats.kinetic_energy
+            );
+        },
+    );
     let stats = sim.stats();
     eprintln!(
         "lscd: done: t = {:.6} s, {} steps in {} ({:.0} steps/s), {} neighbour builds",
@@ -206,7 +257,12 @@ fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Re
     if let Some(path) = final_state {
         write_json(
             path,
-            &FinalState::new(sim.as_ref(), &report, built.timestep),
+            &FinalState::new(
+                sim.as_ref(),
+                &report,
+                built.timestep,
+                built.wall_spheres.clone(),
+            ),
         )?;
         eprintln!("lscd: final state written to {}", path.display());
     }
@@ -273,26 +329,66 @@ fn cmd_verify(
     }
 }
 
+/// What `lscd bench` measures.
+enum BenchTarget {
+    Spheres(usize),
+    Rods,
+    Preset(String),
+}
+
 fn cmd_bench(
     json: bool,
     threads: Option<u32>,
-    particles: usize,
+    target: BenchTarget,
     steps: u64,
+    settle: Option<f64>,
 ) -> Result<(), Failure> {
-    if particles == 0 {
+    if let BenchTarget::Spheres(0) = target {
         return Err(bad_input("--particles = 0: allowed an integer >= 1"));
     }
-    with_threads(threads, || bench_in_pool(json, particles, steps))?
+    if steps == 0 {
+        return Err(bad_input("--steps = 0: allowed an integer >= 1"));
+    }
+    if let Some(t) = settle
+        && !(t.is_finite() && t >= 0.0)
+    {
+        return Err(bad_input(format!(
+            "--settle = {t}: allowed a finite number of seconds >= 0"
+        )));
+    }
+    with_threads(threads, || bench_in_pool(json, target, steps, settle))?
 }
 
-fn bench_in_pool(json: bool, particles: usize, steps: u64) -> Result<(), Failure> {
+fn bench_in_pool(
+    json: bool,
+    target: BenchTarget,
+    steps: u64,
+    settle: Option<f64>,
+) -> Result<(), Failure> {
+    let (scene, settle, until) = match &target {
+        BenchTarget::Spheres(n) => (
+            bench::bench_scene(*n),
+            settle.unwrap_or(bench::SETTLE_TIME),
+            None,
+        ),
+        BenchTarget::Rods => (
+            bench::rods_scene().map_err(|e| bad_input(e.to_string()))?,
+            settle.unwrap_or(bench::SETTLE_TIME),
+            None,
+        ),
+        BenchTarget::Preset(name) => {
+            let scene = bench::preset_bench_scene(name).map_err(|e| bad_input(e.to_string()))?;
+            let until = scene.time.until;
+            (scene, settle.unwrap_or(0.3), Some(until))
+        }
+    };
     eprintln!(
-        "lscd bench: settling {particles} spheres for {} s, then timing {steps} steps at dt = {} s on {} threads",
-        bench::SETTLE_TIME,
-        bench::BENCH_DT,
+        "lscd bench: scene \"{}\": settling for {settle} s, then timing {steps} steps on {} threads",
+        scene.name,
         rayon::current_num_threads()
     );
-    let r = bench::run_bench(particles, steps).map_err(|e| bad_input(e.to_string()))?;
+    let r = bench::run_scene_bench(&scene, settle, steps, until)
+        .map_err(|e| bad_input(e.to_string()))?;
     if json {
         println!(
             "{}",
@@ -300,21 +396,83 @@ fn bench_in_pool(json: bool, particles: usize, steps: u64) -> Result<(), Failure
         );
     } else {
         println!(
-            "particles {}  threads {}  steps {}  wall {:.3} s\nparticle-steps/s {:.4e} (median of {} segments, \
-             range {:.3e} .. {:.3e})  contacts/particle {:.3}  neighbour rebuilds {}  bytes/sphere {:.0}  \
-             (settling took {:.1} s)",
+            "spheres {}  bodies {}  threads {}  steps {}  dt {:.3e} s  wall {:.3} s\n\
+             sphere-steps/s {:.4e} (median of {} segments, range {:.3e} .. {:.3e})",
             r.particles,
+            r.bodies,
             r.threads,
             r.steps,
+            r.dt,
             r.wall_seconds,
             r.particle_steps_per_second,
             bench::SEGMENTS,
             r.particle_steps_per_second_range[0],
             r.particle_steps_per_second_range[1],
+        );
+        if let Some(b) = r.body_steps_per_second {
+            println!("body-steps/s {b:.4e}");
+        }
+        if let Some(w) = r.projected_wall_seconds {
+            println!(
+                "projected wall time of the whole run ({} s simulated): {}",
+                until.unwrap_or(0.0),
+                format_duration(w)
+            );
+        }
+        println!(
+            "contacts/sphere {:.3}  neighbour rebuilds {}  bytes/sphere {:.0}  (settling took {:.1} s)",
             r.contacts_per_particle,
             r.neighbour_rebuilds,
             r.bytes_per_sphere,
             r.settle_wall_seconds
+        );
+    }
+    Ok(())
+}
+
+fn cmd_presets(json: bool) -> Result<(), Failure> {
+    let rows: Vec<serde_json::Value> = presets::presets()
+        .into_iter()
+        .map(|p| {
+            let summary = presets::summarize(&p.scene);
+            serde_json::json!({
+                "name": p.name,
+                "description": p.description,
+                "grains": summary.grains,
+                "spheres": summary.spheres,
+                "wall_spheres": summary.wall_spheres,
+                "dt": summary.dt,
+                "until": p.scene.time.until,
+                "estimated_wall_seconds": summary.estimated_wall_seconds,
+            })
+        })
+        .collect();
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&rows).map_err(|e| other(e.to_string()))?
+        );
+    } else {
+        println!(
+            "{:<22} {:>6} {:>8} {:>7} {:>11} {:>8} {:>12}  description",
+            "preset", "grains", "spheres", "walls", "dt (s)", "until", "est. wall"
+        );
+        for r in &rows {
+            println!(
+                "{:<22} {:>6} {:>8} {:>7} {:>11.3e} {:>8} {:>12}  {}",
+                r["name"].as_str().unwrap_or(""),
+                r["grains"].as_u64().unwrap_or(0),
+                r["spheres"].as_u64().unwrap_or(0),
+                r["wall_spheres"].as_u64().unwrap_or(0),
+                r["dt"].as_f64().unwrap_or(0.0),
+                r["until"].as_f64().unwrap_or(0.0),
+                format_duration(r["estimated_wall_seconds"].as_f64().unwrap_or(f64::NAN)),
+                r["description"].as_str().unwrap_or("")
+            );
+        }
+        println!(
+            "\nestimated wall time = spheres x steps / {:.1e} sphere-steps/s (lscd bench on this machine, 2 threads)",
+            presets::ESTIMATED_SPHERE_STEPS_PER_SECOND
         );
     }
     Ok(())
@@ -376,12 +534,21 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run {
             scene,
+            preset,
             until,
             threads,
             final_state,
             force_dt,
             dump_scene,
-        } => cmd_run(scene, until, threads, final_state, force_dt, dump_scene),
+        } => cmd_run(
+            scene,
+            preset,
+            until,
+            threads,
+            final_state,
+            force_dt,
+            dump_scene,
+        ),
         Command::Verify {
             json,
             stability,
@@ -393,7 +560,18 @@ fn main() -> ExitCode {
             threads,
             particles,
             steps,
-        } => cmd_bench(json, threads, particles, steps),
+            preset,
+            rods,
+            settle,
+        } => {
+            let target = match (preset, rods) {
+                (Some(p), _) => BenchTarget::Preset(p),
+                (None, true) => BenchTarget::Rods,
+                (None, false) => BenchTarget::Spheres(particles),
+            };
+            cmd_bench(json, threads, target, steps, settle)
+        }
+        Command::Presets { json } => cmd_presets(json),
         Command::Shapes { json } => cmd_shapes(json),
     };
     match result {

@@ -21,13 +21,59 @@ pub struct RunReport {
     pub stopped_by_guard: Option<GuardTrip>,
 }
 
+/// The shear cell's schedule: walls at rest while the filling settles, then moving at ∓V/2.
+#[derive(Debug, Clone)]
+pub struct ShearSchedule {
+    /// Kinematic groups of the left and right wall.
+    pub walls: (usize, usize),
+    /// Shear velocity V, m/s.
+    pub shear_velocity: f64,
+    /// Mean kinetic energy per grain below which the filling counts as settled, J.
+    pub settle_kinetic_energy: f64,
+    /// Latest simulated time to start the walls, s.
+    pub settle_max_time: f64,
+    /// Number of grains (bodies, or mobile spheres in a scene of spheres).
+    pub grains: usize,
+    /// Simulated time at which the walls started, once they have.
+    pub started_at: Option<f64>,
+}
+
+impl ShearSchedule {
+    /// Start the walls if the filling has settled (or the time is up); returns true when it
+    /// started them now.
+    pub fn update(&mut self, sim: &mut dyn Simulation) -> Result<bool, String> {
+        if self.started_at.is_some() {
+            return Ok(false);
+        }
+        let stats = sim.stats();
+        let per_grain = stats.kinetic_energy / self.grains.max(1) as f64;
+        if per_grain < self.settle_kinetic_energy || stats.time >= self.settle_max_time {
+            self.set_walls(sim, self.shear_velocity)?;
+            self.started_at = Some(stats.time);
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// Set the wall speeds for shear velocity `v` (m/s): left −v/2, right +v/2 along x.
+    pub fn set_walls(&mut self, sim: &mut dyn Simulation, v: f64) -> Result<(), String> {
+        self.shear_velocity = v;
+        sim.set_group_velocity(self.walls.0, [-0.5 * v, 0.0, 0.0])?;
+        sim.set_group_velocity(self.walls.1, [0.5 * v, 0.0, 0.0])
+    }
+}
+
 /// Step `sim` until its time reaches `until` (s) or the guard trips. `progress` is called about
 /// every `progress_interval` wall seconds with the latest figures and the wall seconds so far.
+/// With a `schedule`, the walls start once the filling has settled (checked every 64 steps) and
+/// `on_walls_started` is called then.
 pub fn run_until(
     sim: &mut dyn Simulation,
     until: f64,
     progress_interval: f64,
+    mut schedule: Option<&mut ShearSchedule>,
     progress: &mut dyn FnMut(&StepStats, f64),
+    on_walls_started: &mut dyn FnMut(&dyn Simulation),
 ) -> RunReport {
     let dt = sim.dt();
     let start = Instant::now();
@@ -40,8 +86,13 @@ pub fn run_until(
             stopped_by_guard = Some(trip);
             break;
         }
-        // Look at the clock only every few steps; it is cheap but not free.
+        // Look at the clock and the schedule only every few steps; cheap but not free.
         if sim.stats().steps.is_multiple_of(64) {
+            if let Some(s) = schedule.as_deref_mut()
+                && let Ok(true) = s.update(sim)
+            {
+                on_walls_started(sim);
+            }
             let wall = start.elapsed().as_secs_f64();
             if wall - last_report >= progress_interval {
                 last_report = wall;
@@ -106,7 +157,9 @@ pub fn format_duration(seconds: f64) -> String {
 /// Per-sphere entry of the final state.
 #[derive(Debug, Clone, Serialize)]
 pub struct ParticleState {
-    /// Index in scene order (explicit spheres, then generated ones).
+    /// Index in scene order: explicit spheres, generated spheres, then bodies (whose id is the
+    /// index of their first subsphere's body slot: the sphere count before the bodies plus the
+    /// body number).
     pub id: usize,
     /// Centre, m.
     pub position: [f64; 3],
@@ -137,20 +190,28 @@ pub struct FinalState {
     pub last_step: Option<StepStats>,
     /// Set when the stability guard stopped the run.
     pub stopped_by_guard: Option<GuardTrip>,
-    /// Every particle in scene order; empty when the state holds non-finite numbers (they are
-    /// never written).
+    /// Every particle in scene order (spheres, then multisphere bodies by their centre of mass);
+    /// empty when the state holds non-finite numbers (they are never written).
     pub particles: Vec<ParticleState>,
 }
 
 impl FinalState {
-    /// Collect the final state of `sim` after `report`.
-    pub fn new(sim: &dyn Simulation, report: &RunReport, timestep: TimeStepReport) -> Self {
+    /// Collect the final state of `sim` after `report`; `wall_spheres` (the shear cell's) are
+    /// boundary, not particles, and are left out.
+    pub fn new(
+        sim: &dyn Simulation,
+        report: &RunReport,
+        timestep: TimeStepReport,
+        wall_spheres: std::ops::Range<usize>,
+    ) -> Self {
         let st = sim.state();
         let finite = (0..st.len()).all(|i| {
             is_finite(st.position[i]) && is_finite(st.velocity[i]) && is_finite(st.omega[i])
         });
         let particles = if finite {
-            (0..st.len())
+            let member_start = sim.member_start();
+            let mut out: Vec<ParticleState> = (0..member_start)
+                .filter(|&i| !wall_spheres.contains(&i))
                 .map(|i| ParticleState {
                     id: i,
                     position: st.position[i],
@@ -159,7 +220,17 @@ impl FinalState {
                     orientation: None,
                     fixed: st.kinematic[i],
                 })
-                .collect()
+                .collect();
+            let bodies = sim.bodies();
+            out.extend((0..bodies.len()).map(|b| ParticleState {
+                id: member_start + b,
+                position: bodies.position[b],
+                velocity: bodies.velocity[b],
+                angular_velocity: bodies.angular_velocity(b),
+                orientation: Some(bodies.orientation[b]),
+                fixed: false,
+            }));
+            out
         } else {
             Vec::new()
         };

@@ -66,7 +66,13 @@ fn rotate_back(q: &UnitQuaternion<f64>, v: Vec3) -> Vec3 {
 /// Exact free rotation about body axis `axis` for time `h`: the body turns by φ = h π_a / I_a and
 /// the body-frame angular momentum turns by −φ about the same axis.
 #[inline]
-fn rotate_about_principal_axis(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inertia: Vec3, axis: usize, h: f64) {
+fn rotate_about_principal_axis(
+    q: &mut UnitQuaternion<f64>,
+    pi: &mut Vec3,
+    inertia: Vec3,
+    axis: usize,
+    h: f64,
+) {
     let phi = h * pi[axis] / inertia[axis];
     if phi == 0.0 {
         return;
@@ -117,8 +123,11 @@ impl BodySet {
         self.position.push(position);
         self.velocity.push(velocity);
         self.orientation.push(to_array(&q));
-        self.angular_momentum
-            .push([w_body[0] * inertia[0], w_body[1] * inertia[1], w_body[2] * inertia[2]]);
+        self.angular_momentum.push([
+            w_body[0] * inertia[0],
+            w_body[1] * inertia[1],
+            w_body[2] * inertia[2],
+        ]);
         self.mass.push(mass);
         self.inertia.push(inertia);
         self.force.push([0.0; 3]);
@@ -157,10 +166,18 @@ impl BodySet {
     }
 
     /// Sum the subsphere forces and torques of every body: F = Σ F_s, τ = Σ τ_s + (r_s − x) × F_s.
-    pub fn gather(&mut self, sphere_position: &[Vec3], sphere_force: &[Vec3], sphere_torque: &[Vec3]) {
+    pub fn gather(
+        &mut self,
+        sphere_position: &[Vec3],
+        sphere_force: &[Vec3],
+        sphere_torque: &[Vec3],
+    ) {
         let first = &self.first_sphere;
         let position = &self.position;
-        (self.force.par_chunks_mut(BODY_CHUNK), self.torque.par_chunks_mut(BODY_CHUNK))
+        (
+            self.force.par_chunks_mut(BODY_CHUNK),
+            self.torque.par_chunks_mut(BODY_CHUNK),
+        )
             .into_par_iter()
             .enumerate()
             .for_each(|(c, (force, torque))| {
@@ -235,24 +252,27 @@ impl BodySet {
             .zip(split_by_bounds(velocity, &bounds))
             .zip(split_by_bounds(omega, &bounds));
         let parts: Vec<_> = parts.collect();
-        parts.into_par_iter().enumerate().for_each(|(c, ((x, v), w))| {
-            let lo = c * BODY_CHUNK;
-            let hi = (lo + BODY_CHUNK).min(self.len());
-            let chunk_base = self.first_sphere[lo];
-            for b in lo..hi {
-                let q = unit_quaternion(self.orientation[b]);
-                let pi = self.angular_momentum[b];
-                let i = self.inertia[b];
-                let omega_space = rotate(&q, [pi[0] / i[0], pi[1] / i[1], pi[2] / i[2]]);
-                for s in self.first_sphere[b]..self.first_sphere[b + 1] {
-                    let arm = rotate(&q, self.offsets[s - base]);
-                    let k = s - chunk_base;
-                    x[k] = add(self.position[b], arm);
-                    v[k] = add(self.velocity[b], cross(omega_space, arm));
-                    w[k] = omega_space;
+        parts
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, ((x, v), w))| {
+                let lo = c * BODY_CHUNK;
+                let hi = (lo + BODY_CHUNK).min(self.len());
+                let chunk_base = self.first_sphere[lo];
+                for b in lo..hi {
+                    let q = unit_quaternion(self.orientation[b]);
+                    let pi = self.angular_momentum[b];
+                    let i = self.inertia[b];
+                    let omega_space = rotate(&q, [pi[0] / i[0], pi[1] / i[1], pi[2] / i[2]]);
+                    for s in self.first_sphere[b]..self.first_sphere[b + 1] {
+                        let arm = rotate(&q, self.offsets[s - base]);
+                        let k = s - chunk_base;
+                        x[k] = add(self.position[b], arm);
+                        v[k] = add(self.velocity[b], cross(omega_space, arm));
+                        w[k] = omega_space;
+                    }
                 }
-            }
-        });
+            });
     }
 }
 
@@ -317,12 +337,24 @@ mod tests {
     #[test]
     fn spin_about_the_long_axis_keeps_the_axis_fixed() {
         let mut b = BodySet::default();
-        b.push([0.0; 3], [0.0; 3], [1.0, 0.0, 0.0, 0.0], [50.0, 0.0, 0.0], 1.0, [1e-5, 4e-5, 4e-5], 0, &[[0.0; 3]]);
+        b.push(
+            [0.0; 3],
+            [0.0; 3],
+            [1.0, 0.0, 0.0, 0.0],
+            [50.0, 0.0, 0.0],
+            1.0,
+            [1e-5, 4e-5, 4e-5],
+            0,
+            &[[0.0; 3]],
+        );
         for _ in 0..10_000 {
             b.drift(1e-4);
         }
         let axis = b.axis(0);
-        assert!((axis[0] - 1.0).abs() < 1e-12 && axis[1].abs() < 1e-12 && axis[2].abs() < 1e-12, "{axis:?}");
+        assert!(
+            (axis[0] - 1.0).abs() < 1e-12 && axis[1].abs() < 1e-12 && axis[2].abs() < 1e-12,
+            "{axis:?}"
+        );
         let w = b.angular_velocity(0);
         assert!((w[0] - 50.0).abs() < 1e-9, "{w:?}");
     }

@@ -13,15 +13,47 @@ use crate::math::{Vec3, ZERO, add, is_finite, norm2, scale, sub};
 use lsc_shared::scene::GuardSettings;
 use rayon::prelude::*;
 
-/// What the force pass of one pair leaves for the gather pass.
+/// What the force pass of one pair leaves for its second sphere, in the incoming-ordered buffer.
 #[derive(Debug, Clone, Copy, Default)]
 struct PairOutput {
-    /// Force on the first sphere, N.
+    /// Force on the first sphere, N (the second receives the opposite).
     force: Vec3,
-    /// e_n × F_t, N (zero without friction).
-    normal_cross_tangential: Vec3,
-    /// Half the overlap, m: the contact point lies R − ξ/2 from each centre.
-    half_overlap: f64,
+    /// Torque on the second sphere about its centre, N m.
+    torque: Vec3,
+}
+
+/// Writes to distinct elements of one slice from several threads at once.
+struct DisjointWriter<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _slice: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the writer only performs writes to distinct indices (the contract of `write`), and
+// values of T move between threads by value.
+unsafe impl<T: Send> Send for DisjointWriter<'_, T> {}
+unsafe impl<T: Send> Sync for DisjointWriter<'_, T> {}
+
+impl<'a, T> DisjointWriter<'a, T> {
+    fn new(slice: &'a mut [T]) -> Self {
+        Self {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            _slice: std::marker::PhantomData,
+        }
+    }
+
+    /// Store `value` at `index`.
+    ///
+    /// # Safety
+    /// No two calls during the writer's life may use the same index (the force pass writes slot
+    /// `incoming_slot[k]` once for each pair k, and the slots are a permutation).
+    #[inline(always)]
+    unsafe fn write(&self, index: usize, value: T) {
+        assert!(index < self.len);
+        // SAFETY: in bounds (checked above) and not aliased (the caller's contract).
+        unsafe { self.ptr.add(index).write(value) }
+    }
 }
 
 /// Largest overlap seen in a force pass (and where), for the guard and the status.
@@ -166,7 +198,12 @@ pub struct Engine<T: TangentialLaw> {
 impl<T: TangentialLaw> Engine<T> {
     /// Build the engine, list the neighbours and evaluate the initial forces. The subspheres of
     /// `bodies` must be the last spheres of `state`, body by body.
-    pub fn new(state: SphereState, bodies: BodySet, settings: EngineSettings, start_time: f64) -> Self {
+    pub fn new(
+        state: SphereState,
+        bodies: BodySet,
+        settings: EngineSettings,
+        start_time: f64,
+    ) -> Self {
         let n = state.len();
         let member_start = bodies.first_sphere.first().copied().unwrap_or(n);
         let skin = settings.skin;
@@ -223,8 +260,11 @@ impl<T: TangentialLaw> Engine<T> {
     fn place_members(&mut self) {
         let m = self.member_start;
         let st = &mut self.state;
-        self.bodies
-            .place_spheres(&mut st.position[m..], &mut st.velocity[m..], &mut st.omega[m..]);
+        self.bodies.place_spheres(
+            &mut st.position[m..],
+            &mut st.velocity[m..],
+            &mut st.omega[m..],
+        );
     }
 
     /// Bodies after the sphere pass: sum their subsphere forces, kick by `h` (s), add their
@@ -252,17 +292,14 @@ impl<T: TangentialLaw> Engine<T> {
         let list = &mut self.list;
         let row_start = &list.row_start[..];
         let second = &list.second[..];
-        // Pair ranges of the sphere chunks (whole rows), as disjoint mutable slices.
+        // Pair ranges of the sphere chunks (whole rows), as disjoint slices of the history.
         let chunks = n.div_ceil(CHUNK);
-        let mut parts = Vec::with_capacity(chunks);
-        let (mut out_rest, mut hist_rest) = (&mut self.pair_output[..], &mut list.history[..]);
-        for c in 0..chunks {
-            let len = (row_start[((c + 1) * CHUNK).min(n)] - row_start[c * CHUNK]) as usize;
-            let (out, o_rest) = out_rest.split_at_mut(len);
-            let (hist, h_rest) = hist_rest.split_at_mut(len);
-            parts.push((out, hist));
-            (out_rest, hist_rest) = (o_rest, h_rest);
-        }
+        let bounds: Vec<usize> = (0..=chunks)
+            .map(|c| row_start[(c * CHUNK).min(n)] as usize)
+            .collect();
+        let parts = super::body::split_by_bounds(&mut list.history[..], &bounds);
+        let incoming_slot = &list.incoming_slot[..];
+        let outputs = DisjointWriter::new(&mut self.pair_output[..]);
         let SphereState {
             position,
             velocity,
@@ -280,7 +317,7 @@ impl<T: TangentialLaw> Engine<T> {
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(parts.into_par_iter())
             .enumerate()
-            .map(|(c, ((force, torque), (out, hist)))| {
+            .map(|(c, ((force, torque), hist))| {
                 let mut contacts = 0usize;
                 let mut worst = OverlapRecord::default();
                 let base = row_start[c * CHUNK] as usize;
@@ -298,7 +335,10 @@ impl<T: TangentialLaw> Engine<T> {
                         let rj = radius[j];
                         let rsum = ri + rj;
                         if r2 >= rsum * rsum {
-                            out[local] = PairOutput::default();
+                            // SAFETY: each pair writes its own slot once (a permutation).
+                            unsafe {
+                                outputs.write(incoming_slot[k] as usize, PairOutput::default())
+                            };
                             hist[local] = T::History::default();
                             continue;
                         }
@@ -325,11 +365,16 @@ impl<T: TangentialLaw> Engine<T> {
                         if T::ACTIVE {
                             ti = sub(ti, scale(cf.normal_cross_tangential, ri - half));
                         }
-                        out[local] = PairOutput {
+                        let output = PairOutput {
                             force: cf.force_on_i,
-                            normal_cross_tangential: cf.normal_cross_tangential,
-                            half_overlap: half,
+                            torque: if T::ACTIVE {
+                                scale(cf.normal_cross_tangential, -(rj - half))
+                            } else {
+                                ZERO
+                            },
                         };
+                        // SAFETY: each pair writes its own slot once (a permutation).
+                        unsafe { outputs.write(incoming_slot[k] as usize, output) };
                         contacts += 1;
                         let fraction = overlap / ri.min(rj);
                         if fraction > worst.fraction {
@@ -409,13 +454,11 @@ impl<T: TangentialLaw> Engine<T> {
                 // The row sums of pass 1, minus the pairs where this sphere is second.
                 let mut f = force[o];
                 let mut t = torque[o];
-                for &k in &list.incoming
-                    [list.incoming_start[i] as usize..list.incoming_start[i + 1] as usize]
-                {
-                    let p = &pair_output[k as usize];
+                let slots = list.incoming_start[i] as usize..list.incoming_start[i + 1] as usize;
+                for p in &pair_output[slots] {
                     f = sub(f, p.force);
                     if T::ACTIVE {
-                        t = sub(t, scale(p.normal_cross_tangential, ri - p.half_overlap));
+                        t = add(t, p.torque);
                     }
                 }
                 if np > 0 && !kinematic[i] {
@@ -631,7 +674,12 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             let moved = self.state.position[m..]
                 .par_chunks(CHUNK)
                 .zip(self.list.position_at_build[m..].par_chunks(CHUNK))
-                .map(|(x, x0)| x.iter().zip(x0).map(|(a, b)| norm2(sub(*a, *b))).fold(0.0, f64::max))
+                .map(|(x, x0)| {
+                    x.iter()
+                        .zip(x0)
+                        .map(|(a, b)| norm2(sub(*a, *b)))
+                        .fold(0.0, f64::max)
+                })
                 .reduce(|| 0.0, f64::max);
             displacement2 = displacement2.max(moved);
         }
@@ -750,7 +798,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             + bytes(&l.first)
             + bytes(&l.second)
             + bytes(&l.incoming_start)
-            + bytes(&l.incoming)
+            + bytes(&l.incoming_slot)
             + bytes(&l.position_at_build)
             + bytes(&self.pair_output)
             + bytes(&self.plane_force)
@@ -761,21 +809,22 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
         let st = &self.state;
         let per = self.settings.periodicity;
         let mut out = Vec::with_capacity(self.contacts);
-        for (k, p) in self.pair_output.iter().enumerate() {
-            if p.half_overlap <= 0.0 {
-                continue;
-            }
+        for k in 0..self.list.len() {
             let (i, j) = (self.list.first[k] as usize, self.list.second[k] as usize);
             let branch = per.min_image(sub(st.position[i], st.position[j]));
             let r = norm2(branch).sqrt();
+            let overlap = st.radius[i] + st.radius[j] - r;
+            if overlap <= 0.0 {
+                continue;
+            }
             out.push(ContactView {
                 sphere: i,
                 partner: Some(j),
-                force: p.force,
+                force: self.pair_output[self.list.incoming_slot[k] as usize].force,
                 branch,
                 point: sub(
                     st.position[i],
-                    scale(branch, (st.radius[i] - p.half_overlap) / r),
+                    scale(branch, (st.radius[i] - 0.5 * overlap) / r),
                 ),
             });
         }
@@ -817,7 +866,12 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             .kinematic_groups
             .get(group)
             .cloned()
-            .ok_or_else(|| format!("kinematic group {group} does not exist ({} groups)", self.settings.kinematic_groups.len()))?;
+            .ok_or_else(|| {
+                format!(
+                    "kinematic group {group} does not exist ({} groups)",
+                    self.settings.kinematic_groups.len()
+                )
+            })?;
         if !is_finite(velocity) {
             return Err(format!("velocity {velocity:?} is not finite"));
         }

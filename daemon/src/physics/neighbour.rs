@@ -25,10 +25,12 @@ pub struct VerletList<H> {
     pub second: Vec<u32>,
     /// Per-pair contact history, aligned with `first`/`second`.
     pub history: Vec<H>,
-    /// Pairs in which sphere j is the second partner: `incoming[incoming_start[j]..incoming_start[j+1]]`.
+    /// The pairs in which sphere j is the second partner have the slots
+    /// `incoming_start[j]..incoming_start[j+1]` of the incoming-ordered buffer (pair order within).
     pub incoming_start: Vec<u32>,
-    /// Pair indices, see `incoming_start`.
-    pub incoming: Vec<u32>,
+    /// Slot of each pair in the incoming-ordered buffer (a permutation of the pair indices): the
+    /// force pass writes what the second sphere needs there, so the gather reads it in sequence.
+    pub incoming_slot: Vec<u32>,
     /// Positions at the last build (for the displacement criterion), m.
     pub position_at_build: Vec<Vec3>,
     /// Number of builds so far.
@@ -48,7 +50,7 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
             second: Vec::new(),
             history: Vec::new(),
             incoming_start: vec![0],
-            incoming: Vec::new(),
+            incoming_slot: Vec::new(),
             position_at_build: Vec::new(),
             builds: 0,
             cell_start: Vec::new(),
@@ -248,10 +250,10 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         for j in 0..n {
             incoming_start[j + 1] += incoming_start[j];
         }
-        let mut incoming = vec![0u32; total];
+        let mut incoming_slot = vec![0u32; total];
         let mut fill = incoming_start.clone();
         for (k, &j) in second.iter().enumerate() {
-            incoming[fill[j as usize] as usize] = k as u32;
+            incoming_slot[k] = fill[j as usize];
             fill[j as usize] += 1;
         }
 
@@ -260,7 +262,7 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         self.second = second;
         self.history = history;
         self.incoming_start = incoming_start;
-        self.incoming = incoming;
+        self.incoming_slot = incoming_slot;
         self.position_at_build.clear();
         self.position_at_build.extend_from_slice(&state.position);
         self.builds += 1;

@@ -20,10 +20,13 @@ struct BodyInit {
 }
 
 /// Template of a shape, with scene field names in the error.
-pub fn template(spec: ShapeSpec, equivalent_diameter: f64, field: &str) -> Result<ShapeTemplate, SceneError> {
-    ShapeTemplate::new(spec, equivalent_diameter).map_err(|e| {
-        SceneError::new(format!("{field}.shape.{}", e.field), e.value, e.allowed)
-    })
+pub fn template(
+    spec: ShapeSpec,
+    equivalent_diameter: f64,
+    field: &str,
+) -> Result<ShapeTemplate, SceneError> {
+    ShapeTemplate::new(spec, equivalent_diameter)
+        .map_err(|e| SceneError::new(format!("{field}.shape.{}", e.field), e.value, e.allowed))
 }
 
 /// Subsphere centres of a body in space.
@@ -48,7 +51,12 @@ fn random_orientation(rng: &mut Rng) -> [f64; 4] {
     let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
     let tau = 2.0 * std::f64::consts::PI;
     let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    [a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos()]
+    [
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+        b * (tau * u3).cos(),
+    ]
 }
 
 /// Hash grid of sphere centres for overlap checks during insertion.
@@ -167,7 +175,11 @@ pub fn add_cell_walls(
             // Side wall: centres half a diameter outside y = ±W/2, from the floor up.
             for k in 0..nz {
                 let y = sign * (0.5 * cell.width + 0.5 * d);
-                state.push(wall_sphere([x, y, (k as f64 + 0.5) * d - 0.5 * d], d, material));
+                state.push(wall_sphere(
+                    [x, y, (k as f64 + 0.5) * d - 0.5 * d],
+                    d,
+                    material,
+                ));
             }
         }
     };
@@ -245,7 +257,10 @@ pub fn add_bodies(
                 return Err(SceneError::new(
                     format!("{field}.region_max"),
                     format!("{:?}", fill.region_max),
-                    format!("a region longer than the body ({:.4e} m) on every non-periodic axis", t.length),
+                    format!(
+                        "a region longer than the body ({:.4e} m) on every non-periodic axis",
+                        t.length
+                    ),
                 ));
             }
         }
@@ -256,11 +271,17 @@ pub fn add_bodies(
                 return Err(SceneError::new(
                     format!("{field}.count"),
                     fill.count,
-                    format!("at most about {placed} bodies fit without overlap in that region (random insertion)"),
+                    format!(
+                        "at most about {placed} bodies fit without overlap in that region (random insertion)"
+                    ),
                 ));
             }
             trials += 1;
-            let p = [rng.range(lo[0], hi[0]), rng.range(lo[1], hi[1]), rng.range(lo[2], hi[2])];
+            let p = [
+                rng.range(lo[0], hi[0]),
+                rng.range(lo[1], hi[1]),
+                rng.range(lo[2], hi[2]),
+            ];
             let q = random_orientation(rng);
             let centres = subsphere_centres(&t, p, q);
             if centres.iter().any(|c| grid.overlaps(*c, r)) {
@@ -319,6 +340,9 @@ pub fn add_bodies(
 pub fn tip_effective_mass(bodies: &BodySet, b: usize) -> f64 {
     let lo = bodies.first_sphere[b] - bodies.first_sphere[0];
     let hi = bodies.first_sphere[b + 1] - bodies.first_sphere[0];
-    let arm2 = bodies.offsets[lo..hi].iter().map(|o| norm2(*o)).fold(0.0, f64::max);
+    let arm2 = bodies.offsets[lo..hi]
+        .iter()
+        .map(|o| norm2(*o))
+        .fold(0.0, f64::max);
     1.0 / (1.0 / bodies.mass[b] + arm2 / bodies.inertia[b][1])
 }

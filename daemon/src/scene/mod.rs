@@ -4,6 +4,7 @@
 
 mod bodies;
 mod generate;
+pub mod presets;
 
 pub use bodies::template;
 
@@ -17,6 +18,9 @@ use crate::physics::{
 };
 use lsc_shared::scene::{DEFAULT_MATERIAL, Material, Scene, SceneError, TimeStep};
 
+/// Default settling threshold: mean kinetic energy per grain below this fraction of m g d_p.
+pub const DEFAULT_SETTLE_FRACTION: f64 = 1e-4;
+
 /// Choices made on the command line rather than in the scene.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BuildOptions {
@@ -26,8 +30,10 @@ pub struct BuildOptions {
 
 /// A scene made ready to run.
 pub struct BuiltScene {
-    /// Kinematic groups of the shear cell's walls (left, right), if the scene has a cell.
-    pub cell_walls: Option<(usize, usize)>,
+    /// The shear cell's wall schedule (settle, then shear), if the scene has a cell.
+    pub schedule: Option<crate::run::ShearSchedule>,
+    /// Sphere indices of the cell's wall spheres (empty without a cell).
+    pub wall_spheres: std::ops::Range<usize>,
     /// The engine.
     pub simulation: Box<dyn Simulation>,
     /// How the time step was chosen.
@@ -202,14 +208,27 @@ fn timestep_limits(
             continue;
         }
         let m = &mats[ka.material as usize];
-        rayleigh = rayleigh.min(rayleigh_time(ka.radius, m.density, m.shear_modulus(), m.poisson_ratio));
-        for kb in kinds[a..].iter().chain(kinds[..a].iter().filter(|k| k.kinematic)) {
+        rayleigh = rayleigh.min(rayleigh_time(
+            ka.radius,
+            m.density,
+            m.shear_modulus(),
+            m.poisson_ratio,
+        ));
+        for kb in kinds[a..]
+            .iter()
+            .chain(kinds[..a].iter().filter(|k| k.kinematic))
+        {
             let m_eff = if kb.kinematic {
                 ka.mass
             } else {
                 ka.mass * kb.mass / (ka.mass + kb.mass)
             };
-            consider(m_eff, ka.radius * kb.radius / (ka.radius + kb.radius), ka.material, kb.material);
+            consider(
+                m_eff,
+                ka.radius * kb.radius / (ka.radius + kb.radius),
+                ka.material,
+                kb.material,
+            );
         }
         for p in planes {
             consider(ka.mass, ka.radius, ka.material, p.material);
@@ -226,22 +245,35 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
     let mut rng = Rng::new(scene.seed);
     let mut state = collect_spheres(&mut rng, scene, &names, &mats)?;
     let mut kinematic_groups = Vec::new();
-    let mut cell_walls = None;
+    let mut wall_spheres = 0..0;
     if let Some(cell) = &scene.cell {
         let d = &scene.domain;
         if !d.periodic[0] || ((d.max[0] - d.min[0]) / cell.length - 1.0).abs() > 1e-9 {
             return Err(SceneError::new(
                 "domain",
-                format!("x from {} to {} m, periodic = {}", d.min[0], d.max[0], d.periodic[0]),
-                format!("periodic along x with length cell.length = {} m", cell.length),
+                format!(
+                    "x from {} to {} m, periodic = {}",
+                    d.min[0], d.max[0], d.periodic[0]
+                ),
+                format!(
+                    "periodic along x with length cell.length = {} m",
+                    cell.length
+                ),
             ));
         }
-        let (left, right) = bodies::add_cell_walls(cell, material_id(&names, &cell.material), &mut state);
+        let (left, right) =
+            bodies::add_cell_walls(cell, material_id(&names, &cell.material), &mut state);
+        wall_spheres = left.start..right.end;
         kinematic_groups.push(left);
         kinematic_groups.push(right);
-        cell_walls = Some((0, 1));
     }
-    let bodies = bodies::add_bodies(scene, &mats, &|n| material_id(&names, n), &mut state, &mut rng)?;
+    let bodies = bodies::add_bodies(
+        scene,
+        &mats,
+        &|n| material_id(&names, n),
+        &mut state,
+        &mut rng,
+    )?;
     if state.mobile_count() == 0 {
         return Err(SceneError::new(
             "sphere",
@@ -267,8 +299,13 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
         .time
         .impact_speed
         .unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
-    let (contact_time, rayleigh, stability_limit) =
-        timestep_limits(&contact_kinds(&state, &bodies), &planes, &mats, &table, speed);
+    let (contact_time, rayleigh, stability_limit) = timestep_limits(
+        &contact_kinds(&state, &bodies),
+        &planes,
+        &mats,
+        &table,
+        speed,
+    );
     let (dt, automatic) = match scene.time.dt {
         TimeStep::Auto => (
             TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit),
@@ -321,7 +358,11 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
     }
     let member_start = bodies.first_sphere.first().copied().unwrap_or(state.len());
     let total_mass: f64 = state.mass[..member_start].iter().chain(&bodies.mass).sum();
-    let max_mass = state.mass[..member_start].iter().chain(&bodies.mass).cloned().fold(0.0, f64::max);
+    let max_mass = state.mass[..member_start]
+        .iter()
+        .chain(&bodies.mass)
+        .cloned()
+        .fold(0.0, f64::max);
     let settings = EngineSettings {
         dt,
         periodicity: Periodicity {
@@ -369,8 +410,41 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
             ),
         ));
     }
+    let schedule = scene.cell.as_ref().map(|cell| {
+        let bodies = simulation.bodies();
+        let grains = if bodies.is_empty() {
+            simulation.state().mobile_count()
+        } else {
+            bodies.len()
+        };
+        let grain_mass = if bodies.is_empty() {
+            simulation
+                .state()
+                .mass
+                .iter()
+                .cloned()
+                .find(|m| *m > 0.0)
+                .unwrap_or(0.0)
+        } else {
+            bodies.mass[0]
+        };
+        crate::run::ShearSchedule {
+            walls: (0, 1),
+            shear_velocity: cell.shear_velocity,
+            settle_kinetic_energy: cell.settle_kinetic_energy.unwrap_or(
+                DEFAULT_SETTLE_FRACTION
+                    * grain_mass
+                    * norm(scene.domain.gravity)
+                    * cell.wall_sphere_diameter,
+            ),
+            settle_max_time: cell.settle_max_time,
+            grains,
+            started_at: None,
+        }
+    });
     Ok(BuiltScene {
-        cell_walls,
+        schedule,
+        wall_spheres,
         simulation,
         timestep,
         material_names: names,

@@ -1,0 +1,267 @@
+//! Scenes compiled into the binary: the paper's runs (`paper-ar…`) and a small `demo` cell.
+//! Every preset is an ordinary [`Scene`]; `lscd run --preset P --dump-scene` prints it as TOML.
+
+use lsc_shared::scene::{
+    Arrangement, CellSpec, Domain, FillSpec, GenerateSpec, Layout, Material, Scene, ShapeSpec,
+    TimeSettings,
+};
+
+/// Volume-equivalent diameter d_p of the paper, m.
+pub const PAPER_DIAMETER: f64 = 8.55e-3;
+/// Bodies per paper run.
+pub const PAPER_BODIES: usize = 4318;
+/// Shear velocity V_x of the paper, m/s.
+pub const PAPER_SHEAR_VELOCITY: f64 = 0.038;
+/// Simulated length of a paper run, s.
+pub const PAPER_DURATION: f64 = 100.0;
+
+/// A named preset and how it is made.
+#[derive(Debug, Clone)]
+pub struct Preset {
+    /// Name as given to `--preset`.
+    pub name: String,
+    /// One line saying what it is.
+    pub description: String,
+    /// The scene.
+    pub scene: Scene,
+}
+
+/// The paper's shapes as presets: (name suffix, shape). AR 1 is a sphere in both series; AR 1.2–1.8
+/// exist only with overlapping subspheres (touching ones need a whole number of spheres).
+fn paper_shapes() -> Vec<(String, ShapeSpec)> {
+    let mut out = Vec::new();
+    for layout in [Layout::Overlapping, Layout::Touching] {
+        let suffix = match layout {
+            Layout::Overlapping => "overlap",
+            Layout::Touching => "touching",
+        };
+        out.push((
+            format!("ar1-{suffix}"),
+            ShapeSpec {
+                aspect_ratio: 1.0,
+                layout: Layout::Touching,
+                subspheres: 1,
+            },
+        ));
+        let ars: &[(f64, usize)] = match layout {
+            Layout::Overlapping => &[
+                (1.2, 2),
+                (1.4, 2),
+                (1.6, 2),
+                (1.8, 2),
+                (2.0, 3),
+                (3.0, 5),
+                (4.0, 7),
+                (5.0, 9),
+            ],
+            Layout::Touching => &[(2.0, 2), (3.0, 3), (4.0, 4), (5.0, 5)],
+        };
+        for &(ar, n) in ars {
+            out.push((
+                format!("ar{ar}-{suffix}"),
+                ShapeSpec {
+                    aspect_ratio: ar,
+                    layout,
+                    subspheres: n,
+                },
+            ));
+        }
+    }
+    out
+}
+
+/// A shear cell of `cells_x` × `cells_y` wall-sphere diameters filled with `count` grains of
+/// `shape`, sheared at `shear_velocity` until `until`.
+#[allow(clippy::too_many_arguments)]
+pub fn cell_scene(
+    name: &str,
+    shape: ShapeSpec,
+    count: usize,
+    cells_x: usize,
+    cells_y: usize,
+    fill_height: f64,
+    shear_velocity: f64,
+    until: f64,
+    material: Material,
+) -> Scene {
+    let d = PAPER_DIAMETER;
+    let length = cells_x as f64 * d;
+    let width = cells_y as f64 * d;
+    let wall_height = fill_height + 2.0 * d;
+    let domain = Domain {
+        min: [0.0, -0.5 * width - 1.5 * d, -1.5 * d],
+        max: [length, 0.5 * width + 1.5 * d, wall_height + 12.0 * d],
+        periodic: [true, false, false],
+        gravity: [0.0, 0.0, -9.81],
+    };
+    let mut scene = Scene::with_domain(domain);
+    scene.name = name.to_string();
+    scene.seed = 2024;
+    scene.material = material;
+    scene.time = TimeSettings {
+        until,
+        // Free fall from the top of the filling region.
+        impact_speed: Some((2.0 * 9.81 * fill_height).sqrt()),
+        ..TimeSettings::default()
+    };
+    scene.cell = Some(CellSpec {
+        length,
+        width,
+        wall_height,
+        wall_sphere_diameter: d,
+        shear_velocity,
+        settle_kinetic_energy: None,
+        settle_max_time: 5.0,
+        material: "default".into(),
+    });
+    let region_min = [0.0, -0.5 * width, 0.02 * d];
+    let region_max = [length, 0.5 * width, fill_height];
+    if shape.subspheres == 1 {
+        // Spheres need no rigid-body machinery.
+        scene.generated.push(GenerateSpec {
+            count,
+            diameter: d,
+            region_min,
+            region_max,
+            arrangement: Arrangement::Random,
+            velocity: [0.0; 3],
+            material: "default".into(),
+        });
+    } else {
+        scene.fills.push(FillSpec {
+            count,
+            shape,
+            equivalent_diameter: d,
+            region_min,
+            region_max,
+            material: "default".into(),
+        });
+    }
+    scene
+}
+
+/// Every preset, the demo first.
+pub fn presets() -> Vec<Preset> {
+    let mut out = vec![Preset {
+        name: "demo".into(),
+        description:
+            "AR 3 rods (5 overlapping subspheres), 600 bodies in a 10 d x 14 d cell, the paper's \
+                      material, V = 0.1 m/s, 10 s: the band forms within minutes"
+                .into(),
+        scene: cell_scene(
+            "demo",
+            ShapeSpec {
+                aspect_ratio: 3.0,
+                layout: Layout::Overlapping,
+                subspheres: 5,
+            },
+            600,
+            10,
+            14,
+            14.0 * PAPER_DIAMETER,
+            0.1,
+            10.0,
+            Material::default(),
+        ),
+    }];
+    for (suffix, shape) in paper_shapes() {
+        let name = format!("paper-{suffix}");
+        out.push(Preset {
+            description: format!(
+                "paper run: {PAPER_BODIES} grains, AR {} {} (n = {}), 25 d x 25 d cell, V = {PAPER_SHEAR_VELOCITY} m/s, \
+                 {PAPER_DURATION} s (averages 80-100 s)",
+                shape.aspect_ratio,
+                if shape.subspheres == 1 { "sphere" } else { shape.layout.as_str() },
+                shape.subspheres
+            ),
+            scene: cell_scene(
+                &name,
+                shape,
+                PAPER_BODIES,
+                25,
+                25,
+                30.0 * PAPER_DIAMETER,
+                PAPER_SHEAR_VELOCITY,
+                PAPER_DURATION,
+                Material::default(),
+            ),
+            name,
+        });
+    }
+    out
+}
+
+/// The preset called `name`, or the list of known names.
+pub fn preset(name: &str) -> Result<Preset, Vec<String>> {
+    let all = presets();
+    match all.iter().position(|p| p.name == name) {
+        Some(k) => Ok(all[k].clone()),
+        None => Err(all.into_iter().map(|p| p.name).collect()),
+    }
+}
+
+/// Sphere-steps per second assumed by the wall-time estimate of `lscd presets`, measured with
+/// `lscd bench --preset paper-ar5-overlap` on this kind of machine (2 threads).
+pub const ESTIMATED_SPHERE_STEPS_PER_SECOND: f64 = 8.0e6;
+
+/// What `lscd presets` shows of a preset.
+#[derive(Debug, Clone, Copy)]
+pub struct PresetSummary {
+    /// Grains (bodies, or spheres in a scene of spheres).
+    pub grains: usize,
+    /// Mobile spheres (subspheres of all bodies, or the spheres).
+    pub spheres: usize,
+    /// Kinematic wall spheres of the cell.
+    pub wall_spheres: usize,
+    /// Time step the preset runs with, s.
+    pub dt: f64,
+    /// Estimated wall time of the whole run on this machine, s.
+    pub estimated_wall_seconds: f64,
+}
+
+/// Grain, sphere and wall counts from the scene's description, and the time step from a copy
+/// of the scene with one grain per block (the step depends only on the kinds of contact).
+pub fn summarize(scene: &Scene) -> PresetSummary {
+    let mut grains = 0;
+    let mut spheres = 0;
+    for g in &scene.generated {
+        grains += g.count;
+        spheres += g.count;
+    }
+    for f in &scene.fills {
+        grains += f.count;
+        spheres += f.count * f.shape.subspheres;
+    }
+    grains += scene.bodies.len();
+    spheres += scene
+        .bodies
+        .iter()
+        .map(|b| b.shape.subspheres)
+        .sum::<usize>();
+    spheres += scene.spheres.iter().filter(|s| !s.fixed).count();
+    let wall_spheres = scene.cell.as_ref().map_or(0, |c| {
+        let d = c.wall_sphere_diameter;
+        let nx = (c.length / d).round() as usize;
+        let half_rows = (c.width / (2.0 * d)).floor() as usize;
+        let nz = (c.wall_height / d).ceil() as usize;
+        2 * nx * (half_rows + nz)
+    });
+    let mut small = scene.clone();
+    for g in &mut small.generated {
+        g.count = g.count.min(1);
+    }
+    for f in &mut small.fills {
+        f.count = f.count.min(1);
+    }
+    let dt =
+        super::build(&small, super::BuildOptions::default()).map_or(f64::NAN, |b| b.timestep.dt);
+    let steps = scene.time.until / dt;
+    PresetSummary {
+        grains,
+        spheres,
+        wall_spheres,
+        dt,
+        estimated_wall_seconds: (spheres + wall_spheres) as f64 * steps
+            / ESTIMATED_SPHERE_STEPS_PER_SECOND,
+    }
+}
