@@ -48,7 +48,9 @@ fn torque_free_tumbling_rod_conserves_angular_momentum_and_energy_over_1e5_steps
         periodic: [false; 3],
         gravity: [0.0; 3],
     });
-    scene.bodies.push(rod([0.0; 3], [0.9, 0.1, 0.3, 0.2], [2.0, 15.0, -6.0]));
+    scene
+        .bodies
+        .push(rod([0.0; 3], [0.9, 0.1, 0.3, 0.2], [2.0, 15.0, -6.0]));
     scene.time.dt = TimeStep::Fixed(2e-5);
     let mut sim = build(&scene, BuildOptions::default()).unwrap().simulation;
     let l0 = angular_momentum(sim.as_ref());
@@ -60,7 +62,9 @@ fn torque_free_tumbling_rod_conserves_angular_momentum_and_energy_over_1e5_steps
     }
     let l1 = angular_momentum(sim.as_ref());
     let drift = norm(sub(l1, l0)) / norm(l0);
-    eprintln!("angular momentum drift {drift:.2e}, largest energy error {worst:.2e} over 1e5 steps");
+    eprintln!(
+        "angular momentum drift {drift:.2e}, largest energy error {worst:.2e} over 1e5 steps"
+    );
     assert!(drift < 1e-10, "{drift}");
     assert!(worst < 1e-6, "{worst}");
 }
@@ -75,7 +79,9 @@ fn rod_spinning_about_its_long_axis_keeps_axis_and_spin() {
     });
     // Body axis along space z: rotate body x onto z (90° about y).
     let h = std::f64::consts::FRAC_1_SQRT_2;
-    scene.bodies.push(rod([0.0; 3], [h, 0.0, -h, 0.0], [0.0, 0.0, 100.0]));
+    scene
+        .bodies
+        .push(rod([0.0; 3], [h, 0.0, -h, 0.0], [0.0, 0.0, 100.0]));
     scene.time.dt = TimeStep::Fixed(2e-5);
     let mut sim = build(&scene, BuildOptions::default()).unwrap().simulation;
     for _ in 0..20_000 {
@@ -84,7 +90,10 @@ fn rod_spinning_about_its_long_axis_keeps_axis_and_spin() {
     let axis = sim.bodies().axis(0);
     assert!((axis[2] - 1.0).abs() < 1e-12, "{axis:?}");
     let w = sim.bodies().angular_velocity(0);
-    assert!((w[2] - 100.0).abs() < 1e-9 && w[0].abs() < 1e-9 && w[1].abs() < 1e-9, "{w:?}");
+    assert!(
+        (w[2] - 100.0).abs() < 1e-9 && w[0].abs() < 1e-9 && w[1].abs() < 1e-9,
+        "{w:?}"
+    );
     // Subspheres move with the body: v = ω × r.
     let st = sim.state();
     let m = sim.member_start();
@@ -134,7 +143,9 @@ struct Settled {
 
 fn drop_and_settle(orientation: [f64; 4], height: f64, seconds: f64) -> Settled {
     let mut scene = floor_scene();
-    scene.bodies.push(rod([0.3 * D, 0.2 * D, height], orientation, [0.0; 3]));
+    scene
+        .bodies
+        .push(rod([0.3 * D, 0.2 * D, height], orientation, [0.0; 3]));
     let mut sim = build(&scene, BuildOptions::default()).unwrap().simulation;
     let steps = (seconds / sim.dt()).ceil() as usize;
     let last = (0.1 / sim.dt()).ceil() as usize;
@@ -166,7 +177,10 @@ fn assert_resting(s: &Settled, what: &str) {
     );
     assert!(s.kinetic_energy < 1e-12, "{what}: still moving");
     assert!(s.creep < 1e-7, "{what}: creeping");
-    assert!(s.height > -0.5 * D && s.height < 0.5 * D, "{what}: not on the floor");
+    assert!(
+        s.height > -0.5 * D && s.height < 0.5 * D,
+        "{what}: not on the floor"
+    );
     assert!(s.max_overlap < 0.1, "{what}: overlap");
 }
 
@@ -183,5 +197,9 @@ fn rod_dropped_on_its_end_topples_and_comes_to_rest() {
     // Nearly upright (axis tilted a little from z) so it falls over.
     let s = drop_and_settle([h * 0.999, 0.02, -h, 0.0], 3.5 * D, 1.5);
     assert_resting(&s, "end-on");
-    assert!(s.axis_z.abs() < 0.4, "did not lie down: axis z {}", s.axis_z);
+    assert!(
+        s.axis_z.abs() < 0.4,
+        "did not lie down: axis z {}",
+        s.axis_z
+    );
 }

@@ -725,7 +725,10 @@ impl Scene {
                     return Err(SceneError::new(
                         f("region_max"),
                         vec_str(fill.region_max),
-                        format!("every component larger than region_min = {}", vec_str(fill.region_min)),
+                        format!(
+                            "every component larger than region_min = {}",
+                            vec_str(fill.region_min)
+                        ),
                     ));
                 }
             }
@@ -738,7 +741,11 @@ impl Scene {
             check_positive("cell.wall_sphere_diameter", c.wall_sphere_diameter)?;
             let v = c.shear_velocity;
             if !(v.is_finite() && v.abs() <= 10.0) {
-                return Err(SceneError::new("cell.shear_velocity", v, "a number of m/s in [-10, 10]"));
+                return Err(SceneError::new(
+                    "cell.shear_velocity",
+                    v,
+                    "a number of m/s in [-10, 10]",
+                ));
             }
             if let Some(e) = c.settle_kinetic_energy {
                 check_positive("cell.settle_kinetic_energy", e)?;
@@ -760,7 +767,10 @@ impl Scene {
                 return Err(SceneError::new(
                     "cell.width",
                     c.width,
-                    format!("at least two wall sphere diameters ({} m)", 2.0 * c.wall_sphere_diameter),
+                    format!(
+                        "at least two wall sphere diameters ({} m)",
+                        2.0 * c.wall_sphere_diameter
+                    ),
                 ));
             }
         }
