@@ -7,7 +7,7 @@
 //! - `refused`: the builder refused the scene up front (the message names field, value and what
 //!   is allowed);
 //! - `caught`: the stability guard stopped the run (its diagnostic says what and where);
-//! - `pending`: the case needs engine features that do not exist yet;
+//! - `pending`: the case needs engine features that do not exist yet (none at present);
 //! - `unphysical`: it ran to the end without a guard trip, but the output failed the check.
 //!
 //! Each case also states the outcome it is expected to have; the matrix (and the tests in
@@ -20,7 +20,10 @@ use crate::physics::{GuardTrip, PairCoefficients, Simulation};
 use crate::precision::lattice_bed_scene;
 use crate::scene::{BuildOptions, BuiltScene, build};
 use crate::verify::{Collision, PAPER_DIAMETER, glass};
-use lsc_shared::scene::{Material, Scene, SceneError, SphereSpec, TimeSettings, TimeStep};
+use lsc_shared::scene::{
+    Domain, FillSpec, Layout, Material, PlaneSpec, Scene, SceneError, ShapeSpec, SphereSpec,
+    TimeSettings, TimeStep,
+};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -1018,17 +1021,132 @@ pub fn time_step_cases() -> Vec<StabilityCase> {
     ]
 }
 
-/// The AR = 5 multisphere case (9 overlapping subspheres, the smallest and stiffest contacts):
-/// pending until the engine has multisphere bodies.
-pub fn multisphere_case() -> StabilityCase {
-    stopped_case(
-        "AR = 5 multisphere grains (9 overlapping subspheres)",
-        Outcome::Pending,
-        Outcome::Pending,
-        "needs multisphere rigid bodies, which the engine does not have yet (spheres only); \
-         not run, not counted as passed"
-            .to_string(),
-    )
+/// The paper's longest grain: aspect ratio 5 from 9 overlapping subspheres (d_s ≈ 0.54 d_p for
+/// the volume of a d_p sphere), whose subsphere contacts are the smallest and stiffest.
+pub fn aspect_ratio_five() -> ShapeSpec {
+    ShapeSpec {
+        aspect_ratio: 5.0,
+        layout: Layout::Overlapping,
+        subspheres: 9,
+    }
+}
+
+/// `bodies` AR = 5 grains of the paper's material (volume of a d_p sphere each) filled at random
+/// into a 6 d_p × 6 d_p cell, periodic in x and y, 8 d_p tall, over a floor plane, under
+/// gravity, dt = auto.
+pub fn multisphere_pile_scene(bodies: usize) -> Scene {
+    let d = PAPER_DIAMETER;
+    let (width, height) = (6.0 * d, 8.0 * d);
+    let mut scene = Scene::with_domain(Domain {
+        min: [0.0; 3],
+        max: [width, width, height],
+        periodic: [true, true, false],
+        gravity: [0.0, 0.0, -9.81],
+    });
+    scene.name = "AR 5 pile".into();
+    scene.seed = 3;
+    scene.fills.push(FillSpec {
+        count: bodies,
+        shape: aspect_ratio_five(),
+        equivalent_diameter: d,
+        region_min: [0.0; 3],
+        region_max: [width, width, height],
+        material: "default".into(),
+    });
+    scene.planes.push(PlaneSpec {
+        point: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+        velocity: [0.0; 3],
+        material: "default".into(),
+    });
+    scene
+}
+
+/// The AR = 5 case: `bodies` grains (see [`multisphere_pile_scene`]) falling and settling for
+/// 0.3 s at dt = auto. Passed when no subsphere sinks through the floor, overlaps stay below the
+/// guard's limit and the pile comes to rest (kinetic energy at the end below 1 % of its peak).
+pub fn multisphere_case(bodies: usize) -> StabilityCase {
+    let name = format!(
+        "AR = 5 grains (9 overlapping subspheres): {bodies} bodies falling onto a floor, dt = auto, 0.3 s"
+    );
+    let scene = multisphere_pile_scene(bodies);
+    let expected = Outcome::Passed;
+    let mut built = match build_with_step(&scene, StepChoice::Auto) {
+        Ok(b) => b,
+        Err(e) => {
+            return stopped_case(
+                &name,
+                expected,
+                Outcome::Refused,
+                format!("build refused: {e}"),
+            );
+        }
+    };
+    let timestep = built.timestep;
+    let sim = built.simulation.as_mut();
+    let dt = sim.dt();
+    let steps = ((0.3 / dt).ceil() as u64).min(MAX_CASE_STEPS);
+    let (mut peak_energy, mut worst_overlap): (f64, f64) = (0.0, 0.0);
+    for _ in 0..steps {
+        if let Err(trip) = sim.step() {
+            return stopped_case(&name, expected, Outcome::Caught, trip.to_string())
+                .figure("dt s", dt);
+        }
+        let stats = sim.stats();
+        peak_energy = peak_energy.max(stats.kinetic_energy);
+        worst_overlap = worst_overlap.max(stats.max_overlap.fraction);
+    }
+    let st = sim.state();
+    let members = sim.member_start()..st.len();
+    let subsphere_radius = members
+        .clone()
+        .map(|i| st.radius[i])
+        .fold(f64::NAN, f64::min);
+    let lowest = members
+        .map(|i| st.position[i][2] / st.radius[i])
+        .fold(f64::INFINITY, f64::min);
+    let final_energy = sim.stats().kinetic_energy;
+    let sphere = collision(
+        Material::default(),
+        paper_radius(),
+        timestep.impact_speed,
+        0.0,
+        false,
+    );
+    let limit = scene.guard.max_overlap_fraction;
+    let text = format!(
+        "{} bodies of {} subspheres (d_s = {:.3} d_p); dt = {dt:.3e} s from the subsphere contacts \
+         (t_c = {:.3e} s at {:.3} m/s; two free d_p spheres: {:.3e} s); lowest subsphere centre {lowest:.3} r_s above \
+         the floor; largest overlap {:.2} % of r_s (guard {:.0} %); KE at the end = {:.2e} of its peak {peak_energy:.3e} J",
+        sim.bodies().len(),
+        sim.state().len() - sim.member_start(),
+        2.0 * subsphere_radius / PAPER_DIAMETER,
+        timestep.contact_time,
+        timestep.impact_speed,
+        sphere.hertz_contact_time(),
+        100.0 * worst_overlap,
+        100.0 * limit,
+        final_energy / peak_energy.max(f64::MIN_POSITIVE)
+    );
+    let ok = sim.bodies().len() == bodies
+        && lowest > 1.0 - limit
+        && worst_overlap <= limit
+        && final_energy.is_finite()
+        && final_energy <= 1e-2 * peak_energy;
+    let (outcome, detail) = if ok {
+        (
+            Outcome::Passed,
+            format!(
+                "check: nothing through the floor, overlaps below the guard, pile at rest; {text}"
+            ),
+        )
+    } else {
+        (Outcome::Unphysical, text)
+    };
+    stopped_case(&name, expected, outcome, detail)
+        .figure("dt s", dt)
+        .figure("largest overlap / r_s", worst_overlap)
+        .figure("final / peak kinetic energy", final_energy / peak_energy)
 }
 
 /// Run the whole matrix.
@@ -1045,7 +1163,7 @@ pub fn run_matrix() -> StabilityReport {
     cases.extend(initial_overlap_cases());
     cases.push(dense_packing_case(150));
     cases.extend(time_step_cases());
-    cases.push(multisphere_case());
+    cases.push(multisphere_case(16));
     StabilityReport { cases }
 }
 

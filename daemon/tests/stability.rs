@@ -194,8 +194,8 @@ fn ten_times_the_limit_forced_is_caught_by_the_guard() {
 }
 
 #[test]
-fn multisphere_case_is_pending_not_passed() {
-    check(multisphere_case(), Outcome::Pending);
+fn pile_of_aspect_ratio_five_grains_settles() {
+    check(multisphere_case(16), Outcome::Passed);
 }
 
 #[test]
