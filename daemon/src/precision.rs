@@ -18,9 +18,11 @@
 //! |x − x_ref| / |x_ref|. The order is the least-squares slope of ln(error) against ln(dt) over
 //! the levels whose error is above round-off ([`ROUNDOFF_FLOOR`]).
 //!
-//! Not reported: θx (the orientation of elongated grains) needs multisphere bodies, which the
-//! engine does not have yet; the statistical error of averages against averaging time (issue 7
-//! item 2) needs the sheared demo run of a later issue.
+//! - falling AR = 5 grains (multisphere bodies): θx (the angle of the long axis to x) and the
+//!   mean height at a fixed time, against the finest step.
+//!
+//! Not reported: the statistical error of averages against averaging time (issue 7 item 2)
+//! needs the sheared demo run of a later issue.
 
 use crate::analysis::overlap::{segment_rectangle_overlap_fraction, sphere_prism_overlap_volume};
 use crate::physics::Simulation;
@@ -197,6 +199,8 @@ pub struct WorkPrecisionSettings {
     pub min_wall_seconds: f64,
     /// The packing sweep; `None` leaves it out.
     pub packing: Option<PackingSettings>,
+    /// The sweep of falling AR = 5 grains (θx); `None` leaves it out.
+    pub grains: Option<GrainPileSettings>,
 }
 
 impl Default for WorkPrecisionSettings {
@@ -206,6 +210,7 @@ impl Default for WorkPrecisionSettings {
             reference_steps_per_contact: REFERENCE_STEPS_PER_CONTACT,
             min_wall_seconds: 2e-2,
             packing: Some(PackingSettings::default()),
+            grains: Some(GrainPileSettings::default()),
         }
     }
 }
@@ -639,6 +644,104 @@ fn shear_scene(
     Ok((scene, slab, lid))
 }
 
+/// The runs of a sweep at a fixed simulated time: per level its timing and measured values, and
+/// the reference's values.
+struct FixedTimeRuns {
+    /// Simulated time every run reached, s.
+    time: f64,
+    /// The levels, with run times (NaN values where the guard stopped a level).
+    levels: Vec<Level>,
+    /// Measured values per level.
+    values: Vec<Vec<f64>>,
+    /// Measured values of the reference run.
+    reference: Vec<f64>,
+}
+
+impl FixedTimeRuns {
+    /// One [`ObservableSweep`] per measured value, named by `names`.
+    fn observables(&self, names: &[&str], source: &str) -> Vec<ObservableSweep> {
+        let dts: Vec<f64> = self.levels.iter().map(|l| l.dt).collect();
+        names
+            .iter()
+            .enumerate()
+            .map(|(k, name)| {
+                ObservableSweep::new(
+                    name,
+                    self.reference.get(k).copied().unwrap_or(f64::NAN),
+                    source.to_string(),
+                    self.values
+                        .iter()
+                        .map(|v| v.get(k).copied().unwrap_or(f64::NAN))
+                        .collect(),
+                    &dts,
+                )
+            })
+            .collect()
+    }
+}
+
+/// Run `scene` at dt = `contact_time` / N for every N of `levels` and for the reference, all to
+/// the same simulated time (about `target_time`, s, rounded up to whole steps of the coarsest
+/// level; the ratios of the levels must be powers of two), and `measure` each at the end.
+fn fixed_time_sweep(
+    scene: &Scene,
+    contact_time: f64,
+    target_time: f64,
+    levels: &[f64],
+    reference_steps_per_contact: f64,
+    measure: &dyn Fn(&dyn Simulation) -> Vec<f64>,
+) -> Result<FixedTimeRuns, String> {
+    let coarsest = levels
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+        .min(reference_steps_per_contact);
+    // Whole steps of the coarsest level; finer levels take an integer multiple of them, so
+    // every run ends at the same simulated time.
+    let coarse_steps = (target_time * coarsest / contact_time).ceil().max(1.0);
+    let time = coarse_steps * contact_time / coarsest;
+    let run_level = |n: f64| -> Result<(Vec<f64>, f64), String> {
+        let mut s = scene.clone();
+        s.time.dt = TimeStep::Fixed(contact_time / n);
+        let mut sim = build(&s, BuildOptions { force_dt: true })
+            .map_err(|e| format!("scene refused at dt = t_c/{n}: {e}"))?
+            .simulation;
+        let steps = ((coarse_steps * n / coarsest).round() as u64)
+            .min(crate::stability::MAX_CASE_STEPS * 4);
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step().map_err(|trip| trip.to_string())?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        Ok((measure(sim.as_ref()), wall))
+    };
+    let (reference, _) = run_level(reference_steps_per_contact).map_err(|e| {
+        format!("the reference run at dt = t_c/{reference_steps_per_contact} failed: {e}")
+    })?;
+    let mut rows = Vec::new();
+    let mut values = Vec::new();
+    for &n in levels {
+        let (v, wall, stopped) = match run_level(n) {
+            Ok((v, wall)) => (v, wall, None),
+            Err(e) => (Vec::new(), f64::NAN, Some(e)),
+        };
+        values.push(v);
+        rows.push(Level {
+            steps_per_contact: n,
+            dt: contact_time / n,
+            wall_seconds: wall,
+            repeats: 1,
+            stopped_by_guard: stopped,
+        });
+    }
+    Ok(FixedTimeRuns {
+        time,
+        levels: rows,
+        values,
+        reference,
+    })
+}
+
 /// The packing sweep: settle, build the shear scene, run it for the same simulated time at every
 /// level and at the reference, and compare packing fraction, mean pressure and shear stress.
 pub fn packing_sweep(
@@ -666,58 +769,29 @@ pub fn packing_sweep(
         .map_err(|e| format!("shear scene refused: {e}"))?
         .timestep
         .contact_time;
-    let coarsest = levels
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min)
-        .min(reference_steps_per_contact);
-    // Whole steps of the coarsest level; finer levels (N / N_coarsest a power of two) take an
-    // integer multiple of them, so every run ends at the same simulated time.
-    let coarse_steps = (packing.shear_time * coarsest / contact_time)
-        .ceil()
-        .max(1.0);
-    let shear_time = coarse_steps * contact_time / coarsest;
-    let run_level = |n: f64| -> Result<(f64, f64, f64, f64), String> {
-        let mut s = scene.clone();
-        s.time.dt = TimeStep::Fixed(contact_time / n);
-        let mut sim = build(&s, BuildOptions { force_dt: true })
-            .map_err(|e| format!("shear scene refused at dt = t_c/{n}: {e}"))?
-            .simulation;
-        let steps = (coarse_steps * n / coarsest).round() as u64;
-        let start = Instant::now();
-        for _ in 0..steps {
-            sim.step().map_err(|trip| trip.to_string())?;
-        }
-        let wall = start.elapsed().as_secs_f64();
-        let sigma = slab.mean_stress(sim.as_ref());
-        let pressure = (sigma[0][0] + sigma[1][1] + sigma[2][2]) / 3.0;
-        let shear = 0.5 * (sigma[0][2] + sigma[2][0]);
-        Ok((slab.packing_fraction(sim.as_ref()), pressure, shear, wall))
-    };
-    let reference = run_level(reference_steps_per_contact).map_err(|e| {
-        format!("the reference run at dt = t_c/{reference_steps_per_contact} failed: {e}")
-    })?;
-    let mut level_rows = Vec::new();
-    let mut values = [Vec::new(), Vec::new(), Vec::new()];
-    for &n in levels {
-        let (row, stopped) = match run_level(n) {
-            Ok(r) => (r, None),
-            Err(e) => ((f64::NAN, f64::NAN, f64::NAN, f64::NAN), Some(e)),
-        };
-        values[0].push(row.0);
-        values[1].push(row.1);
-        values[2].push(row.2);
-        level_rows.push(Level {
-            steps_per_contact: n,
-            dt: contact_time / n,
-            wall_seconds: row.3,
-            repeats: 1,
-            stopped_by_guard: stopped,
-        });
-    }
-    let dts: Vec<f64> = level_rows.iter().map(|l| l.dt).collect();
+    let runs = fixed_time_sweep(
+        &scene,
+        contact_time,
+        packing.shear_time,
+        levels,
+        reference_steps_per_contact,
+        &|sim| {
+            let sigma = slab.mean_stress(sim);
+            vec![
+                slab.packing_fraction(sim),
+                (sigma[0][0] + sigma[1][1] + sigma[2][2]) / 3.0,
+                0.5 * (sigma[0][2] + sigma[2][0]),
+            ]
+        },
+    )?;
+    let shear_time = runs.time;
     let source = format!("same packing at dt = t_c/{reference_steps_per_contact}");
-    let [phi, pressure, shear] = values;
+    let names = [
+        "packing fraction of the control volume",
+        "mean pressure tr(σ)/3, Pa",
+        "shear stress σ_xz, Pa",
+    ];
+    let observables = runs.observables(&names, &source);
     Ok(Sweep {
         name: format!(
             "dense packing: {} paper spheres settled under gravity, sheared for {shear_time:.4} s by a rough lid of {lid} \
@@ -725,12 +799,8 @@ pub fn packing_sweep(
             packing.spheres, packing.lid_speed, packing.footprint_diameters, packing.footprint_diameters
         ),
         contact_time,
-        levels: level_rows,
-        observables: vec![
-            ObservableSweep::new("packing fraction of the control volume", reference.0, source.clone(), phi, &dts),
-            ObservableSweep::new("mean pressure tr(σ)/3, Pa", reference.1, source.clone(), pressure, &dts),
-            ObservableSweep::new("shear stress σ_xz, Pa", reference.2, source, shear, &dts),
-        ],
+        levels: runs.levels,
+        observables,
         notes: vec![
             format!(
                 "control volume: z from {:.4e} m to {:.4e} m over the whole cell; values at t = {shear_time:.4} s \
@@ -738,7 +808,7 @@ pub fn packing_sweep(
                 slab.z0, slab.z1
             ),
             tangential_limit_note(contact_time, packing.impact_speed),
-            "θx (grain orientation): not reported, needs multisphere bodies, which the engine does not have yet".into(),
+            "θx: spheres have no axis; see the falling-grain sweep".into(),
             "a dense packing is chaotic: differences between steps grow with time, so the order measured here \
              depends on the shear time"
                 .into(),
@@ -769,6 +839,77 @@ fn tangential_limit_note(contact_time: f64, impact_speed: f64) -> String {
     )
 }
 
+/// Steps per contact time of the falling-grain reference run.
+pub const GRAIN_REFERENCE_STEPS_PER_CONTACT: f64 = 1600.0;
+
+/// The falling-grain sweep.
+#[derive(Debug, Clone)]
+pub struct GrainPileSettings {
+    /// AR = 5 grains dropped (see [`crate::stability::multisphere_pile_scene`]).
+    pub bodies: usize,
+    /// Simulated time, s (rounded up to whole steps of the coarsest level).
+    pub fall_time: f64,
+}
+
+impl Default for GrainPileSettings {
+    fn default() -> Self {
+        Self {
+            bodies: 8,
+            fall_time: 0.1,
+        }
+    }
+}
+
+/// θx against dt: AR = 5 grains (9 overlapping subspheres) filled at random above a floor fall,
+/// hit it and each other; the mean θx (angle of the long axis to x, folded into [0, π/2]) and
+/// the mean centre height at a fixed time, against the same run at the finest step.
+pub fn grain_pile_sweep(
+    settings: &GrainPileSettings,
+    levels: &[f64],
+    reference_steps_per_contact: f64,
+) -> Result<Sweep, String> {
+    use crate::analysis::orientation::alignment_angle;
+    let scene = crate::stability::multisphere_pile_scene(settings.bodies);
+    let contact_time = build(&scene, BuildOptions::default())
+        .map_err(|e| format!("grain scene refused: {e}"))?
+        .timestep
+        .contact_time;
+    let runs = fixed_time_sweep(
+        &scene,
+        contact_time,
+        settings.fall_time,
+        levels,
+        reference_steps_per_contact,
+        &|sim| {
+            let b = sim.bodies();
+            let angles: Vec<f64> = (0..b.len())
+                .filter_map(|i| alignment_angle(b.axis(i)))
+                .collect();
+            let count = angles.len().max(1) as f64;
+            let height = b.position.iter().map(|p| p[2]).sum::<f64>() / b.len().max(1) as f64;
+            vec![angles.iter().sum::<f64>() / count, height]
+        },
+    )?;
+    let source = format!("same grains at dt = t_c/{reference_steps_per_contact}");
+    let observables = runs.observables(&["mean θx, rad", "mean centre height, m"], &source);
+    Ok(Sweep {
+        name: format!(
+            "falling grains: {} AR = 5 grains (9 overlapping subspheres, paper material) dropped onto a floor, \
+             {:.4} s (cell 6 d × 6 d, periodic in x and y)",
+            settings.bodies, runs.time
+        ),
+        contact_time,
+        levels: runs.levels,
+        observables,
+        notes: vec![
+            "t_c is the builder's shortest contact time (subsphere contacts at its impact speed)".into(),
+            "θx of a falling pile, not of a sheared packing; collisions between grains make the runs diverge, \
+             so the order depends on the time"
+                .into(),
+        ],
+    })
+}
+
 /// Run every sweep.
 pub fn run_work_precision(settings: &WorkPrecisionSettings) -> WorkPrecisionReport {
     // Two spheres gain nothing from parallel passes: time them on one worker thread, where the
@@ -785,8 +926,10 @@ pub fn run_work_precision(settings: &WorkPrecisionSettings) -> WorkPrecisionRepo
         Err(_) => collisions(),
     };
     let mut not_reported = vec![
-        "θx of the packing: needs multisphere bodies (not in the engine yet)".to_string(),
-        "statistical error of averages against averaging time (issue 7 item 2): needs the sheared demo run".to_string(),
+        "θx in a sheared packing: the sheared packing is of spheres; θx is measured on falling AR = 5 grains"
+            .to_string(),
+        "statistical error of averages against averaging time (issue 7 item 2): needs the sheared demo run"
+            .to_string(),
     ];
     if let Some(p) = &settings.packing {
         // Levels at least 8x coarser than the reference, so that its own error stays small.
@@ -799,6 +942,18 @@ pub fn run_work_precision(settings: &WorkPrecisionSettings) -> WorkPrecisionRepo
         match packing_sweep(p, &levels, PACKING_REFERENCE_STEPS_PER_CONTACT) {
             Ok(s) => sweeps.push(s),
             Err(e) => not_reported.push(format!("dense packing sweep: {e}")),
+        }
+    }
+    if let Some(g) = &settings.grains {
+        let levels: Vec<f64> = settings
+            .levels
+            .iter()
+            .cloned()
+            .filter(|n| 8.0 * n <= GRAIN_REFERENCE_STEPS_PER_CONTACT)
+            .collect();
+        match grain_pile_sweep(g, &levels, GRAIN_REFERENCE_STEPS_PER_CONTACT) {
+            Ok(s) => sweeps.push(s),
+            Err(e) => not_reported.push(format!("falling-grain sweep: {e}")),
         }
     }
     WorkPrecisionReport {

@@ -3,8 +3,8 @@
 //! the elastic impact must converge at second order.
 
 use lsc_daemon::precision::{
-    PackingSettings, WorkPrecisionReport, WorkPrecisionSettings, elastic_sweep,
-    hertz_contact_time_constant, observed_order, packing_sweep, plot_svg,
+    GrainPileSettings, PackingSettings, WorkPrecisionReport, WorkPrecisionSettings, elastic_sweep,
+    grain_pile_sweep, hertz_contact_time_constant, observed_order, packing_sweep, plot_svg,
 };
 use lsc_daemon::stability::{
     self, Outcome, StabilityCase, YOUNGS_MODULI, dense_packing_case, elastic_energy_case,
@@ -217,6 +217,7 @@ fn quick_settings() -> WorkPrecisionSettings {
     WorkPrecisionSettings {
         min_wall_seconds: 0.0,
         packing: None,
+        grains: None,
         ..WorkPrecisionSettings::default()
     }
 }
@@ -297,6 +298,31 @@ fn small_packing_sweep_gives_finite_compressive_stress_and_converges() {
         assert!(o.errors[2] < o.errors[0], "{}: {:?}", o.name, o.errors);
     }
     assert!(sweep.notes.iter().any(|n| n.contains("θx")));
+}
+
+#[test]
+fn small_falling_grain_sweep_gives_finite_alignment_angles() {
+    // Long enough for the lowest grains to reach the floor.
+    let settings = GrainPileSettings {
+        bodies: 6,
+        fall_time: 0.06,
+    };
+    let sweep = grain_pile_sweep(&settings, &[25.0, 50.0, 100.0], 400.0).expect("grain sweep");
+    let theta = &sweep.observables[0];
+    assert!(
+        theta.reference > 0.0 && theta.reference <= std::f64::consts::FRAC_PI_2,
+        "θx = {}",
+        theta.reference
+    );
+    for o in &sweep.observables {
+        assert!(
+            o.values.iter().all(|v| v.is_finite()),
+            "{}: {:?}",
+            o.name,
+            o.values
+        );
+        assert!(o.errors[2] < o.errors[0], "{}: {:?}", o.name, o.errors);
+    }
 }
 
 #[test]
