@@ -1,9 +1,11 @@
 //! Coarse-graining checks at the level of the grid and the engine (DESIGN §4): exact volume
 //! shares, lattice packing fraction, conservation, contact stress of a pressed pair and of a
-//! wall contact by hand, kinetic stress, and the hydrostatic stress of a settled bed.
+//! wall contact by hand, kinetic stress, rigid bodies' volume and alignment, and the
+//! hydrostatic stress of a settled bed.
 //!
-//! `cargo test --release -p lsc-daemon --test analysis`; the cost measurement on the bench bed
-//! is ignored by default: add `-- --ignored --nocapture analysis_cost` to run it.
+//! `cargo test --release -p lsc-daemon --test analysis`. Two slow checks are ignored by default
+//! (`-- --ignored --nocapture`): the analysis cost on the bench bed and the hydrostatic stress
+//! of a bed of rigid rods.
 
 use lsc_daemon::analysis::overlap::sphere_prism_overlap_volume;
 use lsc_daemon::analysis::{
@@ -565,33 +567,37 @@ fn rigid_bodies_count_their_true_volume_and_their_alignment() {
     );
 }
 
-/// Settle `count` spheres on a floor in a 12 d × 12 d cell periodic in x and y (no side walls,
-/// so no wall friction carries weight: the row average of σ_zz must equal the weight above).
-fn settled_bed(count: usize, settle_seconds: f64) -> Box<dyn Simulation> {
-    let l = 12.0 * D;
+/// Footprint of the hydrostatic beds: 12 d × 12 d, periodic in x and y (no side walls, so no
+/// wall friction carries weight: the row average of σ_zz must equal the weight above).
+const BED_WIDTH: f64 = 12.0 * D;
+
+/// A bed of `particles` (a `[[generate]]` or `[[fill]]` block without its region, which is the
+/// footprint up to `region_height`) on a floor, with time settings `time` (a `[time]` table),
+/// settled for `settle_seconds`.
+fn settled_bed(
+    particles: &str,
+    region_height: f64,
+    time: &str,
+    settle_seconds: f64,
+) -> Box<dyn Simulation> {
+    let l = BED_WIDTH;
     let text = format!(
         r#"
         seed = 7
         [domain]
         min = [0.0, 0.0, 0.0]
-        max = [{l}, {l}, {}]
+        max = [{l}, {l}, {top}]
         periodic = [true, true, false]
         gravity = [0.0, 0.0, -9.81]
-        [time]
-        dt = 2.0e-5
-        impact_speed = 0.5
-        [[generate]]
-        count = {count}
-        diameter = {D}
+        {time}
+        {particles}
         region_min = [0.0, 0.0, 0.0]
-        region_max = [{l}, {l}, {}]
-        arrangement = "lattice"
+        region_max = [{l}, {l}, {region_height}]
         [[plane]]
         point = [0.0, 0.0, 0.0]
         normal = [0.0, 0.0, 1.0]
         "#,
-        40.0 * D,
-        40.0 * D
+        top = 40.0 * D,
     );
     let mut sim = simulation(&scene(&text));
     let steps = (settle_seconds / sim.dt()).round() as u64;
@@ -601,30 +607,51 @@ fn settled_bed(count: usize, settle_seconds: f64) -> Box<dyn Simulation> {
     sim
 }
 
-#[test]
-fn settled_bed_has_hydrostatic_vertical_stress() {
-    let count = 2500;
-    let start = Instant::now();
-    let mut sim = settled_bed(count, 0.8);
-    let settle_wall = start.elapsed().as_secs_f64();
+/// Averages σ_zz over 50 samples (2500 steps) of a settled bed and compares its row averages with
+/// the weight above per area; returns the worst relative error over rows more than 2 d above
+/// the floor and below the highest particle centre, after printing the profile.
+fn hydrostatic_error(mut sim: Box<dyn Simulation>, label: &str, min_rows: usize) -> f64 {
     let state = sim.state();
-    let mobile_mass: f64 = state.mass.iter().sum();
+    let bodies = sim.bodies();
+    let mobile_mass: f64 = (0..state.len())
+        .filter(|&i| !state.kinematic[i])
+        .map(|i| state.mass[i])
+        .sum::<f64>();
+    let body_mass: f64 = bodies.mass.iter().sum();
+    let member_mass: f64 = if bodies.is_empty() {
+        0.0
+    } else {
+        state.mass[bodies.first_sphere[0]..].iter().sum()
+    };
+    let total_mass = mobile_mass - member_mass + body_mass;
     let g_acc = 9.81;
     let kinetic = sim.stats().kinetic_energy;
-    let top = state.position.iter().map(|p| p[2]).fold(f64::MIN, f64::max);
+    // Particle centres: spheres, or the bodies' centres of mass.
+    let centres: Vec<(f64, f64)> = if bodies.is_empty() {
+        (0..state.len())
+            .map(|i| (state.position[i][2], state.mass[i]))
+            .collect()
+    } else {
+        (0..bodies.len())
+            .map(|b| (bodies.position[b][2], bodies.mass[b]))
+            .collect()
+    };
+    let top = centres.iter().map(|c| c.0).fold(f64::MIN, f64::max);
     eprintln!(
-        "settled {count} spheres for 0.8 s in {settle_wall:.1} s wall; kinetic energy {kinetic:.3e} J \
-         (m g d = {:.3e} J); highest centre {:.2} d",
-        mobile_mass * g_acc * D,
+        "{label}: kinetic energy {kinetic:.3e} J (m g d = {:.3e} J); highest centre {:.2} d",
+        total_mass * g_acc * D,
         top / D
     );
-    assert!(kinetic < 1e-4 * mobile_mass * g_acc * D, "not settled");
+    assert!(
+        kinetic < 1e-4 * total_mass * g_acc * D,
+        "{label}: not settled"
+    );
 
-    let l = 12.0 * D;
+    let l = BED_WIDTH;
     let spec = GridSpec {
         x_length: l,
         y_range: [0.0, l],
-        z_range: [0.0, top + D],
+        z_range: [0.0, top + 3.0 * D],
         cell_size: [0.5 * D, 0.5 * D],
         y_periodic: true,
     };
@@ -636,12 +663,9 @@ fn settled_bed_has_hydrostatic_vertical_stress() {
         sample_every_steps: 50,
         batch_duration: 0.01,
     };
-    let mut average = RunningAverage::new(
-        grainer,
-        settings,
-        DeriveSettings::for_particles(state, &BodySet::default()),
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let derive = DeriveSettings::for_particles(state, bodies);
+    let mut average =
+        RunningAverage::new(grainer, settings, derive).unwrap_or_else(|e| panic!("{e}"));
     for _ in 0..2500 {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
         average.observe(sim.as_ref());
@@ -657,17 +681,33 @@ fn settled_bed_has_hydrostatic_vertical_stress() {
     let phi = a
         .cell_field("packing_fraction")
         .unwrap_or_else(|| panic!("no φ"));
+    // Weight above height z per area, centre based: what momentum balance gives exactly for
+    // branch paths between particle centres in a static packing. For spheres also volume based
+    // (each sphere's mass times the fraction of its volume above z, a spherical cap), the
+    // physical "weight of the material above".
     let state = sim.state();
-    // Weight above height z per area, volume based: each sphere's mass times the fraction of its
-    // volume above z (a spherical cap); and centre based (what momentum balance gives exactly
-    // for centre-to-centre branch segments in a static packing).
+    let spheres_only = sim.bodies().is_empty();
     let weight_above = |z: f64| -> (f64, f64) {
         let (mut by_volume, mut by_centre) = (0.0, 0.0);
-        for i in 0..state.len() {
-            let (zi, r, m) = (state.position[i][2], state.radius[i], state.mass[i]);
-            let t = ((z - zi) / r).clamp(-1.0, 1.0);
-            let cap = PI / 3.0 * (1.0 - t).powi(2) * (2.0 + t) / (4.0 * PI / 3.0);
-            by_volume += m * g_acc * cap;
+        if spheres_only {
+            for i in 0..state.len() {
+                let (zi, r, m) = (state.position[i][2], state.radius[i], state.mass[i]);
+                let t = ((z - zi) / r).clamp(-1.0, 1.0);
+                let cap = PI / 3.0 * (1.0 - t).powi(2) * (2.0 + t) / (4.0 * PI / 3.0);
+                by_volume += m * g_acc * cap;
+            }
+        }
+        let bodies = sim.bodies();
+        let centres = if spheres_only {
+            (0..state.len())
+                .map(|i| (state.position[i][2], state.mass[i]))
+                .collect::<Vec<_>>()
+        } else {
+            (0..bodies.len())
+                .map(|b| (bodies.position[b][2], bodies.mass[b]))
+                .collect()
+        };
+        for (zi, m) in centres {
             if zi > z {
                 by_centre += m * g_acc;
             }
@@ -712,17 +752,69 @@ fn settled_bed_has_hydrostatic_vertical_stress() {
         );
         if away {
             rows += 1;
-            worst = worst.max(ev.abs());
+            worst = worst.max(if spheres_only { ev.abs() } else { ec.abs() });
             worst_centre = worst_centre.max(ec.abs());
         }
     }
     eprintln!(
-        "rows 2 d away from floor and surface (*): {rows}, worst |σzz/W − 1| = {:.2} % (volume \
-         based), {:.2} % (centre based)",
+        "{label}: rows 2 d away from floor and surface (*): {rows}, worst |σzz/W − 1| = {:.2} % \
+         ({}), {:.2} % (centre based)",
         100.0 * worst,
+        if spheres_only {
+            "volume based"
+        } else {
+            "centre based"
+        },
         100.0 * worst_centre
     );
-    assert!(rows >= 10, "bed too shallow: {rows} rows");
+    assert!(rows >= min_rows, "{label}: bed too shallow: {rows} rows");
+    worst
+}
+
+#[test]
+fn settled_bed_of_spheres_has_hydrostatic_vertical_stress() {
+    let start = Instant::now();
+    let sim = settled_bed(
+        &format!(
+            r#"[[generate]]
+            count = 2500
+            diameter = {D}
+            arrangement = "lattice""#
+        ),
+        40.0 * D,
+        "[time]\ndt = 2.0e-5\nimpact_speed = 0.5",
+        0.8,
+    );
+    eprintln!(
+        "settled 2500 spheres for 0.8 s in {:.1} s wall",
+        start.elapsed().as_secs_f64()
+    );
+    let worst = hydrostatic_error(sim, "spheres", 15);
+    assert!(worst <= 0.03, "hydrostatic error {worst}");
+}
+
+#[test]
+#[ignore = "settling 6000 subspheres takes minutes; run with --ignored --nocapture"]
+fn settled_bed_of_rods_has_hydrostatic_vertical_stress() {
+    // AR = 3 rods of 5 overlapping subspheres: the stress of rigid bodies (contact legs to the
+    // centres of mass) must balance their weight as for spheres.
+    let start = Instant::now();
+    let sim = settled_bed(
+        &format!(
+            r#"[[fill]]
+            count = 1200
+            shape = {{ aspect_ratio = 3.0, layout = "overlapping", subspheres = 5 }}
+            equivalent_diameter = {D}"#
+        ),
+        25.0 * D,
+        "[time]\ndt = \"auto\"",
+        1.0,
+    );
+    eprintln!(
+        "settled 1200 rods for 1.0 s in {:.1} s wall",
+        start.elapsed().as_secs_f64()
+    );
+    let worst = hydrostatic_error(sim, "rods", 5);
     assert!(worst <= 0.03, "hydrostatic error {worst}");
 }
 
