@@ -1055,12 +1055,36 @@ pub fn format_work_precision(report: &WorkPrecisionReport) -> String {
     out
 }
 
+/// One line of the plot: legend text, index of its sweep, (wall s, error) points.
+type PlotLine = (String, usize, Vec<(f64, f64)>);
+
+/// Line colours of the plot: strong, distinct hues readable on white.
+const LINE_COLOURS: [(u8, u8, u8); 16] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (90, 90, 90),
+    (170, 170, 0),
+    (23, 190, 207),
+    (0, 0, 128),
+    (128, 0, 0),
+    (0, 128, 128),
+    (200, 0, 200),
+    (85, 107, 47),
+    (0, 0, 0),
+];
+
 /// Draw error against wall-clock time (log–log), one line per observable of every sweep, as an
 /// SVG document.
 pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
     use plotters::prelude::*;
-    let mut lines: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for s in &report.sweeps {
+    // The marker tells the sweep, the colour the line.
+    let mut lines: Vec<PlotLine> = Vec::new();
+    for (sweep_index, s) in report.sweeps.iter().enumerate() {
         let short = s.name.split(':').next().unwrap_or(&s.name);
         for o in &s.observables {
             let points: Vec<(f64, f64)> = s
@@ -1071,11 +1095,11 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
                 .filter(|(w, e)| w.is_finite() && *w > 0.0 && e.is_finite() && *e > 0.0)
                 .collect();
             if !points.is_empty() {
-                lines.push((format!("{short}: {}", o.name), points));
+                lines.push((format!("{short}: {}", o.name), sweep_index, points));
             }
         }
     }
-    let all = lines.iter().flat_map(|l| l.1.iter());
+    let all = lines.iter().flat_map(|l| l.2.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in all {
         x0 = x0.min(x);
@@ -1115,16 +1139,14 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
             .draw()
             .map_err(|e| err(&e))?;
         let legend_font = ("sans-serif", 16).into_font();
-        for (k, (name, points)) in lines.iter().enumerate() {
-            let colour = Palette99::pick(k).to_rgba();
+        for (k, (name, sweep_index, points)) in lines.iter().enumerate() {
+            let (r, g, b) = LINE_COLOURS[k % LINE_COLOURS.len()];
+            let colour = RGBColor(r, g, b).to_rgba();
             chart
                 .draw_series(LineSeries::new(
                     points.iter().cloned(),
                     colour.stroke_width(2),
                 ))
-                .map_err(|e| err(&e))?;
-            chart
-                .draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))
                 .map_err(|e| err(&e))?;
             let y = 60 + 26 * k as i32;
             legend_area
@@ -1133,9 +1155,40 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
                     colour.stroke_width(3),
                 ))
                 .map_err(|e| err(&e))?;
-            legend_area
-                .draw(&Circle::new((20, y), 4, colour.filled()))
-                .map_err(|e| err(&e))?;
+            match sweep_index % 3 {
+                0 => {
+                    chart
+                        .draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                        .map_err(|e| err(&e))?;
+                    legend_area
+                        .draw(&Circle::new((20, y), 4, colour.filled()))
+                        .map_err(|e| err(&e))?;
+                }
+                1 => {
+                    chart
+                        .draw_series(
+                            points
+                                .iter()
+                                .map(|&p| TriangleMarker::new(p, 6, colour.filled())),
+                        )
+                        .map_err(|e| err(&e))?;
+                    legend_area
+                        .draw(&TriangleMarker::new((20, y), 6, colour.filled()))
+                        .map_err(|e| err(&e))?;
+                }
+                _ => {
+                    chart
+                        .draw_series(
+                            points
+                                .iter()
+                                .map(|&p| Cross::new(p, 5, colour.stroke_width(2))),
+                        )
+                        .map_err(|e| err(&e))?;
+                    legend_area
+                        .draw(&Cross::new((20, y), 5, colour.stroke_width(2)))
+                        .map_err(|e| err(&e))?;
+                }
+            }
             legend_area
                 .draw(&Text::new(
                     name.clone(),
