@@ -7,7 +7,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use clap::{Parser, Subcommand};
-use lsc_daemon::run::{FinalState, format_duration, progress_line, run_until};
+use lsc_daemon::run::{
+    FinalState, SETTLED_STATE_KIND, SettledState, format_duration, progress_line, run_until,
+    write_json_atomically,
+};
 use lsc_daemon::scene::{BuildOptions, build, presets};
 use lsc_daemon::{bench, shape, verify};
 use lsc_shared::scene::Scene;
@@ -53,6 +56,13 @@ enum Command {
         /// Print the scene as TOML and exit.
         #[arg(long)]
         dump_scene: bool,
+        /// Shear cell: write the settled filling here when the walls start (JSON).
+        #[arg(long)]
+        settled_state: Option<PathBuf>,
+        /// Shear cell: start from a settled filling written by --settled-state (same scene; the
+        /// shear velocity may differ) and start the walls at once.
+        #[arg(long)]
+        start_from: Option<PathBuf>,
     },
     /// Run the built-in verification cases against analytic results.
     Verify {
@@ -177,7 +187,7 @@ fn cmd_run(
     preset: Option<String>,
     until: Option<f64>,
     threads: Option<u32>,
-    final_state: Option<PathBuf>,
+    outputs: RunOutputs,
     force_dt: bool,
     dump_scene: bool,
 ) -> Result<(), Failure> {
@@ -194,15 +204,75 @@ fn cmd_run(
         print!("{}", scene.to_toml());
         return Ok(());
     }
+    let start_from = match &outputs.start_from {
+        None => None,
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                bad_input(format!(
+                    "--start-from = {}: cannot read it: {e}",
+                    p.display()
+                ))
+            })?;
+            let settled: SettledState = serde_json::from_str(&text).map_err(|e| {
+                bad_input(format!(
+                    "--start-from = {}: not a settled-state file: {e}",
+                    p.display()
+                ))
+            })?;
+            if settled.kind != SETTLED_STATE_KIND {
+                return Err(bad_input(format!(
+                    "--start-from = {}: kind \"{}\": allowed \"{SETTLED_STATE_KIND}\"",
+                    p.display(),
+                    settled.kind
+                )));
+            }
+            Some(settled)
+        }
+    };
     with_threads(threads, || {
-        run_scene(&scene, final_state.as_ref(), force_dt)
+        run_scene(&scene, &outputs, start_from, force_dt)
     })?
 }
 
-fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Result<(), Failure> {
+/// Files a run reads and writes besides its scene.
+struct RunOutputs {
+    final_state: Option<PathBuf>,
+    settled_state: Option<PathBuf>,
+    start_from: Option<PathBuf>,
+}
+
+fn run_scene(
+    scene: &Scene,
+    outputs: &RunOutputs,
+    start_from: Option<SettledState>,
+    force_dt: bool,
+) -> Result<(), Failure> {
     let built =
         build(scene, BuildOptions { force_dt }).map_err(|e| bad_input(format!("scene: {e}")))?;
     let mut sim = built.simulation;
+    let mut schedule = built.schedule;
+    if let Some(settled) = start_from {
+        let from = outputs
+            .start_from
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        sim.restore(&settled.snapshot).map_err(|e| {
+            bad_input(format!(
+                "--start-from = {from}: {e} (made from scene \"{}\")",
+                settled.scene
+            ))
+        })?;
+        if let Some(s) = schedule.as_mut() {
+            let v = s.shear_velocity;
+            s.set_walls(sim.as_mut(), v).map_err(other)?;
+            s.started_at = Some(sim.stats().time);
+        }
+        eprintln!(
+            "lscd: started from the settled state {from} at t = {:.4} s",
+            sim.stats().time
+        );
+    }
     let state = sim.state();
     eprintln!(
         "lscd: scene \"{}\": {} spheres ({} mobile), {} threads",
@@ -219,8 +289,7 @@ fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Re
     let steps_needed = ((until - sim.stats().time) / sim.dt()).max(0.0).ceil();
     eprintln!("lscd: running to t = {until} s ({steps_needed} steps)");
     let (steps0, time0) = (sim.stats().steps, sim.stats().time);
-    let mut schedule = built.schedule;
-    if let Some(s) = &schedule {
+    if let Some(s) = schedule.as_ref().filter(|s| s.started_at.is_none()) {
         eprintln!(
             "lscd: shear cell: walls at rest until the mean kinetic energy per grain is below {:.3e} J \
              (or t = {} s), then moving at ∓{:.4} m/s",
@@ -243,6 +312,18 @@ fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Re
                 "lscd: filling settled at t = {:.4} s (kinetic energy {:.3e} J): walls started",
                 stats.time, stats.kinetic_energy
             );
+            if let Some(path) = &outputs.settled_state {
+                let settled = SettledState {
+                    kind: SETTLED_STATE_KIND.to_string(),
+                    scene: scene.name.clone(),
+                    time: stats.time,
+                    snapshot: sim.snapshot(),
+                };
+                match write_json_atomically(path, &settled) {
+                    Ok(()) => eprintln!("lscd: settled state written to {}", path.display()),
+                    Err(e) => eprintln!("lscd: warning: {e}"),
+                }
+            }
         },
     );
     let stats = sim.stats();
@@ -254,7 +335,7 @@ fn run_scene(scene: &Scene, final_state: Option<&PathBuf>, force_dt: bool) -> Re
         report.steps as f64 / report.wall_seconds.max(1e-9),
         stats.neighbour_builds
     );
-    if let Some(path) = final_state {
+    if let Some(path) = &outputs.final_state {
         write_json(
             path,
             &FinalState::new(
@@ -540,12 +621,18 @@ fn main() -> ExitCode {
             final_state,
             force_dt,
             dump_scene,
+            settled_state,
+            start_from,
         } => cmd_run(
             scene,
             preset,
             until,
             threads,
-            final_state,
+            RunOutputs {
+                final_state,
+                settled_state,
+                start_from,
+            },
             force_dt,
             dump_scene,
         ),

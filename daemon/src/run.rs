@@ -250,3 +250,33 @@ impl FinalState {
         }
     }
 }
+
+/// The file `--settled-state` writes when the walls start and `--start-from` reads: the settled
+/// filling, so that runs differing only in shear speed start from the same bed.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+pub struct SettledState {
+    /// Always "lsc settled state".
+    pub kind: String,
+    /// Name of the scene it was made from.
+    pub scene: String,
+    /// Simulated time at which the filling counted as settled, s.
+    pub time: f64,
+    /// The engine state.
+    pub snapshot: crate::physics::EngineSnapshot,
+}
+
+/// The `kind` of a settled-state file.
+pub const SETTLED_STATE_KIND: &str = "lsc settled state";
+
+/// Write `value` as JSON to `path` atomically (a temporary file renamed over it), so a reader
+/// never sees half a file.
+pub fn write_json_atomically(path: &std::path::Path, value: &impl Serialize) -> Result<(), String> {
+    let text = serde_json::to_string(value)
+        .map_err(|e| format!("cannot encode {}: {e}", path.display()))?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, text + "\n")
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+}

@@ -48,3 +48,52 @@ fn one_and_two_threads_give_bitwise_identical_trajectories() {
 fn the_same_run_twice_gives_the_same_bits() {
     assert_eq!(trajectory_bits(2, 500).0, trajectory_bits(2, 500).0);
 }
+
+#[test]
+fn a_run_restored_from_a_snapshot_continues_bit_for_bit() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let scene = bench_scene(600);
+        let mut straight = build(&scene, BuildOptions::default()).unwrap().simulation;
+        let mut first = build(&scene, BuildOptions::default()).unwrap().simulation;
+        for _ in 0..1500 {
+            straight.step().unwrap();
+            first.step().unwrap();
+        }
+        // Through JSON, as a file on disk would be.
+        let text = serde_json::to_string(&first.snapshot()).unwrap();
+        let mut resumed = build(&scene, BuildOptions::default()).unwrap().simulation;
+        resumed
+            .restore(&serde_json::from_str(&text).unwrap())
+            .unwrap();
+        for _ in 0..1500 {
+            straight.step().unwrap();
+            resumed.step().unwrap();
+        }
+        assert_eq!(straight.stats().steps, resumed.stats().steps);
+        let (a, b) = (straight.state(), resumed.state());
+        for i in 0..a.len() {
+            for k in 0..3 {
+                assert_eq!(
+                    a.position[i][k].to_bits(),
+                    b.position[i][k].to_bits(),
+                    "sphere {i}"
+                );
+                assert_eq!(
+                    a.velocity[i][k].to_bits(),
+                    b.velocity[i][k].to_bits(),
+                    "sphere {i}"
+                );
+                assert_eq!(
+                    a.omega[i][k].to_bits(),
+                    b.omega[i][k].to_bits(),
+                    "sphere {i}"
+                );
+            }
+        }
+        assert_eq!(straight.snapshot(), resumed.snapshot());
+    });
+}

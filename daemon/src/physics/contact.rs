@@ -47,8 +47,12 @@ pub trait TangentialLaw: Copy + Send + Sync + 'static {
         dt: f64,
     ) -> Vec3;
 
-    /// The elastic part of the stored history as a force (N), for diagnostics and tests.
+    /// The elastic part of the stored history as a force (N), for diagnostics, tests and
+    /// snapshots.
     fn stored_force(history: &Self::History) -> Vec3;
+
+    /// The history from a stored force (the inverse of `stored_force`), for restoring snapshots.
+    fn history_from_force(force: Vec3) -> Self::History;
 }
 
 /// No tangential force (μ = 0): nothing stored, nothing computed.
@@ -77,6 +81,8 @@ impl TangentialLaw for Frictionless {
     fn stored_force(_: &()) -> Vec3 {
         ZERO
     }
+
+    fn history_from_force(_: Vec3) {}
 }
 
 /// Incremental Mindlin no-slip spring `k_t = 8 G* √(R* ξ)` plus damping `A_t √(R* ξ) v_t`, the sum
@@ -135,6 +141,10 @@ impl TangentialLaw for MindlinCoulomb {
 
     fn stored_force(history: &Vec3) -> Vec3 {
         *history
+    }
+
+    fn history_from_force(force: Vec3) -> Vec3 {
+        force
     }
 }
 

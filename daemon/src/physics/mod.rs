@@ -14,7 +14,10 @@ pub mod timestep;
 pub use body::BodySet;
 pub use boundary::{Periodicity, PlaneWall};
 pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
-pub use engine::{ContactView, Engine, EngineSettings, OverlapRecord, Simulation, StepStats};
+pub use engine::{
+    ContactView, Engine, EngineSettings, EngineSnapshot, OverlapRecord, SNAPSHOT_FORMAT,
+    Simulation, StepStats,
+};
 pub use guard::GuardTrip;
 pub use material::{PairCoefficients, PairTable};
 pub use state::{SphereInit, SphereState};

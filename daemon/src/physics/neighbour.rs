@@ -242,21 +242,7 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
                 .collect()
         };
 
-        // Transpose: pairs by their second sphere, in ascending pair order.
-        let mut incoming_start = vec![0u32; n + 1];
-        for &j in &second {
-            incoming_start[j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            incoming_start[j + 1] += incoming_start[j];
-        }
-        let mut incoming_slot = vec![0u32; total];
-        let mut fill = incoming_start.clone();
-        for (k, &j) in second.iter().enumerate() {
-            incoming_slot[k] = fill[j as usize];
-            fill[j as usize] += 1;
-        }
-
+        let (incoming_start, incoming_slot) = transpose(n, &second);
         self.row_start = row_start;
         self.first = first;
         self.second = second;
@@ -267,6 +253,54 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         self.position_at_build.extend_from_slice(&state.position);
         self.builds += 1;
     }
+
+    /// Set the list to given pairs (row-ordered, as a snapshot stored them) with their history
+    /// and build positions, so a restored run continues with the very same list.
+    pub fn restore(
+        &mut self,
+        n: usize,
+        first: Vec<u32>,
+        second: Vec<u32>,
+        history: Vec<H>,
+        position_at_build: Vec<Vec3>,
+        builds: u64,
+    ) {
+        let mut row_start = vec![0u32; n + 1];
+        for &i in &first {
+            row_start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            row_start[i + 1] += row_start[i];
+        }
+        let (incoming_start, incoming_slot) = transpose(n, &second);
+        self.row_start = row_start;
+        self.first = first;
+        self.second = second;
+        self.history = history;
+        self.incoming_start = incoming_start;
+        self.incoming_slot = incoming_slot;
+        self.position_at_build = position_at_build;
+        self.builds = builds;
+    }
+}
+
+/// The incoming order of a pair list: where each sphere's pairs as second partner start, and the
+/// slot of each pair (pairs of one second sphere in ascending pair order).
+fn transpose(n: usize, second: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let mut incoming_start = vec![0u32; n + 1];
+    for &j in second {
+        incoming_start[j as usize + 1] += 1;
+    }
+    for j in 0..n {
+        incoming_start[j + 1] += incoming_start[j];
+    }
+    let mut incoming_slot = vec![0u32; second.len()];
+    let mut fill = incoming_start.clone();
+    for (k, &j) in second.iter().enumerate() {
+        incoming_slot[k] = fill[j as usize];
+        fill[j as usize] += 1;
+    }
+    (incoming_start, incoming_slot)
 }
 
 #[cfg(test)]

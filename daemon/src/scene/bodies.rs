@@ -150,8 +150,8 @@ impl InsertionGrid {
     }
 }
 
-/// Random trials per body before the filling gives up.
-const TRIALS_PER_BODY: usize = 5000;
+/// Consecutive failed random trials after which the filling gives up (the region is full).
+const MAX_FAILED_TRIALS: usize = 20_000;
 
 /// Wall spheres of the cell (kinematic, at rest until the walls start), as two groups: the left
 /// L (y < 0: half the floor and the side wall at y = −W/2) and the right L.
@@ -265,9 +265,9 @@ pub fn add_bodies(
             }
         }
         let mut placed = 0;
-        let mut trials = 0;
+        let mut failed = 0;
         while placed < fill.count {
-            if trials == TRIALS_PER_BODY * fill.count.max(1) {
+            if failed == MAX_FAILED_TRIALS {
                 return Err(SceneError::new(
                     format!("{field}.count"),
                     fill.count,
@@ -276,7 +276,6 @@ pub fn add_bodies(
                     ),
                 ));
             }
-            trials += 1;
             let p = [
                 rng.range(lo[0], hi[0]),
                 rng.range(lo[1], hi[1]),
@@ -285,8 +284,10 @@ pub fn add_bodies(
             let q = random_orientation(rng);
             let centres = subsphere_centres(&t, p, q);
             if centres.iter().any(|c| grid.overlaps(*c, r)) {
+                failed += 1;
                 continue;
             }
+            failed = 0;
             for c in &centres {
                 grid.insert(*c, r);
             }

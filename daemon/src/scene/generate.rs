@@ -56,8 +56,8 @@ impl Rng {
 const LATTICE_SPACING: f64 = 1.05;
 /// Largest random displacement of a lattice site in diameters.
 const LATTICE_JITTER: f64 = 0.02;
-/// Random trials per sphere before random sequential addition gives up.
-const TRIALS_PER_SPHERE: usize = 2000;
+/// Consecutive failed random trials after which random sequential addition gives up.
+const MAX_FAILED_TRIALS: usize = 20_000;
 
 /// Centres for one generated block that overlap neither each other nor the spheres already in
 /// `existing`. On failure returns how many could be placed.
@@ -160,13 +160,12 @@ fn random(
         d
     };
     let mut out = Vec::with_capacity(spec.count);
-    let mut trials = 0usize;
-    let budget = TRIALS_PER_SPHERE * spec.count.max(1);
+    let mut failed = 0usize;
     while out.len() < spec.count {
-        if trials == budget {
+        if failed == MAX_FAILED_TRIALS {
             return Err(out.len());
         }
-        trials += 1;
+        failed += 1;
         let mut p = [0.0; 3];
         for a in 0..3 {
             p[a] = rng.range(spec.region_min[a] + r, spec.region_max[a] - r);
@@ -204,6 +203,7 @@ fn random(
         if free {
             grid[flat(c)].push((p, r));
             out.push(p);
+            failed = 0;
         }
     }
     Ok(out)
