@@ -817,7 +817,7 @@ pub fn packing_sweep(
 }
 
 /// What the tangential stability limit of two paper spheres at `impact_speed` (m/s) is, in units
-/// of the contact time `contact_time` (s), next to the builder's (normal-only) limit.
+/// of the contact time `contact_time` (s), next to the normal contact's limit.
 fn tangential_limit_note(contact_time: f64, impact_speed: f64) -> String {
     let c = Collision {
         material: Material::default(),
@@ -828,12 +828,13 @@ fn tangential_limit_note(contact_time: f64, impact_speed: f64) -> String {
         steps_per_contact: 50.0,
     };
     let (m, r, coef) = (c.effective_mass(), c.effective_radius(), c.coefficients());
-    let tangential = crate::stability::tangential_stability_limit(m, r, &coef, impact_speed);
+    let tangential =
+        crate::physics::timestep::tangential_stability_limit(m, r, &coef, impact_speed);
     let normal = crate::physics::timestep::contact_stability_limit(m, r, &coef, impact_speed);
     format!(
-        "stability limits at {impact_speed} m/s: normal contact t_c/{:.1} (what the builder checks), sticking \
-         tangential contact t_c/{:.1} (Mindlin spring + A_t damping on 2/7 m*, linear estimate): levels coarser \
-         than the latter are outside it",
+        "stability limits at {impact_speed} m/s: normal contact t_c/{:.1}, sticking tangential contact t_c/{:.1} \
+         (Mindlin spring + A_t damping on 2/7 m*, linear estimate; the builder checks the smaller): levels \
+         coarser than the latter are outside it",
         contact_time / normal,
         contact_time / tangential
     )

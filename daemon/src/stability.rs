@@ -47,32 +47,6 @@ pub const COARSE_RESTITUTION_BOUND: f64 = 0.1;
 /// The very large normal damping constant of the overdamped case, s.
 pub const OVERDAMPED_NORMAL_DAMPING: f64 = 1e-2;
 
-/// Linear stability limit of velocity Verlet for a sticking tangential contact, s: the Mindlin
-/// spring k_t = 8 G* a and damping A_t a (a = √(R* ξ_max) at the Hertz overlap of an impact at
-/// `speed`, m/s) acting on the (2/7) m* that the contact point of two rolling spheres presents
-/// (translation plus rotation, I = (2/5) m R²): `(2/ω)(√(1+ζ²) − ζ)` with ω² = k_t / m_t and
-/// ζ = A_t a / (2 m_t ω). The builder's limit covers the normal contact only; for the paper's
-/// material this one is about three times shorter.
-pub fn tangential_stability_limit(
-    effective_mass: f64,
-    effective_radius: f64,
-    coef: &PairCoefficients,
-    speed: f64,
-) -> f64 {
-    let xi = hertz_max_overlap(
-        effective_mass,
-        effective_radius,
-        coef.effective_youngs_modulus,
-        speed,
-    );
-    let a = (effective_radius * xi).sqrt();
-    let stiffness = 8.0 * coef.effective_shear_modulus * a;
-    let mass = 2.0 / 7.0 * effective_mass;
-    let omega = (stiffness / mass).sqrt();
-    let zeta = coef.tangential_damping * a / (2.0 * mass * omega);
-    2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
-}
-
 /// How a case ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -205,12 +205,16 @@ fn tangential_limit_is_shorter_than_the_normal_one_for_the_paper_material() {
     let r: f64 = 8.55e-3 / 2.0;
     let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let (m_eff, r_eff) = (mass / 2.0, r / 2.0);
-    let tangential = stability::tangential_stability_limit(m_eff, r_eff, &c, 0.5);
+    let tangential =
+        lsc_daemon::physics::timestep::tangential_stability_limit(m_eff, r_eff, &c, 0.5);
     let normal = lsc_daemon::physics::timestep::contact_stability_limit(m_eff, r_eff, &c, 0.5);
     assert!(
         tangential > 0.0 && tangential < normal / 2.0,
         "{tangential} vs {normal}"
     );
+    // The builder checks the smaller of the two for a frictional pair.
+    let pair = lsc_daemon::physics::timestep::pair_stability_limit(m_eff, r_eff, &c, 0.5);
+    assert_eq!(pair, tangential);
 }
 
 fn quick_settings() -> WorkPrecisionSettings {

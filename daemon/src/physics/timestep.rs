@@ -56,6 +56,53 @@ pub fn contact_stability_limit(
     2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
 }
 
+/// Linear stability limit of velocity Verlet for a sticking tangential contact, s: the Mindlin
+/// spring k_t = 8 G* a and damping A_t a (a = √(R* ξ_max) at the Hertz overlap of an impact at
+/// `speed`, m/s) acting on the (2/7) m* that the contact point of two rolling spheres presents
+/// (translation plus rotation, I = (2/5) m R²): `(2/ω)(√(1+ζ²) − ζ)` with ω² = k_t / m_t and
+/// ζ = A_t a / (2 m_t ω). For the paper's material it is about three times shorter than the
+/// normal contact's limit.
+pub fn tangential_stability_limit(
+    effective_mass: f64,
+    effective_radius: f64,
+    coef: &PairCoefficients,
+    speed: f64,
+) -> f64 {
+    let xi = hertz_max_overlap(
+        effective_mass,
+        effective_radius,
+        coef.effective_youngs_modulus,
+        speed,
+    );
+    let a = (effective_radius * xi).sqrt();
+    let stiffness = 8.0 * coef.effective_shear_modulus * a;
+    let mass = 2.0 / 7.0 * effective_mass;
+    let omega = (stiffness / mass).sqrt();
+    let zeta = coef.tangential_damping * a / (2.0 * mass * omega);
+    2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
+}
+
+/// Stability limit of one kind of contact, s: the normal limit, and the tangential one when the
+/// pair has friction.
+pub fn pair_stability_limit(
+    effective_mass: f64,
+    effective_radius: f64,
+    coef: &PairCoefficients,
+    speed: f64,
+) -> f64 {
+    let normal = contact_stability_limit(effective_mass, effective_radius, coef, speed);
+    if coef.friction > 0.0 {
+        normal.min(tangential_stability_limit(
+            effective_mass,
+            effective_radius,
+            coef,
+            speed,
+        ))
+    } else {
+        normal
+    }
+}
+
 /// The time-step figures a run reports at start-up.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TimeStepReport {
@@ -65,7 +112,8 @@ pub struct TimeStepReport {
     pub contact_time: f64,
     /// Rayleigh time of the smallest mobile sphere, s.
     pub rayleigh_time: f64,
-    /// Stability limit: the smaller of the contact stability limit and the Rayleigh time, s.
+    /// Stability limit: the smallest of the normal and (with friction) tangential contact
+    /// stability limits and the Rayleigh time, s.
     pub stability_limit: f64,
     /// The step used, s.
     pub dt: f64,

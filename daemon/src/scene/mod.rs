@@ -11,7 +11,7 @@ pub use bodies::template;
 pub use generate::{Rng, place_spheres};
 
 use crate::math::{Vec3, norm};
-use crate::physics::timestep::{contact_stability_limit, hertz_contact_time, rayleigh_time};
+use crate::physics::timestep::{hertz_contact_time, pair_stability_limit, rayleigh_time};
 use crate::physics::{
     Engine, EngineSettings, Frictionless, MindlinCoulomb, PairTable, Periodicity, PlaneWall,
     Simulation, SphereInit, SphereState, TimeStepReport,
@@ -201,7 +201,7 @@ fn timestep_limits(
             c.effective_youngs_modulus,
             speed,
         ));
-        limit = limit.min(contact_stability_limit(m_eff, r_eff, c, speed));
+        limit = limit.min(pair_stability_limit(m_eff, r_eff, c, speed));
     };
     for (a, ka) in kinds.iter().enumerate() {
         if ka.kinematic {
