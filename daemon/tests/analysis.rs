@@ -543,7 +543,7 @@ fn rigid_bodies_count_their_true_volume_and_their_alignment() {
         &DeriveSettings::for_particles(sim.state(), bodies),
     );
     let theta = d
-        .profile("theta_x_profile")
+        .y_profile("theta_x_profile")
         .unwrap_or_else(|| panic!("no profile"));
     let expected = [0.0, 0.5 * PI, PI / 3.0];
     for ((p, _), e) in rods.iter().zip(expected) {
@@ -564,6 +564,95 @@ fn rigid_bodies_count_their_true_volume_and_their_alignment() {
     assert!(
         (settings.particle_diameter - D).abs() < 1e-12 * D,
         "{settings:?}"
+    );
+}
+
+#[test]
+fn band_and_surface_of_a_synthetic_shear_profile() {
+    // A simple-cubic lattice of touching spheres, 24 d wide and 8 layers deep (one layer less
+    // within 2 d of the band centre: a depression of one diameter), moving along x with
+    // v_x = A erf((y − y_c)/w): the erf fit must find y_c and w (widened a little by the
+    // coarse-graining over spheres), the band mask must sit around y_c, h(y) must dip by d.
+    let (amplitude, yc, w) = (0.019, 12.0 * D, 3.0 * D);
+    let (ny, nz) = (24, 8);
+    let mut spheres = Vec::new();
+    for k in 0..2 {
+        for j in 0..ny {
+            let y = (j as f64 + 0.5) * D;
+            let layers = if (y - yc).abs() < 2.0 * D { nz - 1 } else { nz };
+            for l in 0..layers {
+                let v = amplitude * lsc_daemon::analysis::band::erf((y - yc) / w);
+                spheres.push((
+                    [(k as f64 + 0.5) * D, y, (l as f64 + 0.5) * D],
+                    [v, 0.0, 0.0],
+                    0.5 * D,
+                ));
+            }
+        }
+    }
+    let state = state_of(&spheres);
+    let g = grid(GridSpec {
+        x_length: 2.0 * D,
+        y_range: [0.0, ny as f64 * D],
+        z_range: [0.0, (nz + 2) as f64 * D],
+        cell_size: [0.5 * D, 0.5 * D],
+        y_periodic: false,
+    });
+    let d = derive_one(g.clone(), &[Field::ShearBand], &state, &[]);
+    let centre = d
+        .z_profile("band_centre")
+        .unwrap_or_else(|| panic!("no centre"));
+    let width = d
+        .z_profile("band_width")
+        .unwrap_or_else(|| panic!("no width"));
+    let zc = g.z_centres();
+    for iz in 0..g.nz() {
+        if zc[iz] < 6.0 * D {
+            eprintln!(
+                "z = {:.2} d: band centre {:.3} d, width {:.3} d",
+                zc[iz] / D,
+                centre[iz] / D,
+                width[iz] / D
+            );
+            assert!(
+                (centre[iz] - yc).abs() < 1e-6 * D,
+                "row {iz}: {}",
+                centre[iz]
+            );
+            assert!(
+                (width[iz] / w - 1.0).abs() < 0.05,
+                "row {iz}: {}",
+                width[iz]
+            );
+        }
+    }
+    // Band cells: the mask of the densest rows spans the centre symmetrically.
+    let band = field(&d, "shear_band");
+    let row = g.nz() / 2 - 1;
+    let in_band: Vec<f64> = (0..g.ny())
+        .filter(|&iy| band[g.index(iy, row)] > 0.5)
+        .map(|iy| g.y_centres()[iy])
+        .collect();
+    assert!(!in_band.is_empty());
+    let mid = 0.5 * (in_band[0] + in_band[in_band.len() - 1]);
+    assert!((mid - yc).abs() < 1e-9, "{in_band:?}");
+    let h = d
+        .y_profile("surface_height")
+        .unwrap_or_else(|| panic!("no h(y)"));
+    let yc_cells = g.y_centres();
+    let far = h[1];
+    let near = h[yc_cells.iter().position(|&y| y > yc).unwrap_or(0)];
+    eprintln!(
+        "surface: {:.3} d far from the band, {:.3} d at it",
+        far / D,
+        near / D
+    );
+    assert!(((far - near) / D - 1.0).abs() < 0.05);
+    let depression = d.scalar("surface_depression_band").unwrap_or(f64::NAN);
+    eprintln!("surface depression at the band: {:.3} d", depression / D);
+    assert!(
+        depression > 0.5 * D && depression < 1.05 * D,
+        "{depression}"
     );
 }
 
@@ -818,43 +907,36 @@ fn settled_bed_of_rods_has_hydrostatic_vertical_stress() {
     assert!(worst <= 0.03, "hydrostatic error {worst}");
 }
 
-#[test]
-#[ignore = "timing on the 4318-sphere bench bed (~30 s); run with --ignored --nocapture"]
-fn analysis_cost_on_the_bench_bed() {
-    let scene = lsc_daemon::bench::bench_scene(lsc_daemon::bench::REFERENCE_SPHERES);
-    let mut sim = simulation(&scene);
-    let settle = (lsc_daemon::bench::SETTLE_TIME / sim.dt()).round() as u64;
-    for _ in 0..settle {
-        sim.step().unwrap_or_else(|e| panic!("{e}"));
-    }
-    let steps = 2000;
+/// Prints the cost of sampling `sim` for several field selections against its step time
+/// (measured over `steps` steps first), at the default sampling interval.
+fn print_analysis_cost(label: &str, sim: &mut dyn Simulation, grid_spec: GridSpec, steps: u64) {
     let t = Instant::now();
     for _ in 0..steps {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
     }
     let step_seconds = t.elapsed().as_secs_f64() / steps as f64;
-    let spec = GridSpec::for_scene(&scene, None);
-    let g = grid(spec);
+    let g = grid(grid_spec);
     eprintln!(
-        "bench bed: {} spheres, grid {} × {} cells of {:.2} d, step {:.3} ms",
+        "{label}: {} mobile spheres, {} contacts, grid {} × {} cells of {:.2} d, step {:.3} ms",
         sim.state().mobile_count(),
+        sim.stats().contacts,
         g.ny(),
         g.nz(),
         (g.y_edges[1] - g.y_edges[0]) / D,
         1e3 * step_seconds
     );
-    let repeats = 50;
+    let repeats = 20;
     let t = Instant::now();
     for _ in 0..repeats {
         std::hint::black_box(sim.contacts());
     }
     let contacts_seconds = t.elapsed().as_secs_f64() / repeats as f64;
     eprintln!(
-        "engine contact list (Simulation::contacts): {:.3} ms",
+        "  engine contact list (Simulation::contacts): {:.3} ms",
         1e3 * contacts_seconds
     );
     let every = AveragingSettings::default().sample_every_steps;
-    for (label, fields) in [
+    for (what, fields) in [
         (
             "packing fraction only",
             FieldSelection::from_iter([Field::PackingFraction]),
@@ -879,22 +961,19 @@ fn analysis_cost_on_the_bench_bed() {
             sample_every_steps: 1,
             ..AveragingSettings::default()
         };
-        let mut average = RunningAverage::new(
-            grainer,
-            settings,
-            DeriveSettings::for_particles(sim.state(), sim.bodies()),
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
+        let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
+        let mut average =
+            RunningAverage::new(grainer, settings, derive).unwrap_or_else(|e| panic!("{e}"));
         let t = Instant::now();
         for _ in 0..repeats {
-            assert!(average.observe(sim.as_ref()));
+            assert!(average.observe(&*sim));
         }
         let observe_seconds = t.elapsed().as_secs_f64() / repeats as f64;
         let t = Instant::now();
         std::hint::black_box(average.averages());
         let averages_seconds = t.elapsed().as_secs_f64();
         eprintln!(
-            "{label:24}: one sample {:.3} ms = {:.2} steps -> {:.2} % of the step time at one \
+            "  {what:24}: one sample {:.3} ms = {:.2} steps -> {:.2} % of the step time at one \
              sample per {every} steps; averages() {:.2} ms",
             1e3 * observe_seconds,
             observe_seconds / step_seconds,
@@ -902,4 +981,32 @@ fn analysis_cost_on_the_bench_bed() {
             1e3 * averages_seconds,
         );
     }
+}
+
+#[test]
+#[ignore = "timing on the 4318-grain bench bed and paper AR = 5 cell (minutes); run with --ignored --nocapture"]
+fn analysis_cost_on_the_bench_bed_and_the_paper_cell() {
+    let scene = lsc_daemon::bench::bench_scene(lsc_daemon::bench::REFERENCE_SPHERES);
+    let mut sim = simulation(&scene);
+    let settle = (lsc_daemon::bench::SETTLE_TIME / sim.dt()).round() as u64;
+    for _ in 0..settle {
+        sim.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+    print_analysis_cost(
+        "bench bed of spheres (settled)",
+        sim.as_mut(),
+        GridSpec::for_scene(&scene, None),
+        2000,
+    );
+    // The paper's AR = 5 cell right after filling (few contacts yet: the contact part is a lower
+    // bound there).
+    let preset = lsc_daemon::scene::presets::preset("paper-ar5-overlap")
+        .unwrap_or_else(|names| panic!("no preset paper-ar5-overlap among {names:?}"));
+    let mut sim = simulation(&preset.scene);
+    print_analysis_cost(
+        "paper AR = 5 cell (just filled)",
+        sim.as_mut(),
+        GridSpec::for_scene(&preset.scene, None),
+        200,
+    );
 }

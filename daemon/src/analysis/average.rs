@@ -29,7 +29,7 @@ pub struct AveragingSettings {
     pub start_time: f64,
     /// … and up to this time, s (paper: 100 s); `f64::INFINITY` averages until the run ends.
     pub end_time: f64,
-    /// A sample every this many steps (at least 1).
+    /// A sample every this many steps (at least 1), K.
     pub sample_every_steps: u64,
     /// Length of one batch of the batch-means error, s (longer than the correlation time of the
     /// fields; at least 10 batches in the window give a usable error).
@@ -37,12 +37,15 @@ pub struct AveragingSettings {
 }
 
 impl Default for AveragingSettings {
-    /// From t = 0 on, a sample every 100 steps, batches of 1 s.
+    /// From t = 0 on, a sample every 200 steps, batches of 1 s. At the paper's dt ≈ 2e-5 s that
+    /// is a sample every 4 ms, 5000 samples in its 20 s window: far more than the independent
+    /// ones (the flow decorrelates in about d_p/V ≈ 0.2 s), at about 2–4 % of the step time for
+    /// every field (measured on the bench bed).
     fn default() -> Self {
         Self {
             start_time: 0.0,
             end_time: f64::INFINITY,
-            sample_every_steps: 100,
+            sample_every_steps: 200,
             batch_duration: 1.0,
         }
     }
@@ -147,8 +150,10 @@ pub struct FieldAverages {
     pub last_sample: Option<Sample>,
     /// Fields over the cells.
     pub cell_fields: Vec<AveragedValues>,
-    /// Profiles over y.
-    pub profiles: Vec<AveragedValues>,
+    /// Profiles over the y cells.
+    pub y_profiles: Vec<AveragedValues>,
+    /// Profiles over the z cells.
+    pub z_profiles: Vec<AveragedValues>,
     /// Headline scalars.
     pub scalars: Vec<AveragedScalar>,
 }
@@ -159,9 +164,14 @@ impl FieldAverages {
         self.cell_fields.iter().find(|f| f.name == name)
     }
 
-    /// The profile called `name`.
-    pub fn profile(&self, name: &str) -> Option<&AveragedValues> {
-        self.profiles.iter().find(|f| f.name == name)
+    /// The y profile called `name`.
+    pub fn y_profile(&self, name: &str) -> Option<&AveragedValues> {
+        self.y_profiles.iter().find(|f| f.name == name)
+    }
+
+    /// The z profile called `name`.
+    pub fn z_profile(&self, name: &str) -> Option<&AveragedValues> {
+        self.z_profiles.iter().find(|f| f.name == name)
     }
 
     /// The scalar called `name`.
@@ -211,10 +221,16 @@ impl RunningStatistics {
     }
 }
 
-/// All values of a [`Derived`] in one fixed order: cell fields, profiles, scalars.
+/// All values of a [`Derived`] in one fixed order: cell fields, y profiles, z profiles,
+/// scalars.
 fn flatten(d: &Derived) -> Vec<f64> {
     let mut out = Vec::new();
-    for f in d.cell_fields.iter().chain(&d.profiles) {
+    for f in d
+        .cell_fields
+        .iter()
+        .chain(&d.y_profiles)
+        .chain(&d.z_profiles)
+    {
         out.extend_from_slice(&f.values);
     }
     out.extend(d.scalars.iter().map(|s| s.value));
@@ -408,7 +424,10 @@ impl RunningAverage {
         };
         let cell_fields: Vec<AveragedValues> =
             derived.cell_fields.iter().map(&mut with_errors).collect();
-        let profiles: Vec<AveragedValues> = derived.profiles.iter().map(&mut with_errors).collect();
+        let y_profiles: Vec<AveragedValues> =
+            derived.y_profiles.iter().map(&mut with_errors).collect();
+        let z_profiles: Vec<AveragedValues> =
+            derived.z_profiles.iter().map(&mut with_errors).collect();
         let scalars = derived
             .scalars
             .iter()
@@ -442,7 +461,8 @@ impl RunningAverage {
             },
             last_sample: self.last_sample.clone(),
             cell_fields,
-            profiles,
+            y_profiles,
+            z_profiles,
             scalars,
         }
     }

@@ -49,11 +49,14 @@
 //!   body's long axis, see [`alignment_angle`]), its profile θx(y) (averaged over x and z) and
 //!   the global ⟨θx⟩; for a scene of spheres there are no bodies and these are NaN;
 //! * shear band: cells with `γ̇ > 0.8 γ̇_max(z)` (the row maximum), among cells dense enough to
-//!   be bulk, and the band averages of the other fields.
+//!   be bulk, and the band averages of the other fields; per row the band centre and width
+//!   from an erf fit of v_x(y); the surface height h(y) and the depth of its depression at the
+//!   band.
 //!
 //! Values that are undefined (no mass in a cell, P ≤ 0, γ̇ = 0, …) are NaN, which JSON writes
 //! as `null`.
 
+use super::band::{fit_erf, surface_height};
 use super::grid::{Grid, GridScratch};
 use super::orientation::alignment_angle;
 use crate::math::{Vec3, add, sub};
@@ -230,7 +233,8 @@ pub enum Field {
     NormalStressDifferences,
     /// θx per cell, its y profile and ⟨θx⟩, rad (rigid bodies only; NaN for spheres).
     AlignmentAngle,
-    /// The shear band mask and band averages of the other selected fields.
+    /// The shear band mask, band averages of the other selected fields, the band centre and
+    /// width per height (erf fit), the surface height h(y) and its depression at the band.
     ShearBand,
 }
 
@@ -522,8 +526,10 @@ pub struct NamedScalar {
 pub struct Derived {
     /// Fields over the cells.
     pub cell_fields: Vec<NamedValues>,
-    /// Profiles over the y cells (averaged over x and z).
-    pub profiles: Vec<NamedValues>,
+    /// Profiles over the y cells (one value per column).
+    pub y_profiles: Vec<NamedValues>,
+    /// Profiles over the z cells (one value per row).
+    pub z_profiles: Vec<NamedValues>,
     /// Headline scalars.
     pub scalars: Vec<NamedScalar>,
 }
@@ -537,9 +543,17 @@ impl Derived {
             .map(|f| &f.values[..])
     }
 
-    /// The profile called `name`.
-    pub fn profile(&self, name: &str) -> Option<&[f64]> {
-        self.profiles
+    /// The y profile called `name`.
+    pub fn y_profile(&self, name: &str) -> Option<&[f64]> {
+        self.y_profiles
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| &f.values[..])
+    }
+
+    /// The z profile called `name`.
+    pub fn z_profile(&self, name: &str) -> Option<&[f64]> {
+        self.z_profiles
             .iter()
             .find(|f| f.name == name)
             .map(|f| &f.values[..])
@@ -1061,7 +1075,7 @@ impl CoarseGrainer {
                     if n > 0.0 { s / n } else { f64::NAN }
                 })
                 .collect();
-            out.profiles.push(NamedValues {
+            out.y_profiles.push(NamedValues {
                 name: "theta_x_profile",
                 unit: "rad",
                 values: profile,
@@ -1137,8 +1151,88 @@ impl CoarseGrainer {
                 });
             }
             out.scalars.extend(band_scalars);
+            if let Some(v) = &velocity {
+                self.band_geometry(&mut out, &v[0], phi, &band, &bulk, settings);
+            }
         }
         out
+    }
+
+    /// Band centre and width per row from erf fits of v_x(y) over the bulk cells, the surface
+    /// height h(y) (where φ falls to half the mean bulk φ) and the depth of the surface
+    /// depression at the band: the mean h of the columns whose top bulk cell is outside the band
+    /// minus h at the band centre of the highest row with a fit.
+    fn band_geometry(
+        &self,
+        out: &mut Derived,
+        vx: &[f64],
+        phi: &[f64],
+        band: &[bool],
+        bulk: &[bool],
+        settings: &DeriveSettings,
+    ) {
+        let g = &self.grid;
+        let (ny, nz) = (g.ny(), g.nz());
+        let (yc, zc) = (g.y_centres(), g.z_centres());
+        let mut centre = vec![f64::NAN; nz];
+        let mut width = vec![f64::NAN; nz];
+        for iz in 0..nz {
+            let points: Vec<(f64, f64)> = (0..ny)
+                .map(|iy| (iy, g.index(iy, iz)))
+                .filter(|&(_, c)| bulk[c])
+                .map(|(iy, c)| (yc[iy], vx[c]))
+                .collect();
+            if let Some(fit) = fit_erf(&points) {
+                centre[iz] = fit.centre;
+                width[iz] = fit.width;
+            }
+        }
+        out.z_profiles.push(NamedValues {
+            name: "band_centre",
+            unit: "m",
+            values: centre.clone(),
+        });
+        out.z_profiles.push(NamedValues {
+            name: "band_width",
+            unit: "m",
+            values: width,
+        });
+        let bulk_phi = masked_mean(phi, |c| bulk[c]);
+        let level = 0.5 * bulk_phi.max(settings.bulk_min_packing_fraction);
+        let mut heights = vec![f64::NAN; ny];
+        let mut outside = (0.0, 0usize);
+        for (iy, h) in heights.iter_mut().enumerate() {
+            let column: Vec<f64> = (0..nz).map(|iz| phi[g.index(iy, iz)]).collect();
+            if let Some(top) = surface_height(&zc, &column, level) {
+                *h = top;
+                let top_bulk = (0..nz).rev().map(|iz| g.index(iy, iz)).find(|&c| bulk[c]);
+                if top_bulk.is_some_and(|c| !band[c]) {
+                    outside.0 += top;
+                    outside.1 += 1;
+                }
+            }
+        }
+        // h at the band centre where the band meets the surface.
+        let at_band = centre
+            .iter()
+            .rev()
+            .find(|c| c.is_finite())
+            .and_then(|&y| g.locate(y, zc[0]))
+            .map(|cell| heights[g.cell(cell).0]);
+        let depression = match at_band {
+            Some(h) if outside.1 > 0 => outside.0 / outside.1 as f64 - h,
+            _ => f64::NAN,
+        };
+        out.y_profiles.push(NamedValues {
+            name: "surface_height",
+            unit: "m",
+            values: heights,
+        });
+        out.scalars.push(NamedScalar {
+            name: "surface_depression_band",
+            unit: "m",
+            value: depression,
+        });
     }
 }
 

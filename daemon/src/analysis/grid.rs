@@ -74,24 +74,39 @@ pub struct GridSpec {
 }
 
 impl GridSpec {
-    /// The grid over a scene's whole box with square cells of `cell_size` m, or of
-    /// [`DEFAULT_CELL_SIZE_IN_DIAMETERS`] × the largest particle diameter of the scene when
-    /// `None`; y is periodic when the box is.
+    /// The grid over the material region of a scene with square cells of `cell_size` m, or of
+    /// [`DEFAULT_CELL_SIZE_IN_DIAMETERS`] × the largest particle diameter (volume-equivalent for
+    /// bodies) when `None`. For a shear cell that is the space between its side walls,
+    /// `|y| ≤ W/2`, and z from the centres of the floor spheres (z = −d_wall/2, so grains resting
+    /// in the hollows between them are inside) to the top of the box; otherwise the whole box.
+    /// y is periodic when the box is.
     pub fn for_scene(scene: &Scene, cell_size: Option<f64>) -> Self {
         let largest_diameter = scene
             .spheres
             .iter()
             .map(|s| s.diameter)
             .chain(scene.generated.iter().map(|g| g.diameter))
+            .chain(scene.bodies.iter().map(|b| b.equivalent_diameter))
+            .chain(scene.fills.iter().map(|f| f.equivalent_diameter))
             .fold(0.0, f64::max);
         let size = cell_size.unwrap_or(DEFAULT_CELL_SIZE_IN_DIAMETERS * largest_diameter);
         let d = &scene.domain;
+        let (y_range, z_range) = match &scene.cell {
+            Some(cell) => (
+                [-0.5 * cell.width, 0.5 * cell.width],
+                [
+                    -0.5 * cell.wall_sphere_diameter,
+                    d.max[2].max(cell.wall_height),
+                ],
+            ),
+            None => ([d.min[1], d.max[1]], [d.min[2], d.max[2]]),
+        };
         Self {
             x_length: d.max[0] - d.min[0],
-            y_range: [d.min[1], d.max[1]],
-            z_range: [d.min[2], d.max[2]],
+            y_range,
+            z_range,
             cell_size: [size, size],
-            y_periodic: d.periodic[1],
+            y_periodic: d.periodic[1] && scene.cell.is_none(),
         }
     }
 

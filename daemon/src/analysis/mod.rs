@@ -4,6 +4,7 @@
 //!   and contact branch segments among its cells ([`overlap`] has the geometry);
 //! * [`fields`]: what one state gives (φ, ρ, momentum, kinetic and contact stress) and what is
 //!   derived from it (v, γ̇, σ, τ, P, μ, η, I, N1–N3, θx, the shear band);
+//! * [`band`]: erf fit of the flow profile (band centre and width) and the surface height;
 //! * [`average`]: time averages over a window with batch-means standard errors;
 //! * [`orientation`]: θx of a body axis.
 //!
@@ -12,6 +13,7 @@
 //! [`RunningAverage::averages`] whenever the current values ± errors are wanted.
 
 pub mod average;
+pub mod band;
 pub mod fields;
 pub mod grid;
 pub mod orientation;
