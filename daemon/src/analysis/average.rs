@@ -15,6 +15,31 @@
 //! The value reported includes the samples of the batch in progress; the error uses complete
 //! batches only (NaN until two are complete). Everything returned is plain `serde::Serialize`
 //! data for the daemon's publisher and recorder.
+//!
+//! # JSON form of [`FieldAverages`] ([`FieldAverages::to_json`])
+//!
+//! Undefined values (NaN) are written as `null`. Keys:
+//!
+//! * `grid`: `x_length` (m), `y_edges`, `z_edges` (cell edges, m), `y_periodic`;
+//!   cell `(iy, iz)` of every cell field is element `iz * ny + iy` (rows of constant z);
+//! * `requested`, `computed`: field names (`packing_fraction`, `stress`, `shear_band`, …);
+//! * `settings` (`start_time`, `end_time` (null = open), `sample_every_steps`,
+//!   `batch_duration`), `derive` (`particle_diameter`, `particle_density`,
+//!   `band_strain_rate_fraction`, `bulk_min_packing_fraction`);
+//! * `samples`, `complete_batches`, `first_sample_time`, `last_sample_time`, `averaged_time` (s);
+//! * `last_sample`: conservation diagnostics of the last sample (`solid_volume`,
+//!   `solid_volume_in_grid`, `contacts`, `contact_weight_in_grid`, `bodies`);
+//! * `cell_fields`, `y_profiles`, `z_profiles`: lists of `{name, unit, value: [..],
+//!   standard_error: [..]}`. Cell fields: `packing_fraction`, `mass_density`, `velocity_{x,y,z}`,
+//!   `strain_rate`, `kinetic_stress_{xx,yy,zz,xy,xz,yz}`, `contact_stress_{ab}`, `stress_{ab}`
+//!   (a, b ∈ x, y, z), `shear_stress`, `pressure`, `friction_coefficient`, `viscosity`,
+//!   `inertial_number`, `n1`, `n2`, `n3`, `theta_x`, `shear_band` (1 in the band, else 0).
+//!   y profiles: `theta_x_profile`, `surface_height`; z profiles: `band_centre`, `band_width`;
+//! * `scalars`: list of `{name, unit, value, standard_error}`: `theta_x_mean`, the band averages
+//!   `<field>_band` (of φ, γ̇, τ, P, μ, η, I, N1–N3), `packing_fraction_outside_band`,
+//!   `band_cell_fraction`, `theta_x_band`, `theta_x_outside_band`, `surface_depression_band`.
+//!
+//! Only the fields computed for the selection appear.
 
 use super::fields::{CoarseGrainer, DeriveSettings, Derived, Field, Sample};
 use super::grid::{AnalysisError, Grid};
@@ -159,6 +184,28 @@ pub struct FieldAverages {
 }
 
 impl FieldAverages {
+    /// Pretty-printed JSON (keys in the module documentation; NaN as `null`).
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
+    }
+
+    /// Write [`FieldAverages::to_json`] to `path`.
+    pub fn write_json(&self, path: &std::path::Path) -> std::io::Result<()> {
+        let text = self.to_json().map_err(std::io::Error::other)?;
+        std::fs::write(path, text)
+    }
+
+    /// One line per headline scalar, `name = value ± error unit`, then how much was averaged:
+    /// what a user reads to judge convergence.
+    pub fn summary(&self) -> String {
+        let mut out: String = self.scalars.iter().map(|s| format!("{s}\n")).collect();
+        out.push_str(&format!(
+            "after {:.3} s of averaging ({} samples, {} complete batches of {} s)\n",
+            self.averaged_time, self.samples, self.complete_batches, self.settings.batch_duration
+        ));
+        out
+    }
+
     /// The cell field called `name`.
     pub fn cell_field(&self, name: &str) -> Option<&AveragedValues> {
         self.cell_fields.iter().find(|f| f.name == name)
@@ -547,6 +594,69 @@ mod tests {
         avg.reset();
         assert_eq!(avg.samples(), 0);
         assert!(avg.averages().cell_fields.is_empty());
+    }
+
+    #[test]
+    fn json_has_the_documented_keys_and_nulls_for_undefined_values() {
+        let grid = GridSpec {
+            x_length: 1.0,
+            y_range: [0.0, 1.0],
+            z_range: [0.0, 1.0],
+            cell_size: [0.5, 0.5],
+            y_periodic: false,
+        }
+        .build()
+        .unwrap_or_else(|e| panic!("{e}"));
+        let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
+        let state = one_sphere(0.1);
+        let derive = DeriveSettings::for_particles(&state, &BodySet::default());
+        let mut avg = RunningAverage::new(grainer, AveragingSettings::default(), derive)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let sample = avg.grainer.sample(0.0, &state, &BodySet::default(), &[]);
+        avg.add(sample);
+        let a = avg.averages();
+        let text = a.to_json().unwrap_or_else(|e| panic!("{e}"));
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}"));
+        for key in [
+            "grid",
+            "requested",
+            "computed",
+            "settings",
+            "derive",
+            "samples",
+            "complete_batches",
+            "first_sample_time",
+            "last_sample_time",
+            "averaged_time",
+            "last_sample",
+            "cell_fields",
+            "y_profiles",
+            "z_profiles",
+            "scalars",
+        ] {
+            assert!(v.get(key).is_some(), "missing {key}");
+        }
+        assert_eq!(v["grid"]["y_edges"].as_array().map(|e| e.len()), Some(3));
+        let names: Vec<&str> = v["cell_fields"]
+            .as_array()
+            .map(|f| f.iter().filter_map(|f| f["name"].as_str()).collect())
+            .unwrap_or_default();
+        for name in ["packing_fraction", "stress_xz", "shear_band", "theta_x"] {
+            assert!(names.contains(&name), "{name} not in {names:?}");
+        }
+        // θx without bodies and errors after one sample are undefined: null.
+        let theta = a.scalar("theta_x_mean").unwrap_or_else(|| panic!("no θx"));
+        assert!(theta.value.is_nan());
+        let theta_json = v["scalars"]
+            .as_array()
+            .and_then(|s| s.iter().find(|s| s["name"] == "theta_x_mean"))
+            .cloned()
+            .unwrap_or_default();
+        assert!(theta_json["value"].is_null() && theta_json["standard_error"].is_null());
+        assert!(
+            a.summary()
+                .contains("after 0.000 s of averaging (1 samples")
+        );
     }
 
     #[test]
