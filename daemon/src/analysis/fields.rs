@@ -763,7 +763,8 @@ impl CoarseGrainer {
     /// The legs of one contact: up to two (tensor `f ⊗ leg`, segment start, segment end in
     /// y–z), from the partner's particle centre to the contact point and from there to the
     /// sphere's particle centre (one leg for a boundary partner). For two free spheres the two
-    /// legs lie on the line of centres and add up to `f ⊗ (r_i − r_j)`; for subspheres of rigid
+    /// legs lie on the line of centres and are merged into the one segment r_j → r_i carrying
+    /// `f ⊗ (r_i − r_j)`; for subspheres of rigid
     /// bodies the centres are the bodies' centres of mass, so the stress includes what the body
     /// transmits internally. `None` for a contact between two boundaries or with bad indices.
     fn contact_legs(
@@ -811,6 +812,14 @@ impl CoarseGrainer {
                 to: [to[1], to[2]],
             })
         };
+        // Two free spheres: the contact point lies on the line of centres, so the two legs make
+        // one straight segment; share it in one go (half the clipping work, same result).
+        let collinear = matches!(c.partner, Some(j) if particles.body(i).is_none()
+            && particles.body(j).is_none())
+            && other.is_some();
+        if collinear {
+            return other.and_then(|o| leg(o, centre)).map(|l| [Some(l), None]);
+        }
         let inner = leg(point, centre);
         let outer = other.and_then(|o| leg(o, point));
         if inner.is_none() || (other.is_some() && outer.is_none()) {
