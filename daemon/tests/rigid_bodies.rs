@@ -203,3 +203,30 @@ fn rod_dropped_on_its_end_topples_and_comes_to_rest() {
         s.axis_z
     );
 }
+
+/// What a scene does not need is left out: no tangential history without friction, no
+/// quaternion update without bodies, and the start-up stages say so.
+#[test]
+fn stages_leave_out_what_the_scene_does_not_need() {
+    let mut spheres = lsc_daemon::bench::bench_scene(300);
+    spheres.material.friction = 0.0;
+    let sim = build(&spheres, BuildOptions::default()).unwrap().simulation;
+    assert_eq!(sim.history_bytes(), 0, "μ = 0 stores no tangential history");
+    let stages = sim.stages().join("\n");
+    assert!(stages.contains("frictionless (no history, no spin update)"), "{stages}");
+    assert!(stages.contains("rigid bodies: none (no quaternion update)"), "{stages}");
+
+    let mut rods = Scene::with_domain(Domain {
+        min: [-0.1; 3],
+        max: [0.1; 3],
+        periodic: [false; 3],
+        gravity: [0.0; 3],
+    });
+    rods.bodies.push(rod([0.0; 3], [1.0, 0.0, 0.0, 0.0], [0.0; 3]));
+    rods.bodies.push(rod([0.0, 0.006, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0; 3]));
+    let sim = build(&rods, BuildOptions::default()).unwrap().simulation;
+    let stages = sim.stages().join("\n");
+    assert!(stages.contains("rigid bodies: 2 multisphere bodies of 10 subspheres"), "{stages}");
+    assert!(stages.contains("Mindlin spring + Coulomb cap"), "{stages}");
+    assert!(sim.history_bytes() > 0, "neighbouring rods with friction keep springs");
+}

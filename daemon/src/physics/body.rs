@@ -276,6 +276,131 @@ impl BodySet {
     }
 }
 
+impl BodySet {
+    /// Sphere index bounds of the body chunks, relative to the first subsphere.
+    fn chunk_bounds(&self) -> Vec<usize> {
+        let base = self.first_sphere.first().copied().unwrap_or(0);
+        (0..self.len().div_ceil(BODY_CHUNK))
+            .map(|c| self.first_sphere[c * BODY_CHUNK] - base)
+            .chain(std::iter::once(self.first_sphere[self.len()] - base))
+            .collect()
+    }
+
+    /// First half of a step in one parallel pass: half kick by `h` (s), drift by `dt` (s) with the
+    /// free-rotor splitting, and the subspheres placed where their bodies now are. `position`,
+    /// `velocity`, `omega` are the sphere arrays from the first subsphere on.
+    pub fn kick_drift_place(
+        &mut self,
+        h: f64,
+        dt: f64,
+        gravity: Vec3,
+        position: &mut [Vec3],
+        velocity: &mut [Vec3],
+        omega: &mut [Vec3],
+    ) {
+        let bounds = self.chunk_bounds();
+        let spheres: Vec<_> = split_by_bounds(position, &bounds)
+            .into_iter()
+            .zip(split_by_bounds(velocity, &bounds))
+            .zip(split_by_bounds(omega, &bounds))
+            .collect();
+        let base = self.first_sphere.first().copied().unwrap_or(0);
+        let (first, offsets) = (&self.first_sphere, &self.offsets);
+        let half = 0.5 * dt;
+        (
+            self.position.par_chunks_mut(BODY_CHUNK),
+            self.velocity.par_chunks_mut(BODY_CHUNK),
+            self.orientation.par_chunks_mut(BODY_CHUNK),
+            self.angular_momentum.par_chunks_mut(BODY_CHUNK),
+            self.force.par_chunks(BODY_CHUNK),
+            self.torque.par_chunks(BODY_CHUNK),
+            self.mass.par_chunks(BODY_CHUNK),
+            self.inertia.par_chunks(BODY_CHUNK),
+            spheres.into_par_iter(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, (x, v, q, pi, f, t, m, inertia, ((sx, sv), sw)))| {
+                let chunk_base = first[c * BODY_CHUNK];
+                for o in 0..x.len() {
+                    let b = c * BODY_CHUNK + o;
+                    let mut uq = unit_quaternion(q[o]);
+                    // Half kick.
+                    v[o] = add(v[o], scale(add(scale(f[o], 1.0 / m[o]), gravity), h));
+                    pi[o] = add(pi[o], scale(rotate_back(&uq, t[o]), h));
+                    // Drift.
+                    x[o] = add(x[o], scale(v[o], dt));
+                    for (axis, step) in [(0, half), (1, half), (2, dt), (1, half), (0, half)] {
+                        rotate_about_principal_axis(&mut uq, &mut pi[o], inertia[o], axis, step);
+                    }
+                    q[o] = to_array(&uq);
+                    // Subspheres.
+                    let i = inertia[o];
+                    let omega_space = rotate(&uq, [pi[o][0] / i[0], pi[o][1] / i[1], pi[o][2] / i[2]]);
+                    for s in first[b]..first[b + 1] {
+                        let arm = rotate(&uq, offsets[s - base]);
+                        let k = s - chunk_base;
+                        sx[k] = add(x[o], arm);
+                        sv[k] = add(v[o], cross(omega_space, arm));
+                        sw[k] = omega_space;
+                    }
+                }
+            });
+    }
+
+    /// Second half of a step in one parallel pass: sum the subsphere forces and torques, half
+    /// kick by `h` (s); returns the bodies' kinetic energy, J, summed chunk by chunk in order.
+    pub fn gather_kick(
+        &mut self,
+        h: f64,
+        gravity: Vec3,
+        sphere_position: &[Vec3],
+        sphere_force: &[Vec3],
+        sphere_torque: &[Vec3],
+        partials: &mut Vec<f64>,
+    ) -> f64 {
+        partials.resize(self.len().div_ceil(BODY_CHUNK), 0.0);
+        let first = &self.first_sphere;
+        (
+            self.position.par_chunks(BODY_CHUNK),
+            self.velocity.par_chunks_mut(BODY_CHUNK),
+            self.orientation.par_chunks(BODY_CHUNK),
+            self.angular_momentum.par_chunks_mut(BODY_CHUNK),
+            self.force.par_chunks_mut(BODY_CHUNK),
+            self.torque.par_chunks_mut(BODY_CHUNK),
+            self.mass.par_chunks(BODY_CHUNK),
+            self.inertia.par_chunks(BODY_CHUNK),
+            partials.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, (x, v, q, pi, force, torque, m, inertia, energy))| {
+                let mut e = 0.0;
+                for o in 0..x.len() {
+                    let b = c * BODY_CHUNK + o;
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    for s in first[b]..first[b + 1] {
+                        f = add(f, sphere_force[s]);
+                        let arm = sub(sphere_position[s], x[o]);
+                        t = add(t, add(sphere_torque[s], cross(arm, sphere_force[s])));
+                    }
+                    force[o] = f;
+                    torque[o] = t;
+                    if h != 0.0 {
+                        v[o] = add(v[o], scale(add(scale(f, 1.0 / m[o]), gravity), h));
+                        pi[o] = add(pi[o], scale(rotate_back(&unit_quaternion(q[o]), t), h));
+                    }
+                    let (p, i) = (pi[o], inertia[o]);
+                    e += 0.5 * m[o] * crate::math::norm2(v[o])
+                        + 0.5 * (p[0] * p[0] / i[0] + p[1] * p[1] / i[1] + p[2] * p[2] / i[2]);
+                }
+                *energy = e;
+            });
+        partials.iter().sum()
+    }
+}
+
 /// Split `slice` into consecutive pieces `bounds[k]..bounds[k + 1]` (bounds ascending, starting
 /// at 0 and ending at the slice length), for parallel work on variable-size groups.
 pub fn split_by_bounds<'a, T>(mut slice: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {

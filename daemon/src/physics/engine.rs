@@ -244,6 +244,8 @@ pub struct Engine<T: TangentialLaw> {
     /// Force on each sphere from each plane in the last evaluation, `planes` per sphere, N.
     plane_force: Vec<Vec3>,
     kinetic_partials: Vec<f64>,
+    /// Per-chunk kinetic energies of the bodies (fixed summation order).
+    body_partials: Vec<f64>,
     steps: u64,
     start_time: f64,
     kinetic_energy: f64,
@@ -275,6 +277,7 @@ impl<T: TangentialLaw> Engine<T> {
             plane_history: vec![T::History::default(); n * planes],
             plane_force: vec![ZERO; n * planes],
             kinetic_partials: vec![0.0; n.div_ceil(CHUNK)],
+            body_partials: Vec::new(),
             steps: 0,
             start_time,
             kinetic_energy: 0.0,
@@ -331,11 +334,14 @@ impl<T: TangentialLaw> Engine<T> {
             return;
         }
         let st = &self.state;
-        self.bodies.gather(&st.position, &st.force, &st.torque);
-        if h != 0.0 {
-            self.bodies.kick(h, self.settings.gravity);
-        }
-        self.kinetic_energy += self.bodies.kinetic_energy();
+        self.kinetic_energy += self.bodies.gather_kick(
+            h,
+            self.settings.gravity,
+            &st.position,
+            &st.force,
+            &st.torque,
+            &mut self.body_partials,
+        );
     }
 
     /// Pass 1 of the force evaluation: every listed pair once, row by row in parallel over fixed
@@ -524,8 +530,11 @@ impl<T: TangentialLaw> Engine<T> {
                     for (p, plane) in planes.iter().enumerate() {
                         let overlap = ri - plane.distance(position[i], time);
                         if overlap <= 0.0 {
-                            hist[p] = T::History::default();
-                            wall[p] = ZERO;
+                            // Most spheres touch no wall: only write what has to change.
+                            if wall[p] != ZERO || hist[p] != T::History::default() {
+                                hist[p] = T::History::default();
+                                wall[p] = ZERO;
+                            }
                             continue;
                         }
                         let kin = ContactKinematics {
@@ -564,7 +573,7 @@ impl<T: TangentialLaw> Engine<T> {
                         omega[o] = add(omega[o], scale(t, h * inv_inertia[i]));
                     }
                     energy +=
-                        0.5 * mass[i] * norm2(velocity[o]) + 0.5 * norm2(omega[o]) / inv_inertia[i];
+                        0.5 * mass[i] * norm2(velocity[o]) + 0.2 * mass[i] * ri * ri * norm2(omega[o]);
                 }
             }
             (energy, contacts, worst)
@@ -724,10 +733,16 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
         let dt = self.settings.dt;
         let mut displacement2 = self.kick_drift();
         if !self.bodies.is_empty() {
-            self.bodies.kick(0.5 * dt, self.settings.gravity);
-            self.bodies.drift(dt);
-            self.place_members();
             let m = self.member_start;
+            let st = &mut self.state;
+            self.bodies.kick_drift_place(
+                0.5 * dt,
+                dt,
+                self.settings.gravity,
+                &mut st.position[m..],
+                &mut st.velocity[m..],
+                &mut st.omega[m..],
+            );
             let moved = self.state.position[m..]
                 .par_chunks(CHUNK)
                 .zip(self.list.position_at_build[m..].par_chunks(CHUNK))
