@@ -189,7 +189,7 @@ pub fn rods_scene() -> Result<Scene, SceneError> {
     Ok(scene)
 }
 
-/// A preset made ready for benchmarking: its filling inserted into a region 2.5 times the height
+/// A preset made ready for benchmarking: its filling inserted into a region 4 times the height
 /// of the settled bed (instead of the preset's tall one), so that it settles in a short time.
 pub fn preset_bench_scene(name: &str) -> Result<Scene, SceneError> {
     let preset = crate::scene::presets::preset(name).map_err(|known| {
@@ -203,10 +203,10 @@ pub fn preset_bench_scene(name: &str) -> Result<Scene, SceneError> {
             .map_or(scene.domain.max[1] - scene.domain.min[1], |c| c.width);
     let volume = std::f64::consts::PI / 6.0 * PAPER_DIAMETER.powi(3);
     for f in &mut scene.fills {
-        f.region_max[2] = f.region_min[2] + 2.5 * f.count as f64 * volume / (0.6 * area);
+        f.region_max[2] = f.region_min[2] + 4.0 * f.count as f64 * volume / (0.6 * area);
     }
     for g in &mut scene.generated {
-        g.region_max[2] = g.region_min[2] + 2.5 * g.count as f64 * volume / (0.6 * area);
+        g.region_max[2] = g.region_min[2] + 4.0 * g.count as f64 * volume / (0.6 * area);
     }
     Ok(scene)
 }

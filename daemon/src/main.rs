@@ -7,6 +7,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use clap::{Parser, Subcommand};
+use lsc_daemon::analysis::{
+    AveragingSettings, CoarseGrainer, DeriveSettings, FieldSelection, GridSpec, RunningAverage,
+    SamplingOptions,
+};
 use lsc_daemon::run::{
     FinalState, SETTLED_STATE_KIND, SettledState, format_duration, progress_line, run_until,
     write_json_atomically,
@@ -56,6 +60,16 @@ enum Command {
         /// Print the scene as TOML and exit.
         #[arg(long)]
         dump_scene: bool,
+        /// Write the running averages of the coarse-grained fields here when the run ends (JSON;
+        /// keys documented in the README).
+        #[arg(long)]
+        fields_out: Option<PathBuf>,
+        /// Start of the averaging window, s (default: 80 % of the end time, as the paper's 80–100 s).
+        #[arg(long)]
+        average_from: Option<f64>,
+        /// Sample the fields every this many steps (default 200).
+        #[arg(long)]
+        sample_every: Option<u64>,
         /// Shear cell: write the settled filling here when the walls start (JSON).
         #[arg(long)]
         settled_state: Option<PathBuf>,
@@ -234,8 +248,11 @@ fn cmd_run(
     })?
 }
 
-/// Files a run reads and writes besides its scene.
+/// Files a run reads and writes besides its scene, and how it averages.
 struct RunOutputs {
+    fields_out: Option<PathBuf>,
+    average_from: Option<f64>,
+    sample_every: Option<u64>,
     final_state: Option<PathBuf>,
     settled_state: Option<PathBuf>,
     start_from: Option<PathBuf>,
@@ -288,6 +305,10 @@ fn run_scene(
     let until = scene.time.until;
     let steps_needed = ((until - sim.stats().time) / sim.dt()).max(0.0).ceil();
     eprintln!("lscd: running to t = {until} s ({steps_needed} steps)");
+    let mut averages = match &outputs.fields_out {
+        None => None,
+        Some(_) => Some(running_average(scene, sim.as_ref(), outputs)?),
+    };
     let (steps0, time0) = (sim.stats().steps, sim.stats().time);
     if let Some(s) = schedule.as_ref().filter(|s| s.started_at.is_none()) {
         eprintln!(
@@ -325,6 +346,11 @@ fn run_scene(
                 }
             }
         },
+        &mut |sim| {
+            if let Some(a) = averages.as_mut() {
+                a.observe(sim);
+            }
+        },
     );
     let stats = sim.stats();
     eprintln!(
@@ -335,6 +361,14 @@ fn run_scene(
         report.steps as f64 / report.wall_seconds.max(1e-9),
         stats.neighbour_builds
     );
+    if let (Some(path), Some(a)) = (&outputs.fields_out, &averages) {
+        let fields = a.averages();
+        fields
+            .write_json(path)
+            .map_err(|e| other(format!("cannot write {}: {e}", path.display())))?;
+        eprintln!("lscd: {}", fields.summary().replace('\n', "\nlscd: "));
+        eprintln!("lscd: field averages written to {}", path.display());
+    }
     if let Some(path) = &outputs.final_state {
         write_json(
             path,
@@ -351,6 +385,34 @@ fn run_scene(
         Some(trip) => Err(other(format!("run stopped: {trip}"))),
         None => Ok(()),
     }
+}
+
+/// The running averages `--fields-out` asks for: every field on the scene's default grid.
+fn running_average(
+    scene: &Scene,
+    sim: &dyn lsc_daemon::physics::Simulation,
+    outputs: &RunOutputs,
+) -> Result<RunningAverage, Failure> {
+    let start_time = outputs.average_from.unwrap_or(0.8 * scene.time.until);
+    if !(start_time.is_finite() && start_time >= 0.0) {
+        return Err(bad_input(format!(
+            "--average-from = {start_time}: allowed a finite number of seconds >= 0"
+        )));
+    }
+    let defaults = AveragingSettings::default();
+    let settings = AveragingSettings {
+        start_time,
+        end_time: f64::INFINITY,
+        sample_every_steps: outputs.sample_every.unwrap_or(defaults.sample_every_steps),
+        ..defaults
+    };
+    let grid = GridSpec::for_scene(scene, None)
+        .build()
+        .map_err(|e| bad_input(format!("analysis grid: {e}")))?;
+    let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
+    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
+    RunningAverage::new(grainer, settings, derive)
+        .map_err(|e| bad_input(format!("--sample-every / --average-from: {e}")))
 }
 
 fn cmd_verify(
@@ -552,7 +614,8 @@ fn cmd_presets(json: bool) -> Result<(), Failure> {
             );
         }
         println!(
-            "\nestimated wall time = spheres x steps / {:.1e} sphere-steps/s (lscd bench on this machine, 2 threads)",
+            "\nestimated wall time = mobile spheres x steps / {:.2e} sphere-steps/s (lscd bench --preset paper-ar5-overlap \
+             on this machine, 2 threads)",
             presets::ESTIMATED_SPHERE_STEPS_PER_SECOND
         );
     }
@@ -621,6 +684,9 @@ fn main() -> ExitCode {
             final_state,
             force_dt,
             dump_scene,
+            fields_out,
+            average_from,
+            sample_every,
             settled_state,
             start_from,
         } => cmd_run(
@@ -629,6 +695,9 @@ fn main() -> ExitCode {
             until,
             threads,
             RunOutputs {
+                fields_out,
+                average_from,
+                sample_every,
                 final_state,
                 settled_state,
                 start_from,

@@ -66,7 +66,7 @@ impl ShearSchedule {
 /// Step `sim` until its time reaches `until` (s) or the guard trips. `progress` is called about
 /// every `progress_interval` wall seconds with the latest figures and the wall seconds so far.
 /// With a `schedule`, the walls start once the filling has settled (checked every 64 steps) and
-/// `on_walls_started` is called then.
+/// `on_walls_started` is called then. `after_step` sees every step (the running averages).
 pub fn run_until(
     sim: &mut dyn Simulation,
     until: f64,
@@ -74,6 +74,7 @@ pub fn run_until(
     mut schedule: Option<&mut ShearSchedule>,
     progress: &mut dyn FnMut(&StepStats, f64),
     on_walls_started: &mut dyn FnMut(&dyn Simulation),
+    after_step: &mut dyn FnMut(&dyn Simulation),
 ) -> RunReport {
     let dt = sim.dt();
     let start = Instant::now();
@@ -86,6 +87,7 @@ pub fn run_until(
             stopped_by_guard = Some(trip);
             break;
         }
+        after_step(sim);
         // Look at the clock and the schedule only every few steps; cheap but not free.
         if sim.stats().steps.is_multiple_of(64) {
             if let Some(s) = schedule.as_deref_mut()

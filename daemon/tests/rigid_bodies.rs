@@ -213,8 +213,14 @@ fn stages_leave_out_what_the_scene_does_not_need() {
     let sim = build(&spheres, BuildOptions::default()).unwrap().simulation;
     assert_eq!(sim.history_bytes(), 0, "μ = 0 stores no tangential history");
     let stages = sim.stages().join("\n");
-    assert!(stages.contains("frictionless (no history, no spin update)"), "{stages}");
-    assert!(stages.contains("rigid bodies: none (no quaternion update)"), "{stages}");
+    assert!(
+        stages.contains("frictionless (no history, no spin update)"),
+        "{stages}"
+    );
+    assert!(
+        stages.contains("rigid bodies: none (no quaternion update)"),
+        "{stages}"
+    );
 
     let mut rods = Scene::with_domain(Domain {
         min: [-0.1; 3],
@@ -222,11 +228,19 @@ fn stages_leave_out_what_the_scene_does_not_need() {
         periodic: [false; 3],
         gravity: [0.0; 3],
     });
-    rods.bodies.push(rod([0.0; 3], [1.0, 0.0, 0.0, 0.0], [0.0; 3]));
-    rods.bodies.push(rod([0.0, 0.006, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0; 3]));
+    rods.bodies
+        .push(rod([0.0; 3], [1.0, 0.0, 0.0, 0.0], [0.0; 3]));
+    rods.bodies
+        .push(rod([0.0, 0.006, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0; 3]));
     let sim = build(&rods, BuildOptions::default()).unwrap().simulation;
     let stages = sim.stages().join("\n");
-    assert!(stages.contains("rigid bodies: 2 multisphere bodies of 10 subspheres"), "{stages}");
+    assert!(
+        stages.contains("rigid bodies: 2 multisphere bodies of 10 subspheres"),
+        "{stages}"
+    );
     assert!(stages.contains("Mindlin spring + Coulomb cap"), "{stages}");
-    assert!(sim.history_bytes() > 0, "neighbouring rods with friction keep springs");
+    assert!(
+        sim.history_bytes() > 0,
+        "neighbouring rods with friction keep springs"
+    );
 }

@@ -192,3 +192,59 @@ fn bad_shapes_and_cells_are_rejected_with_field_value_and_range() {
         }
     }
 }
+
+#[test]
+fn field_averages_are_written_with_errors() {
+    let dir = scratch("fields");
+    let scene = write(&dir, "cell.toml", CELL);
+    let out = dir.join("fields.json");
+    let o = lscd(&[
+        "run",
+        "--scene",
+        &scene,
+        "--fields-out",
+        out.to_str().unwrap(),
+        "--average-from",
+        "0.02",
+        "--sample-every",
+        "50",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(v["samples"].as_u64().unwrap() > 10, "{}", v["samples"]);
+    let names: Vec<&str> = v["cell_fields"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    for n in ["packing_fraction", "stress_zz", "theta_x", "shear_band"] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    let phi = v["cell_fields"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == "packing_fraction")
+        .unwrap();
+    let max_phi = phi["value"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|x| x.as_f64())
+        .fold(0.0, f64::max);
+    assert!(max_phi > 0.2 && max_phi < 0.8, "{max_phi}");
+    assert!(v["y_edges"].is_null() && v["grid"]["y_edges"].is_array());
+    let o = lscd(&[
+        "run",
+        "--scene",
+        &scene,
+        "--fields-out",
+        out.to_str().unwrap(),
+        "--sample-every",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

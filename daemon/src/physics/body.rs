@@ -336,7 +336,8 @@ impl BodySet {
                     q[o] = to_array(&uq);
                     // Subspheres.
                     let i = inertia[o];
-                    let omega_space = rotate(&uq, [pi[o][0] / i[0], pi[o][1] / i[1], pi[o][2] / i[2]]);
+                    let omega_space =
+                        rotate(&uq, [pi[o][0] / i[0], pi[o][1] / i[1], pi[o][2] / i[2]]);
                     for s in first[b]..first[b + 1] {
                         let arm = rotate(&uq, offsets[s - base]);
                         let k = s - chunk_base;

@@ -572,8 +572,8 @@ impl<T: TangentialLaw> Engine<T> {
                     if T::ACTIVE {
                         omega[o] = add(omega[o], scale(t, h * inv_inertia[i]));
                     }
-                    energy +=
-                        0.5 * mass[i] * norm2(velocity[o]) + 0.2 * mass[i] * ri * ri * norm2(omega[o]);
+                    energy += 0.5 * mass[i] * norm2(velocity[o])
+                        + 0.2 * mass[i] * ri * ri * norm2(omega[o]);
                 }
             }
             (energy, contacts, worst)

@@ -200,9 +200,10 @@ pub fn preset(name: &str) -> Result<Preset, Vec<String>> {
     }
 }
 
-/// Sphere-steps per second assumed by the wall-time estimate of `lscd presets`, measured with
-/// `lscd bench --preset paper-ar5-overlap` on this kind of machine (2 threads).
-pub const ESTIMATED_SPHERE_STEPS_PER_SECOND: f64 = 8.0e6;
+/// Mobile-sphere steps per second assumed by the wall-time estimate of `lscd presets`: the median
+/// of `lscd bench --preset paper-ar5-overlap --steps 2000 --settle 0.4` on this kind of machine
+/// (2 threads, 2026-12-13: 8.67e6).
+pub const ESTIMATED_SPHERE_STEPS_PER_SECOND: f64 = 8.7e6;
 
 /// What `lscd presets` shows of a preset.
 #[derive(Debug, Clone, Copy)]
