@@ -198,9 +198,15 @@ impl FieldAverages {
     /// One line per headline scalar, `name = value ± error unit`, then how much was averaged:
     /// what a user reads to judge convergence.
     pub fn summary(&self) -> String {
-        let mut out: String = self.scalars.iter().map(|s| format!("{s}\n")).collect();
+        // Undefined headline values (θx in a scene of spheres, say) are left out of the text.
+        let mut out: String = self
+            .scalars
+            .iter()
+            .filter(|s| s.value.is_finite())
+            .map(|s| format!("{s}\n"))
+            .collect();
         out.push_str(&format!(
-            "after {:.3} s of averaging ({} samples, {} complete batches of {} s)\n",
+            "after {:.3} s of averaging ({} samples, {} complete batches of {} s)",
             self.averaged_time, self.samples, self.complete_batches, self.settings.batch_duration
         ));
         out

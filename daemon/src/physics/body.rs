@@ -77,15 +77,17 @@ fn rotate_about_principal_axis(
     if phi == 0.0 {
         return;
     }
-    let (s, c) = phi.sin_cos();
+    // One sincos of the half angle serves both the quaternion and the momentum rotation.
+    let (sh, ch) = (0.5 * phi).sin_cos();
+    let (s, c) = (2.0 * sh * ch, ch * ch - sh * sh);
     let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
     let (pa, pb) = (pi[a], pi[b]);
     pi[a] = c * pa + s * pb;
     pi[b] = -s * pa + c * pb;
-    let mut e = Vector3::zeros();
-    e[axis] = 1.0;
-    let step = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(e), phi);
-    *q = UnitQuaternion::new_normalize(q.into_inner() * step.into_inner());
+    let mut v = [0.0; 3];
+    v[axis] = sh;
+    let step = Quaternion::new(ch, v[0], v[1], v[2]);
+    *q = UnitQuaternion::new_normalize(q.into_inner() * step);
 }
 
 impl BodySet {
