@@ -1,7 +1,7 @@
 //! End-to-end tests of multisphere scenes and the shear cell with the real `lscd`: presets,
 //! settled states reused for another shear speed, and bad shape / cell input.
 
-use lsc_tests::{lscd, scratch, stderr};
+use lsc_tests::{lscd, scratch, stderr, write_file};
 
 /// A small cell: 6 d × 6 d, 60 AR-2 rods, walls start at t = 0.05 s at the latest.
 const CELL: &str = r#"
@@ -32,12 +32,6 @@ aspect_ratio = 2.0
 layout = "overlapping"
 subspheres = 3
 "#;
-
-fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
-}
 
 #[test]
 fn presets_are_listed_and_dump_as_valid_scenes() {
@@ -90,7 +84,7 @@ fn presets_are_listed_and_dump_as_valid_scenes() {
 #[test]
 fn a_settled_filling_is_saved_and_reused_for_another_shear_speed() {
     let dir = scratch("settled");
-    let scene = write(&dir, "cell.toml", CELL);
+    let scene = write_file(&dir, "cell.toml", CELL);
     let settled = dir.join("settled.json");
     let final1 = dir.join("final1.json");
     let o = lscd(&[
@@ -116,7 +110,7 @@ fn a_settled_filling_is_saved_and_reused_for_another_shear_speed() {
     assert!(particles[0]["orientation"].is_array());
 
     // Same bed, twice the shear speed.
-    let faster = write(
+    let faster = write_file(
         &dir,
         "faster.toml",
         &CELL.replace("shear_velocity = 0.038", "shear_velocity = 0.076"),
@@ -135,7 +129,7 @@ fn a_settled_filling_is_saved_and_reused_for_another_shear_speed() {
     assert!(err.contains("started from the settled state"), "{err}");
 
     // A scene of another size cannot start from it.
-    let other = write(
+    let other = write_file(
         &dir,
         "other.toml",
         &CELL.replace("count = 60", "count = 50"),
@@ -182,7 +176,7 @@ fn bad_shapes_and_cells_are_rejected_with_field_value_and_range() {
         ),
     ];
     for (what, text, needles) in cases {
-        let p = write(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
+        let p = write_file(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
         let o = lscd(&["run", "--scene", &p]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
@@ -196,7 +190,7 @@ fn bad_shapes_and_cells_are_rejected_with_field_value_and_range() {
 #[test]
 fn field_averages_are_written_with_errors() {
     let dir = scratch("fields");
-    let scene = write(&dir, "cell.toml", CELL);
+    let scene = write_file(&dir, "cell.toml", CELL);
     let out = dir.join("fields.json");
     let o = lscd(&[
         "run",

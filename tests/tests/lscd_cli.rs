@@ -1,7 +1,7 @@
 //! End-to-end tests of the `lscd` command line: headless runs, final state, verification output
 //! and the handling of bad input (exit status 2, a message naming field, value and range).
 
-use lsc_tests::{lscd, scratch, stderr};
+use lsc_tests::{lscd, scratch, stderr, write_file};
 
 const SPHERES: &str = r#"
 name = "pair"
@@ -18,12 +18,6 @@ velocity = [0.1, 0.0, 0.0]
 diameter = 0.01
 position = [0.0415, 0.05, 0.05]
 "#;
-
-fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
-}
 
 #[test]
 fn headless_run_writes_the_final_state_and_reports_progress() {
@@ -80,7 +74,7 @@ fn default_scene_can_be_dumped_and_read_back() {
 fn lsc_shared_parse(text: &str) -> bool {
     // The dumped scene must itself be a valid scene file.
     let dir = scratch("dump");
-    let p = write(&dir, "dumped.toml", text);
+    let p = write_file(&dir, "dumped.toml", text);
     let o = lscd(&["run", "--scene", &p, "--until", "0", "--threads", "1"]);
     o.status.success()
 }
@@ -131,7 +125,7 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
         ),
     ];
     for (what, text, needles) in cases {
-        let p = write(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
+        let p = write_file(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
         let o = lscd(&["run", "--scene", &p]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
@@ -151,7 +145,7 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
 #[test]
 fn forced_unstable_dt_is_caught_by_the_guard_and_writes_no_nan() {
     let dir = scratch("force");
-    let p = write(
+    let p = write_file(
         &dir,
         "fast.toml",
         &SPHERES.replace("until = 0.002", "until = 0.05\ndt = 2e-3"),

@@ -200,10 +200,8 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
             .collect();
 
         let total: usize = rows.iter().map(|r| r.1.len()).sum();
-        let mut row_start = Vec::with_capacity(n + 1);
         let mut first = Vec::with_capacity(total);
         let mut second = Vec::with_capacity(total);
-        row_start.push(0u32);
         let mut i = 0u32;
         for (counts, partners) in &rows {
             let mut off = 0usize;
@@ -213,7 +211,6 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
                     second.push(j);
                 }
                 off += c as usize;
-                row_start.push(row_start.last().copied().unwrap_or(0) + c);
                 i += 1;
             }
         }
@@ -242,16 +239,8 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
                 .collect()
         };
 
-        let (incoming_start, incoming_slot) = transpose(n, &second);
-        self.row_start = row_start;
-        self.first = first;
-        self.second = second;
-        self.history = history;
-        self.incoming_start = incoming_start;
-        self.incoming_slot = incoming_slot;
-        self.position_at_build.clear();
-        self.position_at_build.extend_from_slice(&state.position);
-        self.builds += 1;
+        let builds = self.builds + 1;
+        self.restore(n, first, second, history, state.position.clone(), builds);
     }
 
     /// Set the list to given pairs (row-ordered, as a snapshot stored them) with their history
@@ -265,15 +254,8 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         position_at_build: Vec<Vec3>,
         builds: u64,
     ) {
-        let mut row_start = vec![0u32; n + 1];
-        for &i in &first {
-            row_start[i as usize + 1] += 1;
-        }
-        for i in 0..n {
-            row_start[i + 1] += row_start[i];
-        }
         let (incoming_start, incoming_slot) = transpose(n, &second);
-        self.row_start = row_start;
+        self.row_start = start_offsets(n, &first);
         self.first = first;
         self.second = second;
         self.history = history;
@@ -284,16 +266,23 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
     }
 }
 
+/// Where each of `n` keys' entries start in a list grouped by key (a counting sort's offsets):
+/// `keys` are sphere indices, the result has `n + 1` entries.
+fn start_offsets(n: usize, keys: &[u32]) -> Vec<u32> {
+    let mut start = vec![0u32; n + 1];
+    for &k in keys {
+        start[k as usize + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    start
+}
+
 /// The incoming order of a pair list: where each sphere's pairs as second partner start, and the
 /// slot of each pair (pairs of one second sphere in ascending pair order).
 fn transpose(n: usize, second: &[u32]) -> (Vec<u32>, Vec<u32>) {
-    let mut incoming_start = vec![0u32; n + 1];
-    for &j in second {
-        incoming_start[j as usize + 1] += 1;
-    }
-    for j in 0..n {
-        incoming_start[j + 1] += incoming_start[j];
-    }
+    let incoming_start = start_offsets(n, second);
     let mut incoming_slot = vec![0u32; second.len()];
     let mut fill = incoming_start.clone();
     for (k, &j) in second.iter().enumerate() {
