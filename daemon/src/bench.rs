@@ -44,6 +44,9 @@ pub struct BenchReport {
     pub body_steps_per_second: Option<f64>,
     /// Projected wall time of the scene's whole run at the measured rate, s (presets).
     pub projected_wall_seconds: Option<f64>,
+    /// With `--fields`: time spent coarse-graining every field at the default sampling interval
+    /// (200 steps) over the time spent stepping.
+    pub analysis_fraction: Option<f64>,
     /// Touching pairs per mobile sphere at the end (each pair counted once).
     pub contacts_per_particle: f64,
     /// Neighbour-list builds during the measured loop.
@@ -120,7 +123,7 @@ pub fn bench_scene(particles: usize) -> Scene {
 
 /// Settle the bed, then time `steps` steps.
 pub fn run_bench(particles: usize, steps: u64) -> Result<BenchReport, SceneError> {
-    run_scene_bench(&bench_scene(particles), SETTLE_TIME, steps, None)
+    run_scene_bench(&bench_scene(particles), SETTLE_TIME, steps, None, false)
 }
 
 /// The LAMMPS anchor's rod bed (`../shared/anchors/lammps/make_rods.py`): 4318 rigid rods of 5
@@ -219,6 +222,7 @@ pub fn run_scene_bench(
     settle: f64,
     steps: u64,
     until: Option<f64>,
+    with_fields: bool,
 ) -> Result<BenchReport, SceneError> {
     let built = build(scene, BuildOptions::default())?;
     let mut sim = built.simulation;
@@ -252,6 +256,17 @@ pub fn run_scene_bench(
     let builds_before = sim.stats().neighbour_builds;
     let mobile = sim.state().mobile_count();
     let bodies = sim.bodies().len();
+    let mut averages = if with_fields {
+        let start_time = sim.stats().time;
+        Some(
+            crate::analysis::all_fields_average(scene, sim.as_ref(), start_time, None).map_err(
+                |e| SceneError::new("bench --fields", e, "an analysis grid for this scene"),
+            )?,
+        )
+    } else {
+        None
+    };
+    let mut analysis_seconds = 0.0;
     let segment_steps = steps.div_ceil(SEGMENTS).max(1);
     let mut rates = Vec::new();
     let mut done = 0;
@@ -259,6 +274,7 @@ pub fn run_scene_bench(
     while done < steps {
         let n = segment_steps.min(steps - done);
         let t0 = Instant::now();
+        let mut in_analysis = 0.0;
         for _ in 0..n {
             if let Err(trip) = sim.step() {
                 return Err(SceneError::new(
@@ -267,11 +283,20 @@ pub fn run_scene_bench(
                     "a stable measured run",
                 ));
             }
+            if let Some(a) = averages.as_mut() {
+                let ta = Instant::now();
+                a.observe(sim.as_ref());
+                in_analysis += ta.elapsed().as_secs_f64();
+            }
         }
-        rates.push(mobile as f64 * n as f64 / t0.elapsed().as_secs_f64());
+        // The rate counts the steps' own time; the analysis is reported apart.
+        rates.push(mobile as f64 * n as f64 / (t0.elapsed().as_secs_f64() - in_analysis));
+        analysis_seconds += in_analysis;
         done += n;
     }
     let wall_seconds = start.elapsed().as_secs_f64();
+    let analysis_fraction =
+        with_fields.then(|| analysis_seconds / (wall_seconds - analysis_seconds));
     rates.sort_by(f64::total_cmp);
     let stats = sim.stats();
     let median = rates[rates.len() / 2];
@@ -291,6 +316,7 @@ pub fn run_scene_bench(
         bytes_per_sphere: bytes_per_sphere(sim.as_ref()),
         settle_wall_seconds,
         projected_wall_seconds: until.map(|t| t / dt * mobile as f64 / median),
+        analysis_fraction,
     })
 }
 

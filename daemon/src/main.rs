@@ -7,10 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use clap::{Parser, Subcommand};
-use lsc_daemon::analysis::{
-    AveragingSettings, CoarseGrainer, DeriveSettings, FieldSelection, GridSpec, RunningAverage,
-    SamplingOptions,
-};
+use lsc_daemon::analysis::RunningAverage;
 use lsc_daemon::run::{
     FinalState, SETTLED_STATE_KIND, SettledState, format_duration, progress_line, run_until,
     write_json_atomically,
@@ -118,6 +115,10 @@ enum Command {
         /// Simulated settling time before timing, s (default 0.5 for spheres and rods, 0.3 for presets).
         #[arg(long)]
         settle: Option<f64>,
+        /// Also coarse-grain every field at the default sampling interval and report its share
+        /// of the step time.
+        #[arg(long)]
+        fields: bool,
     },
     /// List the presets compiled into the binary.
     Presets {
@@ -399,20 +400,13 @@ fn running_average(
             "--average-from = {start_time}: allowed a finite number of seconds >= 0"
         )));
     }
-    let defaults = AveragingSettings::default();
-    let settings = AveragingSettings {
-        start_time,
-        end_time: f64::INFINITY,
-        sample_every_steps: outputs.sample_every.unwrap_or(defaults.sample_every_steps),
-        ..defaults
-    };
-    let grid = GridSpec::for_scene(scene, None)
-        .build()
-        .map_err(|e| bad_input(format!("analysis grid: {e}")))?;
-    let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
-    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
-    RunningAverage::new(grainer, settings, derive)
-        .map_err(|e| bad_input(format!("--sample-every / --average-from: {e}")))
+    lsc_daemon::analysis::all_fields_average(scene, sim, start_time, outputs.sample_every).map_err(
+        |e| {
+            bad_input(format!(
+                "--fields-out / --sample-every / --average-from: {e}"
+            ))
+        },
+    )
 }
 
 fn cmd_verify(
@@ -485,6 +479,7 @@ fn cmd_bench(
     target: BenchTarget,
     steps: u64,
     settle: Option<f64>,
+    fields: bool,
 ) -> Result<(), Failure> {
     if let BenchTarget::Spheres(0) = target {
         return Err(bad_input("--particles = 0: allowed an integer >= 1"));
@@ -499,7 +494,9 @@ fn cmd_bench(
             "--settle = {t}: allowed a finite number of seconds >= 0"
         )));
     }
-    with_threads(threads, || bench_in_pool(json, target, steps, settle))?
+    with_threads(threads, || {
+        bench_in_pool(json, target, steps, settle, fields)
+    })?
 }
 
 fn bench_in_pool(
@@ -507,6 +504,7 @@ fn bench_in_pool(
     target: BenchTarget,
     steps: u64,
     settle: Option<f64>,
+    fields: bool,
 ) -> Result<(), Failure> {
     let (scene, settle, until) = match &target {
         BenchTarget::Spheres(n) => (
@@ -530,7 +528,7 @@ fn bench_in_pool(
         scene.name,
         rayon::current_num_threads()
     );
-    let r = bench::run_scene_bench(&scene, settle, steps, until)
+    let r = bench::run_scene_bench(&scene, settle, steps, until, fields)
         .map_err(|e| bad_input(e.to_string()))?;
     if json {
         println!(
@@ -554,6 +552,12 @@ fn bench_in_pool(
         );
         if let Some(b) = r.body_steps_per_second {
             println!("body-steps/s {b:.4e}");
+        }
+        if let Some(a) = r.analysis_fraction {
+            println!(
+                "coarse-graining every field every 200 steps: {:.1} % of the step time",
+                100.0 * a
+            );
         }
         if let Some(w) = r.projected_wall_seconds {
             println!(
@@ -719,13 +723,14 @@ fn main() -> ExitCode {
             preset,
             rods,
             settle,
+            fields,
         } => {
             let target = match (preset, rods) {
                 (Some(p), _) => BenchTarget::Preset(p),
                 (None, true) => BenchTarget::Rods,
                 (None, false) => BenchTarget::Spheres(particles),
             };
-            cmd_bench(json, threads, target, steps, settle)
+            cmd_bench(json, threads, target, steps, settle, fields)
         }
         Command::Presets { json } => cmd_presets(json),
         Command::Shapes { json } => cmd_shapes(json),

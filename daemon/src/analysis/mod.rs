@@ -28,3 +28,25 @@ pub use fields::{
 };
 pub use grid::{AnalysisError, DEFAULT_CELL_SIZE_IN_DIAMETERS, Grid, GridScratch, GridSpec};
 pub use orientation::{FLOW_DIRECTION, alignment_angle};
+
+/// The running averages of every field on the scene's default grid, sampled every
+/// `sample_every_steps` steps from `start_time` (s) on — what `lscd run --fields-out` and
+/// `lscd bench --fields` use.
+pub fn all_fields_average(
+    scene: &lsc_shared::scene::Scene,
+    sim: &dyn crate::physics::Simulation,
+    start_time: f64,
+    sample_every_steps: Option<u64>,
+) -> Result<RunningAverage, AnalysisError> {
+    let defaults = AveragingSettings::default();
+    let settings = AveragingSettings {
+        start_time,
+        end_time: f64::INFINITY,
+        sample_every_steps: sample_every_steps.unwrap_or(defaults.sample_every_steps),
+        ..defaults
+    };
+    let grid = GridSpec::for_scene(scene, None).build()?;
+    let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
+    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
+    RunningAverage::new(grainer, settings, derive)
+}
