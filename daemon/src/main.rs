@@ -62,7 +62,7 @@ enum Command {
         #[arg(long)]
         fields_out: Option<PathBuf>,
         /// Start of the averaging window, s (default: 80 % of the end time, as the paper's 80–100 s).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         average_from: Option<f64>,
         /// Sample the fields every this many steps (default 200).
         #[arg(long)]
@@ -113,7 +113,7 @@ enum Command {
         #[arg(long)]
         rods: bool,
         /// Simulated settling time before timing, s (default 0.5 for spheres and rods, 0.3 for presets).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         settle: Option<f64>,
         /// Also coarse-grain every field at the default sampling interval and report its share
         /// of the step time.

@@ -137,6 +137,15 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
     let o = lscd(&["run", "--scene", "/nonexistent/scene.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--scene = /nonexistent/scene.toml"));
+    for (args, needle) in [
+        (&["bench", "--settle", "-1"][..], "--settle = -1"),
+        (&["bench", "--particles", "0"][..], "--particles = 0"),
+        (&["bench", "--preset", "nope"][..], "--preset = nope"),
+    ] {
+        let o = lscd(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
     let o = lscd(&["run", "--until", "-1"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--until = -1"));
