@@ -14,4 +14,5 @@ pub mod run;
 pub mod scene;
 pub mod shape;
 pub mod stability;
+pub mod statistics;
 pub mod verify;

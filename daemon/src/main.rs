@@ -91,6 +91,16 @@ enum Command {
         /// With --work-precision: also draw error against wall-clock time (log–log) to this SVG.
         #[arg(long, value_name = "FILE", requires = "work_precision")]
         svg: Option<PathBuf>,
+        /// Report how the standard error of the headline averages falls with averaging time in a
+        /// sheared cell (default: the demo preset; a few minutes), against 1/√t.
+        #[arg(long, conflicts_with_all = ["stability", "work_precision"])]
+        statistics: bool,
+        /// With --statistics: the preset to shear.
+        #[arg(long, requires = "statistics", default_value = "demo")]
+        preset: String,
+        /// With --statistics: seconds of averaging.
+        #[arg(long, requires = "statistics", default_value_t = 3.0)]
+        averaging: f64,
     },
     /// Measure throughput on a settled bed of spheres (the LIGGGHTS anchor scene).
     Bench {
@@ -409,6 +419,46 @@ fn running_average(
     )
 }
 
+fn cmd_statistics(json: bool, preset: &str, averaging: f64) -> Result<(), Failure> {
+    if !(averaging.is_finite() && averaging > 0.0) {
+        return Err(bad_input(format!(
+            "--averaging = {averaging}: allowed a finite number of seconds > 0"
+        )));
+    }
+    let scene = presets::preset(preset)
+        .map_err(|known| {
+            bad_input(format!(
+                "--preset = {preset}: allowed one of {}",
+                known.join(", ")
+            ))
+        })?
+        .scene;
+    if scene.cell.is_none() {
+        return Err(bad_input(format!(
+            "--preset = {preset}: allowed a preset with a shear cell"
+        )));
+    }
+    let settings = lsc_daemon::statistics::StatisticsSettings {
+        scene,
+        warm_up: 1.0,
+        averaging,
+        batch_duration: 0.25,
+        sample_every_steps: 100,
+        report_every: 0.25,
+    };
+    let report =
+        with_threads(None, || lsc_daemon::statistics::run_statistics(&settings))?.map_err(other)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| other(e.to_string()))?
+        );
+    } else {
+        print!("{}", lsc_daemon::statistics::format_statistics(&report));
+    }
+    Ok(())
+}
+
 fn cmd_verify(
     json: bool,
     stability: bool,
@@ -714,7 +764,16 @@ fn main() -> ExitCode {
             stability,
             work_precision,
             svg,
-        } => cmd_verify(json, stability, work_precision, svg),
+            statistics,
+            preset,
+            averaging,
+        } => {
+            if statistics {
+                cmd_statistics(json, &preset, averaging)
+            } else {
+                cmd_verify(json, stability, work_precision, svg)
+            }
+        }
         Command::Bench {
             json,
             threads,

@@ -1,0 +1,199 @@
+//! Statistical error against run time (`lscd verify --statistics`): how the batch-means standard
+//! error of the headline averages (θx and φ in and out of the band, μ in the band) falls with the
+//! averaging time in a sheared cell, compared with the 1/√t of independent batches.
+
+use crate::analysis::{
+    AveragingSettings, CoarseGrainer, DeriveSettings, FieldSelection, GridSpec, RunningAverage,
+    SamplingOptions,
+};
+use crate::scene::{BuildOptions, build};
+use lsc_shared::scene::Scene;
+use serde::Serialize;
+
+/// The headline averages followed.
+pub const HEADLINES: [&str; 5] = [
+    "theta_x_band",
+    "theta_x_outside_band",
+    "packing_fraction_band",
+    "packing_fraction_outside_band",
+    "friction_coefficient_band",
+];
+
+/// How the report is made.
+#[derive(Debug, Clone)]
+pub struct StatisticsSettings {
+    /// The sheared scene (a cell).
+    pub scene: Scene,
+    /// Averaging starts this long after the walls start, s (the band forms meanwhile).
+    pub warm_up: f64,
+    /// Averaging lasts this long, s.
+    pub averaging: f64,
+    /// Length of one batch of the batch-means error, s.
+    pub batch_duration: f64,
+    /// Sample every this many steps.
+    pub sample_every_steps: u64,
+    /// The averages are read out this often, s of averaging.
+    pub report_every: f64,
+}
+
+/// One read-out of the averages.
+#[derive(Debug, Clone, Serialize)]
+pub struct StatisticsRow {
+    /// Averaging time so far, s.
+    pub averaged_time: f64,
+    /// Complete batches so far.
+    pub batches: u64,
+    /// Value and standard error of each headline (in `HEADLINES` order); NaN where undefined.
+    pub values: Vec<[f64; 2]>,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct StatisticsReport {
+    /// Scene name.
+    pub scene: String,
+    /// Headline names (columns).
+    pub headlines: Vec<String>,
+    /// Read-outs in time order.
+    pub rows: Vec<StatisticsRow>,
+    /// Least-squares slope of log(standard error) against log(averaging time) per headline,
+    /// over the rows with at least 3 batches (−0.5 for independent batches); NaN if too few.
+    pub slopes: Vec<f64>,
+    /// Wall seconds of the run.
+    pub wall_seconds: f64,
+}
+
+/// Slope of log y against log x by least squares (NaN with fewer than 2 usable points).
+fn log_log_slope(points: &[(f64, f64)]) -> f64 {
+    let p: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && *x > 0.0 && *y > 0.0)
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if p.len() < 2 {
+        return f64::NAN;
+    }
+    let n = p.len() as f64;
+    let (mx, my) = (
+        p.iter().map(|q| q.0).sum::<f64>() / n,
+        p.iter().map(|q| q.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// Run the scene: settle, shear, then average and read the errors out as the averaging grows.
+pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport, String> {
+    let start = std::time::Instant::now();
+    let built = build(&settings.scene, BuildOptions::default()).map_err(|e| e.to_string())?;
+    let mut sim = built.simulation;
+    let mut schedule = built
+        .schedule
+        .ok_or("the statistics report needs a shear cell ([cell])")?;
+    // Settle and start the walls.
+    while schedule.started_at.is_none() {
+        sim.step().map_err(|e| e.to_string())?;
+        if sim.stats().steps.is_multiple_of(64) {
+            schedule.update(sim.as_mut())?;
+        }
+    }
+    let averaging_start = sim.stats().time + settings.warm_up;
+    let grid = GridSpec::for_scene(&settings.scene, None)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
+    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
+    let mut average = RunningAverage::new(
+        grainer,
+        AveragingSettings {
+            start_time: averaging_start,
+            end_time: f64::INFINITY,
+            sample_every_steps: settings.sample_every_steps,
+            batch_duration: settings.batch_duration,
+        },
+        derive,
+    )
+    .map_err(|e| e.to_string())?;
+    let end = averaging_start + settings.averaging;
+    let mut next_report = averaging_start + settings.report_every;
+    let mut rows = Vec::new();
+    while sim.stats().time < end {
+        sim.step().map_err(|e| e.to_string())?;
+        average.observe(sim.as_ref());
+        if sim.stats().time >= next_report {
+            next_report += settings.report_every;
+            let a = average.averages();
+            let values = HEADLINES
+                .iter()
+                .map(|h| {
+                    a.scalars
+                        .iter()
+                        .find(|s| s.name == *h)
+                        .map_or([f64::NAN, f64::NAN], |s| [s.value, s.standard_error])
+                })
+                .collect();
+            rows.push(StatisticsRow {
+                averaged_time: a.averaged_time,
+                batches: a.complete_batches,
+                values,
+            });
+        }
+    }
+    let slopes = (0..HEADLINES.len())
+        .map(|k| {
+            let points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.batches >= 3)
+                .map(|r| (r.averaged_time, r.values[k][1]))
+                .collect();
+            log_log_slope(&points)
+        })
+        .collect();
+    Ok(StatisticsReport {
+        scene: settings.scene.name.clone(),
+        headlines: HEADLINES.iter().map(|h| h.to_string()).collect(),
+        rows,
+        slopes,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The report as a text table.
+pub fn format_statistics(r: &StatisticsReport) -> String {
+    let mut out = format!(
+        "statistical error against averaging time, scene \"{}\" ({:.0} s wall)\n{:>9} {:>7}",
+        r.scene, r.wall_seconds, "t_avg s", "batches"
+    );
+    for h in &r.headlines {
+        out.push_str(&format!(" {h:>30}"));
+    }
+    out.push('\n');
+    for row in &r.rows {
+        out.push_str(&format!("{:>9.3} {:>7}", row.averaged_time, row.batches));
+        for [v, e] in &row.values {
+            out.push_str(&format!(" {:>30}", format!("{v:.4e} ± {e:.2e}")));
+        }
+        out.push('\n');
+    }
+    out.push_str(&format!("{:>17}", "slope of log SE"));
+    for s in &r.slopes {
+        out.push_str(&format!(" {:>30}", format!("{s:.2} (1/√t: -0.50)")));
+    }
+    out.push('\n');
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_log_slope_recovers_a_power_law() {
+        let p: Vec<(f64, f64)> = (1..10)
+            .map(|k| (k as f64, 3.0 / (k as f64).sqrt()))
+            .collect();
+        assert!((log_log_slope(&p) + 0.5).abs() < 1e-12);
+        assert!(log_log_slope(&p[..1]).is_nan());
+    }
+}
