@@ -88,8 +88,9 @@ enum Command {
         /// orders of convergence.
         #[arg(long)]
         work_precision: bool,
-        /// With --work-precision: also draw error against wall-clock time (log–log) to this SVG.
-        #[arg(long, value_name = "FILE", requires = "work_precision")]
+        /// With --work-precision: also draw error against wall-clock time (log–log) to this SVG;
+        /// with --statistics: the standard errors against averaging time.
+        #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
         /// Report how the standard error of the headline averages falls with averaging time in a
         /// sheared cell (default: the demo preset; a few minutes), against 1/√t.
@@ -419,7 +420,12 @@ fn running_average(
     )
 }
 
-fn cmd_statistics(json: bool, preset: &str, averaging: f64) -> Result<(), Failure> {
+fn cmd_statistics(
+    json: bool,
+    preset: &str,
+    averaging: f64,
+    svg: Option<PathBuf>,
+) -> Result<(), Failure> {
     if !(averaging.is_finite() && averaging > 0.0) {
         return Err(bad_input(format!(
             "--averaging = {averaging}: allowed a finite number of seconds > 0"
@@ -455,6 +461,12 @@ fn cmd_statistics(json: bool, preset: &str, averaging: f64) -> Result<(), Failur
         );
     } else {
         print!("{}", lsc_daemon::statistics::format_statistics(&report));
+    }
+    if let Some(path) = svg {
+        let text = lsc_daemon::statistics::plot_statistics_svg(&report).map_err(other)?;
+        std::fs::write(&path, text)
+            .map_err(|e| other(format!("cannot write {}: {e}", path.display())))?;
+        eprintln!("lscd: plot written to {}", path.display());
     }
     Ok(())
 }
@@ -769,7 +781,11 @@ fn main() -> ExitCode {
             averaging,
         } => {
             if statistics {
-                cmd_statistics(json, &preset, averaging)
+                cmd_statistics(json, &preset, averaging, svg)
+            } else if svg.is_some() && !work_precision {
+                Err(bad_input(
+                    "--svg: allowed only with --work-precision or --statistics",
+                ))
             } else {
                 cmd_verify(json, stability, work_precision, svg)
             }

@@ -1057,7 +1057,8 @@ pub fn format_work_precision(report: &WorkPrecisionReport) -> String {
 }
 
 /// One line of the plot: legend text, index of its sweep, (wall s, error) points.
-type PlotLine = (String, usize, Vec<(f64, f64)>);
+/// One line of a log–log plot: its legend, its marker kind (0, 1, 2, cycling) and its points.
+pub type PlotLine = (String, usize, Vec<(f64, f64)>);
 
 /// Line colours of the plot: strong, distinct hues readable on white.
 const LINE_COLOURS: [(u8, u8, u8); 16] = [
@@ -1082,7 +1083,6 @@ const LINE_COLOURS: [(u8, u8, u8); 16] = [
 /// Draw error against wall-clock time (log–log), one line per observable of every sweep, as an
 /// SVG document.
 pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
-    use plotters::prelude::*;
     // The marker tells the sweep, the colour the line.
     let mut lines: Vec<PlotLine> = Vec::new();
     for (sweep_index, s) in report.sweeps.iter().enumerate() {
@@ -1100,6 +1100,22 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
             }
         }
     }
+    log_log_svg(
+        "work–precision: relative error against wall-clock time of one run",
+        "wall-clock time of one run, s (log)",
+        "relative error (log)",
+        &lines,
+    )
+}
+
+/// A log–log plot of `lines` as an SVG document, the legend in a panel of its own on the right.
+pub fn log_log_svg(
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    lines: &[PlotLine],
+) -> Result<String, String> {
+    use plotters::prelude::*;
     let all = lines.iter().flat_map(|l| l.2.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in all {
@@ -1120,10 +1136,7 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
         // The chart on the left, the legend in a panel of its own on the right.
         let (plot_area, legend_area) = root.split_horizontally(1040);
         let mut chart = ChartBuilder::on(&plot_area)
-            .caption(
-                "work–precision: relative error against wall-clock time of one run",
-                ("sans-serif", 28),
-            )
+            .caption(caption, ("sans-serif", 28))
             .margin(15)
             .x_label_area_size(60)
             .y_label_area_size(90)
@@ -1131,8 +1144,8 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
-            .x_desc("wall-clock time of one run, s (log)")
-            .y_desc("relative error (log)")
+            .x_desc(x_desc)
+            .y_desc(y_desc)
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 20))
             .x_label_formatter(&|v| format!("{v:.0e}"))

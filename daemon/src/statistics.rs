@@ -159,6 +159,37 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
     })
 }
 
+/// Relative standard error (SE / |value|) against averaging time for every headline, with the
+/// 1/√t line through the first point of the first headline for reference, as an SVG document.
+pub fn plot_statistics_svg(r: &StatisticsReport) -> Result<String, String> {
+    let mut lines: Vec<crate::precision::PlotLine> = Vec::new();
+    for (k, name) in r.headlines.iter().enumerate() {
+        let points: Vec<(f64, f64)> = r
+            .rows
+            .iter()
+            .map(|row| (row.averaged_time, row.values[k][1] / row.values[k][0].abs()))
+            .filter(|(t, e)| t.is_finite() && *t > 0.0 && e.is_finite() && *e > 0.0)
+            .collect();
+        if !points.is_empty() {
+            lines.push((name.clone(), k, points));
+        }
+    }
+    if let Some(&(t0, e0)) = lines.first().and_then(|l| l.2.first()) {
+        let t1 = r.rows.last().map_or(t0, |row| row.averaged_time);
+        let reference = vec![(t0, e0), (t1, e0 * (t0 / t1).sqrt())];
+        lines.push(("1/√t".to_string(), 2, reference));
+    }
+    crate::precision::log_log_svg(
+        &format!(
+            "standard error of the headline averages against averaging time ({})",
+            r.scene
+        ),
+        "averaging time, s (log)",
+        "standard error / |value| (log)",
+        &lines,
+    )
+}
+
 /// The report as a text table.
 pub fn format_statistics(r: &StatisticsReport) -> String {
     let mut out = format!(

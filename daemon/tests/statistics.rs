@@ -51,4 +51,10 @@ fn errors_are_read_out_as_the_averaging_grows() {
     let [value, error] = last.values[k];
     assert!(value > 0.2 && value < 0.8, "{value}");
     assert!(error.is_finite() && error >= 0.0, "{error}");
+    let svg = lsc_daemon::statistics::plot_statistics_svg(&report).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("1/√t"),
+        "{}",
+        &svg[..svg.len().min(200)]
+    );
 }
