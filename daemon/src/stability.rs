@@ -834,16 +834,14 @@ pub fn initial_overlap_case(
     case
 }
 
-/// The initial-overlap cases: just inside the guard's limit (by default caught by the guard's
-/// energy-jump test, a false alarm; with the release speed declared, passed) and just beyond it
-/// (refused).
+/// The initial-overlap cases: just inside the guard's limit (passed, with the default impact
+/// speed and with the release speed declared) and just beyond it (refused).
 pub fn initial_overlap_cases() -> Vec<StabilityCase> {
     vec![
-        initial_overlap_case(0.99, false, Outcome::Caught).with_note(
-            "a false alarm: the stored elastic energy is released as motion, which the guard's \
-             kinetic-energy jump test (10x, floor from an impact speed of 0.01 m/s for spheres at \
-             rest) mistakes for a blow-up; needs an engine change (count initial overlaps in the \
-             default impact speed); declaring time.impact_speed avoids it (next case)",
+        initial_overlap_case(0.99, false, Outcome::Passed).with_note(
+            "the default impact speed counts the elastic release speed of initial overlaps, so \
+             dt and the guard's energy floor cover the stored energy coming free (before that \
+             engine change the guard mistook it for a blow-up)",
         ),
         initial_overlap_case(0.99, true, Outcome::Passed),
         initial_overlap_case(1.01, false, Outcome::Refused),

@@ -126,10 +126,12 @@ fn friction_one_oblique_impact_runs() {
 }
 
 #[test]
-fn initial_overlap_inside_the_limit_trips_the_energy_guard_by_default() {
-    let case = initial_overlap_case(0.99, false, Outcome::Caught);
-    assert!(case.detail.contains("kinetic energy"), "{}", case.detail);
-    check(case, Outcome::Caught);
+fn initial_overlap_inside_the_limit_runs_with_the_default_impact_speed() {
+    // The builder counts the elastic release speed in the default impact speed, so the stored
+    // energy coming free is not mistaken for a blow-up.
+    let case = initial_overlap_case(0.99, false, Outcome::Passed);
+    assert!(case.detail.contains("no energy gained"), "{}", case.detail);
+    check(case, Outcome::Passed);
 }
 
 #[test]

@@ -105,7 +105,8 @@ fn collect_spheres(
 }
 
 /// The default impact speed: the largest of the initial and prescribed speeds and the free-fall
-/// speed from the highest starting point down to the box floor (along gravity), m/s.
+/// speed from the highest starting point down to the box floor (along gravity), m/s (`build`
+/// raises it to the elastic release speed of initial overlaps).
 fn default_impact_speed(scene: &Scene, state: &SphereState, planes: &[PlaneWall]) -> f64 {
     let mut v: f64 = 0.0;
     for i in 0..state.len() {
@@ -239,6 +240,74 @@ fn timestep_limits(
 
 /// Build the engine of a validated scene.
 pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneError> {
+    let built = build_with_impact_speed(scene, options, scene.time.impact_speed)?;
+    if scene.time.impact_speed.is_none() {
+        // Overlapping spheres at the start fly apart at up to their elastic release speed: the
+        // default impact speed (and with it dt and the guard's energy floor) must cover it.
+        let release = initial_release_speed(scene, built.simulation.as_ref());
+        if release > built.timestep.impact_speed {
+            return build_with_impact_speed(scene, options, Some(release));
+        }
+    }
+    Ok(built)
+}
+
+/// Relative speed, m/s, at which the most overlapping initial contact flies apart if its elastic
+/// Hertz energy (2/5) ρ ξ^{5/2} all turns into motion: √(2 U / m*). Zero without overlaps.
+fn initial_release_speed(scene: &Scene, sim: &dyn Simulation) -> f64 {
+    let worst = sim.stats().max_overlap;
+    if worst.overlap <= 0.0 {
+        return 0.0;
+    }
+    let (_, mats) = material_table(scene);
+    let st = sim.state();
+    let bodies = sim.bodies();
+    let member_start = sim.member_start();
+    // The mass a sphere moves with: its own, its body's, or infinite for a kinematic one.
+    let mass = |i: usize| {
+        if st.kinematic[i] {
+            f64::INFINITY
+        } else if i >= member_start {
+            let b = bodies.first_sphere.partition_point(|&f| f <= i) - 1;
+            bodies.mass[b]
+        } else {
+            st.mass[i]
+        }
+    };
+    let i = worst.sphere;
+    let (m_eff, r_eff, other) = match worst.partner {
+        Some(j) => {
+            let (mi, mj) = (mass(i), mass(j));
+            let m = if mj.is_infinite() {
+                mi
+            } else if mi.is_infinite() {
+                mj
+            } else {
+                mi * mj / (mi + mj)
+            };
+            (
+                m,
+                st.radius[i] * st.radius[j] / (st.radius[i] + st.radius[j]),
+                st.material[j],
+            )
+        }
+        None => (mass(i), st.radius[i], st.material[i]),
+    };
+    let coef = crate::physics::PairCoefficients::new(
+        &mats[st.material[i] as usize],
+        &mats[other as usize],
+    );
+    let rho = 4.0 / 3.0 * coef.effective_youngs_modulus * r_eff.sqrt();
+    let energy = 0.4 * rho * worst.overlap.powf(2.5);
+    (2.0 * energy / m_eff).sqrt()
+}
+
+/// [`build`] with the impact speed given (or the default from the scene's motion when `None`).
+fn build_with_impact_speed(
+    scene: &Scene,
+    options: BuildOptions,
+    impact_speed: Option<f64>,
+) -> Result<BuiltScene, SceneError> {
     scene.validate()?;
     let (names, mats) = material_table(scene);
     let table = PairTable::new(&mats);
@@ -295,10 +364,7 @@ pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneEr
         })
         .collect();
 
-    let speed = scene
-        .time
-        .impact_speed
-        .unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
+    let speed = impact_speed.unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
     let (contact_time, rayleigh, stability_limit) = timestep_limits(
         &contact_kinds(&state, &bodies),
         &planes,
