@@ -158,87 +158,14 @@ impl BodySet {
     pub fn kinetic_energy(&self) -> f64 {
         (0..self.len())
             .map(|b| {
-                let v = self.velocity[b];
-                let p = self.angular_momentum[b];
-                let i = self.inertia[b];
-                0.5 * self.mass[b] * crate::math::norm2(v)
-                    + 0.5 * (p[0] * p[0] / i[0] + p[1] * p[1] / i[1] + p[2] * p[2] / i[2])
+                body_kinetic_energy(
+                    self.mass[b],
+                    self.velocity[b],
+                    self.angular_momentum[b],
+                    self.inertia[b],
+                )
             })
             .sum()
-    }
-
-    /// Sum the subsphere forces and torques of every body: F = Σ F_s, τ = Σ τ_s + (r_s − x) × F_s.
-    pub fn gather(
-        &mut self,
-        sphere_position: &[Vec3],
-        sphere_force: &[Vec3],
-        sphere_torque: &[Vec3],
-    ) {
-        let first = &self.first_sphere;
-        let position = &self.position;
-        (
-            self.force.par_chunks_mut(BODY_CHUNK),
-            self.torque.par_chunks_mut(BODY_CHUNK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(c, (force, torque))| {
-                for o in 0..force.len() {
-                    let b = c * BODY_CHUNK + o;
-                    let mut f = [0.0; 3];
-                    let mut t = [0.0; 3];
-                    for s in first[b]..first[b + 1] {
-                        f = add(f, sphere_force[s]);
-                        let arm = sub(sphere_position[s], position[b]);
-                        t = add(t, add(sphere_torque[s], cross(arm, sphere_force[s])));
-                    }
-                    force[o] = f;
-                    torque[o] = t;
-                }
-            });
-    }
-
-    /// Half kick by `h` (s): v += h (F/m + g), π += h Rᵀ τ.
-    pub fn kick(&mut self, h: f64, gravity: Vec3) {
-        (
-            self.velocity.par_chunks_mut(BODY_CHUNK),
-            self.angular_momentum.par_chunks_mut(BODY_CHUNK),
-            self.force.par_chunks(BODY_CHUNK),
-            self.torque.par_chunks(BODY_CHUNK),
-            self.mass.par_chunks(BODY_CHUNK),
-            self.orientation.par_chunks(BODY_CHUNK),
-        )
-            .into_par_iter()
-            .for_each(|(v, pi, f, t, m, q)| {
-                for o in 0..v.len() {
-                    v[o] = add(v[o], scale(add(scale(f[o], 1.0 / m[o]), gravity), h));
-                    let tb = rotate_back(&unit_quaternion(q[o]), t[o]);
-                    pi[o] = add(pi[o], scale(tb, h));
-                }
-            });
-    }
-
-    /// Drift by `dt` (s): x += dt v and the free-rotor splitting for the orientation.
-    pub fn drift(&mut self, dt: f64) {
-        let h = 0.5 * dt;
-        (
-            self.position.par_chunks_mut(BODY_CHUNK),
-            self.orientation.par_chunks_mut(BODY_CHUNK),
-            self.angular_momentum.par_chunks_mut(BODY_CHUNK),
-            self.velocity.par_chunks(BODY_CHUNK),
-            self.inertia.par_chunks(BODY_CHUNK),
-        )
-            .into_par_iter()
-            .for_each(|(x, q, pi, v, inertia)| {
-                for o in 0..x.len() {
-                    x[o] = add(x[o], scale(v[o], dt));
-                    let mut uq = unit_quaternion(q[o]);
-                    for (axis, step) in [(0, h), (1, h), (2, dt), (1, h), (0, h)] {
-                        rotate_about_principal_axis(&mut uq, &mut pi[o], inertia[o], axis, step);
-                    }
-                    q[o] = to_array(&uq);
-                }
-            });
     }
 
     /// Put every subsphere where its body is: r_s = x + R offset, v_s = v + ω × (r_s − x), ω_s = ω.
@@ -394,14 +321,20 @@ impl BodySet {
                         v[o] = add(v[o], scale(add(scale(f, 1.0 / m[o]), gravity), h));
                         pi[o] = add(pi[o], scale(rotate_back(&unit_quaternion(q[o]), t), h));
                     }
-                    let (p, i) = (pi[o], inertia[o]);
-                    e += 0.5 * m[o] * crate::math::norm2(v[o])
-                        + 0.5 * (p[0] * p[0] / i[0] + p[1] * p[1] / i[1] + p[2] * p[2] / i[2]);
+                    e += body_kinetic_energy(m[o], v[o], pi[o], inertia[o]);
                 }
                 *energy = e;
             });
         partials.iter().sum()
     }
+}
+
+/// Kinetic energy of one body, J: ½ m v² + Σ_k π_k² / (2 I_k) (body-frame angular momentum π).
+#[inline]
+fn body_kinetic_energy(mass: f64, velocity: Vec3, pi: Vec3, inertia: Vec3) -> f64 {
+    0.5 * mass * crate::math::norm2(velocity)
+        + 0.5
+            * (pi[0] * pi[0] / inertia[0] + pi[1] * pi[1] / inertia[1] + pi[2] * pi[2] / inertia[2])
 }
 
 /// Split `slice` into consecutive pieces `bounds[k]..bounds[k + 1]` (bounds ascending, starting
@@ -437,6 +370,15 @@ mod tests {
         b
     }
 
+    /// One velocity-Verlet step of free bodies (no force, no torque) through the engine's passes.
+    fn free_step(b: &mut BodySet, dt: f64) {
+        let n = b.offsets.len();
+        let (mut x, mut v, mut w) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+        b.kick_drift_place(0.5 * dt, dt, [0.0; 3], &mut x, &mut v, &mut w);
+        let zero = vec![[0.0; 3]; n];
+        b.gather_kick(0.5 * dt, [0.0; 3], &x, &zero, &zero, &mut Vec::new());
+    }
+
     fn space_angular_momentum(b: &BodySet) -> Vec3 {
         rotate(&unit_quaternion(b.orientation[0]), b.angular_momentum[0])
     }
@@ -451,9 +393,7 @@ mod tests {
         let dt = 1e-4;
         let mut worst_energy: f64 = 0.0;
         for _ in 0..100_000 {
-            b.kick(0.5 * dt, [0.0; 3]);
-            b.drift(dt);
-            b.kick(0.5 * dt, [0.0; 3]);
+            free_step(&mut b, dt);
             worst_energy = worst_energy.max((b.kinetic_energy() / e0 - 1.0).abs());
         }
         let l1 = space_angular_momentum(&b);
@@ -476,7 +416,7 @@ mod tests {
             &[[0.0; 3]],
         );
         for _ in 0..10_000 {
-            b.drift(1e-4);
+            free_step(&mut b, 1e-4);
         }
         let axis = b.axis(0);
         assert!(
