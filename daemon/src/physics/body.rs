@@ -38,6 +38,9 @@ pub struct BodySet {
     /// Subsphere centres in the body frame, m, per sphere (indexed like the sphere arrays minus
     /// `first_sphere[0]`).
     pub offsets: Vec<Vec3>,
+    /// Sphere index bounds of the body chunks relative to the first subsphere (kept up to date
+    /// by `push`, so the time-step loop does not recompute them).
+    chunk_bounds: Vec<usize>,
 }
 
 /// The rotation of a [w, x, y, z] quaternion as nalgebra's unit quaternion.
@@ -139,6 +142,11 @@ impl BodySet {
         }
         self.first_sphere.push(first_sphere + offsets.len());
         self.offsets.extend_from_slice(offsets);
+        let base = self.first_sphere[0];
+        self.chunk_bounds = (0..self.len().div_ceil(BODY_CHUNK))
+            .map(|c| self.first_sphere[c * BODY_CHUNK] - base)
+            .chain(std::iter::once(self.first_sphere[self.len()] - base))
+            .collect();
     }
 
     /// Angular velocity of body b in the space frame, rad/s.
@@ -172,14 +180,11 @@ impl BodySet {
     /// `position`, `velocity`, `omega` are the sphere arrays from `first_sphere[0]` on.
     pub fn place_spheres(&self, position: &mut [Vec3], velocity: &mut [Vec3], omega: &mut [Vec3]) {
         let base = self.first_sphere.first().copied().unwrap_or(0);
-        let bounds: Vec<usize> = (0..self.len().div_ceil(BODY_CHUNK))
-            .map(|c| self.first_sphere[c * BODY_CHUNK] - base)
-            .chain(std::iter::once(self.first_sphere[self.len()] - base))
-            .collect();
-        let parts = split_by_bounds(position, &bounds)
+        let bounds = &self.chunk_bounds;
+        let parts = split_by_bounds(position, bounds)
             .into_iter()
-            .zip(split_by_bounds(velocity, &bounds))
-            .zip(split_by_bounds(omega, &bounds));
+            .zip(split_by_bounds(velocity, bounds))
+            .zip(split_by_bounds(omega, bounds));
         let parts: Vec<_> = parts.collect();
         parts
             .into_par_iter()
@@ -206,15 +211,6 @@ impl BodySet {
 }
 
 impl BodySet {
-    /// Sphere index bounds of the body chunks, relative to the first subsphere.
-    fn chunk_bounds(&self) -> Vec<usize> {
-        let base = self.first_sphere.first().copied().unwrap_or(0);
-        (0..self.len().div_ceil(BODY_CHUNK))
-            .map(|c| self.first_sphere[c * BODY_CHUNK] - base)
-            .chain(std::iter::once(self.first_sphere[self.len()] - base))
-            .collect()
-    }
-
     /// First half of a step in one parallel pass: half kick by `h` (s), drift by `dt` (s) with the
     /// free-rotor splitting, and the subspheres placed where their bodies now are. `position`,
     /// `velocity`, `omega` are the sphere arrays from the first subsphere on.
@@ -227,11 +223,11 @@ impl BodySet {
         velocity: &mut [Vec3],
         omega: &mut [Vec3],
     ) {
-        let bounds = self.chunk_bounds();
-        let spheres: Vec<_> = split_by_bounds(position, &bounds)
+        let bounds = &self.chunk_bounds;
+        let spheres: Vec<_> = split_by_bounds(position, bounds)
             .into_iter()
-            .zip(split_by_bounds(velocity, &bounds))
-            .zip(split_by_bounds(omega, &bounds))
+            .zip(split_by_bounds(velocity, bounds))
+            .zip(split_by_bounds(omega, bounds))
             .collect();
         let base = self.first_sphere.first().copied().unwrap_or(0);
         let (first, offsets) = (&self.first_sphere, &self.offsets);

@@ -351,16 +351,11 @@ impl<T: TangentialLaw> Engine<T> {
         let dt = self.settings.dt;
         let per = self.settings.periodicity;
         let table = &self.settings.pairs;
-        let n = self.state.len();
         let list = &mut self.list;
         let row_start = &list.row_start[..];
         let second = &list.second[..];
         // Pair ranges of the sphere chunks (whole rows), as disjoint slices of the history.
-        let chunks = n.div_ceil(CHUNK);
-        let bounds: Vec<usize> = (0..=chunks)
-            .map(|c| row_start[(c * CHUNK).min(n)] as usize)
-            .collect();
-        let parts = super::body::split_by_bounds(&mut list.history[..], &bounds);
+        let parts = super::body::split_by_bounds(&mut list.history[..], &list.chunk_pair_bounds);
         let incoming_slot = &list.incoming_slot[..];
         let outputs = DisjointWriter::new(&mut self.pair_output[..]);
         let SphereState {

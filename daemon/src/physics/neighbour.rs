@@ -31,6 +31,9 @@ pub struct VerletList<H> {
     /// Slot of each pair in the incoming-ordered buffer (a permutation of the pair indices): the
     /// force pass writes what the second sphere needs there, so the gather reads it in sequence.
     pub incoming_slot: Vec<u32>,
+    /// Pair index bounds of the sphere chunks of `CHUNK` rows (the force pass's work items),
+    /// computed once per build.
+    pub chunk_pair_bounds: Vec<usize>,
     /// Positions at the last build (for the displacement criterion), m.
     pub position_at_build: Vec<Vec3>,
     /// Number of builds so far.
@@ -51,6 +54,7 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
             history: Vec::new(),
             incoming_start: vec![0],
             incoming_slot: Vec::new(),
+            chunk_pair_bounds: vec![0, 0],
             position_at_build: Vec::new(),
             builds: 0,
             cell_start: Vec::new(),
@@ -256,6 +260,9 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
     ) {
         let (incoming_start, incoming_slot) = transpose(n, &second);
         self.row_start = start_offsets(n, &first);
+        self.chunk_pair_bounds = (0..=n.div_ceil(CHUNK))
+            .map(|c| self.row_start[(c * CHUNK).min(n)] as usize)
+            .collect();
         self.first = first;
         self.second = second;
         self.history = history;
