@@ -1,0 +1,173 @@
+//! The catalogue of published averages: which coarse-grained fields, profiles and headline
+//! scalars the daemon sends (live and recorded), in which order, with units and the labels the
+//! client shows. Names are those of `lscd run --fields-out`.
+
+use crate::protocol::{FieldsHeader, FieldsLayout, ProtocolError};
+
+/// What an entry is laid over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// One value per y–z cell (index `iz * ny + iy`).
+    Cells,
+    /// One value per y cell.
+    AlongY,
+    /// One value per z cell.
+    AlongZ,
+    /// One value.
+    Scalar,
+}
+
+/// One published quantity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Entry {
+    /// Name in the daemon's averages (`--fields-out`).
+    pub name: &'static str,
+    /// Short label for the screen.
+    pub label: &'static str,
+    /// SI unit (`1` for dimensionless).
+    pub unit: &'static str,
+    /// Cells, profile or scalar.
+    pub shape: Shape,
+}
+
+const fn e(name: &'static str, label: &'static str, unit: &'static str, shape: Shape) -> Entry {
+    Entry {
+        name,
+        label,
+        unit,
+        shape,
+    }
+}
+
+/// Every published quantity, in slice order (see [`FieldsLayout`]).
+pub const CATALOGUE: &[Entry] = &[
+    e("packing_fraction", "φ", "1", Shape::Cells),
+    e("theta_x", "θx", "rad", Shape::Cells),
+    e("stress_xx", "σxx", "Pa", Shape::Cells),
+    e("stress_yy", "σyy", "Pa", Shape::Cells),
+    e("stress_zz", "σzz", "Pa", Shape::Cells),
+    e("shear_stress", "τ", "Pa", Shape::Cells),
+    e("pressure", "P", "Pa", Shape::Cells),
+    e("friction_coefficient", "μ", "1", Shape::Cells),
+    e("strain_rate", "γ̇", "1/s", Shape::Cells),
+    e("velocity_x", "v_x", "m/s", Shape::Cells),
+    e("viscosity", "η", "Pa s", Shape::Cells),
+    e("inertial_number", "I", "1", Shape::Cells),
+    e("shear_band", "band", "1", Shape::Cells),
+    e("theta_x_profile", "θx(y)", "rad", Shape::AlongY),
+    e("surface_height", "h(y)", "m", Shape::AlongY),
+    e("band_centre", "band centre", "m", Shape::AlongZ),
+    e("band_width", "band width", "m", Shape::AlongZ),
+    e("theta_x_mean", "θx mean", "rad", Shape::Scalar),
+    e("theta_x_band", "θx band", "rad", Shape::Scalar),
+    e("theta_x_outside_band", "θx outside", "rad", Shape::Scalar),
+    e("packing_fraction_band", "φ band", "1", Shape::Scalar),
+    e(
+        "packing_fraction_outside_band",
+        "φ outside",
+        "1",
+        Shape::Scalar,
+    ),
+    e("friction_coefficient_band", "μ band", "1", Shape::Scalar),
+    e("shear_stress_band", "τ band", "Pa", Shape::Scalar),
+    e("pressure_band", "P band", "Pa", Shape::Scalar),
+    e("surface_depression_band", "depression", "m", Shape::Scalar),
+];
+
+/// Index of `name` in [`CATALOGUE`].
+pub fn index_of(name: &str) -> Option<usize> {
+    CATALOGUE.iter().position(|e| e.name == name)
+}
+
+/// Values and standard errors of one entry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Values<'a> {
+    /// The catalogue entry.
+    pub entry: &'a Entry,
+    /// Values (NaN where undefined).
+    pub value: &'a [f32],
+    /// Standard errors (NaN until two batches are complete).
+    pub error: &'a [f32],
+}
+
+/// A fields frame held by a client, live or replayed: the header and the slice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldsFrame {
+    /// Header.
+    pub header: FieldsHeader,
+    /// The slice, laid out by [`FieldsLayout`].
+    pub data: Vec<f32>,
+}
+
+impl FieldsFrame {
+    /// A frame checked against its header (version, length).
+    pub fn new(header: FieldsHeader, data: Vec<f32>) -> Result<Self, ProtocolError> {
+        header.header.check()?;
+        FieldsLayout::of(&header).check(&data)?;
+        Ok(Self { header, data })
+    }
+
+    /// The layout.
+    pub fn layout(&self) -> FieldsLayout {
+        FieldsLayout::of(&self.header)
+    }
+
+    /// Cell edges along y, m.
+    pub fn y_edges(&self) -> &[f32] {
+        &self.data[self.layout().y_edges()]
+    }
+
+    /// Cell edges along z, m.
+    pub fn z_edges(&self) -> &[f32] {
+        &self.data[self.layout().z_edges()]
+    }
+
+    /// Entry `name` of the catalogue.
+    pub fn get(&self, name: &str) -> Option<Values<'_>> {
+        let i = index_of(name)?;
+        let (v, e) = self.layout().entry(i);
+        Some(Values {
+            entry: &CATALOGUE[i],
+            value: &self.data[v],
+            error: &self.data[e],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocol::FrameHeader;
+
+    #[test]
+    fn names_are_unique_and_found() {
+        for (i, e) in CATALOGUE.iter().enumerate() {
+            assert_eq!(index_of(e.name), Some(i), "{}", e.name);
+        }
+        assert_eq!(index_of("nope"), None);
+    }
+
+    #[test]
+    fn frame_reads_back_what_was_laid_out() {
+        let header = FieldsHeader {
+            header: FrameHeader::new(1, 10, 0.5),
+            ny: 4,
+            nz: 2,
+            ..FieldsHeader::default()
+        };
+        let layout = FieldsLayout::of(&header);
+        let mut data = vec![f32::NAN; layout.len()];
+        let i = index_of("theta_x_band").unwrap_or(0);
+        let (v, e) = layout.entry(i);
+        data[v.start] = 0.3;
+        data[e.start] = 0.01;
+        let frame = FieldsFrame::new(header, data).unwrap_or_else(|e| panic!("{e}"));
+        let got = frame.get("theta_x_band").unwrap_or_else(|| panic!("entry"));
+        assert_eq!((got.value, got.error), (&[0.3f32][..], &[0.01f32][..]));
+        assert_eq!(
+            frame.get("packing_fraction").map(|v| v.value.len()),
+            Some(8)
+        );
+        assert!(FieldsFrame::new(header, vec![0.0; 3]).is_err());
+    }
+}

@@ -1,0 +1,454 @@
+//! What an MCAP recording of `lscd` holds, and how its messages are encoded and decoded: the
+//! daemon writes with these encoders, `lsc replay` and the tests read with the decoders, so the
+//! two cannot drift apart.
+//!
+//! Channels (all JSON, schemas `jsonschema`):
+//! - [`TOPIC_STATUS`] `lsc.Status`: a [`StatusFrame`] (NaN as `null`);
+//! - [`TOPIC_FIELDS`] `lsc.Fields`: `{header: FieldsHeader, data: base64 f32 LE}`, the same slice
+//!   as the live service (lossless; what replay reads);
+//! - [`TOPIC_FIELDS_GRID`] `foxglove.Grid`: the cell fields and their errors, for Foxglove;
+//! - [`TOPIC_PARTICLES`] `foxglove.PointCloud`: x, y, z, qw, qx, qy, qz as float32, with our
+//!   [`ParticlesHeader`] under the extra key `lsc`;
+//! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text, with kind, seq, step, sim time, value and
+//!   previous under `lsc`.
+//!
+//! Log and publish times are wall-clock nanoseconds since the Unix epoch (replay runs at the pace
+//! the run had); simulated time is in every payload. Metadata records: [`METADATA_SCENE`]
+//! (`name`, `toml`) and [`METADATA_BUILD`] (`version`, `protocol`, `daemon`, `segment`,
+//! `resumed_from_step`).
+
+use crate::fields::{CATALOGUE, FieldsFrame, Shape};
+use crate::protocol::{
+    EventFrame, EventKind, FLOATS_PER_PARTICLE, FieldsHeader, FieldsLayout, FrameHeader,
+    ParticlesHeader, ProtocolError, StatusFrame, Text,
+};
+use base64::Engine as _;
+use base64::engine::general_purpose::STANDARD as BASE64;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+/// Status channel.
+pub const TOPIC_STATUS: &str = "/status";
+/// Fields channel (lossless).
+pub const TOPIC_FIELDS: &str = "/fields";
+/// Fields as a Foxglove grid.
+pub const TOPIC_FIELDS_GRID: &str = "/fields/grid";
+/// Particles channel.
+pub const TOPIC_PARTICLES: &str = "/particles";
+/// Events channel.
+pub const TOPIC_EVENTS: &str = "/events";
+/// Metadata record with the scene.
+pub const METADATA_SCENE: &str = "lsc.scene";
+/// Metadata record with the build and segment.
+pub const METADATA_BUILD: &str = "lsc.build";
+/// Frame id of Foxglove messages (the cell's coordinates, m).
+pub const FRAME_ID: &str = "cell";
+
+/// A channel of the recording: topic, schema name and JSON schema text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Channel {
+    /// Topic.
+    pub topic: &'static str,
+    /// Schema name.
+    pub schema: &'static str,
+    /// JSON schema text.
+    pub schema_json: &'static str,
+}
+
+/// Every channel, in the order the daemon adds them.
+pub const CHANNELS: [Channel; 5] = [
+    Channel {
+        topic: TOPIC_STATUS,
+        schema: "lsc.Status",
+        schema_json: r#"{"type":"object","description":"lscd status (SI units; null where undefined)"}"#,
+    },
+    Channel {
+        topic: TOPIC_FIELDS,
+        schema: "lsc.Fields",
+        schema_json: r#"{"type":"object","description":"running averages: header and base64 float32 slice laid out by lsc_shared::protocol::FieldsLayout","properties":{"header":{"type":"object"},"data":{"type":"string","contentEncoding":"base64"}}}"#,
+    },
+    Channel {
+        topic: TOPIC_FIELDS_GRID,
+        schema: "foxglove.Grid",
+        schema_json: concat!(
+            r#"{"type":"object","properties":{"timestamp":"#,
+            r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
+            r#","frame_id":{"type":"string"},"pose":{"type":"object"},"column_count":{"type":"integer"},"cell_size":{"type":"object"},"row_stride":{"type":"integer"},"cell_stride":{"type":"integer"},"fields":{"type":"array"},"data":{"type":"string","contentEncoding":"base64"}}}"#
+        ),
+    },
+    Channel {
+        topic: TOPIC_PARTICLES,
+        schema: "foxglove.PointCloud",
+        schema_json: concat!(
+            r#"{"type":"object","properties":{"timestamp":"#,
+            r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
+            r#","frame_id":{"type":"string"},"pose":{"type":"object"},"point_stride":{"type":"integer"},"fields":{"type":"array"},"data":{"type":"string","contentEncoding":"base64"}}}"#
+        ),
+    },
+    Channel {
+        topic: TOPIC_EVENTS,
+        schema: "foxglove.Log",
+        schema_json: concat!(
+            r#"{"type":"object","properties":{"timestamp":"#,
+            r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
+            r#","level":{"type":"integer"},"message":{"type":"string"},"name":{"type":"string"},"file":{"type":"string"},"line":{"type":"integer"}}}"#
+        ),
+    },
+];
+
+/// Why a recorded message cannot be decoded.
+#[derive(Debug)]
+pub enum DecodeError {
+    /// Not the JSON expected.
+    Json(serde_json::Error),
+    /// Bad base64 data.
+    Base64(String),
+    /// A frame of another protocol version, or truncated.
+    Protocol(ProtocolError),
+}
+
+impl std::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Json(e) => write!(f, "not a recorded lsc message: {e}"),
+            Self::Base64(e) => write!(f, "bad base64 data: {e}"),
+            Self::Protocol(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for DecodeError {}
+
+impl From<serde_json::Error> for DecodeError {
+    fn from(e: serde_json::Error) -> Self {
+        Self::Json(e)
+    }
+}
+
+impl From<ProtocolError> for DecodeError {
+    fn from(e: ProtocolError) -> Self {
+        Self::Protocol(e)
+    }
+}
+
+/// Serde helpers writing non-finite f64 as `null` and reading `null` back as NaN (JSON has no
+/// NaN; serde_json would write `null` and then refuse to read it).
+pub mod nullable {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Write a finite value as a number, anything else as `null`.
+    pub fn serialize<S: Serializer>(value: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if value.is_finite() {
+            s.serialize_f64(*value)
+        } else if value.is_infinite() {
+            s.serialize_str(if *value > 0.0 { "inf" } else { "-inf" })
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    /// Read a number, `null` (NaN) or `"inf"` / `"-inf"`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Repr {
+            Number(f64),
+            Text(String),
+            Null(()),
+        }
+        Ok(match Option::<Repr>::deserialize(d)? {
+            Some(Repr::Number(v)) => v,
+            Some(Repr::Text(t)) if t == "inf" => f64::INFINITY,
+            Some(Repr::Text(t)) if t == "-inf" => f64::NEG_INFINITY,
+            _ => f64::NAN,
+        })
+    }
+}
+
+fn timestamp(wall_ns: u64) -> Value {
+    json!({"sec": wall_ns / 1_000_000_000, "nsec": wall_ns % 1_000_000_000})
+}
+
+fn floats_base64(data: &[f32]) -> String {
+    let mut bytes = Vec::with_capacity(4 * data.len());
+    for v in data {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    BASE64.encode(bytes)
+}
+
+fn floats_from_base64(text: &str) -> Result<Vec<f32>, DecodeError> {
+    let bytes = BASE64
+        .decode(text)
+        .map_err(|e| DecodeError::Base64(e.to_string()))?;
+    if bytes.len() % 4 != 0 {
+        return Err(DecodeError::Base64(format!(
+            "{} bytes is not a whole number of float32",
+            bytes.len()
+        )));
+    }
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
+/// Encode a status frame.
+pub fn encode_status(frame: &StatusFrame) -> Vec<u8> {
+    serde_json::to_vec(frame).unwrap_or_default()
+}
+
+/// Decode a status frame (checks the version).
+pub fn decode_status(bytes: &[u8]) -> Result<StatusFrame, DecodeError> {
+    let frame: StatusFrame = serde_json::from_slice(bytes)?;
+    frame.header.check()?;
+    Ok(frame)
+}
+
+#[derive(Serialize, Deserialize)]
+struct FieldsRecord {
+    header: FieldsHeader,
+    data: String,
+}
+
+/// Encode a fields frame (lossless).
+pub fn encode_fields(header: &FieldsHeader, data: &[f32]) -> Vec<u8> {
+    serde_json::to_vec(&FieldsRecord {
+        header: *header,
+        data: floats_base64(data),
+    })
+    .unwrap_or_default()
+}
+
+/// Decode a fields frame (checks the version and the length).
+pub fn decode_fields(bytes: &[u8]) -> Result<FieldsFrame, DecodeError> {
+    let r: FieldsRecord = serde_json::from_slice(bytes)?;
+    Ok(FieldsFrame::new(r.header, floats_from_base64(&r.data)?)?)
+}
+
+/// Encode the cell fields (values and errors) as a `foxglove.Grid` at `wall_ns`: rows along z,
+/// columns along y, uniform cells of the first cell's size.
+pub fn encode_fields_grid(header: &FieldsHeader, data: &[f32], wall_ns: u64) -> Vec<u8> {
+    let layout = FieldsLayout::of(header);
+    let cells: Vec<usize> = (0..CATALOGUE.len())
+        .filter(|&i| CATALOGUE[i].shape == Shape::Cells)
+        .collect();
+    let mut fields = Vec::new();
+    for (k, &i) in cells.iter().enumerate() {
+        let name = CATALOGUE[i].name;
+        fields.push(json!({"name": name, "offset": 8 * k, "type": 7}));
+        fields.push(json!({"name": format!("{name}_error"), "offset": 8 * k + 4, "type": 7}));
+    }
+    let cell_stride = 8 * cells.len();
+    let mut bytes = Vec::with_capacity(cell_stride * layout.ny * layout.nz);
+    for c in 0..layout.ny * layout.nz {
+        for &i in &cells {
+            let (v, e) = layout.entry(i);
+            let value = data.get(v.start + c).copied().unwrap_or(f32::NAN);
+            let error = data.get(e.start + c).copied().unwrap_or(f32::NAN);
+            bytes.extend_from_slice(&value.to_le_bytes());
+            bytes.extend_from_slice(&error.to_le_bytes());
+        }
+    }
+    let edge = |r: std::ops::Range<usize>| -> (f32, f32) {
+        let e = &data[r.start.min(data.len())..r.end.min(data.len())];
+        match e {
+            [a, b, ..] => (*a, b - a),
+            _ => (0.0, 0.0),
+        }
+    };
+    let (y0, dy) = edge(layout.y_edges());
+    let (z0, dz) = edge(layout.z_edges());
+    serde_json::to_vec(&json!({
+        "timestamp": timestamp(wall_ns),
+        "frame_id": FRAME_ID,
+        // The grid's x axis is the cell's y, its y axis the cell's z: rotate +90° about x.
+        "pose": {"position": {"x": 0.0, "y": y0, "z": z0},
+                 "orientation": {"x": std::f64::consts::FRAC_1_SQRT_2, "y": 0.0, "z": 0.0, "w": std::f64::consts::FRAC_1_SQRT_2}},
+        "column_count": layout.ny,
+        "cell_size": {"x": dy, "y": dz},
+        "row_stride": cell_stride * layout.ny,
+        "cell_stride": cell_stride,
+        "fields": fields,
+        "data": BASE64.encode(bytes),
+    }))
+    .unwrap_or_default()
+}
+
+/// Encode particles as a `foxglove.PointCloud` at `wall_ns`.
+pub fn encode_particles(header: &ParticlesHeader, data: &[f32], wall_ns: u64) -> Vec<u8> {
+    let names = ["x", "y", "z", "qw", "qx", "qy", "qz"];
+    let fields: Vec<Value> = names
+        .iter()
+        .enumerate()
+        .map(|(k, n)| json!({"name": n, "offset": 4 * k, "type": 7}))
+        .collect();
+    serde_json::to_vec(&json!({
+        "timestamp": timestamp(wall_ns),
+        "frame_id": FRAME_ID,
+        "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0},
+                 "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
+        "point_stride": 4 * FLOATS_PER_PARTICLE,
+        "fields": fields,
+        "data": floats_base64(data),
+        "lsc": header,
+    }))
+    .unwrap_or_default()
+}
+
+#[derive(Deserialize)]
+struct ParticlesRecord {
+    data: String,
+    lsc: ParticlesHeader,
+}
+
+/// Decode particles: the header and `count` × [`FLOATS_PER_PARTICLE`] floats.
+pub fn decode_particles(bytes: &[u8]) -> Result<(ParticlesHeader, Vec<f32>), DecodeError> {
+    let r: ParticlesRecord = serde_json::from_slice(bytes)?;
+    r.lsc.header.check()?;
+    let data = floats_from_base64(&r.data)?;
+    let needed = r.lsc.count as usize * FLOATS_PER_PARTICLE;
+    if data.len() < needed {
+        return Err(ProtocolError::Truncated {
+            needed,
+            present: data.len(),
+        }
+        .into());
+    }
+    Ok((r.lsc, data))
+}
+
+#[derive(Serialize, Deserialize)]
+struct EventDetails {
+    header: FrameHeader,
+    kind: EventKind,
+    #[serde(with = "nullable")]
+    value: f64,
+    #[serde(with = "nullable")]
+    previous: f64,
+}
+
+#[derive(Deserialize)]
+struct EventRecord {
+    message: String,
+    lsc: EventDetails,
+}
+
+/// Encode an event as a `foxglove.Log` at `wall_ns` (warnings and guard trips at level WARNING).
+pub fn encode_event(event: &EventFrame, wall_ns: u64) -> Vec<u8> {
+    let kind = event.event_kind();
+    serde_json::to_vec(&json!({
+        "timestamp": timestamp(wall_ns),
+        "level": if kind.is_warning() { 3 } else { 2 },
+        "message": event.text.as_str(),
+        "name": format!("lscd.{}", kind.name()),
+        "file": "",
+        "line": 0,
+        "lsc": EventDetails {
+            header: event.header,
+            kind,
+            value: event.value,
+            previous: event.previous,
+        },
+    }))
+    .unwrap_or_default()
+}
+
+/// Decode an event.
+pub fn decode_event(bytes: &[u8]) -> Result<EventFrame, DecodeError> {
+    let r: EventRecord = serde_json::from_slice(bytes)?;
+    r.lsc.header.check()?;
+    Ok(EventFrame {
+        header: r.lsc.header,
+        kind: r.lsc.kind.code(),
+        reserved: 0,
+        value: r.lsc.value,
+        previous: r.lsc.previous,
+        text: Text::new(&r.message),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocol::RunState;
+
+    #[test]
+    fn status_round_trips_with_nan_and_infinity() {
+        let mut s = StatusFrame {
+            header: FrameHeader::new(3, 400, 0.25),
+            kinetic_energy_j: 1.5e-6,
+            state: RunState::Paused.code(),
+            ..StatusFrame::default()
+        };
+        s.eta_s = f64::INFINITY;
+        let back = decode_status(&encode_status(&s)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.header, s.header);
+        assert_eq!(back.kinetic_energy_j, 1.5e-6);
+        assert!(back.wall_velocity_m_s.is_nan());
+        assert_eq!(back.eta_s, f64::INFINITY);
+        assert_eq!(back.run_state(), RunState::Paused);
+    }
+
+    #[test]
+    fn fields_round_trip_bit_for_bit() {
+        let header = FieldsHeader {
+            header: FrameHeader::new(1, 10, 0.5),
+            ny: 3,
+            nz: 2,
+            window_from_s: f64::NAN,
+            ..FieldsHeader::default()
+        };
+        let n = FieldsLayout::of(&header).len();
+        let data: Vec<f32> = (0..n).map(|i| i as f32 * 0.5 - 3.0).collect();
+        let frame = decode_fields(&encode_fields(&header, &data)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(frame.data, data);
+        assert!(frame.header.window_from_s.is_nan());
+        let grid: Value = serde_json::from_slice(&encode_fields_grid(&header, &data, 5))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(grid["column_count"], 3);
+        let bytes = BASE64
+            .decode(grid["data"].as_str().unwrap_or(""))
+            .unwrap_or_default();
+        assert_eq!(
+            bytes.len(),
+            grid["row_stride"].as_u64().unwrap_or(0) as usize * 2
+        );
+    }
+
+    #[test]
+    fn particles_and_events_round_trip() {
+        let h = ParticlesHeader {
+            header: FrameHeader::new(2, 5, 0.1),
+            total: 4,
+            count: 2,
+            stride: 2,
+            floats_per_particle: FLOATS_PER_PARTICLE as u32,
+        };
+        let data: Vec<f32> = (0..14).map(|i| i as f32).collect();
+        let (back, floats) =
+            decode_particles(&encode_particles(&h, &data, 7)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((back, floats), (h, data));
+        let event = EventFrame {
+            header: FrameHeader::new(9, 100, 2.0),
+            kind: EventKind::WallVelocity.code(),
+            reserved: 0,
+            value: 0.05,
+            previous: f64::NAN,
+            text: Text::new("wall velocity 0.038 → 0.050 m/s"),
+        };
+        let back = decode_event(&encode_event(&event, 1)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.header, event.header);
+        assert_eq!(back.event_kind(), EventKind::WallVelocity);
+        assert_eq!(back.text.as_str(), event.text.as_str());
+        assert!(back.previous.is_nan());
+    }
+
+    #[test]
+    fn another_version_is_refused() {
+        let mut s = StatusFrame::default();
+        s.header.version += 1;
+        let e = decode_status(&encode_status(&s)).expect_err("other version");
+        assert!(e.to_string().contains("protocol version"), "{e}");
+    }
+}
