@@ -1037,11 +1037,11 @@ pub fn daemon_attributes(
     scene: &str,
     pid: u32,
 ) -> Result<AttributeSpecifier, Box<dyn std::error::Error>> {
-    let scene = if scene.len() > 200 {
-        &scene[..scene.floor_char_boundary(200)]
-    } else {
-        scene
-    };
+    let mut end = scene.len().min(200);
+    while !scene.is_char_boundary(end) {
+        end -= 1;
+    }
+    let scene = &scene[..end];
     Ok(AttributeSpecifier::new()
         .define(
             &PROTOCOL_ATTRIBUTE.try_into()?,
@@ -1066,7 +1066,7 @@ pub fn client_requirements() -> Result<AttributeVerifier, Box<dyn std::error::Er
 pub fn attribute(attributes: &AttributeSet, key: &str) -> Option<String> {
     attributes
         .iter()
-        .find(|a| a.key().to_string() == key)
+        .find(|a| a.key().as_bytes() == key.as_bytes())
         .map(|a| a.value().to_string())
 }
 
