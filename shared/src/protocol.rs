@@ -32,10 +32,6 @@ pub const PROTOCOL_VERSION: u32 = 1;
 pub const MAGIC: u32 = u32::from_le_bytes(*b"LSC\0");
 /// Service attribute holding [`PROTOCOL_VERSION`] as decimal text.
 pub const PROTOCOL_ATTRIBUTE: &str = "lsc.protocol";
-/// Service attribute holding the scene name.
-pub const SCENE_ATTRIBUTE: &str = "lsc.scene";
-/// Service attribute holding the daemon's process id.
-pub const PID_ATTRIBUTE: &str = "lsc.pid";
 /// Longest daemon name, bytes.
 pub const MAX_DAEMON_NAME: usize = 64;
 /// Events kept for late subscribers.
@@ -403,6 +399,8 @@ pub struct StatusFrame {
     pub last_checkpoint_step: u64,
     /// Events published so far (the seq of the newest).
     pub events: u64,
+    /// Name of the scene being run.
+    pub scene: Text,
 }
 
 impl Default for StatusFrame {
@@ -441,6 +439,7 @@ impl Default for StatusFrame {
             checkpoint_every_s: 0.0,
             last_checkpoint_step: 0,
             events: 0,
+            scene: Text::default(),
         }
     }
 }
@@ -490,6 +489,18 @@ impl Text {
     pub fn as_str(&self) -> &str {
         let n = (self.len as usize).min(TEXT_BYTES);
         std::str::from_utf8(&self.bytes[..n]).unwrap_or("")
+    }
+}
+
+impl Serialize for Text {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for Text {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(Self::new(&String::deserialize(d)?))
     }
 }
 
@@ -1032,26 +1043,14 @@ pub fn notify_service<S: iceoryx2::service::Service>(
         .event_id_max_value(8)
 }
 
-/// The attributes the daemon creates its services with.
-pub fn daemon_attributes(
-    scene: &str,
-    pid: u32,
-) -> Result<AttributeSpecifier, Box<dyn std::error::Error>> {
-    let mut end = scene.len().min(200);
-    while !scene.is_char_boundary(end) {
-        end -= 1;
-    }
-    let scene = &scene[..end];
-    Ok(AttributeSpecifier::new()
-        .define(
-            &PROTOCOL_ATTRIBUTE.try_into()?,
-            &PROTOCOL_VERSION.to_string().as_str().try_into()?,
-        )?
-        .define(&SCENE_ATTRIBUTE.try_into()?, &scene.try_into()?)?
-        .define(
-            &PID_ATTRIBUTE.try_into()?,
-            &pid.to_string().as_str().try_into()?,
-        )?)
+/// The attributes the daemon creates its services with: the protocol version only (the scene
+/// and pid are in [`StatusFrame`]; a service outlives its daemon while clients hold it, so
+/// anything else would go stale when a new daemon of the name takes it over).
+pub fn daemon_attributes() -> Result<AttributeSpecifier, Box<dyn std::error::Error>> {
+    Ok(AttributeSpecifier::new().define(
+        &PROTOCOL_ATTRIBUTE.try_into()?,
+        &PROTOCOL_VERSION.to_string().as_str().try_into()?,
+    )?)
 }
 
 /// The attribute requirement clients open services with: this protocol version.
@@ -1157,7 +1156,7 @@ mod tests {
     -> Result<(), Box<dyn std::error::Error>> {
         let node = NodeBuilder::new().create::<local::Service>()?;
         let names = ServiceNames::new("protocol-test")?;
-        let attrs = daemon_attributes("scene", 42)?;
+        let attrs = daemon_attributes()?;
         let created = status_service(node.service_builder(&names.status.as_str().try_into()?))
             .create_with_attributes(&attrs)?;
         let publisher = created.publisher_builder().create()?;
@@ -1169,8 +1168,8 @@ mod tests {
         let opened = status_service(node.service_builder(&names.status.as_str().try_into()?))
             .open_with_attributes(&client_requirements()?)?;
         assert_eq!(
-            attribute(opened.attributes(), SCENE_ATTRIBUTE).as_deref(),
-            Some("scene")
+            attribute(opened.attributes(), PROTOCOL_ATTRIBUTE),
+            Some(PROTOCOL_VERSION.to_string())
         );
         assert_eq!(protocol_mismatch(opened.attributes()), None);
         let subscriber = opened.subscriber_builder().create()?;
