@@ -7,11 +7,13 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod launch;
 pub mod math;
 pub mod physics;
 pub mod precision;
 pub mod run;
 pub mod scene;
+pub mod service;
 pub mod shape;
 pub mod stability;
 pub mod statistics;

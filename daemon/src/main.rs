@@ -7,19 +7,12 @@
 #![allow(clippy::needless_range_loop)]
 
 use clap::{Parser, Subcommand};
-use lsc_daemon::analysis::RunningAverage;
-use lsc_daemon::run::{
-    FinalState, SETTLED_STATE_KIND, SettledState, format_duration, progress_line, run_until,
-    write_json_atomically,
-};
-use lsc_daemon::scene::{BuildOptions, build, presets};
+use lsc_daemon::run::format_duration;
+use lsc_daemon::scene::presets;
 use lsc_daemon::{bench, shape, verify};
-use lsc_shared::scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// The preset run when neither a scene nor a preset is given.
-const DEFAULT_PRESET: &str = "demo";
 
 #[derive(Parser)]
 #[command(
@@ -34,47 +27,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene headless to its end time (default: the embedded example scene).
-    Run {
-        /// Scene file (TOML, SI units; see README).
-        #[arg(long, conflicts_with = "preset")]
-        scene: Option<PathBuf>,
-        /// A preset compiled into the binary (`lscd presets` lists them; default: demo).
-        #[arg(long)]
-        preset: Option<String>,
-        /// Simulated end time, s (overrides the scene's time.until).
-        #[arg(long, allow_negative_numbers = true)]
-        until: Option<f64>,
-        /// Worker threads of the force computation (default: all cores).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
-        threads: Option<u32>,
-        /// Write positions, velocities and run statistics here when the run ends (JSON).
-        #[arg(long)]
-        final_state: Option<PathBuf>,
-        /// Accept a user time step above the stability limit.
-        #[arg(long)]
-        force_dt: bool,
-        /// Print the scene as TOML and exit.
-        #[arg(long)]
-        dump_scene: bool,
-        /// Write the running averages of the coarse-grained fields here when the run ends (JSON;
-        /// keys documented in the README).
-        #[arg(long)]
-        fields_out: Option<PathBuf>,
-        /// Start of the averaging window, s (default: 80 % of the end time, as the paper's 80–100 s).
-        #[arg(long, allow_negative_numbers = true)]
-        average_from: Option<f64>,
-        /// Sample the fields every this many steps (default 200).
-        #[arg(long)]
-        sample_every: Option<u64>,
-        /// Shear cell: write the settled filling here when the walls start (JSON).
-        #[arg(long)]
-        settled_state: Option<PathBuf>,
-        /// Shear cell: start from a settled filling written by --settled-state (same scene; the
-        /// shear velocity may differ) and start the walls at once.
-        #[arg(long)]
-        start_from: Option<PathBuf>,
-    },
+    /// Run a scene as a daemon (live services, control, optional recording), or --headless.
+    Run(lsc_daemon::launch::RunArgs),
     /// Run the built-in verification cases against analytic results.
     Verify {
         /// Print the cases as a JSON list (or the chosen report as JSON).
@@ -178,247 +132,11 @@ fn with_threads<R: Send>(threads: Option<u32>, f: impl FnOnce() -> R + Send) -> 
     Ok(pool.install(f))
 }
 
-fn load_scene(path: Option<&PathBuf>, preset: Option<&str>) -> Result<Scene, Failure> {
-    match path {
-        None => {
-            let name = preset.unwrap_or(DEFAULT_PRESET);
-            presets::preset(name).map(|p| p.scene).map_err(|known| {
-                bad_input(format!(
-                    "--preset = {name}: allowed one of {}",
-                    known.join(", ")
-                ))
-            })
-        }
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                bad_input(format!("--scene = {}: cannot read it: {e}", p.display()))
-            })?;
-            Scene::from_toml(&text).map_err(|e| bad_input(format!("scene {}: {e}", p.display())))
-        }
-    }
-}
 
-fn write_json(path: &PathBuf, value: &impl serde::Serialize) -> Result<(), Failure> {
-    let text = serde_json::to_string_pretty(value)
-        .map_err(|e| other(format!("cannot encode JSON: {e}")))?;
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, text + "\n")
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| other(format!("cannot write {}: {e}", path.display())))
-}
 
-#[allow(clippy::too_many_arguments)]
-fn cmd_run(
-    scene_path: Option<PathBuf>,
-    preset: Option<String>,
-    until: Option<f64>,
-    threads: Option<u32>,
-    outputs: RunOutputs,
-    force_dt: bool,
-    dump_scene: bool,
-) -> Result<(), Failure> {
-    let mut scene = load_scene(scene_path.as_ref(), preset.as_deref())?;
-    if let Some(t) = until {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(bad_input(format!(
-                "--until = {t}: allowed a finite number of seconds >= 0"
-            )));
-        }
-        scene.time.until = t;
-    }
-    if dump_scene {
-        print!("{}", scene.to_toml());
-        return Ok(());
-    }
-    let start_from = match &outputs.start_from {
-        None => None,
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                bad_input(format!(
-                    "--start-from = {}: cannot read it: {e}",
-                    p.display()
-                ))
-            })?;
-            let settled: SettledState = serde_json::from_str(&text).map_err(|e| {
-                bad_input(format!(
-                    "--start-from = {}: not a settled-state file: {e}",
-                    p.display()
-                ))
-            })?;
-            if settled.kind != SETTLED_STATE_KIND {
-                return Err(bad_input(format!(
-                    "--start-from = {}: kind \"{}\": allowed \"{SETTLED_STATE_KIND}\"",
-                    p.display(),
-                    settled.kind
-                )));
-            }
-            Some(settled)
-        }
-    };
-    with_threads(threads, || {
-        run_scene(&scene, &outputs, start_from, force_dt)
-    })?
-}
 
-/// Files a run reads and writes besides its scene, and how it averages.
-struct RunOutputs {
-    fields_out: Option<PathBuf>,
-    average_from: Option<f64>,
-    sample_every: Option<u64>,
-    final_state: Option<PathBuf>,
-    settled_state: Option<PathBuf>,
-    start_from: Option<PathBuf>,
-}
 
-fn run_scene(
-    scene: &Scene,
-    outputs: &RunOutputs,
-    start_from: Option<SettledState>,
-    force_dt: bool,
-) -> Result<(), Failure> {
-    let built =
-        build(scene, BuildOptions { force_dt }).map_err(|e| bad_input(format!("scene: {e}")))?;
-    let mut sim = built.simulation;
-    let mut schedule = built.schedule;
-    if let Some(settled) = start_from {
-        let from = outputs
-            .start_from
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default();
-        sim.restore(&settled.snapshot).map_err(|e| {
-            bad_input(format!(
-                "--start-from = {from}: {e} (made from scene \"{}\")",
-                settled.scene
-            ))
-        })?;
-        if let Some(s) = schedule.as_mut() {
-            let v = s.shear_velocity;
-            s.set_walls(sim.as_mut(), v).map_err(other)?;
-            s.started_at = Some(sim.stats().time);
-        }
-        eprintln!(
-            "lscd: started from the settled state {from} at t = {:.4} s",
-            sim.stats().time
-        );
-    }
-    let state = sim.state();
-    eprintln!(
-        "lscd: scene \"{}\": {} spheres ({} mobile), {} threads",
-        scene.name,
-        state.len(),
-        state.mobile_count(),
-        rayon::current_num_threads()
-    );
-    eprintln!("lscd: {}", built.timestep);
-    for stage in sim.stages() {
-        eprintln!("lscd: stage: {stage}");
-    }
-    let until = scene.time.until;
-    let steps_needed = ((until - sim.stats().time) / sim.dt()).max(0.0).ceil();
-    eprintln!("lscd: running to t = {until} s ({steps_needed} steps)");
-    let mut averages = match &outputs.fields_out {
-        None => None,
-        Some(_) => Some(running_average(scene, sim.as_ref(), outputs)?),
-    };
-    let (steps0, time0) = (sim.stats().steps, sim.stats().time);
-    if let Some(s) = schedule.as_ref().filter(|s| s.started_at.is_none()) {
-        eprintln!(
-            "lscd: shear cell: walls at rest until the mean kinetic energy per grain is below {:.3e} J \
-             (or t = {} s), then moving at ∓{:.4} m/s",
-            s.settle_kinetic_energy,
-            s.settle_max_time,
-            0.5 * s.shear_velocity
-        );
-    }
-    let report = run_until(
-        sim.as_mut(),
-        until,
-        2.0,
-        schedule.as_mut(),
-        &mut |stats, wall| {
-            eprintln!("lscd: {}", progress_line(stats, wall, steps0, time0, until));
-        },
-        &mut |sim| {
-            let stats = sim.stats();
-            eprintln!(
-                "lscd: filling settled at t = {:.4} s (kinetic energy {:.3e} J): walls started",
-                stats.time, stats.kinetic_energy
-            );
-            if let Some(path) = &outputs.settled_state {
-                let settled = SettledState {
-                    kind: SETTLED_STATE_KIND.to_string(),
-                    scene: scene.name.clone(),
-                    time: stats.time,
-                    snapshot: sim.snapshot(),
-                };
-                match write_json_atomically(path, &settled) {
-                    Ok(()) => eprintln!("lscd: settled state written to {}", path.display()),
-                    Err(e) => eprintln!("lscd: warning: {e}"),
-                }
-            }
-        },
-        &mut |sim| {
-            if let Some(a) = averages.as_mut() {
-                a.observe(sim);
-            }
-        },
-    );
-    let stats = sim.stats();
-    eprintln!(
-        "lscd: done: t = {:.6} s, {} steps in {} ({:.0} steps/s), {} neighbour builds",
-        report.time,
-        report.steps,
-        format_duration(report.wall_seconds),
-        report.steps as f64 / report.wall_seconds.max(1e-9),
-        stats.neighbour_builds
-    );
-    if let (Some(path), Some(a)) = (&outputs.fields_out, &averages) {
-        let fields = a.averages();
-        fields
-            .write_json(path)
-            .map_err(|e| other(format!("cannot write {}: {e}", path.display())))?;
-        eprintln!("lscd: {}", fields.summary().replace('\n', "\nlscd: "));
-        eprintln!("lscd: field averages written to {}", path.display());
-    }
-    if let Some(path) = &outputs.final_state {
-        write_json(
-            path,
-            &FinalState::new(
-                sim.as_ref(),
-                &report,
-                built.timestep,
-                built.wall_spheres.clone(),
-            ),
-        )?;
-        eprintln!("lscd: final state written to {}", path.display());
-    }
-    match report.stopped_by_guard {
-        Some(trip) => Err(other(format!("run stopped: {trip}"))),
-        None => Ok(()),
-    }
-}
 
-/// The running averages `--fields-out` asks for: every field on the scene's default grid.
-fn running_average(
-    scene: &Scene,
-    sim: &dyn lsc_daemon::physics::Simulation,
-    outputs: &RunOutputs,
-) -> Result<RunningAverage, Failure> {
-    let start_time = outputs.average_from.unwrap_or(0.8 * scene.time.until);
-    if !(start_time.is_finite() && start_time >= 0.0) {
-        return Err(bad_input(format!(
-            "--average-from = {start_time}: allowed a finite number of seconds >= 0"
-        )));
-    }
-    lsc_daemon::analysis::all_fields_average(scene, sim, start_time, outputs.sample_every).map_err(
-        |e| {
-            bad_input(format!(
-                "--fields-out / --sample-every / --average-from: {e}"
-            ))
-        },
-    )
-}
 
 fn cmd_statistics(
     json: bool,
@@ -742,35 +460,13 @@ fn cmd_shapes(json: bool) -> Result<(), Failure> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run {
-            scene,
-            preset,
-            until,
-            threads,
-            final_state,
-            force_dt,
-            dump_scene,
-            fields_out,
-            average_from,
-            sample_every,
-            settled_state,
-            start_from,
-        } => cmd_run(
-            scene,
-            preset,
-            until,
-            threads,
-            RunOutputs {
-                fields_out,
-                average_from,
-                sample_every,
-                final_state,
-                settled_state,
-                start_from,
-            },
-            force_dt,
-            dump_scene,
-        ),
+        Command::Run(args) => {
+            lsc_daemon::launch::init_logging();
+            lsc_daemon::launch::run(args).map_err(|e| Failure {
+                code: e.code,
+                message: e.message,
+            })
+        }
         Command::Verify {
             json,
             stability,

@@ -1043,17 +1043,11 @@ pub fn notify_service<S: iceoryx2::service::Service>(
         .event_id_max_value(8)
 }
 
-/// The attributes the daemon creates its services with: the protocol version only (the scene
-/// and pid are in [`StatusFrame`]; a service outlives its daemon while clients hold it, so
-/// anything else would go stale when a new daemon of the name takes it over).
-pub fn daemon_attributes() -> Result<AttributeSpecifier, Box<dyn std::error::Error>> {
-    Ok(AttributeSpecifier::new().define(
-        &PROTOCOL_ATTRIBUTE.try_into()?,
-        &PROTOCOL_VERSION.to_string().as_str().try_into()?,
-    )?)
-}
-
-/// The attribute requirement clients open services with: this protocol version.
+/// The attributes every side opens services with: this protocol version. The daemon passes it to
+/// `open_or_create_with_attributes` (a new service gets the attribute, an existing one must have
+/// it); clients to `open_with_attributes`. Nothing else is an attribute: a service outlives its
+/// daemon while clients hold it, so a scene name or pid would go stale (they are in
+/// [`StatusFrame`]).
 pub fn client_requirements() -> Result<AttributeVerifier, Box<dyn std::error::Error>> {
     Ok(AttributeVerifier::new().require(
         &PROTOCOL_ATTRIBUTE.try_into()?,
@@ -1156,9 +1150,9 @@ mod tests {
     -> Result<(), Box<dyn std::error::Error>> {
         let node = NodeBuilder::new().create::<local::Service>()?;
         let names = ServiceNames::new("protocol-test")?;
-        let attrs = daemon_attributes()?;
+        let attrs = client_requirements()?;
         let created = status_service(node.service_builder(&names.status.as_str().try_into()?))
-            .create_with_attributes(&attrs)?;
+            .open_or_create_with_attributes(&attrs)?;
         let publisher = created.publisher_builder().create()?;
         let frame = StatusFrame {
             header: FrameHeader::new(1, 2, 0.5),
@@ -1182,7 +1176,7 @@ mod tests {
         assert_eq!(got.map(|s| s.header), Some(frame.header));
 
         let fields = fields_service(node.service_builder(&names.fields.as_str().try_into()?))
-            .create_with_attributes(&attrs)?;
+            .open_or_create_with_attributes(&attrs)?;
         let fields_pub = fields
             .publisher_builder()
             .initial_max_slice_len(16)
@@ -1206,7 +1200,7 @@ mod tests {
         );
 
         let control = control_service(node.service_builder(&names.control.as_str().try_into()?))
-            .create_with_attributes(&attrs)?;
+            .open_or_create_with_attributes(&attrs)?;
         let server = control.server_builder().create()?;
         let client = control_service(node.service_builder(&names.control.as_str().try_into()?))
             .open_with_attributes(&client_requirements()?)?
@@ -1223,7 +1217,7 @@ mod tests {
         assert_eq!(reply.message.as_str(), "paused");
 
         let notify = notify_service(node.service_builder(&names.notify.as_str().try_into()?))
-            .create_with_attributes(&attrs)?;
+            .open_or_create_with_attributes(&attrs)?;
         let notifier = notify.notifier_builder().create()?;
         let listener = notify_service(node.service_builder(&names.notify.as_str().try_into()?))
             .open_with_attributes(&client_requirements()?)?

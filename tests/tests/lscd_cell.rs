@@ -89,6 +89,7 @@ fn a_settled_filling_is_saved_and_reused_for_another_shear_speed() {
     let final1 = dir.join("final1.json");
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         &scene,
         "--settled-state",
@@ -117,6 +118,7 @@ fn a_settled_filling_is_saved_and_reused_for_another_shear_speed() {
     );
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         &faster,
         "--start-from",
@@ -136,6 +138,7 @@ fn a_settled_filling_is_saved_and_reused_for_another_shear_speed() {
     );
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         &other,
         "--start-from",
@@ -177,7 +180,7 @@ fn bad_shapes_and_cells_are_rejected_with_field_value_and_range() {
     ];
     for (what, text, needles) in cases {
         let p = write_file(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
-        let o = lscd(&["run", "--scene", &p]);
+        let o = lscd(&["run", "--headless", "--scene", &p]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
         assert!(!err.contains("panicked"), "{what}: {err}");
@@ -194,6 +197,7 @@ fn field_averages_are_written_with_errors() {
     let out = dir.join("fields.json");
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         &scene,
         "--fields-out",
@@ -233,6 +237,7 @@ fn field_averages_are_written_with_errors() {
     assert!(v["y_edges"].is_null() && v["grid"]["y_edges"].is_array());
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         &scene,
         "--fields-out",

@@ -25,6 +25,7 @@ fn headless_run_writes_the_final_state_and_reports_progress() {
     let out = dir.join("final.json");
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         "../daemon/scenes/example.toml",
         "--until",
@@ -75,7 +76,7 @@ fn lsc_shared_parse(text: &str) -> bool {
     // The dumped scene must itself be a valid scene file.
     let dir = scratch("dump");
     let p = write_file(&dir, "dumped.toml", text);
-    let o = lscd(&["run", "--scene", &p, "--until", "0", "--threads", "1"]);
+    let o = lscd(&["run", "--headless", "--scene", &p, "--until", "0", "--threads", "1"]);
     o.status.success()
 }
 
@@ -126,7 +127,7 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
     ];
     for (what, text, needles) in cases {
         let p = write_file(&dir, &format!("{}.toml", what.replace(' ', "_")), &text);
-        let o = lscd(&["run", "--scene", &p]);
+        let o = lscd(&["run", "--headless", "--scene", &p]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
         assert!(!err.contains("panicked"), "{what}: {err}");
@@ -134,7 +135,7 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
             assert!(err.contains(n), "{what}: missing {n:?} in {err}");
         }
     }
-    let o = lscd(&["run", "--scene", "/nonexistent/scene.toml"]);
+    let o = lscd(&["run", "--headless", "--scene", "/nonexistent/scene.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--scene = /nonexistent/scene.toml"));
     for (args, needle) in [
@@ -146,7 +147,7 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
-    let o = lscd(&["run", "--until", "-1"]);
+    let o = lscd(&["run", "--headless", "--until", "-1"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--until = -1"));
 }
@@ -162,6 +163,7 @@ fn forced_unstable_dt_is_caught_by_the_guard_and_writes_no_nan() {
     let out = dir.join("final.json");
     let o = lscd(&[
         "run",
+        "--headless",
         "--scene",
         &p,
         "--force-dt",

@@ -1,0 +1,437 @@
+//! `lscd run`: read the scene (or a checkpoint), build the engine, and run it as a daemon (live
+//! services, control, recording, checkpoints) or headless.
+
+use crate::run::{SETTLED_STATE_KIND, SettledState};
+use crate::scene::{BuildOptions, build, presets};
+use crate::service::checkpoint::ScheduleState;
+use crate::service::{
+    Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, Runner, ServeError,
+    ServeOptions, segment_path, serve,
+};
+use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
+use lsc_shared::scene::Scene;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The preset run when neither a scene nor a preset is given.
+pub const DEFAULT_PRESET: &str = "demo";
+
+/// Options of `lscd run`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct RunArgs {
+    /// Scene file (TOML, SI units; see README).
+    #[arg(long, conflicts_with_all = ["preset", "resume"])]
+    pub scene: Option<PathBuf>,
+    /// A preset compiled into the binary (`lscd presets` lists them; default: demo).
+    #[arg(long, conflicts_with = "resume")]
+    pub preset: Option<String>,
+    /// Continue the run saved in this checkpoint (scene, state, schedule, settings); with the same
+    /// thread count the trajectory is bit for bit the uninterrupted one.
+    #[arg(long, value_name = "CHECKPOINT", conflicts_with = "start_from")]
+    pub resume: Option<PathBuf>,
+    /// Daemon name (default: from the scene name); services are lsc/NAME/*.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Record the streams to this MCAP file (never overwritten; a resumed run records to a new
+    /// segment file `<stem>.<k>.mcap` beside the first unless given).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// No live services or control (a batch run); the guard then ends the run with status 1.
+    #[arg(long)]
+    pub headless: bool,
+    /// Keep serving after the end time until stopped (`lsc ctl NAME stop`, SIGTERM).
+    #[arg(long)]
+    pub linger: bool,
+    /// Start paused (resume with `lsc ctl NAME resume`).
+    #[arg(long)]
+    pub paused: bool,
+    /// Checkpoint file (default: NAME.checkpoint.json beside the recording, or here).
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Write a checkpoint every this many simulated seconds (default: none).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub checkpoint_every: Option<f64>,
+    /// Flush the recording every this many wall seconds (the most a SIGKILL can lose; default 1).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub flush_every: Option<f64>,
+    /// Simulated end time, s (overrides the scene's time.until).
+    #[arg(long, allow_negative_numbers = true)]
+    pub until: Option<f64>,
+    /// Worker threads of the force computation (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// Write positions, velocities and run statistics here when the run ends (JSON).
+    #[arg(long)]
+    pub final_state: Option<PathBuf>,
+    /// Accept a user time step above the stability limit.
+    #[arg(long)]
+    pub force_dt: bool,
+    /// Print the scene as TOML and exit.
+    #[arg(long)]
+    pub dump_scene: bool,
+    /// Write the running averages of the coarse-grained fields here when the run ends (JSON;
+    /// keys documented in the README).
+    #[arg(long)]
+    pub fields_out: Option<PathBuf>,
+    /// Start of the averaging window, s (default: 80 % of the end time with --fields-out, as the
+    /// paper's 80–100 s; otherwise when the walls start, so a live view shows the band forming).
+    #[arg(long, allow_negative_numbers = true)]
+    pub average_from: Option<f64>,
+    /// Sample the fields every this many steps (default 200).
+    #[arg(long)]
+    pub sample_every: Option<u64>,
+    /// Shear cell: write the settled filling here when the walls start (JSON).
+    #[arg(long)]
+    pub settled_state: Option<PathBuf>,
+    /// Shear cell: start from a settled filling written by --settled-state (same scene; the
+    /// shear velocity may differ) and start the walls at once.
+    #[arg(long)]
+    pub start_from: Option<PathBuf>,
+}
+
+/// A failure of `lscd run` with its exit status (2 bad input, 1 anything else).
+#[derive(Debug)]
+pub struct LaunchError {
+    /// Exit status.
+    pub code: u8,
+    /// What went wrong.
+    pub message: String,
+}
+
+fn bad_input(message: impl Into<String>) -> LaunchError {
+    LaunchError {
+        code: 2,
+        message: message.into(),
+    }
+}
+
+fn other(message: impl Into<String>) -> LaunchError {
+    LaunchError {
+        code: 1,
+        message: message.into(),
+    }
+}
+
+/// Read a scene file or a preset.
+pub fn load_scene(path: Option<&PathBuf>, preset: Option<&str>) -> Result<Scene, LaunchError> {
+    match path {
+        None => {
+            let name = preset.unwrap_or(DEFAULT_PRESET);
+            presets::preset(name).map(|p| p.scene).map_err(|known| {
+                bad_input(format!(
+                    "--preset = {name}: allowed one of {}",
+                    known.join(", ")
+                ))
+            })
+        }
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                bad_input(format!("--scene = {}: cannot read it: {e}", p.display()))
+            })?;
+            Scene::from_toml(&text).map_err(|e| bad_input(format!("scene {}: {e}", p.display())))
+        }
+    }
+}
+
+fn seconds(flag: &str, v: Option<f64>, allowed_zero: bool) -> Result<Option<f64>, LaunchError> {
+    match v {
+        Some(t) if !(t.is_finite() && (t > 0.0 || (allowed_zero && t == 0.0))) => {
+            Err(bad_input(format!(
+                "{flag} = {t}: allowed a finite number of seconds {}",
+                if allowed_zero { ">= 0" } else { "> 0" }
+            )))
+        }
+        _ => Ok(v),
+    }
+}
+
+fn read_settled(path: &PathBuf) -> Result<SettledState, LaunchError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        bad_input(format!(
+            "--start-from = {}: cannot read it: {e}",
+            path.display()
+        ))
+    })?;
+    let settled: SettledState = serde_json::from_str(&text).map_err(|e| {
+        bad_input(format!(
+            "--start-from = {}: not a settled-state file: {e}",
+            path.display()
+        ))
+    })?;
+    if settled.kind != SETTLED_STATE_KIND {
+        return Err(bad_input(format!(
+            "--start-from = {}: kind \"{}\": allowed \"{SETTLED_STATE_KIND}\"",
+            path.display(),
+            settled.kind
+        )));
+    }
+    Ok(settled)
+}
+
+/// `lscd run`.
+pub fn run(args: RunArgs) -> Result<(), LaunchError> {
+    let resume = match &args.resume {
+        Some(p) => Some(Checkpoint::read(p).map_err(bad_input)?),
+        None => None,
+    };
+    let mut scene = match &resume {
+        Some(c) => Scene::from_toml(&c.scene_toml)
+            .map_err(|e| bad_input(format!("--resume: the checkpoint's scene: {e}")))?,
+        None => load_scene(args.scene.as_ref(), args.preset.as_deref())?,
+    };
+    if let Some(t) = seconds("--until", args.until, true)? {
+        scene.time.until = t;
+    }
+    if args.dump_scene {
+        print!("{}", scene.to_toml());
+        return Ok(());
+    }
+    let checkpoint_every = seconds("--checkpoint-every", args.checkpoint_every, true)?;
+    let flush_every = seconds("--flush-every", args.flush_every, false)?
+        .map(Duration::from_secs_f64)
+        .unwrap_or(DEFAULT_FLUSH_EVERY);
+    if let Some(t) = args.average_from
+        && !(t.is_finite() && t >= 0.0)
+    {
+        return Err(bad_input(format!(
+            "--average-from = {t}: allowed a finite number of seconds >= 0"
+        )));
+    }
+    if args.sample_every == Some(0) {
+        return Err(bad_input("--sample-every = 0: allowed at least 1 step"));
+    }
+    let name = match (&args.name, &resume) {
+        (Some(n), _) => n.clone(),
+        (None, Some(c)) => c.daemon.clone(),
+        (None, None) => daemon_name_for_scene(&scene.name),
+    };
+    validate_daemon_name(&name).map_err(|e| bad_input(format!("--name: {e}")))?;
+    let start_from = args.start_from.as_ref().map(read_settled).transpose()?;
+    let force_dt = args.force_dt || resume.as_ref().is_some_and(|c| c.force_dt);
+
+    let built =
+        build(&scene, BuildOptions { force_dt }).map_err(|e| bad_input(format!("scene: {e}")))?;
+    let mut sim = built.simulation;
+    let mut schedule = built.schedule;
+    if let Some(settled) = &start_from {
+        let from = args
+            .start_from
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        sim.restore(&settled.snapshot).map_err(|e| {
+            bad_input(format!(
+                "--start-from = {from}: {e} (made from scene \"{}\")",
+                settled.scene
+            ))
+        })?;
+        if let Some(s) = schedule.as_mut() {
+            let v = s.shear_velocity;
+            s.set_walls(sim.as_mut(), v).map_err(other)?;
+            s.started_at = Some(sim.stats().time);
+        }
+        tracing::info!(
+            "started from the settled state {from} at t = {:.4} s",
+            sim.stats().time
+        );
+    }
+    if let Some(c) = &resume {
+        let from = args
+            .resume
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        sim.restore(&c.snapshot)
+            .map_err(|e| bad_input(format!("--resume = {from}: {e}")))?;
+        if let (Some(s), Some(ScheduleState {
+            shear_velocity,
+            started_at,
+        })) = (schedule.as_mut(), c.schedule)
+        {
+            s.shear_velocity = shear_velocity;
+            s.started_at = started_at;
+            if started_at.is_some() {
+                s.set_walls(sim.as_mut(), shear_velocity).map_err(other)?;
+            }
+        }
+        if c.threads != args.threads.map(|t| t as usize).unwrap_or_else(num_cpus) {
+            tracing::warn!(
+                "the checkpoint was written with {} threads: the continuation is bit for bit only with --threads {}",
+                c.threads,
+                c.threads
+            );
+        }
+    }
+    let stats = sim.stats();
+    let dt = sim.dt();
+    let end_step = match (&resume, args.until) {
+        (Some(c), None) => c.end_step,
+        _ => stats.steps + ((scene.time.until - stats.time) / dt - 1e-9).ceil().max(0.0) as u64,
+    };
+    let state = sim.state();
+    tracing::info!(
+        "scene \"{}\": {} spheres ({} mobile), daemon name \"{name}\"{}",
+        scene.name,
+        state.len(),
+        state.mobile_count(),
+        if args.headless { " (headless)" } else { "" }
+    );
+    tracing::info!("{}", built.timestep);
+    for stage in sim.stages() {
+        tracing::info!("stage: {stage}");
+    }
+    tracing::info!(
+        "running to t = {} s ({} steps)",
+        scene.time.until,
+        end_step.saturating_sub(stats.steps)
+    );
+    if let Some(s) = schedule.as_ref().filter(|s| s.started_at.is_none()) {
+        tracing::info!(
+            "shear cell: walls at rest until the mean kinetic energy per grain is below {:.3e} J \
+             (or t = {} s), then moving at ∓{:.4} m/s",
+            s.settle_kinetic_energy,
+            s.settle_max_time,
+            0.5 * s.shear_velocity
+        );
+    }
+
+    let services = !args.headless;
+    // The recording: a resumed run writes the next segment beside the first unless told.
+    let segment = resume.as_ref().map(|c| c.segment + 1).unwrap_or(1);
+    let record_path = match (&args.record, resume.as_ref().and_then(|c| c.recording.clone())) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(first)) => Some(segment_path(&first, segment)),
+        (None, None) => None,
+    };
+    let recording = record_path.clone().map(|p| (p, segment));
+    let average_from = match (&resume, args.average_from) {
+        (_, Some(t)) => Some(t),
+        (Some(c), None) => c.average_from,
+        (None, None) if args.fields_out.is_some() => Some(0.8 * scene.time.until),
+        (None, None) => None,
+    };
+    let needs_averages = services || record_path.is_some() || args.fields_out.is_some();
+    let averages = if needs_averages {
+        let walls_pending = schedule.as_ref().is_some_and(|s| s.started_at.is_none());
+        let start = match average_from {
+            Some(t) => t.max(stats.time),
+            // Until the walls start nothing is averaged (restarted then).
+            None if walls_pending => f64::MAX,
+            None => stats.time,
+        };
+        let sample_every = args
+            .sample_every
+            .or(resume.as_ref().and_then(|c| c.sample_every));
+        Some(
+            crate::analysis::all_fields_average(&scene, sim.as_ref(), start, sample_every)
+                .map_err(|e| {
+                    bad_input(format!(
+                        "--fields-out / --sample-every / --average-from: {e}"
+                    ))
+                })?,
+        )
+    } else {
+        None
+    };
+    let checkpoint_path = args.checkpoint.clone().unwrap_or_else(|| {
+        let file = format!("{name}.checkpoint.json");
+        match record_path.as_ref().and_then(|p| p.parent()) {
+            Some(dir) if !dir.as_os_str().is_empty() => dir.join(file),
+            _ => PathBuf::from(file),
+        }
+    });
+    let checkpoint_every = checkpoint_every
+        .or(resume.as_ref().map(|c| c.checkpoint_every))
+        .unwrap_or(0.0);
+    if checkpoint_every > 0.0 && checkpoint_every < crate::service::runner::MIN_CHECKPOINT_STEPS * dt {
+        return Err(bad_input(format!(
+            "--checkpoint-every = {checkpoint_every}: allowed 0 (off) or at least {:.4e} s ({} time steps)",
+            crate::service::runner::MIN_CHECKPOINT_STEPS * dt,
+            crate::service::runner::MIN_CHECKPOINT_STEPS
+        )));
+    }
+    let (inbox_tx, inbox_rx) = std::sync::mpsc::channel::<Inbox>();
+    let runner = Runner {
+        daemon: name.clone(),
+        force_dt,
+        sim,
+        schedule,
+        wall_spheres: built.wall_spheres,
+        timestep: built.timestep,
+        end_step,
+        averages,
+        average_from,
+        sample_every: args
+            .sample_every
+            .or(resume.as_ref().and_then(|c| c.sample_every)),
+        recorder: None,
+        inbox: inbox_rx,
+        rates: resume.as_ref().map(|c| c.rates).unwrap_or_default(),
+        checkpoint_every,
+        files: RunFiles {
+            checkpoint: checkpoint_path,
+            checkpoint_at_end: args.checkpoint.is_some() || checkpoint_every > 0.0,
+            fields_out: args.fields_out.clone(),
+            final_state: args.final_state.clone(),
+            settled_state: args.settled_state.clone(),
+            recording: recording.clone(),
+        },
+        linger: args.linger,
+        start_paused: args.paused || resume.as_ref().is_some_and(|c| c.paused),
+        events_before: resume.as_ref().map(|c| c.events).unwrap_or(0),
+        resumed_from_step: resume.as_ref().map(|_| stats.steps),
+        scene: scene.clone(),
+    };
+    let record = record_path.map(|p| {
+        (
+            p,
+            RecordingInfo {
+                daemon: name.clone(),
+                scene_name: scene.name.clone(),
+                scene_toml: scene.to_toml(),
+                segment,
+                resumed_from_step: resume.as_ref().map(|_| stats.steps).unwrap_or(0),
+            },
+        )
+    });
+    let outcome = serve(
+        runner,
+        inbox_tx,
+        ServeOptions {
+            threads: args.threads.map(|t| t as usize),
+            services,
+            record,
+            flush_every,
+        },
+    )
+    .map_err(|e| match e {
+        ServeError::BadInput(m) => bad_input(m),
+        ServeError::Other(m) => other(m),
+    })?;
+    match outcome.guard_trip {
+        Some(trip) => Err(other(format!("run stopped: {trip}"))),
+        None => Ok(()),
+    }
+}
+
+fn num_cpus() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// Start the log: `RUST_LOG`-style filter (default `info`), to standard error.
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    use std::io::IsTerminal;
+    let colour = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .with_ansi(colour)
+        .try_init();
+    // iceoryx2's own log: errors only (it warns that no config file exists, which is fine).
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+}

@@ -1,0 +1,109 @@
+//! The daemon's state as protocol frames: the running averages packed into the fields slice of
+//! the shared catalogue, and the grains as a thinned particles slice.
+
+use crate::analysis::FieldAverages;
+use crate::physics::Simulation;
+use lsc_shared::fields::{CATALOGUE, Shape};
+use lsc_shared::protocol::{
+    FLOATS_PER_PARTICLE, FieldsHeader, FieldsLayout, FrameHeader, ParticlesHeader,
+};
+
+/// Pack `averages` into a fields slice (catalogue order; NaN where the scene has no such value);
+/// `header` carries the frame header to use.
+pub fn fields_frame(averages: &FieldAverages, header: FrameHeader) -> (FieldsHeader, Vec<f32>) {
+    let grid = &averages.grid;
+    let layout = FieldsLayout {
+        ny: grid.ny(),
+        nz: grid.nz(),
+    };
+    let mut data = vec![f32::NAN; layout.len()];
+    for (slot, edge) in data[layout.y_edges()].iter_mut().zip(&grid.y_edges) {
+        *slot = *edge as f32;
+    }
+    for (slot, edge) in data[layout.z_edges()].iter_mut().zip(&grid.z_edges) {
+        *slot = *edge as f32;
+    }
+    for (i, entry) in CATALOGUE.iter().enumerate() {
+        let (values, errors) = layout.entry(i);
+        let found = match entry.shape {
+            Shape::Cells => averages.cell_field(entry.name),
+            Shape::AlongY => averages.y_profile(entry.name),
+            Shape::AlongZ => averages.z_profile(entry.name),
+            Shape::Scalar => {
+                if let Some(s) = averages.scalar(entry.name) {
+                    data[values.start] = s.value as f32;
+                    data[errors.start] = s.standard_error as f32;
+                }
+                continue;
+            }
+        };
+        if let Some(f) = found {
+            let n = values.len().min(f.value.len());
+            for k in 0..n {
+                data[values.start + k] = f.value[k] as f32;
+                data[errors.start + k] = f.standard_error.get(k).copied().unwrap_or(f64::NAN) as f32;
+            }
+        }
+    }
+    let header = FieldsHeader {
+        header,
+        ny: layout.ny as u32,
+        nz: layout.nz as u32,
+        samples: averages.samples,
+        complete_batches: averages.complete_batches,
+        window_from_s: averages.settings.start_time,
+        averaged_time_s: averages.averaged_time,
+        x_length_m: grid.x_length,
+    };
+    (header, data)
+}
+
+/// Grains of `sim` as a particles slice (x, y, z, qw, qx, qy, qz per grain), every `stride`-th
+/// grain so that at most `max_particles` are sent. Grains are the rigid bodies, or the mobile
+/// spheres (identity orientation) of a scene of spheres; `wall_spheres` are left out.
+pub fn particles_frame(
+    sim: &dyn Simulation,
+    wall_spheres: &std::ops::Range<usize>,
+    max_particles: usize,
+    header: FrameHeader,
+) -> (ParticlesHeader, Vec<f32>) {
+    let bodies = sim.bodies();
+    let st = sim.state();
+    let spheres: Vec<usize> = if bodies.is_empty() {
+        (0..sim.member_start())
+            .filter(|i| !wall_spheres.contains(i) && !st.kinematic[*i])
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let total = if bodies.is_empty() {
+        spheres.len()
+    } else {
+        bodies.len()
+    };
+    let stride = total.div_ceil(max_particles.max(1)).max(1);
+    let mut data = Vec::with_capacity(FLOATS_PER_PARTICLE * total.div_ceil(stride));
+    let mut push = |p: [f64; 3], q: [f64; 4]| {
+        data.extend(p.iter().chain(q.iter()).map(|v| *v as f32));
+    };
+    if bodies.is_empty() {
+        for &i in spheres.iter().step_by(stride) {
+            push(st.position[i], [1.0, 0.0, 0.0, 0.0]);
+        }
+    } else {
+        for b in (0..bodies.len()).step_by(stride) {
+            push(bodies.position[b], bodies.orientation[b]);
+        }
+    }
+    let count = data.len() / FLOATS_PER_PARTICLE;
+    (
+        ParticlesHeader {
+            header,
+            total: total as u64,
+            count: count as u64,
+            stride: stride as u32,
+            floats_per_particle: FLOATS_PER_PARTICLE as u32,
+        },
+        data,
+    )
+}

@@ -1,0 +1,200 @@
+//! The daemon's side of the live services: publishers of status, fields, particles and events,
+//! and the notifier that wakes clients. Created on the simulation thread (iceoryx2 ports are not
+//! `Send`); publishing never blocks (latest wins, a full subscriber loses old samples).
+
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use lsc_shared::protocol::{
+    EventFrame, FieldsHeader, INITIAL_FIELDS_SLICE, ParticlesHeader, ServiceNames, StatusFrame,
+    Stream, client_requirements, events_service, fields_service, notify_service, particles_service,
+    status_service,
+};
+
+type Slice = iceoryx2::port::publisher::Publisher<ipc::Service, [f32], FieldsHeader>;
+type ParticleSlice = iceoryx2::port::publisher::Publisher<ipc::Service, [f32], ParticlesHeader>;
+
+/// The open publishers of one daemon.
+pub struct LivePorts {
+    node: Node<ipc::Service>,
+    status: iceoryx2::port::publisher::Publisher<ipc::Service, StatusFrame, ()>,
+    fields: Slice,
+    particles: ParticleSlice,
+    events: iceoryx2::port::publisher::Publisher<ipc::Service, EventFrame, ()>,
+    notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
+    failures: u64,
+}
+
+/// Why the live services could not be opened.
+#[derive(Debug)]
+pub enum OpenError {
+    /// Another daemon of this name is running.
+    NameTaken(String),
+    /// Anything else (shared memory, a client of another protocol version holding the service).
+    Other(String),
+}
+
+impl std::fmt::Display for OpenError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NameTaken(s) | Self::Other(s) => f.write_str(s),
+        }
+    }
+}
+
+/// A node of this process with the signal handling left to us (tokio handles SIGINT/SIGTERM).
+pub fn daemon_node(name: &str) -> Result<Node<ipc::Service>, String> {
+    let node_name = format!("lscd/{name}");
+    let node = NodeBuilder::new()
+        .name(
+            &node_name
+                .as_str()
+                .try_into()
+                .map_err(|e| format!("node name {node_name}: {e:?}"))?,
+        )
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| format!("cannot create an iceoryx2 node: {e:?}"))?;
+    // Resources of daemons and clients that died (SIGKILL) are removed before we look.
+    node.try_cleanup_dead_nodes();
+    Ok(node)
+}
+
+impl LivePorts {
+    /// Open (or take over) the services of daemon `name`; refused when another live daemon holds
+    /// them.
+    pub fn open(names: &ServiceNames) -> Result<Self, OpenError> {
+        let name = names
+            .status
+            .trim_start_matches("lsc/")
+            .trim_end_matches("/status")
+            .to_string();
+        let node = daemon_node(&name).map_err(OpenError::Other)?;
+        let attrs = client_requirements().map_err(|e| OpenError::Other(e.to_string()))?;
+        let other = |what: &str, e: &dyn std::fmt::Debug| {
+            OpenError::Other(format!("cannot open the {what} service of \"{name}\": {e:?}"))
+        };
+        let service_name = |s: &str| -> Result<ServiceName, OpenError> {
+            s.try_into().map_err(|e| other(s, &e))
+        };
+        let status_service = status_service(node.service_builder(&service_name(&names.status)?))
+            .open_or_create_with_attributes(&attrs)
+            .map_err(|e| other("status", &e))?;
+        let status = match status_service.publisher_builder().create() {
+            Ok(p) => p,
+            Err(_) => {
+                // Someone holds the publisher: read who from the last status.
+                let pid = status_service
+                    .subscriber_builder()
+                    .create()
+                    .ok()
+                    .and_then(|s| s.receive().ok().flatten().map(|f| f.pid));
+                let who = pid.map(|p| format!(" (pid {p})")).unwrap_or_default();
+                return Err(OpenError::NameTaken(format!(
+                    "a daemon named \"{name}\" is already running{who}: stop it (`lsc ctl {name} stop`) or give this one another --name"
+                )));
+            }
+        };
+        let fields = fields_service(node.service_builder(&service_name(&names.fields)?))
+            .open_or_create_with_attributes(&attrs)
+            .map_err(|e| other("fields", &e))?
+            .publisher_builder()
+            .initial_max_slice_len(INITIAL_FIELDS_SLICE)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| other("fields", &e))?;
+        let particles = particles_service(node.service_builder(&service_name(&names.particles)?))
+            .open_or_create_with_attributes(&attrs)
+            .map_err(|e| other("particles", &e))?
+            .publisher_builder()
+            .initial_max_slice_len(INITIAL_FIELDS_SLICE)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| other("particles", &e))?;
+        let events = events_service(node.service_builder(&service_name(&names.events)?))
+            .open_or_create_with_attributes(&attrs)
+            .map_err(|e| other("events", &e))?
+            .publisher_builder()
+            .create()
+            .map_err(|e| other("events", &e))?;
+        let notifier = notify_service(node.service_builder(&service_name(&names.notify)?))
+            .open_or_create_with_attributes(&attrs)
+            .map_err(|e| other("notify", &e))?
+            .notifier_builder()
+            .create()
+            .map_err(|e| other("notify", &e))?;
+        Ok(Self {
+            node,
+            status,
+            fields,
+            particles,
+            events,
+            notifier,
+            failures: 0,
+        })
+    }
+
+    fn notify(&mut self, stream: Stream) {
+        if self
+            .notifier
+            .notify_with_custom_event_id(EventId::new(stream as usize))
+            .is_err()
+        {
+            self.failures += 1;
+        }
+    }
+
+    /// Publish a status frame.
+    pub fn status(&mut self, frame: &StatusFrame) {
+        if self.status.send_copy(*frame).is_err() {
+            self.failures += 1;
+        }
+        self.notify(Stream::Status);
+    }
+
+    /// Publish a fields frame.
+    pub fn fields(&mut self, header: &FieldsHeader, data: &[f32]) {
+        let sent = self.fields.loan_slice_uninit(data.len()).map(|mut s| {
+            *s.user_header_mut() = *header;
+            s.write_from_slice(data).send()
+        });
+        if !matches!(sent, Ok(Ok(_))) {
+            self.failures += 1;
+        }
+        self.notify(Stream::Fields);
+    }
+
+    /// Publish a particles frame.
+    pub fn particles(&mut self, header: &ParticlesHeader, data: &[f32]) {
+        let sent = self.particles.loan_slice_uninit(data.len()).map(|mut s| {
+            *s.user_header_mut() = *header;
+            s.write_from_slice(data).send()
+        });
+        if !matches!(sent, Ok(Ok(_))) {
+            self.failures += 1;
+        }
+        self.notify(Stream::Particles);
+    }
+
+    /// Publish an event.
+    pub fn event(&mut self, frame: &EventFrame) {
+        if self.events.send_copy(*frame).is_err() {
+            self.failures += 1;
+        }
+        self.notify(Stream::Events);
+    }
+
+    /// Hand the history (last status, fields, recent events) to subscribers that attached since
+    /// the last publication, and clean up after clients that died. Called while paused.
+    pub fn update_connections(&mut self) {
+        let _ = self.status.update_connections();
+        let _ = self.fields.update_connections();
+        let _ = self.particles.update_connections();
+        let _ = self.events.update_connections();
+        self.node.try_cleanup_dead_nodes();
+    }
+
+    /// Publications that failed so far (a full or vanished subscriber is not a failure).
+    pub fn failures(&self) -> u64 {
+        self.failures
+    }
+}

@@ -1,0 +1,1103 @@
+//! The simulation thread of the daemon: steps the engine, takes control requests between steps,
+//! publishes and records at its rates, writes checkpoints, and pauses (instead of dying) when the
+//! stability guard trips.
+//!
+//! Everything that changes the trajectory (wall velocity, steps, end time) happens between two
+//! steps, so a run is the same whatever the clients did apart from those requests, and a resumed
+//! checkpoint continues bit for bit (same thread count).
+
+use super::checkpoint::{CHECKPOINT_FORMAT, CHECKPOINT_KIND, Checkpoint, Rates, ScheduleState};
+use super::frames::{fields_frame, particles_frame};
+use super::live::LivePorts;
+use super::recorder::Record;
+use crate::analysis::RunningAverage;
+use crate::physics::{GuardTrip, Simulation, TimeStepReport};
+use crate::run::{
+    FinalState, RunReport, SETTLED_STATE_KIND, SettledState, ShearSchedule, progress_line,
+    write_json_atomically,
+};
+use lsc_shared::protocol::{
+    Command, ControlReply, ControlRequest, EventFrame, EventKind, FrameHeader, MAGIC,
+    MAX_RATE_HZ, MAX_STEP_REQUEST, MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState,
+    StatusFrame, Stream, Text,
+};
+use lsc_shared::scene::Scene;
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
+use std::time::{Duration, Instant};
+
+/// Most grains in one particles frame (thinned beyond).
+pub const MAX_PUBLISHED_PARTICLES: usize = 20_000;
+/// Lowest status rate accepted, Hz (clients must see the state change).
+pub const MIN_STATUS_RATE_HZ: f64 = 0.2;
+/// Shortest periodic checkpoint interval, in time steps.
+pub const MIN_CHECKPOINT_STEPS: f64 = 1000.0;
+/// Latest end time accepted, s.
+pub const MAX_END_TIME: f64 = 1.0e6;
+
+/// What reaches the simulation thread.
+pub enum Inbox {
+    /// A control request and where its reply goes.
+    Control(ControlRequest, tokio::sync::oneshot::Sender<ControlReply>),
+    /// SIGINT or SIGTERM (named): stop as `stop` does.
+    Signal(&'static str),
+    /// A problem elsewhere in the daemon (e.g. the recording failed), to be published.
+    Warning(String),
+}
+
+/// Where the run writes its files.
+#[derive(Debug, Clone, Default)]
+pub struct RunFiles {
+    /// Checkpoint file (periodic, on request and at stop).
+    pub checkpoint: PathBuf,
+    /// Whether a checkpoint is also written when the run reaches its end time.
+    pub checkpoint_at_end: bool,
+    /// `--fields-out`.
+    pub fields_out: Option<PathBuf>,
+    /// `--final-state`.
+    pub final_state: Option<PathBuf>,
+    /// `--settled-state`.
+    pub settled_state: Option<PathBuf>,
+    /// The recording (first segment path as given) and this run's segment number.
+    pub recording: Option<(PathBuf, u32)>,
+}
+
+/// Everything the simulation thread owns.
+pub struct Runner {
+    /// The scene.
+    pub scene: Scene,
+    /// Daemon name.
+    pub daemon: String,
+    /// Whether dt was forced past the limit (kept for checkpoints).
+    pub force_dt: bool,
+    /// The engine.
+    pub sim: Box<dyn Simulation>,
+    /// The shear schedule of a cell.
+    pub schedule: Option<ShearSchedule>,
+    /// Wall spheres of the cell (not grains).
+    pub wall_spheres: std::ops::Range<usize>,
+    /// How the time step was chosen.
+    pub timestep: TimeStepReport,
+    /// Step at which the run ends.
+    pub end_step: u64,
+    /// Running averages (`None`: not needed by this run).
+    pub averages: Option<RunningAverage>,
+    /// Start of the averaging window, s (`None`: when the walls start, or 0 without a cell).
+    pub average_from: Option<f64>,
+    /// Sampling interval of the averages, steps.
+    pub sample_every: Option<u64>,
+    /// Queue to the recorder (`None`: not recording).
+    pub recorder: Option<tokio::sync::mpsc::Sender<Record>>,
+    /// Requests, signals and warnings.
+    pub inbox: Receiver<Inbox>,
+    /// Publish and record rates.
+    pub rates: Rates,
+    /// Simulated seconds between periodic checkpoints (0: none).
+    pub checkpoint_every: f64,
+    /// Files.
+    pub files: RunFiles,
+    /// Keep serving after the end time until stopped.
+    pub linger: bool,
+    /// Start paused.
+    pub start_paused: bool,
+    /// Events published before this run (numbering continues after a resume).
+    pub events_before: u64,
+    /// Step the run started (or resumed) at.
+    pub resumed_from_step: Option<u64>,
+}
+
+/// How the run ended.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// The guard's trip, if it stopped the run (headless) or was pending at stop.
+    pub guard_trip: Option<GuardTrip>,
+    /// Steps taken in this process.
+    pub steps: u64,
+    /// Wall seconds.
+    pub wall_seconds: f64,
+}
+
+struct Clock {
+    status: Instant,
+    fields: Instant,
+    particles: Instant,
+    record_particles: Instant,
+    progress: Instant,
+    rate_from: (Instant, u64),
+    steps_per_second: f64,
+}
+
+struct Loop {
+    r: Runner,
+    live: Option<LivePorts>,
+    paused: bool,
+    stepping: u64,
+    halted: Option<GuardTrip>,
+    finished: bool,
+    stopping: Option<String>,
+    checkpoint_on_exit: bool,
+    next_checkpoint_time: f64,
+    last_checkpoint_step: u64,
+    seq: [u64; 4],
+    clock: Clock,
+    started: Instant,
+    steps_at_start: u64,
+    time_at_start: f64,
+    fields_samples_published: u64,
+    dropped_particles: u64,
+}
+
+fn interval(hz: f64) -> Option<Duration> {
+    (hz > 0.0).then(|| Duration::from_secs_f64(1.0 / hz))
+}
+
+/// `v` formatted for messages: 4 significant digits.
+fn num(v: f64) -> String {
+    format!("{v:.4e}")
+}
+
+impl Runner {
+    /// Run until stopped (or, unless lingering, the end time); the simulation thread's body.
+    /// `live`: the publishers (`None`: headless).
+    pub fn run(self, live: Option<LivePorts>) -> RunOutcome {
+        let now = Instant::now();
+        let stats = self.sim.stats();
+        let next_checkpoint_time = if self.checkpoint_every > 0.0 {
+            stats.time + self.checkpoint_every
+        } else {
+            f64::INFINITY
+        };
+        let paused = self.start_paused;
+        let l = Loop {
+            live,
+            paused,
+            stepping: 0,
+            halted: None,
+            finished: false,
+            stopping: None,
+            checkpoint_on_exit: false,
+            next_checkpoint_time,
+            last_checkpoint_step: 0,
+            seq: [0, 0, 0, self.events_before],
+            clock: Clock {
+                status: now,
+                fields: now,
+                particles: now,
+                record_particles: now,
+                progress: now,
+                rate_from: (now, stats.steps),
+                steps_per_second: 0.0,
+            },
+            started: now,
+            steps_at_start: stats.steps,
+            time_at_start: stats.time,
+            fields_samples_published: 0,
+            dropped_particles: 0,
+            r: self,
+        };
+        l.main()
+    }
+}
+
+impl Loop {
+    fn main(mut self) -> RunOutcome {
+        let stats = self.r.sim.stats();
+        let text = match self.r.resumed_from_step {
+            Some(step) => format!(
+                "resumed \"{}\" from its checkpoint at step {step}, t = {:.6} s",
+                self.r.scene.name, stats.time
+            ),
+            None => format!(
+                "started \"{}\": {} spheres, dt = {} s, until {} s",
+                self.r.scene.name,
+                self.r.sim.state().len(),
+                num(self.r.sim.dt()),
+                self.r.scene.time.until
+            ),
+        };
+        self.emit(EventKind::Started, f64::NAN, f64::NAN, text);
+        if self.paused {
+            self.emit(EventKind::Paused, f64::NAN, f64::NAN, "started paused".into());
+        }
+        self.publish_due(true);
+        loop {
+            self.drain_inbox();
+            if self.stopping.is_some() {
+                break;
+            }
+            if self.is_stepping() {
+                if self.r.sim.stats().steps >= self.r.end_step {
+                    self.reach_end();
+                    if !self.r.linger {
+                        break;
+                    }
+                    continue;
+                }
+                if let Err(trip) = self.r.sim.step() {
+                    self.halt(trip);
+                    if self.live.is_none() {
+                        break;
+                    }
+                    continue;
+                }
+                if let Some(a) = self.r.averages.as_mut() {
+                    a.observe(self.r.sim.as_ref());
+                }
+                if self.stepping > 0 {
+                    self.stepping -= 1;
+                    if self.stepping == 0 {
+                        let s = self.r.sim.stats();
+                        self.emit(
+                            EventKind::Stepped,
+                            s.steps as f64,
+                            f64::NAN,
+                            format!("stepped to step {}, t = {:.6} s; paused", s.steps, s.time),
+                        );
+                        self.publish_due(true);
+                    }
+                }
+                // The schedule, checkpoints and the clock every few steps: cheap but not free.
+                if self.r.sim.stats().steps.is_multiple_of(64) {
+                    self.every_few_steps();
+                }
+            } else {
+                self.publish_due(false);
+                if let Some(live) = self.live.as_mut() {
+                    live.update_connections();
+                }
+                match self.r.inbox.recv_timeout(Duration::from_millis(50)) {
+                    Ok(msg) => self.handle(msg),
+                    Err(RecvTimeoutError::Timeout) => {}
+                    Err(RecvTimeoutError::Disconnected) => {
+                        if self.live.is_none() {
+                            // Headless and paused (a guard trip): nobody can resume it.
+                            break;
+                        }
+                        std::thread::sleep(Duration::from_millis(50));
+                    }
+                }
+            }
+        }
+        self.shutdown()
+    }
+
+    fn is_stepping(&self) -> bool {
+        self.stopping.is_none()
+            && self.halted.is_none()
+            && !self.finished
+            && (!self.paused || self.stepping > 0)
+    }
+
+    fn state(&self) -> RunState {
+        if self.stopping.is_some() {
+            RunState::Stopping
+        } else if self.halted.is_some() {
+            RunState::Halted
+        } else if self.finished {
+            RunState::Finished
+        } else if self.paused && self.stepping == 0 {
+            RunState::Paused
+        } else if self
+            .r
+            .schedule
+            .as_ref()
+            .is_some_and(|s| s.started_at.is_none())
+        {
+            RunState::Filling
+        } else {
+            RunState::Running
+        }
+    }
+
+    fn drain_inbox(&mut self) {
+        loop {
+            match self.r.inbox.try_recv() {
+                Ok(msg) => self.handle(msg),
+                Err(TryRecvError::Empty) | Err(TryRecvError::Disconnected) => return,
+            }
+        }
+    }
+
+    fn handle(&mut self, msg: Inbox) {
+        match msg {
+            Inbox::Control(request, reply_to) => {
+                let reply = self.answer(&request);
+                let code = reply.reply_code();
+                if code != ReplyCode::Ok {
+                    tracing::warn!(
+                        "request {} refused: {}",
+                        Command::from_code(request.command)
+                            .map(|c| c.name().to_string())
+                            .unwrap_or_else(|| format!("code {}", request.command)),
+                        reply.message.as_str()
+                    );
+                }
+                let _ = reply_to.send(reply);
+                // Show the effect at once.
+                self.publish_due(true);
+            }
+            Inbox::Signal(name) => {
+                self.checkpoint_on_exit = true;
+                self.stopping = Some(format!("{name} received"));
+            }
+            Inbox::Warning(text) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, text),
+        }
+    }
+
+    fn reply(&self, code: ReplyCode, value: f64, message: impl AsRef<str>) -> ControlReply {
+        let s = self.r.sim.stats();
+        ControlReply {
+            header: FrameHeader::new(0, s.steps, s.time),
+            code: code.code(),
+            state: self.state().code(),
+            value,
+            message: Text::new(message.as_ref()),
+        }
+    }
+
+    /// Check a request and carry it out; every path answers.
+    fn answer(&mut self, q: &ControlRequest) -> ControlReply {
+        let mut reply = self.answer_inner(q);
+        reply.header.seq = q.id;
+        reply.state = self.state().code();
+        reply
+    }
+
+    fn answer_inner(&mut self, q: &ControlRequest) -> ControlReply {
+        use ReplyCode::*;
+        if q.magic != MAGIC || q.version != PROTOCOL_VERSION {
+            return self.reply(
+                VersionMismatch,
+                f64::NAN,
+                format!(
+                    "request of protocol version {} (magic {:#010x}); this daemon speaks version {PROTOCOL_VERSION}: use lsc and lscd of the same release",
+                    q.version, q.magic
+                ),
+            );
+        }
+        let Some(command) = Command::from_code(q.command) else {
+            let known: Vec<&str> = Command::ALL.iter().map(|c| c.name()).collect();
+            return self.reply(
+                UnknownCommand,
+                f64::NAN,
+                format!(
+                    "command code {}: allowed 0..={} ({})",
+                    q.command,
+                    Command::ALL.len() - 1,
+                    known.join(", ")
+                ),
+            );
+        };
+        let s = self.r.sim.stats();
+        let state = self.state();
+        let not_in = |me: &Self, what: &str| {
+            me.reply(
+                NotAllowed,
+                f64::NAN,
+                format!("{what} is not allowed while the run is {state}"),
+            )
+        };
+        match command {
+            Command::Pause => match state {
+                RunState::Paused => self.reply(Ok, f64::NAN, "already paused"),
+                RunState::Running | RunState::Filling => {
+                    self.paused = true;
+                    self.stepping = 0;
+                    let text = format!("paused at step {}, t = {:.6} s", s.steps, s.time);
+                    self.emit(EventKind::Paused, f64::NAN, f64::NAN, text.clone());
+                    self.reply(Ok, f64::NAN, text)
+                }
+                _ => not_in(self, "pause"),
+            },
+            Command::Resume => match state {
+                RunState::Running | RunState::Filling => {
+                    self.reply(Ok, f64::NAN, "already running")
+                }
+                RunState::Paused => {
+                    self.paused = false;
+                    let text = format!("resumed at step {}, t = {:.6} s", s.steps, s.time);
+                    self.emit(EventKind::Resumed, f64::NAN, f64::NAN, text.clone());
+                    self.reply(Ok, f64::NAN, text)
+                }
+                RunState::Halted => {
+                    if matches!(self.halted, Some(GuardTrip::NonFinite { .. })) {
+                        return self.reply(
+                            NotAllowed,
+                            f64::NAN,
+                            "resume is not allowed after non-finite values: the state is lost past the last checkpoint; stop and resume from the checkpoint with a smaller time step",
+                        );
+                    }
+                    self.halted = None;
+                    self.paused = false;
+                    let text = format!(
+                        "resumed after the guard trip at step {}, t = {:.6} s (the guard keeps watching)",
+                        s.steps, s.time
+                    );
+                    self.emit(EventKind::Resumed, f64::NAN, f64::NAN, text.clone());
+                    self.reply(Ok, f64::NAN, text)
+                }
+                _ => not_in(self, "resume"),
+            },
+            Command::Step => {
+                if state != RunState::Paused {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        format!("step K is for a paused run; the run is {state}: pause first"),
+                    );
+                }
+                if q.count == 0 || q.count > MAX_STEP_REQUEST {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "step count = {}: allowed 1..={MAX_STEP_REQUEST}",
+                            q.count
+                        ),
+                    );
+                }
+                let room = self.r.end_step.saturating_sub(s.steps);
+                if room == 0 {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "the run is at its end time: set a later end-time first",
+                    );
+                }
+                self.stepping = q.count.min(room);
+                self.reply(
+                    Ok,
+                    self.stepping as f64,
+                    format!(
+                        "stepping {} steps from step {}, then paused",
+                        self.stepping, s.steps
+                    ),
+                )
+            }
+            Command::SetWallVelocity => self.set_wall_velocity(q.value),
+            Command::SetAveragingFrom => {
+                let v = q.value;
+                if !(v.is_finite() && v >= 0.0) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "averaging-from = {v}: allowed a finite time >= 0 s (earlier than now means from now)"
+                        ),
+                    );
+                }
+                if self.r.averages.is_none() {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "this run computes no averages (start it with services or --fields-out)",
+                    );
+                }
+                let from = v.max(s.time);
+                match self.restart_averages(from) {
+                    Err(e) => self.reply(Failed, f64::NAN, e),
+                    Result::Ok(()) => {
+                        let old = self.r.average_from.unwrap_or(f64::NAN);
+                        self.r.average_from = Some(from);
+                        let text = format!("averaging window restarted from t = {from:.6} s");
+                        self.emit(EventKind::AveragingWindow, from, old, text.clone());
+                        self.reply(Ok, from, text)
+                    }
+                }
+            }
+            Command::SetPublishRate => {
+                let v = q.value;
+                let stream = Stream::from_id(q.count as usize);
+                let min = if stream == Some(Stream::Status) {
+                    MIN_STATUS_RATE_HZ
+                } else {
+                    0.0
+                };
+                let Some(stream) = stream.filter(|s| *s != Stream::Events) else {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "publish-rate stream = {}: allowed 1 (status), 2 (fields), 3 (particles); events are never rate-limited",
+                            q.count
+                        ),
+                    );
+                };
+                if !(v.is_finite() && (min..=MAX_RATE_HZ).contains(&v)) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "{stream:?} publish rate = {v} Hz: allowed {min}..={MAX_RATE_HZ} Hz{}",
+                            if min == 0.0 { " (0: off)" } else { "" }
+                        ),
+                    );
+                }
+                let old = match stream {
+                    Stream::Status => std::mem::replace(&mut self.r.rates.status_hz, v),
+                    Stream::Fields => std::mem::replace(&mut self.r.rates.fields_hz, v),
+                    _ => std::mem::replace(&mut self.r.rates.particles_hz, v),
+                };
+                let text = format!("{stream:?} publish rate {old} → {v} Hz");
+                self.emit(EventKind::Rate, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::SetRecordParticlesRate => {
+                let v = q.value;
+                if !(v.is_finite() && (0.0..=MAX_RATE_HZ).contains(&v)) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "record-particles-rate = {v} Hz: allowed 0..={MAX_RATE_HZ} Hz (0: none)"
+                        ),
+                    );
+                }
+                if self.r.recorder.is_none() {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "this daemon is not recording (start it with --record FILE.mcap)",
+                    );
+                }
+                let old = std::mem::replace(&mut self.r.rates.record_particles_hz, v);
+                let text = format!("recorded particle snapshots {old} → {v} Hz");
+                self.emit(EventKind::Rate, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::SetEndTime => {
+                let v = q.value;
+                if !(v.is_finite() && v > s.time && v <= MAX_END_TIME) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "end-time = {v} s: allowed a time after now ({:.6} s) and at most {MAX_END_TIME} s",
+                            s.time
+                        ),
+                    );
+                }
+                if state == RunState::Halted {
+                    return not_in(self, "set end-time");
+                }
+                let old = self.r.scene.time.until;
+                self.r.scene.time.until = v;
+                let dt = self.r.sim.dt();
+                self.r.end_step = s.steps + ((v - s.time) / dt - 1e-9).ceil().max(0.0) as u64;
+                if self.finished {
+                    self.finished = false;
+                    self.paused = true;
+                }
+                let text = format!("end time {old} → {v} s");
+                self.emit(EventKind::EndTime, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::SetCheckpointEvery => {
+                let v = q.value;
+                let min = MIN_CHECKPOINT_STEPS * self.r.sim.dt();
+                if !(v.is_finite() && (v == 0.0 || v >= min)) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "checkpoint-every = {v} s: allowed 0 (off) or at least {} s ({MIN_CHECKPOINT_STEPS} time steps)",
+                            num(min)
+                        ),
+                    );
+                }
+                let old = std::mem::replace(&mut self.r.checkpoint_every, v);
+                self.next_checkpoint_time = if v > 0.0 { s.time + v } else { f64::INFINITY };
+                let text = format!("periodic checkpoints every {old} → {v} s of simulated time");
+                self.emit(EventKind::Rate, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::Checkpoint => {
+                if matches!(self.halted, Some(GuardTrip::NonFinite { .. })) {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "checkpoint is not allowed: the state holds non-finite values (the last good checkpoint is kept)",
+                    );
+                }
+                match self.write_checkpoint("on request") {
+                    Result::Ok(text) => self.reply(Ok, s.steps as f64, text),
+                    Err(e) => self.reply(Failed, f64::NAN, e),
+                }
+            }
+            Command::Stop => {
+                self.checkpoint_on_exit = true;
+                self.stopping = Some("stop requested".to_string());
+                self.reply(
+                    Ok,
+                    f64::NAN,
+                    format!(
+                        "stopping at step {}: closing the recording and writing the checkpoint",
+                        s.steps
+                    ),
+                )
+            }
+        }
+    }
+
+    fn set_wall_velocity(&mut self, v: f64) -> ControlReply {
+        use ReplyCode::*;
+        if !(v.is_finite() && v.abs() <= MAX_WALL_VELOCITY) {
+            return self.reply(
+                InvalidValue,
+                f64::NAN,
+                format!(
+                    "wall-velocity = {v} m/s: allowed a finite shear velocity in -{MAX_WALL_VELOCITY}..={MAX_WALL_VELOCITY} m/s (walls at ∓V/2)"
+                ),
+            );
+        }
+        let state = self.state();
+        if state == RunState::Halted {
+            return self.reply(
+                NotAllowed,
+                f64::NAN,
+                "set wall-velocity is not allowed while the run is halted by the guard",
+            );
+        }
+        let Some(schedule) = self.r.schedule.as_mut() else {
+            return self.reply(
+                NotAllowed,
+                f64::NAN,
+                "this scene has no shear cell walls to move",
+            );
+        };
+        let old = schedule.shear_velocity;
+        let text = if schedule.started_at.is_some() {
+            if let Err(e) = schedule.set_walls(self.r.sim.as_mut(), v) {
+                return self.reply(Failed, f64::NAN, e);
+            }
+            format!("wall velocity {old} → {v} m/s (walls at ∓{} m/s)", 0.5 * v)
+        } else {
+            schedule.shear_velocity = v;
+            format!("wall velocity {old} → {v} m/s, from when the filling has settled")
+        };
+        self.emit(EventKind::WallVelocity, v, old, text.clone());
+        self.reply(Ok, v, text)
+    }
+
+    fn restart_averages(&mut self, from: f64) -> Result<(), String> {
+        let a = crate::analysis::all_fields_average(
+            &self.r.scene,
+            self.r.sim.as_ref(),
+            from,
+            self.r.sample_every,
+        )
+        .map_err(|e| e.to_string())?;
+        self.r.averages = Some(a);
+        self.fields_samples_published = 0;
+        Ok(())
+    }
+
+    fn every_few_steps(&mut self) {
+        if let Some(s) = self.r.schedule.as_mut() {
+            match s.update(self.r.sim.as_mut()) {
+                Ok(true) => self.walls_started(),
+                Ok(false) => {}
+                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+            }
+        }
+        let t = self.r.sim.stats().time;
+        if t >= self.next_checkpoint_time {
+            self.next_checkpoint_time = t + self.r.checkpoint_every;
+            if let Err(e) = self.write_checkpoint("periodic") {
+                self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            }
+        }
+        self.publish_due(false);
+    }
+
+    fn walls_started(&mut self) {
+        let stats = self.r.sim.stats();
+        let v = self
+            .r
+            .schedule
+            .as_ref()
+            .map(|s| s.shear_velocity)
+            .unwrap_or(f64::NAN);
+        self.emit(
+            EventKind::WallsStarted,
+            v,
+            f64::NAN,
+            format!(
+                "filling settled at t = {:.4} s (kinetic energy {} J): walls started at ∓{} m/s",
+                stats.time,
+                num(stats.kinetic_energy),
+                0.5 * v
+            ),
+        );
+        if self.r.average_from.is_none()
+            && self.r.averages.is_some()
+            && let Err(e) = self.restart_averages(stats.time)
+        {
+            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+        }
+        if let Some(path) = self.r.files.settled_state.clone() {
+            let settled = SettledState {
+                kind: SETTLED_STATE_KIND.to_string(),
+                scene: self.r.scene.name.clone(),
+                time: stats.time,
+                snapshot: self.r.sim.snapshot(),
+            };
+            match write_json_atomically(&path, &settled) {
+                Ok(()) => tracing::info!("settled state written to {}", path.display()),
+                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+            }
+        }
+    }
+
+    fn halt(&mut self, trip: GuardTrip) {
+        let text = if self.live.is_some() {
+            format!("{trip}; the run is halted: checkpoint, resume or stop it")
+        } else {
+            format!("{trip}")
+        };
+        self.emit(EventKind::GuardTripped, f64::NAN, f64::NAN, text);
+        self.halted = Some(trip);
+        self.publish_due(true);
+    }
+
+    fn reach_end(&mut self) {
+        self.finished = true;
+        let s = self.r.sim.stats();
+        let text = format!("reached the end time: step {}, t = {:.6} s", s.steps, s.time);
+        self.emit(EventKind::Finished, s.time, f64::NAN, text);
+        if self.r.files.checkpoint_at_end
+            && let Err(e) = self.write_checkpoint("at the end time")
+        {
+            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+        }
+        self.publish_due(true);
+    }
+
+    fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            kind: CHECKPOINT_KIND.to_string(),
+            format: CHECKPOINT_FORMAT,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            daemon: self.r.daemon.clone(),
+            scene_toml: self.r.scene.to_toml(),
+            force_dt: self.r.force_dt,
+            until: self.r.scene.time.until,
+            end_step: self.r.end_step,
+            schedule: self.r.schedule.as_ref().map(|s| ScheduleState {
+                shear_velocity: s.shear_velocity,
+                started_at: s.started_at,
+            }),
+            average_from: self.r.average_from,
+            sample_every: self.r.sample_every,
+            checkpoint_every: self.r.checkpoint_every,
+            rates: self.r.rates,
+            events: self.seq[3] + 1,
+            recording: self.r.files.recording.as_ref().map(|(p, _)| p.clone()),
+            segment: self.r.files.recording.as_ref().map(|(_, s)| *s).unwrap_or(1),
+            threads: rayon::current_num_threads(),
+            paused: self.paused,
+            snapshot: self.r.sim.snapshot(),
+        }
+    }
+
+    fn write_checkpoint(&mut self, why: &str) -> Result<String, String> {
+        let path = self.r.files.checkpoint.clone();
+        let c = self.checkpoint();
+        c.write(&path)?;
+        let s = self.r.sim.stats();
+        self.last_checkpoint_step = s.steps;
+        let text = format!(
+            "checkpoint ({why}) at step {}, t = {:.6} s: {}",
+            s.steps,
+            s.time,
+            path.display()
+        );
+        self.emit(EventKind::Checkpoint, s.steps as f64, f64::NAN, text.clone());
+        Ok(text)
+    }
+
+    fn emit(&mut self, kind: EventKind, value: f64, previous: f64, text: String) {
+        self.seq[3] += 1;
+        let s = self.r.sim.stats();
+        let frame = EventFrame {
+            header: FrameHeader::new(self.seq[3], s.steps, s.time),
+            kind: kind.code(),
+            reserved: 0,
+            value,
+            previous,
+            text: Text::new(&text),
+        };
+        if kind.is_warning() {
+            tracing::warn!("[{}] t = {:.6} s: {text}", kind.name(), s.time);
+        } else {
+            tracing::info!("[{}] t = {:.6} s: {text}", kind.name(), s.time);
+        }
+        if let Some(live) = self.live.as_mut() {
+            live.event(&frame);
+        }
+        // Events are never dropped: wait for room in the recorder's queue.
+        if let Some(rec) = &self.r.recorder
+            && rec.blocking_send(Record::Event(frame)).is_err()
+        {
+            self.r.recorder = None;
+        }
+    }
+
+    fn status(&mut self) -> StatusFrame {
+        self.seq[0] += 1;
+        let s = self.r.sim.stats();
+        let state = self.state();
+        let sps = self.clock.steps_per_second;
+        let remaining = self.r.end_step.saturating_sub(s.steps) as f64;
+        let eta = if matches!(state, RunState::Running | RunState::Filling) && sps > 0.0 {
+            remaining / sps
+        } else if remaining == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        let grains = match &self.r.schedule {
+            Some(sch) => sch.grains,
+            None if !self.r.sim.bodies().is_empty() => self.r.sim.bodies().len(),
+            None => self.r.sim.state().mobile_count(),
+        };
+        let (wall, target) = match &self.r.schedule {
+            Some(sch) if sch.started_at.is_some() => (sch.shear_velocity, sch.shear_velocity),
+            Some(sch) => (0.0, sch.shear_velocity),
+            None => (f64::NAN, f64::NAN),
+        };
+        let mut frame = StatusFrame {
+            header: FrameHeader::new(self.seq[0], s.steps, s.time),
+            state: state.code(),
+            pid: std::process::id(),
+            threads: rayon::current_num_threads() as u32,
+            recording: self.r.recorder.is_some() as u32,
+            dt_s: self.r.sim.dt(),
+            end_time_s: self.r.scene.time.until,
+            steps_per_second: if matches!(state, RunState::Running | RunState::Filling) {
+                sps
+            } else {
+                0.0
+            },
+            eta_s: eta,
+            kinetic_energy_j: s.kinetic_energy,
+            max_overlap_fraction: s.max_overlap.fraction,
+            contacts: s.contacts as u64,
+            spheres: self.r.sim.state().len() as u64,
+            grains: grains as u64,
+            wall_velocity_m_s: wall,
+            target_wall_velocity_m_s: target,
+            status_rate_hz: self.r.rates.status_hz,
+            fields_rate_hz: self.r.rates.fields_hz,
+            particles_rate_hz: self.r.rates.particles_hz,
+            record_particles_rate_hz: if self.r.recorder.is_some() {
+                self.r.rates.record_particles_hz
+            } else {
+                0.0
+            },
+            checkpoint_every_s: self.r.checkpoint_every,
+            last_checkpoint_step: self.last_checkpoint_step,
+            events: self.seq[3],
+            scene: Text::new(&self.r.scene.name),
+            ..StatusFrame::default()
+        };
+        if let Some(a) = &self.r.averages {
+            let st = a.settings();
+            frame.averaging_from_s = st.start_time;
+            frame.averaging_samples = a.samples();
+        }
+        frame
+    }
+
+    /// Publish (and record) whatever is due by the clock; `force` publishes the status now.
+    fn publish_due(&mut self, force: bool) {
+        let now = Instant::now();
+        let services = self.live.is_some() || self.r.recorder.is_some();
+        // Steps per second over the last status interval.
+        let (t0, n0) = self.clock.rate_from;
+        let elapsed = now.duration_since(t0).as_secs_f64();
+        let steps = self.r.sim.stats().steps;
+        if elapsed >= 0.5 {
+            self.clock.steps_per_second = (steps - n0) as f64 / elapsed;
+            self.clock.rate_from = (now, steps);
+        }
+        if now >= self.clock.progress {
+            self.clock.progress = now + Duration::from_secs(2);
+            if self.is_stepping() {
+                let wall = now.duration_since(self.started).as_secs_f64();
+                tracing::info!(
+                    "{}",
+                    progress_line(
+                        &self.r.sim.stats(),
+                        wall,
+                        self.steps_at_start,
+                        self.time_at_start,
+                        self.r.scene.time.until
+                    )
+                );
+            }
+        }
+        if !services {
+            return;
+        }
+        if let Some(step) = interval(self.r.rates.fields_hz)
+            && now >= self.clock.fields
+        {
+            self.clock.fields = now + step;
+            self.publish_fields();
+        }
+        if let Some(step) = interval(self.r.rates.particles_hz)
+            && now >= self.clock.particles
+            && self.live.is_some()
+        {
+            self.clock.particles = now + step;
+            self.seq[2] += 1;
+            let s = self.r.sim.stats();
+            let (h, d) = particles_frame(
+                self.r.sim.as_ref(),
+                &self.r.wall_spheres,
+                MAX_PUBLISHED_PARTICLES,
+                FrameHeader::new(self.seq[2], s.steps, s.time),
+            );
+            if let Some(live) = self.live.as_mut() {
+                live.particles(&h, &d);
+            }
+        }
+        if let Some(step) = interval(self.r.rates.record_particles_hz)
+            && now >= self.clock.record_particles
+            && self.r.recorder.is_some()
+        {
+            self.clock.record_particles = now + step;
+            let s = self.r.sim.stats();
+            let (h, d) = particles_frame(
+                self.r.sim.as_ref(),
+                &self.r.wall_spheres,
+                MAX_PUBLISHED_PARTICLES,
+                FrameHeader::new(self.seq[2], s.steps, s.time),
+            );
+            // Snapshots may be thinned when the recorder lags; averages and events never are.
+            if let Some(rec) = &self.r.recorder
+                && rec.try_send(Record::Particles(h, d)).is_err()
+            {
+                self.dropped_particles += 1;
+            }
+        }
+        if let Some(step) = interval(self.r.rates.status_hz)
+            && (force || now >= self.clock.status)
+        {
+            self.clock.status = now + step;
+            let frame = self.status();
+            if let Some(live) = self.live.as_mut() {
+                live.status(&frame);
+            }
+            if let Some(rec) = &self.r.recorder
+                && rec.blocking_send(Record::Status(frame)).is_err()
+            {
+                self.r.recorder = None;
+            }
+        }
+    }
+
+    fn publish_fields(&mut self) {
+        let Some(a) = &self.r.averages else {
+            return;
+        };
+        let samples = a.samples();
+        if samples == 0 {
+            return;
+        }
+        let republish = samples == self.fields_samples_published;
+        if republish {
+            // Nothing new: late subscribers already get the last frame from the history.
+            return;
+        }
+        self.fields_samples_published = samples;
+        self.seq[1] += 1;
+        let s = self.r.sim.stats();
+        let averages = a.averages();
+        let (h, d) = fields_frame(&averages, FrameHeader::new(self.seq[1], s.steps, s.time));
+        if let Some(live) = self.live.as_mut() {
+            live.fields(&h, &d);
+        }
+        if let Some(rec) = &self.r.recorder
+            && rec.blocking_send(Record::Fields(h, d)).is_err()
+        {
+            self.r.recorder = None;
+        }
+    }
+
+    fn shutdown(mut self) -> RunOutcome {
+        let reason = self
+            .stopping
+            .clone()
+            .unwrap_or_else(|| "run complete".to_string());
+        let finite_state = !matches!(self.halted, Some(GuardTrip::NonFinite { .. }));
+        if self.checkpoint_on_exit && finite_state {
+            if let Err(e) = self.write_checkpoint("at stop") {
+                self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            }
+        }
+        let stats = self.r.sim.stats();
+        let wall = self.started.elapsed().as_secs_f64();
+        let steps = stats.steps - self.steps_at_start;
+        tracing::info!(
+            "done: t = {:.6} s, {} steps in {} ({:.0} steps/s), {} neighbour builds",
+            stats.time,
+            steps,
+            crate::run::format_duration(wall),
+            steps as f64 / wall.max(1e-9),
+            stats.neighbour_builds
+        );
+        if let (Some(path), Some(a)) = (self.r.files.fields_out.clone(), &self.r.averages) {
+            let fields = a.averages();
+            match fields.write_json(&path) {
+                Ok(()) => {
+                    tracing::info!("{}", fields.summary().replace('\n', "\n  "));
+                    tracing::info!("field averages written to {}", path.display());
+                }
+                Err(e) => self.emit(
+                    EventKind::Warning,
+                    f64::NAN,
+                    f64::NAN,
+                    format!("cannot write {}: {e}", path.display()),
+                ),
+            }
+        }
+        if let Some(path) = self.r.files.final_state.clone() {
+            let report = RunReport {
+                time: stats.time,
+                steps: stats.steps,
+                dt: self.r.sim.dt(),
+                wall_seconds: wall,
+                stopped_by_guard: self.halted.clone(),
+            };
+            let fs = FinalState::new(
+                self.r.sim.as_ref(),
+                &report,
+                self.r.timestep.clone(),
+                self.r.wall_spheres.clone(),
+            );
+            match write_json_atomically(&path, &fs) {
+                Ok(()) => tracing::info!("final state written to {}", path.display()),
+                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+            }
+        }
+        if self.dropped_particles > 0 {
+            tracing::warn!(
+                "{} recorded particle snapshots were left out because the recorder lagged",
+                self.dropped_particles
+            );
+        }
+        self.stopping = Some(reason.clone());
+        self.emit(EventKind::Stopping, f64::NAN, f64::NAN, reason);
+        self.publish_fields();
+        self.publish_due(true);
+        // Dropping the queue lets the recorder write its summary and close the file.
+        self.r.recorder = None;
+        RunOutcome {
+            guard_trip: self.halted.clone(),
+            steps,
+            wall_seconds: wall,
+        }
+    }
+}
