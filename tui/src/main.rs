@@ -1,26 +1,168 @@
-//! `lsc`: the terminal client of the LSC daemon. Attaching, replay and control arrive with the
-//! daemon-services and client issues; until then this binary prints its usage.
+//! `lsc`: the terminal client of the LSC daemon. See `lsc --help` and the crate docs.
 
-const USAGE: &str = "\
-lsc — terminal client for the LSC simulation daemon (lscd)
+use clap::Parser;
+use lsc_tui::app::{App, SourceKind};
+use lsc_tui::cli::{Cli, CliCommand};
+use lsc_tui::client::{Client, LIST_STATUS_WAIT};
+use lsc_tui::failure::Failure;
+use lsc_tui::palette::Palette;
+use lsc_tui::source::{self, LiveSource, Recording, ReplaySource, SPEEDS};
+use lsc_tui::{ctl, launch, run};
+use std::io::{BufRead, IsTerminal, Write};
+use std::process::ExitCode;
+use std::time::Duration;
 
-usage (planned; see README):
-  lsc                      attach to the only running daemon, or choose one
-  lsc attach N             attach to daemon N
-  lsc replay FILE.mcap     replay a recording with the same views
-  lsc list                 list running daemons
-  lsc ctl N <command>      control daemon N (status, pause, resume, step K, set wall-velocity V, checkpoint, stop)
-
-This build has no live services yet: run simulations headless with `lscd run` (see `lscd --help`).
-";
-
-fn main() -> std::process::ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    print!("{USAGE}");
-    if args.is_empty() || args.iter().any(|a| a == "--help" || a == "-h") {
-        std::process::ExitCode::SUCCESS
-    } else {
-        eprintln!("lsc: `{}` is not available in this build", args.join(" "));
-        std::process::ExitCode::from(2)
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("lsc: {}", f.message);
+            ExitCode::from(f.exit)
+        }
     }
+}
+
+fn dispatch(cli: Cli) -> Result<(), Failure> {
+    cli.view.check().map_err(Failure::rejected)?;
+    let palette = Palette::detect(cli.view.mono);
+    let fps = cli.view.fps;
+    match cli.command {
+        Some(CliCommand::List { json }) => {
+            let text = ctl::list(json)?;
+            if text.is_empty() && !json {
+                eprintln!("lsc: no daemon is running (start one with `lsc demo` or `lscd run`)");
+            }
+            print!("{text}");
+            Ok(())
+        }
+        Some(CliCommand::Ctl(args)) => {
+            let text = ctl::ctl(&args)?;
+            print!("{text}");
+            Ok(())
+        }
+        Some(CliCommand::Attach { name }) => attach(&name, palette, fps, None),
+        Some(CliCommand::Demo) => {
+            let client = Client::new()?;
+            let launched = launch::ensure_demo(&client)?;
+            drop(client);
+            attach(launch::DEMO_NAME, palette, fps, launched)
+        }
+        Some(CliCommand::Replay { file, speed }) => {
+            if !SPEEDS.contains(&speed) {
+                return Err(Failure::rejected(format!(
+                    "--speed = {speed}: allowed one of {}",
+                    SPEEDS.map(|s| s.to_string()).join(", ")
+                )));
+            }
+            let recording =
+                Recording::open(&file).map_err(|e| Failure::rejected(format!("FILE = {e}")))?;
+            let name = file.display().to_string();
+            let app = App::new(SourceKind::Replay { file: name }, palette);
+            let handle = source::spawn(move || Ok(ReplaySource::new(recording, speed)));
+            run::interactive(app, handle, fps).map_err(Failure::other)
+        }
+        None => {
+            let name = choose_daemon()?;
+            attach(&name, palette, fps, None)
+        }
+    }
+}
+
+/// The only running daemon, or one the user picks from a numbered list.
+fn choose_daemon() -> Result<String, Failure> {
+    let client = Client::new()?;
+    let daemons: Vec<_> = client
+        .list(LIST_STATUS_WAIT)?
+        .into_iter()
+        .filter(|d| d.status.is_some())
+        .collect();
+    match daemons.len() {
+        0 => Err(Failure::no_daemon(
+            "no daemon is running: `lsc demo` starts the demo, `lscd run` any scene",
+        )),
+        1 => Ok(daemons[0].name.clone()),
+        n => {
+            if !std::io::stdin().is_terminal() {
+                let names: Vec<_> = daemons.iter().map(|d| d.name.as_str()).collect();
+                return Err(Failure::rejected(format!(
+                    "{n} daemons are running ({}): choose one with `lsc attach NAME`",
+                    names.join(", ")
+                )));
+            }
+            let table = ctl::list_text(&daemons);
+            eprintln!("lsc: {n} daemons are running:");
+            for (i, line) in table.lines().enumerate() {
+                let number = if i == 0 {
+                    "    ".to_string()
+                } else {
+                    format!("{i:>3} ")
+                };
+                eprintln!("{number}{line}");
+            }
+            eprint!("attach to which one (1–{n})? ");
+            let _ = std::io::stderr().flush();
+            let mut answer = String::new();
+            std::io::stdin()
+                .lock()
+                .read_line(&mut answer)
+                .map_err(|e| Failure::other(format!("stdin: {e}")))?;
+            let a = answer.trim();
+            match a.parse::<usize>() {
+                Ok(k) if (1..=n).contains(&k) => Ok(daemons[k - 1].name.clone()),
+                _ => daemons
+                    .iter()
+                    .find(|d| d.name == a)
+                    .map(|d| d.name.clone())
+                    .ok_or_else(|| {
+                        Failure::rejected(format!(
+                            "choice = {a:?}: allowed a number from 1 to {n} or a daemon's name"
+                        ))
+                    }),
+            }
+        }
+    }
+}
+
+fn attach(
+    name: &str,
+    palette: Palette,
+    fps: f64,
+    launched: Option<launch::Launched>,
+) -> Result<(), Failure> {
+    {
+        let client = Client::new()?;
+        client.status(name, Duration::from_secs(5))?;
+    }
+    let mut app = App::new(
+        SourceKind::Live {
+            daemon: name.to_string(),
+        },
+        palette,
+    );
+    if let Some(l) = &launched {
+        app.note(
+            f64::NAN,
+            format!(
+                "started lscd (pid {}); log {} · recording {}",
+                l.pid,
+                l.log.display(),
+                l.recording.display()
+            ),
+            false,
+        );
+    }
+    let daemon = name.to_string();
+    let handle = source::spawn(move || LiveSource::new(&daemon));
+    run::interactive(app, handle, fps).map_err(Failure::other)?;
+    eprintln!("lsc: detached from daemon {name}; it keeps running (`lsc ctl {name} stop` ends it)");
+    if let Some(l) = launched {
+        eprintln!(
+            "lsc: demo log {} · recording {} (replay it with `lsc replay {}`)",
+            l.log.display(),
+            l.recording.display(),
+            l.recording.display()
+        );
+    }
+    Ok(())
 }

@@ -1,0 +1,222 @@
+//! The command line of `lsc` (clap). Values of control commands are taken as text and checked by
+//! [`crate::params`], so every bad value gets the same message: the argument, the value, what is
+//! allowed.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// lsc — terminal client of the LSC simulation daemon (lscd).
+#[derive(Debug, Parser)]
+#[command(name = "lsc", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do (without one: attach to the only running daemon, or choose one).
+    #[command(subcommand)]
+    pub command: Option<CliCommand>,
+    /// Options of the interactive views.
+    #[command(flatten)]
+    pub view: ViewOptions,
+}
+
+/// Options of the interactive client.
+#[derive(Debug, Clone, Args)]
+pub struct ViewOptions {
+    /// Most screen redraws per second (0.5 to 10; lower it on a slow link).
+    #[arg(long, global = true, default_value_t = 10.0, value_name = "FPS")]
+    pub fps: f64,
+    /// Monochrome glyph ramps even when the terminal has colour (also: NO_COLOR, TERM=dumb).
+    #[arg(long, global = true)]
+    pub mono: bool,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum CliCommand {
+    /// Attach to daemon NAME (q detaches; the daemon keeps running).
+    Attach {
+        /// Daemon name (see `lsc list`).
+        name: String,
+    },
+    /// Replay a recording (`lscd run --record FILE.mcap`) with the same views.
+    Replay {
+        /// The recording.
+        file: PathBuf,
+        /// Playback speed to start with (0.25, 0.5, 1, 2, 4, 8 or 16; +/- change it).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+    },
+    /// Start the demo daemon in the background unless it runs, then attach to it.
+    Demo,
+    /// List the running daemons: name, scene, simulated time, state.
+    List {
+        /// One JSON array instead of lines.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Control daemon NAME: status, pause, resume, step K, set ..., checkpoint, stop.
+    Ctl(CtlArgs),
+}
+
+/// `lsc ctl NAME COMMAND`.
+#[derive(Debug, Args)]
+pub struct CtlArgs {
+    /// Daemon name (see `lsc list`).
+    pub name: String,
+    /// The request.
+    #[command(subcommand)]
+    pub command: CtlCommand,
+    /// Print the reply (or the status) as JSON.
+    #[arg(long, global = true)]
+    pub json: bool,
+    /// Seconds to wait for the daemon's answer before giving up (exit 3).
+    #[arg(long, global = true, default_value_t = 5.0, value_name = "S")]
+    pub timeout: f64,
+}
+
+/// A control request on the command line.
+#[derive(Debug, Clone, PartialEq, Subcommand)]
+pub enum CtlCommand {
+    /// Print the daemon's last status.
+    Status,
+    /// Pause after the current step.
+    Pause,
+    /// Resume stepping.
+    Resume,
+    /// While paused: take K steps, then stay paused.
+    Step {
+        /// Steps (1 to 10000000).
+        count: String,
+    },
+    /// Change a parameter of the run.
+    Set {
+        /// Which one.
+        #[command(subcommand)]
+        what: SetCommand,
+    },
+    /// Write a checkpoint now.
+    Checkpoint,
+    /// Finish the step, close the recording, write a checkpoint and exit.
+    Stop,
+}
+
+/// `lsc ctl NAME set ...`.
+#[derive(Debug, Clone, PartialEq, Subcommand)]
+pub enum SetCommand {
+    /// Shear velocity V of the cell, m/s (walls at ∓V/2).
+    WallVelocity {
+        /// m/s.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
+    /// Simulated end time, s.
+    EndTime {
+        /// s.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
+    /// Restart the running averages from this simulated time, s.
+    AveragingFrom {
+        /// s.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
+    /// Simulated seconds between periodic checkpoints (0: none).
+    CheckpointEvery {
+        /// s.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
+    /// Publications per second of one stream.
+    PublishRate {
+        /// The stream.
+        stream: RateStream,
+        /// Hz.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
+    /// Particle snapshots recorded per second (0: none).
+    RecordParticlesRate {
+        /// Hz.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
+}
+
+/// A stream whose publish rate can be set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RateStream {
+    /// Status frames.
+    Status,
+    /// Field averages.
+    Fields,
+    /// Particle positions.
+    Particles,
+}
+
+impl RateStream {
+    /// The protocol's stream.
+    pub fn stream(self) -> lsc_shared::protocol::Stream {
+        use lsc_shared::protocol::Stream;
+        match self {
+            Self::Status => Stream::Status,
+            Self::Fields => Stream::Fields,
+            Self::Particles => Stream::Particles,
+        }
+    }
+}
+
+impl ViewOptions {
+    /// Check the options: the error names the option, the value and what is allowed.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.fps.is_finite() && (0.5..=10.0).contains(&self.fps)) {
+            return Err(format!(
+                "--fps = {}: allowed a number of frames per second from 0.5 to 10",
+                self.fps
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("lsc").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn control_commands_parse_with_negative_values_and_trailing_flags() {
+        let cli = parse(&["ctl", "demo", "set", "wall-velocity", "-0.05", "--json"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        let Some(CliCommand::Ctl(ctl)) = cli.command else {
+            panic!("ctl")
+        };
+        assert!(ctl.json);
+        assert_eq!(
+            ctl.command,
+            CtlCommand::Set {
+                what: SetCommand::WallVelocity {
+                    value: "-0.05".into()
+                }
+            }
+        );
+        let cli = parse(&["ctl", "d", "set", "publish-rate", "fields", "2"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(cli.command, Some(CliCommand::Ctl(_))));
+        let e = parse(&["ctl", "d", "set", "publish-rate", "events", "2"]).expect_err("events");
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("events"), "{e}");
+        let e = parse(&["ctl", "d", "jump"]).expect_err("unknown");
+        assert_eq!(e.exit_code(), 2);
+    }
+
+    #[test]
+    fn fps_is_capped() {
+        let cli = parse(&["--fps", "30", "list"]).unwrap_or_else(|e| panic!("{e}"));
+        let e = cli.view.check().expect_err("30 fps");
+        assert!(e.contains("--fps = 30") && e.contains("0.5 to 10"), "{e}");
+        let cli = parse(&["replay", "x.mcap", "--fps", "2"]).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(cli.view.check(), Ok(()));
+    }
+}

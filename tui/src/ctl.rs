@@ -1,0 +1,343 @@
+//! `lsc list` and `lsc ctl N ...`: one-shot commands for scripts and SSH sessions. Plain text (or
+//! JSON with `--json`) on stdout, errors on stderr; exit 0 ok, 2 when the daemon refused the
+//! request or the input is bad, 3 when there is no such daemon or it did not answer in time.
+
+use crate::cli::{CtlArgs, CtlCommand, SetCommand};
+use crate::client::{Client, DaemonInfo, LIST_STATUS_WAIT, next_request_id};
+use crate::failure::Failure;
+use crate::format;
+use crate::params::{self, Parameter};
+use lsc_shared::protocol::{
+    Command, ControlReply, ControlRequest, ReplyCode, RunState, StatusFrame,
+};
+use serde_json::{Value, json};
+use std::time::Duration;
+
+/// `lsc list [--json]`: the running daemons; returns the text for stdout.
+pub fn list(json: bool) -> Result<String, Failure> {
+    let client = Client::new()?;
+    let daemons = client.list(LIST_STATUS_WAIT)?;
+    Ok(if json {
+        let rows: Vec<Value> = daemons.iter().map(daemon_json).collect();
+        format!("{}\n", Value::Array(rows))
+    } else {
+        list_text(&daemons)
+    })
+}
+
+fn daemon_json(d: &DaemonInfo) -> Value {
+    match &d.status {
+        Some(s) => json!({
+            "name": d.name,
+            "scene": s.scene.as_str(),
+            "state": s.run_state().name(),
+            "sim_time_s": finite(s.header.sim_time_s),
+            "end_time_s": finite(s.end_time_s),
+            "steps_per_second": finite(s.steps_per_second),
+            "pid": s.pid,
+        }),
+        None => json!({"name": d.name, "state": null, "problem": d.problem}),
+    }
+}
+
+fn finite(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// The table of `lsc list`.
+pub fn list_text(daemons: &[DaemonInfo]) -> String {
+    let mut out = String::new();
+    if daemons.is_empty() {
+        return out;
+    }
+    let w = daemons
+        .iter()
+        .map(|d| d.name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    let scenes: Vec<String> = daemons
+        .iter()
+        .map(|d| {
+            d.status
+                .map(|s| s.scene.as_str().to_string())
+                .unwrap_or_default()
+        })
+        .collect();
+    let ws = scenes.iter().map(String::len).max().unwrap_or(5).max(5);
+    out.push_str(&format!(
+        "{:w$}  {:ws$}  {:>22}  {:9}  PID\n",
+        "NAME", "SCENE", "SIM TIME", "STATE"
+    ));
+    for (d, scene) in daemons.iter().zip(&scenes) {
+        match &d.status {
+            Some(s) => out.push_str(&format!(
+                "{:w$}  {:ws$}  {:>22}  {:9}  {}\n",
+                d.name,
+                scene,
+                format!(
+                    "{} / {} s",
+                    format::number(s.header.sim_time_s, 4),
+                    format::number(s.end_time_s, 4)
+                ),
+                s.run_state().name(),
+                s.pid
+            )),
+            None => out.push_str(&format!(
+                "{:w$}  {:ws$}  {:>22}  {}\n",
+                d.name,
+                "?",
+                "?",
+                d.problem.as_deref().unwrap_or("?")
+            )),
+        }
+    }
+    out
+}
+
+/// `lsc ctl N COMMAND`: returns the text for stdout on success; a refused request is a
+/// [`Failure`] with exit 2 whose message carries the daemon's reason.
+pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
+    if !(args.timeout.is_finite() && (0.1..=600.0).contains(&args.timeout)) {
+        return Err(Failure::rejected(format!(
+            "--timeout = {}: allowed a number of seconds from 0.1 to 600",
+            args.timeout
+        )));
+    }
+    let timeout = Duration::from_secs_f64(args.timeout);
+    lsc_shared::protocol::validate_daemon_name(&args.name)
+        .map_err(|e| Failure::rejected(e.to_string()))?;
+    if args.command == CtlCommand::Status {
+        let client = Client::new()?;
+        let status = client.status(&args.name, timeout)?;
+        return Ok(if args.json {
+            format!("{}\n", status_json(&args.name, &status))
+        } else {
+            status_text(&args.name, &status)
+        });
+    }
+    let request = request_of(&args.command)?;
+    let client = Client::new()?;
+    let reply = client.control(&args.name, request, timeout)?;
+    let command = Command::from_code(request.command).map_or("?", Command::name);
+    let text = if args.json {
+        format!("{}\n", reply_json(&args.name, command, &reply))
+    } else {
+        reply_text(&reply)
+    };
+    match reply.reply_code() {
+        ReplyCode::Ok => Ok(text),
+        code => Err(Failure::rejected(if args.json {
+            text.trim_end().to_string()
+        } else {
+            format!(
+                "daemon {} refused `{command}`: {}: {}",
+                args.name,
+                code_name(code),
+                reply.message.as_str()
+            )
+        })),
+    }
+}
+
+/// The request of a command-line control command (values checked by [`params`]).
+pub fn request_of(command: &CtlCommand) -> Result<ControlRequest, Failure> {
+    let id = next_request_id();
+    let set = |p: &Parameter, text: &str| -> Result<ControlRequest, Failure> {
+        let v = p.parse(text).map_err(Failure::rejected)?;
+        Ok(p.request(id, v))
+    };
+    let param = |name: &str| params::find(name, None).expect("parameter in the table");
+    match command {
+        CtlCommand::Status => Err(Failure::other("status is not a request")),
+        CtlCommand::Pause => Ok(ControlRequest::new(id, Command::Pause)),
+        CtlCommand::Resume => Ok(ControlRequest::new(id, Command::Resume)),
+        CtlCommand::Checkpoint => Ok(ControlRequest::new(id, Command::Checkpoint)),
+        CtlCommand::Stop => Ok(ControlRequest::new(id, Command::Stop)),
+        CtlCommand::Step { count } => {
+            let k = params::parse_step_count(count).map_err(Failure::rejected)?;
+            Ok(ControlRequest::new(id, Command::Step).with_count(k))
+        }
+        CtlCommand::Set { what } => match what {
+            SetCommand::WallVelocity { value } => set(param("wall-velocity"), value),
+            SetCommand::EndTime { value } => set(param("end-time"), value),
+            SetCommand::AveragingFrom { value } => set(param("averaging-from"), value),
+            SetCommand::CheckpointEvery { value } => set(param("checkpoint-every"), value),
+            SetCommand::RecordParticlesRate { value } => set(param("record-particles-rate"), value),
+            SetCommand::PublishRate { stream, value } => {
+                let p = params::find("publish-rate", Some(stream.stream()))
+                    .expect("rate parameter in the table");
+                set(p, value)
+            }
+        },
+    }
+}
+
+/// Lower-case name of a reply code.
+pub fn code_name(code: ReplyCode) -> &'static str {
+    match code {
+        ReplyCode::Ok => "ok",
+        ReplyCode::InvalidValue => "invalid value",
+        ReplyCode::NotAllowed => "not allowed",
+        ReplyCode::UnknownCommand => "unknown command",
+        ReplyCode::VersionMismatch => "version mismatch",
+        ReplyCode::Failed => "failed",
+    }
+}
+
+fn state_name(code: u32) -> &'static str {
+    RunState::from_code(code).map_or("unknown", RunState::name)
+}
+
+fn reply_text(reply: &ControlReply) -> String {
+    let mut s = format!("ok: {}", reply.message.as_str());
+    s.push_str(&format!(" (state {}", state_name(reply.state)));
+    if reply.value.is_finite() {
+        s.push_str(&format!(", value {}", reply.value));
+    }
+    s.push_str(")\n");
+    s
+}
+
+fn reply_json(name: &str, command: &str, reply: &ControlReply) -> Value {
+    let code = serde_json::to_value(reply.reply_code()).unwrap_or(Value::Null);
+    json!({
+        "daemon": name,
+        "command": command,
+        "code": code,
+        "state": state_name(reply.state),
+        "value": finite(reply.value),
+        "message": reply.message.as_str(),
+        "step": reply.header.step,
+        "sim_time_s": finite(reply.header.sim_time_s),
+    })
+}
+
+/// A status as one JSON object: the frame's fields (NaN as null), with `state` by name and the
+/// daemon's name added.
+pub fn status_json(name: &str, s: &StatusFrame) -> Value {
+    let mut v = serde_json::to_value(s).unwrap_or(Value::Null);
+    if let Value::Object(m) = &mut v {
+        m.insert("daemon".into(), json!(name));
+        m.insert("state".into(), json!(s.run_state().name()));
+    }
+    v
+}
+
+/// A status in human lines.
+pub fn status_text(name: &str, s: &StatusFrame) -> String {
+    let n = format::number;
+    let mut lines = vec![
+        format!(
+            "daemon      {name} (pid {}, scene {})",
+            s.pid,
+            s.scene.as_str()
+        ),
+        format!("state       {}", s.run_state().name()),
+        format!(
+            "sim time    {} s of {} s (step {}, dt {} s)",
+            n(s.header.sim_time_s, 5),
+            n(s.end_time_s, 5),
+            s.header.step,
+            n(s.dt_s, 3)
+        ),
+        format!(
+            "speed       {} steps/s, ETA {}, {} threads",
+            format::rate(s.steps_per_second),
+            format::duration(s.eta_s),
+            s.threads
+        ),
+        format!(
+            "wall        {} m/s (set {} m/s)",
+            n(s.wall_velocity_m_s, 3),
+            n(s.target_wall_velocity_m_s, 3)
+        ),
+        format!(
+            "grains      {} ({} spheres), {} contacts",
+            s.grains, s.spheres, s.contacts
+        ),
+        format!(
+            "energy      {} J kinetic, largest overlap {} % of the smaller radius",
+            n(s.kinetic_energy_j, 3),
+            n(100.0 * s.max_overlap_fraction, 2)
+        ),
+        format!(
+            "averaging   from {} s, {} s averaged, {} samples",
+            n(s.averaging_from_s, 4),
+            n(s.averaged_time_s, 4),
+            s.averaging_samples
+        ),
+        format!(
+            "θx band     {} rad",
+            format::with_error(s.theta_x_band_rad, s.theta_x_band_error_rad, 3)
+        ),
+        format!(
+            "φ band      {}",
+            format::with_error(s.packing_fraction_band, s.packing_fraction_band_error, 3)
+        ),
+        format!(
+            "μ band      {}",
+            format::with_error(
+                s.friction_coefficient_band,
+                s.friction_coefficient_band_error,
+                3
+            )
+        ),
+        format!(
+            "rates       status {} Hz, fields {} Hz, particles {} Hz, recorded particles {} Hz",
+            n(s.status_rate_hz, 2),
+            n(s.fields_rate_hz, 2),
+            n(s.particles_rate_hz, 2),
+            n(s.record_particles_rate_hz, 2)
+        ),
+        format!(
+            "checkpoint  every {} s (0: none), last at step {}",
+            n(s.checkpoint_every_s, 3),
+            s.last_checkpoint_step
+        ),
+        format!(
+            "recording   {}, {} events",
+            if s.recording != 0 { "on" } else { "off" },
+            s.events
+        ),
+    ];
+    lines.push(String::new());
+    lines.join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lsc_shared::protocol::FrameHeader;
+
+    #[test]
+    fn status_prints_state_by_name_in_text_and_json() {
+        let s = StatusFrame {
+            header: FrameHeader::new(1, 100, 1.5),
+            state: RunState::Paused.code(),
+            scene: lsc_shared::protocol::Text::new("demo"),
+            ..StatusFrame::default()
+        };
+        let text = status_text("demo", &s);
+        assert!(text.contains("state       paused"), "{text}");
+        let v = status_json("demo", &s);
+        assert_eq!(v["state"], "paused");
+        assert_eq!(v["daemon"], "demo");
+        assert_eq!(v["header"]["sim_time_s"], 1.5);
+        assert!(v["kinetic_energy_j"].is_null());
+    }
+
+    #[test]
+    fn bad_values_are_refused_before_sending() {
+        let e = request_of(&CtlCommand::Set {
+            what: SetCommand::WallVelocity {
+                value: "fast".into(),
+            },
+        })
+        .expect_err("not a number");
+        assert_eq!(e.exit, crate::failure::EXIT_REJECTED);
+        assert!(e.message.contains("wall-velocity = \"fast\""), "{e}");
+        let r = request_of(&CtlCommand::Step { count: "20".into() }).expect("step");
+        assert_eq!((r.command, r.count), (Command::Step.code(), 20));
+    }
+}

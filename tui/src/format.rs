@@ -1,0 +1,95 @@
+//! Number and time formatting shared by `lsc ctl` and the views (SI values in, short text out).
+
+/// A duration in seconds as `1 h 52 m`, `3 m 05 s`, `12.4 s`; `—` when not finite.
+pub fn duration(seconds: f64) -> String {
+    if !seconds.is_finite() || seconds < 0.0 {
+        return "—".to_string();
+    }
+    let s = seconds.round() as u64;
+    if s >= 86_400 {
+        format!("{} d {} h", s / 86_400, (s % 86_400) / 3600)
+    } else if s >= 3600 {
+        format!("{} h {:02} m", s / 3600, (s % 3600) / 60)
+    } else if s >= 60 {
+        format!("{} m {:02} s", s / 60, s % 60)
+    } else {
+        format!("{seconds:.1} s")
+    }
+}
+
+/// A clock position `m:ss` (replay).
+pub fn clock(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "-:--".to_string();
+    }
+    let s = seconds.max(0.0).floor() as u64;
+    format!("{}:{:02}", s / 60, s % 60)
+}
+
+/// A value with about `digits` significant digits, plain or in e-notation; `—` for NaN.
+pub fn number(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        return "—".to_string();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "∞" } else { "-∞" }.to_string();
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        return format!("{:.*e}", digits.saturating_sub(1), v);
+    }
+    let int_digits = if a >= 1.0 {
+        a.log10().floor() as usize + 1
+    } else {
+        0
+    };
+    let lead_zeros = if a > 0.0 && a < 1.0 {
+        (-a.log10()).floor() as usize
+    } else {
+        0
+    };
+    let decimals = digits.saturating_sub(int_digits) + lead_zeros;
+    format!("{v:.decimals$}")
+}
+
+/// `value ± error` with the same number of decimals; the error left out when it is NaN.
+pub fn with_error(value: f64, error: f64, digits: usize) -> String {
+    if error.is_finite() && value.is_finite() {
+        format!("{} ± {}", number(value, digits), number(error, 2))
+    } else {
+        number(value, digits)
+    }
+}
+
+/// A rate in steps per second: `8.1 k`, `950`.
+pub fn rate(v: f64) -> String {
+    if !v.is_finite() {
+        "—".to_string()
+    } else if v >= 1e6 {
+        format!("{:.1} M", v / 1e6)
+    } else if v >= 1e3 {
+        format!("{:.1} k", v / 1e3)
+    } else {
+        format!("{v:.0}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations_and_numbers_read_well() {
+        assert_eq!(duration(6720.0), "1 h 52 m");
+        assert_eq!(duration(185.0), "3 m 05 s");
+        assert_eq!(duration(12.44), "12.4 s");
+        assert_eq!(duration(f64::INFINITY), "—");
+        assert_eq!(clock(133.9), "2:13");
+        assert_eq!(number(0.0192, 2), "0.019");
+        assert_eq!(number(12.43, 3), "12.4");
+        assert_eq!(number(3.1e-6, 2), "3.1e-6");
+        assert_eq!(number(f64::NAN, 2), "—");
+        assert_eq!(with_error(0.503, 0.031, 3), "0.503 ± 0.031");
+        assert_eq!(rate(8123.0), "8.1 k");
+    }
+}

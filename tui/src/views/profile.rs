@@ -1,0 +1,111 @@
+//! Profiles along y: θx(y), φ(y) and v_x(y) at a chosen height, the surface height h(y) with the
+//! depression over the band.
+
+use super::heatmap::{display_unit, range};
+use crate::app::Profile;
+use crate::format;
+use lsc_shared::fields::FieldsFrame;
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph};
+
+/// Points (y in mm, value in display units) of `profile`, its title and unit.
+pub fn points(
+    frame: &FieldsFrame,
+    profile: Profile,
+    row: usize,
+) -> (Vec<(f64, f64)>, String, String) {
+    let Some(values) = frame.get(profile.field()) else {
+        return (Vec::new(), String::new(), String::new());
+    };
+    let layout = frame.layout();
+    let (unit, scale) = display_unit(values.entry.unit);
+    let y = frame.y_edges();
+    let slice = if profile.at_height() {
+        let r = row.min(layout.nz.saturating_sub(1));
+        &values.value[r * layout.ny..(r + 1) * layout.ny]
+    } else {
+        values.value
+    };
+    let pts = slice
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .map(|(i, v)| {
+            let yc = 0.5 * (f64::from(y[i]) + f64::from(y[i + 1]));
+            (yc * 1e3, f64::from(*v) * scale)
+        })
+        .collect();
+    let label = match profile {
+        Profile::ThetaX => "θx(y) · over the height".to_string(),
+        Profile::SurfaceHeight => {
+            let d = frame
+                .get("surface_depression_band")
+                .and_then(|v| v.value.first().copied())
+                .map_or(f64::NAN, |v| f64::from(v) * 1e3);
+            format!("surface h(y) · depression {} mm", format::number(d, 2))
+        }
+        p => {
+            let z = frame.z_edges();
+            let r = row.min(layout.nz.saturating_sub(1));
+            let zc = 0.5 * (f64::from(z[r]) + f64::from(z[r + 1])) * 1e3;
+            let name = if p == Profile::PackingFraction {
+                "φ(y)"
+            } else {
+                "v_x(y)"
+            };
+            format!("{name} at z = {} mm (↑/↓)", format::number(zc, 3))
+        }
+    };
+    (pts, label, unit.to_string())
+}
+
+/// Draw `profile` of `frame` into `area`.
+pub fn draw(f: &mut Frame, area: Rect, frame: Option<&FieldsFrame>, profile: Profile, row: usize) {
+    let block = Block::bordered();
+    let Some(frame) = frame else {
+        f.render_widget(
+            Paragraph::new("waiting for field averages…").block(block.title(" profile ")),
+            area,
+        );
+        return;
+    };
+    let (pts, label, unit) = points(frame, profile, row);
+    let block = block.title(Line::from(format!(" {label} ")));
+    let y = frame.y_edges();
+    let (ya, yb) = (
+        f64::from(y.first().copied().unwrap_or(0.0)) * 1e3,
+        f64::from(y.last().copied().unwrap_or(1.0)) * 1e3,
+    );
+    let ys: Vec<f32> = pts.iter().map(|p| p.1 as f32).collect();
+    let Some((lo, hi)) = range(&ys) else {
+        f.render_widget(Paragraph::new("no values yet").block(block), area);
+        return;
+    };
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1e-9)
+    };
+    let (lo, hi) = (lo - pad, hi + pad);
+    let data = Dataset::default()
+        .marker(Marker::Braille)
+        .graph_type(GraphType::Line)
+        .style(Style::default().fg(Color::Cyan))
+        .data(&pts);
+    let chart = Chart::new(vec![data])
+        .block(block)
+        .x_axis(Axis::default().bounds([ya, yb]).labels([
+            format::number(ya, 3),
+            "y mm".into(),
+            format::number(yb, 3),
+        ]))
+        .y_axis(Axis::default().bounds([lo, hi]).labels([
+            format::number(lo, 3),
+            format!("{} {unit}", format::number(hi, 3)),
+        ]));
+    f.render_widget(chart, area);
+}

@@ -1,0 +1,127 @@
+//! The status line at the top (who, state, time, speed, ETA, wall velocity) and the details under
+//! the profiles (energy, overlap, contacts, averaging window, headline averages with their
+//! standard errors).
+
+use crate::app::{App, SourceKind};
+use crate::format;
+use lsc_shared::protocol::RunState;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+
+fn state_style(state: RunState) -> Style {
+    let s = Style::default().add_modifier(Modifier::BOLD);
+    match state {
+        RunState::Running => s.fg(Color::Green),
+        RunState::Filling => s.fg(Color::Cyan),
+        RunState::Paused => s.fg(Color::Yellow),
+        RunState::Halted => s.fg(Color::Red),
+        RunState::Finished | RunState::Stopping => s.fg(Color::Magenta),
+    }
+}
+
+/// The top line.
+pub fn header(app: &App) -> Line<'static> {
+    let dot = || Span::raw(" · ");
+    let mut spans = vec![Span::styled(
+        " lsc",
+        Style::default().add_modifier(Modifier::BOLD),
+    )];
+    match &app.kind {
+        SourceKind::Live { daemon } => {
+            spans.push(dot());
+            spans.push(Span::raw(daemon.clone()));
+            if !app.connected {
+                spans.push(dot());
+                spans.push(Span::styled(
+                    "DISCONNECTED",
+                    Style::default()
+                        .fg(Color::Red)
+                        .add_modifier(Modifier::BOLD | Modifier::REVERSED),
+                ));
+                spans.push(Span::raw(format!(" {} — waiting for it", app.link)));
+                return Line::from(spans);
+            }
+        }
+        SourceKind::Replay { .. } => {
+            spans.push(Span::raw(" replay · "));
+            let daemon = app.timeline.as_ref().map_or("", |t| t.daemon.as_str());
+            spans.push(Span::raw(daemon.to_string()));
+        }
+    }
+    let Some(s) = app.status else {
+        spans.push(dot());
+        spans.push(Span::raw("waiting for status…"));
+        return Line::from(spans);
+    };
+    let state = s.run_state();
+    spans.push(dot());
+    spans.push(Span::styled(state.name().to_string(), state_style(state)));
+    spans.push(dot());
+    spans.push(Span::raw(format!(
+        "t {} / {} s",
+        format::number(s.header.sim_time_s, 4),
+        format::number(s.end_time_s, 4)
+    )));
+    spans.push(dot());
+    spans.push(Span::raw(format!(
+        "{} steps/s",
+        format::rate(s.steps_per_second)
+    )));
+    spans.push(dot());
+    spans.push(Span::raw(format!("ETA {}", format::duration(s.eta_s))));
+    spans.push(dot());
+    let wall = format::number(s.wall_velocity_m_s, 3);
+    let target = format::number(s.target_wall_velocity_m_s, 3);
+    spans.push(Span::raw(
+        if wall == target || !s.target_wall_velocity_m_s.is_finite() {
+            format!("wall {wall} m/s")
+        } else {
+            format!("wall {wall} → {target} m/s")
+        },
+    ));
+    if !app.is_replay() && app.status_age_s >= 3 {
+        spans.push(dot());
+        spans.push(Span::styled(
+            format!("no status for {} s", app.status_age_s),
+            Style::default().fg(Color::Yellow),
+        ));
+    }
+    Line::from(spans)
+}
+
+/// The two lines of details.
+pub fn details(app: &App) -> Vec<Line<'static>> {
+    let Some(s) = app.status else {
+        return vec![Line::from(" no status yet")];
+    };
+    let particles = app
+        .particles
+        .map(|p| format!(" · {} of {} grains sent", p.count, p.total))
+        .unwrap_or_default();
+    let first = format!(
+        " KE {} J · overlap max {} % R · {} contacts · {} grains{particles}{}",
+        format::number(s.kinetic_energy_j, 2),
+        format::number(100.0 * s.max_overlap_fraction, 2),
+        s.contacts,
+        s.grains,
+        if s.recording != 0 {
+            " · recording"
+        } else {
+            ""
+        }
+    );
+    let second = format!(
+        " avg {}–{} s ({} samples) · θx band {} rad · φ band {} · μ band {}",
+        format::number(s.averaging_from_s, 3),
+        format::number(s.averaging_from_s + s.averaged_time_s, 3),
+        s.averaging_samples,
+        format::with_error(s.theta_x_band_rad, s.theta_x_band_error_rad, 3),
+        format::with_error(s.packing_fraction_band, s.packing_fraction_band_error, 3),
+        format::with_error(
+            s.friction_coefficient_band,
+            s.friction_coefficient_band_error,
+            3
+        ),
+    );
+    vec![Line::from(first), Line::from(second)]
+}
