@@ -243,10 +243,13 @@ pub fn run(args: RunArgs) -> Result<(), LaunchError> {
             .unwrap_or_default();
         sim.restore(&c.snapshot)
             .map_err(|e| bad_input(format!("--resume = {from}: {e}")))?;
-        if let (Some(s), Some(ScheduleState {
-            shear_velocity,
-            started_at,
-        })) = (schedule.as_mut(), c.schedule)
+        if let (
+            Some(s),
+            Some(ScheduleState {
+                shear_velocity,
+                started_at,
+            }),
+        ) = (schedule.as_mut(), c.schedule)
         {
             s.shear_velocity = shear_velocity;
             s.started_at = started_at;
@@ -264,9 +267,17 @@ pub fn run(args: RunArgs) -> Result<(), LaunchError> {
     }
     let stats = sim.stats();
     let dt = sim.dt();
+    // Whole steps from the run's start time, so a resumed run ends where the uninterrupted one
+    // would (the checkpoint keeps its end step unless --until changes it).
+    let start_time = stats.time - stats.steps as f64 * dt;
     let end_step = match (&resume, args.until) {
         (Some(c), None) => c.end_step,
-        _ => stats.steps + ((scene.time.until - stats.time) / dt - 1e-9).ceil().max(0.0) as u64,
+        (Some(c), Some(_)) => ((scene.time.until - c.snapshot.start_time) / dt - 1e-9)
+            .ceil()
+            .max(0.0) as u64,
+        (None, _) => ((scene.time.until - start_time) / dt - 1e-9)
+            .ceil()
+            .max(0.0) as u64,
     };
     let state = sim.state();
     tracing::info!(
@@ -298,7 +309,10 @@ pub fn run(args: RunArgs) -> Result<(), LaunchError> {
     let services = !args.headless;
     // The recording: a resumed run writes the next segment beside the first unless told.
     let segment = resume.as_ref().map(|c| c.segment + 1).unwrap_or(1);
-    let record_path = match (&args.record, resume.as_ref().and_then(|c| c.recording.clone())) {
+    let record_path = match (
+        &args.record,
+        resume.as_ref().and_then(|c| c.recording.clone()),
+    ) {
         (Some(p), _) => Some(p.clone()),
         (None, Some(first)) => Some(segment_path(&first, segment)),
         (None, None) => None,
@@ -343,7 +357,9 @@ pub fn run(args: RunArgs) -> Result<(), LaunchError> {
     let checkpoint_every = checkpoint_every
         .or(resume.as_ref().map(|c| c.checkpoint_every))
         .unwrap_or(0.0);
-    if checkpoint_every > 0.0 && checkpoint_every < crate::service::runner::MIN_CHECKPOINT_STEPS * dt {
+    if checkpoint_every > 0.0
+        && checkpoint_every < crate::service::runner::MIN_CHECKPOINT_STEPS * dt
+    {
         return Err(bad_input(format!(
             "--checkpoint-every = {checkpoint_every}: allowed 0 (off) or at least {:.4e} s ({} time steps)",
             crate::service::runner::MIN_CHECKPOINT_STEPS * dt,

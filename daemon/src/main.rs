@@ -13,7 +13,6 @@ use lsc_daemon::{bench, shape, verify};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-
 #[derive(Parser)]
 #[command(
     name = "lscd",
@@ -28,7 +27,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene as a daemon (live services, control, optional recording), or --headless.
-    Run(lsc_daemon::launch::RunArgs),
+    Run(Box<lsc_daemon::launch::RunArgs>),
     /// Run the built-in verification cases against analytic results.
     Verify {
         /// Print the cases as a JSON list (or the chosen report as JSON).
@@ -131,12 +130,6 @@ fn with_threads<R: Send>(threads: Option<u32>, f: impl FnOnce() -> R + Send) -> 
         .map_err(|e| other(format!("cannot start the worker threads: {e}")))?;
     Ok(pool.install(f))
 }
-
-
-
-
-
-
 
 fn cmd_statistics(
     json: bool,
@@ -462,7 +455,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => {
             lsc_daemon::launch::init_logging();
-            lsc_daemon::launch::run(args).map_err(|e| Failure {
+            lsc_daemon::launch::run(*args).map_err(|e| Failure {
                 code: e.code,
                 message: e.message,
             })

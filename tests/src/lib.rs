@@ -48,3 +48,321 @@ pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> String {
     std::fs::write(&p, text).expect("write test file");
     p.to_string_lossy().into_owned()
 }
+
+/// A daemon name no other test (or test run) uses: tests share /dev/shm.
+pub fn unique_name(tag: &str) -> String {
+    static COUNTER: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    format!("t{}-{n}-{tag}", std::process::id())
+}
+
+/// A running `lscd` started by a test; killed when dropped.
+pub struct Daemon {
+    /// Daemon name.
+    pub name: String,
+    /// The process.
+    pub child: std::process::Child,
+    /// Where its standard error goes.
+    pub log: PathBuf,
+}
+
+impl Daemon {
+    /// Start `lscd run --name NAME ARGS` with its log in `dir/NAME.log`, and wait until its status
+    /// service answers (panics after 60 s).
+    pub fn start(dir: &std::path::Path, name: &str, args: &[&str]) -> Daemon {
+        let log = dir.join(format!("{name}.log"));
+        let file = std::fs::File::create(&log).expect("daemon log");
+        let child = Command::new(binary("lscd"))
+            .args(["run", "--name", name])
+            .args(args)
+            .current_dir(dir)
+            .stdout(std::process::Stdio::null())
+            .stderr(file)
+            .spawn()
+            .expect("start lscd");
+        let mut d = Daemon {
+            name: name.to_string(),
+            child,
+            log,
+        };
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        while client::status(name).is_none() {
+            if let Ok(Some(status)) = d.child.try_wait() {
+                panic!("lscd exited with {status} before serving: {}", d.log_text());
+            }
+            assert!(
+                std::time::Instant::now() < deadline,
+                "lscd {name} did not serve within 60 s: {}",
+                d.log_text()
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        d
+    }
+
+    /// The log so far.
+    pub fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// Wait for the process to exit (panics after `seconds`); returns its exit code.
+    pub fn wait(&mut self, seconds: u64) -> Option<i32> {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+        loop {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return status.code();
+            }
+            assert!(
+                std::time::Instant::now() < deadline,
+                "lscd {} did not exit within {seconds} s: {}",
+                self.name,
+                self.log_text()
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+    }
+
+    /// Send a signal (`TERM`, `INT`, `KILL`) to the process.
+    pub fn signal(&self, signal: &str) {
+        let ok = Command::new("kill")
+            .args([&format!("-{signal}"), &self.child.id().to_string()])
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false);
+        assert!(ok, "kill -{signal} {}", self.child.id());
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// An independent client of the live services, written against the shared protocol only (not
+/// the lsc binary), for the daemon's tests.
+pub mod client {
+    use iceoryx2::prelude::*;
+    use lsc_shared::protocol::{
+        ControlReply, ControlRequest, EventFrame, ServiceNames, StatusFrame, client_requirements,
+        control_service, events_service, status_service,
+    };
+    use std::time::{Duration, Instant};
+
+    fn node() -> Node<ipc::Service> {
+        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+        NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .expect("iceoryx2 node")
+    }
+
+    /// The latest status of daemon `name`, if it serves one.
+    pub fn status(name: &str) -> Option<StatusFrame> {
+        let names = ServiceNames::new(name).ok()?;
+        let node = node();
+        let service_name: ServiceName = names.status.as_str().try_into().ok()?;
+        let service = status_service(node.service_builder(&service_name))
+            .open_with_attributes(&client_requirements().ok()?)
+            .ok()?;
+        let sub = service.subscriber_builder().create().ok()?;
+        // The history arrives with the daemon's next publication (10 Hz).
+        let deadline = Instant::now() + Duration::from_secs(2);
+        let mut last = None;
+        while Instant::now() < deadline {
+            while let Ok(Some(s)) = sub.receive() {
+                last = Some(*s);
+            }
+            if last.is_some() {
+                return last;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        None
+    }
+
+    /// Wait until `pred` holds for the status of `name` (panics after `seconds`).
+    pub fn wait_for(name: &str, seconds: u64, pred: impl Fn(&StatusFrame) -> bool) -> StatusFrame {
+        let deadline = Instant::now() + Duration::from_secs(seconds);
+        loop {
+            if let Some(s) = status(name)
+                && pred(&s)
+            {
+                return s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "status of {name} not reached in {seconds} s"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Send `request` to daemon `name` and wait for the reply (None after 10 s).
+    pub fn request(name: &str, request: ControlRequest) -> Option<ControlReply> {
+        let names = ServiceNames::new(name).ok()?;
+        let node = node();
+        let service_name: ServiceName = names.control.as_str().try_into().ok()?;
+        let client = control_service(node.service_builder(&service_name))
+            .open_with_attributes(&client_requirements().ok()?)
+            .ok()?
+            .client_builder()
+            .create()
+            .ok()?;
+        let pending = client.send_copy(request).ok()?;
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            if let Ok(Some(reply)) = pending.receive() {
+                return Some(*reply);
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        None
+    }
+
+    /// Attach to daemon `name` as a client would (status, events and control ports on a node
+    /// named `node_name`), print "attached" and hold on until killed.
+    pub fn attach_and_hold(name: &str, node_name: &str) -> ! {
+        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+        let names = ServiceNames::new(name).expect("name");
+        let node = NodeBuilder::new()
+            .name(&node_name.try_into().expect("node name"))
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .expect("node");
+        let req = client_requirements().expect("requirements");
+        let status_name: ServiceName = names.status.as_str().try_into().expect("service name");
+        let events_name: ServiceName = names.events.as_str().try_into().expect("service name");
+        let control_name: ServiceName = names.control.as_str().try_into().expect("service name");
+        let status = status_service(node.service_builder(&status_name))
+            .open_with_attributes(&req)
+            .expect("status service")
+            .subscriber_builder()
+            .create()
+            .expect("subscriber");
+        let events = events_service(node.service_builder(&events_name))
+            .open_with_attributes(&req)
+            .expect("events service")
+            .subscriber_builder()
+            .create()
+            .expect("subscriber");
+        let _control = control_service(node.service_builder(&control_name))
+            .open_with_attributes(&req)
+            .expect("control service")
+            .client_builder()
+            .create()
+            .expect("client");
+        println!("attached");
+        loop {
+            while let Ok(Some(_)) = status.receive() {}
+            while let Ok(Some(_)) = events.receive() {}
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Nodes called `node_name` known to iceoryx2 (alive or dead, not yet cleaned up).
+    pub fn nodes_named(node_name: &str) -> usize {
+        let mut n = 0;
+        let _ = Node::<ipc::Service>::list(iceoryx2::config::Config::global_config(), |state| {
+            use iceoryx2::node::NodeView;
+            let details = match &state {
+                NodeState::Alive(v) => v.details().clone(),
+                NodeState::Dead(v) => v.details().clone(),
+                _ => None,
+            };
+            if details.is_some_and(|d| d.name().as_str() == node_name) {
+                n += 1;
+            }
+            CallbackProgression::Continue
+        });
+        n
+    }
+
+    /// The events daemon `name` keeps for late subscribers.
+    pub fn events(name: &str) -> Vec<EventFrame> {
+        let Ok(names) = ServiceNames::new(name) else {
+            return Vec::new();
+        };
+        let node = node();
+        let Ok(service_name) = ServiceName::new(names.events.as_str()) else {
+            return Vec::new();
+        };
+        let Ok(requirements) = client_requirements() else {
+            return Vec::new();
+        };
+        let Ok(service) =
+            events_service(node.service_builder(&service_name)).open_with_attributes(&requirements)
+        else {
+            return Vec::new();
+        };
+        let Ok(sub) = service.subscriber_builder().create() else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        let deadline = Instant::now() + Duration::from_secs(1);
+        while Instant::now() < deadline {
+            while let Ok(Some(e)) = sub.receive() {
+                out.push(*e);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        out
+    }
+}
+
+/// Read an MCAP file with the independent Python `mcap` reader: the JSON it prints (topics with
+/// message counts, metadata names, event kinds in order, whether the summary was readable).
+pub fn python_mcap_report(path: &std::path::Path) -> serde_json::Value {
+    let script = r#"
+import json, sys
+from mcap.reader import make_reader
+out = {"counts": {}, "events": [], "metadata": [], "summary": False, "error": None, "last_status_step": None}
+with open(sys.argv[1], "rb") as f:
+    try:
+        reader = make_reader(f)
+        try:
+            s = reader.get_summary()
+            out["summary"] = s is not None and s.statistics is not None
+        except Exception:
+            out["summary"] = False
+        f.seek(0)
+        reader = make_reader(f)
+        try:
+            for m in reader.iter_metadata():
+                out["metadata"].append([m.name, dict(m.metadata)])
+        except Exception:
+            pass
+        f.seek(0)
+        from mcap.stream_reader import StreamReader
+        from mcap.records import Message, Channel
+        channels = {}
+        try:
+            for rec in StreamReader(f, skip_magic=False).records:
+                if isinstance(rec, Channel):
+                    channels[rec.id] = rec.topic
+                elif isinstance(rec, Message):
+                    t = channels.get(rec.channel_id, "?")
+                    out["counts"][t] = out["counts"].get(t, 0) + 1
+                    d = json.loads(rec.data)
+                    if t == "/events":
+                        out["events"].append([d["lsc"]["kind"], d["message"]])
+                    if t == "/status":
+                        out["last_status_step"] = d["header"]["step"]
+        except Exception as e:
+            out["error"] = repr(e)
+    except Exception as e:
+        out["error"] = repr(e)
+print(json.dumps(out))
+"#;
+    let o = Command::new("python3")
+        .args(["-c", script, &path.to_string_lossy()])
+        .output()
+        .expect("python3");
+    assert!(
+        o.status.success(),
+        "python mcap reader failed (pip install mcap): {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("reader JSON")
+}

@@ -76,7 +76,16 @@ fn lsc_shared_parse(text: &str) -> bool {
     // The dumped scene must itself be a valid scene file.
     let dir = scratch("dump");
     let p = write_file(&dir, "dumped.toml", text);
-    let o = lscd(&["run", "--headless", "--scene", &p, "--until", "0", "--threads", "1"]);
+    let o = lscd(&[
+        "run",
+        "--headless",
+        "--scene",
+        &p,
+        "--until",
+        "0",
+        "--threads",
+        "1",
+    ]);
     o.status.success()
 }
 

@@ -100,12 +100,8 @@ impl Checkpoint {
     pub fn read(path: &Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("--resume = {}: cannot read it: {e}", path.display()))?;
-        let c: Checkpoint = serde_json::from_str(&text).map_err(|e| {
-            format!(
-                "--resume = {}: not an lscd checkpoint: {e}",
-                path.display()
-            )
-        })?;
+        let c: Checkpoint = serde_json::from_str(&text)
+            .map_err(|e| format!("--resume = {}: not an lscd checkpoint: {e}", path.display()))?;
         if c.kind != CHECKPOINT_KIND {
             return Err(format!(
                 "--resume = {}: kind \"{}\": allowed \"{CHECKPOINT_KIND}\"",

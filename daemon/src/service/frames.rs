@@ -41,7 +41,8 @@ pub fn fields_frame(averages: &FieldAverages, header: FrameHeader) -> (FieldsHea
             let n = values.len().min(f.value.len());
             for k in 0..n {
                 data[values.start + k] = f.value[k] as f32;
-                data[errors.start + k] = f.standard_error.get(k).copied().unwrap_or(f64::NAN) as f32;
+                data[errors.start + k] =
+                    f.standard_error.get(k).copied().unwrap_or(f64::NAN) as f32;
             }
         }
     }

@@ -71,11 +71,12 @@ impl LivePorts {
         let node = daemon_node(&name).map_err(OpenError::Other)?;
         let attrs = client_requirements().map_err(|e| OpenError::Other(e.to_string()))?;
         let other = |what: &str, e: &dyn std::fmt::Debug| {
-            OpenError::Other(format!("cannot open the {what} service of \"{name}\": {e:?}"))
+            OpenError::Other(format!(
+                "cannot open the {what} service of \"{name}\": {e:?}"
+            ))
         };
-        let service_name = |s: &str| -> Result<ServiceName, OpenError> {
-            s.try_into().map_err(|e| other(s, &e))
-        };
+        let service_name =
+            |s: &str| -> Result<ServiceName, OpenError> { s.try_into().map_err(|e| other(s, &e)) };
         let status_service = status_service(node.service_builder(&service_name(&names.status)?))
             .open_or_create_with_attributes(&attrs)
             .map_err(|e| other("status", &e))?;

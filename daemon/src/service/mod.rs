@@ -15,7 +15,7 @@ pub use runner::{Inbox, RunFiles, RunOutcome, Runner};
 use iceoryx2::prelude::*;
 use live::{LivePorts, OpenError, daemon_node};
 use lsc_shared::protocol::{
-    ControlReply, ReplyCode, ServiceNames, Text, control_service, client_requirements,
+    ControlReply, ReplyCode, ServiceNames, Text, client_requirements, control_service,
 };
 use std::time::Duration;
 
@@ -54,7 +54,8 @@ pub fn serve(
     inbox: std::sync::mpsc::Sender<Inbox>,
     options: ServeOptions,
 ) -> Result<RunOutcome, ServeError> {
-    let names = ServiceNames::new(&runner.daemon).map_err(|e| ServeError::BadInput(e.to_string()))?;
+    let names =
+        ServiceNames::new(&runner.daemon).map_err(|e| ServeError::BadInput(e.to_string()))?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         pool = pool.num_threads(n);
@@ -106,7 +107,11 @@ pub fn serve(
             let _ = sim_thread.join();
             return Err(ServeError::Other(m));
         }
-        Err(_) => return Err(ServeError::Other("the simulation thread ended early".into())),
+        Err(_) => {
+            return Err(ServeError::Other(
+                "the simulation thread ended early".into(),
+            ));
+        }
     }
     // Only now that the name is ours: create the recording (never over an existing file).
     let recorder = match &options.record {
@@ -139,9 +144,12 @@ pub fn serve(
             )));
         }
         if go_tx.send(queue).is_err() {
-            return Err(ServeError::Other("the simulation thread ended early".into()));
+            return Err(ServeError::Other(
+                "the simulation thread ended early".into(),
+            ));
         }
-        let control_task = services.then(|| tokio::task::spawn_local(control(names, inbox.clone())));
+        let control_task =
+            services.then(|| tokio::task::spawn_local(control(names, inbox.clone())));
         signals(inbox, done_rx).await;
         if let Some(t) = control_task {
             t.abort();
@@ -149,7 +157,10 @@ pub fn serve(
         if let Some(t) = recorder_task {
             match t.await {
                 Ok(Ok((path, messages))) => {
-                    tracing::info!("recording closed: {messages} messages in {}", path.display())
+                    tracing::info!(
+                        "recording closed: {messages} messages in {}",
+                        path.display()
+                    )
                 }
                 Ok(Err(e)) => tracing::error!("{e}"),
                 Err(e) => tracing::error!("recorder: {e}"),
@@ -192,7 +203,10 @@ async fn signals(
 /// Answer control requests: each goes to the simulation thread, which replies between steps.
 async fn control(names: ServiceNames, inbox: std::sync::mpsc::Sender<Inbox>) {
     let serve = || -> Result<_, String> {
-        let daemon = names.control.trim_start_matches("lsc/").trim_end_matches("/control");
+        let daemon = names
+            .control
+            .trim_start_matches("lsc/")
+            .trim_end_matches("/control");
         let node = daemon_node(&format!("{daemon}/control"))?;
         let attrs = client_requirements().map_err(|e| e.to_string())?;
         let name: ServiceName = names
@@ -211,7 +225,9 @@ async fn control(names: ServiceNames, inbox: std::sync::mpsc::Sender<Inbox>) {
     let (_node, server) = match serve() {
         Ok(s) => s,
         Err(e) => {
-            let _ = inbox.send(Inbox::Warning(format!("{e}; control requests are not served")));
+            let _ = inbox.send(Inbox::Warning(format!(
+                "{e}; control requests are not served"
+            )));
             return;
         }
     };

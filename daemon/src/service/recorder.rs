@@ -5,7 +5,9 @@
 //! 1 s), so after a SIGKILL every complete chunk is readable and at most the last flush interval
 //! of data (plus what was still queued) is lost. A clean stop writes the summary and footer.
 
-use lsc_shared::protocol::{EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader, StatusFrame};
+use lsc_shared::protocol::{
+    EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader, StatusFrame,
+};
 use lsc_shared::record::{
     CHANNELS, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_FIELDS_GRID,
     TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields, encode_fields_grid,
@@ -25,14 +27,14 @@ pub const DEFAULT_FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// A message for the recorder.
 #[derive(Debug, Clone)]
 pub enum Record {
-    /// A status frame.
-    Status(StatusFrame),
+    /// A status frame (boxed: the variants differ much in size).
+    Status(Box<StatusFrame>),
     /// A fields frame.
     Fields(FieldsHeader, Vec<f32>),
     /// A particle snapshot.
     Particles(ParticlesHeader, Vec<f32>),
     /// An event.
-    Event(EventFrame),
+    Event(Box<EventFrame>),
 }
 
 /// What the recording says about itself.

@@ -17,9 +17,9 @@ use crate::run::{
     write_json_atomically,
 };
 use lsc_shared::protocol::{
-    Command, ControlReply, ControlRequest, EventFrame, EventKind, FrameHeader, MAGIC,
-    MAX_RATE_HZ, MAX_STEP_REQUEST, MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState,
-    StatusFrame, Stream, Text,
+    Command, ControlReply, ControlRequest, EventFrame, EventKind, FrameHeader, MAGIC, MAX_RATE_HZ,
+    MAX_STEP_REQUEST, MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, StatusFrame,
+    Stream, Text,
 };
 use lsc_shared::scene::Scene;
 use std::path::PathBuf;
@@ -217,7 +217,12 @@ impl Loop {
         };
         self.emit(EventKind::Started, f64::NAN, f64::NAN, text);
         if self.paused {
-            self.emit(EventKind::Paused, f64::NAN, f64::NAN, "started paused".into());
+            self.emit(
+                EventKind::Paused,
+                f64::NAN,
+                f64::NAN,
+                "started paused".into(),
+            );
         }
         self.publish_due(true);
         loop {
@@ -450,10 +455,7 @@ impl Loop {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
-                        format!(
-                            "step count = {}: allowed 1..={MAX_STEP_REQUEST}",
-                            q.count
-                        ),
+                        format!("step count = {}: allowed 1..={MAX_STEP_REQUEST}", q.count),
                     );
                 }
                 let room = self.r.end_step.saturating_sub(s.steps);
@@ -763,7 +765,10 @@ impl Loop {
     fn reach_end(&mut self) {
         self.finished = true;
         let s = self.r.sim.stats();
-        let text = format!("reached the end time: step {}, t = {:.6} s", s.steps, s.time);
+        let text = format!(
+            "reached the end time: step {}, t = {:.6} s",
+            s.steps, s.time
+        );
         self.emit(EventKind::Finished, s.time, f64::NAN, text);
         if self.r.files.checkpoint_at_end
             && let Err(e) = self.write_checkpoint("at the end time")
@@ -793,7 +798,13 @@ impl Loop {
             rates: self.r.rates,
             events: self.seq[3] + 1,
             recording: self.r.files.recording.as_ref().map(|(p, _)| p.clone()),
-            segment: self.r.files.recording.as_ref().map(|(_, s)| *s).unwrap_or(1),
+            segment: self
+                .r
+                .files
+                .recording
+                .as_ref()
+                .map(|(_, s)| *s)
+                .unwrap_or(1),
             threads: rayon::current_num_threads(),
             paused: self.paused,
             snapshot: self.r.sim.snapshot(),
@@ -812,7 +823,12 @@ impl Loop {
             s.time,
             path.display()
         );
-        self.emit(EventKind::Checkpoint, s.steps as f64, f64::NAN, text.clone());
+        self.emit(
+            EventKind::Checkpoint,
+            s.steps as f64,
+            f64::NAN,
+            text.clone(),
+        );
         Ok(text)
     }
 
@@ -837,7 +853,7 @@ impl Loop {
         }
         // Events are never dropped: wait for room in the recorder's queue.
         if let Some(rec) = &self.r.recorder
-            && rec.blocking_send(Record::Event(frame)).is_err()
+            && rec.blocking_send(Record::Event(Box::new(frame))).is_err()
         {
             self.r.recorder = None;
         }
@@ -923,6 +939,10 @@ impl Loop {
         }
         if now >= self.clock.progress {
             self.clock.progress = now + Duration::from_secs(2);
+            // Hand history to new subscribers and clean up after clients that died.
+            if let Some(live) = self.live.as_mut() {
+                live.update_connections();
+            }
             if self.is_stepping() {
                 let wall = now.duration_since(self.started).as_secs_f64();
                 tracing::info!(
@@ -991,7 +1011,7 @@ impl Loop {
                 live.status(&frame);
             }
             if let Some(rec) = &self.r.recorder
-                && rec.blocking_send(Record::Status(frame)).is_err()
+                && rec.blocking_send(Record::Status(Box::new(frame))).is_err()
             {
                 self.r.recorder = None;
             }
@@ -1032,10 +1052,11 @@ impl Loop {
             .clone()
             .unwrap_or_else(|| "run complete".to_string());
         let finite_state = !matches!(self.halted, Some(GuardTrip::NonFinite { .. }));
-        if self.checkpoint_on_exit && finite_state {
-            if let Err(e) = self.write_checkpoint("at stop") {
-                self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
-            }
+        if self.checkpoint_on_exit
+            && finite_state
+            && let Err(e) = self.write_checkpoint("at stop")
+        {
+            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
         }
         let stats = self.r.sim.stats();
         let wall = self.started.elapsed().as_secs_f64();
@@ -1074,7 +1095,7 @@ impl Loop {
             let fs = FinalState::new(
                 self.r.sim.as_ref(),
                 &report,
-                self.r.timestep.clone(),
+                self.r.timestep,
                 self.r.wall_spheres.clone(),
             );
             match write_json_atomically(&path, &fs) {

@@ -1,0 +1,468 @@
+//! The daemon with the real binary: control requests, recording, signals, faults, checkpoints.
+//! The client here is written against the shared protocol only (independent of `lsc`), and the
+//! recordings are read by the independent Python `mcap` package.
+
+use lsc_shared::protocol::{Command, ControlRequest, ReplyCode, RunState, Stream};
+use lsc_tests::{Daemon, client, lscd, python_mcap_report, scratch, stderr, unique_name};
+use std::time::Duration;
+
+fn request(name: &str, command: Command) -> ControlRequest {
+    let _ = name;
+    ControlRequest::new(7, command)
+}
+
+fn ask(name: &str, q: ControlRequest) -> lsc_shared::protocol::ControlReply {
+    client::request(name, q).unwrap_or_else(|| panic!("no reply from {name}"))
+}
+
+/// The demo cell runs for ever here (until 100 s, several hours); tests stop it.
+const LONG_DEMO: &[&str] = &["--preset", "demo", "--until", "100", "--threads", "1"];
+
+#[test]
+fn control_requests_are_answered_and_recorded() {
+    let dir = scratch("control");
+    let name = unique_name("control");
+    let rec = dir.join("run.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let mut args = LONG_DEMO.to_vec();
+    args.extend(["--record", &rec_s, "--average-from", "0"]);
+    let mut d = Daemon::start(&dir, &name, &args);
+    let s = client::wait_for(&name, 30, |s| s.header.step > 0);
+    assert_eq!(s.scene.as_str(), "demo");
+    assert_eq!(s.run_state(), RunState::Filling);
+
+    // Malformed and out-of-range requests: answered with reasons; the run goes on.
+    let r = ask(&name, request(&name, Command::Step).with_count(5));
+    assert_eq!(
+        r.reply_code(),
+        ReplyCode::NotAllowed,
+        "{}",
+        r.message.as_str()
+    );
+    let r = ask(
+        &name,
+        request(&name, Command::SetWallVelocity).with_value(f64::NAN),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
+    assert!(
+        r.message.as_str().contains("wall-velocity = NaN"),
+        "{}",
+        r.message.as_str()
+    );
+    let r = ask(
+        &name,
+        request(&name, Command::SetWallVelocity).with_value(50.0),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
+    let mut unknown = request(&name, Command::Pause);
+    unknown.command = 99;
+    let r = ask(&name, unknown);
+    assert_eq!(r.reply_code(), ReplyCode::UnknownCommand);
+    assert!(
+        r.message.as_str().contains("command code 99"),
+        "{}",
+        r.message.as_str()
+    );
+    let mut other_version = request(&name, Command::Pause);
+    other_version.version += 1;
+    let r = ask(&name, other_version);
+    assert_eq!(r.reply_code(), ReplyCode::VersionMismatch);
+    let r = ask(
+        &name,
+        request(&name, Command::SetPublishRate)
+            .with_count(4)
+            .with_value(1.0),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
+    let r = ask(&name, request(&name, Command::SetEndTime).with_value(-1.0));
+    assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
+    let before = client::status(&name).map(|s| s.header.step).unwrap_or(0);
+    std::thread::sleep(Duration::from_millis(300));
+    let after = client::status(&name).map(|s| s.header.step).unwrap_or(0);
+    assert!(after > before, "the run goes on: step {before} → {after}");
+
+    // Pause, step, change the wall velocity, checkpoint, resume.
+    let r = ask(&name, request(&name, Command::Pause));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    let paused = client::wait_for(&name, 10, |s| s.run_state() == RunState::Paused);
+    std::thread::sleep(Duration::from_millis(200));
+    let still = client::wait_for(&name, 10, |s| s.run_state() == RunState::Paused);
+    assert_eq!(
+        paused.header.step, still.header.step,
+        "paused means no steps"
+    );
+    let r = ask(&name, request(&name, Command::Step).with_count(10));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    client::wait_for(&name, 10, |s| {
+        s.header.step == still.header.step + 10 && s.run_state() == RunState::Paused
+    });
+    let r = ask(
+        &name,
+        request(&name, Command::SetWallVelocity).with_value(0.08),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    client::wait_for(&name, 10, |s| s.target_wall_velocity_m_s == 0.08);
+    let r = ask(&name, request(&name, Command::Checkpoint));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    let checkpoint = dir.join(format!("{name}.checkpoint.json"));
+    assert!(checkpoint.exists(), "{}", r.message.as_str());
+    let r = ask(
+        &name,
+        request(&name, Command::SetPublishRate)
+            .with_count(Stream::Fields as u64)
+            .with_value(2.0),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    let r = ask(&name, request(&name, Command::Resume));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    client::wait_for(&name, 10, |s| s.header.step > still.header.step + 10);
+
+    // The events are kept for late subscribers.
+    let kinds: Vec<String> = client::events(&name)
+        .iter()
+        .map(|e| e.event_kind().name().to_string())
+        .collect();
+    for k in [
+        "started",
+        "paused",
+        "stepped",
+        "wall_velocity",
+        "checkpoint",
+        "resumed",
+    ] {
+        assert!(kinds.iter().any(|x| x == k), "{k} missing from {kinds:?}");
+    }
+
+    let r = ask(&name, request(&name, Command::Stop));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+    assert!(client::status(&name).is_none(), "services gone after stop");
+
+    // Everything is in the recording, read by an independent reader.
+    let report = python_mcap_report(&rec);
+    assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
+    assert!(report["error"].is_null(), "{report}");
+    for topic in [
+        "/status",
+        "/events",
+        "/particles",
+        "/fields",
+        "/fields/grid",
+    ] {
+        assert!(
+            report["counts"][topic].as_u64().unwrap_or(0) > 0,
+            "{topic}: {report}"
+        );
+    }
+    let events: Vec<&str> = report["events"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|e| e[0].as_str()).collect())
+        .unwrap_or_default();
+    for k in [
+        "started",
+        "paused",
+        "stepped",
+        "wall_velocity",
+        "checkpoint",
+        "resumed",
+        "stopping",
+    ] {
+        assert!(
+            events.contains(&k),
+            "{k} missing from the recording: {events:?}"
+        );
+    }
+    let metadata = report["metadata"].to_string();
+    assert!(
+        metadata.contains("lsc.scene") && metadata.contains("lsc.build"),
+        "{metadata}"
+    );
+}
+
+#[test]
+fn a_name_is_taken_once_and_two_daemons_run_side_by_side() {
+    let dir = scratch("names");
+    let a = unique_name("a");
+    let b = unique_name("b");
+    let _da = Daemon::start(&dir, &a, LONG_DEMO);
+    let _db = Daemon::start(&dir, &b, LONG_DEMO);
+    let mut args = vec!["run", "--name", a.as_str()];
+    args.extend(LONG_DEMO);
+    let o = lscd(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("a daemon named \"{a}\" is already running")),
+        "{}",
+        stderr(&o)
+    );
+    let sa = client::wait_for(&a, 10, |s| s.header.step > 0);
+    let sb = client::wait_for(&b, 10, |s| s.header.step > 0);
+    assert_ne!(sa.pid, sb.pid);
+    let o = lscd(&["run", "--name", "bad/name", "--until", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--name: daemon name = \"bad/name\""),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn sigterm_closes_the_recording_and_writes_a_checkpoint() {
+    let dir = scratch("sigterm");
+    let name = unique_name("term");
+    let rec = dir.join("term.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let mut args = LONG_DEMO.to_vec();
+    args.extend(["--record", &rec_s]);
+    let mut d = Daemon::start(&dir, &name, &args);
+    client::wait_for(&name, 30, |s| s.header.step > 100);
+    d.signal("TERM");
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+    assert!(dir.join(format!("{name}.checkpoint.json")).exists());
+    let report = python_mcap_report(&rec);
+    assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
+    let events = report["events"].to_string();
+    assert!(events.contains("SIGTERM received"), "{events}");
+    // A recording is never overwritten.
+    let mut again = vec!["run", "--name", name.as_str(), "--record", rec_s.as_str()];
+    again.extend(LONG_DEMO);
+    let o = lscd(&again);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("the file exists"), "{}", stderr(&o));
+}
+
+#[test]
+fn after_sigkill_the_recording_reads_and_the_name_is_free_again() {
+    let dir = scratch("sigkill");
+    let name = unique_name("kill");
+    let rec = dir.join("kill.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let mut args = LONG_DEMO.to_vec();
+    args.extend(["--record", &rec_s, "--flush-every", "0.5"]);
+    let mut d = Daemon::start(&dir, &name, &args);
+    client::wait_for(&name, 30, |s| s.header.step > 0);
+    std::thread::sleep(Duration::from_secs(3));
+    let last_seen = client::status(&name).map(|s| s.header.step).unwrap_or(0);
+    d.signal("KILL");
+    d.wait(10);
+    let report = python_mcap_report(&rec);
+    assert!(
+        !report["summary"].as_bool().unwrap_or(true),
+        "no summary after SIGKILL"
+    );
+    let statuses = report["counts"]["/status"].as_u64().unwrap_or(0);
+    // 10 status frames per second, flushed every 0.5 s: at most about a second is lost.
+    assert!(statuses >= 15, "{report}");
+    let last_recorded = report["last_status_step"].as_u64().unwrap_or(0);
+    assert!(
+        last_recorded > 0 && last_recorded <= last_seen + 100_000,
+        "{report}"
+    );
+    // A new daemon of that name starts (stale resources are cleaned).
+    let _again = Daemon::start(&dir, &name, LONG_DEMO);
+    client::wait_for(&name, 30, |s| s.header.step > 0);
+}
+
+/// Not a test: the client process `clients_that_attach_detach_or_die_do_not_disturb_the_run`
+/// starts (this test binary re-run with LSC_TEST_ATTACH set) and SIGKILLs.
+#[test]
+#[ignore = "helper process of another test"]
+fn attached_client_process() {
+    if let (Ok(name), Ok(node)) = (
+        std::env::var("LSC_TEST_ATTACH"),
+        std::env::var("LSC_TEST_NODE"),
+    ) {
+        client::attach_and_hold(&name, &node);
+    }
+}
+
+#[test]
+fn clients_that_attach_detach_or_die_do_not_disturb_the_run() {
+    let dir = scratch("clients");
+    let name = unique_name("clients");
+    let _d = Daemon::start(&dir, &name, LONG_DEMO);
+    // 20 attach/detach cycles.
+    for _ in 0..20 {
+        assert!(client::status(&name).is_some());
+        let r = ask(&name, request(&name, Command::Resume));
+        assert_eq!(r.reply_code(), ReplyCode::Ok);
+    }
+    // A client process SIGKILLed while attached.
+    let node = format!("{name}-client");
+    let mut child = std::process::Command::new(std::env::current_exe().expect("test exe"))
+        .args([
+            "--exact",
+            "attached_client_process",
+            "--ignored",
+            "--nocapture",
+        ])
+        .env("LSC_TEST_ATTACH", &name)
+        .env("LSC_TEST_NODE", &node)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("client process");
+    let mut out = std::io::BufReader::new(child.stdout.take().expect("stdout"));
+    let mut line = String::new();
+    while !line.contains("attached") {
+        line.clear();
+        let n = std::io::BufRead::read_line(&mut out, &mut line).expect("client output");
+        assert!(n > 0, "the client process ended before attaching");
+    }
+    assert_eq!(client::nodes_named(&node), 1);
+    let _ = child.kill();
+    let _ = child.wait();
+    // The daemon goes on and cleans up after the dead client (it looks every 2 s).
+    let s0 = client::wait_for(&name, 10, |s| s.header.step > 0);
+    client::wait_for(&name, 10, |s| s.header.step > s0.header.step);
+    let r = ask(&name, request(&name, Command::Pause));
+    assert_eq!(r.reply_code(), ReplyCode::Ok);
+    let deadline = std::time::Instant::now() + Duration::from_secs(15);
+    while client::nodes_named(&node) > 0 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the dead client's node was not cleaned up"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn a_resumed_checkpoint_continues_bit_for_bit() {
+    let dir = scratch("resume");
+    let d = dir.to_string_lossy().into_owned();
+    let name = unique_name("resume");
+    let whole = format!("{d}/whole.json");
+    let o = lscd(&[
+        "run",
+        "--headless",
+        "--preset",
+        "demo",
+        "--until",
+        "0.03",
+        "--threads",
+        "1",
+        "--final-state",
+        &whole,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ck = format!("{d}/half.checkpoint.json");
+    let rec = format!("{d}/half.mcap");
+    let o = lscd(&[
+        "run",
+        "--name",
+        &name,
+        "--preset",
+        "demo",
+        "--until",
+        "0.013",
+        "--threads",
+        "1",
+        "--checkpoint",
+        &ck,
+        "--record",
+        &rec,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let resumed = format!("{d}/resumed.json");
+    let o = lscd(&[
+        "run",
+        "--resume",
+        &ck,
+        "--until",
+        "0.03",
+        "--threads",
+        "1",
+        "--final-state",
+        &resumed,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).expect("final state")).expect("JSON")
+    };
+    let (a, b) = (read(&whole), read(&resumed));
+    assert_eq!(a["steps"], b["steps"]);
+    assert_eq!(
+        a["particles"].as_array().map(|p| p.len()),
+        Some(600),
+        "every grain, finite"
+    );
+    assert_eq!(
+        a["particles"], b["particles"],
+        "positions, velocities, orientations bit for bit"
+    );
+    // The resumed run records to the next segment beside the first.
+    let second = dir.join("half.2.mcap");
+    let report = python_mcap_report(&second);
+    assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
+    assert!(
+        report["metadata"].to_string().contains("\"segment\":\"2\""),
+        "{report}"
+    );
+    // Bad checkpoints are refused with the reason.
+    let bad = lsc_tests::write_file(&dir, "bad.json", "{\"kind\": \"nope\"}");
+    let o = lscd(&["run", "--resume", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--resume ="), "{}", stderr(&o));
+}
+
+#[test]
+fn the_guard_halts_the_daemon_which_keeps_serving() {
+    let dir = scratch("guard");
+    let name = unique_name("guard");
+    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
+    let scene = String::from_utf8_lossy(&o.stdout).replace("dt = \"auto\"", "dt = 3e-4");
+    let p = lsc_tests::write_file(&dir, "unstable.toml", &scene);
+    let rec = dir.join("guard.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let mut d = Daemon::start(
+        &dir,
+        &name,
+        &[
+            "--scene",
+            &p,
+            "--force-dt",
+            "--threads",
+            "1",
+            "--record",
+            &rec_s,
+        ],
+    );
+    let halted = client::wait_for(&name, 60, |s| s.run_state() == RunState::Halted);
+    let guard: Vec<String> = client::events(&name)
+        .iter()
+        .filter(|e| e.event_kind() == lsc_shared::protocol::EventKind::GuardTripped)
+        .map(|e| e.text.as_str().to_string())
+        .collect();
+    assert_eq!(guard.len(), 1, "{guard:?}");
+    assert!(
+        guard[0].contains("stability guard") && guard[0].contains("halted"),
+        "{guard:?}"
+    );
+    // It waits for the user: no steps, requests answered.
+    std::thread::sleep(Duration::from_millis(300));
+    let still = client::wait_for(&name, 10, |s| s.run_state() == RunState::Halted);
+    assert_eq!(still.header.step, halted.header.step);
+    let r = ask(&name, request(&name, Command::Step).with_count(1));
+    assert_eq!(
+        r.reply_code(),
+        ReplyCode::NotAllowed,
+        "{}",
+        r.message.as_str()
+    );
+    let r = ask(&name, request(&name, Command::Stop));
+    assert_eq!(r.reply_code(), ReplyCode::Ok);
+    assert_eq!(
+        d.wait(60),
+        Some(1),
+        "a run stopped by the guard exits 1: {}",
+        d.log_text()
+    );
+    let report = python_mcap_report(&rec);
+    assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
+    assert!(
+        report["events"].to_string().contains("guard_tripped"),
+        "{report}"
+    );
+}
