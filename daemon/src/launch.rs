@@ -5,8 +5,8 @@ use crate::run::{SETTLED_STATE_KIND, SettledState};
 use crate::scene::{BuildOptions, build, presets};
 use crate::service::checkpoint::ScheduleState;
 use crate::service::{
-    Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, Runner, ServeError,
-    ServeOptions, segment_path, serve,
+    Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, RunOutcome, Runner,
+    ServeError, ServeOptions, segment_path, serve,
 };
 use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
 use lsc_shared::scene::Scene;
@@ -168,8 +168,8 @@ fn read_settled(path: &PathBuf) -> Result<SettledState, LaunchError> {
     Ok(settled)
 }
 
-/// `lscd run`.
-pub fn run(args: RunArgs) -> Result<(), LaunchError> {
+/// `lscd run`; returns how the run ended (a guard trip is an error, exit status 1).
+pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
     let resume = match &args.resume {
         Some(p) => Some(Checkpoint::read(p).map_err(bad_input)?),
         None => None,
@@ -184,7 +184,7 @@ pub fn run(args: RunArgs) -> Result<(), LaunchError> {
     }
     if args.dump_scene {
         print!("{}", scene.to_toml());
-        return Ok(());
+        return Ok(RunOutcome::default());
     }
     let checkpoint_every = seconds("--checkpoint-every", args.checkpoint_every, true)?;
     let flush_every = seconds("--flush-every", args.flush_every, false)?
@@ -424,9 +424,9 @@ pub fn run(args: RunArgs) -> Result<(), LaunchError> {
         ServeError::BadInput(m) => bad_input(m),
         ServeError::Other(m) => other(m),
     })?;
-    match outcome.guard_trip {
+    match &outcome.guard_trip {
         Some(trip) => Err(other(format!("run stopped: {trip}"))),
-        None => Ok(()),
+        None => Ok(outcome),
     }
 }
 
@@ -448,6 +448,4 @@ pub fn init_logging() {
         .with_target(false)
         .with_ansi(colour)
         .try_init();
-    // iceoryx2's own log: errors only (it warns that no config file exists, which is fine).
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
 }

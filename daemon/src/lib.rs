@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod bench;
 pub mod launch;
 pub mod math;
+pub mod overhead;
 pub mod physics;
 pub mod precision;
 pub mod run;

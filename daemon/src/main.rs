@@ -83,6 +83,11 @@ enum Command {
         /// of the step time.
         #[arg(long)]
         fields: bool,
+        /// Measure the cost of the live services and the recording instead: a preset's sheared
+        /// cell (default demo) run alternately headless and as a daemon at the default rates,
+        /// from the same settled state, three times each; prints the throughput ratio.
+        #[arg(long, conflicts_with_all = ["rods", "fields"])]
+        daemon: bool,
     },
     /// List the presets compiled into the binary.
     Presets {
@@ -452,13 +457,17 @@ fn cmd_shapes(json: bool) -> Result<(), Failure> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // iceoryx2's own log: errors only (it warns that no config file exists, which is fine).
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let result = match cli.command {
         Command::Run(args) => {
             lsc_daemon::launch::init_logging();
-            lsc_daemon::launch::run(*args).map_err(|e| Failure {
-                code: e.code,
-                message: e.message,
-            })
+            lsc_daemon::launch::run(*args)
+                .map(|_| ())
+                .map_err(|e| Failure {
+                    code: e.code,
+                    message: e.message,
+                })
         }
         Command::Verify {
             json,
@@ -488,7 +497,11 @@ fn main() -> ExitCode {
             rods,
             settle,
             fields,
+            daemon,
         } => {
+            if daemon {
+                return exit_code(cmd_bench_daemon(json, threads, preset, steps, settle));
+            }
             let target = match (preset, rods) {
                 (Some(p), _) => BenchTarget::Preset(p),
                 (None, true) => BenchTarget::Rods,
@@ -499,6 +512,11 @@ fn main() -> ExitCode {
         Command::Presets { json } => cmd_presets(json),
         Command::Shapes { json } => cmd_shapes(json),
     };
+    exit_code(result)
+}
+
+/// Print a failure and turn it into the exit status.
+fn exit_code(result: Result<(), Failure>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
@@ -506,4 +524,61 @@ fn main() -> ExitCode {
             ExitCode::from(f.code)
         }
     }
+}
+
+/// `lscd bench --daemon`.
+fn cmd_bench_daemon(
+    json: bool,
+    threads: Option<u32>,
+    preset: Option<String>,
+    steps: u64,
+    settle: Option<f64>,
+) -> Result<(), Failure> {
+    if steps == 0 {
+        return Err(bad_input("--steps = 0: allowed an integer >= 1"));
+    }
+    let settle = settle.unwrap_or(0.3);
+    if !(settle.is_finite() && settle >= 0.0) {
+        return Err(bad_input(format!(
+            "--settle = {settle}: allowed a finite number of seconds >= 0"
+        )));
+    }
+    let preset = preset.unwrap_or_else(|| "demo".to_string());
+    let r =
+        lsc_daemon::overhead::daemon_overhead(&preset, settle, steps, 3, threads).map_err(|e| {
+            Failure {
+                code: e.code,
+                message: e.message,
+            }
+        })?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&r).map_err(|e| other(e.to_string()))?
+        );
+    } else {
+        println!(
+            "preset {} · {} steps per run · {} threads · 3 runs each, alternating",
+            r.preset, r.steps, r.threads
+        );
+        println!(
+            "headless (same averages):          {:>9.0} steps/s (runs: {:?})",
+            r.headless_steps_per_second,
+            r.headless_rates
+                .iter()
+                .map(|v| v.round())
+                .collect::<Vec<_>>()
+        );
+        println!(
+            "daemon (services + MCAP recording): {:>9.0} steps/s (runs: {:?})",
+            r.daemon_steps_per_second,
+            r.daemon_rates.iter().map(|v| v.round()).collect::<Vec<_>>()
+        );
+        println!(
+            "throughput ratio {:.3} (target >= 0.97) · recording {:.1} KiB",
+            r.throughput_ratio,
+            r.recording_bytes as f64 / 1024.0
+        );
+    }
+    Ok(())
 }

@@ -107,7 +107,7 @@ pub struct Runner {
 }
 
 /// How the run ended.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub struct RunOutcome {
     /// The guard's trip, if it stopped the run (headless) or was pending at stop.
     pub guard_trip: Option<GuardTrip>,

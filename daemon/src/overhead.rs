@@ -1,0 +1,134 @@
+//! `lscd bench --daemon`: the cost of the live services and the recording. The same sheared
+//! cell is run from the same settled state for the same steps, alternately headless (with the
+//! same running averages) and as a daemon publishing at the default rates and recording to MCAP;
+//! the throughput ratio of the medians is the overhead figure (target: at least 97 %).
+
+use crate::launch::{LaunchError, RunArgs, load_scene};
+use crate::run::{SETTLED_STATE_KIND, SettledState, write_json_atomically};
+use crate::scene::{BuildOptions, build};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Figures of `lscd bench --daemon` (`--json` prints this).
+#[derive(Debug, Clone, Serialize)]
+pub struct OverheadReport {
+    /// Preset benchmarked.
+    pub preset: String,
+    /// Steps per run.
+    pub steps: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Steps per second of each headless run.
+    pub headless_rates: Vec<f64>,
+    /// Steps per second of each daemon run (services at default rates + recording).
+    pub daemon_rates: Vec<f64>,
+    /// Median steps per second headless.
+    pub headless_steps_per_second: f64,
+    /// Median steps per second as a daemon.
+    pub daemon_steps_per_second: f64,
+    /// Daemon throughput over headless throughput (medians).
+    pub throughput_ratio: f64,
+    /// Size of the last recording, bytes.
+    pub recording_bytes: u64,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        f64::NAN
+    } else {
+        s[s.len() / 2]
+    }
+}
+
+/// Settle `preset` for `settle` simulated seconds (walls started then), then time `repeats`
+/// alternating headless and daemon runs of `steps` steps each from that state.
+pub fn daemon_overhead(
+    preset: &str,
+    settle: f64,
+    steps: u64,
+    repeats: usize,
+    threads: Option<u32>,
+) -> Result<OverheadReport, LaunchError> {
+    let fail = |m: String| LaunchError {
+        code: 1,
+        message: m,
+    };
+    let scene = load_scene(None, Some(preset))?;
+    let dir = std::env::temp_dir().join(format!("lscd-bench-daemon-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| fail(format!("{}: {e}", dir.display())))?;
+    let built = build(&scene, BuildOptions::default()).map_err(|e| LaunchError {
+        code: 2,
+        message: format!("scene: {e}"),
+    })?;
+    let mut sim = built.simulation;
+    let mut schedule = built.schedule;
+    let dt = sim.dt();
+    let settle_steps = (settle / dt).round() as u64;
+    for k in 0..settle_steps {
+        sim.step().map_err(|t| fail(t.to_string()))?;
+        if k % 64 == 0
+            && let Some(s) = schedule.as_mut()
+        {
+            s.update(sim.as_mut()).map_err(fail)?;
+        }
+    }
+    let settled = SettledState {
+        kind: SETTLED_STATE_KIND.to_string(),
+        scene: scene.name.clone(),
+        time: sim.stats().time,
+        snapshot: sim.snapshot(),
+    };
+    let settled_path = dir.join("settled.json");
+    write_json_atomically(&settled_path, &settled).map_err(fail)?;
+    // Whole steps from the run's start: until lands a quarter step before the last one.
+    let until = (settle_steps + steps) as f64 * dt - 0.25 * dt;
+    let base = RunArgs {
+        preset: Some(preset.to_string()),
+        start_from: Some(settled_path),
+        until: Some(until),
+        threads,
+        average_from: Some(0.0),
+        checkpoint: Some(dir.join("checkpoint.json")),
+        ..RunArgs::default()
+    };
+    let mut headless = Vec::new();
+    let mut daemon = Vec::new();
+    let mut recording_bytes = 0;
+    for r in 0..repeats {
+        let outcome = crate::launch::run(RunArgs {
+            headless: true,
+            fields_out: Some(dir.join("fields.json")),
+            ..base.clone()
+        })?;
+        headless.push(outcome.steps as f64 / outcome.wall_seconds);
+        let record: PathBuf = dir.join(format!("run{r}.mcap"));
+        let _ = std::fs::remove_file(&record);
+        let outcome = crate::launch::run(RunArgs {
+            name: Some(format!("bench-{}", std::process::id())),
+            record: Some(record.clone()),
+            ..base.clone()
+        })?;
+        daemon.push(outcome.steps as f64 / outcome.wall_seconds);
+        recording_bytes = std::fs::metadata(&record).map(|m| m.len()).unwrap_or(0);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let h = median(&headless);
+    let d = median(&daemon);
+    Ok(OverheadReport {
+        preset: preset.to_string(),
+        steps,
+        threads: threads.map(|t| t as usize).unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        }),
+        headless_rates: headless,
+        daemon_rates: daemon,
+        headless_steps_per_second: h,
+        daemon_steps_per_second: d,
+        throughput_ratio: d / h,
+        recording_bytes,
+    })
+}
