@@ -176,8 +176,11 @@ fn metadata_daemon(bytes: &[u8]) -> Option<String> {
     let reader = mcap::read::LinearReader::new(bytes).ok()?;
     let mut scene = None;
     for record in reader {
-        let Ok(mcap::records::Record::Metadata(m)) = record else {
-            continue;
+        // A damaged file yields errors from here on: stop at the first.
+        let m = match record {
+            Ok(mcap::records::Record::Metadata(m)) => m,
+            Ok(_) => continue,
+            Err(_) => break,
         };
         if m.name == METADATA_BUILD
             && let Some(d) = m.metadata.get("daemon")

@@ -23,10 +23,10 @@ use ratatui::widgets::{Block, Paragraph};
 
 /// The key line of live use.
 pub const LIVE_KEYS: &str =
-    " space pause · +/- wall · e edit · c checkpoint · f field · v profile · ? help · q detach";
+    " space pause · +/- wall · e edit · c checkpoint · f field · ? help · q detach";
 /// The key line of a replay.
 pub const REPLAY_KEYS: &str =
-    " space play · ←/→ 10 s · n/p event · +/- speed · f field · v profile · ? help · q quit";
+    " space play · ←/→ 10 s · n/p event · +/- speed · f field · ? help · q quit";
 
 /// Draw the screen.
 pub fn draw(f: &mut Frame, app: &App) {
@@ -46,7 +46,7 @@ pub fn draw(f: &mut Frame, app: &App) {
     ])
     .areas(area);
 
-    f.render_widget(Paragraph::new(status::header(app)), header);
+    f.render_widget(Paragraph::new(status::header(app, area.width)), header);
 
     let field = HEATMAP_FIELDS[app.field];
     f.render_widget(
@@ -71,7 +71,7 @@ pub fn draw(f: &mut Frame, app: &App) {
     profile::draw(f, left, app.fields.as_ref(), app.profile, row);
     profile::draw(f, right, app.fields.as_ref(), second, row);
 
-    f.render_widget(Paragraph::new(status::details(app)), details);
+    f.render_widget(Paragraph::new(status::details(app, area.width)), details);
     f.render_widget(
         Paragraph::new(events::lines(app, usize::from(log_rows))),
         log,

@@ -19,8 +19,17 @@ fn state_style(state: RunState) -> Style {
     }
 }
 
-/// The top line.
-pub fn header(app: &App) -> Line<'static> {
+/// The top line, in short forms when `width` is too narrow for the long one.
+pub fn header(app: &App, width: u16) -> Line<'static> {
+    let long = header_in(app, false);
+    if long.width() <= usize::from(width) {
+        long
+    } else {
+        header_in(app, true)
+    }
+}
+
+fn header_in(app: &App, short: bool) -> Line<'static> {
     let dot = || Span::raw(" · ");
     let mut spans = vec![Span::styled(
         " lsc",
@@ -57,26 +66,32 @@ pub fn header(app: &App) -> Line<'static> {
     spans.push(dot());
     spans.push(Span::styled(state.name().to_string(), state_style(state)));
     spans.push(dot());
+    let digits = if short { 3 } else { 4 };
     spans.push(Span::raw(format!(
-        "t {} / {} s",
-        format::number(s.header.sim_time_s, 4),
-        format::number(s.end_time_s, 4)
+        "t {}{}{} s",
+        format::number(s.header.sim_time_s, digits),
+        if short { "/" } else { " / " },
+        format::number(s.end_time_s, digits)
     )));
     spans.push(dot());
+    let steps = if short { "st/s" } else { "steps/s" };
     spans.push(Span::raw(format!(
-        "{} steps/s",
+        "{} {steps}",
         format::rate(s.steps_per_second)
     )));
     spans.push(dot());
-    spans.push(Span::raw(format!("ETA {}", format::duration(s.eta_s))));
-    spans.push(dot());
-    let wall = format::number(s.wall_velocity_m_s, 3);
-    let target = format::number(s.target_wall_velocity_m_s, 3);
+    if !(short && app.is_replay()) {
+        spans.push(Span::raw(format!("ETA {}", format::duration(s.eta_s))));
+        spans.push(dot());
+    }
+    let wall = format::number(s.wall_velocity_m_s, 2);
+    let target = format::number(s.target_wall_velocity_m_s, 2);
+    let name = if short { "V" } else { "wall" };
     spans.push(Span::raw(
         if wall == target || !s.target_wall_velocity_m_s.is_finite() {
-            format!("wall {wall} m/s")
+            format!("{name} {wall} m/s")
         } else {
-            format!("wall {wall} → {target} m/s")
+            format!("{name} {wall} → {target} m/s")
         },
     ));
     if !app.is_replay() && app.status_age_s >= 3 {
@@ -89,8 +104,9 @@ pub fn header(app: &App) -> Line<'static> {
     Line::from(spans)
 }
 
-/// The two lines of details.
-pub fn details(app: &App) -> Vec<Line<'static>> {
+/// The two lines of details, in a short form when `width` is below 120 columns.
+pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
+    let short = width < 120;
     let Some(s) = app.status else {
         return vec![Line::from(" no status yet")];
     };
@@ -98,6 +114,7 @@ pub fn details(app: &App) -> Vec<Line<'static>> {
         .particles
         .map(|p| format!(" · {} of {} grains sent", p.count, p.total))
         .unwrap_or_default();
+    let particles = if short { String::new() } else { particles };
     let first = format!(
         " KE {} J · overlap max {} % R · {} contacts · {} grains{particles}{}",
         format::number(s.kinetic_energy_j, 2),
@@ -110,6 +127,21 @@ pub fn details(app: &App) -> Vec<Line<'static>> {
             ""
         }
     );
+    if short {
+        let e = |v: f64, err: f64| format::with_error(v, err, 3).replace(" ± ", "±");
+        let second = format!(
+            " band θx {} rad · φ {} · μ {} · avg {}–{} s",
+            e(s.theta_x_band_rad, s.theta_x_band_error_rad),
+            e(s.packing_fraction_band, s.packing_fraction_band_error),
+            e(
+                s.friction_coefficient_band,
+                s.friction_coefficient_band_error
+            ),
+            format::number(s.averaging_from_s, 3),
+            format::number(s.averaging_from_s + s.averaged_time_s, 3),
+        );
+        return vec![Line::from(first), Line::from(second)];
+    }
     let second = format!(
         " avg {}–{} s ({} samples) · θx band {} rad · φ band {} · μ band {}",
         format::number(s.averaging_from_s, 3),

@@ -1,0 +1,385 @@
+//! Render tests: every view drawn into ratatui's TestBackend at 80×24 and 160×48, from a fake
+//! source (synthetic frames applied to the app) and from a fixture recording replayed by the real
+//! replay source. Each screen is compared with its snapshot in `tests/snapshots/` (rewrite them
+//! with `LSC_UPDATE_SNAPSHOTS=1` after a deliberate change, and read the diff) and checked for
+//! the content that matters.
+
+mod common;
+
+use common::screen;
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use lsc_tui::app::{App, SourceKind};
+use lsc_tui::input::{KEYS, Mode, action_for};
+use lsc_tui::palette::Palette;
+use lsc_tui::source::{Recording, ReplaySource, Source, SourceCommand, Update};
+use lsc_tui::{synthetic, views};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use std::path::PathBuf;
+use std::time::Duration;
+
+const SIZES: [(u16, u16); 2] = [(80, 24), (160, 48)];
+
+fn draw(app: &App, w: u16, h: u16) -> String {
+    let mut terminal = Terminal::new(TestBackend::new(w, h)).expect("test terminal");
+    terminal.draw(|f| views::draw(f, app)).expect("draw");
+    screen(terminal.backend().buffer())
+}
+
+fn check_snapshot(name: &str, text: &str) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/snapshots")
+        .join(format!("{name}.txt"));
+    if std::env::var_os("LSC_UPDATE_SNAPSHOTS").is_some() {
+        std::fs::create_dir_all(path.parent().expect("dir")).expect("snapshot dir");
+        std::fs::write(&path, text).expect("write snapshot");
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (create it with LSC_UPDATE_SNAPSHOTS=1)\n{text}",
+            path.display()
+        )
+    });
+    if expected != text {
+        let diff: Vec<String> = expected
+            .lines()
+            .zip(text.lines())
+            .enumerate()
+            .filter(|(_, (a, b))| a != b)
+            .map(|(i, (a, b))| format!("line {i}:\n  want {a:?}\n  got  {b:?}"))
+            .collect();
+        panic!(
+            "{name} differs from its snapshot:\n{}\nscreen:\n{text}",
+            diff.join("\n")
+        );
+    }
+}
+
+fn key(app: &mut App, code: KeyCode) {
+    if let Some(a) = action_for(KeyEvent::new(code, KeyModifiers::NONE), app.mode) {
+        app.update(a);
+    }
+}
+
+fn live(palette: Palette, t: f64) -> App {
+    let mut app = App::new(
+        SourceKind::Live {
+            daemon: "demo".into(),
+        },
+        palette,
+    );
+    app.apply(Update::Link {
+        up: true,
+        reason: "connected to daemon demo".into(),
+    });
+    app.apply(Update::Status(synthetic::status(t, 1)));
+    app.apply(Update::Fields(Box::new(synthetic::fields(t, 1, 24, 12))));
+    for e in synthetic::events()
+        .into_iter()
+        .filter(|e| e.header.sim_time_s <= t)
+    {
+        app.apply(Update::Event(e));
+    }
+    app
+}
+
+fn heat_rows(text: &str, glyph: char) -> usize {
+    text.lines().filter(|l| l.contains(glyph)).count()
+}
+
+#[test]
+fn live_screen_shows_status_heat_map_profiles_details_and_events() {
+    for (w, h) in SIZES {
+        let app = live(Palette::Indexed, 6.0);
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("live-{w}x{h}"), &text);
+        let first = text.lines().next().unwrap_or("");
+        let long = w >= 100;
+        let parts = if long {
+            [
+                "demo",
+                "running",
+                "t 6.000 / 10.00 s",
+                "steps/s",
+                "ETA",
+                "wall 0.050 m/s",
+            ]
+        } else {
+            [
+                "demo",
+                "running",
+                "t 6.00/10.0 s",
+                "st/s",
+                "ETA",
+                "V 0.050 m/s",
+            ]
+        };
+        for part in parts {
+            assert!(first.contains(part), "{part} missing from {first:?}");
+        }
+        for part in [
+            "φ packing fraction · y–z · window 2.00–6.00 s",
+            "θx(y)",
+            "surface h(y) · depression 4.0 mm",
+            "KE 3.1e-6 J",
+            "filling settled",
+            "space pause",
+            "q detach",
+        ] {
+            assert!(text.contains(part), "{part:?} missing at {w}×{h}:\n{text}");
+        }
+        assert!(
+            text.contains("θx band 0.500 ± 0.015 rad") || text.contains("band θx 0.500±0.015 rad"),
+            "headline average missing at {w}×{h}:\n{text}"
+        );
+        // The band outline, and half-block cells of the map.
+        assert!(
+            heat_rows(&text, '┆') >= 4,
+            "no band outline at {w}×{h}:\n{text}"
+        );
+        assert!(text.contains('▀'));
+        assert!(text.lines().all(|l| l.chars().count() <= usize::from(w)));
+    }
+    // The large screen gives the map more rows.
+    let small = heat_rows(&draw(&live(Palette::Indexed, 6.0), 80, 24), '▀');
+    let large = heat_rows(&draw(&live(Palette::Indexed, 6.0), 160, 48), '▀');
+    assert!(large > small + 5, "{small} {large}");
+}
+
+#[test]
+fn colours_follow_the_values() {
+    let app = live(Palette::Rgb, 6.0);
+    let mut terminal = Terminal::new(TestBackend::new(80, 24)).expect("terminal");
+    terminal.draw(|f| views::draw(f, &app)).expect("draw");
+    let buf = terminal.backend().buffer();
+    let mut colours = std::collections::BTreeSet::new();
+    for y in 2..10 {
+        for x in 8..78 {
+            if buf[(x, y)].symbol() == "▀" {
+                colours.insert(format!("{:?}", buf[(x, y)].fg));
+            }
+        }
+    }
+    assert!(colours.len() >= 3, "a flat map: {colours:?}");
+}
+
+#[test]
+fn monochrome_uses_the_glyph_ramp() {
+    for (w, h) in SIZES {
+        let app = live(Palette::Mono, 6.0);
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("mono-{w}x{h}"), &text);
+        assert!(!text.contains('▀'), "colour cells in mono:\n{text}");
+        assert!(text.contains('@') || text.contains('%'), "{text}");
+        assert!(heat_rows(&text, '|') >= 3, "no band outline:\n{text}");
+    }
+}
+
+#[test]
+fn field_and_profile_keys_change_the_views() {
+    let mut app = live(Palette::Indexed, 6.0);
+    key(&mut app, KeyCode::Char('3'));
+    let text = draw(&app, 80, 24);
+    assert!(text.contains("σxx stress xx"), "{text}");
+    assert!(text.contains(" Pa "), "{text}");
+    key(&mut app, KeyCode::Char('0'));
+    key(&mut app, KeyCode::Char('v'));
+    key(&mut app, KeyCode::Char('v'));
+    let text = draw(&app, 80, 24);
+    assert!(text.contains("v_x velocity x"), "{text}");
+    assert!(text.contains("v_x(y) at z ="), "{text}");
+    let before = text.clone();
+    key(&mut app, KeyCode::Up);
+    let text = draw(&app, 80, 24);
+    assert_ne!(before, text, "↑ did not move the profile height");
+}
+
+#[test]
+fn help_lists_every_key() {
+    for (w, h) in SIZES {
+        let mut app = live(Palette::Indexed, 6.0);
+        key(&mut app, KeyCode::Char('?'));
+        assert_eq!(app.mode, Mode::Help);
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("help-{w}x{h}"), &text);
+        for (k, _, _) in KEYS {
+            assert!(
+                text.contains(k),
+                "{k} missing from the help at {w}×{h}:\n{text}"
+            );
+        }
+        key(&mut app, KeyCode::Char('x'));
+        assert_eq!(app.mode, Mode::Normal);
+    }
+}
+
+#[test]
+fn editor_shows_parameters_and_refuses_bad_input() {
+    for (w, h) in SIZES {
+        let mut app = live(Palette::Indexed, 6.0);
+        key(&mut app, KeyCode::Char('e'));
+        for _ in 0..4 {
+            key(&mut app, KeyCode::Backspace);
+        }
+        for c in "abc".chars() {
+            key(&mut app, KeyCode::Char(c));
+        }
+        key(&mut app, KeyCode::Enter);
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("editor-{w}x{h}"), &text);
+        for part in [
+            "edit parameters",
+            "wall velocity V (m/s)",
+            "end time (s)",
+            "fields rate (Hz)",
+            "not a number",
+        ] {
+            assert!(text.contains(part), "{part:?} missing at {w}×{h}:\n{text}");
+        }
+    }
+}
+
+#[test]
+fn a_lost_daemon_shows_disconnected() {
+    let mut app = live(Palette::Indexed, 6.0);
+    app.apply(Update::Link {
+        up: false,
+        reason: "daemon demo went away".into(),
+    });
+    let text = draw(&app, 80, 24);
+    check_snapshot("disconnected-80x24", &text);
+    assert!(
+        text.lines()
+            .next()
+            .unwrap_or("")
+            .contains("DISCONNECTED daemon demo went away"),
+        "{text}"
+    );
+    // The last frames stay on screen.
+    assert!(text.contains("φ packing fraction"));
+}
+
+fn fixture() -> Recording {
+    let path = std::env::temp_dir().join(format!("lsc-render-{}.mcap", std::process::id()));
+    synthetic::write_recording(&path, 24, 12).expect("fixture recording");
+    let r = Recording::open(&path).expect("open fixture");
+    let _ = std::fs::remove_file(&path);
+    r
+}
+
+fn replay_app(source: &mut ReplaySource, palette: Palette) -> App {
+    let mut app = App::new(
+        SourceKind::Replay {
+            file: "fixture.mcap".into(),
+        },
+        palette,
+    );
+    for u in source.poll(Duration::ZERO) {
+        app.apply(u);
+    }
+    app
+}
+
+#[test]
+fn replay_of_a_fixture_recording_uses_the_same_views_with_a_timeline() {
+    let recording = fixture();
+    assert_eq!(recording.counts(), [101, 11, 0, 5]);
+    assert!((recording.duration_s() - 10.0).abs() < 1e-6);
+    for (w, h) in SIZES {
+        let mut source = ReplaySource::new(recording.clone(), 1.0);
+        let mut app = replay_app(&mut source, Palette::Indexed);
+        for u in source.command(SourceCommand::SeekBy(6.0)) {
+            app.apply(u);
+        }
+        for u in source.command(SourceCommand::TogglePlay) {
+            app.apply(u);
+        }
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("replay-{w}x{h}"), &text);
+        let first = text.lines().next().unwrap_or("");
+        assert!(
+            first.contains("replay · synthetic")
+                && (first.contains("t 6.000 / 10.00 s") || first.contains("t 6.00/10.0 s")),
+            "{first}"
+        );
+        let timeline = text
+            .lines()
+            .find(|l| l.contains("⏸ ×1"))
+            .unwrap_or_else(|| panic!("no timeline:\n{text}"));
+        assert!(
+            timeline.contains("0:06 / 0:10") && timeline.contains('●') && timeline.contains('│'),
+            "{timeline}"
+        );
+        assert!(text.contains("φ packing fraction"), "{text}");
+        assert!(text.contains("averaging window opened"), "{text}");
+        assert!(
+            !text.contains("reached the end time"),
+            "a future event shown:\n{text}"
+        );
+        assert!(text.contains("space play"), "{text}");
+    }
+}
+
+#[test]
+fn replay_plays_seeks_and_changes_speed() {
+    let mut source = ReplaySource::new(fixture(), 1.0);
+    let mut app = replay_app(&mut source, Palette::Indexed);
+    assert_eq!(app.status.map(|s| s.header.sim_time_s), Some(0.0));
+    // Two seconds of playing at ×1 bring the status of t = 2 s and the events up to it.
+    for u in source.advance(Duration::from_secs(2)) {
+        app.apply(u);
+    }
+    assert!((app.status.map_or(0.0, |s| s.header.sim_time_s) - 2.0).abs() < 1e-9);
+    assert_eq!(app.log.iter().filter(|l| !l.sim_time_s.is_nan()).count(), 3);
+    // ×4, then 1 s of wall time is 4 s of the recording.
+    for _ in 0..2 {
+        source.command(SourceCommand::Speed(true));
+    }
+    for u in source.advance(Duration::from_secs(1)) {
+        app.apply(u);
+    }
+    assert_eq!(app.position.map(|p| p.speed), Some(4.0));
+    assert!((source.at_s() - 6.0).abs() < 1e-9, "{}", source.at_s());
+    // Next event (t = 10 s), previous event, start, end.
+    for u in source.command(SourceCommand::SeekEvent(true)) {
+        app.apply(u);
+    }
+    assert!((source.at_s() - 10.0).abs() < 1e-9);
+    assert!(
+        app.log
+            .back()
+            .is_some_and(|l| l.text.contains("reached the end time"))
+    );
+    source.command(SourceCommand::SeekEvent(false));
+    assert!((source.at_s() - 6.0).abs() < 1e-9, "{}", source.at_s());
+    for u in source.command(SourceCommand::SeekEnd(false)) {
+        app.apply(u);
+    }
+    assert_eq!(source.at_s(), 0.0);
+    assert_eq!(app.log.iter().filter(|l| !l.sim_time_s.is_nan()).count(), 1);
+    source.command(SourceCommand::SeekBy(-10.0));
+    assert_eq!(source.at_s(), 0.0);
+    source.command(SourceCommand::SeekEnd(true));
+    assert!(
+        source.advance(Duration::from_secs(1)).is_empty(),
+        "plays past the end"
+    );
+}
+
+#[test]
+fn a_truncated_recording_is_read_up_to_the_damage_and_garbage_is_refused() {
+    let path = std::env::temp_dir().join(format!("lsc-trunc-{}.mcap", std::process::id()));
+    synthetic::write_recording(&path, 24, 12).expect("fixture");
+    let bytes = std::fs::read(&path).expect("read");
+    let _ = std::fs::remove_file(&path);
+    let cut = &bytes[..bytes.len() * 2 / 3];
+    match Recording::from_bytes("cut.mcap", cut) {
+        Ok(r) => {
+            assert!(r.counts()[0] > 0 && r.counts()[0] <= 101);
+        }
+        Err(e) => assert!(e.contains("cut.mcap"), "{e}"),
+    }
+    let e = Recording::from_bytes("junk.mcap", b"not an mcap file at all").expect_err("junk");
+    assert!(e.contains("junk.mcap"), "{e}");
+}
