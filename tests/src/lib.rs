@@ -199,6 +199,31 @@ pub mod client {
         }
     }
 
+    /// The latest fields frame of daemon `name` (waits up to 5 s for one).
+    pub fn fields(name: &str) -> Option<lsc_shared::fields::FieldsFrame> {
+        let names = ServiceNames::new(name).ok()?;
+        let node = node();
+        let service_name: ServiceName = names.fields.as_str().try_into().ok()?;
+        let sub = lsc_shared::protocol::fields_service(node.service_builder(&service_name))
+            .open_with_attributes(&client_requirements().ok()?)
+            .ok()?
+            .subscriber_builder()
+            .create()
+            .ok()?;
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            if let Ok(Some(sample)) = sub.receive() {
+                return lsc_shared::fields::FieldsFrame::new(
+                    *sample.user_header(),
+                    sample.payload().to_vec(),
+                )
+                .ok();
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        None
+    }
+
     /// Send `request` to daemon `name` and wait for the reply (None after 10 s).
     pub fn request(name: &str, request: ControlRequest) -> Option<ControlReply> {
         let names = ServiceNames::new(name).ok()?;
@@ -299,11 +324,23 @@ pub mod client {
         let Ok(sub) = service.subscriber_builder().create() else {
             return Vec::new();
         };
+        // The history arrives within the daemon's connection interval (0.25 s); then a little
+        // longer for the rest.
         let mut out = Vec::new();
-        let deadline = Instant::now() + Duration::from_secs(1);
+        let deadline = Instant::now() + Duration::from_secs(3);
+        let mut quiet_from = None;
         while Instant::now() < deadline {
+            let before = out.len();
             while let Ok(Some(e)) = sub.receive() {
                 out.push(*e);
+            }
+            if !out.is_empty() && out.len() == before {
+                let since = *quiet_from.get_or_insert_with(Instant::now);
+                if since.elapsed() > Duration::from_millis(500) {
+                    break;
+                }
+            } else {
+                quiet_from = None;
             }
             std::thread::sleep(Duration::from_millis(20));
         }

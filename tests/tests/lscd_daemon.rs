@@ -31,6 +31,23 @@ fn control_requests_are_answered_and_recorded() {
     assert_eq!(s.scene.as_str(), "demo");
     assert_eq!(s.run_state(), RunState::Filling);
 
+    // Live fields: the running averages on the y–z grid, with the window in the status.
+    let s = client::wait_for(&name, 60, |s| s.averaging_samples >= 2);
+    assert_eq!(s.averaging_from_s, 0.0);
+    let fields = client::fields(&name).expect("a fields frame");
+    let layout = fields.layout();
+    assert!(layout.ny >= 10 && layout.nz >= 10, "{layout:?}");
+    let phi = fields.get("packing_fraction").expect("φ");
+    assert_eq!(phi.value.len(), layout.ny * layout.nz);
+    let max = phi
+        .value
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0f32, f32::max);
+    assert!(max > 0.1 && max < 0.9, "packing fraction peaks at {max}");
+    assert!(fields.y_edges().windows(2).all(|w| w[1] > w[0]));
+
     // Malformed and out-of-range requests: answered with reasons; the run goes on.
     let r = ask(&name, request(&name, Command::Step).with_count(5));
     assert_eq!(

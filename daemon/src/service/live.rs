@@ -185,12 +185,16 @@ impl LivePorts {
     }
 
     /// Hand the history (last status, fields, recent events) to subscribers that attached since
-    /// the last publication, and clean up after clients that died. Called while paused.
+    /// the last publication (the runner calls this four times a second).
     pub fn update_connections(&mut self) {
         let _ = self.status.update_connections();
         let _ = self.fields.update_connections();
         let _ = self.particles.update_connections();
         let _ = self.events.update_connections();
+    }
+
+    /// Remove the resources of clients (and daemons) that died without cleaning up.
+    pub fn cleanup_dead_nodes(&mut self) {
         self.node.try_cleanup_dead_nodes();
     }
 

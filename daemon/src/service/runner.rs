@@ -123,6 +123,7 @@ struct Clock {
     particles: Instant,
     record_particles: Instant,
     progress: Instant,
+    connections: Instant,
     rate_from: (Instant, u64),
     steps_per_second: f64,
 }
@@ -145,6 +146,9 @@ struct Loop {
     time_at_start: f64,
     fields_samples_published: u64,
     dropped_particles: u64,
+    /// Headline averages of the last fields publication: (value, standard error) of θx, φ and
+    /// μ in the band, and the averaged time (s).
+    headline: ([(f64, f64); 3], f64),
 }
 
 fn interval(hz: f64) -> Option<Duration> {
@@ -185,6 +189,7 @@ impl Runner {
                 particles: now,
                 record_particles: now,
                 progress: now,
+                connections: now,
                 rate_from: (now, stats.steps),
                 steps_per_second: 0.0,
             },
@@ -193,6 +198,7 @@ impl Runner {
             time_at_start: stats.time,
             fields_samples_published: 0,
             dropped_particles: 0,
+            headline: ([(f64::NAN, f64::NAN); 3], 0.0),
             r: self,
         };
         l.main()
@@ -267,9 +273,6 @@ impl Loop {
                 }
             } else {
                 self.publish_due(false);
-                if let Some(live) = self.live.as_mut() {
-                    live.update_connections();
-                }
                 match self.r.inbox.recv_timeout(Duration::from_millis(50)) {
                     Ok(msg) => self.handle(msg),
                     Err(RecvTimeoutError::Timeout) => {}
@@ -919,9 +922,25 @@ impl Loop {
         };
         if let Some(a) = &self.r.averages {
             let st = a.settings();
-            frame.averaging_from_s = st.start_time;
+            // Before the walls start nothing is averaged: no window yet.
+            frame.averaging_from_s = if st.start_time <= MAX_END_TIME {
+                st.start_time
+            } else {
+                f64::NAN
+            };
             frame.averaging_samples = a.samples();
         }
+        let ([theta, phi, mu], averaged) = self.headline;
+        frame.averaged_time_s = averaged;
+        (frame.theta_x_band_rad, frame.theta_x_band_error_rad) = theta;
+        (
+            frame.packing_fraction_band,
+            frame.packing_fraction_band_error,
+        ) = phi;
+        (
+            frame.friction_coefficient_band,
+            frame.friction_coefficient_band_error,
+        ) = mu;
         frame
     }
 
@@ -939,9 +958,9 @@ impl Loop {
         }
         if now >= self.clock.progress {
             self.clock.progress = now + Duration::from_secs(2);
-            // Hand history to new subscribers and clean up after clients that died.
+            // Clean up after clients that died.
             if let Some(live) = self.live.as_mut() {
-                live.update_connections();
+                live.cleanup_dead_nodes();
             }
             if self.is_stepping() {
                 let wall = now.duration_since(self.started).as_secs_f64();
@@ -959,6 +978,13 @@ impl Loop {
         }
         if !services {
             return;
+        }
+        if now >= self.clock.connections {
+            // New subscribers get the history (last status and fields, recent events) soon.
+            self.clock.connections = now + Duration::from_millis(250);
+            if let Some(live) = self.live.as_mut() {
+                live.update_connections();
+            }
         }
         if let Some(step) = interval(self.r.rates.fields_hz)
             && now >= self.clock.fields
@@ -1035,6 +1061,20 @@ impl Loop {
         self.seq[1] += 1;
         let s = self.r.sim.stats();
         let averages = a.averages();
+        let scalar = |name: &str| {
+            averages
+                .scalar(name)
+                .map(|v| (v.value, v.standard_error))
+                .unwrap_or((f64::NAN, f64::NAN))
+        };
+        self.headline = (
+            [
+                scalar("theta_x_band"),
+                scalar("packing_fraction_band"),
+                scalar("friction_coefficient_band"),
+            ],
+            averages.averaged_time,
+        );
         let (h, d) = fields_frame(&averages, FrameHeader::new(self.seq[1], s.steps, s.time));
         if let Some(live) = self.live.as_mut() {
             live.fields(&h, &d);
