@@ -249,8 +249,8 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
         ),
         format!(
             "wall        {} m/s (set {} m/s)",
-            n(s.wall_velocity_m_s, 3),
-            n(s.target_wall_velocity_m_s, 3)
+            format::fixed(s.wall_velocity_m_s, 4),
+            format::fixed(s.target_wall_velocity_m_s, 4)
         ),
         format!(
             "grains      {} ({} spheres), {} contacts",

@@ -28,7 +28,8 @@ pub fn clock(seconds: f64) -> String {
 
 /// A value with about `digits` significant digits, plain or in e-notation; `—` for NaN.
 pub fn number(v: f64, digits: usize) -> String {
-    if v.is_nan() {
+    // NaN, and the largest floats that stand for "not yet" (a window that has not opened).
+    if v.is_nan() || (v.is_finite() && v.abs() >= 1e300) {
         return "—".to_string();
     }
     if v.is_infinite() {
@@ -50,6 +51,15 @@ pub fn number(v: f64, digits: usize) -> String {
     };
     let decimals = digits.saturating_sub(int_digits) + lead_zeros;
     format!("{v:.decimals$}")
+}
+
+/// A value with `decimals` fixed decimals (wall velocities: 0.050, 0.105); `—` when undefined.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() < 1e300 {
+        format!("{v:.decimals$}")
+    } else {
+        "—".to_string()
+    }
 }
 
 /// `value ± error` with the same number of decimals; the error left out when it is NaN.

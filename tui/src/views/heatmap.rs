@@ -60,6 +60,29 @@ pub fn band_edges(frame: &FieldsFrame, iz: usize) -> Option<(f64, f64)> {
     Some((f64::from(y[first]), f64::from(y[last + 1])))
 }
 
+/// The height the map shows up to, m: a little above the highest surface point (the grid
+/// reaches higher than the grains do), or None to show the whole grid.
+pub fn visible_top(frame: &FieldsFrame) -> Option<f64> {
+    let z = frame.z_edges();
+    let (z0, z1) = (f64::from(*z.first()?), f64::from(*z.last()?));
+    let (_, h) = range(frame.get("surface_height")?.value)?;
+    let dz = (z1 - z0) / (z.len().max(2) - 1) as f64;
+    (h > z0).then(|| (h + 0.1 * (h - z0) + dz).min(z1))
+}
+
+/// The value range over the cells below `top` (all cells without one).
+pub fn visible_range(frame: &FieldsFrame, values: &[f32], top: Option<f64>) -> Option<(f64, f64)> {
+    let Some(top) = top else {
+        return range(values);
+    };
+    let layout = frame.layout();
+    let z = frame.z_edges();
+    let rows = (0..layout.nz)
+        .take_while(|&iz| f64::from(z[iz]) < top)
+        .count();
+    range(&values[..(rows * layout.ny).min(values.len())])
+}
+
 /// The heat map of `field` (a catalogue name of a cell field).
 pub struct HeatMap<'a> {
     /// The frame.
@@ -77,7 +100,9 @@ impl Widget for HeatMap<'_> {
         let Some(frame) = self.frame else {
             let inner = self.block.inner(area);
             self.block.title(" heat map ").render(area, buf);
-            Paragraph::new("waiting for field averages…").render(inner, buf);
+            Paragraph::new(super::NO_FIELDS)
+                .wrap(ratatui::widgets::Wrap { trim: true })
+                .render(inner, buf);
             return;
         };
         let Some(values) = frame.get(self.field) else {
@@ -100,7 +125,8 @@ impl Widget for HeatMap<'_> {
                 self.field.replace('_', " ")
             )),
         ]);
-        let range = range(values.value);
+        let top = visible_top(frame);
+        let range = visible_range(frame, values.value, top);
         let scale_line = match range {
             Some((lo, hi)) => {
                 let mut spans = vec![Span::raw(format!(" {} ", format::number(lo * scale, 3)))];
@@ -136,7 +162,8 @@ impl Widget for HeatMap<'_> {
         ) else {
             return;
         };
-        let (y0, y1, z0, z1) = (f64::from(y0), f64::from(y1), f64::from(z0), f64::from(z1));
+        let (y0, y1, z0) = (f64::from(y0), f64::from(y1), f64::from(z0));
+        let z1 = top.unwrap_or(f64::from(z1));
         // Gutter for z labels on the left, one row for y labels at the bottom.
         let gutter = 6u16;
         let plot = Rect {

@@ -21,6 +21,10 @@ use ratatui::style::{Modifier, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Block, Paragraph};
 
+/// Shown where fields would be before the first fields frame.
+pub const NO_FIELDS: &str =
+    "no field averages yet: they come once the averaging window opens (when the walls move)";
+
 /// The key line of live use.
 pub const LIVE_KEYS: &str =
     " space pause · +/- wall · e edit · c checkpoint · f field · ? help · q detach";

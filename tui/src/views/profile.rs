@@ -68,7 +68,9 @@ pub fn draw(f: &mut Frame, area: Rect, frame: Option<&FieldsFrame>, profile: Pro
     let block = Block::bordered();
     let Some(frame) = frame else {
         f.render_widget(
-            Paragraph::new("waiting for field averages…").block(block.title(" profile ")),
+            Paragraph::new(super::NO_FIELDS)
+                .wrap(ratatui::widgets::Wrap { trim: true })
+                .block(block.title(" profile ")),
             area,
         );
         return;

@@ -21,23 +21,27 @@ fn state_style(state: RunState) -> Style {
 
 /// The top line, in short forms when `width` is too narrow for the long one.
 pub fn header(app: &App, width: u16) -> Line<'static> {
-    let long = header_in(app, false);
-    if long.width() <= usize::from(width) {
-        long
-    } else {
-        header_in(app, true)
+    for level in 0..2 {
+        let line = header_in(app, level);
+        if line.width() <= usize::from(width) {
+            return line;
+        }
     }
+    header_in(app, 2)
 }
 
-fn header_in(app: &App, short: bool) -> Line<'static> {
+/// The top line at `level` of brevity: 0 long, 1 short forms, 2 also without the client's name
+/// and the step rate.
+fn header_in(app: &App, level: u8) -> Line<'static> {
+    let short = level >= 1;
     let dot = || Span::raw(" · ");
     let mut spans = vec![Span::styled(
-        " lsc",
+        if level >= 2 { "" } else { " lsc" },
         Style::default().add_modifier(Modifier::BOLD),
     )];
     match &app.kind {
         SourceKind::Live { daemon } => {
-            spans.push(dot());
+            spans.push(if level >= 2 { Span::raw(" ") } else { dot() });
             spans.push(Span::raw(daemon.clone()));
             if !app.connected {
                 spans.push(dot());
@@ -74,18 +78,20 @@ fn header_in(app: &App, short: bool) -> Line<'static> {
         format::number(s.end_time_s, digits)
     )));
     spans.push(dot());
-    let steps = if short { "st/s" } else { "steps/s" };
-    spans.push(Span::raw(format!(
-        "{} {steps}",
-        format::rate(s.steps_per_second)
-    )));
-    spans.push(dot());
+    if level < 2 {
+        let steps = if short { "st/s" } else { "steps/s" };
+        spans.push(Span::raw(format!(
+            "{} {steps}",
+            format::rate(s.steps_per_second)
+        )));
+        spans.push(dot());
+    }
     if !(short && app.is_replay()) {
         spans.push(Span::raw(format!("ETA {}", format::duration(s.eta_s))));
         spans.push(dot());
     }
-    let wall = format::number(s.wall_velocity_m_s, 2);
-    let target = format::number(s.target_wall_velocity_m_s, 2);
+    let wall = format::fixed(s.wall_velocity_m_s, 3);
+    let target = format::fixed(s.target_wall_velocity_m_s, 3);
     let name = if short { "V" } else { "wall" };
     spans.push(Span::raw(
         if wall == target || !s.target_wall_velocity_m_s.is_finite() {
