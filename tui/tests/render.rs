@@ -260,8 +260,15 @@ fn a_lost_daemon_shows_disconnected() {
     assert!(text.contains("φ packing fraction"));
 }
 
+/// A path of its own for each call (tests run in parallel in one process).
+fn scratch_path(tag: &str) -> PathBuf {
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    std::env::temp_dir().join(format!("lsc-{tag}-{}-{n}.mcap", std::process::id()))
+}
+
 fn fixture() -> Recording {
-    let path = std::env::temp_dir().join(format!("lsc-render-{}.mcap", std::process::id()));
+    let path = scratch_path("render");
     synthetic::write_recording(&path, 24, 12).expect("fixture recording");
     let r = Recording::open(&path).expect("open fixture");
     let _ = std::fs::remove_file(&path);
@@ -369,7 +376,7 @@ fn replay_plays_seeks_and_changes_speed() {
 
 #[test]
 fn a_truncated_recording_is_read_up_to_the_damage_and_garbage_is_refused() {
-    let path = std::env::temp_dir().join(format!("lsc-trunc-{}.mcap", std::process::id()));
+    let path = scratch_path("trunc");
     synthetic::write_recording(&path, 24, 12).expect("fixture");
     let bytes = std::fs::read(&path).expect("read");
     let _ = std::fs::remove_file(&path);
