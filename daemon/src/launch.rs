@@ -336,14 +336,20 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
         let sample_every = args
             .sample_every
             .or(resume.as_ref().and_then(|c| c.sample_every));
-        Some(
-            crate::analysis::all_fields_average(&scene, sim.as_ref(), start, sample_every)
-                .map_err(|e| {
-                    bad_input(format!(
-                        "--fields-out / --sample-every / --average-from: {e}"
-                    ))
-                })?,
-        )
+        let mut a = crate::analysis::all_fields_average(&scene, sim.as_ref(), start, sample_every)
+            .map_err(|e| {
+                bad_input(format!(
+                    "--fields-out / --sample-every / --average-from: {e}"
+                ))
+            })?;
+        // A resumed run continues its averages (unless --average-from moves the window).
+        if let Some(state) = resume.as_ref().and_then(|c| c.averages.clone())
+            && args.average_from.is_none()
+        {
+            a.restore(state)
+                .map_err(|e| bad_input(format!("--resume: the checkpoint's averages: {e}")))?;
+        }
+        Some(a)
     } else {
         None
     };

@@ -351,6 +351,7 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
     let d = dir.to_string_lossy().into_owned();
     let name = unique_name("resume");
     let whole = format!("{d}/whole.json");
+    let whole_fields = format!("{d}/whole-fields.json");
     let o = lscd(&[
         "run",
         "--headless",
@@ -360,8 +361,14 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
         "0.03",
         "--threads",
         "1",
+        "--average-from",
+        "0",
+        "--sample-every",
+        "50",
         "--final-state",
         &whole,
+        "--fields-out",
+        &whole_fields,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let ck = format!("{d}/half.checkpoint.json");
@@ -376,6 +383,10 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
         "0.013",
         "--threads",
         "1",
+        "--average-from",
+        "0",
+        "--sample-every",
+        "50",
         "--checkpoint",
         &ck,
         "--record",
@@ -383,6 +394,7 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let resumed = format!("{d}/resumed.json");
+    let resumed_fields = format!("{d}/resumed-fields.json");
     let o = lscd(&[
         "run",
         "--resume",
@@ -393,6 +405,8 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
         "1",
         "--final-state",
         &resumed,
+        "--fields-out",
+        &resumed_fields,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let read = |p: &str| -> serde_json::Value {

@@ -234,7 +234,7 @@ impl FieldAverages {
 }
 
 /// Welford running mean and squared deviations, value by value; non-finite values are skipped.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 struct RunningStatistics {
     count: Vec<u32>,
     mean: Vec<f64>,
@@ -291,7 +291,7 @@ fn flatten(d: &Derived) -> Vec<f64> {
 }
 
 /// Sums of the primary quantities over some samples.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 struct PrimarySums {
     sum: Vec<f64>,
     samples: u64,
@@ -318,6 +318,21 @@ impl PrimarySums {
         self.sum.iter_mut().for_each(|s| *s = 0.0);
         self.samples = 0;
     }
+}
+
+/// What a [`RunningAverage`] has accumulated, for checkpoints: the window start, the sums and
+/// the batch statistics (the grid and the rest of the settings come from the scene).
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+pub struct AveragingState {
+    /// Start of the averaging window, s.
+    pub start_time: f64,
+    total: PrimarySums,
+    batch: PrimarySums,
+    batch_index: u64,
+    batch_statistics: RunningStatistics,
+    complete_batches: u64,
+    first_sample_time: Option<f64>,
+    last_sample_time: Option<f64>,
 }
 
 /// Time averages of coarse-grained fields with batch-means errors.
@@ -435,6 +450,47 @@ impl RunningAverage {
         self.batch_statistics.add(&flatten(&derived));
         self.complete_batches += 1;
         self.batch.clear();
+    }
+
+    /// The accumulated state, for a checkpoint.
+    pub fn state(&self) -> AveragingState {
+        AveragingState {
+            start_time: self.settings.start_time,
+            total: self.total.clone(),
+            batch: self.batch.clone(),
+            batch_index: self.batch_index,
+            batch_statistics: self.batch_statistics.clone(),
+            complete_batches: self.complete_batches,
+            first_sample_time: self.first_sample_time,
+            last_sample_time: self.last_sample_time,
+        }
+    }
+
+    /// Continue from a checkpoint's state (made by an average of the same grid and fields).
+    pub fn restore(&mut self, state: AveragingState) -> Result<(), AnalysisError> {
+        let len = self.grainer.sample_len();
+        for (what, n) in [
+            ("total", state.total.sum.len()),
+            ("batch", state.batch.sum.len()),
+        ] {
+            if n != 0 && n != len {
+                return Err(AnalysisError::new(
+                    format!("averages.{what}"),
+                    n,
+                    format!("{len} values (the grid and fields of this scene)"),
+                ));
+            }
+        }
+        self.settings.start_time = state.start_time;
+        self.total = state.total;
+        self.batch = state.batch;
+        self.batch_index = state.batch_index;
+        self.batch_statistics = state.batch_statistics;
+        self.complete_batches = state.complete_batches;
+        self.first_sample_time = state.first_sample_time;
+        self.last_sample_time = state.last_sample_time;
+        self.last_sample = None;
+        Ok(())
     }
 
     /// Forget every sample (e.g. after the user changed the flow), keeping the settings.

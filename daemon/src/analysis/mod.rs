@@ -20,7 +20,8 @@ pub mod orientation;
 pub mod overlap;
 
 pub use average::{
-    AveragedScalar, AveragedValues, AveragingSettings, FieldAverages, RunningAverage,
+    AveragedScalar, AveragedValues, AveragingSettings, AveragingState, FieldAverages,
+    RunningAverage,
 };
 pub use fields::{
     CoarseGrainer, DeriveSettings, Derived, Field, FieldSelection, NamedScalar, NamedValues,

@@ -74,6 +74,8 @@ pub struct Checkpoint {
     pub average_from: Option<f64>,
     /// Sampling interval of the averages, steps.
     pub sample_every: Option<u64>,
+    /// The running averages so far (`null`: none), so they continue across the resume.
+    pub averages: Option<crate::analysis::AveragingState>,
     /// Simulated seconds between periodic checkpoints (0: none).
     pub checkpoint_every: f64,
     /// Publish and record rates.

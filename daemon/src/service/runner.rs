@@ -797,6 +797,7 @@ impl Loop {
             }),
             average_from: self.r.average_from,
             sample_every: self.r.sample_every,
+            averages: self.r.averages.as_ref().map(|a| a.state()),
             checkpoint_every: self.r.checkpoint_every,
             rates: self.r.rates,
             events: self.seq[3] + 1,
