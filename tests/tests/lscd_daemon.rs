@@ -461,7 +461,14 @@ fn the_guard_halts_the_daemon_which_keeps_serving() {
         ],
     );
     let halted = client::wait_for(&name, 60, |s| s.run_state() == RunState::Halted);
-    let guard: Vec<String> = client::events(&name)
+    let events = client::events(&name);
+    assert!(
+        events
+            .iter()
+            .any(|e| e.text.as_str().contains("forced time step")),
+        "a forced dt above the limit is warned about"
+    );
+    let guard: Vec<String> = events
         .iter()
         .filter(|e| e.event_kind() == lsc_shared::protocol::EventKind::GuardTripped)
         .map(|e| e.text.as_str().to_string())

@@ -222,6 +222,20 @@ impl Loop {
             ),
         };
         self.emit(EventKind::Started, f64::NAN, f64::NAN, text);
+        let ts = self.r.timestep;
+        if ts.dt > ts.stability_limit {
+            self.emit(
+                EventKind::Warning,
+                ts.dt,
+                ts.stability_limit,
+                format!(
+                    "forced time step {} s is {:.2}x the stability limit {} s: a collision can gain energy in its one or two steps of contact without the guard seeing it (its energy test looks every 10 steps, its overlap test at 10 % of R)",
+                    num(ts.dt),
+                    ts.dt / ts.stability_limit,
+                    num(ts.stability_limit)
+                ),
+            );
+        }
         if self.paused {
             self.emit(
                 EventKind::Paused,
