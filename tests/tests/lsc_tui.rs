@@ -1,0 +1,184 @@
+//! End to end: the real `lsc` in a real terminal (tmux at 80×24) attached to the real `lscd`.
+//! Space pauses the run, which shows on the screen and in `lsc ctl N status`; `+` raises the wall
+//! velocity; `?` opens the help; `q` detaches and leaves the daemon running; a killed daemon shows
+//! as disconnected and the client reconnects to a new one of the same name.
+//!
+//! Needs tmux (`apt-get install tmux`) and the binaries built (`cargo test --workspace`).
+
+use lsc_tests::{Daemon, binary, scratch, unique_name};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+/// A tmux server of its own (socket named after the test) running one 80×24 session.
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn start(socket: &str, command: &str) -> Tmux {
+        let version = Command::new("tmux").arg("-V").output();
+        assert!(
+            version.as_ref().is_ok_and(|o| o.status.success()),
+            "this test needs tmux (apt-get install tmux)"
+        );
+        let t = Tmux {
+            socket: socket.to_string(),
+        };
+        let o = t.run(&[
+            "new-session",
+            "-d",
+            "-s",
+            "lsc",
+            "-x",
+            "80",
+            "-y",
+            "24",
+            command,
+        ]);
+        assert!(
+            o.status.success(),
+            "tmux: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        t
+    }
+
+    fn run(&self, args: &[&str]) -> Output {
+        Command::new("tmux")
+            .args(["-L", &self.socket, "-f", "/dev/null"])
+            .args(args)
+            .env("TERM", "xterm-256color")
+            .output()
+            .expect("run tmux")
+    }
+
+    fn screen(&self) -> String {
+        String::from_utf8_lossy(&self.run(&["capture-pane", "-p", "-t", "lsc"]).stdout).into_owned()
+    }
+
+    fn keys(&self, keys: &str) {
+        self.run(&["send-keys", "-t", "lsc", keys]);
+    }
+
+    fn alive(&self) -> bool {
+        self.run(&["has-session", "-t", "lsc"]).status.success()
+    }
+
+    /// Wait until the screen satisfies `pred`; panics with the screen after `seconds`.
+    fn wait_for(&self, what: &str, seconds: u64, pred: impl Fn(&str) -> bool) -> String {
+        let deadline = Instant::now() + Duration::from_secs(seconds);
+        loop {
+            let s = self.screen();
+            if pred(&s) {
+                return s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "no {what} on the screen within {seconds} s:\n{s}"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        self.run(&["kill-server"]);
+    }
+}
+
+fn ctl_json(name: &str, args: &[&str]) -> serde_json::Value {
+    let o = Command::new(binary("lsc"))
+        .args(["ctl", name])
+        .args(args)
+        .arg("--json")
+        .output()
+        .expect("run lsc ctl");
+    assert!(
+        o.status.success(),
+        "lsc ctl {name} {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("lsc ctl JSON")
+}
+
+#[test]
+fn space_pauses_the_daemon_from_the_terminal_client_and_q_leaves_it_running() {
+    let dir = scratch("lsc-tui-e2e");
+    let name = unique_name("tui");
+    let args = ["--preset", "demo", "--linger", "--threads", "1"];
+    let mut daemon = Daemon::start(&dir, &name, &args);
+    let lsc = binary("lsc");
+    let tmux = Tmux::start(
+        &format!("lsc-e2e-{}", std::process::id()),
+        &format!("{} attach {name} --fps 10", lsc.display()),
+    );
+    let first = tmux.wait_for("status line", 20, |s| {
+        s.lines()
+            .next()
+            .is_some_and(|l| l.contains(&name) && (l.contains("filling") || l.contains("running")))
+    });
+    assert!(first.contains("space pause"), "{first}");
+
+    // Space pauses: on the screen and for lsc ctl.
+    tmux.keys("Space");
+    tmux.wait_for("paused state", 10, |s| {
+        s.lines().next().is_some_and(|l| l.contains("paused"))
+    });
+    let status = ctl_json(&name, &["status"]);
+    assert_eq!(status["state"], "paused", "{status}");
+
+    // + raises the set wall velocity by one step (5 mm/s).
+    let before = status["target_wall_velocity_m_s"]
+        .as_f64()
+        .expect("wall velocity");
+    tmux.keys("+");
+    tmux.wait_for("reply", 10, |s| s.contains("set wall-velocity: ok"));
+    let after = ctl_json(&name, &["status"])["target_wall_velocity_m_s"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    assert!(
+        (after - (before + 0.005)).abs() < 1e-9,
+        "{before} → {after}"
+    );
+
+    // The help, closed by any key; space again resumes.
+    tmux.keys("?");
+    tmux.wait_for("help", 5, |s| s.contains("any key closes"));
+    tmux.keys("x");
+    tmux.wait_for("help closed", 5, |s| !s.contains("any key closes"));
+    tmux.keys("Space");
+    tmux.wait_for("resumed state", 10, |s| {
+        s.lines()
+            .next()
+            .is_some_and(|l| l.contains("filling") || l.contains("running"))
+    });
+
+    // A killed daemon shows as disconnected; a new one of the name is picked up.
+    daemon.signal("KILL");
+    daemon.wait(10);
+    tmux.wait_for("DISCONNECTED", 15, |s| s.contains("DISCONNECTED"));
+    let _again = Daemon::start(&dir, &name, &args);
+    tmux.wait_for("reconnection", 30, |s| {
+        s.lines().next().is_some_and(|l| {
+            !l.contains("DISCONNECTED") && (l.contains("filling") || l.contains("running"))
+        })
+    });
+
+    // q detaches: the client exits, the daemon keeps running.
+    tmux.keys("q");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while tmux.alive() {
+        assert!(
+            Instant::now() < deadline,
+            "lsc did not quit:\n{}",
+            tmux.screen()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let status = ctl_json(&name, &["status"]);
+    assert!(
+        status["state"] == "filling" || status["state"] == "running",
+        "{status}"
+    );
+}
