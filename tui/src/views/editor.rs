@@ -12,7 +12,7 @@ use ratatui::widgets::{Block, Clear, Paragraph, Wrap};
 
 /// Draw the editor centred over `area`.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
-    let width = area.width.min(72);
+    let width = area.width.min(76);
     let height = area.height.min(PARAMETERS.len() as u16 + 7);
     let popup = Rect {
         x: area.x + (area.width - width) / 2,
@@ -30,7 +30,11 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
                 Style::default().add_modifier(Modifier::REVERSED),
             )
         } else {
-            Span::raw(format::number(current, 4))
+            Span::raw(if current.is_finite() && current.abs() < 1e300 {
+                format!("{current}")
+            } else {
+                "—".to_string()
+            })
         };
         let marker = if selected { "▸ " } else { "  " };
         let style = if selected {
@@ -40,7 +44,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         };
         lines.push(Line::from(vec![
             Span::styled(
-                format!("{marker}{:<34}", format!("{} ({})", p.label, p.unit)),
+                format!("{marker}{:<40}", format!("{} ({})", p.label, p.unit)),
                 style,
             ),
             value,
