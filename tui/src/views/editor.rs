@@ -2,7 +2,6 @@
 //! value being typed, and the outcome (refused input, or the daemon's reply).
 
 use crate::app::App;
-use crate::format;
 use crate::params::PARAMETERS;
 use ratatui::Frame;
 use ratatui::layout::Rect;
