@@ -182,3 +182,53 @@ fn space_pauses_the_daemon_from_the_terminal_client_and_q_leaves_it_running() {
         "{status}"
     );
 }
+
+#[test]
+fn a_recording_of_the_real_daemon_replays_with_the_same_views() {
+    let dir = scratch("lsc-tui-replay");
+    let name = unique_name("rec");
+    let recording = dir.join("run.mcap");
+    let rec = recording.to_string_lossy().into_owned();
+    // Past the settling (t ≈ 0.34 s) so that field averages are recorded, then the run ends.
+    let mut daemon = Daemon::start(
+        &dir,
+        &name,
+        &[
+            "--preset",
+            "demo",
+            "--until",
+            "0.4",
+            "--threads",
+            "1",
+            "--record",
+            &rec,
+        ],
+    );
+    assert_eq!(daemon.wait(300), Some(0), "{}", daemon.log_text());
+    let lsc = binary("lsc");
+    let tmux = Tmux::start(
+        &format!("lsc-e2e-replay-{}", std::process::id()),
+        &format!("{} replay {rec} --speed 16", lsc.display()),
+    );
+    let screen = tmux.wait_for("replay status line", 20, |s| {
+        s.lines()
+            .next()
+            .is_some_and(|l| l.contains("replay") && l.contains(&name))
+    });
+    assert!(screen.contains("space play"), "{screen}");
+    // At the end: the last state, the field averages and the timeline.
+    tmux.keys("End");
+    let screen = tmux.wait_for("end of the recording", 10, |s| {
+        s.contains("φ packing fraction") && s.contains('⏸') && s.contains('●')
+    });
+    assert!(
+        screen.contains("filling settled"),
+        "no event of the run:\n{screen}"
+    );
+    // Back to the start: no fields yet, the first status.
+    tmux.keys("Home");
+    tmux.wait_for("start of the recording", 10, |s| {
+        s.contains("no field averages yet")
+    });
+    tmux.keys("q");
+}
