@@ -262,9 +262,10 @@ pub fn encode_fields_grid(header: &FieldsHeader, data: &[f32], wall_ns: u64) -> 
     serde_json::to_vec(&json!({
         "timestamp": timestamp(wall_ns),
         "frame_id": FRAME_ID,
-        // The grid's x axis is the cell's y, its y axis the cell's z: rotate +90° about x.
+        // The grid's x axis (columns) is the cell's y, its y axis (rows) the cell's z: a 120°
+        // rotation about (1, 1, 1), which takes x to y and y to z.
         "pose": {"position": {"x": 0.0, "y": y0, "z": z0},
-                 "orientation": {"x": std::f64::consts::FRAC_1_SQRT_2, "y": 0.0, "z": 0.0, "w": std::f64::consts::FRAC_1_SQRT_2}},
+                 "orientation": {"x": 0.5, "y": 0.5, "z": 0.5, "w": 0.5}},
         "column_count": layout.ny,
         "cell_size": {"x": dy, "y": dz},
         "row_stride": cell_stride * layout.ny,
