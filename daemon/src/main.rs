@@ -171,10 +171,7 @@ fn cmd_statistics(
     let report =
         with_threads(None, || lsc_daemon::statistics::run_statistics(&settings))?.map_err(other)?;
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| other(e.to_string()))?
-        );
+        print_json(&report)?;
     } else {
         print!("{}", lsc_daemon::statistics::format_statistics(&report));
     }
@@ -196,10 +193,7 @@ fn cmd_verify(
     if stability {
         let report = lsc_daemon::stability::run_matrix();
         if json {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&report).map_err(|e| other(e.to_string()))?
-            );
+            print_json(&report)?;
         } else {
             print!("{}", lsc_daemon::stability::format_matrix(&report));
         }
@@ -213,10 +207,7 @@ fn cmd_verify(
         use lsc_daemon::precision;
         let report = precision::run_work_precision(&precision::WorkPrecisionSettings::default());
         if json {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&report).map_err(|e| other(e.to_string()))?
-            );
+            print_json(&report)?;
         } else {
             print!("{}", precision::format_work_precision(&report));
         }
@@ -230,10 +221,7 @@ fn cmd_verify(
     }
     let report = verify::run_all();
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report.cases).map_err(|e| other(e.to_string()))?
-        );
+        print_json(&report.cases)?;
     } else {
         print!("{}", verify::format_report(&report));
     }
@@ -309,10 +297,7 @@ fn bench_in_pool(
     let r = bench::run_scene_bench(&scene, settle, steps, until, fields)
         .map_err(|e| bad_input(e.to_string()))?;
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&r).map_err(|e| other(e.to_string()))?
-        );
+        print_json(&r)?;
     } else {
         println!(
             "spheres {}  bodies {}  threads {}  steps {}  dt {:.3e} s  wall {:.3} s\n\
@@ -373,10 +358,7 @@ fn cmd_presets(json: bool) -> Result<(), Failure> {
         })
         .collect();
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&rows).map_err(|e| other(e.to_string()))?
-        );
+        print_json(&rows)?;
     } else {
         println!(
             "{:<22} {:>6} {:>8} {:>7} {:>11} {:>8} {:>12}  description",
@@ -426,10 +408,7 @@ fn cmd_shapes(json: bool) -> Result<(), Failure> {
                 })
             })
             .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&rows).map_err(|e| other(e.to_string()))?
-        );
+        print_json(&rows)?;
     } else {
         println!(
             "{:>5} {:>12} {:>4} {:>14} {:>12} {:>11} {:>13}  principal moments (kg m², ρ = 850 kg/m³)",
@@ -515,6 +494,13 @@ fn main() -> ExitCode {
     exit_code(result)
 }
 
+/// Print `value` as pretty JSON on standard output.
+fn print_json(value: &impl serde::Serialize) -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| other(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
+
 /// Print a failure and turn it into the exit status.
 fn exit_code(result: Result<(), Failure>) -> ExitCode {
     match result {
@@ -552,10 +538,7 @@ fn cmd_bench_daemon(
             }
         })?;
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&r).map_err(|e| other(e.to_string()))?
-        );
+        print_json(&r)?;
     } else {
         println!(
             "preset {} · {} steps per run · {} threads · 3 runs each, alternating",

@@ -352,63 +352,56 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
     let name = unique_name("resume");
     let whole = format!("{d}/whole.json");
     let whole_fields = format!("{d}/whole-fields.json");
-    let o = lscd(&[
-        "run",
-        "--headless",
-        "--preset",
-        "demo",
-        "--until",
-        "0.03",
-        "--threads",
-        "1",
-        "--average-from",
-        "0",
-        "--sample-every",
-        "50",
-        "--final-state",
-        &whole,
-        "--fields-out",
-        &whole_fields,
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let ck = format!("{d}/half.checkpoint.json");
     let rec = format!("{d}/half.mcap");
-    let o = lscd(&[
-        "run",
-        "--name",
-        &name,
-        "--preset",
-        "demo",
-        "--until",
-        "0.013",
-        "--threads",
-        "1",
-        "--average-from",
-        "0",
-        "--sample-every",
-        "50",
-        "--checkpoint",
-        &ck,
-        "--record",
-        &rec,
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let resumed = format!("{d}/resumed.json");
     let resumed_fields = format!("{d}/resumed-fields.json");
-    let o = lscd(&[
-        "run",
+    let run = |args: &[&str]| {
+        let mut all = vec!["run", "--threads", "1", "--sample-every", "50"];
+        all.extend_from_slice(args);
+        let o = lscd(&all);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let demo_averaged = ["--preset", "demo", "--average-from", "0"];
+    // Uninterrupted: headless, 0.03 s.
+    run(&[
+        &demo_averaged[..],
+        &[
+            "--headless",
+            "--until",
+            "0.03",
+            "--final-state",
+            &whole,
+            "--fields-out",
+            &whole_fields,
+        ],
+    ]
+    .concat());
+    // Interrupted: a daemon to 0.013 s (checkpoint at the end), then resumed to 0.03 s.
+    run(&[
+        &demo_averaged[..],
+        &[
+            "--name",
+            &name,
+            "--until",
+            "0.013",
+            "--checkpoint",
+            &ck,
+            "--record",
+            &rec,
+        ],
+    ]
+    .concat());
+    run(&[
         "--resume",
         &ck,
         "--until",
         "0.03",
-        "--threads",
-        "1",
         "--final-state",
         &resumed,
         "--fields-out",
         &resumed_fields,
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let read = |p: &str| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(p).expect("final state")).expect("JSON")
     };
