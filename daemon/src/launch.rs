@@ -51,6 +51,10 @@ pub struct RunArgs {
     /// Write a checkpoint every this many simulated seconds (default: none).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub checkpoint_every: Option<f64>,
+    /// Record the field averages every this many wall seconds (default 5; live they are published
+    /// every second).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub record_fields_every: Option<f64>,
     /// Flush the recording every this many wall seconds (the most a SIGKILL can lose; default 1).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub flush_every: Option<f64>,
@@ -372,6 +376,10 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
             crate::service::runner::MIN_CHECKPOINT_STEPS
         )));
     }
+    let mut rates = resume.as_ref().map(|c| c.rates).unwrap_or_default();
+    if let Some(t) = seconds("--record-fields-every", args.record_fields_every, false)? {
+        rates.record_fields_hz = 1.0 / t;
+    }
     let (inbox_tx, inbox_rx) = std::sync::mpsc::channel::<Inbox>();
     let runner = Runner {
         daemon: name.clone(),
@@ -388,7 +396,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
             .or(resume.as_ref().and_then(|c| c.sample_every)),
         recorder: None,
         inbox: inbox_rx,
-        rates: resume.as_ref().map(|c| c.rates).unwrap_or_default(),
+        rates,
         checkpoint_every,
         files: RunFiles {
             checkpoint: checkpoint_path,

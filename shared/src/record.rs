@@ -4,9 +4,11 @@
 //!
 //! Channels (all JSON, schemas `jsonschema`):
 //! - [`TOPIC_STATUS`] `lsc.Status`: a [`StatusFrame`] (NaN as `null`);
-//! - [`TOPIC_FIELDS`] `lsc.Fields`: `{header: FieldsHeader, data: base64 f32 LE}`, the same slice
-//!   as the live service (lossless; what replay reads);
-//! - [`TOPIC_FIELDS_GRID`] `foxglove.Grid`: the cell fields and their errors, for Foxglove;
+//! - [`TOPIC_FIELDS`] `foxglove.Grid`: the cell fields and their errors as float32 grid fields
+//!   (columns along y, rows along z; timestamp = simulated time), and under the extra key `lsc`
+//!   the [`FieldsHeader`] and the rest of the live slice (edges, profiles, scalars) as base64
+//!   float32: together exactly the live frame (lossless; what replay reads), and it opens in
+//!   Foxglove;
 //! - [`TOPIC_PARTICLES`] `foxglove.PointCloud`: x, y, z, qw, qx, qy, qz as float32, with our
 //!   [`ParticlesHeader`] under the extra key `lsc`;
 //! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text, with kind, seq, step, sim time, value and
@@ -29,10 +31,8 @@ use serde_json::{Value, json};
 
 /// Status channel.
 pub const TOPIC_STATUS: &str = "/status";
-/// Fields channel (lossless).
+/// Fields channel (a Foxglove grid, lossless).
 pub const TOPIC_FIELDS: &str = "/fields";
-/// Fields as a Foxglove grid.
-pub const TOPIC_FIELDS_GRID: &str = "/fields/grid";
 /// Particles channel.
 pub const TOPIC_PARTICLES: &str = "/particles";
 /// Events channel.
@@ -56,7 +56,7 @@ pub struct Channel {
 }
 
 /// Every channel, in the order the daemon adds them.
-pub const CHANNELS: [Channel; 5] = [
+pub const CHANNELS: [Channel; 4] = [
     Channel {
         topic: TOPIC_STATUS,
         schema: "lsc.Status",
@@ -64,16 +64,11 @@ pub const CHANNELS: [Channel; 5] = [
     },
     Channel {
         topic: TOPIC_FIELDS,
-        schema: "lsc.Fields",
-        schema_json: r#"{"type":"object","description":"running averages: header and base64 float32 slice laid out by lsc_shared::protocol::FieldsLayout","properties":{"header":{"type":"object"},"data":{"type":"string","contentEncoding":"base64"}}}"#,
-    },
-    Channel {
-        topic: TOPIC_FIELDS_GRID,
         schema: "foxglove.Grid",
         schema_json: concat!(
             r#"{"type":"object","properties":{"timestamp":"#,
             r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
-            r#","frame_id":{"type":"string"},"pose":{"type":"object"},"column_count":{"type":"integer"},"cell_size":{"type":"object"},"row_stride":{"type":"integer"},"cell_stride":{"type":"integer"},"fields":{"type":"array"},"data":{"type":"string","contentEncoding":"base64"}}}"#
+            r#","frame_id":{"type":"string"},"pose":{"type":"object"},"column_count":{"type":"integer"},"cell_size":{"type":"object"},"row_stride":{"type":"integer"},"cell_stride":{"type":"integer"},"fields":{"type":"array"},"data":{"type":"string","contentEncoding":"base64"},"lsc":{"type":"object","description":"FieldsHeader and the non-cell part of the slice (base64 float32)"}}}"#
         ),
     },
     Channel {
@@ -206,33 +201,28 @@ pub fn decode_status(bytes: &[u8]) -> Result<StatusFrame, DecodeError> {
 }
 
 #[derive(Serialize, Deserialize)]
-struct FieldsRecord {
+struct FieldsExtension {
     header: FieldsHeader,
+    rest: String,
+}
+
+#[derive(Deserialize)]
+struct FieldsRecord {
     data: String,
+    lsc: FieldsExtension,
 }
 
-/// Encode a fields frame (lossless).
+/// Catalogue indices of the cell fields (the grid's fields) and of the rest.
+fn split_catalogue() -> (Vec<usize>, Vec<usize>) {
+    (0..CATALOGUE.len()).partition(|&i| CATALOGUE[i].shape == Shape::Cells)
+}
+
+/// Encode a fields frame as a `foxglove.Grid` with the `lsc` extension (lossless): rows along z,
+/// columns along y, uniform cells of the first cell's size, stamped with the simulated time.
 pub fn encode_fields(header: &FieldsHeader, data: &[f32]) -> Vec<u8> {
-    serde_json::to_vec(&FieldsRecord {
-        header: *header,
-        data: floats_base64(data),
-    })
-    .unwrap_or_default()
-}
-
-/// Decode a fields frame (checks the version and the length).
-pub fn decode_fields(bytes: &[u8]) -> Result<FieldsFrame, DecodeError> {
-    let r: FieldsRecord = serde_json::from_slice(bytes)?;
-    Ok(FieldsFrame::new(r.header, floats_from_base64(&r.data)?)?)
-}
-
-/// Encode the cell fields (values and errors) as a `foxglove.Grid` at `wall_ns`: rows along z,
-/// columns along y, uniform cells of the first cell's size.
-pub fn encode_fields_grid(header: &FieldsHeader, data: &[f32], wall_ns: u64) -> Vec<u8> {
     let layout = FieldsLayout::of(header);
-    let cells: Vec<usize> = (0..CATALOGUE.len())
-        .filter(|&i| CATALOGUE[i].shape == Shape::Cells)
-        .collect();
+    let (cells, others) = split_catalogue();
+    let value = |i: usize| data.get(i).copied().unwrap_or(f32::NAN);
     let mut fields = Vec::new();
     for (k, &i) in cells.iter().enumerate() {
         let name = CATALOGUE[i].name;
@@ -244,23 +234,25 @@ pub fn encode_fields_grid(header: &FieldsHeader, data: &[f32], wall_ns: u64) -> 
     for c in 0..layout.ny * layout.nz {
         for &i in &cells {
             let (v, e) = layout.entry(i);
-            let value = data.get(v.start + c).copied().unwrap_or(f32::NAN);
-            let error = data.get(e.start + c).copied().unwrap_or(f32::NAN);
-            bytes.extend_from_slice(&value.to_le_bytes());
-            bytes.extend_from_slice(&error.to_le_bytes());
+            bytes.extend_from_slice(&value(v.start + c).to_le_bytes());
+            bytes.extend_from_slice(&value(e.start + c).to_le_bytes());
         }
     }
-    let edge = |r: std::ops::Range<usize>| -> (f32, f32) {
-        let e = &data[r.start.min(data.len())..r.end.min(data.len())];
-        match e {
-            [a, b, ..] => (*a, b - a),
-            _ => (0.0, 0.0),
-        }
-    };
-    let (y0, dy) = edge(layout.y_edges());
-    let (z0, dz) = edge(layout.z_edges());
+    let mut rest: Vec<f32> = layout
+        .y_edges()
+        .chain(layout.z_edges())
+        .map(value)
+        .collect();
+    for &i in &others {
+        let (v, e) = layout.entry(i);
+        rest.extend(v.chain(e).map(value));
+    }
+    let first = |r: std::ops::Range<usize>| (value(r.start), value(r.start + 1) - value(r.start));
+    let (y0, dy) = first(layout.y_edges());
+    let (z0, dz) = first(layout.z_edges());
+    let t = header.header.sim_time_s.max(0.0);
     serde_json::to_vec(&json!({
-        "timestamp": timestamp(wall_ns),
+        "timestamp": {"sec": t.floor() as u64, "nsec": ((t - t.floor()) * 1e9) as u64},
         "frame_id": FRAME_ID,
         // The grid's x axis (columns) is the cell's y, its y axis (rows) the cell's z: a 120°
         // rotation about (1, 1, 1), which takes x to y and y to z.
@@ -272,8 +264,55 @@ pub fn encode_fields_grid(header: &FieldsHeader, data: &[f32], wall_ns: u64) -> 
         "cell_stride": cell_stride,
         "fields": fields,
         "data": BASE64.encode(bytes),
+        "lsc": FieldsExtension { header: *header, rest: floats_base64(&rest) },
     }))
     .unwrap_or_default()
+}
+
+/// Decode a fields frame (checks the version and the lengths).
+pub fn decode_fields(bytes: &[u8]) -> Result<FieldsFrame, DecodeError> {
+    let r: FieldsRecord = serde_json::from_slice(bytes)?;
+    let header = r.lsc.header;
+    header.header.check()?;
+    let layout = FieldsLayout::of(&header);
+    let (cells, others) = split_catalogue();
+    let grid = floats_from_base64(&r.data)?;
+    let rest = floats_from_base64(&r.lsc.rest)?;
+    let n = layout.ny * layout.nz;
+    let rest_needed: usize = layout.ny
+        + layout.nz
+        + 2
+        + others
+            .iter()
+            .map(|&i| 2 * layout.values_of(CATALOGUE[i].shape))
+            .sum::<usize>();
+    for (needed, present) in [(2 * cells.len() * n, grid.len()), (rest_needed, rest.len())] {
+        if present < needed {
+            return Err(ProtocolError::Truncated { needed, present }.into());
+        }
+    }
+    let mut data = vec![f32::NAN; layout.len()];
+    for c in 0..n {
+        for (k, &i) in cells.iter().enumerate() {
+            let (v, e) = layout.entry(i);
+            data[v.start + c] = grid[2 * (c * cells.len() + k)];
+            data[e.start + c] = grid[2 * (c * cells.len() + k) + 1];
+        }
+    }
+    let mut from = rest.iter().copied();
+    let mut fill = |r: std::ops::Range<usize>| {
+        for slot in &mut data[r] {
+            *slot = from.next().unwrap_or(f32::NAN);
+        }
+    };
+    fill(layout.y_edges());
+    fill(layout.z_edges());
+    for &i in &others {
+        let (v, e) = layout.entry(i);
+        fill(v);
+        fill(e);
+    }
+    Ok(FieldsFrame::new(header, data)?)
 }
 
 /// Encode particles as a `foxglove.PointCloud` at `wall_ns`.
@@ -402,11 +441,11 @@ mod tests {
         };
         let n = FieldsLayout::of(&header).len();
         let data: Vec<f32> = (0..n).map(|i| i as f32 * 0.5 - 3.0).collect();
-        let frame = decode_fields(&encode_fields(&header, &data)).unwrap_or_else(|e| panic!("{e}"));
+        let encoded = encode_fields(&header, &data);
+        let frame = decode_fields(&encoded).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(frame.data, data);
         assert!(frame.header.window_from_s.is_nan());
-        let grid: Value = serde_json::from_slice(&encode_fields_grid(&header, &data, 5))
-            .unwrap_or_else(|e| panic!("{e}"));
+        let grid: Value = serde_json::from_slice(&encoded).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(grid["column_count"], 3);
         let bytes = BASE64
             .decode(grid["data"].as_str().unwrap_or(""))

@@ -159,13 +159,7 @@ fn control_requests_are_answered_and_recorded() {
     let report = python_mcap_report(&rec);
     assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
     assert!(report["error"].is_null(), "{report}");
-    for topic in [
-        "/status",
-        "/events",
-        "/particles",
-        "/fields",
-        "/fields/grid",
-    ] {
+    for topic in ["/status", "/events", "/particles", "/fields"] {
         assert!(
             report["counts"][topic].as_u64().unwrap_or(0) > 0,
             "{topic}: {report}"

@@ -32,16 +32,20 @@ pub struct Rates {
     pub particles_hz: f64,
     /// Recorded particle snapshots per second.
     pub record_particles_hz: f64,
+    /// Recorded field frames per second (status and events are recorded as published).
+    pub record_fields_hz: f64,
 }
 
 impl Default for Rates {
-    /// 10 Hz status, 1 Hz fields and particles live, a particle snapshot recorded every 5 s.
+    /// 10 Hz status, 1 Hz fields and particles live; fields and a particle snapshot recorded
+    /// every 5 s (a 10-minute demo records in about 4 MB, a 19-hour paper run in a few GB).
     fn default() -> Self {
         Self {
             status_hz: 10.0,
             fields_hz: 1.0,
             particles_hz: 1.0,
             record_particles_hz: 0.2,
+            record_fields_hz: 0.2,
         }
     }
 }

@@ -9,9 +9,8 @@ use lsc_shared::protocol::{
     EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader, StatusFrame,
 };
 use lsc_shared::record::{
-    CHANNELS, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_FIELDS_GRID,
-    TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields, encode_fields_grid,
-    encode_particles, encode_status,
+    CHANNELS, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_PARTICLES,
+    TOPIC_STATUS, encode_event, encode_fields, encode_particles, encode_status,
 };
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -162,10 +161,7 @@ impl Recorder {
         let wall = wall_ns();
         match record {
             Record::Status(s) => self.put(TOPIC_STATUS, &encode_status(s), wall),
-            Record::Fields(h, d) => {
-                self.put(TOPIC_FIELDS, &encode_fields(h, d), wall)?;
-                self.put(TOPIC_FIELDS_GRID, &encode_fields_grid(h, d, wall), wall)
-            }
+            Record::Fields(h, d) => self.put(TOPIC_FIELDS, &encode_fields(h, d), wall),
             Record::Particles(h, d) => {
                 self.put(TOPIC_PARTICLES, &encode_particles(h, d, wall), wall)
             }

@@ -122,6 +122,7 @@ struct Clock {
     fields: Instant,
     particles: Instant,
     record_particles: Instant,
+    record_fields: Instant,
     progress: Instant,
     connections: Instant,
     rate_from: (Instant, u64),
@@ -145,6 +146,7 @@ struct Loop {
     steps_at_start: u64,
     time_at_start: f64,
     fields_samples_published: u64,
+    fields_samples_recorded: u64,
     dropped_particles: u64,
     /// Headline averages of the last fields publication: (value, standard error) of θx, φ and
     /// μ in the band, and the averaged time (s).
@@ -188,6 +190,7 @@ impl Runner {
                 fields: now,
                 particles: now,
                 record_particles: now,
+                record_fields: now,
                 progress: now,
                 connections: now,
                 rate_from: (now, stats.steps),
@@ -197,6 +200,7 @@ impl Runner {
             steps_at_start: stats.steps,
             time_at_start: stats.time,
             fields_samples_published: 0,
+            fields_samples_recorded: 0,
             dropped_particles: 0,
             headline: ([(f64::NAN, f64::NAN); 3], 0.0),
             r: self,
@@ -708,6 +712,7 @@ impl Loop {
         .map_err(|e| e.to_string())?;
         self.r.averages = Some(a);
         self.fields_samples_published = 0;
+        self.fields_samples_recorded = 0;
         Ok(())
     }
 
@@ -1001,11 +1006,24 @@ impl Loop {
                 live.update_connections();
             }
         }
-        if let Some(step) = interval(self.r.rates.fields_hz)
-            && now >= self.clock.fields
-        {
-            self.clock.fields = now + step;
-            self.publish_fields();
+        let live_due = self.live.is_some()
+            && interval(self.r.rates.fields_hz).is_some_and(|step| {
+                let due = now >= self.clock.fields;
+                if due {
+                    self.clock.fields = now + step;
+                }
+                due
+            });
+        let record_due = self.r.recorder.is_some()
+            && interval(self.r.rates.record_fields_hz).is_some_and(|step| {
+                let due = now >= self.clock.record_fields;
+                if due {
+                    self.clock.record_fields = now + step;
+                }
+                due
+            });
+        if live_due || record_due {
+            self.publish_fields(live_due, record_due);
         }
         if let Some(step) = interval(self.r.rates.particles_hz)
             && now >= self.clock.particles
@@ -1059,20 +1077,24 @@ impl Loop {
         }
     }
 
-    fn publish_fields(&mut self) {
+    /// Publish (`live`) and record (`record`) the current averages, where they have new samples
+    /// since the last time (late subscribers get the last frame from the history).
+    fn publish_fields(&mut self, live: bool, record: bool) {
         let Some(a) = &self.r.averages else {
             return;
         };
         let samples = a.samples();
-        if samples == 0 {
+        let live = live && samples != self.fields_samples_published;
+        let record = record && samples != self.fields_samples_recorded;
+        if samples == 0 || !(live || record) {
             return;
         }
-        let republish = samples == self.fields_samples_published;
-        if republish {
-            // Nothing new: late subscribers already get the last frame from the history.
-            return;
+        if live {
+            self.fields_samples_published = samples;
         }
-        self.fields_samples_published = samples;
+        if record {
+            self.fields_samples_recorded = samples;
+        }
         self.seq[1] += 1;
         let s = self.r.sim.stats();
         let averages = a.averages();
@@ -1091,10 +1113,11 @@ impl Loop {
             averages.averaged_time,
         );
         let (h, d) = fields_frame(&averages, FrameHeader::new(self.seq[1], s.steps, s.time));
-        if let Some(live) = self.live.as_mut() {
-            live.fields(&h, &d);
+        if live && let Some(ports) = self.live.as_mut() {
+            ports.fields(&h, &d);
         }
-        if let Some(rec) = &self.r.recorder
+        if record
+            && let Some(rec) = &self.r.recorder
             && rec.blocking_send(Record::Fields(h, d)).is_err()
         {
             self.r.recorder = None;
@@ -1166,7 +1189,7 @@ impl Loop {
         }
         self.stopping = Some(reason.clone());
         self.emit(EventKind::Stopping, f64::NAN, f64::NAN, reason);
-        self.publish_fields();
+        self.publish_fields(true, true);
         self.publish_due(true);
         // Dropping the queue lets the recorder write its summary and close the file.
         self.r.recorder = None;
