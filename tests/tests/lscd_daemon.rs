@@ -491,3 +491,60 @@ fn the_guard_halts_the_daemon_which_keeps_serving() {
         "{report}"
     );
 }
+
+/// The user story with the real `lsc`: list the daemon, pause it, change the wall
+/// velocity, checkpoint, stop; everything is in the recording read by an independent reader.
+#[test]
+fn lsc_lists_pauses_steers_checkpoints_and_stops_a_daemon() {
+    let dir = scratch("lsc-ctl");
+    let name = unique_name("ctl");
+    let rec = dir.join("ctl.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let mut args = LONG_DEMO.to_vec();
+    args.extend(["--record", &rec_s]);
+    let mut d = Daemon::start(&dir, &name, &args);
+    let lsc = |args: &[&str]| {
+        std::process::Command::new(lsc_tests::binary("lsc"))
+            .args(args)
+            .output()
+            .expect("run lsc")
+    };
+    let text = |o: &std::process::Output| String::from_utf8_lossy(&o.stdout).into_owned();
+    let o = lsc(&["list", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let listed: serde_json::Value = serde_json::from_slice(&o.stdout).expect("list JSON");
+    let mine = listed
+        .as_array()
+        .and_then(|a| a.iter().find(|d| d["name"] == name.as_str()).cloned())
+        .unwrap_or_else(|| panic!("{name} not listed: {listed}"));
+    assert_eq!(mine["scene"], "demo", "{mine}");
+    let o = lsc(&["ctl", &name, "pause"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = lsc(&["ctl", &name, "status", "--json"]);
+    let status: serde_json::Value = serde_json::from_slice(&o.stdout).expect("status JSON");
+    assert_eq!(status["state"], "paused", "{}", text(&o));
+    let o = lsc(&["ctl", &name, "set", "wall-velocity", "0.05"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = lsc(&["ctl", &name, "set", "wall-velocity", "NaN"]);
+    assert_eq!(o.status.code(), Some(2), "rejected: {}", stderr(&o));
+    let o = lsc(&["ctl", &name, "step", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = lsc(&["ctl", &name, "checkpoint"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = lsc(&["ctl", &format!("{name}-absent"), "status"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let o = lsc(&["ctl", &name, "stop"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+    let report = python_mcap_report(&rec);
+    assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
+    let events = report["events"].to_string();
+    for k in [
+        "\"paused\"",
+        "\"wall_velocity\"",
+        "\"checkpoint\"",
+        "\"stopping\"",
+    ] {
+        assert!(events.contains(k), "{k} missing: {events}");
+    }
+}
