@@ -1,0 +1,343 @@
+//! Control requests: each is checked against the run's state and carried out between two steps;
+//! every path answers, with the reason when it refuses.
+
+use super::{Loop, MAX_END_TIME, MIN_CHECKPOINT_STEPS, MIN_STATUS_RATE_HZ, num};
+use crate::physics::GuardTrip;
+use lsc_shared::protocol::{
+    Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_RATE_HZ,
+    MAX_STEP_REQUEST, MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
+};
+
+impl Loop {
+    fn reply(&self, code: ReplyCode, value: f64, message: impl AsRef<str>) -> ControlReply {
+        let s = self.r.sim.stats();
+        ControlReply {
+            header: FrameHeader::new(0, s.steps, s.time),
+            code: code.code(),
+            state: self.state().code(),
+            value,
+            message: Text::new(message.as_ref()),
+        }
+    }
+
+    /// Check a request and carry it out; every path answers.
+    pub(super) fn answer(&mut self, q: &ControlRequest) -> ControlReply {
+        let mut reply = self.answer_inner(q);
+        reply.header.seq = q.id;
+        reply.state = self.state().code();
+        reply
+    }
+
+    fn answer_inner(&mut self, q: &ControlRequest) -> ControlReply {
+        use ReplyCode::*;
+        if q.magic != MAGIC || q.version != PROTOCOL_VERSION {
+            return self.reply(
+                VersionMismatch,
+                f64::NAN,
+                format!(
+                    "request of protocol version {} (magic {:#010x}); this daemon speaks version {PROTOCOL_VERSION}: use lsc and lscd of the same release",
+                    q.version, q.magic
+                ),
+            );
+        }
+        let Some(command) = Command::from_code(q.command) else {
+            let known: Vec<&str> = Command::ALL.iter().map(|c| c.name()).collect();
+            return self.reply(
+                UnknownCommand,
+                f64::NAN,
+                format!(
+                    "command code {}: allowed 0..={} ({})",
+                    q.command,
+                    Command::ALL.len() - 1,
+                    known.join(", ")
+                ),
+            );
+        };
+        let s = self.r.sim.stats();
+        let state = self.state();
+        let not_in = |me: &Self, what: &str| {
+            me.reply(
+                NotAllowed,
+                f64::NAN,
+                format!("{what} is not allowed while the run is {state}"),
+            )
+        };
+        match command {
+            Command::Pause => match state {
+                RunState::Paused => self.reply(Ok, f64::NAN, "already paused"),
+                RunState::Running | RunState::Filling => {
+                    self.paused = true;
+                    self.stepping = 0;
+                    let text = format!("paused at step {}, t = {:.6} s", s.steps, s.time);
+                    self.emit(EventKind::Paused, f64::NAN, f64::NAN, text.clone());
+                    self.reply(Ok, f64::NAN, text)
+                }
+                _ => not_in(self, "pause"),
+            },
+            Command::Resume => match state {
+                RunState::Running | RunState::Filling => {
+                    self.reply(Ok, f64::NAN, "already running")
+                }
+                RunState::Paused => {
+                    self.paused = false;
+                    let text = format!("resumed at step {}, t = {:.6} s", s.steps, s.time);
+                    self.emit(EventKind::Resumed, f64::NAN, f64::NAN, text.clone());
+                    self.reply(Ok, f64::NAN, text)
+                }
+                RunState::Halted => {
+                    if matches!(self.halted, Some(GuardTrip::NonFinite { .. })) {
+                        return self.reply(
+                            NotAllowed,
+                            f64::NAN,
+                            "resume is not allowed after non-finite values: the state is lost past the last checkpoint; stop and resume from the checkpoint with a smaller time step",
+                        );
+                    }
+                    self.halted = None;
+                    self.paused = false;
+                    let text = format!(
+                        "resumed after the guard trip at step {}, t = {:.6} s (the guard keeps watching)",
+                        s.steps, s.time
+                    );
+                    self.emit(EventKind::Resumed, f64::NAN, f64::NAN, text.clone());
+                    self.reply(Ok, f64::NAN, text)
+                }
+                _ => not_in(self, "resume"),
+            },
+            Command::Step => {
+                if state != RunState::Paused {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        format!("step K is for a paused run; the run is {state}: pause first"),
+                    );
+                }
+                if q.count == 0 || q.count > MAX_STEP_REQUEST {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!("step count = {}: allowed 1..={MAX_STEP_REQUEST}", q.count),
+                    );
+                }
+                let room = self.r.end_step.saturating_sub(s.steps);
+                if room == 0 {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "the run is at its end time: set a later end-time first",
+                    );
+                }
+                self.stepping = q.count.min(room);
+                self.reply(
+                    Ok,
+                    self.stepping as f64,
+                    format!(
+                        "stepping {} steps from step {}, then paused",
+                        self.stepping, s.steps
+                    ),
+                )
+            }
+            Command::SetWallVelocity => self.set_wall_velocity(q.value),
+            Command::SetAveragingFrom => {
+                let v = q.value;
+                if !(v.is_finite() && v >= 0.0) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "averaging-from = {v}: allowed a finite time >= 0 s (earlier than now means from now)"
+                        ),
+                    );
+                }
+                if self.r.averages.is_none() {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "this run computes no averages (start it with services or --fields-out)",
+                    );
+                }
+                let from = v.max(s.time);
+                match self.restart_averages(from) {
+                    Err(e) => self.reply(Failed, f64::NAN, e),
+                    Result::Ok(()) => {
+                        let old = self.r.average_from.unwrap_or(f64::NAN);
+                        self.r.average_from = Some(from);
+                        let text = format!("averaging window restarted from t = {from:.6} s");
+                        self.emit(EventKind::AveragingWindow, from, old, text.clone());
+                        self.reply(Ok, from, text)
+                    }
+                }
+            }
+            Command::SetPublishRate => {
+                let v = q.value;
+                let stream = Stream::from_id(q.count as usize);
+                let min = if stream == Some(Stream::Status) {
+                    MIN_STATUS_RATE_HZ
+                } else {
+                    0.0
+                };
+                let Some(stream) = stream.filter(|s| *s != Stream::Events) else {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "publish-rate stream = {}: allowed 1 (status), 2 (fields), 3 (particles); events are never rate-limited",
+                            q.count
+                        ),
+                    );
+                };
+                if !(v.is_finite() && (min..=MAX_RATE_HZ).contains(&v)) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "{stream:?} publish rate = {v} Hz: allowed {min}..={MAX_RATE_HZ} Hz{}",
+                            if min == 0.0 { " (0: off)" } else { "" }
+                        ),
+                    );
+                }
+                let old = match stream {
+                    Stream::Status => std::mem::replace(&mut self.r.rates.status_hz, v),
+                    Stream::Fields => std::mem::replace(&mut self.r.rates.fields_hz, v),
+                    _ => std::mem::replace(&mut self.r.rates.particles_hz, v),
+                };
+                let text = format!("{stream:?} publish rate {old} → {v} Hz");
+                self.emit(EventKind::Rate, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::SetRecordParticlesRate => {
+                let v = q.value;
+                if !(v.is_finite() && (0.0..=MAX_RATE_HZ).contains(&v)) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "record-particles-rate = {v} Hz: allowed 0..={MAX_RATE_HZ} Hz (0: none)"
+                        ),
+                    );
+                }
+                if self.r.recorder.is_none() {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "this daemon is not recording (start it with --record FILE.mcap)",
+                    );
+                }
+                let old = std::mem::replace(&mut self.r.rates.record_particles_hz, v);
+                let text = format!("recorded particle snapshots {old} → {v} Hz");
+                self.emit(EventKind::Rate, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::SetEndTime => {
+                let v = q.value;
+                if !(v.is_finite() && v > s.time && v <= MAX_END_TIME) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "end-time = {v} s: allowed a time after now ({:.6} s) and at most {MAX_END_TIME} s",
+                            s.time
+                        ),
+                    );
+                }
+                if state == RunState::Halted {
+                    return not_in(self, "set end-time");
+                }
+                let old = self.r.scene.time.until;
+                self.r.scene.time.until = v;
+                let dt = self.r.sim.dt();
+                self.r.end_step = s.steps + ((v - s.time) / dt - 1e-9).ceil().max(0.0) as u64;
+                if self.finished {
+                    self.finished = false;
+                    self.paused = true;
+                }
+                let text = format!("end time {old} → {v} s");
+                self.emit(EventKind::EndTime, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::SetCheckpointEvery => {
+                let v = q.value;
+                let min = MIN_CHECKPOINT_STEPS * self.r.sim.dt();
+                if !(v.is_finite() && (v == 0.0 || v >= min)) {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "checkpoint-every = {v} s: allowed 0 (off) or at least {} s ({MIN_CHECKPOINT_STEPS} time steps)",
+                            num(min)
+                        ),
+                    );
+                }
+                let old = std::mem::replace(&mut self.r.checkpoint_every, v);
+                self.next_checkpoint_time = if v > 0.0 { s.time + v } else { f64::INFINITY };
+                let text = format!("periodic checkpoints every {old} → {v} s of simulated time");
+                self.emit(EventKind::Rate, v, old, text.clone());
+                self.reply(Ok, v, text)
+            }
+            Command::Checkpoint => {
+                if matches!(self.halted, Some(GuardTrip::NonFinite { .. })) {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        "checkpoint is not allowed: the state holds non-finite values (the last good checkpoint is kept)",
+                    );
+                }
+                match self.write_checkpoint("on request") {
+                    Result::Ok(text) => self.reply(Ok, s.steps as f64, text),
+                    Err(e) => self.reply(Failed, f64::NAN, e),
+                }
+            }
+            Command::Stop => {
+                self.checkpoint_on_exit = true;
+                self.stopping = Some("stop requested".to_string());
+                self.reply(
+                    Ok,
+                    f64::NAN,
+                    format!(
+                        "stopping at step {}: closing the recording and writing the checkpoint",
+                        s.steps
+                    ),
+                )
+            }
+        }
+    }
+
+    fn set_wall_velocity(&mut self, v: f64) -> ControlReply {
+        use ReplyCode::*;
+        if !(v.is_finite() && v.abs() <= MAX_WALL_VELOCITY) {
+            return self.reply(
+                InvalidValue,
+                f64::NAN,
+                format!(
+                    "wall-velocity = {v} m/s: allowed a finite shear velocity in -{MAX_WALL_VELOCITY}..={MAX_WALL_VELOCITY} m/s (walls at ∓V/2)"
+                ),
+            );
+        }
+        let state = self.state();
+        if state == RunState::Halted {
+            return self.reply(
+                NotAllowed,
+                f64::NAN,
+                "set wall-velocity is not allowed while the run is halted by the guard",
+            );
+        }
+        let Some(schedule) = self.r.schedule.as_mut() else {
+            return self.reply(
+                NotAllowed,
+                f64::NAN,
+                "this scene has no shear cell walls to move",
+            );
+        };
+        let old = schedule.shear_velocity;
+        let text = if schedule.started_at.is_some() {
+            if let Err(e) = schedule.set_walls(self.r.sim.as_mut(), v) {
+                return self.reply(Failed, f64::NAN, e);
+            }
+            format!("wall velocity {old} → {v} m/s (walls at ∓{} m/s)", 0.5 * v)
+        } else {
+            schedule.shear_velocity = v;
+            format!("wall velocity {old} → {v} m/s, from when the filling has settled")
+        };
+        self.emit(EventKind::WallVelocity, v, old, text.clone());
+        self.reply(Ok, v, text)
+    }
+}
