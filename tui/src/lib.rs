@@ -8,6 +8,8 @@
 //! Everything the client and the daemon must agree on (service names and settings, frames,
 //! catalogue of fields, recording topics and decoders) comes from `lsc-shared`.
 
+#![warn(missing_docs)]
+
 pub mod app;
 pub mod cli;
 pub mod client;

@@ -198,3 +198,21 @@ fn a_missing_daemon_is_reported_with_the_running_ones() {
     assert_eq!(e.exit, 3);
     assert!(e.message.contains("no daemon named"), "{e}");
 }
+
+#[test]
+fn without_a_name_and_several_daemons_lsc_asks_for_one() {
+    let (a, b) = (unique_name("one"), unique_name("two"));
+    let _one = FakeDaemon::start(&a);
+    let _two = FakeDaemon::start(&b);
+    // Standard input is not a terminal here: no prompt, a clear refusal naming the daemons.
+    let out = Process::new(env!("CARGO_BIN_EXE_lsc"))
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run lsc");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&a) && err.contains(&b) && err.contains("lsc attach NAME"),
+        "{err}"
+    );
+}
