@@ -108,3 +108,55 @@ pub fn particles_frame(
         data,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{BuildOptions, build, presets};
+    use lsc_shared::fields::FieldsFrame;
+
+    #[test]
+    fn frames_carry_the_averages_and_thinned_grains() {
+        let scene = presets::preset("demo")
+            .unwrap_or_else(|known| panic!("demo not in {known:?}"))
+            .scene;
+        let built = build(&scene, BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut sim = built.simulation;
+        let mut avg = crate::analysis::all_fields_average(&scene, sim.as_ref(), 0.0, Some(1))
+            .unwrap_or_else(|e| panic!("{e}"));
+        for _ in 0..3 {
+            sim.step().unwrap_or_else(|e| panic!("{e}"));
+            assert!(avg.observe(sim.as_ref()));
+        }
+        let averages = avg.averages();
+        let (h, d) = fields_frame(&averages, FrameHeader::new(1, 3, 0.1));
+        let frame = FieldsFrame::new(h, d).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(frame.header.samples, 3);
+        let phi = averages
+            .cell_field("packing_fraction")
+            .unwrap_or_else(|| panic!("φ"));
+        let got = frame.get("packing_fraction").unwrap_or_else(|| panic!("φ"));
+        assert_eq!(got.value.len(), phi.value.len());
+        for (a, b) in got.value.iter().zip(&phi.value) {
+            assert!(a.to_bits() == (*b as f32).to_bits(), "{a} vs {b}");
+        }
+        let theta = averages
+            .scalar("theta_x_mean")
+            .unwrap_or_else(|| panic!("θx"));
+        let got = frame.get("theta_x_mean").unwrap_or_else(|| panic!("θx"));
+        assert_eq!(got.value[0], theta.value as f32);
+        assert_eq!(frame.y_edges()[0], averages.grid.y_edges[0] as f32);
+
+        let (ph, pd) = particles_frame(
+            sim.as_ref(),
+            &built.wall_spheres,
+            100,
+            FrameHeader::new(1, 3, 0.1),
+        );
+        assert_eq!((ph.total, ph.stride, ph.count), (600, 6, 100));
+        assert_eq!(pd.len(), 100 * FLOATS_PER_PARTICLE);
+        let b = sim.bodies();
+        assert_eq!(pd[7], b.position[6][0] as f32, "every 6th grain");
+        assert_eq!(pd[3], b.orientation[0][0] as f32);
+    }
+}
