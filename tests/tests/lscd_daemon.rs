@@ -206,6 +206,7 @@ fn a_name_is_taken_once_and_two_daemons_run_side_by_side() {
         "{}",
         stderr(&o)
     );
+    assert!(stderr(&o).contains("(pid "), "{}", stderr(&o));
     let sa = client::wait_for(&a, 10, |s| s.header.step > 0);
     let sb = client::wait_for(&b, 10, |s| s.header.step > 0);
     assert_ne!(sa.pid, sb.pid);

@@ -84,11 +84,23 @@ impl LivePorts {
             Ok(p) => p,
             Err(_) => {
                 // Someone holds the publisher: read who from the last status.
+                // (the history reaches a new subscriber within the daemon's 0.25 s connection
+                // interval).
                 let pid = status_service
                     .subscriber_builder()
                     .create()
                     .ok()
-                    .and_then(|s| s.receive().ok().flatten().map(|f| f.pid));
+                    .and_then(|s| {
+                        let deadline =
+                            std::time::Instant::now() + std::time::Duration::from_secs(1);
+                        while std::time::Instant::now() < deadline {
+                            if let Ok(Some(frame)) = s.receive() {
+                                return Some(frame.pid);
+                            }
+                            std::thread::sleep(std::time::Duration::from_millis(20));
+                        }
+                        None
+                    });
                 let who = pid.map(|p| format!(" (pid {p})")).unwrap_or_default();
                 return Err(OpenError::NameTaken(format!(
                     "a daemon named \"{name}\" is already running{who}: stop it (`lsc ctl {name} stop`) or give this one another --name"
