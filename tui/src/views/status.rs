@@ -100,7 +100,13 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
             format!("{name} {wall} → {target} m/s")
         },
     ));
-    if !app.is_replay() && app.status_age_s >= 3 {
+    // Late: three status intervals (at least 3 s) without one.
+    let interval = if s.status_rate_hz > 0.0 {
+        1.0 / s.status_rate_hz
+    } else {
+        1.0
+    };
+    if !app.is_replay() && f64::from(app.status_age_s) >= (3.0 * interval).max(3.0) {
         spans.push(dot());
         spans.push(Span::styled(
             format!("no status for {} s", app.status_age_s),
