@@ -390,3 +390,33 @@ fn a_truncated_recording_is_read_up_to_the_damage_and_garbage_is_refused() {
     let e = Recording::from_bytes("junk.mcap", b"not an mcap file at all").expect_err("junk");
     assert!(e.contains("junk.mcap"), "{e}");
 }
+
+#[test]
+fn a_silent_daemon_is_flagged_after_three_status_intervals() {
+    let mut app = live(Palette::Indexed, 6.0);
+    let header = |app: &App| draw(app, 160, 48).lines().next().unwrap_or("").to_string();
+    for _ in 0..2 {
+        app.tick();
+    }
+    assert!(!header(&app).contains("no status"), "{}", header(&app));
+    app.tick();
+    assert!(
+        header(&app).contains("no status for 3 s"),
+        "{}",
+        header(&app)
+    );
+    // At 0.1 Hz a status every 10 s is on time.
+    let mut slow = synthetic::status(6.0, 2);
+    slow.status_rate_hz = 0.1;
+    app.apply(Update::Status(slow));
+    for _ in 0..29 {
+        app.tick();
+    }
+    assert!(!header(&app).contains("no status"), "{}", header(&app));
+    app.tick();
+    assert!(
+        header(&app).contains("no status for 30 s"),
+        "{}",
+        header(&app)
+    );
+}
