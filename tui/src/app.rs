@@ -343,7 +343,8 @@ impl App {
             Action::TogglePause if replay => vec![SourceCommand::TogglePlay],
             Action::TogglePause => {
                 let command = match self.run_state() {
-                    Some(RunState::Paused) => Command::Resume,
+                    // A halted run (the guard stopped it) is resumed too: the daemon says when it cannot be.
+                    Some(RunState::Paused | RunState::Halted) => Command::Resume,
                     _ => Command::Pause,
                 };
                 self.control(ControlRequest::new(id, command))
