@@ -535,10 +535,23 @@ impl Loop {
             previous,
             text: Text::new(&text),
         };
+        // Structured: journald / log collectors can filter on the event kind and times.
         if kind.is_warning() {
-            tracing::warn!("[{}] t = {:.6} s: {text}", kind.name(), s.time);
+            tracing::warn!(
+                event = kind.name(),
+                seq = self.seq[3],
+                step = s.steps,
+                sim_time_s = s.time,
+                "{text}"
+            );
         } else {
-            tracing::info!("[{}] t = {:.6} s: {text}", kind.name(), s.time);
+            tracing::info!(
+                event = kind.name(),
+                seq = self.seq[3],
+                step = s.steps,
+                sim_time_s = s.time,
+                "{text}"
+            );
         }
         if let Some(live) = self.live.as_mut() {
             live.event(&frame);
