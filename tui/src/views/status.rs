@@ -133,7 +133,7 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
         format::number(100.0 * s.max_overlap_fraction, 2),
         s.contacts,
         s.grains,
-        if s.recording != 0 {
+        if s.recording != 0 && !app.is_replay() {
             " · recording"
         } else {
             ""
