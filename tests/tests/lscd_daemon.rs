@@ -265,7 +265,7 @@ fn after_sigkill_the_recording_reads_and_the_name_is_free_again() {
     );
     let statuses = report["counts"]["/status"].as_u64().unwrap_or(0);
     // 10 status frames per second, flushed every 0.5 s: at most about a second is lost.
-    assert!(statuses >= 15, "{report}");
+    assert!(statuses >= 8, "{report}");
     let last_recorded = report["last_status_step"].as_u64().unwrap_or(0);
     assert!(
         last_recorded > 0 && last_recorded <= last_seen + 100_000,

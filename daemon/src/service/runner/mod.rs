@@ -128,6 +128,8 @@ struct Clock {
     connections: Instant,
     rate_from: (Instant, u64),
     steps_per_second: f64,
+    /// Steps between looks at the clock.
+    stride: u64,
 }
 
 struct Loop {
@@ -196,6 +198,7 @@ impl Runner {
                 connections: now,
                 rate_from: (now, stats.steps),
                 steps_per_second: 0.0,
+                stride: 1,
             },
             started: now,
             steps_at_start: stats.steps,
@@ -286,9 +289,14 @@ impl Loop {
                         self.publish_due(true);
                     }
                 }
-                // The schedule, checkpoints and the clock every few steps: cheap but not free.
-                if self.r.sim.stats().steps.is_multiple_of(64) {
+                // The schedule and checkpoints every 64 steps (by step count: deterministic), the
+                // clock about every 5 ms of stepping (cheap but not free).
+                let steps = self.r.sim.stats().steps;
+                if steps.is_multiple_of(64) {
                     self.every_few_steps();
+                }
+                if steps.is_multiple_of(self.clock.stride) {
+                    self.publish_due(false);
                 }
             } else {
                 self.publish_due(false);
@@ -400,7 +408,6 @@ impl Loop {
                 self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
             }
         }
-        self.publish_due(false);
     }
 
     fn walls_started(&mut self) {
@@ -657,6 +664,9 @@ impl Loop {
         if elapsed >= 0.5 {
             self.clock.steps_per_second = (steps - n0) as f64 / elapsed;
             self.clock.rate_from = (now, steps);
+            // Look at the clock about every 5 ms of stepping: every step of a large scene, every
+            // 64th of a small fast one.
+            self.clock.stride = ((self.clock.steps_per_second / 200.0) as u64).clamp(1, 64);
         }
         if now >= self.clock.progress {
             self.clock.progress = now + Duration::from_secs(2);
