@@ -420,3 +420,33 @@ fn a_silent_daemon_is_flagged_after_three_status_intervals() {
         header(&app)
     );
 }
+
+#[test]
+fn the_sample_recording_replays_with_every_view() {
+    // recordings/demo.mcap, the offline demo: it must stay readable by this client.
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../recordings/demo.mcap");
+    let recording = Recording::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    let [status, fields, _, events] = recording.counts();
+    assert!(
+        status > 100 && fields > 10 && events > 2,
+        "{:?}",
+        recording.counts()
+    );
+    assert!(recording.problems.is_empty(), "{:?}", recording.problems);
+    let mut source = ReplaySource::new(recording, 16.0);
+    let mut app = replay_app(&mut source, Palette::Indexed);
+    for u in source.command(SourceCommand::SeekEnd(true)) {
+        app.apply(u);
+    }
+    let text = draw(&app, 80, 24);
+    for part in [
+        "replay · demo",
+        "t 10.0/10.0 s",
+        "φ packing fraction",
+        "surface h(y)",
+        "┆",
+        "⏸ ×16",
+    ] {
+        assert!(text.contains(part), "{part:?} missing:\n{text}");
+    }
+}
