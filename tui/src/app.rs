@@ -336,6 +336,14 @@ impl App {
                 };
                 Vec::new()
             }
+            Action::Log => {
+                self.mode = if self.mode == Mode::Log {
+                    Mode::Normal
+                } else {
+                    Mode::Log
+                };
+                Vec::new()
+            }
             Action::Close => {
                 self.mode = Mode::Normal;
                 Vec::new()

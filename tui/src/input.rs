@@ -10,6 +10,8 @@ pub enum Action {
     Quit,
     /// Open or close the help.
     Help,
+    /// Open or close the whole event log.
+    Log,
     /// Close the help or the editor.
     Close,
     /// Live: pause or resume the run. Replay: play or pause.
@@ -57,6 +59,8 @@ pub enum Mode {
     Normal,
     /// The help overlay.
     Help,
+    /// The event log overlay.
+    Log,
     /// The parameter editor.
     Editor,
 }
@@ -74,7 +78,7 @@ pub fn action_for(key: KeyEvent, mode: Mode) -> Option<Action> {
         return Some(Action::Quit);
     }
     match mode {
-        Mode::Help => Some(Action::Close),
+        Mode::Help | Mode::Log => Some(Action::Close),
         Mode::Editor => match key.code {
             KeyCode::Esc => Some(Action::Close),
             KeyCode::Enter => Some(Action::EditorSubmit),
@@ -87,6 +91,7 @@ pub fn action_for(key: KeyEvent, mode: Mode) -> Option<Action> {
         Mode::Normal => match key.code {
             KeyCode::Char('q') | KeyCode::Esc => Some(Action::Quit),
             KeyCode::Char('?') | KeyCode::F(1) => Some(Action::Help),
+            KeyCode::Char('L') => Some(Action::Log),
             KeyCode::Char(' ') => Some(Action::TogglePause),
             KeyCode::Char('+') | KeyCode::Char('=') | KeyCode::Char(']') | KeyCode::Char('>') => {
                 Some(Action::Increase)
@@ -123,19 +128,20 @@ pub const KEYS: &[(&str, &str, &str)] = &[
     (
         "+ / -",
         "wall velocity up / down one step",
-        "faster / slower (×0.25 … ×16)",
+        "faster / slower ×0.25…×16",
     ),
-    ("e", "edit parameters (wall velocity, end time, …)", "—"),
+    ("e", "edit wall velocity, end time, rates…", "—"),
     ("c", "write a checkpoint", "—"),
     ("s", "take 100 steps (while paused)", "—"),
     ("← / →", "—", "back / forward 10 s"),
     ("Home / End", "—", "start / end"),
     ("n / p", "—", "next / previous event"),
     ("f / F, Tab", "next / previous heat-map field", "same"),
-    ("1 … 0", "heat map of φ θx σxx σyy σzz τ P μ γ̇ v_x", "same"),
+    ("1 … 0", "field φ θx σxx σyy σzz τ P μ γ̇ v_x", "same"),
     ("v", "next profile: θx(y) φ(y) v_x(y) h(y)", "same"),
     ("↑ / ↓", "profile height up / down one cell", "same"),
-    ("?", "this help (any key closes it)", "same"),
+    ("L", "the whole event log", "same"),
+    ("?", "this help", "same"),
     ("q, Esc", "detach (the daemon keeps running)", "quit"),
 ];
 

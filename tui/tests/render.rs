@@ -450,3 +450,22 @@ fn the_sample_recording_replays_with_every_view() {
         assert!(text.contains(part), "{part:?} missing:\n{text}");
     }
 }
+
+#[test]
+fn the_whole_event_log_opens_over_the_views() {
+    let mut app = live(Palette::Indexed, 10.0);
+    for i in 0..30 {
+        app.note(f64::NAN, format!("note {i}"), false);
+    }
+    key(&mut app, KeyCode::Char('L'));
+    assert_eq!(app.mode, Mode::Log);
+    let text = draw(&app, 80, 24);
+    assert!(text.contains("event log · 36 lines"), "{text}");
+    assert!(
+        text.contains("note 29") && text.contains("note 10"),
+        "{text}"
+    );
+    assert!(!text.contains("note 9 "), "{text}");
+    key(&mut app, KeyCode::Char(' '));
+    assert_eq!(app.mode, Mode::Normal);
+}

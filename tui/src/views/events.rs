@@ -2,8 +2,11 @@
 
 use crate::app::App;
 use crate::format;
+use ratatui::Frame;
+use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::Line;
+use ratatui::widgets::{Block, Clear, Paragraph};
 
 /// The last `rows` lines of the log.
 pub fn lines(app: &App, rows: usize) -> Vec<Line<'static>> {
@@ -29,4 +32,21 @@ pub fn lines(app: &App, rows: usize) -> Vec<Line<'static>> {
             }
         })
         .collect()
+}
+
+/// The whole log (as much as fits, newest at the bottom) over `area`.
+pub fn draw_overlay(f: &mut Frame, app: &App, area: Rect) {
+    let popup = Rect {
+        x: area.x + 1,
+        y: area.y + 1,
+        width: area.width.saturating_sub(2),
+        height: area.height.saturating_sub(2),
+    };
+    let rows = usize::from(popup.height.saturating_sub(2));
+    let block = Block::bordered().title(format!(
+        " event log · {} lines · any key closes ",
+        app.log.len()
+    ));
+    f.render_widget(Clear, popup);
+    f.render_widget(Paragraph::new(lines(app, rows)).block(block), popup);
 }

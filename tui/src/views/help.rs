@@ -28,8 +28,8 @@ pub fn draw(f: &mut Frame, area: Rect) {
         rows,
         [
             Constraint::Length(11),
-            Constraint::Percentage(55),
-            Constraint::Percentage(45),
+            Constraint::Length(38),
+            Constraint::Min(10),
         ],
     )
     .header(Row::new(["key", "attached", "replay"]).style(bold))

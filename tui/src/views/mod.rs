@@ -90,6 +90,7 @@ pub fn draw(f: &mut Frame, app: &App) {
     );
     match app.mode {
         Mode::Help => help::draw(f, area),
+        Mode::Log => events::draw_overlay(f, app, area),
         Mode::Editor => editor::draw(f, app, area),
         Mode::Normal => {}
     }
