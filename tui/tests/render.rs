@@ -469,3 +469,18 @@ fn the_whole_event_log_opens_over_the_views() {
     key(&mut app, KeyCode::Char(' '));
     assert_eq!(app.mode, Mode::Normal);
 }
+
+#[test]
+fn tiny_terminals_do_not_break_the_views() {
+    for (w, h) in [(1, 1), (20, 5), (40, 10), (79, 23), (300, 100)] {
+        for mode in ['?', 'e', 'L', 'x'] {
+            let mut app = live(Palette::Indexed, 6.0);
+            key(&mut app, KeyCode::Char(mode));
+            let text = draw(&app, w, h);
+            assert_eq!(text.lines().count(), usize::from(h));
+            let mut replay = ReplaySource::new(fixture(), 1.0);
+            let app = replay_app(&mut replay, Palette::Mono);
+            draw(&app, w, h);
+        }
+    }
+}

@@ -8,6 +8,9 @@ use ratatui::style::{Color, Modifier, Style};
 
 /// Draw the timeline of `app` (a replay) into one row of `area`.
 pub fn draw(app: &App, area: Rect, buf: &mut Buffer) {
+    if area.width == 0 || area.height == 0 {
+        return;
+    }
     let (Some(t), Some(p)) = (&app.timeline, &app.position) else {
         buf.set_string(area.x, area.y, " loading the recording…", Style::default());
         return;
