@@ -484,3 +484,33 @@ fn tiny_terminals_do_not_break_the_views() {
         }
     }
 }
+
+#[test]
+fn degenerate_field_frames_are_drawn_without_panic() {
+    use lsc_shared::fields::FieldsFrame;
+    use lsc_shared::protocol::{FieldsHeader, FieldsLayout, FrameHeader};
+    for (ny, nz, fill) in [
+        (0, 0, 0.0),
+        (5, 0, 1.0),
+        (0, 4, 1.0),
+        (1, 1, f32::NAN),
+        (6, 3, f32::NAN),
+        (6, 3, 0.0),
+    ] {
+        let header = FieldsHeader {
+            header: FrameHeader::new(1, 1, 1.0),
+            ny,
+            nz,
+            ..FieldsHeader::default()
+        };
+        let data = vec![fill; FieldsLayout::of(&header).len()];
+        let frame = FieldsFrame::new(header, data).expect("frame");
+        let mut app = live(Palette::Indexed, 6.0);
+        app.apply(Update::Fields(Box::new(frame)));
+        for k in ['v', 'v', 'v', '0'] {
+            key(&mut app, KeyCode::Char(k));
+            key(&mut app, KeyCode::Up);
+            draw(&app, 80, 24);
+        }
+    }
+}

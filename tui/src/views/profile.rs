@@ -26,7 +26,10 @@ pub fn points(
     let y = frame.y_edges();
     let slice = if profile.at_height() {
         let r = row.min(layout.nz.saturating_sub(1));
-        &values.value[r * layout.ny..(r + 1) * layout.ny]
+        values
+            .value
+            .get(r * layout.ny..(r + 1) * layout.ny)
+            .unwrap_or(&[])
     } else {
         values.value
     };
@@ -51,7 +54,8 @@ pub fn points(
         p => {
             let z = frame.z_edges();
             let r = row.min(layout.nz.saturating_sub(1));
-            let zc = 0.5 * (f64::from(z[r]) + f64::from(z[r + 1])) * 1e3;
+            let edge = |i: usize| z.get(i).map_or(f64::NAN, |&v| f64::from(v));
+            let zc = 0.5 * (edge(r) + edge(r + 1)) * 1e3;
             let name = if p == Profile::PackingFraction {
                 "φ(y)"
             } else {
