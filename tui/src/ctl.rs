@@ -127,16 +127,20 @@ pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
     };
     match reply.reply_code() {
         ReplyCode::Ok => Ok(text),
-        code => Err(Failure::rejected(if args.json {
-            text.trim_end().to_string()
-        } else {
-            format!(
+        code => {
+            let refusal = Failure::rejected(format!(
                 "daemon {} refused `{command}`: {}: {}",
                 args.name,
                 code_name(code),
                 reply.message.as_str()
-            )
-        })),
+            ));
+            // Under --json the reply also goes to stdout, as for an accepted request.
+            Err(if args.json {
+                refusal.with_stdout(text)
+            } else {
+                refusal
+            })
+        }
     }
 }
 

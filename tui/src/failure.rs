@@ -16,6 +16,8 @@ pub struct Failure {
     pub exit: u8,
     /// The message, naming what was wrong.
     pub message: String,
+    /// What still goes to stdout (the daemon's refusal as JSON under `--json`), else empty.
+    pub stdout: String,
 }
 
 impl Failure {
@@ -24,6 +26,7 @@ impl Failure {
         Self {
             exit: EXIT_REJECTED,
             message: message.into(),
+            stdout: String::new(),
         }
     }
 
@@ -32,6 +35,7 @@ impl Failure {
         Self {
             exit: EXIT_NO_DAEMON,
             message: message.into(),
+            stdout: String::new(),
         }
     }
 
@@ -40,7 +44,16 @@ impl Failure {
         Self {
             exit: EXIT_OTHER,
             message: message.into(),
+            stdout: String::new(),
         }
+    }
+}
+
+impl Failure {
+    /// With `text` for stdout as well.
+    pub fn with_stdout(mut self, text: String) -> Self {
+        self.stdout = text;
+        self
     }
 }
 

@@ -17,6 +17,7 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
+            print!("{}", f.stdout);
             eprintln!("lsc: {}", f.message);
             ExitCode::from(f.exit)
         }

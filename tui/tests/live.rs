@@ -216,3 +216,21 @@ fn without_a_name_and_several_daemons_lsc_asks_for_one() {
         "{err}"
     );
 }
+
+#[test]
+fn a_refusal_under_json_is_json_on_stdout_with_the_reason_on_stderr() {
+    let name = unique_name("json");
+    let _daemon = FakeDaemon::start(&name);
+    let (code, out, err) = lsc(&["ctl", &name, "step", "3", "--json"]);
+    assert_eq!(code, 2, "{err}");
+    let reply: serde_json::Value =
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(reply["code"], "not_allowed", "{out}");
+    assert!(
+        reply["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("only while paused")),
+        "{out}"
+    );
+    assert!(err.contains("refused `step`"), "{err}");
+}
