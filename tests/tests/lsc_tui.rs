@@ -232,3 +232,83 @@ fn a_recording_of_the_real_daemon_replays_with_the_same_views() {
     });
     tmux.keys("q");
 }
+
+/// Stops daemon `0` (started by `lsc demo`, not a child of the test) when dropped.
+struct StopOnDrop(String);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        let _ = Command::new(binary("lsc"))
+            .args(["ctl", &self.0, "stop"])
+            .output();
+    }
+}
+
+#[test]
+fn lsc_demo_starts_the_daemon_in_the_background_and_attaches() {
+    let dir = scratch("lsc-tui-demo");
+    let name = unique_name("demo");
+    let _stop = StopOnDrop(name.clone());
+    let lsc = binary("lsc");
+    let tmux = Tmux::start(
+        &format!("lsc-e2e-demo-{}", std::process::id()),
+        &format!(
+            "XDG_STATE_HOME={} {} demo --name {name}",
+            dir.display(),
+            lsc.display()
+        ),
+    );
+    let screen = tmux.wait_for("attached demo", 60, |s| {
+        s.lines()
+            .next()
+            .is_some_and(|l| l.contains(&name) && (l.contains("filling") || l.contains("running")))
+    });
+    assert!(screen.contains("started lscd (pid"), "{screen}");
+    // Its log and recording are where it said, under $XDG_STATE_HOME/lsc.
+    let files: Vec<String> = std::fs::read_dir(dir.join("lsc"))
+        .expect("state dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    let named = |ext: &str| {
+        files
+            .iter()
+            .find(|f| f.starts_with(&name) && f.ends_with(ext))
+            .cloned()
+    };
+    let log = named(".log").unwrap_or_else(|| panic!("no log in {files:?}"));
+    let recording = named(".mcap").unwrap_or_else(|| panic!("no recording in {files:?}"));
+    assert!(log.ends_with(".log"), "{log}");
+    // (The line names the log under the state directory; it is cut at 80 columns.)
+    assert!(
+        screen.contains(&format!("log {}/lsc/", dir.display())),
+        "{screen}"
+    );
+    // q detaches; the daemon runs on.
+    tmux.keys("q");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while tmux.alive() {
+        assert!(
+            Instant::now() < deadline,
+            "lsc did not quit:\n{}",
+            tmux.screen()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let status = ctl_json(&name, &["status"]);
+    assert_eq!(status["daemon"], name.as_str(), "{status}");
+    assert_eq!(status["recording"], 1, "{status}");
+    // Stopped, it closes the recording, which replays.
+    ctl_json(&name, &["stop"]);
+    let path = dir.join("lsc").join(&recording);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let replay = loop {
+        if let Ok(r) = lsc_tui::source::Recording::open(&path)
+            && r.problems.is_empty()
+        {
+            break r;
+        }
+        assert!(Instant::now() < deadline, "{} not closed", path.display());
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert!(replay.counts()[0] > 0, "{:?}", replay.counts());
+}

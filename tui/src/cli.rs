@@ -45,7 +45,11 @@ pub enum CliCommand {
         speed: f64,
     },
     /// Start the demo daemon in the background unless it runs, then attach to it.
-    Demo,
+    Demo {
+        /// Daemon name (another one keeps two users' demos apart).
+        #[arg(long, default_value = crate::launch::DEMO_NAME)]
+        name: String,
+    },
     /// List the running daemons: name, scene, simulated time, state.
     List {
         /// One JSON array instead of lines.

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// Name of the demo daemon.
+/// Default name of the demo daemon.
 pub const DEMO_NAME: &str = "demo";
 /// How long to wait for a started daemon's first status.
 pub const START_TIMEOUT: Duration = Duration::from_secs(120);
@@ -82,14 +82,13 @@ fn tail(path: &Path, lines: usize) -> String {
     all[all.len().saturating_sub(lines)..].join("\n")
 }
 
-/// Make sure the demo daemon runs: returns `Some` when this call started it. Progress goes to
-/// stderr (the screen is not taken over yet).
-pub fn ensure_demo(client: &Client) -> Result<Option<Launched>, Failure> {
-    if client
-        .status(DEMO_NAME, Duration::from_millis(1500))
-        .is_ok()
-    {
-        eprintln!("lsc: the demo daemon runs already; attaching");
+/// Make sure the demo daemon `name` runs: returns `Some` when this call started it. Progress
+/// goes to stderr (the screen is not taken over yet).
+pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Failure> {
+    lsc_shared::protocol::validate_daemon_name(name)
+        .map_err(|e| Failure::rejected(format!("--name: {e}")))?;
+    if client.status(name, Duration::from_millis(1500)).is_ok() {
+        eprintln!("lsc: the demo daemon {name} runs already; attaching");
         return Ok(None);
     }
     let lscd = find_lscd().ok_or_else(|| {
@@ -100,7 +99,7 @@ pub fn ensure_demo(client: &Client) -> Result<Option<Launched>, Failure> {
     let dir = state_dir();
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::other(format!("{}: cannot create it: {e}", dir.display())))?;
-    let base = format!("demo-{}", stamp(SystemTime::now()));
+    let base = format!("{name}-{}", stamp(SystemTime::now()));
     let log = dir.join(format!("{base}.log"));
     let recording = dir.join(format!("{base}.mcap"));
     let out = std::fs::File::create(&log)
@@ -111,7 +110,7 @@ pub fn ensure_demo(client: &Client) -> Result<Option<Launched>, Failure> {
     use std::os::unix::process::CommandExt;
     let mut child = Command::new(&lscd)
         .args([
-            "run", "--preset", "demo", "--name", DEMO_NAME, "--linger", "--record",
+            "run", "--preset", "demo", "--name", name, "--linger", "--record",
         ])
         .arg(&recording)
         .stdin(Stdio::null())
@@ -122,7 +121,7 @@ pub fn ensure_demo(client: &Client) -> Result<Option<Launched>, Failure> {
         .map_err(|e| Failure::other(format!("cannot start {}: {e}", lscd.display())))?;
     let pid = child.id();
     eprintln!(
-        "lsc: started the demo daemon (pid {pid}): {} run --preset demo --name {DEMO_NAME} --linger --record {}",
+        "lsc: started the demo daemon (pid {pid}): {} run --preset demo --name {name} --linger --record {}",
         lscd.display(),
         recording.display()
     );
@@ -136,7 +135,7 @@ pub fn ensure_demo(client: &Client) -> Result<Option<Launched>, Failure> {
     });
     let start = Instant::now();
     loop {
-        if client.status(DEMO_NAME, Duration::from_millis(500)).is_ok() {
+        if client.status(name, Duration::from_millis(500)).is_ok() {
             return Ok(Some(Launched {
                 pid,
                 log,

@@ -43,11 +43,11 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             Ok(())
         }
         Some(CliCommand::Attach { name }) => attach(&name, palette, fps, None),
-        Some(CliCommand::Demo) => {
+        Some(CliCommand::Demo { name }) => {
             let client = Client::new()?;
-            let launched = launch::ensure_demo(&client)?;
+            let launched = launch::ensure_demo(&client, &name)?;
             drop(client);
-            attach(launch::DEMO_NAME, palette, fps, launched)
+            attach(&name, palette, fps, launched)
         }
         Some(CliCommand::Replay { file, speed }) => {
             if !SPEEDS.contains(&speed) {
