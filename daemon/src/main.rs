@@ -85,7 +85,7 @@ enum Command {
         fields: bool,
         /// Measure the cost of the live services and the recording instead: a preset's sheared
         /// cell (default demo) run alternately headless and as a daemon at the default rates,
-        /// from the same settled state, three times each; prints the throughput ratio.
+        /// from the same settled state, five times each; prints the throughput and CPU ratios.
         #[arg(long, conflicts_with_all = ["rods", "fields"])]
         daemon: bool,
     },
@@ -512,6 +512,9 @@ fn exit_code(result: Result<(), Failure>) -> ExitCode {
     }
 }
 
+/// Alternating pairs of runs of `lscd bench --daemon`.
+const REPEATS: usize = 5;
+
 /// `lscd bench --daemon`.
 fn cmd_bench_daemon(
     json: bool,
@@ -531,7 +534,7 @@ fn cmd_bench_daemon(
     }
     let preset = preset.unwrap_or_else(|| "demo".to_string());
     let r =
-        lsc_daemon::overhead::daemon_overhead(&preset, settle, steps, 3, threads).map_err(|e| {
+        lsc_daemon::overhead::daemon_overhead(&preset, settle, steps, REPEATS, threads).map_err(|e| {
             Failure {
                 code: e.code,
                 message: e.message,
@@ -541,7 +544,7 @@ fn cmd_bench_daemon(
         print_json(&r)?;
     } else {
         println!(
-            "preset {} · {} steps per run · {} threads · 3 runs each, alternating",
+            "preset {} · {} steps per run · {} threads · {REPEATS} runs each, alternating",
             r.preset, r.steps, r.threads
         );
         println!(
@@ -558,8 +561,10 @@ fn cmd_bench_daemon(
             r.daemon_rates.iter().map(|v| v.round()).collect::<Vec<_>>()
         );
         println!(
-            "throughput ratio {:.3} (target >= 0.97) · recording {:.1} KiB",
+            "throughput ratio {:.3} (target >= 0.97) · CPU per step ratio {:.3} (headless / daemon; \
+             less sensitive to other load) · recording {:.1} KiB",
             r.throughput_ratio,
+            r.cpu_ratio,
             r.recording_bytes as f64 / 1024.0
         );
     }

@@ -28,8 +28,33 @@ pub struct OverheadReport {
     pub daemon_steps_per_second: f64,
     /// Daemon throughput over headless throughput (medians).
     pub throughput_ratio: f64,
+    /// Process CPU seconds per step, headless, per run (from /proc/self/stat; 10 ms ticks):
+    /// less sensitive than wall time to other load on the machine.
+    pub headless_cpu_per_step: Vec<f64>,
+    /// The same for the daemon runs (the recorder and control threads included).
+    pub daemon_cpu_per_step: Vec<f64>,
+    /// Headless CPU per step over daemon CPU per step (medians): the overhead in CPU terms.
+    pub cpu_ratio: f64,
     /// Size of the last recording, bytes.
     pub recording_bytes: u64,
+}
+
+/// CPU seconds (user + system) this process has used, from /proc/self/stat (Linux; NaN elsewhere).
+fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    // utime and stime are fields 14 and 15 of the whole line: 12 and 13 after the name.
+    let ticks = |i: usize| fields.get(i).and_then(|v| v.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
 }
 
 fn median(v: &[f64]) -> f64 {
@@ -95,22 +120,28 @@ pub fn daemon_overhead(
     };
     let mut headless = Vec::new();
     let mut daemon = Vec::new();
+    let mut headless_cpu = Vec::new();
+    let mut daemon_cpu = Vec::new();
     let mut recording_bytes = 0;
     for r in 0..repeats {
+        let cpu0 = process_cpu_seconds();
         let outcome = crate::launch::run(RunArgs {
             headless: true,
             fields_out: Some(dir.join("fields.json")),
             ..base.clone()
         })?;
         headless.push(outcome.steps as f64 / outcome.wall_seconds);
+        headless_cpu.push((process_cpu_seconds() - cpu0) / outcome.steps as f64);
         let record: PathBuf = dir.join(format!("run{r}.mcap"));
         let _ = std::fs::remove_file(&record);
+        let cpu0 = process_cpu_seconds();
         let outcome = crate::launch::run(RunArgs {
             name: Some(format!("bench-{}", std::process::id())),
             record: Some(record.clone()),
             ..base.clone()
         })?;
         daemon.push(outcome.steps as f64 / outcome.wall_seconds);
+        daemon_cpu.push((process_cpu_seconds() - cpu0) / outcome.steps as f64);
         recording_bytes = std::fs::metadata(&record).map(|m| m.len()).unwrap_or(0);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -129,6 +160,9 @@ pub fn daemon_overhead(
         headless_steps_per_second: h,
         daemon_steps_per_second: d,
         throughput_ratio: d / h,
+        cpu_ratio: median(&headless_cpu) / median(&daemon_cpu),
+        headless_cpu_per_step: headless_cpu,
+        daemon_cpu_per_step: daemon_cpu,
         recording_bytes,
     })
 }
