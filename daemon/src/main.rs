@@ -533,12 +533,10 @@ fn cmd_bench_daemon(
         )));
     }
     let preset = preset.unwrap_or_else(|| "demo".to_string());
-    let r =
-        lsc_daemon::overhead::daemon_overhead(&preset, settle, steps, REPEATS, threads).map_err(|e| {
-            Failure {
-                code: e.code,
-                message: e.message,
-            }
+    let r = lsc_daemon::overhead::daemon_overhead(&preset, settle, steps, REPEATS, threads)
+        .map_err(|e| Failure {
+            code: e.code,
+            message: e.message,
         })?;
     if json {
         print_json(&r)?;

@@ -388,10 +388,13 @@ pub struct StatusFrame {
     /// Particle publications per second (wall clock).
     #[serde(with = "crate::record::nullable")]
     pub particles_rate_hz: f64,
-    /// Particle snapshots recorded per second (wall clock; status, fields and events are
-    /// recorded as published).
+    /// Particle snapshots recorded per second (wall clock; status and events are recorded as
+    /// published).
     #[serde(with = "crate::record::nullable")]
     pub record_particles_rate_hz: f64,
+    /// Field frames recorded per second (wall clock; 0 in recordings made before it existed).
+    #[serde(with = "crate::record::nullable", default)]
+    pub record_fields_rate_hz: f64,
     /// Simulated seconds between periodic checkpoints (0: none).
     #[serde(with = "crate::record::nullable")]
     pub checkpoint_every_s: f64,
@@ -436,6 +439,7 @@ impl Default for StatusFrame {
             fields_rate_hz: 0.0,
             particles_rate_hz: 0.0,
             record_particles_rate_hz: 0.0,
+            record_fields_rate_hz: 0.0,
             checkpoint_every_s: 0.0,
             last_checkpoint_step: 0,
             events: 0,
@@ -778,11 +782,13 @@ pub enum Command {
     Checkpoint,
     /// Finish the step, close the recording, write a checkpoint and exit.
     Stop,
+    /// Set the rate of recorded field frames to `value` Hz (0: none).
+    SetRecordFieldsRate,
 }
 
 impl Command {
     /// Every command, in code order.
-    pub const ALL: [Command; 11] = [
+    pub const ALL: [Command; 12] = [
         Self::Pause,
         Self::Resume,
         Self::Step,
@@ -794,6 +800,7 @@ impl Command {
         Self::SetCheckpointEvery,
         Self::Checkpoint,
         Self::Stop,
+        Self::SetRecordFieldsRate,
     ];
 
     /// The wire code.
@@ -820,6 +827,7 @@ impl Command {
             Self::SetCheckpointEvery => "set checkpoint-every",
             Self::Checkpoint => "checkpoint",
             Self::Stop => "stop",
+            Self::SetRecordFieldsRate => "set record-fields-rate",
         }
     }
 }

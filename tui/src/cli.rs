@@ -143,6 +143,12 @@ pub enum SetCommand {
         #[arg(allow_hyphen_values = true)]
         value: String,
     },
+    /// Field frames recorded per second (0: none).
+    RecordFieldsRate {
+        /// Hz.
+        #[arg(allow_hyphen_values = true)]
+        value: String,
+    },
 }
 
 /// A stream whose publish rate can be set.

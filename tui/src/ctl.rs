@@ -168,6 +168,7 @@ pub fn request_of(command: &CtlCommand) -> Result<ControlRequest, Failure> {
             SetCommand::AveragingFrom { value } => set(param("averaging-from"), value),
             SetCommand::CheckpointEvery { value } => set(param("checkpoint-every"), value),
             SetCommand::RecordParticlesRate { value } => set(param("record-particles-rate"), value),
+            SetCommand::RecordFieldsRate { value } => set(param("record-fields-rate"), value),
             SetCommand::PublishRate { stream, value } => {
                 let p = params::find("publish-rate", Some(stream.stream()))
                     .expect("rate parameter in the table");
@@ -288,10 +289,11 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             )
         ),
         format!(
-            "rates       status {} Hz, fields {} Hz, particles {} Hz, recorded particles {} Hz",
+            "rates       status {} Hz, fields {} Hz, particles {} Hz, recorded fields {} Hz, particles {} Hz",
             n(s.status_rate_hz, 2),
             n(s.fields_rate_hz, 2),
             n(s.particles_rate_hz, 2),
+            n(s.record_fields_rate_hz, 2),
             n(s.record_particles_rate_hz, 2)
         ),
         format!(

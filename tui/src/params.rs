@@ -88,6 +88,7 @@ impl Parameter {
             (Command::SetPublishRate, Some(Stream::Fields)) => status.fields_rate_hz,
             (Command::SetPublishRate, Some(Stream::Particles)) => status.particles_rate_hz,
             (Command::SetRecordParticlesRate, _) => status.record_particles_rate_hz,
+            (Command::SetRecordFieldsRate, _) => status.record_fields_rate_hz,
             _ => f64::NAN,
         }
     }
@@ -156,7 +157,7 @@ const fn p(
 }
 
 /// Every settable parameter, in editor order.
-pub const PARAMETERS: [Parameter; 8] = [
+pub const PARAMETERS: [Parameter; 9] = [
     p(
         "wall-velocity",
         "wall velocity V",
@@ -230,6 +231,17 @@ pub const PARAMETERS: [Parameter; 8] = [
         "recorded particles rate (0: none)",
         "Hz",
         Command::SetRecordParticlesRate,
+        None,
+        Allowed::Closed {
+            min: 0.0,
+            max: MAX_RATE_HZ,
+        },
+    ),
+    p(
+        "record-fields-rate",
+        "recorded fields rate (0: none)",
+        "Hz",
+        Command::SetRecordFieldsRate,
         None,
         Allowed::Closed {
             min: 0.0,

@@ -89,6 +89,7 @@ pub fn status(t: f64, seq: u64) -> StatusFrame {
         fields_rate_hz: 1.0,
         particles_rate_hz: 1.0,
         record_particles_rate_hz: 0.0,
+        record_fields_rate_hz: 0.0,
         checkpoint_every_s: 0.0,
         last_checkpoint_step: 0,
         events: 0,

@@ -623,6 +623,11 @@ impl Loop {
             } else {
                 0.0
             },
+            record_fields_rate_hz: if self.r.recorder.is_some() {
+                self.r.rates.record_fields_hz
+            } else {
+                0.0
+            },
             checkpoint_every_s: self.r.checkpoint_every,
             last_checkpoint_step: self.last_checkpoint_step,
             events: self.seq[3],

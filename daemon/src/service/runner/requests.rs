@@ -204,14 +204,19 @@ impl Loop {
                 self.emit(EventKind::Rate, v, old, text.clone());
                 self.reply(Ok, v, text)
             }
-            Command::SetRecordParticlesRate => {
+            Command::SetRecordParticlesRate | Command::SetRecordFieldsRate => {
+                let what = if command == Command::SetRecordFieldsRate {
+                    "fields"
+                } else {
+                    "particles"
+                };
                 let v = q.value;
                 if !(v.is_finite() && (0.0..=MAX_RATE_HZ).contains(&v)) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
                         format!(
-                            "record-particles-rate = {v} Hz: allowed 0..={MAX_RATE_HZ} Hz (0: none)"
+                            "record-{what}-rate = {v} Hz: allowed 0..={MAX_RATE_HZ} Hz (0: none)"
                         ),
                     );
                 }
@@ -222,8 +227,13 @@ impl Loop {
                         "this daemon is not recording (start it with --record FILE.mcap)",
                     );
                 }
-                let old = std::mem::replace(&mut self.r.rates.record_particles_hz, v);
-                let text = format!("recorded particle snapshots {old} → {v} Hz");
+                let rate = if command == Command::SetRecordFieldsRate {
+                    &mut self.r.rates.record_fields_hz
+                } else {
+                    &mut self.r.rates.record_particles_hz
+                };
+                let old = std::mem::replace(rate, v);
+                let text = format!("recorded {what} {old} → {v} Hz");
                 self.emit(EventKind::Rate, v, old, text.clone());
                 self.reply(Ok, v, text)
             }
