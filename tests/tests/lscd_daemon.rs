@@ -18,15 +18,26 @@ fn ask(name: &str, q: ControlRequest) -> lsc_shared::protocol::ControlReply {
 /// The demo cell runs for ever here (until 100 s, several hours); tests stop it.
 const LONG_DEMO: &[&str] = &["--preset", "demo", "--until", "100", "--threads", "1"];
 
-#[test]
-fn control_requests_are_answered_and_recorded() {
-    let dir = scratch("control");
-    let name = unique_name("control");
-    let rec = dir.join("run.mcap");
+/// A long demo daemon recording to `<scratch>/<tag>.mcap` with `extra` arguments: its scratch
+/// directory, name, recording and handle.
+fn recording_demo(
+    tag: &str,
+    extra: &[&str],
+) -> (std::path::PathBuf, String, std::path::PathBuf, Daemon) {
+    let dir = scratch(tag);
+    let name = unique_name(tag);
+    let rec = dir.join(format!("{tag}.mcap"));
     let rec_s = rec.to_string_lossy().into_owned();
     let mut args = LONG_DEMO.to_vec();
-    args.extend(["--record", &rec_s, "--average-from", "0"]);
-    let mut d = Daemon::start(&dir, &name, &args);
+    args.extend(["--record", &rec_s]);
+    args.extend_from_slice(extra);
+    let d = Daemon::start(&dir, &name, &args);
+    (dir, name, rec, d)
+}
+
+#[test]
+fn control_requests_are_answered_and_recorded() {
+    let (dir, name, rec, mut d) = recording_demo("control", &["--average-from", "0"]);
     let s = client::wait_for(&name, 30, |s| s.header.step > 0);
     assert_eq!(s.scene.as_str(), "demo");
     assert_eq!(s.run_state(), RunState::Filling);
@@ -221,13 +232,7 @@ fn a_name_is_taken_once_and_two_daemons_run_side_by_side() {
 
 #[test]
 fn sigterm_closes_the_recording_and_writes_a_checkpoint() {
-    let dir = scratch("sigterm");
-    let name = unique_name("term");
-    let rec = dir.join("term.mcap");
-    let rec_s = rec.to_string_lossy().into_owned();
-    let mut args = LONG_DEMO.to_vec();
-    args.extend(["--record", &rec_s]);
-    let mut d = Daemon::start(&dir, &name, &args);
+    let (dir, name, rec, mut d) = recording_demo("sigterm", &[]);
     client::wait_for(&name, 30, |s| s.header.step > 100);
     d.signal("TERM");
     assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
@@ -237,6 +242,7 @@ fn sigterm_closes_the_recording_and_writes_a_checkpoint() {
     let events = report["events"].to_string();
     assert!(events.contains("SIGTERM received"), "{events}");
     // A recording is never overwritten.
+    let rec_s = rec.to_string_lossy().into_owned();
     let mut again = vec!["run", "--name", name.as_str(), "--record", rec_s.as_str()];
     again.extend(LONG_DEMO);
     let o = lscd(&again);
@@ -246,13 +252,7 @@ fn sigterm_closes_the_recording_and_writes_a_checkpoint() {
 
 #[test]
 fn after_sigkill_the_recording_reads_and_the_name_is_free_again() {
-    let dir = scratch("sigkill");
-    let name = unique_name("kill");
-    let rec = dir.join("kill.mcap");
-    let rec_s = rec.to_string_lossy().into_owned();
-    let mut args = LONG_DEMO.to_vec();
-    args.extend(["--record", &rec_s, "--flush-every", "0.5"]);
-    let mut d = Daemon::start(&dir, &name, &args);
+    let (dir, name, rec, mut d) = recording_demo("sigkill", &["--flush-every", "0.5"]);
     client::wait_for(&name, 30, |s| s.header.step > 0);
     std::thread::sleep(Duration::from_secs(3));
     let last_seen = client::status(&name).map(|s| s.header.step).unwrap_or(0);
@@ -497,13 +497,7 @@ fn the_guard_halts_the_daemon_which_keeps_serving() {
 /// velocity, checkpoint, stop; everything is in the recording read by an independent reader.
 #[test]
 fn lsc_lists_pauses_steers_checkpoints_and_stops_a_daemon() {
-    let dir = scratch("lsc-ctl");
-    let name = unique_name("ctl");
-    let rec = dir.join("ctl.mcap");
-    let rec_s = rec.to_string_lossy().into_owned();
-    let mut args = LONG_DEMO.to_vec();
-    args.extend(["--record", &rec_s]);
-    let mut d = Daemon::start(&dir, &name, &args);
+    let (_dir, name, rec, mut d) = recording_demo("lsc-ctl", &[]);
     let lsc = |args: &[&str]| {
         std::process::Command::new(lsc_tests::binary("lsc"))
             .args(args)
