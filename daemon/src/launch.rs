@@ -328,6 +328,9 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
         (None, None) if args.fields_out.is_some() => Some(0.8 * scene.time.until),
         (None, None) => None,
     };
+    let sample_every = args
+        .sample_every
+        .or(resume.as_ref().and_then(|c| c.sample_every));
     let needs_averages = services || record_path.is_some() || args.fields_out.is_some();
     let averages = if needs_averages {
         let walls_pending = schedule.as_ref().is_some_and(|s| s.started_at.is_none());
@@ -337,9 +340,6 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
             None if walls_pending => f64::MAX,
             None => stats.time,
         };
-        let sample_every = args
-            .sample_every
-            .or(resume.as_ref().and_then(|c| c.sample_every));
         let mut a = crate::analysis::all_fields_average(&scene, sim.as_ref(), start, sample_every)
             .map_err(|e| {
                 bad_input(format!(
@@ -367,15 +367,11 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
     let checkpoint_every = checkpoint_every
         .or(resume.as_ref().map(|c| c.checkpoint_every))
         .unwrap_or(0.0);
-    if checkpoint_every > 0.0
-        && checkpoint_every < crate::service::runner::MIN_CHECKPOINT_STEPS * dt
-    {
-        return Err(bad_input(format!(
-            "--checkpoint-every = {checkpoint_every}: allowed 0 (off) or at least {:.4e} s ({} time steps)",
-            crate::service::runner::MIN_CHECKPOINT_STEPS * dt,
-            crate::service::runner::MIN_CHECKPOINT_STEPS
-        )));
-    }
+    crate::service::runner::check_checkpoint_every(checkpoint_every, dt).map_err(|allowed| {
+        bad_input(format!(
+            "--checkpoint-every = {checkpoint_every}: {allowed}"
+        ))
+    })?;
     let mut rates = resume.as_ref().map(|c| c.rates).unwrap_or_default();
     if let Some(t) = seconds("--record-fields-every", args.record_fields_every, false)? {
         rates.record_fields_hz = 1.0 / t;
@@ -391,9 +387,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
         end_step,
         averages,
         average_from,
-        sample_every: args
-            .sample_every
-            .or(resume.as_ref().and_then(|c| c.sample_every)),
+        sample_every,
         recorder: None,
         inbox: inbox_rx,
         rates,

@@ -33,6 +33,20 @@ pub const MAX_PUBLISHED_PARTICLES: usize = 20_000;
 pub const MIN_STATUS_RATE_HZ: f64 = 0.2;
 /// Shortest periodic checkpoint interval, in time steps.
 pub const MIN_CHECKPOINT_STEPS: f64 = 1000.0;
+
+/// Check a periodic checkpoint interval of `seconds` (simulated) for time step `dt`; the error
+/// says what is allowed (the caller names the field and value).
+pub fn check_checkpoint_every(seconds: f64, dt: f64) -> Result<(), String> {
+    let min = MIN_CHECKPOINT_STEPS * dt;
+    if seconds.is_finite() && (seconds == 0.0 || seconds >= min) {
+        Ok(())
+    } else {
+        Err(format!(
+            "allowed 0 (off) or at least {} s ({MIN_CHECKPOINT_STEPS} time steps)",
+            num(min)
+        ))
+    }
+}
 /// Latest end time accepted, s.
 pub const MAX_END_TIME: f64 = 1.0e6;
 
@@ -635,12 +649,17 @@ impl Loop {
             ..StatusFrame::default()
         };
         if let Some(a) = &self.r.averages {
-            let st = a.settings();
-            // Before the walls start nothing is averaged: no window yet.
-            frame.averaging_from_s = if st.start_time <= MAX_END_TIME {
-                st.start_time
-            } else {
+            // With the window tied to the walls' start, it is not open before they move.
+            let waiting_for_walls = self.r.average_from.is_none()
+                && self
+                    .r
+                    .schedule
+                    .as_ref()
+                    .is_some_and(|sch| sch.started_at.is_none());
+            frame.averaging_from_s = if waiting_for_walls {
                 f64::NAN
+            } else {
+                a.settings().start_time
             };
             frame.averaging_samples = a.samples();
         }
@@ -728,13 +747,7 @@ impl Loop {
         {
             self.clock.particles = now + step;
             self.seq[2] += 1;
-            let s = self.r.sim.stats();
-            let (h, d) = particles_frame(
-                self.r.sim.as_ref(),
-                &self.r.wall_spheres,
-                MAX_PUBLISHED_PARTICLES,
-                FrameHeader::new(self.seq[2], s.steps, s.time),
-            );
+            let (h, d) = self.particles();
             if let Some(live) = self.live.as_mut() {
                 live.particles(&h, &d);
             }
@@ -744,13 +757,7 @@ impl Loop {
             && self.r.recorder.is_some()
         {
             self.clock.record_particles = now + step;
-            let s = self.r.sim.stats();
-            let (h, d) = particles_frame(
-                self.r.sim.as_ref(),
-                &self.r.wall_spheres,
-                MAX_PUBLISHED_PARTICLES,
-                FrameHeader::new(self.seq[2], s.steps, s.time),
-            );
+            let (h, d) = self.particles();
             // Snapshots may be thinned when the recorder lags; averages and events never are.
             if let Some(rec) = &self.r.recorder
                 && rec.try_send(Record::Particles(h, d)).is_err()
@@ -772,6 +779,17 @@ impl Loop {
                 self.r.recorder = None;
             }
         }
+    }
+
+    /// The grains now, thinned, numbered with the particles stream's last seq.
+    fn particles(&self) -> (lsc_shared::protocol::ParticlesHeader, Vec<f32>) {
+        let s = self.r.sim.stats();
+        particles_frame(
+            self.r.sim.as_ref(),
+            &self.r.wall_spheres,
+            MAX_PUBLISHED_PARTICLES,
+            FrameHeader::new(self.seq[2], s.steps, s.time),
+        )
     }
 
     /// Publish (`live`) and record (`record`) the current averages, where they have new samples

@@ -1,7 +1,7 @@
 //! Control requests: each is checked against the run's state and carried out between two steps;
 //! every path answers, with the reason when it refuses.
 
-use super::{Loop, MAX_END_TIME, MIN_CHECKPOINT_STEPS, MIN_STATUS_RATE_HZ, num};
+use super::{Loop, MAX_END_TIME, MIN_STATUS_RATE_HZ, check_checkpoint_every};
 use crate::physics::GuardTrip;
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_RATE_HZ,
@@ -266,15 +266,11 @@ impl Loop {
             }
             Command::SetCheckpointEvery => {
                 let v = q.value;
-                let min = MIN_CHECKPOINT_STEPS * self.r.sim.dt();
-                if !(v.is_finite() && (v == 0.0 || v >= min)) {
+                if let Err(allowed) = check_checkpoint_every(v, self.r.sim.dt()) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
-                        format!(
-                            "checkpoint-every = {v} s: allowed 0 (off) or at least {} s ({MIN_CHECKPOINT_STEPS} time steps)",
-                            num(min)
-                        ),
+                        format!("checkpoint-every = {v} s: {allowed}"),
                     );
                 }
                 let old = std::mem::replace(&mut self.r.checkpoint_every, v);
