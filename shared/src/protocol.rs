@@ -250,6 +250,27 @@ impl FrameHeader {
     }
 }
 
+/// `ALL` (every variant, in wire-code order), `code` and `from_code` of a fieldless enum whose
+/// discriminants are 0, 1, 2, … in declaration order: the one way the protocol's enums travel.
+macro_rules! wire_codes {
+    ($ty:ident, $what:literal: $($v:ident),+ $(,)?) => {
+        impl $ty {
+            #[doc = concat!("Every ", $what, ", in code order.")]
+            pub const ALL: [$ty; [$(stringify!($v)),+].len()] = [$(Self::$v),+];
+
+            /// The wire code.
+            pub fn code(self) -> u32 {
+                self as u32
+            }
+
+            #[doc = concat!("The ", $what, " of a wire code.")]
+            pub fn from_code(code: u32) -> Option<Self> {
+                Self::ALL.get(code as usize).copied()
+            }
+        }
+    };
+}
+
 /// What the run is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -268,27 +289,9 @@ pub enum RunState {
     Stopping,
 }
 
+wire_codes!(RunState, "state": Filling, Running, Paused, Halted, Finished, Stopping);
+
 impl RunState {
-    /// Every state, in code order.
-    pub const ALL: [RunState; 6] = [
-        Self::Filling,
-        Self::Running,
-        Self::Paused,
-        Self::Halted,
-        Self::Finished,
-        Self::Stopping,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    /// The state of a wire code.
-    pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.get(code as usize).copied()
-    }
-
     /// Lower-case name, as `lsc list` prints it.
     pub fn name(self) -> &'static str {
         match self {
@@ -548,35 +551,12 @@ pub enum EventKind {
     Stopping,
 }
 
+wire_codes!(EventKind, "kind":
+    Started, WallsStarted, Paused, Resumed, Stepped, WallVelocity, AveragingWindow, Rate, EndTime,
+    Checkpoint, Warning, GuardTripped, Finished, Stopping,
+);
+
 impl EventKind {
-    /// Every kind, in code order.
-    pub const ALL: [EventKind; 14] = [
-        Self::Started,
-        Self::WallsStarted,
-        Self::Paused,
-        Self::Resumed,
-        Self::Stepped,
-        Self::WallVelocity,
-        Self::AveragingWindow,
-        Self::Rate,
-        Self::EndTime,
-        Self::Checkpoint,
-        Self::Warning,
-        Self::GuardTripped,
-        Self::Finished,
-        Self::Stopping,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    /// The kind of a wire code.
-    pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.get(code as usize).copied()
-    }
-
     /// Lower-case name (the JSON spelling).
     pub fn name(self) -> &'static str {
         match self {
@@ -786,33 +766,12 @@ pub enum Command {
     SetRecordFieldsRate,
 }
 
+wire_codes!(Command, "command":
+    Pause, Resume, Step, SetWallVelocity, SetAveragingFrom, SetPublishRate,
+    SetRecordParticlesRate, SetEndTime, SetCheckpointEvery, Checkpoint, Stop, SetRecordFieldsRate,
+);
+
 impl Command {
-    /// Every command, in code order.
-    pub const ALL: [Command; 12] = [
-        Self::Pause,
-        Self::Resume,
-        Self::Step,
-        Self::SetWallVelocity,
-        Self::SetAveragingFrom,
-        Self::SetPublishRate,
-        Self::SetRecordParticlesRate,
-        Self::SetEndTime,
-        Self::SetCheckpointEvery,
-        Self::Checkpoint,
-        Self::Stop,
-        Self::SetRecordFieldsRate,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    /// The command of a wire code.
-    pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.get(code as usize).copied()
-    }
-
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {
@@ -913,27 +872,9 @@ pub enum ReplyCode {
     Failed,
 }
 
-impl ReplyCode {
-    /// Every code, in code order.
-    pub const ALL: [ReplyCode; 6] = [
-        Self::Ok,
-        Self::InvalidValue,
-        Self::NotAllowed,
-        Self::UnknownCommand,
-        Self::VersionMismatch,
-        Self::Failed,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    /// The reply code of a wire code.
-    pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.get(code as usize).copied()
-    }
-}
+wire_codes!(ReplyCode, "reply code":
+    Ok, InvalidValue, NotAllowed, UnknownCommand, VersionMismatch, Failed,
+);
 
 /// The reply to a control request.
 #[repr(C)]
