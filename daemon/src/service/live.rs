@@ -62,13 +62,9 @@ pub fn daemon_node(name: &str) -> Result<Node<ipc::Service>, String> {
 impl LivePorts {
     /// Open (or take over) the services of daemon `name`; refused when another live daemon holds
     /// them.
-    pub fn open(names: &ServiceNames) -> Result<Self, OpenError> {
-        let name = names
-            .status
-            .trim_start_matches("lsc/")
-            .trim_end_matches("/status")
-            .to_string();
-        let node = daemon_node(&name).map_err(OpenError::Other)?;
+    pub fn open(name: &str) -> Result<Self, OpenError> {
+        let names = ServiceNames::new(name).map_err(|e| OpenError::Other(e.to_string()))?;
+        let node = daemon_node(name).map_err(OpenError::Other)?;
         let attrs = client_requirements().map_err(|e| OpenError::Other(e.to_string()))?;
         let other = |what: &str, e: &dyn std::fmt::Debug| {
             OpenError::Other(format!(

@@ -54,8 +54,8 @@ pub fn serve(
     inbox: std::sync::mpsc::Sender<Inbox>,
     options: ServeOptions,
 ) -> Result<RunOutcome, ServeError> {
-    let names =
-        ServiceNames::new(&runner.daemon).map_err(|e| ServeError::BadInput(e.to_string()))?;
+    ServiceNames::new(&runner.daemon).map_err(|e| ServeError::BadInput(e.to_string()))?;
+    let daemon = runner.daemon.clone();
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         pool = pool.num_threads(n);
@@ -70,7 +70,7 @@ pub fn serve(
         std::sync::mpsc::sync_channel::<Option<tokio::sync::mpsc::Sender<Record>>>(1);
     let (done_tx, done_rx) = tokio::sync::oneshot::channel::<()>();
     let services = options.services;
-    let thread_names = names.clone();
+    let thread_daemon = daemon.clone();
     let sim_thread = std::thread::Builder::new()
         .name("lscd-sim".to_string())
         .spawn(move || {
@@ -78,7 +78,7 @@ pub fn serve(
             pool.install(move || {
                 let mut live = None;
                 if services {
-                    match LivePorts::open(&thread_names) {
+                    match LivePorts::open(&thread_daemon) {
                         Ok(ports) => live = Some(ports),
                         Err(e) => {
                             let _ = opened_tx.send(Err(e));
@@ -149,7 +149,7 @@ pub fn serve(
             ));
         }
         let control_task =
-            services.then(|| tokio::task::spawn_local(control(names, inbox.clone())));
+            services.then(|| tokio::task::spawn_local(control(daemon, inbox.clone())));
         signals(inbox, done_rx).await;
         if let Some(t) = control_task {
             t.abort();
@@ -201,12 +201,9 @@ async fn signals(
 }
 
 /// Answer control requests: each goes to the simulation thread, which replies between steps.
-async fn control(names: ServiceNames, inbox: std::sync::mpsc::Sender<Inbox>) {
+async fn control(daemon: String, inbox: std::sync::mpsc::Sender<Inbox>) {
     let serve = || -> Result<_, String> {
-        let daemon = names
-            .control
-            .trim_start_matches("lsc/")
-            .trim_end_matches("/control");
+        let names = ServiceNames::new(&daemon).map_err(|e| e.to_string())?;
         let node = daemon_node(&format!("{daemon}/control"))?;
         let attrs = client_requirements().map_err(|e| e.to_string())?;
         let name: ServiceName = names
