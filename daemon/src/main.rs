@@ -126,13 +126,7 @@ fn other(message: impl Into<String>) -> Failure {
 /// Run `f` inside a rayon pool of `threads` workers (default: one per core). Running the time
 /// loop on a pool thread lets parallel passes start without waking the caller each time.
 fn with_threads<R: Send>(threads: Option<u32>, f: impl FnOnce() -> R + Send) -> Result<R, Failure> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        builder = builder.num_threads(t as usize);
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| other(format!("cannot start the worker threads: {e}")))?;
+    let pool = lsc_daemon::run::thread_pool(threads.map(|t| t as usize)).map_err(other)?;
     Ok(pool.install(f))
 }
 

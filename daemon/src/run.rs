@@ -270,6 +270,17 @@ pub struct SettledState {
 /// The `kind` of a settled-state file.
 pub const SETTLED_STATE_KIND: &str = "lsc settled state";
 
+/// A rayon pool of `threads` workers (default: one per core), for the time loop to run in.
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n);
+    }
+    builder
+        .build()
+        .map_err(|e| format!("cannot start the worker threads: {e}"))
+}
+
 /// Write `value` as JSON to `path` atomically (a temporary file renamed over it), so a reader
 /// never sees half a file.
 pub fn write_json_atomically(path: &std::path::Path, value: &impl Serialize) -> Result<(), String> {

@@ -56,13 +56,7 @@ pub fn serve(
 ) -> Result<RunOutcome, ServeError> {
     ServiceNames::new(&runner.daemon).map_err(|e| ServeError::BadInput(e.to_string()))?;
     let daemon = runner.daemon.clone();
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = options.threads {
-        pool = pool.num_threads(n);
-    }
-    let pool = pool
-        .build()
-        .map_err(|e| ServeError::Other(format!("cannot start the worker threads: {e}")))?;
+    let pool = crate::run::thread_pool(options.threads).map_err(ServeError::Other)?;
     // The simulation thread opens the live ports (they are not Send), reports, then waits for
     // its recorder queue and runs.
     let (opened_tx, opened_rx) = std::sync::mpsc::sync_channel::<Result<(), OpenError>>(1);
