@@ -1,12 +1,14 @@
 //! `lscd run`: read the scene (or a checkpoint), build the engine, and run it as a daemon (live
 //! services, control, recording, checkpoints) or headless.
 
-use crate::run::{SETTLED_STATE_KIND, SettledState};
+use crate::args::{count_at_least_one, seconds_above_zero, seconds_at_least_zero};
+use crate::error::CommandError;
 use crate::scene::{BuildOptions, build, presets};
 use crate::service::checkpoint::ScheduleState;
+use crate::service::state_files::{SETTLED_STATE_KIND, SettledState};
 use crate::service::{
     Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, RunOutcome, Runner,
-    ServeError, ServeOptions, segment_path, serve,
+    ServeOptions, segment_path, serve,
 };
 use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
 use lsc_shared::scene::Scene;
@@ -49,17 +51,17 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     pub checkpoint: Option<PathBuf>,
     /// Write a checkpoint every this many simulated seconds (default: none).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
     pub checkpoint_every: Option<f64>,
     /// Record the field averages every this many wall seconds (default 5; live they are published
     /// every second).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = seconds_above_zero)]
     pub record_fields_every: Option<f64>,
     /// Flush the recording every this many wall seconds (the most a SIGKILL can lose; default 1).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = seconds_above_zero)]
     pub flush_every: Option<f64>,
     /// Simulated end time, s (overrides the scene's time.until).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
     pub until: Option<f64>,
     /// Worker threads of the force computation (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
@@ -79,10 +81,10 @@ pub struct RunArgs {
     pub fields_out: Option<PathBuf>,
     /// Start of the averaging window, s (default: 80 % of the end time with --fields-out, as the
     /// paper's 80–100 s; otherwise when the walls start, so a live view shows the band forming).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
     pub average_from: Option<f64>,
     /// Sample the fields every this many steps (default 200).
-    #[arg(long)]
+    #[arg(long, value_parser = count_at_least_one::<u64>)]
     pub sample_every: Option<u64>,
     /// Shear cell: write the settled filling here when the walls start (JSON).
     #[arg(long)]
@@ -93,31 +95,16 @@ pub struct RunArgs {
     pub start_from: Option<PathBuf>,
 }
 
-/// A failure of `lscd run` with its exit status (2 bad input, 1 anything else).
-#[derive(Debug)]
-pub struct LaunchError {
-    /// Exit status.
-    pub code: u8,
-    /// What went wrong.
-    pub message: String,
+fn bad_input(message: impl Into<String>) -> CommandError {
+    CommandError::bad_input(message)
 }
 
-fn bad_input(message: impl Into<String>) -> LaunchError {
-    LaunchError {
-        code: 2,
-        message: message.into(),
-    }
-}
-
-fn other(message: impl Into<String>) -> LaunchError {
-    LaunchError {
-        code: 1,
-        message: message.into(),
-    }
+fn other(message: impl Into<String>) -> CommandError {
+    CommandError::failed(message)
 }
 
 /// Read a scene file or a preset.
-pub fn load_scene(path: Option<&PathBuf>, preset: Option<&str>) -> Result<Scene, LaunchError> {
+pub fn load_scene(path: Option<&PathBuf>, preset: Option<&str>) -> Result<Scene, CommandError> {
     match path {
         None => {
             let name = preset.unwrap_or(DEFAULT_PRESET);
@@ -137,19 +124,7 @@ pub fn load_scene(path: Option<&PathBuf>, preset: Option<&str>) -> Result<Scene,
     }
 }
 
-fn seconds(flag: &str, v: Option<f64>, allowed_zero: bool) -> Result<Option<f64>, LaunchError> {
-    match v {
-        Some(t) if !(t.is_finite() && (t > 0.0 || (allowed_zero && t == 0.0))) => {
-            Err(bad_input(format!(
-                "{flag} = {t}: allowed a finite number of seconds {}",
-                if allowed_zero { ">= 0" } else { "> 0" }
-            )))
-        }
-        _ => Ok(v),
-    }
-}
-
-fn read_settled(path: &PathBuf) -> Result<SettledState, LaunchError> {
+fn read_settled(path: &PathBuf) -> Result<SettledState, CommandError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         bad_input(format!(
             "--start-from = {}: cannot read it: {e}",
@@ -173,7 +148,7 @@ fn read_settled(path: &PathBuf) -> Result<SettledState, LaunchError> {
 }
 
 /// `lscd run`; returns how the run ended (a guard trip is an error, exit status 1).
-pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
+pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let resume = match &args.resume {
         Some(p) => Some(Checkpoint::read(p).map_err(bad_input)?),
         None => None,
@@ -183,27 +158,18 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
             .map_err(|e| bad_input(format!("--resume: the checkpoint's scene: {e}")))?,
         None => load_scene(args.scene.as_ref(), args.preset.as_deref())?,
     };
-    if let Some(t) = seconds("--until", args.until, true)? {
+    if let Some(t) = args.until {
         scene.time.until = t;
     }
     if args.dump_scene {
         print!("{}", scene.to_toml());
         return Ok(RunOutcome::default());
     }
-    let checkpoint_every = seconds("--checkpoint-every", args.checkpoint_every, true)?;
-    let flush_every = seconds("--flush-every", args.flush_every, false)?
+    let checkpoint_every = args.checkpoint_every;
+    let flush_every = args
+        .flush_every
         .map(Duration::from_secs_f64)
         .unwrap_or(DEFAULT_FLUSH_EVERY);
-    if let Some(t) = args.average_from
-        && !(t.is_finite() && t >= 0.0)
-    {
-        return Err(bad_input(format!(
-            "--average-from = {t}: allowed a finite number of seconds >= 0"
-        )));
-    }
-    if args.sample_every == Some(0) {
-        return Err(bad_input("--sample-every = 0: allowed at least 1 step"));
-    }
     let name = match (&args.name, &resume) {
         (Some(n), _) => n.clone(),
         (None, Some(c)) => c.daemon.clone(),
@@ -373,7 +339,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
         ))
     })?;
     let mut rates = resume.as_ref().map(|c| c.rates).unwrap_or_default();
-    if let Some(t) = seconds("--record-fields-every", args.record_fields_every, false)? {
+    if let Some(t) = args.record_fields_every {
         rates.record_fields_hz = 1.0 / t;
     }
     let (inbox_tx, inbox_rx) = std::sync::mpsc::channel::<Inbox>();
@@ -427,11 +393,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, LaunchError> {
             record,
             flush_every,
         },
-    )
-    .map_err(|e| match e {
-        ServeError::BadInput(m) => bad_input(m),
-        ServeError::Other(m) => other(m),
-    })?;
+    )?;
     match &outcome.guard_trip {
         Some(trip) => Err(other(format!("run stopped: {trip}"))),
         None => Ok(outcome),

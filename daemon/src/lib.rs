@@ -6,16 +6,13 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
+pub mod args;
 pub mod bench;
+pub mod error;
 pub mod launch;
 pub mod math;
-pub mod overhead;
 pub mod physics;
-pub mod precision;
-pub mod run;
 pub mod scene;
 pub mod service;
 pub mod shape;
-pub mod stability;
-pub mod statistics;
 pub mod verify;

@@ -53,14 +53,6 @@ pub fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// a += b
-#[inline(always)]
-pub fn add_assign(a: &mut Vec3, b: Vec3) {
-    a[0] += b[0];
-    a[1] += b[1];
-    a[2] += b[2];
-}
-
 /// True when every component is finite.
 #[inline(always)]
 pub fn is_finite(a: Vec3) -> bool {

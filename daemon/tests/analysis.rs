@@ -986,7 +986,8 @@ fn print_analysis_cost(label: &str, sim: &mut dyn Simulation, grid_spec: GridSpe
 #[test]
 #[ignore = "timing on the 4318-grain bench bed and paper AR = 5 cell (minutes); run with --ignored --nocapture"]
 fn analysis_cost_on_the_bench_bed_and_the_paper_cell() {
-    let scene = lsc_daemon::bench::bench_scene(lsc_daemon::bench::REFERENCE_SPHERES);
+    let scene =
+        lsc_daemon::scene::anchors::bench_scene(lsc_daemon::scene::anchors::REFERENCE_SPHERES);
     let mut sim = simulation(&scene);
     let settle = (lsc_daemon::bench::SETTLE_TIME / sim.dt()).round() as u64;
     for _ in 0..settle {

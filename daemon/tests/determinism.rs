@@ -1,7 +1,7 @@
 //! Same scene, same seed, same thread count → same trajectory; and 1 vs 2 threads give the same
 //! bits (fixed work chunks, fixed summation order).
 
-use lsc_daemon::bench::bench_scene;
+use lsc_daemon::scene::anchors::bench_scene;
 use lsc_daemon::scene::{BuildOptions, build};
 
 /// Positions, velocities and spins of a frictional bed after `steps` steps, as raw bits.

@@ -208,7 +208,7 @@ fn rod_dropped_on_its_end_topples_and_comes_to_rest() {
 /// quaternion update without bodies, and the start-up stages say so.
 #[test]
 fn stages_leave_out_what_the_scene_does_not_need() {
-    let mut spheres = lsc_daemon::bench::bench_scene(300);
+    let mut spheres = lsc_daemon::scene::anchors::bench_scene(300);
     spheres.material.friction = 0.0;
     let sim = build(&spheres, BuildOptions::default()).unwrap().simulation;
     assert_eq!(sim.history_bytes(), 0, "μ = 0 stores no tangential history");

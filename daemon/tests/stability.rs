@@ -2,11 +2,11 @@
 //! have its expected outcome (passed, refused, caught or pending), and the time-step sweep of
 //! the elastic impact must converge at second order.
 
-use lsc_daemon::precision::{
+use lsc_daemon::verify::precision::{
     GrainPileSettings, PackingSettings, WorkPrecisionReport, WorkPrecisionSettings, elastic_sweep,
     grain_pile_sweep, hertz_contact_time_constant, observed_order, packing_sweep, plot_svg,
 };
-use lsc_daemon::stability::{
+use lsc_daemon::verify::stability::{
     self, Outcome, StabilityCase, YOUNGS_MODULI, dense_packing_case, elastic_energy_case,
     friction_case, initial_overlap_case, multisphere_case, overdamped_case, time_step_case,
 };

@@ -1,8 +1,9 @@
 //! The statistical-error report on a tiny sheared cell: read-outs grow in averaging time and
 //! batches, and the standard errors become finite once there are batches to compare.
 
-use lsc_daemon::scene::presets::{PAPER_DIAMETER, cell_scene};
-use lsc_daemon::statistics::{HEADLINES, StatisticsSettings, run_statistics};
+use lsc_daemon::scene::paper::PAPER_DIAMETER;
+use lsc_daemon::scene::presets::cell_scene;
+use lsc_daemon::verify::statistics::{HEADLINES, StatisticsSettings, run_statistics};
 use lsc_shared::scene::{Layout, Material, ShapeSpec};
 
 #[test]
@@ -51,7 +52,7 @@ fn errors_are_read_out_as_the_averaging_grows() {
     let [value, error] = last.values[k];
     assert!(value > 0.2 && value < 0.8, "{value}");
     assert!(error.is_finite() && error >= 0.0, "{error}");
-    let svg = lsc_daemon::statistics::plot_statistics_svg(&report).unwrap();
+    let svg = lsc_daemon::verify::statistics::plot_statistics_svg(&report).unwrap();
     assert!(
         svg.starts_with("<svg") && svg.contains("1/√t"),
         "{}",

@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod fields;
+pub mod format;
 pub mod protocol;
 pub mod record;
 pub mod scene;

@@ -1,21 +1,6 @@
 //! Number and time formatting shared by `lsc ctl` and the views (SI values in, short text out).
 
-/// A duration in seconds as `1 h 52 m`, `3 m 05 s`, `12.4 s`; `—` when not finite.
-pub fn duration(seconds: f64) -> String {
-    if !seconds.is_finite() || seconds < 0.0 {
-        return "—".to_string();
-    }
-    let s = seconds.round() as u64;
-    if s >= 86_400 {
-        format!("{} d {} h", s / 86_400, (s % 86_400) / 3600)
-    } else if s >= 3600 {
-        format!("{} h {:02} m", s / 3600, (s % 3600) / 60)
-    } else if s >= 60 {
-        format!("{} m {:02} s", s / 60, s % 60)
-    } else {
-        format!("{seconds:.1} s")
-    }
-}
+pub use lsc_shared::format::duration;
 
 /// A clock position `m:ss` (replay).
 pub fn clock(seconds: f64) -> String {

@@ -8,6 +8,7 @@
 //! flight and the energy without drift; translation is velocity Verlet as for spheres.
 
 use crate::math::{Vec3, add, cross, scale, sub};
+use crate::physics::parallel::split_by_bounds;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
@@ -331,18 +332,6 @@ fn body_kinetic_energy(mass: f64, velocity: Vec3, pi: Vec3, inertia: Vec3) -> f6
     0.5 * mass * crate::math::norm2(velocity)
         + 0.5
             * (pi[0] * pi[0] / inertia[0] + pi[1] * pi[1] / inertia[1] + pi[2] * pi[2] / inertia[2])
-}
-
-/// Split `slice` into consecutive pieces `bounds[k]..bounds[k + 1]` (bounds ascending, starting
-/// at 0 and ending at the slice length), for parallel work on variable-size groups.
-pub fn split_by_bounds<'a, T>(mut slice: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
-    let mut parts = Vec::with_capacity(bounds.len().saturating_sub(1));
-    for w in bounds.windows(2) {
-        let (head, tail) = slice.split_at_mut(w[1] - w[0]);
-        parts.push(head);
-        slice = tail;
-    }
-    parts
 }
 
 #[cfg(test)]

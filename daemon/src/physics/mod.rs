@@ -1,5 +1,5 @@
 //! The physics engine: sphere state, contact laws, neighbour search, boundaries, integration,
-//! time-step selection and the stability guard (DESIGN §3).
+//! time-step selection and the stability guard.
 
 pub mod body;
 pub mod boundary;
@@ -8,17 +8,19 @@ pub mod engine;
 pub mod guard;
 pub mod material;
 pub mod neighbour;
+pub mod parallel;
+pub mod simulation;
+pub mod snapshot;
 pub mod state;
 pub mod timestep;
 
 pub use body::BodySet;
 pub use boundary::{Periodicity, PlaneWall};
 pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
-pub use engine::{
-    ContactView, Engine, EngineSettings, EngineSnapshot, OverlapRecord, SNAPSHOT_FORMAT,
-    Simulation, StepStats,
-};
+pub use engine::Engine;
 pub use guard::GuardTrip;
 pub use material::{PairCoefficients, PairTable};
+pub use simulation::{ContactView, EngineSettings, OverlapRecord, Simulation, StepStats};
+pub use snapshot::{EngineSnapshot, SNAPSHOT_FORMAT};
 pub use state::{SphereInit, SphereState};
 pub use timestep::TimeStepReport;

@@ -2,13 +2,17 @@
 //! the time step chosen (or a user step checked against the stability limit), the tangential law
 //! picked (no history when μ = 0), initial overlaps checked.
 
+pub mod anchors;
 mod bodies;
 mod generate;
+pub mod paper;
 pub mod presets;
+mod schedule;
 
 pub use bodies::template;
 
 pub use generate::{Rng, place_spheres};
+pub use schedule::ShearSchedule;
 
 use crate::math::{Vec3, norm};
 use crate::physics::timestep::{hertz_contact_time, pair_stability_limit, rayleigh_time};
@@ -31,7 +35,7 @@ pub struct BuildOptions {
 /// A scene made ready to run.
 pub struct BuiltScene {
     /// The shear cell's wall schedule (settle, then shear), if the scene has a cell.
-    pub schedule: Option<crate::run::ShearSchedule>,
+    pub schedule: Option<ShearSchedule>,
     /// Sphere indices of the cell's wall spheres (empty without a cell).
     pub wall_spheres: std::ops::Range<usize>,
     /// The engine.
@@ -494,7 +498,7 @@ fn build_with_impact_speed(
         } else {
             bodies.mass[0]
         };
-        crate::run::ShearSchedule {
+        ShearSchedule {
             walls: (0, 1),
             shear_velocity: cell.shear_velocity,
             settle_kinetic_energy: cell.settle_kinetic_energy.unwrap_or(

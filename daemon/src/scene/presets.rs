@@ -6,14 +6,9 @@ use lsc_shared::scene::{
     TimeSettings,
 };
 
-/// Volume-equivalent diameter d_p of the paper, m.
-pub const PAPER_DIAMETER: f64 = 8.55e-3;
-/// Bodies per paper run.
-pub const PAPER_BODIES: usize = 4318;
-/// Shear velocity V_x of the paper, m/s.
-pub const PAPER_SHEAR_VELOCITY: f64 = 0.038;
-/// Simulated length of a paper run, s.
-pub const PAPER_DURATION: f64 = 100.0;
+use super::paper::{
+    PAPER_BODIES, PAPER_DIAMETER, PAPER_DURATION, PAPER_SHEAR_VELOCITY, layout_suffix, paper_series,
+};
 
 /// A named preset and how it is made.
 #[derive(Debug, Clone)]
@@ -26,48 +21,20 @@ pub struct Preset {
     pub scene: Scene,
 }
 
-/// The paper's shapes as presets: (name suffix, shape). AR 1 is a sphere in both series; AR 1.2–1.8
-/// exist only with overlapping subspheres (touching ones need a whole number of spheres).
+/// The paper's shapes as presets: (name suffix, shape), the overlapping series then the touching
+/// one; AR 1 is a sphere in both series.
 fn paper_shapes() -> Vec<(String, ShapeSpec)> {
-    let mut out = Vec::new();
-    for layout in [Layout::Overlapping, Layout::Touching] {
-        let suffix = match layout {
-            Layout::Overlapping => "overlap",
-            Layout::Touching => "touching",
-        };
-        out.push((
-            format!("ar1-{suffix}"),
-            ShapeSpec {
-                aspect_ratio: 1.0,
-                layout: Layout::Touching,
-                subspheres: 1,
-            },
-        ));
-        let ars: &[(f64, usize)] = match layout {
-            Layout::Overlapping => &[
-                (1.2, 2),
-                (1.4, 2),
-                (1.6, 2),
-                (1.8, 2),
-                (2.0, 3),
-                (3.0, 5),
-                (4.0, 7),
-                (5.0, 9),
-            ],
-            Layout::Touching => &[(2.0, 2), (3.0, 3), (4.0, 4), (5.0, 5)],
-        };
-        for &(ar, n) in ars {
-            out.push((
-                format!("ar{ar}-{suffix}"),
-                ShapeSpec {
-                    aspect_ratio: ar,
-                    layout,
-                    subspheres: n,
-                },
-            ));
-        }
-    }
-    out
+    [Layout::Overlapping, Layout::Touching]
+        .into_iter()
+        .flat_map(|layout| {
+            paper_series(layout).into_iter().map(move |shape| {
+                (
+                    format!("ar{}-{}", shape.aspect_ratio, layout_suffix(layout)),
+                    shape,
+                )
+            })
+        })
+        .collect()
 }
 
 /// A shear cell of `cells_x` × `cells_y` wall-sphere diameters filled with `count` grains of

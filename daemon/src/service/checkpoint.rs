@@ -2,8 +2,8 @@
 //! the engine snapshot, the shear schedule, the run's settings and where its recording stands.
 //! Written atomically (temporary file + rename), so a crash never leaves half a checkpoint.
 
+use super::state_files::write_json_atomically;
 use crate::physics::EngineSnapshot;
-use crate::run::write_json_atomically;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

@@ -1,17 +1,19 @@
 //! The long-running daemon: one simulation thread (with its rayon pool) owns the state and takes
 //! requests between steps; a tokio runtime on the main thread hosts the control server, the MCAP
-//! recorder (fed through a bounded queue) and signal handling (DESIGN §5).
+//! recorder (fed through a bounded queue) and signal handling.
 
 pub mod checkpoint;
 pub mod frames;
 pub mod live;
 pub mod recorder;
 pub mod runner;
+pub mod state_files;
 
 pub use checkpoint::{Checkpoint, Rates, segment_path};
 pub use recorder::{DEFAULT_FLUSH_EVERY, Record, Recorder, RecordingInfo};
 pub use runner::{Inbox, RunFiles, RunOutcome, Runner};
 
+use crate::error::CommandError;
 use iceoryx2::prelude::*;
 use live::{LivePorts, OpenError, daemon_node};
 use lsc_shared::protocol::{
@@ -26,15 +28,6 @@ const CONTROL_TIMEOUT: Duration = Duration::from_secs(30);
 /// Messages queued for the recorder before the simulation thread waits (snapshots are dropped
 /// instead).
 const RECORDER_QUEUE: usize = 256;
-
-/// Why the daemon could not start.
-#[derive(Debug)]
-pub enum ServeError {
-    /// Bad input (a taken name, an existing recording file): exit status 2.
-    BadInput(String),
-    /// Anything else: exit status 1.
-    Other(String),
-}
 
 /// What `serve` needs besides the runner.
 pub struct ServeOptions {
@@ -53,10 +46,11 @@ pub fn serve(
     mut runner: Runner,
     inbox: std::sync::mpsc::Sender<Inbox>,
     options: ServeOptions,
-) -> Result<RunOutcome, ServeError> {
-    ServiceNames::new(&runner.daemon).map_err(|e| ServeError::BadInput(e.to_string()))?;
+) -> Result<RunOutcome, CommandError> {
+    ServiceNames::new(&runner.daemon).map_err(|e| CommandError::BadInput(e.to_string()))?;
     let daemon = runner.daemon.clone();
-    let pool = crate::run::thread_pool(options.threads).map_err(ServeError::Other)?;
+    let pool =
+        crate::physics::parallel::thread_pool(options.threads).map_err(CommandError::Failed)?;
     // The simulation thread opens the live ports (they are not Send), reports, then waits for
     // its recorder queue and runs.
     let (opened_tx, opened_rx) = std::sync::mpsc::sync_channel::<Result<(), OpenError>>(1);
@@ -90,19 +84,19 @@ pub fn serve(
                 Some(outcome)
             })
         })
-        .map_err(|e| ServeError::Other(format!("cannot start the simulation thread: {e}")))?;
+        .map_err(|e| CommandError::Failed(format!("cannot start the simulation thread: {e}")))?;
     match opened_rx.recv() {
         Ok(Ok(())) => {}
         Ok(Err(OpenError::NameTaken(m))) => {
             let _ = sim_thread.join();
-            return Err(ServeError::BadInput(m));
+            return Err(CommandError::BadInput(m));
         }
         Ok(Err(OpenError::Other(m))) => {
             let _ = sim_thread.join();
-            return Err(ServeError::Other(m));
+            return Err(CommandError::Failed(m));
         }
         Err(_) => {
-            return Err(ServeError::Other(
+            return Err(CommandError::Failed(
                 "the simulation thread ended early".into(),
             ));
         }
@@ -115,14 +109,14 @@ pub fn serve(
             Err(m) => {
                 drop(go_tx);
                 let _ = sim_thread.join();
-                return Err(ServeError::BadInput(m));
+                return Err(CommandError::BadInput(m));
             }
         },
     };
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .map_err(|e| ServeError::Other(format!("cannot start the runtime: {e}")))?;
+        .map_err(|e| CommandError::Failed(format!("cannot start the runtime: {e}")))?;
     let local = tokio::task::LocalSet::new();
     let result = local.block_on(&runtime, async move {
         let mut recorder_task = None;
@@ -138,7 +132,7 @@ pub fn serve(
             )));
         }
         if go_tx.send(queue).is_err() {
-            return Err(ServeError::Other(
+            return Err(CommandError::Failed(
                 "the simulation thread ended early".into(),
             ));
         }
@@ -164,9 +158,9 @@ pub fn serve(
     });
     let outcome = sim_thread
         .join()
-        .map_err(|_| ServeError::Other("the simulation thread panicked".into()))?;
+        .map_err(|_| CommandError::Failed("the simulation thread panicked".into()))?;
     result?;
-    outcome.ok_or_else(|| ServeError::Other("the simulation thread ended early".into()))
+    outcome.ok_or_else(|| CommandError::Failed("the simulation thread ended early".into()))
 }
 
 /// Forward SIGINT/SIGTERM to the simulation thread until it is done.

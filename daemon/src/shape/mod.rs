@@ -20,9 +20,6 @@ use std::fmt;
 
 use serde::Serialize;
 
-/// Volume-equivalent sphere diameter used for every shape in the paper, m.
-pub const PAPER_EQUIVALENT_DIAMETER: f64 = 8.55e-3;
-
 /// Largest accepted subsphere count; guards against absurd allocations from bad input.
 pub const MAX_SUBSPHERES: usize = 1000;
 
@@ -145,32 +142,6 @@ impl ShapeTemplate {
             subspheres: self.subspheres,
         }
     }
-}
-
-/// All 13 shapes of the paper: touching AR = 1…5 (n = AR; AR = 1 is the single sphere),
-/// overlapping AR = 2, 3, 4, 5 with n = 3, 5, 7, 9, and overlapping AR = 1.2, 1.4, 1.6, 1.8.
-///
-/// For AR = 1.2…1.8 we use n = 2: two overlapping spheres reach any AR in (1, 2], it is the
-/// fewest subspheres that can (n must exceed AR for overlap), and it is the natural extension
-/// of the single sphere (AR = 1) towards the AR = 2 shapes.
-pub fn paper_shapes() -> Vec<ShapeSpec> {
-    let touching = (1..=5).map(|n| ShapeSpec {
-        aspect_ratio: n as f64,
-        layout: Layout::Touching,
-        subspheres: n,
-    });
-    let overlapping_long = [(2.0, 3), (3.0, 5), (4.0, 7), (5.0, 9)];
-    let overlapping_short = [(1.2, 2), (1.4, 2), (1.6, 2), (1.8, 2)];
-    let overlapping =
-        overlapping_short
-            .into_iter()
-            .chain(overlapping_long)
-            .map(|(aspect_ratio, subspheres)| ShapeSpec {
-                aspect_ratio,
-                layout: Layout::Overlapping,
-                subspheres,
-            });
-    touching.chain(overlapping).collect()
 }
 
 /// Checks `spec` and returns the spacing in units of the subsphere diameter, `s / d_s`.
@@ -322,8 +293,9 @@ fn sphere_slab(r: f64, c: f64, lo: f64, hi: f64) -> Moments {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::paper::{PAPER_DIAMETER, paper_shapes};
 
-    const DP: f64 = PAPER_EQUIVALENT_DIAMETER;
+    const DP: f64 = PAPER_DIAMETER;
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()

@@ -6,23 +6,25 @@
 //! steps, so a run is the same whatever the clients did apart from those requests, and a resumed
 //! checkpoint continues bit for bit (same thread count).
 
+mod progress;
 mod requests;
 
 use super::checkpoint::{CHECKPOINT_FORMAT, CHECKPOINT_KIND, Checkpoint, Rates, ScheduleState};
 use super::frames::{fields_frame, particles_frame};
 use super::live::LivePorts;
 use super::recorder::Record;
+use super::state_files::{
+    FinalState, RunReport, SETTLED_STATE_KIND, SettledState, write_json_atomically,
+};
 use crate::analysis::RunningAverage;
 use crate::physics::{GuardTrip, Simulation, TimeStepReport};
-use crate::run::{
-    FinalState, RunReport, SETTLED_STATE_KIND, SettledState, ShearSchedule, progress_line,
-    write_json_atomically,
-};
+use crate::scene::ShearSchedule;
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, EventFrame, EventKind, FrameHeader, ReplyCode, RunState,
     StatusFrame, Text,
 };
 use lsc_shared::scene::Scene;
+use progress::progress_line;
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
 use std::time::{Duration, Instant};
@@ -858,7 +860,7 @@ impl Loop {
             "done: t = {:.6} s, {} steps in {} ({:.0} steps/s), {} neighbour builds",
             stats.time,
             steps,
-            crate::run::format_duration(wall),
+            lsc_shared::format::duration(wall),
             steps as f64 / wall.max(1e-9),
             stats.neighbour_builds
         );

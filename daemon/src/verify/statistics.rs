@@ -162,7 +162,7 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
 /// Relative standard error (SE / |value|) against averaging time for every headline, with the
 /// 1/√t line through the first point of the first headline for reference, as an SVG document.
 pub fn plot_statistics_svg(r: &StatisticsReport) -> Result<String, String> {
-    let mut lines: Vec<crate::precision::PlotLine> = Vec::new();
+    let mut lines: Vec<super::plot::PlotLine> = Vec::new();
     for (k, name) in r.headlines.iter().enumerate() {
         let points: Vec<(f64, f64)> = r
             .rows
@@ -179,7 +179,7 @@ pub fn plot_statistics_svg(r: &StatisticsReport) -> Result<String, String> {
         let reference = vec![(t0, e0), (t1, e0 * (t0 / t1).sqrt())];
         lines.push(("1/√t".to_string(), 2, reference));
     }
-    crate::precision::log_log_svg(
+    super::plot::log_log_svg(
         &format!(
             "standard error of the headline averages against averaging time ({})",
             r.scene
@@ -213,6 +213,12 @@ pub fn format_statistics(r: &StatisticsReport) -> String {
     }
     out.push('\n');
     out
+}
+
+impl std::fmt::Display for StatisticsReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&format_statistics(self))
+    }
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! Stiff and extreme cases (`lscd verify --stability`, issue 7 item 3, DESIGN §3.6).
+//! Stiff and extreme cases (`lscd verify stability`).
 //!
 //! Every case builds a scene the way a user's would be built and either runs it to a bounded end
 //! (at most [`MAX_CASE_STEPS`] steps, so nothing can hang) or is stopped before or during the run.
@@ -7,23 +7,20 @@
 //! - `refused`: the builder refused the scene up front (the message names field, value and what
 //!   is allowed);
 //! - `caught`: the stability guard stopped the run (its diagnostic says what and where);
-//! - `pending`: the case needs engine features that do not exist yet (none at present);
 //! - `unphysical`: it ran to the end without a guard trip, but the output failed the check.
 //!
 //! Each case also states the outcome it is expected to have; the matrix (and the tests in
 //! `daemon/tests/stability.rs`) compare the two. No number printed or serialised here is ever
 //! NaN: non-finite figures are left out.
 
+use super::collision::{Collision, glass};
+use super::scenes::{lattice_bed_scene, multisphere_pile_scene};
 use crate::math::{Vec3, dot, is_finite, norm, sub};
 use crate::physics::timestep::hertz_max_overlap;
 use crate::physics::{GuardTrip, PairCoefficients, Simulation};
-use crate::precision::lattice_bed_scene;
+use crate::scene::paper::PAPER_DIAMETER;
 use crate::scene::{BuildOptions, BuiltScene, build};
-use crate::verify::{Collision, PAPER_DIAMETER, glass};
-use lsc_shared::scene::{
-    Domain, FillSpec, Layout, Material, PlaneSpec, Scene, SceneError, ShapeSpec, SphereSpec,
-    TimeSettings, TimeStep,
-};
+use lsc_shared::scene::{Material, Scene, SceneError, SphereSpec, TimeSettings, TimeStep};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -57,8 +54,6 @@ pub enum Outcome {
     Refused,
     /// The stability guard stopped the run with a diagnostic.
     Caught,
-    /// Needs engine features that do not exist yet.
-    Pending,
     /// Ran to the end without a guard trip, but the output failed its check.
     Unphysical,
 }
@@ -70,7 +65,6 @@ impl Outcome {
             Outcome::Passed => "passed",
             Outcome::Refused => "refused",
             Outcome::Caught => "caught",
-            Outcome::Pending => "pending",
             Outcome::Unphysical => "unphysical",
         }
     }
@@ -993,47 +987,6 @@ pub fn time_step_cases() -> Vec<StabilityCase> {
     ]
 }
 
-/// The paper's longest grain: aspect ratio 5 from 9 overlapping subspheres (d_s ≈ 0.54 d_p for
-/// the volume of a d_p sphere), whose subsphere contacts are the smallest and stiffest.
-pub fn aspect_ratio_five() -> ShapeSpec {
-    ShapeSpec {
-        aspect_ratio: 5.0,
-        layout: Layout::Overlapping,
-        subspheres: 9,
-    }
-}
-
-/// `bodies` AR = 5 grains of the paper's material (volume of a d_p sphere each) filled at random
-/// into a 6 d_p × 6 d_p cell, periodic in x and y, 8 d_p tall, over a floor plane, under
-/// gravity, dt = auto.
-pub fn multisphere_pile_scene(bodies: usize) -> Scene {
-    let d = PAPER_DIAMETER;
-    let (width, height) = (6.0 * d, 8.0 * d);
-    let mut scene = Scene::with_domain(Domain {
-        min: [0.0; 3],
-        max: [width, width, height],
-        periodic: [true, true, false],
-        gravity: [0.0, 0.0, -9.81],
-    });
-    scene.name = "AR 5 pile".into();
-    scene.seed = 3;
-    scene.fills.push(FillSpec {
-        count: bodies,
-        shape: aspect_ratio_five(),
-        equivalent_diameter: d,
-        region_min: [0.0; 3],
-        region_max: [width, width, height],
-        material: "default".into(),
-    });
-    scene.planes.push(PlaneSpec {
-        point: [0.0; 3],
-        normal: [0.0, 0.0, 1.0],
-        velocity: [0.0; 3],
-        material: "default".into(),
-    });
-    scene
-}
-
 /// The AR = 5 case: `bodies` grains (see [`multisphere_pile_scene`]) falling and settling for
 /// 0.3 s at dt = auto. Passed when no subsphere sinks through the floor, overlaps stay below the
 /// guard's limit and the pile comes to rest (kinetic energy at the end below 1 % of its peak).
@@ -1166,14 +1119,19 @@ pub fn format_matrix(report: &StabilityReport) -> String {
     let unexpected = report.cases.iter().filter(|c| !c.as_expected()).count();
     let _ = writeln!(
         out,
-        "\n{} cases: {} passed, {} refused, {} caught, {} pending, {} unphysical; {} not as expected",
+        "\n{} cases: {} passed, {} refused, {} caught, {} unphysical; {} not as expected",
         report.cases.len(),
         count(Outcome::Passed),
         count(Outcome::Refused),
         count(Outcome::Caught),
-        count(Outcome::Pending),
         count(Outcome::Unphysical),
         unexpected
     );
     out
+}
+
+impl std::fmt::Display for StabilityReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&format_matrix(self))
+    }
 }

@@ -24,15 +24,15 @@
 //! Not reported: the statistical error of averages against averaging time (issue 7 item 2)
 //! needs the sheared demo run of a later issue.
 
+use super::collision::{Collision, CollisionResult, gamma, glass};
+use super::plot::{PlotLine, log_log_svg};
+use super::scenes::{lattice_bed_scene, multisphere_pile_scene};
 use crate::analysis::overlap::{segment_rectangle_overlap_fraction, sphere_prism_overlap_volume};
 use crate::physics::Simulation;
 use crate::physics::timestep::hertz_max_overlap;
+use crate::scene::paper::PAPER_DIAMETER;
 use crate::scene::{BuildOptions, build};
-use crate::verify::{Collision, CollisionResult, PAPER_DIAMETER, gamma, glass};
-use lsc_shared::scene::{
-    Arrangement, Domain, GenerateSpec, Material, PlaneSpec, Scene, SphereSpec, TimeSettings,
-    TimeStep,
-};
+use lsc_shared::scene::{Material, Scene, SphereSpec, TimeStep};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -472,57 +472,6 @@ impl Default for PackingSettings {
     }
 }
 
-/// Spheres of the paper's material (d = 8.55 mm) in a lattice filling a cell `footprint`
-/// diameters wide (periodic in x and y) from a floor plane at z = 0 upwards, just tall enough
-/// for them, under gravity `gravity` (m/s², along −z), dt = auto at `impact_speed` (m/s; `None`:
-/// the builder's free-fall estimate).
-pub fn lattice_bed_scene(
-    spheres: usize,
-    footprint_diameters: f64,
-    gravity: f64,
-    impact_speed: Option<f64>,
-) -> Scene {
-    let d = PAPER_DIAMETER;
-    let width = footprint_diameters * d;
-    // The lattice of spacing 1.05 d closes on itself across the periodic sides.
-    let per_row = ((footprint_diameters / 1.05).floor() as usize).max(1);
-    let layers = spheres.div_ceil(per_row * per_row).max(1);
-    let height = (layers as f64 - 1.0) * 1.05 * d + 1.02 * d;
-    // Start from the bench scene (same material, lattice, floor) so that this stays a complete
-    // scene as the format grows; only the cell, gravity and walls differ.
-    let mut scene = crate::bench::bench_scene(spheres);
-    scene.name = "lattice bed".into();
-    scene.seed = 7;
-    scene.material = Material::default();
-    scene.domain = Domain {
-        min: [0.0; 3],
-        max: [width, width, height],
-        periodic: [true, true, false],
-        gravity: [0.0, 0.0, -gravity],
-    };
-    scene.time = TimeSettings {
-        dt: TimeStep::Auto,
-        until: 1.0,
-        impact_speed,
-    };
-    scene.generated = vec![GenerateSpec {
-        count: spheres,
-        diameter: d,
-        region_min: [0.0; 3],
-        region_max: [width, width, height],
-        arrangement: Arrangement::Lattice,
-        velocity: [0.0; 3],
-        material: "default".into(),
-    }];
-    scene.planes = vec![PlaneSpec {
-        point: [0.0; 3],
-        normal: [0.0, 0.0, 1.0],
-        velocity: [0.0; 3],
-        material: "default".into(),
-    }];
-    scene
-}
-
 /// The z-slab the packing is measured in, m (it spans the whole periodic x–y cell).
 #[derive(Debug, Clone, Copy)]
 struct ControlSlab {
@@ -707,7 +656,7 @@ fn fixed_time_sweep(
             .map_err(|e| format!("scene refused at dt = t_c/{n}: {e}"))?
             .simulation;
         let steps = ((coarse_steps * n / coarsest).round() as u64)
-            .min(crate::stability::MAX_CASE_STEPS * 4);
+            .min(super::stability::MAX_CASE_STEPS * 4);
         let start = Instant::now();
         for _ in 0..steps {
             sim.step().map_err(|trip| trip.to_string())?;
@@ -759,7 +708,7 @@ pub fn packing_sweep(
         .map_err(|e| format!("bed scene refused: {e}"))?
         .simulation;
     let settle_steps = (packing.settle_time / settled.dt()).ceil() as u64;
-    for _ in 0..settle_steps.min(crate::stability::MAX_CASE_STEPS) {
+    for _ in 0..settle_steps.min(super::stability::MAX_CASE_STEPS) {
         settled
             .step()
             .map_err(|trip| format!("settling stopped: {trip}"))?;
@@ -846,7 +795,7 @@ pub const GRAIN_REFERENCE_STEPS_PER_CONTACT: f64 = 1600.0;
 /// The falling-grain sweep.
 #[derive(Debug, Clone)]
 pub struct GrainPileSettings {
-    /// AR = 5 grains dropped (see [`crate::stability::multisphere_pile_scene`]).
+    /// AR = 5 grains dropped (see [`multisphere_pile_scene`]).
     pub bodies: usize,
     /// Simulated time, s (rounded up to whole steps of the coarsest level).
     pub fall_time: f64,
@@ -870,7 +819,7 @@ pub fn grain_pile_sweep(
     reference_steps_per_contact: f64,
 ) -> Result<Sweep, String> {
     use crate::analysis::orientation::alignment_angle;
-    let scene = crate::stability::multisphere_pile_scene(settings.bodies);
+    let scene = multisphere_pile_scene(settings.bodies);
     let contact_time = build(&scene, BuildOptions::default())
         .map_err(|e| format!("grain scene refused: {e}"))?
         .timestep
@@ -1056,30 +1005,6 @@ pub fn format_work_precision(report: &WorkPrecisionReport) -> String {
     out
 }
 
-/// One line of the plot: legend text, index of its sweep, (wall s, error) points.
-/// One line of a log–log plot: its legend, its marker kind (0, 1, 2, cycling) and its points.
-pub type PlotLine = (String, usize, Vec<(f64, f64)>);
-
-/// Line colours of the plot: strong, distinct hues readable on white.
-const LINE_COLOURS: [(u8, u8, u8); 16] = [
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (90, 90, 90),
-    (170, 170, 0),
-    (23, 190, 207),
-    (0, 0, 128),
-    (128, 0, 0),
-    (0, 128, 128),
-    (200, 0, 200),
-    (85, 107, 47),
-    (0, 0, 0),
-];
-
 /// Draw error against wall-clock time (log–log), one line per observable of every sweep, as an
 /// SVG document.
 pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
@@ -1108,110 +1033,8 @@ pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
     )
 }
 
-/// A log–log plot of `lines` as an SVG document, the legend in a panel of its own on the right.
-pub fn log_log_svg(
-    caption: &str,
-    x_desc: &str,
-    y_desc: &str,
-    lines: &[PlotLine],
-) -> Result<String, String> {
-    use plotters::prelude::*;
-    let all = lines.iter().flat_map(|l| l.2.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in all {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
+impl std::fmt::Display for WorkPrecisionReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&format_work_precision(self))
     }
-    if lines.is_empty() {
-        return Err("nothing to plot: no level has a positive error and run time".into());
-    }
-    let (x0, x1, y0, y1) = (x0 / 1.5, x1 * 1.5, y0 / 3.0, y1 * 3.0);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1500, 850)).into_drawing_area();
-        let err = |e: &dyn std::fmt::Display| format!("cannot draw the plot: {e}");
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        // The chart on the left, the legend in a panel of its own on the right.
-        let (plot_area, legend_area) = root.split_horizontally(1040);
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(caption, ("sans-serif", 28))
-            .margin(15)
-            .x_label_area_size(60)
-            .y_label_area_size(90)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .label_style(("sans-serif", 18))
-            .axis_desc_style(("sans-serif", 20))
-            .x_label_formatter(&|v| format!("{v:.0e}"))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .draw()
-            .map_err(|e| err(&e))?;
-        let legend_font = ("sans-serif", 16).into_font();
-        for (k, (name, sweep_index, points)) in lines.iter().enumerate() {
-            let (r, g, b) = LINE_COLOURS[k % LINE_COLOURS.len()];
-            let colour = RGBColor(r, g, b).to_rgba();
-            chart
-                .draw_series(LineSeries::new(
-                    points.iter().cloned(),
-                    colour.stroke_width(2),
-                ))
-                .map_err(|e| err(&e))?;
-            let y = 60 + 26 * k as i32;
-            legend_area
-                .draw(&PathElement::new(
-                    vec![(5, y), (35, y)],
-                    colour.stroke_width(3),
-                ))
-                .map_err(|e| err(&e))?;
-            match sweep_index % 3 {
-                0 => {
-                    chart
-                        .draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))
-                        .map_err(|e| err(&e))?;
-                    legend_area
-                        .draw(&Circle::new((20, y), 4, colour.filled()))
-                        .map_err(|e| err(&e))?;
-                }
-                1 => {
-                    chart
-                        .draw_series(
-                            points
-                                .iter()
-                                .map(|&p| TriangleMarker::new(p, 6, colour.filled())),
-                        )
-                        .map_err(|e| err(&e))?;
-                    legend_area
-                        .draw(&TriangleMarker::new((20, y), 6, colour.filled()))
-                        .map_err(|e| err(&e))?;
-                }
-                _ => {
-                    chart
-                        .draw_series(
-                            points
-                                .iter()
-                                .map(|&p| Cross::new(p, 5, colour.stroke_width(2))),
-                        )
-                        .map_err(|e| err(&e))?;
-                    legend_area
-                        .draw(&Cross::new((20, y), 5, colour.stroke_width(2)))
-                        .map_err(|e| err(&e))?;
-                }
-            }
-            legend_area
-                .draw(&Text::new(
-                    name.clone(),
-                    (45, y - 8),
-                    legend_font.clone().color(&BLACK),
-                ))
-                .map_err(|e| err(&e))?;
-        }
-        root.present().map_err(|e| err(&e))?;
-    }
-    Ok(svg)
 }

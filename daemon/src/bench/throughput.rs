@@ -1,21 +1,14 @@
 //! `lscd bench`: throughput of the engine on the scene of the LIGGGHTS anchor
-//! (`../shared/anchors/liggghts/`): mobile spheres of the paper's material settled under gravity
+//! (`crate::scene::anchors`): mobile spheres of the paper's material settled under gravity
 //! in a 25 d_p × 25 d_p cell, periodic in x, with a floor and two side walls, dt = 2e-5 s.
 
 use crate::physics::Simulation;
+use crate::scene::paper::PAPER_DIAMETER;
 use crate::scene::{BuildOptions, build};
-use crate::verify::PAPER_DIAMETER;
-use lsc_shared::scene::{
-    Arrangement, BodySpec, Domain, GenerateSpec, Layout, Material, PlaneSpec, Scene, SceneError,
-    ShapeSpec, TimeSettings, TimeStep,
-};
+use lsc_shared::scene::{Scene, SceneError};
 use serde::Serialize;
 use std::time::Instant;
 
-/// Spheres of the reference bed (the LIGGGHTS anchor's count).
-pub const REFERENCE_SPHERES: usize = 4318;
-/// Time step of the anchor, s.
-pub const BENCH_DT: f64 = 2.0e-5;
 /// Simulated settling time before measuring, s.
 pub const SETTLE_TIME: f64 = 0.5;
 /// The measured loop is timed in this many equal segments; the median segment gives the figure.
@@ -44,6 +37,9 @@ pub struct BenchReport {
     pub body_steps_per_second: Option<f64>,
     /// Projected wall time of the scene's whole run at the measured rate, s (presets).
     pub projected_wall_seconds: Option<f64>,
+    /// Simulated end time of the run whose wall time is projected, s (not serialised).
+    #[serde(skip)]
+    pub projected_until: Option<f64>,
     /// With `--fields`: time spent coarse-graining every field at the default sampling interval
     /// (200 steps) over the time spent stepping.
     pub analysis_fraction: Option<f64>,
@@ -55,141 +51,6 @@ pub struct BenchReport {
     pub bytes_per_sphere: f64,
     /// Wall seconds spent settling the bed first.
     pub settle_wall_seconds: f64,
-}
-
-/// The bench scene for `particles` mobile spheres: the 25 d × 25 d footprint of the anchor for
-/// 4318 spheres, widened in x and y (as the anchor replicates it) for more.
-pub fn bench_scene(particles: usize) -> Scene {
-    let d = PAPER_DIAMETER;
-    let scale = (particles as f64 / REFERENCE_SPHERES as f64)
-        .max(1.0)
-        .sqrt();
-    let lx = (25.0 * scale).ceil() * d;
-    let ly = (25.0 * scale).ceil() * d;
-    let lz = 60.0 * d;
-    Scene {
-        name: "bench".into(),
-        seed: 12345,
-        material: Material::default(),
-        materials: Default::default(),
-        domain: Domain {
-            min: [0.0; 3],
-            max: [lx, ly, lz],
-            periodic: [true, false, false],
-            gravity: [0.0, 0.0, -9.81],
-        },
-        time: TimeSettings {
-            dt: TimeStep::Fixed(BENCH_DT),
-            until: 1.0,
-            impact_speed: Some(0.5),
-        },
-        neighbour: Default::default(),
-        guard: Default::default(),
-        spheres: Vec::new(),
-        generated: vec![GenerateSpec {
-            count: particles,
-            diameter: d,
-            region_min: [0.0; 3],
-            region_max: [lx, ly, lz],
-            arrangement: Arrangement::Lattice,
-            velocity: [0.0; 3],
-            material: "default".into(),
-        }],
-        planes: vec![
-            PlaneSpec {
-                point: [0.0; 3],
-                normal: [0.0, 0.0, 1.0],
-                velocity: [0.0; 3],
-                material: "default".into(),
-            },
-            PlaneSpec {
-                point: [0.0; 3],
-                normal: [0.0, 1.0, 0.0],
-                velocity: [0.0; 3],
-                material: "default".into(),
-            },
-            PlaneSpec {
-                point: [0.0, ly, 0.0],
-                normal: [0.0, -1.0, 0.0],
-                velocity: [0.0; 3],
-                material: "default".into(),
-            },
-        ],
-        bodies: Vec::new(),
-        fills: Vec::new(),
-        cell: None,
-    }
-}
-
-/// Settle the bed, then time `steps` steps.
-pub fn run_bench(particles: usize, steps: u64) -> Result<BenchReport, SceneError> {
-    run_scene_bench(&bench_scene(particles), SETTLE_TIME, steps, None, false)
-}
-
-/// The LAMMPS anchor's rod bed (`../shared/anchors/lammps/make_rods.py`): 4318 rigid rods of 5
-/// overlapping spheres of d = 8.55 mm spaced d/2 (AR 3), in layers alternately along x and y on
-/// a loose lattice (gap 0.05 d, jitter 2 % d), 25 d × 25 d, periodic x, flat floor and side walls.
-pub fn rods_scene() -> Result<Scene, SceneError> {
-    let d = PAPER_DIAMETER;
-    let shape = ShapeSpec {
-        aspect_ratio: 3.0,
-        layout: Layout::Overlapping,
-        subspheres: 5,
-    };
-    // The equivalent diameter that makes the subspheres d wide.
-    let unit = crate::scene::template(shape, d, "rods")?;
-    let equivalent = d * d / unit.subsphere_diameter;
-    let mut scene = bench_scene(REFERENCE_SPHERES);
-    scene.name = "rods".into();
-    scene.generated.clear();
-    let l = 25.0 * d;
-    let mut rng = crate::scene::Rng::new(12345);
-    let h = std::f64::consts::FRAC_1_SQRT_2;
-    let mut z = 0.55 * d;
-    let mut layer = 0;
-    let mut centres: Vec<([f64; 3], [f64; 4])> = Vec::new();
-    while centres.len() < REFERENCE_SPHERES {
-        if layer % 2 == 0 {
-            for j in 0..23 {
-                for i in 0..8 {
-                    centres.push((
-                        [
-                            (i as f64 + 0.5) * l / 8.0,
-                            0.55 * d + j as f64 * 1.05 * d,
-                            z,
-                        ],
-                        [1.0, 0.0, 0.0, 0.0],
-                    ));
-                }
-            }
-        } else {
-            for i in 0..24 {
-                for j in 0..8 {
-                    centres.push((
-                        [(i as f64 + 0.5) * l / 24.0, (j as f64 + 0.5) * l / 8.0, z],
-                        [h, 0.0, 0.0, h],
-                    ));
-                }
-            }
-        }
-        z += 1.05 * d;
-        layer += 1;
-    }
-    centres.truncate(REFERENCE_SPHERES);
-    for (mut p, q) in centres {
-        p[0] += rng.range(-0.02, 0.02) * d;
-        p[1] += rng.range(-0.02, 0.02) * d;
-        scene.bodies.push(BodySpec {
-            shape,
-            equivalent_diameter: equivalent,
-            position: p,
-            orientation: q,
-            velocity: [0.0; 3],
-            angular_velocity: [0.0; 3],
-            material: "default".into(),
-        });
-    }
-    Ok(scene)
 }
 
 /// A preset made ready for benchmarking: its filling inserted into a region 4 times the height
@@ -311,6 +172,7 @@ pub fn run_scene_bench(
         particle_steps_per_second: median,
         particle_steps_per_second_range: [rates[0], rates[rates.len() - 1]],
         body_steps_per_second: (bodies > 0).then(|| median * bodies as f64 / mobile as f64),
+        projected_until: until,
         contacts_per_particle: stats.contacts as f64 / mobile as f64,
         neighbour_rebuilds: stats.neighbour_builds - builds_before,
         bytes_per_sphere: bytes_per_sphere(sim.as_ref()),
@@ -322,4 +184,50 @@ pub fn run_scene_bench(
 
 fn bytes_per_sphere(sim: &dyn Simulation) -> f64 {
     sim.memory_bytes() as f64 / sim.state().len() as f64
+}
+
+impl std::fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "spheres {}  bodies {}  threads {}  steps {}  dt {:.3e} s  wall {:.3} s\n\
+             sphere-steps/s {:.4e} (median of {} segments, range {:.3e} .. {:.3e})",
+            self.particles,
+            self.bodies,
+            self.threads,
+            self.steps,
+            self.dt,
+            self.wall_seconds,
+            self.particle_steps_per_second,
+            SEGMENTS,
+            self.particle_steps_per_second_range[0],
+            self.particle_steps_per_second_range[1],
+        )?;
+        if let Some(b) = self.body_steps_per_second {
+            writeln!(f, "body-steps/s {b:.4e}")?;
+        }
+        if let Some(a) = self.analysis_fraction {
+            writeln!(
+                f,
+                "coarse-graining every field every 200 steps: {:.1} % of the step time",
+                100.0 * a
+            )?;
+        }
+        if let Some(w) = self.projected_wall_seconds {
+            writeln!(
+                f,
+                "projected wall time of the whole run ({} s simulated): {}",
+                self.projected_until.unwrap_or(0.0),
+                lsc_shared::format::duration(w)
+            )?;
+        }
+        writeln!(
+            f,
+            "contacts/sphere {:.3}  neighbour rebuilds {}  bytes/sphere {:.0}  (settling took {:.1} s)",
+            self.contacts_per_particle,
+            self.neighbour_rebuilds,
+            self.bytes_per_sphere,
+            self.settle_wall_seconds
+        )
+    }
 }

@@ -3,9 +3,10 @@
 //! same running averages) and as a daemon publishing at the default rates and recording to MCAP;
 //! the throughput ratio of the medians is the overhead figure (target: at least 97 %).
 
-use crate::launch::{LaunchError, RunArgs, load_scene};
-use crate::run::{SETTLED_STATE_KIND, SettledState, write_json_atomically};
+use crate::error::CommandError;
+use crate::launch::{RunArgs, load_scene};
 use crate::scene::{BuildOptions, build};
+use crate::service::state_files::{SETTLED_STATE_KIND, SettledState, write_json_atomically};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -75,18 +76,13 @@ pub fn daemon_overhead(
     steps: u64,
     repeats: usize,
     threads: Option<u32>,
-) -> Result<OverheadReport, LaunchError> {
-    let fail = |m: String| LaunchError {
-        code: 1,
-        message: m,
-    };
+) -> Result<OverheadReport, CommandError> {
+    let fail = CommandError::Failed;
     let scene = load_scene(None, Some(preset))?;
     let dir = std::env::temp_dir().join(format!("lscd-bench-daemon-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| fail(format!("{}: {e}", dir.display())))?;
-    let built = build(&scene, BuildOptions::default()).map_err(|e| LaunchError {
-        code: 2,
-        message: format!("scene: {e}"),
-    })?;
+    let built = build(&scene, BuildOptions::default())
+        .map_err(|e| CommandError::bad_input(format!("scene: {e}")))?;
     let mut sim = built.simulation;
     let mut schedule = built.schedule;
     let dt = sim.dt();
@@ -165,4 +161,38 @@ pub fn daemon_overhead(
         daemon_cpu_per_step: daemon_cpu,
         recording_bytes,
     })
+}
+
+impl std::fmt::Display for OverheadReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let rounded = |v: &[f64]| v.iter().map(|x| x.round()).collect::<Vec<_>>();
+        writeln!(
+            f,
+            "preset {} · {} steps per run · {} threads · {} runs each, alternating",
+            self.preset,
+            self.steps,
+            self.threads,
+            self.headless_rates.len()
+        )?;
+        writeln!(
+            f,
+            "headless (same averages):          {:>9.0} steps/s (runs: {:?})",
+            self.headless_steps_per_second,
+            rounded(&self.headless_rates)
+        )?;
+        writeln!(
+            f,
+            "daemon (services + MCAP recording): {:>9.0} steps/s (runs: {:?})",
+            self.daemon_steps_per_second,
+            rounded(&self.daemon_rates)
+        )?;
+        writeln!(
+            f,
+            "throughput ratio {:.3} (target >= 0.97) · CPU per step ratio {:.3} (headless / daemon; \
+             less sensitive to other load) · recording {:.1} KiB",
+            self.throughput_ratio,
+            self.cpu_ratio,
+            self.recording_bytes as f64 / 1024.0
+        )
+    }
 }

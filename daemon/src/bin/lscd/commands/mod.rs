@@ -1,0 +1,50 @@
+//! One module per `lscd` command, and what they share: printing JSON and running in a worker
+//! pool.
+
+pub mod bench;
+pub mod presets;
+pub mod run;
+pub mod shapes;
+pub mod verify;
+
+use lsc_daemon::error::CommandError;
+
+/// The `--json` switch of the listing commands.
+#[derive(clap::Args)]
+pub struct JsonFlag {
+    /// Print as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Print `value` as pretty JSON on standard output.
+pub fn print_json(value: &impl serde::Serialize) -> Result<(), CommandError> {
+    let text =
+        serde_json::to_string_pretty(value).map_err(|e| CommandError::failed(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// Print `report` as JSON with `json`, else as its text.
+pub fn print_report(
+    json: bool,
+    report: &(impl serde::Serialize + std::fmt::Display),
+) -> Result<(), CommandError> {
+    if json {
+        print_json(report)
+    } else {
+        print!("{report}");
+        Ok(())
+    }
+}
+
+/// Run `f` inside a rayon pool of `threads` workers (default: one per core). Running the time
+/// loop on a pool thread lets parallel passes start without waking the caller each time.
+pub fn with_threads<R: Send>(
+    threads: Option<u32>,
+    f: impl FnOnce() -> R + Send,
+) -> Result<R, CommandError> {
+    let pool = lsc_daemon::physics::parallel::thread_pool(threads.map(|t| t as usize))
+        .map_err(CommandError::Failed)?;
+    Ok(pool.install(f))
+}

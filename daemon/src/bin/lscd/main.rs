@@ -1,0 +1,78 @@
+//! `lscd`: the LSC simulation daemon and its tools (run, verify, bench, presets, shapes).
+//!
+//! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
+//! 1 anything else (including a run stopped by the stability guard). Each command lives in a
+//! file of its own under `commands/`; this file parses the command line and dispatches.
+
+mod commands;
+
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{Parser, Subcommand};
+use std::error::Error as _;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "lscd",
+    version,
+    about = "LSC simulation daemon: DEM of elongated grains in a linear split-bottom shear cell"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene as a daemon (live services, control, optional recording), or --headless.
+    Run(Box<lsc_daemon::launch::RunArgs>),
+    /// Run the verification suite: analytic cases (default), stability, work-precision,
+    /// statistics.
+    Verify(commands::verify::VerifyArgs),
+    /// Measure throughput on a settled bed of spheres (the LIGGGHTS anchor scene).
+    Bench(commands::bench::BenchArgs),
+    /// List the presets compiled into the binary.
+    Presets(commands::JsonFlag),
+    /// List the multisphere shapes of the paper.
+    Shapes(commands::JsonFlag),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return refused_argument(e),
+    };
+    // iceoryx2's own log: errors only (it warns that no config file exists, which is fine).
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    let result = match cli.command {
+        Command::Run(args) => commands::run::run(*args),
+        Command::Verify(args) => commands::verify::verify(args),
+        Command::Bench(args) => commands::bench::bench(args),
+        Command::Presets(args) => commands::presets::presets(args.json),
+        Command::Shapes(args) => commands::shapes::shapes(args.json),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("lscd: error: {e}");
+            ExitCode::from(e.exit_status())
+        }
+    }
+}
+
+/// A value refused by one of the shared value parsers is printed as `--flag = value: allowed …`
+/// (exit status 2), like every other bad input; any other parse error as clap prints it.
+fn refused_argument(e: clap::Error) -> ExitCode {
+    if e.kind() == ErrorKind::ValueValidation
+        && let (Some(ContextValue::String(arg)), Some(ContextValue::String(value))) = (
+            e.get(ContextKind::InvalidArg),
+            e.get(ContextKind::InvalidValue),
+        )
+        && let Some(reason) = e.source()
+    {
+        let flag = arg.split_whitespace().next().unwrap_or(arg);
+        eprintln!("lscd: error: {flag} = {value}: {reason}");
+        return ExitCode::from(2);
+    }
+    e.exit()
+}

@@ -1,0 +1,82 @@
+//! The stability guard's check after each step: non-finite values, overlaps beyond the limit and
+//! jumps of the kinetic energy.
+
+use super::Engine;
+use crate::math::{is_finite, norm2};
+use crate::physics::contact::TangentialLaw;
+use crate::physics::guard::GuardTrip;
+
+impl<T: TangentialLaw> Engine<T> {
+    /// Check the state after a step; the trip says where and what.
+    pub(super) fn check_guard(&mut self) -> Result<(), GuardTrip> {
+        let g = self.settings.guard;
+        let step = self.steps;
+        let time = self.time();
+        if !self.kinetic_energy.is_finite() {
+            let st = &self.state;
+            let mut spheres = Vec::new();
+            let mut quantity = String::new();
+            for i in 0..st.len() {
+                let bad = [
+                    ("position", st.position[i]),
+                    ("velocity", st.velocity[i]),
+                    ("angular velocity", st.omega[i]),
+                    ("force", st.force[i]),
+                ]
+                .into_iter()
+                .find(|(_, v)| !is_finite(*v));
+                if let Some((what, _)) = bad {
+                    if spheres.is_empty() {
+                        quantity = what.to_string();
+                    }
+                    spheres.push(i);
+                    if spheres.len() == 8 {
+                        break;
+                    }
+                }
+            }
+            return Err(GuardTrip::NonFinite {
+                step,
+                time,
+                spheres,
+                quantity,
+            });
+        }
+        if self.max_overlap.fraction > g.max_overlap_fraction
+            || !self.max_overlap.fraction.is_finite()
+        {
+            let m = self.max_overlap;
+            return Err(GuardTrip::Overlap {
+                step,
+                time,
+                sphere: m.sphere,
+                partner: m.partner,
+                overlap: m.overlap,
+                fraction: m.fraction,
+                limit: g.max_overlap_fraction,
+            });
+        }
+        if step.is_multiple_of(g.check_interval as u64) {
+            let before = self.kinetic_energy_at_check;
+            let after = self.kinetic_energy;
+            self.kinetic_energy_at_check = after;
+            if after > self.settings.energy_floor && after > g.kinetic_energy_jump * before {
+                let st = &self.state;
+                let (fastest_sphere, fastest_speed) = (0..st.len())
+                    .filter(|&i| !st.kinematic[i])
+                    .map(|i| (i, norm2(st.velocity[i]).sqrt()))
+                    .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+                return Err(GuardTrip::EnergyJump {
+                    step,
+                    time,
+                    before,
+                    after,
+                    limit: g.kinetic_energy_jump,
+                    fastest_sphere,
+                    fastest_speed,
+                });
+            }
+        }
+        Ok(())
+    }
+}

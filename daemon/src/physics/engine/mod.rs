@@ -1,0 +1,361 @@
+//! The time-step loop: velocity Verlet over the sphere state, forces from the half Verlet list
+//! (computed per pair in parallel, then gathered per sphere in a fixed order, so 1 and N threads
+//! give the same bits), plane walls, gravity, and the stability guard.
+//!
+//! `passes` holds the force and integration passes of a step, `guard` the stability check,
+//! `snapshot` the conversion to and from [`EngineSnapshot`].
+
+mod guard;
+mod passes;
+mod snapshot;
+
+use super::body::BodySet;
+use super::contact::TangentialLaw;
+use super::guard::GuardTrip;
+use super::neighbour::{CHUNK, VerletList};
+use super::simulation::{ContactView, EngineSettings, OverlapRecord, Simulation, StepStats};
+use super::snapshot::EngineSnapshot;
+use super::state::SphereState;
+use crate::math::{Vec3, ZERO, is_finite, norm2, scale, sub};
+use rayon::prelude::*;
+
+/// What the force pass of one pair leaves for its second sphere, in the incoming-ordered buffer.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairOutput {
+    /// Force on the first sphere, N (the second receives the opposite).
+    force: Vec3,
+    /// Torque on the second sphere about its centre, N m.
+    torque: Vec3,
+}
+
+/// The engine for tangential law `T`.
+pub struct Engine<T: TangentialLaw> {
+    state: SphereState,
+    /// Rigid bodies; their subspheres are the spheres from `member_start` on.
+    bodies: BodySet,
+    member_start: usize,
+    settings: EngineSettings,
+    list: VerletList<T::History>,
+    pair_output: Vec<PairOutput>,
+    /// Springs of the sphere–plane contacts, `planes` per sphere (zero-sized without friction).
+    plane_history: Vec<T::History>,
+    /// Force on each sphere from each plane in the last evaluation, `planes` per sphere, N.
+    plane_force: Vec<Vec3>,
+    kinetic_partials: Vec<f64>,
+    /// Per-chunk kinetic energies of the bodies (fixed summation order).
+    body_partials: Vec<f64>,
+    steps: u64,
+    start_time: f64,
+    kinetic_energy: f64,
+    kinetic_energy_at_check: f64,
+    contacts: usize,
+    max_overlap: OverlapRecord,
+}
+
+impl<T: TangentialLaw> Engine<T> {
+    /// Build the engine, list the neighbours and evaluate the initial forces. The subspheres of
+    /// `bodies` must be the last spheres of `state`, body by body.
+    pub fn new(
+        state: SphereState,
+        bodies: BodySet,
+        settings: EngineSettings,
+        start_time: f64,
+    ) -> Self {
+        let n = state.len();
+        let member_start = bodies.first_sphere.first().copied().unwrap_or(n);
+        let skin = settings.skin;
+        let planes = settings.planes.len();
+        let mut engine = Self {
+            state,
+            bodies,
+            member_start,
+            settings,
+            list: VerletList::new(skin),
+            pair_output: Vec::new(),
+            plane_history: vec![T::History::default(); n * planes],
+            plane_force: vec![ZERO; n * planes],
+            kinetic_partials: vec![0.0; n.div_ceil(CHUNK)],
+            body_partials: Vec::new(),
+            steps: 0,
+            start_time,
+            kinetic_energy: 0.0,
+            kinetic_energy_at_check: 0.0,
+            contacts: 0,
+            max_overlap: OverlapRecord::default(),
+        };
+        engine.rebuild();
+        engine.pair_pass();
+        engine.sphere_pass(0.0);
+        engine.body_pass(0.0);
+        engine.kinetic_energy_at_check = engine.kinetic_energy;
+        engine
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.start_time + self.steps as f64 * self.settings.dt
+    }
+
+    /// Wrap into the box (spheres one by one, bodies by their centre so they stay whole) and
+    /// rebuild the neighbour list.
+    fn rebuild(&mut self) {
+        let per = self.settings.periodicity;
+        for p in self.state.position[..self.member_start].iter_mut() {
+            per.wrap(p);
+        }
+        if !self.bodies.is_empty() {
+            for x in self.bodies.position.iter_mut() {
+                per.wrap(x);
+            }
+            self.place_members();
+        }
+        self.list.rebuild(&self.state, &per);
+        self.pair_output
+            .resize(self.list.len(), PairOutput::default());
+    }
+
+    /// Put the subspheres where their bodies are.
+    fn place_members(&mut self) {
+        let m = self.member_start;
+        let st = &mut self.state;
+        self.bodies.place_spheres(
+            &mut st.position[m..],
+            &mut st.velocity[m..],
+            &mut st.omega[m..],
+        );
+    }
+}
+
+impl<T: TangentialLaw> Simulation for Engine<T> {
+    fn step(&mut self) -> Result<(), GuardTrip> {
+        let dt = self.settings.dt;
+        let mut displacement2 = self.kick_drift();
+        if !self.bodies.is_empty() {
+            let m = self.member_start;
+            let st = &mut self.state;
+            self.bodies.kick_drift_place(
+                0.5 * dt,
+                dt,
+                self.settings.gravity,
+                &mut st.position[m..],
+                &mut st.velocity[m..],
+                &mut st.omega[m..],
+            );
+            let moved = self.state.position[m..]
+                .par_chunks(CHUNK)
+                .zip(self.list.position_at_build[m..].par_chunks(CHUNK))
+                .map(|(x, x0)| {
+                    x.iter()
+                        .zip(x0)
+                        .map(|(a, b)| norm2(sub(*a, *b)))
+                        .fold(0.0, f64::max)
+                })
+                .reduce(|| 0.0, f64::max);
+            displacement2 = displacement2.max(moved);
+        }
+        self.steps += 1;
+        let half_skin = 0.5 * self.settings.skin;
+        if displacement2 > half_skin * half_skin {
+            self.rebuild();
+        }
+        self.pair_pass();
+        self.sphere_pass(0.5 * dt);
+        self.body_pass(0.5 * dt);
+        self.check_guard()
+    }
+
+    fn state(&self) -> &SphereState {
+        &self.state
+    }
+
+    fn stats(&self) -> StepStats {
+        StepStats {
+            steps: self.steps,
+            time: self.time(),
+            kinetic_energy: self.kinetic_energy,
+            contacts: self.contacts,
+            max_overlap: self.max_overlap,
+            neighbour_builds: self.list.builds,
+            listed_pairs: self.list.len(),
+        }
+    }
+
+    fn dt(&self) -> f64 {
+        self.settings.dt
+    }
+
+    fn stages(&self) -> Vec<String> {
+        let s = &self.settings;
+        let mut out = vec![format!(
+            "neighbour search: linked cells + half Verlet list, skin {:.3e} m",
+            s.skin
+        )];
+        let damped = (0..self.state.len()).any(|i| {
+            let m = self.state.material[i];
+            s.pairs.get(m, m).normal_damping > 0.0
+        });
+        out.push(format!(
+            "normal law: {} Hertz",
+            if damped { "visco-elastic" } else { "elastic" }
+        ));
+        out.push(format!(
+            "tangential law: {}{}",
+            T::NAME,
+            if T::ACTIVE {
+                " (history per contact, sphere spin integrated)"
+            } else {
+                " (no history, no spin update)"
+            }
+        ));
+        if self.bodies.is_empty() {
+            out.push("rigid bodies: none (no quaternion update)".to_string());
+        } else {
+            out.push(format!(
+                "rigid bodies: {} multisphere bodies of {} subspheres (quaternions, DLM splitting)",
+                self.bodies.len(),
+                self.state.len() - self.member_start
+            ));
+        }
+        if !s.planes.is_empty() {
+            out.push(format!("plane walls: {}", s.planes.len()));
+        }
+        let kinematic = self.state.kinematic.iter().filter(|k| **k).count();
+        if kinematic > 0 {
+            out.push(format!("kinematic spheres: {kinematic}"));
+        }
+        if s.gravity != ZERO {
+            out.push(format!("gravity: {:?} m/s²", s.gravity));
+        }
+        let axes: Vec<&str> = ["x", "y", "z"]
+            .iter()
+            .zip(s.periodicity.periodic)
+            .filter(|(_, p)| *p)
+            .map(|(a, _)| *a)
+            .collect();
+        if !axes.is_empty() {
+            out.push(format!("periodic axes: {}", axes.join(", ")));
+        }
+        out.push(format!(
+            "stability guard: overlap > {} R, kinetic energy jump > {}x every {} steps, non-finite values",
+            s.guard.max_overlap_fraction, s.guard.kinetic_energy_jump, s.guard.check_interval
+        ));
+        out
+    }
+
+    fn history_bytes(&self) -> usize {
+        (self.list.history.len() + self.plane_history.len()) * std::mem::size_of::<T::History>()
+    }
+
+    fn memory_bytes(&self) -> usize {
+        fn bytes<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        let s = &self.state;
+        let l = &self.list;
+        bytes(&s.position)
+            + bytes(&s.velocity)
+            + bytes(&s.omega)
+            + bytes(&s.force)
+            + bytes(&s.torque)
+            + bytes(&s.radius)
+            + bytes(&s.mass)
+            + bytes(&s.inv_mass)
+            + bytes(&s.inv_inertia)
+            + bytes(&s.material)
+            + bytes(&s.body)
+            + bytes(&s.kinematic)
+            + bytes(&l.row_start)
+            + bytes(&l.first)
+            + bytes(&l.second)
+            + bytes(&l.incoming_start)
+            + bytes(&l.incoming_slot)
+            + bytes(&l.position_at_build)
+            + bytes(&self.pair_output)
+            + bytes(&self.plane_force)
+            + self.history_bytes()
+    }
+
+    fn contacts(&self) -> Vec<ContactView> {
+        let st = &self.state;
+        let per = self.settings.periodicity;
+        let mut out = Vec::with_capacity(self.contacts);
+        for k in 0..self.list.len() {
+            let (i, j) = (self.list.first[k] as usize, self.list.second[k] as usize);
+            let branch = per.min_image(sub(st.position[i], st.position[j]));
+            let r = norm2(branch).sqrt();
+            let overlap = st.radius[i] + st.radius[j] - r;
+            if overlap <= 0.0 {
+                continue;
+            }
+            out.push(ContactView {
+                sphere: i,
+                partner: Some(j),
+                force: self.pair_output[self.list.incoming_slot[k] as usize].force,
+                branch,
+                point: sub(
+                    st.position[i],
+                    scale(branch, (st.radius[i] - 0.5 * overlap) / r),
+                ),
+            });
+        }
+        let time = self.time();
+        for i in 0..st.len() {
+            if st.kinematic[i] {
+                continue;
+            }
+            for (pi, plane) in self.settings.planes.iter().enumerate() {
+                let dist = plane.distance(st.position[i], time);
+                let overlap = st.radius[i] - dist;
+                if overlap <= 0.0 {
+                    continue;
+                }
+                let branch = scale(plane.normal, dist);
+                out.push(ContactView {
+                    sphere: i,
+                    partner: None,
+                    force: self.plane_force[i * self.settings.planes.len() + pi],
+                    branch,
+                    point: sub(st.position[i], branch),
+                });
+            }
+        }
+        out
+    }
+
+    fn bodies(&self) -> &BodySet {
+        &self.bodies
+    }
+
+    fn snapshot(&self) -> EngineSnapshot {
+        self.take_snapshot()
+    }
+
+    fn restore(&mut self, snapshot: &EngineSnapshot) -> Result<(), String> {
+        self.restore_snapshot(snapshot)
+    }
+
+    fn member_start(&self) -> usize {
+        self.member_start
+    }
+
+    fn set_group_velocity(&mut self, group: usize, velocity: Vec3) -> Result<(), String> {
+        let range = self
+            .settings
+            .kinematic_groups
+            .get(group)
+            .cloned()
+            .ok_or_else(|| {
+                format!(
+                    "kinematic group {group} does not exist ({} groups)",
+                    self.settings.kinematic_groups.len()
+                )
+            })?;
+        if !is_finite(velocity) {
+            return Err(format!("velocity {velocity:?} is not finite"));
+        }
+        for v in &mut self.state.velocity[range] {
+            *v = velocity;
+        }
+        Ok(())
+    }
+}

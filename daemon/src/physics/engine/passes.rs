@@ -1,0 +1,337 @@
+//! The passes of one step: the pair pass (forces per listed pair), the sphere pass (gather, plane
+//! walls, kick), the body pass (sum onto rigid bodies, kick) and the fused kick–drift.
+
+use super::{Engine, PairOutput};
+use crate::math::Vec3;
+use crate::math::{ZERO, add, norm2, scale, sub};
+use crate::physics::contact::{ContactKinematics, TangentialLaw, contact_force};
+use crate::physics::neighbour::CHUNK;
+use crate::physics::parallel::{DisjointWriter, split_by_bounds};
+use crate::physics::simulation::OverlapRecord;
+use crate::physics::state::SphereState;
+use rayon::prelude::*;
+
+impl<T: TangentialLaw> Engine<T> {
+    /// Bodies after the sphere pass: sum their subsphere forces, kick by `h` (s), add their
+    /// kinetic energy.
+    pub(super) fn body_pass(&mut self, h: f64) {
+        if self.bodies.is_empty() {
+            return;
+        }
+        let st = &self.state;
+        self.kinetic_energy += self.bodies.gather_kick(
+            h,
+            self.settings.gravity,
+            &st.position,
+            &st.force,
+            &st.torque,
+            &mut self.body_partials,
+        );
+    }
+
+    /// Pass 1 of the force evaluation: every listed pair once, row by row in parallel over fixed
+    /// chunks of spheres. The first sphere of each pair sums its row's forces directly into
+    /// `force`/`torque`; what the second sphere needs is left in `pair_output` for pass 2.
+    pub(super) fn pair_pass(&mut self) {
+        let dt = self.settings.dt;
+        let per = self.settings.periodicity;
+        let table = &self.settings.pairs;
+        let list = &mut self.list;
+        let row_start = &list.row_start[..];
+        let second = &list.second[..];
+        // Pair ranges of the sphere chunks (whole rows), as disjoint slices of the history.
+        let parts = split_by_bounds(&mut list.history[..], &list.chunk_pair_bounds);
+        let incoming_slot = &list.incoming_slot[..];
+        let outputs = DisjointWriter::new(&mut self.pair_output[..]);
+        let SphereState {
+            position,
+            velocity,
+            omega,
+            force,
+            torque,
+            radius,
+            material,
+            ..
+        } = &mut self.state;
+        let (position, velocity, omega, radius, material) =
+            (&*position, &*velocity, &*omega, &*radius, &*material);
+        let (contacts, max_overlap) = force
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks_mut(CHUNK))
+            .zip(parts.into_par_iter())
+            .enumerate()
+            .map(|(c, ((force, torque), hist))| {
+                let mut contacts = 0usize;
+                let mut worst = OverlapRecord::default();
+                let base = row_start[c * CHUNK] as usize;
+                for o in 0..force.len() {
+                    let i = c * CHUNK + o;
+                    let (pi, ri, vi, wi, mi) =
+                        (position[i], radius[i], velocity[i], omega[i], material[i]);
+                    let mut fi = ZERO;
+                    let mut ti = ZERO;
+                    for k in row_start[i] as usize..row_start[i + 1] as usize {
+                        let local = k - base;
+                        let j = second[k] as usize;
+                        let d = per.min_image(sub(pi, position[j]));
+                        let r2 = norm2(d);
+                        let rj = radius[j];
+                        let rsum = ri + rj;
+                        if r2 >= rsum * rsum {
+                            // SAFETY: each pair writes its own slot once (a permutation).
+                            unsafe {
+                                outputs.write(incoming_slot[k] as usize, PairOutput::default())
+                            };
+                            hist[local] = T::History::default();
+                            continue;
+                        }
+                        let r = r2.sqrt();
+                        let overlap = rsum - r;
+                        let half = 0.5 * overlap;
+                        let kin = ContactKinematics {
+                            normal: scale(d, 1.0 / r),
+                            overlap,
+                            effective_radius: ri * rj / rsum,
+                            arm_i: ri - half,
+                            arm_j: rj - half,
+                            relative_velocity: sub(vi, velocity[j]),
+                            omega_i: wi,
+                            omega_j: omega[j],
+                        };
+                        let cf = contact_force::<T>(
+                            &kin,
+                            table.get(mi, material[j]),
+                            &mut hist[local],
+                            dt,
+                        );
+                        fi = add(fi, cf.force_on_i);
+                        if T::ACTIVE {
+                            ti = sub(ti, scale(cf.normal_cross_tangential, ri - half));
+                        }
+                        let output = PairOutput {
+                            force: cf.force_on_i,
+                            torque: if T::ACTIVE {
+                                scale(cf.normal_cross_tangential, -(rj - half))
+                            } else {
+                                ZERO
+                            },
+                        };
+                        // SAFETY: each pair writes its own slot once (a permutation).
+                        unsafe { outputs.write(incoming_slot[k] as usize, output) };
+                        contacts += 1;
+                        let fraction = overlap / ri.min(rj);
+                        if fraction > worst.fraction {
+                            worst = OverlapRecord {
+                                fraction,
+                                overlap,
+                                sphere: i,
+                                partner: Some(j),
+                            };
+                        }
+                    }
+                    force[o] = fi;
+                    torque[o] = ti;
+                }
+                (contacts, worst)
+            })
+            .reduce(
+                || (0, OverlapRecord::default()),
+                |a, b| (a.0 + b.0, a.1.max(b.1)),
+            );
+        self.contacts = contacts;
+        self.max_overlap = max_overlap;
+    }
+
+    /// Pass 2: per sphere, add the forces of the pairs where it is second (in list order) to its
+    /// row sum, add the plane walls, then kick the velocity by `h` (s) and sum the kinetic
+    /// energy of the chunk. `h = 0` only evaluates.
+    pub(super) fn sphere_pass(&mut self, h: f64) {
+        let dt = self.settings.dt;
+        let time = self.time();
+        let g = self.settings.gravity;
+        let planes = &self.settings.planes[..];
+        let np = planes.len();
+        let table = &self.settings.pairs;
+        let member_start = self.member_start;
+        let pair_output = &self.pair_output[..];
+        let list = &self.list;
+        let SphereState {
+            position,
+            velocity,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inv_mass,
+            inv_inertia,
+            material,
+            kinematic,
+            ..
+        } = &mut self.state;
+        let (position, radius, mass, inv_mass, inv_inertia, material, kinematic) = (
+            &*position,
+            &*radius,
+            &*mass,
+            &*inv_mass,
+            &*inv_inertia,
+            &*material,
+            &*kinematic,
+        );
+
+        // One chunk of spheres; `plane_history` holds their plane springs (empty without friction).
+        let chunk = |c: usize,
+                     force: &mut [Vec3],
+                     torque: &mut [Vec3],
+                     velocity: &mut [Vec3],
+                     omega: &mut [Vec3],
+                     plane_history: &mut [T::History],
+                     plane_force: &mut [Vec3]|
+         -> (f64, usize, OverlapRecord) {
+            let mut energy = 0.0;
+            let mut contacts = 0;
+            let mut worst = OverlapRecord::default();
+            for o in 0..force.len() {
+                let i = c * CHUNK + o;
+                let ri = radius[i];
+                // The row sums of pass 1, minus the pairs where this sphere is second.
+                let mut f = force[o];
+                let mut t = torque[o];
+                let slots = list.incoming_start[i] as usize..list.incoming_start[i + 1] as usize;
+                for p in &pair_output[slots] {
+                    f = sub(f, p.force);
+                    if T::ACTIVE {
+                        t = add(t, p.torque);
+                    }
+                }
+                if np > 0 && !kinematic[i] {
+                    let hist = &mut plane_history[o * np..(o + 1) * np];
+                    let wall = &mut plane_force[o * np..(o + 1) * np];
+                    for (p, plane) in planes.iter().enumerate() {
+                        let overlap = ri - plane.distance(position[i], time);
+                        if overlap <= 0.0 {
+                            // Most spheres touch no wall: only write what has to change.
+                            if wall[p] != ZERO || hist[p] != T::History::default() {
+                                hist[p] = T::History::default();
+                                wall[p] = ZERO;
+                            }
+                            continue;
+                        }
+                        let kin = ContactKinematics {
+                            normal: plane.normal,
+                            overlap,
+                            effective_radius: ri,
+                            arm_i: ri - 0.5 * overlap,
+                            arm_j: 0.0,
+                            relative_velocity: sub(velocity[o], plane.velocity),
+                            omega_i: omega[o],
+                            omega_j: ZERO,
+                        };
+                        let coef = table.get(material[i], plane.material);
+                        let cf = contact_force::<T>(&kin, coef, &mut hist[p], dt);
+                        wall[p] = cf.force_on_i;
+                        f = add(f, cf.force_on_i);
+                        if T::ACTIVE {
+                            t = sub(t, scale(cf.normal_cross_tangential, ri - 0.5 * overlap));
+                        }
+                        contacts += 1;
+                        if overlap / ri > worst.fraction {
+                            worst = OverlapRecord {
+                                fraction: overlap / ri,
+                                overlap,
+                                sphere: i,
+                                partner: None,
+                            };
+                        }
+                    }
+                }
+                force[o] = f;
+                torque[o] = t;
+                if !kinematic[i] && i < member_start {
+                    velocity[o] = add(velocity[o], scale(add(scale(f, inv_mass[i]), g), h));
+                    if T::ACTIVE {
+                        omega[o] = add(omega[o], scale(t, h * inv_inertia[i]));
+                    }
+                    energy += 0.5 * mass[i] * norm2(velocity[o])
+                        + 0.2 * mass[i] * ri * ri * norm2(omega[o]);
+                }
+            }
+            (energy, contacts, worst)
+        };
+
+        let spheres = (
+            force.par_chunks_mut(CHUNK),
+            torque.par_chunks_mut(CHUNK),
+            velocity.par_chunks_mut(CHUNK),
+            omega.par_chunks_mut(CHUNK),
+            self.kinetic_partials.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate();
+        let reduce =
+            |a: (usize, OverlapRecord), b: (usize, OverlapRecord)| (a.0 + b.0, a.1.max(b.1));
+        let (plane_contacts, plane_worst) = if np > 0 {
+            spheres
+                .zip(self.plane_history.par_chunks_mut(CHUNK * np))
+                .zip(self.plane_force.par_chunks_mut(CHUNK * np))
+                .map(|(((c, (f, t, v, w, e)), hist), wall)| {
+                    let (energy, k, worst) = chunk(c, f, t, v, w, hist, wall);
+                    *e = energy;
+                    (k, worst)
+                })
+                .reduce(|| (0, OverlapRecord::default()), reduce)
+        } else {
+            spheres
+                .map(|(c, (f, t, v, w, e))| {
+                    let (energy, k, worst) = chunk(c, f, t, v, w, &mut [], &mut []);
+                    *e = energy;
+                    (k, worst)
+                })
+                .reduce(|| (0, OverlapRecord::default()), reduce)
+        };
+        self.contacts += plane_contacts;
+        self.max_overlap = self.max_overlap.max(plane_worst);
+        // Fixed chunk order: the same sum for any thread count.
+        self.kinetic_energy = self.kinetic_partials.iter().sum();
+    }
+
+    /// First half kick and drift, fused: v += h (F/m + g), ω += h τ/I, x += dt v; returns the
+    /// squared largest displacement since the last neighbour-list build, m².
+    pub(super) fn kick_drift(&mut self) -> f64 {
+        let dt = self.settings.dt;
+        let h = 0.5 * dt;
+        let g = self.settings.gravity;
+        let member_start = self.member_start;
+        let st = &mut self.state;
+        (
+            st.position.par_chunks_mut(CHUNK),
+            st.velocity.par_chunks_mut(CHUNK),
+            st.omega.par_chunks_mut(CHUNK),
+            st.force.par_chunks(CHUNK),
+            st.torque.par_chunks(CHUNK),
+            st.inv_mass.par_chunks(CHUNK),
+            st.inv_inertia.par_chunks(CHUNK),
+            st.kinematic.par_chunks(CHUNK),
+            self.list.position_at_build.par_chunks(CHUNK),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, (x, v, w, f, t, im, ii, kin, x0))| {
+                let mut worst: f64 = 0.0;
+                // Subspheres of bodies move with their bodies (see `step`).
+                let len = x.len().min(member_start.saturating_sub(c * CHUNK));
+                for k in 0..len {
+                    if !kin[k] {
+                        v[k] = add(v[k], scale(add(scale(f[k], im[k]), g), h));
+                        if T::ACTIVE {
+                            w[k] = add(w[k], scale(t[k], h * ii[k]));
+                        }
+                    }
+                    x[k] = add(x[k], scale(v[k], dt));
+                    worst = worst.max(norm2(sub(x[k], x0[k])));
+                }
+                worst
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+}

@@ -1,0 +1,130 @@
+//! What the rest of the program sees of a running simulation: the [`Simulation`] trait, the
+//! settings an engine is built with, the figures of a step and the contacts for analysis.
+
+use super::body::BodySet;
+use super::boundary::{Periodicity, PlaneWall};
+use super::guard::GuardTrip;
+use super::material::PairTable;
+use super::snapshot::EngineSnapshot;
+use super::state::SphereState;
+use crate::math::Vec3;
+use lsc_shared::scene::GuardSettings;
+
+/// Largest overlap seen in a force pass (and where), for the guard and the status.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct OverlapRecord {
+    /// Overlap / smaller radius.
+    pub fraction: f64,
+    /// Overlap, m.
+    pub overlap: f64,
+    /// Sphere index.
+    pub sphere: usize,
+    /// Partner sphere, or `None` for a plane wall.
+    pub partner: Option<usize>,
+}
+
+impl OverlapRecord {
+    /// The larger of two records; ties go to the lower sphere index so the result does not
+    /// depend on how the work was split.
+    pub fn max(self, other: Self) -> Self {
+        if other.fraction > self.fraction
+            || (other.fraction == self.fraction
+                && (other.sphere, other.partner) < (self.sphere, self.partner))
+        {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+/// Settings of an engine that do not change during a run.
+#[derive(Debug, Clone)]
+pub struct EngineSettings {
+    /// Time step, s.
+    pub dt: f64,
+    /// Box and periodic axes.
+    pub periodicity: Periodicity,
+    /// Gravitational acceleration, m/s².
+    pub gravity: Vec3,
+    /// Flat walls.
+    pub planes: Vec<PlaneWall>,
+    /// Contact constants of every material pair.
+    pub pairs: PairTable,
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Guard thresholds.
+    pub guard: GuardSettings,
+    /// Kinetic energy below which the jump criterion is not applied, J.
+    pub energy_floor: f64,
+    /// Groups of kinematic spheres whose prescribed velocity can be changed while running (the
+    /// shear cell's two walls), as sphere index ranges.
+    pub kinematic_groups: Vec<std::ops::Range<usize>>,
+}
+
+/// Figures of the last step, for progress lines, status and benchmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct StepStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Translational + rotational kinetic energy of the mobile spheres, J.
+    pub kinetic_energy: f64,
+    /// Touching pairs (sphere–sphere and sphere–plane).
+    pub contacts: usize,
+    /// Largest overlap of the last force pass.
+    pub max_overlap: OverlapRecord,
+    /// Neighbour-list builds so far.
+    pub neighbour_builds: u64,
+    /// Pairs in the Verlet list.
+    pub listed_pairs: usize,
+}
+
+/// A running simulation of spheres, whatever its contact law.
+pub trait Simulation: Send {
+    /// Advance one step; stops (and leaves the state as it is) when the guard trips.
+    fn step(&mut self) -> Result<(), GuardTrip>;
+    /// The sphere state.
+    fn state(&self) -> &SphereState;
+    /// Figures of the last step.
+    fn stats(&self) -> StepStats;
+    /// The time step, s.
+    fn dt(&self) -> f64;
+    /// The stages this scene runs (for the start-up log).
+    fn stages(&self) -> Vec<String>;
+    /// Bytes of per-contact tangential history held (0 without friction).
+    fn history_bytes(&self) -> usize;
+    /// Bytes held by the state, the neighbour list, the pair buffers and the contact history.
+    fn memory_bytes(&self) -> usize;
+    /// Every touching contact of the last force evaluation, in a fixed order (pairs in list
+    /// order, then sphere–plane contacts by sphere): for stress and fabric analysis.
+    fn contacts(&self) -> Vec<ContactView>;
+    /// The rigid bodies (empty for a scene of spheres).
+    fn bodies(&self) -> &BodySet;
+    /// The dynamic state, for checkpoints and settled states.
+    fn snapshot(&self) -> EngineSnapshot;
+    /// Continue from a snapshot of the same scene; errors say what does not match.
+    fn restore(&mut self, snapshot: &EngineSnapshot) -> Result<(), String>;
+    /// Index of the first subsphere of a body (the sphere count when there are none).
+    fn member_start(&self) -> usize;
+    /// Set the prescribed velocity (m/s) of kinematic group `group`; it takes effect at the next
+    /// step. Errors say why (unknown group).
+    fn set_group_velocity(&mut self, group: usize, velocity: Vec3) -> Result<(), String>;
+}
+
+/// One contact as the analysis sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactView {
+    /// First sphere.
+    pub sphere: usize,
+    /// Second sphere, or `None` for a plane wall.
+    pub partner: Option<usize>,
+    /// Force on the first sphere from the partner, N.
+    pub force: Vec3,
+    /// Branch vector r_i − r_j (minimum image), m; for a plane, from the contact point on the
+    /// plane to the sphere centre.
+    pub branch: Vec3,
+    /// Point of contact, m (midway through the overlap).
+    pub point: Vec3,
+}

@@ -1,0 +1,45 @@
+//! The shear cell's schedule: walls at rest while the filling settles, then moving at ∓V/2.
+
+use crate::physics::Simulation;
+
+/// The shear cell's schedule: walls at rest while the filling settles, then moving at ∓V/2.
+#[derive(Debug, Clone)]
+pub struct ShearSchedule {
+    /// Kinematic groups of the left and right wall.
+    pub walls: (usize, usize),
+    /// Shear velocity V, m/s.
+    pub shear_velocity: f64,
+    /// Mean kinetic energy per grain below which the filling counts as settled, J.
+    pub settle_kinetic_energy: f64,
+    /// Latest simulated time to start the walls, s.
+    pub settle_max_time: f64,
+    /// Number of grains (bodies, or mobile spheres in a scene of spheres).
+    pub grains: usize,
+    /// Simulated time at which the walls started, once they have.
+    pub started_at: Option<f64>,
+}
+
+impl ShearSchedule {
+    /// Start the walls if the filling has settled (or the time is up); returns true when it
+    /// started them now.
+    pub fn update(&mut self, sim: &mut dyn Simulation) -> Result<bool, String> {
+        if self.started_at.is_some() {
+            return Ok(false);
+        }
+        let stats = sim.stats();
+        let per_grain = stats.kinetic_energy / self.grains.max(1) as f64;
+        if per_grain < self.settle_kinetic_energy || stats.time >= self.settle_max_time {
+            self.set_walls(sim, self.shear_velocity)?;
+            self.started_at = Some(stats.time);
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// Set the wall speeds for shear velocity `v` (m/s): left −v/2, right +v/2 along x.
+    pub fn set_walls(&mut self, sim: &mut dyn Simulation, v: f64) -> Result<(), String> {
+        self.shear_velocity = v;
+        sim.set_group_velocity(self.walls.0, [-0.5 * v, 0.0, 0.0])?;
+        sim.set_group_velocity(self.walls.1, [0.5 * v, 0.0, 0.0])
+    }
+}

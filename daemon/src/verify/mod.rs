@@ -1,0 +1,17 @@
+//! The verification suite (`lscd verify`): the engine checked against analytic results
+//! (`cases`), error against run time over time-step sweeps (`precision`), stiff and extreme
+//! cases (`stability`) and the statistical error of a sheared cell's averages (`statistics`).
+//! `collision` and `scenes` are the setups they share, `plot` draws their SVGs.
+//!
+//! Dependencies run one way: cases, precision, stability and statistics use collision, scenes
+//! and plot; none of those uses them back.
+
+pub mod cases;
+pub mod collision;
+pub mod plot;
+pub mod precision;
+pub mod scenes;
+pub mod stability;
+pub mod statistics;
+
+pub use cases::{VerifyReport, format_report, run_all};
