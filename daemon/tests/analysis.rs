@@ -1,4 +1,4 @@
-//! Coarse-graining checks at the level of the grid and the engine (DESIGN §4): exact volume
+//! Coarse-graining checks at the level of the grid and the engine: exact volume
 //! shares, lattice packing fraction, conservation, contact stress of a pressed pair and of a
 //! wall contact by hand, kinetic stress, rigid bodies' volume and alignment, and the
 //! hydrostatic stress of a settled bed.

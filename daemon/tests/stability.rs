@@ -1,5 +1,5 @@
-//! `lscd verify --stability` and `--work-precision` as tests: every stiff or extreme case must
-//! have its expected outcome (passed, refused, caught or pending), and the time-step sweep of
+//! `lscd verify stability` and `work-precision` as tests: every stiff or extreme case must
+//! have its expected outcome (passed, refused, caught or unphysical), and the time-step sweep of
 //! the elastic impact must converge at second order.
 
 use lsc_daemon::verify::precision::{
@@ -266,7 +266,7 @@ fn order_fit_recovers_a_known_power_and_skips_round_off() {
 
 #[test]
 fn exact_hertz_constant_is_the_rounded_one_of_the_notes() {
-    // references.md: t_c = 2.94 δ_max / v.
+    // Hertz: t_c = 2.94 δ_max / v.
     let c = hertz_contact_time_constant();
     assert!((c - 2.943).abs() < 1e-3, "{c}");
     // and 2.868 = C (15/16)^(2/5) to four digits.

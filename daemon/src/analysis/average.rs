@@ -1,4 +1,4 @@
-//! Time averages of the coarse-grained fields with batch-means standard errors (DESIGN §4).
+//! Time averages of the coarse-grained fields with batch-means standard errors.
 //!
 //! A [`RunningAverage`] samples the simulation every K steps inside a window of simulated time
 //! (the paper averages from 80 s to 100 s) and keeps

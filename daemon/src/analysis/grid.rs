@@ -1,5 +1,5 @@
 //! The y–z coarse-graining grid: cells are prisms `[y0, y1) × [z0, z1)` spanning the whole
-//! periodic length in x, so fields are averaged over x by construction (DESIGN §4).
+//! periodic length in x, so fields are averaged over x by construction.
 //!
 //! The grid distributes two kinds of particle data over its cells, both exactly:
 //! a sphere's volume by [`sphere_block_overlap_volumes`] (the shares of one sphere inside the

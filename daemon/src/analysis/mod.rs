@@ -1,4 +1,4 @@
-//! Analysis of the simulated state (DESIGN §4): exact coarse-graining on a y–z grid.
+//! Analysis of the simulated state: exact coarse-graining on a y–z grid.
 //!
 //! * [`grid`]: the grid of prisms over the periodic x and the exact sharing of sphere volumes
 //!   and contact branch segments among its cells ([`overlap`] has the geometry);

@@ -1,4 +1,4 @@
-//! The paper's visco-elastic Hertz–Mindlin contact law (DESIGN §3.2), as composable parts: the
+//! The paper's visco-elastic Hertz–Mindlin contact law, as composable parts: the
 //! normal law is always the visco-elastic Hertz force; the tangential law is chosen per scene
 //! ([`Frictionless`] stores no history, [`MindlinCoulomb`] keeps an incremental spring per
 //! contact). The force loop is generic over the tangential law, so a scene pays only for what it

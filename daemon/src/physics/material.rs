@@ -1,4 +1,4 @@
-//! Derived contact constants of every pair of materials (DESIGN §3.2), computed once per scene so
+//! Derived contact constants of every pair of materials, computed once per scene so
 //! the force loop only looks them up.
 
 use lsc_shared::scene::Material;

@@ -1,4 +1,4 @@
-//! Time-step selection (DESIGN §3.6): the Hertz contact time at the largest expected impact speed,
+//! Time-step selection: the Hertz contact time at the largest expected impact speed,
 //! the Rayleigh time of the smallest sphere, the linear stability limit of the integrator on the
 //! stiffest contact, and the automatic step chosen from them.
 
@@ -158,7 +158,7 @@ mod tests {
     use super::*;
     use lsc_shared::scene::Material;
 
-    /// references.md: paper material, two free spheres: t_c = 1.07 ms at 0.038 m/s, 0.64 ms at
+    /// Paper material (Table I), two free spheres: t_c = 1.07 ms at 0.038 m/s, 0.64 ms at
     /// 0.5 m/s; t_R = 0.218 ms (quoted to 2–3 digits, so 1 % tolerance).
     #[test]
     fn paper_material_times_match_the_reference_notes() {
@@ -175,7 +175,7 @@ mod tests {
 
     #[test]
     fn contact_time_is_consistent_with_max_overlap() {
-        // t_c = 2.94 δ_max / v (references.md)
+        // t_c = 2.94 δ_max / v (Hertz)
         let (m, r, e, v) = (1e-3, 1e-3, 1e8, 0.3);
         let ratio = hertz_contact_time(m, r, e, v) / (2.94 * hertz_max_overlap(m, r, e, v) / v);
         assert!((ratio - 1.0).abs() < 2e-3, "{ratio}");

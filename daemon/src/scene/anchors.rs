@@ -76,7 +76,7 @@ pub fn bench_scene(particles: usize) -> Scene {
     }
 }
 
-/// The LAMMPS anchor's rod bed (`../shared/anchors/lammps/make_rods.py`): 4318 rigid rods of 5
+/// The LAMMPS anchor's rod bed (the LAMMPS side of `daemon/benches/anchors_side_by_side.sh`): 4318 rigid rods of 5
 /// overlapping spheres of d = 8.55 mm spaced d/2 (AR 3), in layers alternately along x and y on
 /// a loose lattice (gap 0.05 d, jitter 2 % d), 25 d × 25 d, periodic x, flat floor and side walls.
 pub fn rods_scene() -> Result<Scene, SceneError> {

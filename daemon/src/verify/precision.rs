@@ -1,4 +1,4 @@
-//! Work–precision report (`lscd verify --work-precision`, issue 7 item 1): how the error of each
+//! Work–precision report (`lscd verify work-precision`): how the error of each
 //! observable falls as the time step shrinks, against the wall-clock time each step costs, and
 //! the observed order of convergence.
 //!
@@ -21,8 +21,8 @@
 //! - falling AR = 5 grains (multisphere bodies): θx (the angle of the long axis to x) and the
 //!   mean height at a fixed time, against the finest step.
 //!
-//! Not reported: the statistical error of averages against averaging time (issue 7 item 2)
-//! needs the sheared demo run of a later issue.
+//! The statistical error of averages against averaging time is a report of its own
+//! (`lscd verify statistics`, [`super::statistics`]).
 
 use super::collision::{Collision, CollisionResult, gamma, glass};
 use super::plot::{PlotLine, log_log_svg};
@@ -878,7 +878,7 @@ pub fn run_work_precision(settings: &WorkPrecisionSettings) -> WorkPrecisionRepo
     let mut not_reported = vec![
         "θx in a sheared packing: the sheared packing is of spheres; θx is measured on falling AR = 5 grains"
             .to_string(),
-        "statistical error of averages against averaging time (issue 7 item 2): needs the sheared demo run"
+        "statistical error of averages against averaging time: see `lscd verify statistics`"
             .to_string(),
     ];
     if let Some(p) = &settings.packing {

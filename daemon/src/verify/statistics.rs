@@ -1,4 +1,4 @@
-//! Statistical error against run time (`lscd verify --statistics`): how the batch-means standard
+//! Statistical error against run time (`lscd verify statistics`): how the batch-means standard
 //! error of the headline averages (θx and φ in and out of the band, μ in the band) falls with the
 //! averaging time in a sheared cell, compared with the 1/√t of independent batches.
 
