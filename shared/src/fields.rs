@@ -2,7 +2,7 @@
 //! scalars the daemon sends (live and recorded), in which order, with units and the labels the
 //! client shows. Names are those of `lscd run --fields-out`.
 
-use crate::protocol::{FieldsHeader, FieldsLayout, ProtocolError};
+use crate::protocol::{FieldsHeader, ProtocolError};
 
 /// What an entry is laid over.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,6 +77,89 @@ pub const CATALOGUE: &[Entry] = &[
 /// Index of `name` in [`CATALOGUE`].
 pub fn index_of(name: &str) -> Option<usize> {
     CATALOGUE.iter().position(|e| e.name == name)
+}
+
+/// Where each quantity sits in a fields slice of a grid of `ny` × `nz` cells: the y edges
+/// (ny + 1), the z edges (nz + 1), then for each catalogue entry in order its values followed by
+/// their standard errors (a cell field has ny·nz values, index `iz * ny + iy`; a y profile ny; a
+/// z profile nz; a scalar 1). Missing values are NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldsLayout {
+    /// Cells along y.
+    pub ny: usize,
+    /// Cells along z.
+    pub nz: usize,
+}
+
+impl FieldsLayout {
+    /// The layout of the grid in `header`.
+    pub fn of(header: &FieldsHeader) -> Self {
+        Self {
+            ny: header.ny as usize,
+            nz: header.nz as usize,
+        }
+    }
+
+    /// Values of one entry of `shape`.
+    pub fn values_of(&self, shape: Shape) -> usize {
+        match shape {
+            Shape::Cells => self.ny * self.nz,
+            Shape::AlongY => self.ny,
+            Shape::AlongZ => self.nz,
+            Shape::Scalar => 1,
+        }
+    }
+
+    /// Range of the y edges.
+    pub fn y_edges(&self) -> std::ops::Range<usize> {
+        0..self.ny + 1
+    }
+
+    /// Range of the z edges.
+    pub fn z_edges(&self) -> std::ops::Range<usize> {
+        let s = self.ny + 1;
+        s..s + self.nz + 1
+    }
+
+    /// Ranges of the values and of the standard errors of catalogue entry `index`.
+    pub fn entry(&self, index: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        let mut start = self.ny + self.nz + 2;
+        for (i, e) in CATALOGUE.iter().enumerate() {
+            let n = self.values_of(e.shape);
+            if i == index {
+                return (start..start + n, start + n..start + 2 * n);
+            }
+            start += 2 * n;
+        }
+        (start..start, start..start)
+    }
+
+    /// Floats in the slice.
+    pub fn len(&self) -> usize {
+        self.ny
+            + self.nz
+            + 2
+            + CATALOGUE
+                .iter()
+                .map(|e| 2 * self.values_of(e.shape))
+                .sum::<usize>()
+    }
+
+    /// True for an empty grid.
+    pub fn is_empty(&self) -> bool {
+        self.ny == 0 || self.nz == 0
+    }
+
+    /// Check that `data` holds the whole layout.
+    pub fn check(&self, data: &[f32]) -> Result<(), ProtocolError> {
+        if data.len() < self.len() {
+            return Err(ProtocolError::Truncated {
+                needed: self.len(),
+                present: data.len(),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Values and standard errors of one entry.
@@ -169,5 +252,22 @@ mod tests {
             Some(8)
         );
         assert!(FieldsFrame::new(header, vec![0.0; 3]).is_err());
+    }
+
+    #[test]
+    fn fields_layout_is_contiguous() {
+        let layout = FieldsLayout { ny: 5, nz: 3 };
+        assert_eq!(layout.y_edges(), 0..6);
+        assert_eq!(layout.z_edges(), 6..10);
+        let mut end = 10;
+        for i in 0..CATALOGUE.len() {
+            let (v, e) = layout.entry(i);
+            assert_eq!(v.start, end);
+            assert_eq!(v.end, e.start);
+            assert_eq!(v.len(), e.len());
+            end = e.end;
+        }
+        assert_eq!(end, layout.len());
+        assert!(layout.check(&vec![0.0; layout.len() - 1]).is_err());
     }
 }

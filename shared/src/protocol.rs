@@ -6,7 +6,7 @@
 //! Per daemon name N there are:
 //! - `lsc/N/status` — [`StatusFrame`], latest wins, a late subscriber gets the last one;
 //! - `lsc/N/fields` — `[f32]` with a [`FieldsHeader`], the running averages on the y–z grid laid
-//!   out by [`FieldsLayout`] (catalogue in [`crate::fields`]);
+//!   out by `fields::FieldsLayout` next to the catalogue of quantities;
 //! - `lsc/N/particles` — `[f32]` with a [`ParticlesHeader`], positions and orientations, thinned;
 //! - `lsc/N/events` — [`EventFrame`], with a history so a late subscriber sees recent events;
 //! - `lsc/N/control` — request-response, [`ControlRequest`] → [`ControlReply`];
@@ -40,6 +40,40 @@ pub const EVENT_HISTORY: usize = 64;
 pub const INITIAL_FIELDS_SLICE: usize = 64 * 1024;
 /// Floats per published particle: x, y, z (m), then the orientation quaternion w, x, y, z.
 pub const FLOATS_PER_PARTICLE: usize = 7;
+
+/// Serde helpers writing non-finite f64 as `null` and reading `null` back as NaN (JSON has no
+/// NaN; serde_json would write `null` and then refuse to read it).
+pub mod nullable {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Write a finite value as a number, anything else as `null`.
+    pub fn serialize<S: Serializer>(value: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if value.is_finite() {
+            s.serialize_f64(*value)
+        } else if value.is_infinite() {
+            s.serialize_str(if *value > 0.0 { "inf" } else { "-inf" })
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    /// Read a number, `null` (NaN) or `"inf"` / `"-inf"`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Repr {
+            Number(f64),
+            Text(String),
+            Null(()),
+        }
+        Ok(match Option::<Repr>::deserialize(d)? {
+            Some(Repr::Number(v)) => v,
+            Some(Repr::Text(t)) if t == "inf" => f64::INFINITY,
+            Some(Repr::Text(t)) if t == "-inf" => f64::NEG_INFINITY,
+            _ => f64::NAN,
+        })
+    }
+}
 
 /// A daemon name that is not allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -214,7 +248,7 @@ pub struct FrameHeader {
     /// Simulation step the frame describes.
     pub step: u64,
     /// Simulated time, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub sim_time_s: f64,
 }
 
@@ -327,22 +361,22 @@ pub struct StatusFrame {
     /// 1 while a recording is being written.
     pub recording: u32,
     /// Time step, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub dt_s: f64,
     /// End time of the run, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub end_time_s: f64,
     /// Steps per wall-clock second over the last status interval.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub steps_per_second: f64,
     /// Estimated wall-clock seconds to the end time (infinite when paused).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub eta_s: f64,
     /// Kinetic energy of the grains, J.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub kinetic_energy_j: f64,
     /// Largest overlap as a fraction of the smaller radius of the pair.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub max_overlap_fraction: f64,
     /// Contacts in the last step.
     pub contacts: u64,
@@ -351,55 +385,55 @@ pub struct StatusFrame {
     /// Grains (rigid bodies, or mobile spheres in a scene of spheres).
     pub grains: u64,
     /// Shear velocity V of the cell (walls at ∓V/2 along x), m/s; NaN when the scene has none.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub wall_velocity_m_s: f64,
     /// Set shear velocity that applies once the filling has settled, m/s (NaN without a cell).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub target_wall_velocity_m_s: f64,
     /// Start of the averaging window, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub averaging_from_s: f64,
     /// Simulated time averaged so far, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub averaged_time_s: f64,
     /// Samples in the running averages.
     pub averaging_samples: u64,
     /// Headline average θx in the shear band, rad (NaN until defined).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub theta_x_band_rad: f64,
     /// Its batch-means standard error, rad (NaN until two batches).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub theta_x_band_error_rad: f64,
     /// Headline average packing fraction in the shear band.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub packing_fraction_band: f64,
     /// Its standard error.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub packing_fraction_band_error: f64,
     /// Headline average effective friction coefficient in the band.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub friction_coefficient_band: f64,
     /// Its standard error.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub friction_coefficient_band_error: f64,
     /// Status publications per second (wall clock).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub status_rate_hz: f64,
     /// Field publications per second (wall clock).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub fields_rate_hz: f64,
     /// Particle publications per second (wall clock).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub particles_rate_hz: f64,
     /// Particle snapshots recorded per second (wall clock; status and events are recorded as
     /// published).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub record_particles_rate_hz: f64,
     /// Field frames recorded per second (wall clock; 0 in recordings made before it existed).
-    #[serde(with = "crate::record::nullable", default)]
+    #[serde(with = "crate::protocol::nullable", default)]
     pub record_fields_rate_hz: f64,
     /// Simulated seconds between periodic checkpoints (0: none).
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub checkpoint_every_s: f64,
     /// Step of the last checkpoint written (0: none yet).
     pub last_checkpoint_step: u64,
@@ -609,7 +643,7 @@ impl EventFrame {
     }
 }
 
-/// Header of a fields frame: the slice holds [`FieldsLayout::len`] floats.
+/// Header of a fields frame: the slice holds `fields::FieldsLayout::len` floats.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Default, Serialize, Deserialize)]
 #[type_name("lsc::FieldsHeader")]
@@ -625,97 +659,14 @@ pub struct FieldsHeader {
     /// Complete batches behind the standard errors.
     pub complete_batches: u64,
     /// Start of the averaging window, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub window_from_s: f64,
     /// Simulated time spanned by the samples, s.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub averaged_time_s: f64,
     /// Length of the periodic x extent averaged over, m.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub x_length_m: f64,
-}
-
-/// Where each quantity sits in a fields slice of a grid of `ny` × `nz` cells: the y edges
-/// (ny + 1), the z edges (nz + 1), then for each catalogue entry in order its values followed by
-/// their standard errors (a cell field has ny·nz values, index `iz * ny + iy`; a y profile ny; a
-/// z profile nz; a scalar 1). Missing values are NaN.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FieldsLayout {
-    /// Cells along y.
-    pub ny: usize,
-    /// Cells along z.
-    pub nz: usize,
-}
-
-impl FieldsLayout {
-    /// The layout of the grid in `header`.
-    pub fn of(header: &FieldsHeader) -> Self {
-        Self {
-            ny: header.ny as usize,
-            nz: header.nz as usize,
-        }
-    }
-
-    /// Values of one entry of `shape`.
-    pub fn values_of(&self, shape: crate::fields::Shape) -> usize {
-        match shape {
-            crate::fields::Shape::Cells => self.ny * self.nz,
-            crate::fields::Shape::AlongY => self.ny,
-            crate::fields::Shape::AlongZ => self.nz,
-            crate::fields::Shape::Scalar => 1,
-        }
-    }
-
-    /// Range of the y edges.
-    pub fn y_edges(&self) -> std::ops::Range<usize> {
-        0..self.ny + 1
-    }
-
-    /// Range of the z edges.
-    pub fn z_edges(&self) -> std::ops::Range<usize> {
-        let s = self.ny + 1;
-        s..s + self.nz + 1
-    }
-
-    /// Ranges of the values and of the standard errors of catalogue entry `index`.
-    pub fn entry(&self, index: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
-        let mut start = self.ny + self.nz + 2;
-        for (i, e) in crate::fields::CATALOGUE.iter().enumerate() {
-            let n = self.values_of(e.shape);
-            if i == index {
-                return (start..start + n, start + n..start + 2 * n);
-            }
-            start += 2 * n;
-        }
-        (start..start, start..start)
-    }
-
-    /// Floats in the slice.
-    pub fn len(&self) -> usize {
-        self.ny
-            + self.nz
-            + 2
-            + crate::fields::CATALOGUE
-                .iter()
-                .map(|e| 2 * self.values_of(e.shape))
-                .sum::<usize>()
-    }
-
-    /// True for an empty grid.
-    pub fn is_empty(&self) -> bool {
-        self.ny == 0 || self.nz == 0
-    }
-
-    /// Check that `data` holds the whole layout.
-    pub fn check(&self, data: &[f32]) -> Result<(), ProtocolError> {
-        if data.len() < self.len() {
-            return Err(ProtocolError::Truncated {
-                needed: self.len(),
-                present: data.len(),
-            });
-        }
-        Ok(())
-    }
 }
 
 /// Header of a particles frame: `count` particles of [`FLOATS_PER_PARTICLE`] floats.
@@ -815,7 +766,7 @@ pub struct ControlRequest {
     /// Padding, zero.
     pub reserved: u32,
     /// The value (SI) where the command has one.
-    #[serde(with = "crate::record::nullable")]
+    #[serde(with = "crate::protocol::nullable")]
     pub value: f64,
     /// The count where the command has one.
     pub count: u64,
@@ -1075,23 +1026,6 @@ mod tests {
         assert!(t.as_str().len() <= TEXT_BYTES);
         assert!(long.starts_with(t.as_str()));
         assert_eq!(Text::new("paused").as_str(), "paused");
-    }
-
-    #[test]
-    fn fields_layout_is_contiguous() {
-        let layout = FieldsLayout { ny: 5, nz: 3 };
-        assert_eq!(layout.y_edges(), 0..6);
-        assert_eq!(layout.z_edges(), 6..10);
-        let mut end = 10;
-        for i in 0..crate::fields::CATALOGUE.len() {
-            let (v, e) = layout.entry(i);
-            assert_eq!(v.start, end);
-            assert_eq!(v.end, e.start);
-            assert_eq!(v.len(), e.len());
-            end = e.end;
-        }
-        assert_eq!(end, layout.len());
-        assert!(layout.check(&vec![0.0; layout.len() - 1]).is_err());
     }
 
     #[test]

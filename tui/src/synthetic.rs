@@ -3,9 +3,9 @@
 //! the replay tests' fixture recording and trying the views without a daemon. Not physics: only
 //! plausible numbers in the daemon's layout (the shared [`FieldsLayout`] and catalogue).
 
-use lsc_shared::fields::{CATALOGUE, FieldsFrame, index_of};
+use lsc_shared::fields::{CATALOGUE, FieldsFrame, FieldsLayout, index_of};
 use lsc_shared::protocol::{
-    EventFrame, EventKind, FieldsHeader, FieldsLayout, FrameHeader, RunState, StatusFrame, Text,
+    EventFrame, EventKind, FieldsHeader, FrameHeader, RunState, StatusFrame, Text,
 };
 use lsc_shared::record::{
     CHANNELS, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_STATUS, encode_event, encode_fields, encode_status,

@@ -487,8 +487,8 @@ fn tiny_terminals_do_not_break_the_views() {
 
 #[test]
 fn degenerate_field_frames_are_drawn_without_panic() {
-    use lsc_shared::fields::FieldsFrame;
-    use lsc_shared::protocol::{FieldsHeader, FieldsLayout, FrameHeader};
+    use lsc_shared::fields::{FieldsFrame, FieldsLayout};
+    use lsc_shared::protocol::{FieldsHeader, FrameHeader};
     for (ny, nz, fill) in [
         (0, 0, 0.0),
         (5, 0, 1.0),

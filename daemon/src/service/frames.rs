@@ -3,10 +3,8 @@
 
 use crate::analysis::FieldAverages;
 use crate::physics::Simulation;
-use lsc_shared::fields::{CATALOGUE, Shape};
-use lsc_shared::protocol::{
-    FLOATS_PER_PARTICLE, FieldsHeader, FieldsLayout, FrameHeader, ParticlesHeader,
-};
+use lsc_shared::fields::{CATALOGUE, FieldsLayout, Shape};
+use lsc_shared::protocol::{FLOATS_PER_PARTICLE, FieldsHeader, FrameHeader, ParticlesHeader};
 
 /// Pack `averages` into a fields slice (catalogue order; NaN where the scene has no such value);
 /// `header` carries the frame header to use.
