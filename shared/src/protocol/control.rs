@@ -1,0 +1,183 @@
+//! Control requests and their replies: the commands a client may send, the limits of their
+//! values and how the daemon answers.
+
+use super::{FrameHeader, MAGIC, PROTOCOL_VERSION, RunState, Text};
+use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What a control request asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Command {
+    /// Pause after the current step.
+    Pause,
+    /// Resume stepping.
+    Resume,
+    /// While paused: take `count` steps (1 ..= [`MAX_STEP_REQUEST`]), then stay paused.
+    Step,
+    /// Set the shear velocity V (m/s, walls at ∓V/2) to `value`, from the next step.
+    SetWallVelocity,
+    /// Restart the running averages with the window starting at `value` (s; the current time if
+    /// it lies in the past).
+    SetAveragingFrom,
+    /// Set the publish rate of stream `count` ([`Stream`](super::Stream) id) to `value` Hz.
+    SetPublishRate,
+    /// Set the rate of recorded particle snapshots to `value` Hz (0: none).
+    SetRecordParticlesRate,
+    /// Set the simulated end time to `value` s (after the current time).
+    SetEndTime,
+    /// Set the simulated interval of periodic checkpoints to `value` s (0: none).
+    SetCheckpointEvery,
+    /// Write a checkpoint now.
+    Checkpoint,
+    /// Finish the step, close the recording, write a checkpoint and exit.
+    Stop,
+    /// Set the rate of recorded field frames to `value` Hz (0: none).
+    SetRecordFieldsRate,
+}
+
+wire_codes!(Command, "command":
+    Pause, Resume, Step, SetWallVelocity, SetAveragingFrom, SetPublishRate,
+    SetRecordParticlesRate, SetEndTime, SetCheckpointEvery, Checkpoint, Stop, SetRecordFieldsRate,
+);
+
+impl Command {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Pause => "pause",
+            Self::Resume => "resume",
+            Self::Step => "step",
+            Self::SetWallVelocity => "set wall-velocity",
+            Self::SetAveragingFrom => "set averaging-from",
+            Self::SetPublishRate => "set publish-rate",
+            Self::SetRecordParticlesRate => "set record-particles-rate",
+            Self::SetEndTime => "set end-time",
+            Self::SetCheckpointEvery => "set checkpoint-every",
+            Self::Checkpoint => "checkpoint",
+            Self::Stop => "stop",
+            Self::SetRecordFieldsRate => "set record-fields-rate",
+        }
+    }
+}
+
+/// Most steps one `step` request may ask for.
+pub const MAX_STEP_REQUEST: u64 = 10_000_000;
+/// Largest shear velocity accepted, m/s (the paper uses 0.01–0.1 m/s; beyond a few m/s the
+/// grains would be flung out of the cell within a few steps).
+pub const MAX_WALL_VELOCITY: f64 = 10.0;
+/// Highest publish or record rate accepted, Hz.
+pub const MAX_RATE_HZ: f64 = 100.0;
+
+/// A control request.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("lsc::ControlRequest")]
+pub struct ControlRequest {
+    /// [`MAGIC`].
+    pub magic: u32,
+    /// [`PROTOCOL_VERSION`].
+    pub version: u32,
+    /// Chosen by the client; echoed in the reply.
+    pub id: u64,
+    /// [`Command`] code.
+    pub command: u32,
+    /// Padding, zero.
+    pub reserved: u32,
+    /// The value (SI) where the command has one.
+    #[serde(with = "crate::protocol::nullable")]
+    pub value: f64,
+    /// The count where the command has one.
+    pub count: u64,
+}
+
+impl Default for ControlRequest {
+    fn default() -> Self {
+        Self::new(0, Command::Pause)
+    }
+}
+
+impl ControlRequest {
+    /// A request for `command` without value or count.
+    pub fn new(id: u64, command: Command) -> Self {
+        Self {
+            magic: MAGIC,
+            version: PROTOCOL_VERSION,
+            id,
+            command: command.code(),
+            reserved: 0,
+            value: f64::NAN,
+            count: 0,
+        }
+    }
+
+    /// With `value`.
+    pub fn with_value(mut self, value: f64) -> Self {
+        self.value = value;
+        self
+    }
+
+    /// With `count`.
+    pub fn with_count(mut self, count: u64) -> Self {
+        self.count = count;
+        self
+    }
+}
+
+/// How a request was answered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplyCode {
+    /// Done (or, for pause/step/stop, accepted and applied between steps).
+    Ok,
+    /// A value is not allowed (NaN, out of range); the message names it and the range.
+    InvalidValue,
+    /// Not allowed in the current state (e.g. step while running).
+    NotAllowed,
+    /// Unknown command code.
+    UnknownCommand,
+    /// The request is of another protocol version.
+    VersionMismatch,
+    /// The request could be carried out only in part (e.g. a checkpoint write failed).
+    Failed,
+}
+
+wire_codes!(ReplyCode, "reply code":
+    Ok, InvalidValue, NotAllowed, UnknownCommand, VersionMismatch, Failed,
+);
+
+/// The reply to a control request.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("lsc::ControlReply")]
+pub struct ControlReply {
+    /// Header (the daemon's step and time when it answered; seq = the request id).
+    pub header: FrameHeader,
+    /// [`ReplyCode`] code.
+    pub code: u32,
+    /// [`RunState`] code after the request.
+    pub state: u32,
+    /// The value now in effect where the command has one (SI), else NaN.
+    pub value: f64,
+    /// What was done, or why not.
+    pub message: Text,
+}
+
+impl Default for ControlReply {
+    fn default() -> Self {
+        Self {
+            header: FrameHeader::default(),
+            code: ReplyCode::Ok.code(),
+            state: RunState::Running.code(),
+            value: f64::NAN,
+            message: Text::default(),
+        }
+    }
+}
+
+impl ControlReply {
+    /// The reply code (Failed for an unknown code).
+    pub fn reply_code(&self) -> ReplyCode {
+        ReplyCode::from_code(self.code).unwrap_or(ReplyCode::Failed)
+    }
+}

@@ -1,0 +1,193 @@
+//! What the run is doing and the status frame published a few times a second.
+
+use super::{FrameHeader, Text};
+use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// What the run is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunState {
+    /// Shear cell: the filling settles with the walls at rest.
+    Filling,
+    /// Stepping (walls moving in a shear cell).
+    Running,
+    /// Paused by a request; resumes on request.
+    Paused,
+    /// The stability guard stopped the run; it waits for a checkpoint or stop (see the events).
+    Halted,
+    /// Reached its end time; still serving until stopped.
+    Finished,
+    /// Shutting down (finishing the recording and the checkpoint).
+    Stopping,
+}
+
+wire_codes!(RunState, "state": Filling, Running, Paused, Halted, Finished, Stopping);
+
+impl RunState {
+    /// Lower-case name, as `lsc list` prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Filling => "filling",
+            Self::Running => "running",
+            Self::Paused => "paused",
+            Self::Halted => "halted",
+            Self::Finished => "finished",
+            Self::Stopping => "stopping",
+        }
+    }
+}
+
+impl fmt::Display for RunState {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The daemon's status, published a few times a second (SI units).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("lsc::StatusFrame")]
+pub struct StatusFrame {
+    /// Header (step and simulated time of the status).
+    pub header: FrameHeader,
+    /// [`RunState`] code.
+    pub state: u32,
+    /// Process id of the daemon.
+    pub pid: u32,
+    /// Worker threads of the force computation.
+    pub threads: u32,
+    /// 1 while a recording is being written.
+    pub recording: u32,
+    /// Time step, s.
+    #[serde(with = "crate::protocol::nullable")]
+    pub dt_s: f64,
+    /// End time of the run, s.
+    #[serde(with = "crate::protocol::nullable")]
+    pub end_time_s: f64,
+    /// Steps per wall-clock second over the last status interval.
+    #[serde(with = "crate::protocol::nullable")]
+    pub steps_per_second: f64,
+    /// Estimated wall-clock seconds to the end time (infinite when paused).
+    #[serde(with = "crate::protocol::nullable")]
+    pub eta_s: f64,
+    /// Kinetic energy of the grains, J.
+    #[serde(with = "crate::protocol::nullable")]
+    pub kinetic_energy_j: f64,
+    /// Largest overlap as a fraction of the smaller radius of the pair.
+    #[serde(with = "crate::protocol::nullable")]
+    pub max_overlap_fraction: f64,
+    /// Contacts in the last step.
+    pub contacts: u64,
+    /// Spheres in the engine (grain members and walls).
+    pub spheres: u64,
+    /// Grains (rigid bodies, or mobile spheres in a scene of spheres).
+    pub grains: u64,
+    /// Shear velocity V of the cell (walls at ∓V/2 along x), m/s; NaN when the scene has none.
+    #[serde(with = "crate::protocol::nullable")]
+    pub wall_velocity_m_s: f64,
+    /// Set shear velocity that applies once the filling has settled, m/s (NaN without a cell).
+    #[serde(with = "crate::protocol::nullable")]
+    pub target_wall_velocity_m_s: f64,
+    /// Start of the averaging window, s.
+    #[serde(with = "crate::protocol::nullable")]
+    pub averaging_from_s: f64,
+    /// Simulated time averaged so far, s.
+    #[serde(with = "crate::protocol::nullable")]
+    pub averaged_time_s: f64,
+    /// Samples in the running averages.
+    pub averaging_samples: u64,
+    /// Headline average θx in the shear band, rad (NaN until defined).
+    #[serde(with = "crate::protocol::nullable")]
+    pub theta_x_band_rad: f64,
+    /// Its batch-means standard error, rad (NaN until two batches).
+    #[serde(with = "crate::protocol::nullable")]
+    pub theta_x_band_error_rad: f64,
+    /// Headline average packing fraction in the shear band.
+    #[serde(with = "crate::protocol::nullable")]
+    pub packing_fraction_band: f64,
+    /// Its standard error.
+    #[serde(with = "crate::protocol::nullable")]
+    pub packing_fraction_band_error: f64,
+    /// Headline average effective friction coefficient in the band.
+    #[serde(with = "crate::protocol::nullable")]
+    pub friction_coefficient_band: f64,
+    /// Its standard error.
+    #[serde(with = "crate::protocol::nullable")]
+    pub friction_coefficient_band_error: f64,
+    /// Status publications per second (wall clock).
+    #[serde(with = "crate::protocol::nullable")]
+    pub status_rate_hz: f64,
+    /// Field publications per second (wall clock).
+    #[serde(with = "crate::protocol::nullable")]
+    pub fields_rate_hz: f64,
+    /// Particle publications per second (wall clock).
+    #[serde(with = "crate::protocol::nullable")]
+    pub particles_rate_hz: f64,
+    /// Particle snapshots recorded per second (wall clock; status and events are recorded as
+    /// published).
+    #[serde(with = "crate::protocol::nullable")]
+    pub record_particles_rate_hz: f64,
+    /// Field frames recorded per second (wall clock; 0 in recordings made before it existed).
+    #[serde(with = "crate::protocol::nullable", default)]
+    pub record_fields_rate_hz: f64,
+    /// Simulated seconds between periodic checkpoints (0: none).
+    #[serde(with = "crate::protocol::nullable")]
+    pub checkpoint_every_s: f64,
+    /// Step of the last checkpoint written (0: none yet).
+    pub last_checkpoint_step: u64,
+    /// Events published so far (the seq of the newest).
+    pub events: u64,
+    /// Name of the scene being run.
+    pub scene: Text,
+}
+
+impl Default for StatusFrame {
+    fn default() -> Self {
+        let nan = f64::NAN;
+        Self {
+            header: FrameHeader::default(),
+            state: RunState::Filling.code(),
+            pid: 0,
+            threads: 0,
+            recording: 0,
+            dt_s: nan,
+            end_time_s: nan,
+            steps_per_second: 0.0,
+            eta_s: f64::INFINITY,
+            kinetic_energy_j: nan,
+            max_overlap_fraction: nan,
+            contacts: 0,
+            spheres: 0,
+            grains: 0,
+            wall_velocity_m_s: nan,
+            target_wall_velocity_m_s: nan,
+            averaging_from_s: nan,
+            averaged_time_s: 0.0,
+            averaging_samples: 0,
+            theta_x_band_rad: nan,
+            theta_x_band_error_rad: nan,
+            packing_fraction_band: nan,
+            packing_fraction_band_error: nan,
+            friction_coefficient_band: nan,
+            friction_coefficient_band_error: nan,
+            status_rate_hz: 0.0,
+            fields_rate_hz: 0.0,
+            particles_rate_hz: 0.0,
+            record_particles_rate_hz: 0.0,
+            record_fields_rate_hz: 0.0,
+            checkpoint_every_s: 0.0,
+            last_checkpoint_step: 0,
+            events: 0,
+            scene: Text::default(),
+        }
+    }
+}
+
+impl StatusFrame {
+    /// The run state (Halted for an unknown code, which a checked header rules out).
+    pub fn run_state(&self) -> RunState {
+        RunState::from_code(self.state).unwrap_or(RunState::Halted)
+    }
+}
