@@ -5,9 +5,22 @@ use super::{FrameHeader, MAGIC, PROTOCOL_VERSION, RunState, Text};
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// What a control request asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// What a control request asks for (its name is how `lsc ctl` spells it).
+#[repr(u32)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::VariantArray,
+    strum::FromRepr,
+    strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "lowercase")]
 pub enum Command {
     /// Pause after the current step.
     Pause,
@@ -16,50 +29,34 @@ pub enum Command {
     /// While paused: take `count` steps (1 ..= [`MAX_STEP_REQUEST`]), then stay paused.
     Step,
     /// Set the shear velocity V (m/s, walls at ∓V/2) to `value`, from the next step.
+    #[strum(serialize = "set wall-velocity")]
     SetWallVelocity,
     /// Restart the running averages with the window starting at `value` (s; the current time if
     /// it lies in the past).
+    #[strum(serialize = "set averaging-from")]
     SetAveragingFrom,
     /// Set the publish rate of stream `count` ([`Stream`](super::Stream) id) to `value` Hz.
+    #[strum(serialize = "set publish-rate")]
     SetPublishRate,
     /// Set the rate of recorded particle snapshots to `value` Hz (0: none).
+    #[strum(serialize = "set record-particles-rate")]
     SetRecordParticlesRate,
     /// Set the simulated end time to `value` s (after the current time).
+    #[strum(serialize = "set end-time")]
     SetEndTime,
     /// Set the simulated interval of periodic checkpoints to `value` s (0: none).
+    #[strum(serialize = "set checkpoint-every")]
     SetCheckpointEvery,
     /// Write a checkpoint now.
     Checkpoint,
     /// Finish the step, close the recording, write a checkpoint and exit.
     Stop,
     /// Set the rate of recorded field frames to `value` Hz (0: none).
+    #[strum(serialize = "set record-fields-rate")]
     SetRecordFieldsRate,
 }
 
-wire_codes!(Command, "command":
-    Pause, Resume, Step, SetWallVelocity, SetAveragingFrom, SetPublishRate,
-    SetRecordParticlesRate, SetEndTime, SetCheckpointEvery, Checkpoint, Stop, SetRecordFieldsRate,
-);
-
-impl Command {
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Pause => "pause",
-            Self::Resume => "resume",
-            Self::Step => "step",
-            Self::SetWallVelocity => "set wall-velocity",
-            Self::SetAveragingFrom => "set averaging-from",
-            Self::SetPublishRate => "set publish-rate",
-            Self::SetRecordParticlesRate => "set record-particles-rate",
-            Self::SetEndTime => "set end-time",
-            Self::SetCheckpointEvery => "set checkpoint-every",
-            Self::Checkpoint => "checkpoint",
-            Self::Stop => "stop",
-            Self::SetRecordFieldsRate => "set record-fields-rate",
-        }
-    }
-}
+wire_codes!(Command, "command");
 
 /// Most steps one `step` request may ask for.
 pub const MAX_STEP_REQUEST: u64 = 10_000_000;
@@ -124,27 +121,42 @@ impl ControlRequest {
     }
 }
 
-/// How a request was answered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// How a request was answered (its name is how `lsc ctl` reports a refusal).
+#[repr(u32)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::VariantArray,
+    strum::FromRepr,
+    strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "lowercase")]
 pub enum ReplyCode {
     /// Done (or, for pause/step/stop, accepted and applied between steps).
     Ok,
     /// A value is not allowed (NaN, out of range); the message names it and the range.
+    #[strum(serialize = "invalid value")]
     InvalidValue,
     /// Not allowed in the current state (e.g. step while running).
+    #[strum(serialize = "not allowed")]
     NotAllowed,
     /// Unknown command code.
+    #[strum(serialize = "unknown command")]
     UnknownCommand,
     /// The request is of another protocol version.
+    #[strum(serialize = "version mismatch")]
     VersionMismatch,
     /// The request could be carried out only in part (e.g. a checkpoint write failed).
     Failed,
 }
 
-wire_codes!(ReplyCode, "reply code":
-    Ok, InvalidValue, NotAllowed, UnknownCommand, VersionMismatch, Failed,
-);
+wire_codes!(ReplyCode, "reply code");
 
 /// The reply to a control request.
 #[repr(C)]

@@ -5,9 +5,22 @@ use super::{FrameHeader, Text};
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// What an event reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// What an event reports (its name is also its JSON spelling).
+#[repr(u32)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::VariantArray,
+    strum::FromRepr,
+    strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum EventKind {
     /// The run started (or resumed from a checkpoint).
     Started,
@@ -39,32 +52,9 @@ pub enum EventKind {
     Stopping,
 }
 
-wire_codes!(EventKind, "kind":
-    Started, WallsStarted, Paused, Resumed, Stepped, WallVelocity, AveragingWindow, Rate, EndTime,
-    Checkpoint, Warning, GuardTripped, Finished, Stopping,
-);
+wire_codes!(EventKind, "kind");
 
 impl EventKind {
-    /// Lower-case name (the JSON spelling).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Started => "started",
-            Self::WallsStarted => "walls_started",
-            Self::Paused => "paused",
-            Self::Resumed => "resumed",
-            Self::Stepped => "stepped",
-            Self::WallVelocity => "wall_velocity",
-            Self::AveragingWindow => "averaging_window",
-            Self::Rate => "rate",
-            Self::EndTime => "end_time",
-            Self::Checkpoint => "checkpoint",
-            Self::Warning => "warning",
-            Self::GuardTripped => "guard_tripped",
-            Self::Finished => "finished",
-            Self::Stopping => "stopping",
-        }
-    }
-
     /// Warnings and guard trips are shown prominently.
     pub fn is_warning(self) -> bool {
         matches!(self, Self::Warning | Self::GuardTripped)

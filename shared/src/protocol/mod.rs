@@ -24,13 +24,24 @@
 //! limits) and `services` (the iceoryx2 settings); [`nullable`] is the serde helper for NaN. The
 //! protocol depends on no other module of this crate.
 
-/// `ALL` (every variant, in wire-code order), `code` and `from_code` of a fieldless enum whose
-/// discriminants are 0, 1, 2, … in declaration order: the one way the protocol's enums travel.
+/// The wire API of a fieldless protocol enum, from its strum derives so that the variants are
+/// listed once, in the enum: `ALL` (strum's `VariantArray`, declaration order), `code` (the
+/// `#[repr(u32)]` discriminant, 0, 1, 2, … in declaration order), `from_code` (strum's
+/// `FromRepr`) and `name` (strum's `IntoStaticStr`, the spelling printed, logged and tested).
 macro_rules! wire_codes {
-    ($ty:ident, $what:literal: $($v:ident),+ $(,)?) => {
+    ($ty:ident, $what:literal) => {
         impl $ty {
             #[doc = concat!("Every ", $what, ", in code order.")]
-            pub const ALL: [$ty; [$(stringify!($v)),+].len()] = [$(Self::$v),+];
+            pub const ALL: [$ty; <$ty as strum::VariantArray>::VARIANTS.len()] = {
+                let variants = <$ty as strum::VariantArray>::VARIANTS;
+                let mut all = [variants[0]; <$ty as strum::VariantArray>::VARIANTS.len()];
+                let mut i = 0;
+                while i < all.len() {
+                    all[i] = variants[i];
+                    i += 1;
+                }
+                all
+            };
 
             /// The wire code.
             pub fn code(self) -> u32 {
@@ -39,7 +50,12 @@ macro_rules! wire_codes {
 
             #[doc = concat!("The ", $what, " of a wire code.")]
             pub fn from_code(code: u32) -> Option<Self> {
-                Self::ALL.get(code as usize).copied()
+                Self::from_repr(code)
+            }
+
+            #[doc = concat!("The name of the ", $what, ", as printed and logged.")]
+            pub fn name(self) -> &'static str {
+                self.into()
             }
         }
     };
@@ -83,5 +99,81 @@ mod tests {
             assert_eq!(ReplyCode::from_code(r.code()), Some(r));
         }
         assert_eq!(Command::from_code(99), None);
+    }
+
+    #[test]
+    fn names_are_the_spellings_printed_and_recorded() {
+        assert_eq!(
+            RunState::ALL.map(RunState::name),
+            [
+                "filling", "running", "paused", "halted", "finished", "stopping"
+            ]
+        );
+        assert_eq!(RunState::Halted.to_string(), "halted");
+        for s in RunState::ALL {
+            assert_eq!(serde_json::to_value(s).ok(), Some(s.name().into()));
+        }
+        assert_eq!(
+            EventKind::ALL.map(EventKind::name),
+            [
+                "started",
+                "walls_started",
+                "paused",
+                "resumed",
+                "stepped",
+                "wall_velocity",
+                "averaging_window",
+                "rate",
+                "end_time",
+                "checkpoint",
+                "warning",
+                "guard_tripped",
+                "finished",
+                "stopping",
+            ]
+        );
+        for k in EventKind::ALL {
+            assert_eq!(serde_json::to_value(k).ok(), Some(k.name().into()));
+        }
+        assert_eq!(
+            Command::ALL.map(Command::name),
+            [
+                "pause",
+                "resume",
+                "step",
+                "set wall-velocity",
+                "set averaging-from",
+                "set publish-rate",
+                "set record-particles-rate",
+                "set end-time",
+                "set checkpoint-every",
+                "checkpoint",
+                "stop",
+                "set record-fields-rate",
+            ]
+        );
+        assert_eq!(
+            ReplyCode::ALL.map(ReplyCode::name),
+            [
+                "ok",
+                "invalid value",
+                "not allowed",
+                "unknown command",
+                "version mismatch",
+                "failed",
+            ]
+        );
+        let streams = [1, 2, 3, 4, 5].map(|id| Stream::from_id(id).map(Stream::name));
+        assert_eq!(
+            streams,
+            [
+                Some("status"),
+                Some("fields"),
+                Some("particles"),
+                Some("events"),
+                None
+            ]
+        );
+        assert_eq!(Stream::from_id(0), None);
     }
 }

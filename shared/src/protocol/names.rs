@@ -103,7 +103,8 @@ pub fn daemon_of_status_service(service: &str) -> Option<&str> {
 
 /// Ids of the notifications on `lsc/N/notify`: which stream has a new sample.
 #[repr(usize)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, strum::FromRepr, strum::IntoStaticStr)]
+#[strum(serialize_all = "lowercase")]
 pub enum Stream {
     /// A new [`StatusFrame`](super::StatusFrame).
     Status = 1,
@@ -118,13 +119,12 @@ pub enum Stream {
 impl Stream {
     /// The stream of a notification id.
     pub fn from_id(id: usize) -> Option<Self> {
-        match id {
-            1 => Some(Self::Status),
-            2 => Some(Self::Fields),
-            3 => Some(Self::Particles),
-            4 => Some(Self::Events),
-            _ => None,
-        }
+        Self::from_repr(id)
+    }
+
+    /// Lower-case name, as on the command line (`publish-rate fields`).
+    pub fn name(self) -> &'static str {
+        self.into()
     }
 }
 

@@ -5,9 +5,22 @@ use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// What the run is doing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// What the run is doing (its name as `lsc list` prints it, the same in JSON).
+#[repr(u32)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::VariantArray,
+    strum::FromRepr,
+    strum::IntoStaticStr,
+)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum RunState {
     /// Shear cell: the filling settles with the walls at rest.
     Filling,
@@ -23,21 +36,7 @@ pub enum RunState {
     Stopping,
 }
 
-wire_codes!(RunState, "state": Filling, Running, Paused, Halted, Finished, Stopping);
-
-impl RunState {
-    /// Lower-case name, as `lsc list` prints it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Filling => "filling",
-            Self::Running => "running",
-            Self::Paused => "paused",
-            Self::Halted => "halted",
-            Self::Finished => "finished",
-            Self::Stopping => "stopping",
-        }
-    }
-}
+wire_codes!(RunState, "state");
 
 impl fmt::Display for RunState {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
