@@ -3,7 +3,6 @@
 //! No I/O here and no drawing (see [`crate::views`]).
 
 use crate::client::next_request_id;
-use crate::ctl::code_name;
 use crate::input::{Action, Mode};
 use crate::palette::Palette;
 use crate::params::{PARAMETERS, WALL_VELOCITY};
@@ -39,7 +38,7 @@ pub const STEP_KEY_COUNT: u64 = 100;
 pub const LOG_LINES: usize = 200;
 
 /// A profile along y.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, strum::VariantArray)]
 pub enum Profile {
     /// θx(y), averaged over the height (the daemon's `theta_x_profile`).
     ThetaX,
@@ -52,13 +51,8 @@ pub enum Profile {
 }
 
 impl Profile {
-    /// Every profile, in `v` order.
-    pub const ALL: [Profile; 4] = [
-        Self::ThetaX,
-        Self::PackingFraction,
-        Self::VelocityX,
-        Self::SurfaceHeight,
-    ];
+    /// Every profile, in `v` order (the declaration order).
+    pub const ALL: &[Profile] = <Self as strum::VariantArray>::VARIANTS;
 
     /// The catalogue entry the profile reads.
     pub fn field(self) -> &'static str {
@@ -281,7 +275,7 @@ impl App {
             Ok(r) => (
                 format!(
                     "{command}: {} — {}",
-                    code_name(r.reply_code()),
+                    r.reply_code().name(),
                     r.message.as_str()
                 ),
                 false,

@@ -131,7 +131,7 @@ pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
             let refusal = Failure::rejected(format!(
                 "daemon {} refused `{command}`: {}: {}",
                 args.name,
-                code_name(code),
+                code.name(),
                 reply.message.as_str()
             ));
             // Under --json the reply also goes to stdout, as for an accepted request.
@@ -175,18 +175,6 @@ pub fn request_of(command: &CtlCommand) -> Result<ControlRequest, Failure> {
                 set(p, value)
             }
         },
-    }
-}
-
-/// Lower-case name of a reply code.
-pub fn code_name(code: ReplyCode) -> &'static str {
-    match code {
-        ReplyCode::Ok => "ok",
-        ReplyCode::InvalidValue => "invalid value",
-        ReplyCode::NotAllowed => "not allowed",
-        ReplyCode::UnknownCommand => "unknown command",
-        ReplyCode::VersionMismatch => "version mismatch",
-        ReplyCode::Failed => "failed",
     }
 }
 

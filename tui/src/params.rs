@@ -96,7 +96,7 @@ impl Parameter {
     /// Name with the stream for publish rates (`publish-rate fields`).
     pub fn full_name(&self) -> String {
         match self.stream {
-            Some(s) => format!("{} {}", self.name, stream_name(s)),
+            Some(s) => format!("{} {}", self.name, s.name()),
             None => self.name.to_string(),
         }
     }
@@ -124,19 +124,6 @@ impl Parameter {
         }
     }
 }
-
-/// The name of a stream on the command line.
-pub fn stream_name(s: Stream) -> &'static str {
-    match s {
-        Stream::Status => "status",
-        Stream::Fields => "fields",
-        Stream::Particles => "particles",
-        Stream::Events => "events",
-    }
-}
-
-/// Streams whose publish rate can be set.
-pub const RATE_STREAMS: [Stream; 3] = [Stream::Status, Stream::Fields, Stream::Particles];
 
 const fn p(
     name: &'static str,
