@@ -1,6 +1,7 @@
 //! The catalogue of published averages: which coarse-grained fields, profiles and headline
 //! scalars the daemon sends (live and recorded), in which order, with units and the labels the
-//! client shows. Names are those of `lscd run --fields-out`.
+//! client shows, and where each sits in a fields slice ([`FieldsLayout`]). Names are those of
+//! `lscd run --fields-out`.
 
 use crate::protocol::{FieldsHeader, ProtocolError};
 

@@ -1,6 +1,15 @@
 //! lsc-shared: what the LSC daemon (`lscd`) and its client (`lsc`) both need to agree on —
 //! the scene description and its validation (SI units throughout), the live protocol over
 //! iceoryx2, the catalogue of published averages and the encoding of MCAP recordings.
+//!
+//! Modules in dependency order, each importing only those before it (no circles):
+//! - [`scene`]: the scene description; imports no other module of this crate;
+//! - [`protocol`]: the wire (names, frame header, frames, services); imports no other module;
+//! - [`fields`]: the catalogue of averages and the layout of the fields slice; imports
+//!   [`protocol`] (the fields header, protocol errors);
+//! - [`record`]: the MCAP encoding; imports [`protocol`] and [`fields`].
+//!
+//! So `protocol ← fields ← record`, with `scene` beside them.
 
 // Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
 #![allow(clippy::needless_range_loop)]

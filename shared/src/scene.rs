@@ -391,7 +391,7 @@ pub struct FillSpec {
     pub material: String,
 }
 
-/// The linear split-bottom shear cell (DESIGN §3.4): two L-shaped walls of kinematic spheres on a
+/// The linear split-bottom shear cell: two L-shaped walls of kinematic spheres on a
 /// square lattice, split at y = 0, the left one (y < 0) moving at −V/2 along x, the right one at
 /// +V/2; periodic along x; open top. The domain is derived from it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -66,7 +66,8 @@ pub const MAX_WALL_VELOCITY: f64 = 10.0;
 /// Highest publish or record rate accepted, Hz.
 pub const MAX_RATE_HZ: f64 = 100.0;
 
-/// A control request.
+/// A control request: a command with its value or count. It has no frame header, so it carries
+/// magic and version itself and the daemon refuses another release's request.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("lsc::ControlRequest")]
@@ -108,13 +109,13 @@ impl ControlRequest {
         }
     }
 
-    /// With `value`.
+    /// The request with `value` (SI) set.
     pub fn with_value(mut self, value: f64) -> Self {
         self.value = value;
         self
     }
 
-    /// With `count`.
+    /// The request with `count` set.
     pub fn with_count(mut self, count: u64) -> Self {
         self.count = count;
         self
@@ -158,7 +159,8 @@ pub enum ReplyCode {
 
 wire_codes!(ReplyCode, "reply code");
 
-/// The reply to a control request.
+/// The reply to a control request: the outcome, the state afterwards and the value now in
+/// effect, so a client can show the result without waiting for the next status.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("lsc::ControlReply")]

@@ -61,7 +61,7 @@ impl EventKind {
     }
 }
 
-/// One event of the run.
+/// One event of the run, as published and recorded: what happened, in words and as numbers.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Default)]
 #[type_name("lsc::EventFrame")]

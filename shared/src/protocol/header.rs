@@ -47,7 +47,8 @@ impl fmt::Display for ProtocolError {
 
 impl std::error::Error for ProtocolError {}
 
-/// The header at the start of every frame.
+/// The header at the start of every frame: magic and version let a reader refuse another
+/// release's frames ([`check`](Self::check)), the sequence number shows lost frames.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("lsc::FrameHeader")]
