@@ -3,6 +3,7 @@
 
 use crate::args::{count_at_least_one, seconds_above_zero, seconds_at_least_zero};
 use crate::error::CommandError;
+use crate::physics::end_step;
 use crate::scene::{BuildOptions, build, presets};
 use crate::service::checkpoint::ScheduleState;
 use crate::service::state_files::{SETTLED_STATE_KIND, SettledState};
@@ -183,6 +184,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         build(&scene, BuildOptions { force_dt }).map_err(|e| bad_input(format!("scene: {e}")))?;
     let mut sim = built.simulation;
     let mut schedule = built.schedule;
+    let mut timestep = built.timestep;
     if let Some(settled) = &start_from {
         let from = args
             .start_from
@@ -211,6 +213,12 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             .as_ref()
             .map(|p| p.display().to_string())
             .unwrap_or_default();
+        if let Some(ts) = resumed_timestep(c, built.timestep_model.as_ref(), &timestep)
+            .map_err(|e| bad_input(format!("--resume = {from}: {e}")))?
+        {
+            sim.set_dt(ts.dt).map_err(other)?;
+            timestep = ts;
+        }
         sim.restore(&c.snapshot)
             .map_err(|e| bad_input(format!("--resume = {from}: {e}")))?;
         if let (
@@ -242,12 +250,8 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let start_time = stats.time - stats.steps as f64 * dt;
     let end_step = match (&resume, args.until) {
         (Some(c), None) => c.end_step,
-        (Some(c), Some(_)) => ((scene.time.until - c.snapshot.start_time) / dt - 1e-9)
-            .ceil()
-            .max(0.0) as u64,
-        (None, _) => ((scene.time.until - start_time) / dt - 1e-9)
-            .ceil()
-            .max(0.0) as u64,
+        (Some(c), Some(_)) => end_step(scene.time.until, c.snapshot.start_time, dt),
+        (None, _) => end_step(scene.time.until, start_time, dt),
     };
     let state = sim.state();
     tracing::info!(
@@ -257,7 +261,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         state.mobile_count(),
         if args.headless { " (headless)" } else { "" }
     );
-    tracing::info!("{}", built.timestep);
+    tracing::info!("{timestep}");
     for stage in sim.stages() {
         tracing::info!("stage: {stage}");
     }
@@ -349,7 +353,9 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         sim,
         schedule,
         wall_spheres: built.wall_spheres,
-        timestep: built.timestep,
+        timestep,
+        timestep_model: built.timestep_model,
+        retime_at_start: start_from.is_some(),
         end_step,
         averages,
         average_from,
@@ -397,6 +403,31 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     match &outcome.guard_trip {
         Some(trip) => Err(other(format!("run stopped: {trip}"))),
         None => Ok(outcome),
+    }
+}
+
+/// The time step a resumed run continues with: the checkpoint's, when the scene's is automatic
+/// and the checkpoint's is the one the scene's model gives for its impact speed (the shear
+/// phase's); `None` to keep the scene's own. Errors say why the checkpoint's step is refused.
+fn resumed_timestep(
+    checkpoint: &Checkpoint,
+    model: Option<&crate::scene::TimeStepModel>,
+    built: &crate::physics::TimeStepReport,
+) -> Result<Option<crate::physics::TimeStepReport>, String> {
+    let (Some(ts), Some(model)) = (checkpoint.timestep, model) else {
+        return Ok(None);
+    };
+    if ts.dt == built.dt {
+        return Ok(None);
+    }
+    let expected = model.automatic(ts.impact_speed);
+    if expected.dt == ts.dt && ts.dt == checkpoint.snapshot.dt {
+        Ok(Some(expected))
+    } else {
+        Err(format!(
+            "time step {} s for impacts at {} m/s: allowed the scene's automatic step for that speed, {} s",
+            ts.dt, ts.impact_speed, expected.dt
+        ))
     }
 }
 

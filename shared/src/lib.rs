@@ -7,7 +7,8 @@
 //! - [`protocol`]: the wire (names, frame header, frames, services); imports no other module;
 //! - [`fields`]: the catalogue of averages and the layout of the fields slice; imports
 //!   [`protocol`] (the fields header, protocol errors);
-//! - [`record`]: the MCAP encoding; imports [`protocol`] and [`fields`].
+//! - [`record`]: the MCAP encoding; imports [`protocol`] and [`fields`];
+//! - [`format`]: text forms of quantities (durations) for both programs; imports nothing.
 //!
 //! So `protocol ← fields ← record`, with `scene` beside them.
 

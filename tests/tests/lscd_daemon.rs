@@ -4,6 +4,7 @@
 
 use lsc_shared::protocol::{Command, ControlRequest, ReplyCode, RunState, Stream};
 use lsc_tests::{Daemon, client, lscd, python_mcap_report, scratch, stderr, unique_name};
+use std::path::PathBuf;
 use std::time::Duration;
 
 fn request(name: &str, command: Command) -> ControlRequest {
@@ -342,9 +343,42 @@ fn clients_that_attach_detach_or_die_do_not_disturb_the_run() {
 
 #[test]
 fn a_resumed_checkpoint_continues_bit_for_bit() {
-    let dir = scratch("resume");
+    resumed_run_matches_the_uninterrupted_one("resume", &["--preset", "demo"]);
+}
+
+#[test]
+fn a_run_whose_time_step_changes_for_the_shear_resumes_bit_for_bit() {
+    // The demo with the walls starting at 4 ms, so the automatic step is chosen again (and a
+    // checkpoint taken) well before the end.
+    let dir = scratch("retime-scene");
+    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = String::from_utf8_lossy(&o.stdout)
+        .replace("settle_max_time = 5.0", "settle_max_time = 0.004");
+    assert!(toml.contains("settle_max_time = 0.004"), "{toml}");
+    let scene = lsc_tests::write_file(&dir, "early-walls.toml", &toml);
+    let out = resumed_run_matches_the_uninterrupted_one("retime", &["--scene", &scene]);
+    // The final state carries the step of the shear phase, chosen for a slower impact than the
+    // filling's free fall.
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("whole.json")).expect("final state"),
+    )
+    .expect("JSON");
+    let dt = v["dt"].as_f64().expect("dt");
+    let filling = v["timestep"]["dt"].as_f64().expect("timestep.dt");
+    assert!(
+        dt == filling && v["timestep"]["impact_speed"].as_f64() < Some(1.0),
+        "{v}"
+    );
+}
+
+/// Run `scene` (lscd run arguments naming it) uninterrupted to 0.03 s, and again as a daemon to
+/// 0.013 s with a checkpoint, resumed to 0.03 s: the final states and averages must be the same.
+/// Returns the directory holding their files.
+fn resumed_run_matches_the_uninterrupted_one(tag: &str, scene: &[&str]) -> PathBuf {
+    let dir = scratch(tag);
     let d = dir.to_string_lossy().into_owned();
-    let name = unique_name("resume");
+    let name = unique_name(tag);
     let whole = format!("{d}/whole.json");
     let whole_fields = format!("{d}/whole-fields.json");
     let ck = format!("{d}/half.checkpoint.json");
@@ -357,7 +391,7 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
         let o = lscd(&all);
         assert!(o.status.success(), "{}", stderr(&o));
     };
-    let demo_averaged = ["--preset", "demo", "--average-from", "0"];
+    let demo_averaged = [scene, &["--average-from", "0"]].concat();
     // Uninterrupted: headless, 0.03 s.
     run(&[
         &demo_averaged[..],
@@ -424,6 +458,7 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
     let o = lscd(&["run", "--resume", &bad]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--resume ="), "{}", stderr(&o));
+    dir
 }
 
 #[test]

@@ -75,6 +75,12 @@ pub struct StepStats {
     pub contacts: usize,
     /// Largest overlap of the last force pass.
     pub max_overlap: OverlapRecord,
+    /// Largest relative normal speed of a touching pair (or sphere and plane) in the last force
+    /// pass, m/s.
+    pub max_normal_speed: f64,
+    /// Largest `max_normal_speed` since the time step was last set, m/s: compared with the
+    /// impact speed the step was chosen for.
+    pub peak_normal_speed: f64,
     /// Neighbour-list builds so far.
     pub neighbour_builds: u64,
     /// Pairs in the Verlet list.
@@ -91,6 +97,9 @@ pub trait Simulation: Send {
     fn stats(&self) -> StepStats;
     /// The time step, s.
     fn dt(&self) -> f64;
+    /// Change the time step to `dt` (s) from the next step on; the simulated time stays
+    /// continuous and the peak normal speed starts afresh. Errors say why a step is refused.
+    fn set_dt(&mut self, dt: f64) -> Result<(), String>;
     /// The stages this scene runs (for the start-up log).
     fn stages(&self) -> Vec<String>;
     /// Bytes of per-contact tangential history held (0 without friction).
@@ -127,4 +136,11 @@ pub struct ContactView {
     pub branch: Vec3,
     /// Point of contact, m (midway through the overlap).
     pub point: Vec3,
+}
+
+/// The step at which a run whose step 0 is at `start_time` (s) reaches `end_time` (s) with steps
+/// of `dt` (s): whole steps, the last one ending at or just past it. Every end step of a run is
+/// computed here, so an interrupted and resumed run ends on the same step as an uninterrupted one.
+pub fn end_step(end_time: f64, start_time: f64, dt: f64) -> u64 {
+    ((end_time - start_time) / dt - 1e-9).ceil().max(0.0) as u64
 }

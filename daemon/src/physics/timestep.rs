@@ -103,8 +103,22 @@ pub fn pair_stability_limit(
     }
 }
 
+/// Margin of the shear phase's automatic step on the speeds it is chosen for: sheared demo and
+/// paper cells see contact normal speeds up to about 2.2 V (grains tumbling at the free
+/// surface), so 3 V leaves room without warnings in steady shear.
+pub const SHEAR_PHASE_SPEED_MARGIN: f64 = 3.0;
+
+/// The impact speed the automatic step of the shear phase is chosen for, m/s:
+/// [`SHEAR_PHASE_SPEED_MARGIN`] times the larger of the largest relative normal speed of
+/// touching pairs `measured` in the settled bed and the shear velocity V (the walls' speed
+/// difference, the largest relative speed steady shear imposes on neighbours), and never more
+/// than the `filling` phase's speed (the step never shrinks when the walls start).
+pub fn shear_phase_impact_speed(measured: f64, shear_velocity: f64, filling: f64) -> f64 {
+    (SHEAR_PHASE_SPEED_MARGIN * measured.max(shear_velocity.abs())).min(filling)
+}
+
 /// The time-step figures a run reports at start-up.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeStepReport {
     /// Largest impact speed assumed, m/s.
     pub impact_speed: f64,

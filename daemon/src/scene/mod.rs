@@ -42,6 +42,9 @@ pub struct BuiltScene {
     pub simulation: Box<dyn Simulation>,
     /// How the time step was chosen.
     pub timestep: TimeStepReport,
+    /// What the step depends on, for choosing it again when the walls start; `None` when the
+    /// scene fixes dt.
+    pub timestep_model: Option<TimeStepModel>,
     /// Names of the materials by id.
     pub material_names: Vec<String>,
 }
@@ -185,6 +188,60 @@ fn contact_kinds(state: &SphereState, bodies: &crate::physics::BodySet) -> Vec<C
         });
     }
     kinds
+}
+
+/// What the time step of a scene depends on: its kinds of contact, planes and materials. Kept
+/// by a run whose `dt = "auto"`, to choose the step again for the shear phase.
+#[derive(Debug, Clone)]
+pub struct TimeStepModel {
+    kinds: Vec<ContactKind>,
+    planes: Vec<PlaneWall>,
+    mats: Vec<Material>,
+    table: PairTable,
+}
+
+impl TimeStepModel {
+    /// The automatic step and its limits for impacts at `speed` (m/s).
+    pub fn automatic(&self, speed: f64) -> TimeStepReport {
+        let (contact_time, rayleigh, stability_limit) = self.limits(speed);
+        let dt = TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit);
+        TimeStepReport {
+            impact_speed: speed,
+            contact_time,
+            rayleigh_time: rayleigh,
+            stability_limit,
+            dt,
+            safety_factor: stability_limit / dt,
+            automatic: true,
+        }
+    }
+
+    /// The step for the shear phase of a run whose filling used `filling`: chosen again for
+    /// [`shear_phase_impact_speed`] of the largest normal contact speed `measured` in the
+    /// settled bed (m/s) and the shear velocity (m/s); never shorter than the filling's.
+    pub fn shear_phase(
+        &self,
+        measured: f64,
+        shear_velocity: f64,
+        filling: &TimeStepReport,
+    ) -> TimeStepReport {
+        let speed = crate::physics::timestep::shear_phase_impact_speed(
+            measured,
+            shear_velocity,
+            filling.impact_speed,
+        );
+        let report = self.automatic(speed);
+        if report.dt > filling.dt {
+            report
+        } else {
+            *filling
+        }
+    }
+
+    /// Contact time, Rayleigh time and stability limit over every kind of contact, s.
+    fn limits(&self, speed: f64) -> (f64, f64, f64) {
+        timestep_limits(&self.kinds, &self.planes, &self.mats, &self.table, speed)
+    }
 }
 
 /// Contact time, Rayleigh time and stability limit over every kind of contact in the scene.
@@ -369,13 +426,13 @@ fn build_with_impact_speed(
         .collect();
 
     let speed = impact_speed.unwrap_or_else(|| default_impact_speed(scene, &state, &planes));
-    let (contact_time, rayleigh, stability_limit) = timestep_limits(
-        &contact_kinds(&state, &bodies),
-        &planes,
-        &mats,
-        &table,
-        speed,
-    );
+    let model = TimeStepModel {
+        kinds: contact_kinds(&state, &bodies),
+        planes: planes.clone(),
+        mats: mats.clone(),
+        table: table.clone(),
+    };
+    let (contact_time, rayleigh, stability_limit) = model.limits(speed);
     let (dt, automatic) = match scene.time.dt {
         TimeStep::Auto => (
             TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit),
@@ -517,6 +574,36 @@ fn build_with_impact_speed(
         wall_spheres,
         simulation,
         timestep,
+        timestep_model: automatic.then_some(model),
         material_names: names,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::timestep::SHEAR_PHASE_SPEED_MARGIN;
+
+    #[test]
+    fn the_shear_phase_step_is_chosen_for_the_shear_and_never_shrinks() {
+        let scene = presets::preset("demo").expect("demo preset").scene;
+        let built = build(&scene, BuildOptions::default()).expect("demo builds");
+        let model = built.timestep_model.expect("dt = auto keeps its model");
+        let filling = built.timestep;
+        let v = scene.cell.as_ref().expect("a cell").shear_velocity;
+        // A quiet settled bed: the shear velocity sets the speed.
+        let shear = model.shear_phase(1e-3, v, &filling);
+        assert_eq!(shear.impact_speed, SHEAR_PHASE_SPEED_MARGIN * v);
+        assert!(shear.dt > filling.dt && shear.dt <= shear.stability_limit);
+        assert_eq!(shear, model.automatic(shear.impact_speed));
+        // A bed still moving fast: its speed counts, and the step never gets shorter.
+        let busy = model.shear_phase(0.5, v, &filling);
+        assert_eq!(busy.impact_speed, (SHEAR_PHASE_SPEED_MARGIN * 0.5).min(filling.impact_speed));
+        assert_eq!(model.shear_phase(10.0, v, &filling), filling);
+        // A fixed step stays: no model.
+        let mut fixed = scene.clone();
+        fixed.time.dt = lsc_shared::scene::TimeStep::Fixed(filling.dt);
+        let built = build(&fixed, BuildOptions::default()).expect("fixed dt builds");
+        assert!(built.timestep_model.is_none());
+    }
 }

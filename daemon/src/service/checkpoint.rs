@@ -92,6 +92,10 @@ pub struct Checkpoint {
     pub segment: u32,
     /// Worker threads of the run (the bitwise continuation holds for the same count).
     pub threads: usize,
+    /// How the time step in force was chosen (`null` in checkpoints of older versions); a
+    /// resumed `dt = "auto"` run takes the step of the shear phase from here after checking it.
+    #[serde(default)]
+    pub timestep: Option<crate::physics::TimeStepReport>,
     /// The engine state.
     pub snapshot: EngineSnapshot,
 }

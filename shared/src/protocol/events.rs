@@ -50,6 +50,9 @@ pub enum EventKind {
     Finished,
     /// The daemon is stopping.
     Stopping,
+    /// The automatic time step was chosen again (value: new, previous: old; s; the text says
+    /// why), or a contact was faster than the step assumes (text only).
+    TimeStep,
 }
 
 wire_codes!(EventKind, "kind");

@@ -130,6 +130,7 @@ mod tests {
                 "guard_tripped",
                 "finished",
                 "stopping",
+                "time_step",
             ]
         );
         for k in EventKind::ALL {

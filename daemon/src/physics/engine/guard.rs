@@ -42,10 +42,10 @@ impl<T: TangentialLaw> Engine<T> {
                 quantity,
             });
         }
-        if self.max_overlap.fraction > g.max_overlap_fraction
-            || !self.max_overlap.fraction.is_finite()
+        if self.tally.worst.fraction > g.max_overlap_fraction
+            || !self.tally.worst.fraction.is_finite()
         {
-            let m = self.max_overlap;
+            let m = self.tally.worst;
             return Err(GuardTrip::Overlap {
                 step,
                 time,

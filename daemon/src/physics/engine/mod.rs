@@ -48,8 +48,54 @@ pub struct Engine<T: TangentialLaw> {
     start_time: f64,
     kinetic_energy: f64,
     kinetic_energy_at_check: f64,
+    /// Contacts of the last force evaluation.
+    tally: ContactTally,
+    /// Largest normal contact speed since the time step was last set, m/s.
+    peak_normal_speed: f64,
+}
+
+/// What a force pass counts over its contacts: how many, the largest overlap, and the largest
+/// relative normal speed (approach or separation) of a touching pair.
+#[derive(Debug, Clone, Copy, Default)]
+struct ContactTally {
     contacts: usize,
-    max_overlap: OverlapRecord,
+    worst: OverlapRecord,
+    /// m/s.
+    normal_speed: f64,
+}
+
+impl ContactTally {
+    /// Count one touching contact: overlap `fraction` of the smaller radius, `overlap` (m),
+    /// its spheres, and the normal component of the relative velocity (m/s).
+    #[inline(always)]
+    fn count(
+        &mut self,
+        fraction: f64,
+        overlap: f64,
+        sphere: usize,
+        partner: Option<usize>,
+        normal_velocity: f64,
+    ) {
+        self.contacts += 1;
+        if fraction > self.worst.fraction {
+            self.worst = OverlapRecord {
+                fraction,
+                overlap,
+                sphere,
+                partner,
+            };
+        }
+        self.normal_speed = self.normal_speed.max(normal_velocity.abs());
+    }
+
+    /// Both tallies in one (order-independent, so any split of the work gives the same result).
+    fn merge(self, other: Self) -> Self {
+        Self {
+            contacts: self.contacts + other.contacts,
+            worst: self.worst.max(other.worst),
+            normal_speed: self.normal_speed.max(other.normal_speed),
+        }
+    }
 }
 
 impl<T: TangentialLaw> Engine<T> {
@@ -80,8 +126,8 @@ impl<T: TangentialLaw> Engine<T> {
             start_time,
             kinetic_energy: 0.0,
             kinetic_energy_at_check: 0.0,
-            contacts: 0,
-            max_overlap: OverlapRecord::default(),
+            tally: ContactTally::default(),
+            peak_normal_speed: 0.0,
         };
         engine.rebuild();
         engine.pair_pass();
@@ -173,8 +219,10 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             steps: self.steps,
             time: self.time(),
             kinetic_energy: self.kinetic_energy,
-            contacts: self.contacts,
-            max_overlap: self.max_overlap,
+            contacts: self.tally.contacts,
+            max_overlap: self.tally.worst,
+            max_normal_speed: self.tally.normal_speed,
+            peak_normal_speed: self.peak_normal_speed,
             neighbour_builds: self.list.builds,
             listed_pairs: self.list.len(),
         }
@@ -182,6 +230,18 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
 
     fn dt(&self) -> f64 {
         self.settings.dt
+    }
+
+    fn set_dt(&mut self, dt: f64) -> Result<(), String> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(format!("dt = {dt} s: allowed a finite step > 0 s"));
+        }
+        let time = self.time();
+        self.settings.dt = dt;
+        // Keep time = start_time + steps dt continuous across the change.
+        self.start_time = time - self.steps as f64 * dt;
+        self.peak_normal_speed = 0.0;
+        Ok(())
     }
 
     fn stages(&self) -> Vec<String> {
@@ -278,7 +338,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
     fn contacts(&self) -> Vec<ContactView> {
         let st = &self.state;
         let per = self.settings.periodicity;
-        let mut out = Vec::with_capacity(self.contacts);
+        let mut out = Vec::with_capacity(self.tally.contacts);
         for k in 0..self.list.len() {
             let (i, j) = (self.list.first[k] as usize, self.list.second[k] as usize);
             let branch = per.min_image(sub(st.position[i], st.position[j]));

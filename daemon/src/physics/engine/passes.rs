@@ -1,13 +1,12 @@
 //! The passes of one step: the pair pass (forces per listed pair), the sphere pass (gather, plane
 //! walls, kick), the body pass (sum onto rigid bodies, kick) and the fused kick–drift.
 
-use super::{Engine, PairOutput};
+use super::{ContactTally, Engine, PairOutput};
 use crate::math::Vec3;
-use crate::math::{ZERO, add, norm2, scale, sub};
+use crate::math::{ZERO, add, dot, norm2, scale, sub};
 use crate::physics::contact::{ContactKinematics, TangentialLaw, contact_force};
 use crate::physics::neighbour::CHUNK;
 use crate::physics::parallel::{DisjointWriter, split_by_bounds};
-use crate::physics::simulation::OverlapRecord;
 use crate::physics::state::SphereState;
 use rayon::prelude::*;
 
@@ -55,14 +54,13 @@ impl<T: TangentialLaw> Engine<T> {
         } = &mut self.state;
         let (position, velocity, omega, radius, material) =
             (&*position, &*velocity, &*omega, &*radius, &*material);
-        let (contacts, max_overlap) = force
+        let tally = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(parts.into_par_iter())
             .enumerate()
             .map(|(c, ((force, torque), hist))| {
-                let mut contacts = 0usize;
-                let mut worst = OverlapRecord::default();
+                let mut tally = ContactTally::default();
                 let base = row_start[c * CHUNK] as usize;
                 for o in 0..force.len() {
                     let i = c * CHUNK + o;
@@ -88,13 +86,15 @@ impl<T: TangentialLaw> Engine<T> {
                         let r = r2.sqrt();
                         let overlap = rsum - r;
                         let half = 0.5 * overlap;
+                        let normal = scale(d, 1.0 / r);
+                        let relative_velocity = sub(vi, velocity[j]);
                         let kin = ContactKinematics {
-                            normal: scale(d, 1.0 / r),
+                            normal,
                             overlap,
                             effective_radius: ri * rj / rsum,
                             arm_i: ri - half,
                             arm_j: rj - half,
-                            relative_velocity: sub(vi, velocity[j]),
+                            relative_velocity,
                             omega_i: wi,
                             omega_j: omega[j],
                         };
@@ -118,28 +118,21 @@ impl<T: TangentialLaw> Engine<T> {
                         };
                         // SAFETY: each pair writes its own slot once (a permutation).
                         unsafe { outputs.write(incoming_slot[k] as usize, output) };
-                        contacts += 1;
-                        let fraction = overlap / ri.min(rj);
-                        if fraction > worst.fraction {
-                            worst = OverlapRecord {
-                                fraction,
-                                overlap,
-                                sphere: i,
-                                partner: Some(j),
-                            };
-                        }
+                        tally.count(
+                            overlap / ri.min(rj),
+                            overlap,
+                            i,
+                            Some(j),
+                            dot(relative_velocity, normal),
+                        );
                     }
                     force[o] = fi;
                     torque[o] = ti;
                 }
-                (contacts, worst)
+                tally
             })
-            .reduce(
-                || (0, OverlapRecord::default()),
-                |a, b| (a.0 + b.0, a.1.max(b.1)),
-            );
-        self.contacts = contacts;
-        self.max_overlap = max_overlap;
+            .reduce(ContactTally::default, ContactTally::merge);
+        self.tally = tally;
     }
 
     /// Pass 2: per sphere, add the forces of the pairs where it is second (in list order) to its
@@ -187,10 +180,9 @@ impl<T: TangentialLaw> Engine<T> {
                      omega: &mut [Vec3],
                      plane_history: &mut [T::History],
                      plane_force: &mut [Vec3]|
-         -> (f64, usize, OverlapRecord) {
+         -> (f64, ContactTally) {
             let mut energy = 0.0;
-            let mut contacts = 0;
-            let mut worst = OverlapRecord::default();
+            let mut tally = ContactTally::default();
             for o in 0..force.len() {
                 let i = c * CHUNK + o;
                 let ri = radius[i];
@@ -217,13 +209,14 @@ impl<T: TangentialLaw> Engine<T> {
                             }
                             continue;
                         }
+                        let relative_velocity = sub(velocity[o], plane.velocity);
                         let kin = ContactKinematics {
                             normal: plane.normal,
                             overlap,
                             effective_radius: ri,
                             arm_i: ri - 0.5 * overlap,
                             arm_j: 0.0,
-                            relative_velocity: sub(velocity[o], plane.velocity),
+                            relative_velocity,
                             omega_i: omega[o],
                             omega_j: ZERO,
                         };
@@ -234,15 +227,13 @@ impl<T: TangentialLaw> Engine<T> {
                         if T::ACTIVE {
                             t = sub(t, scale(cf.normal_cross_tangential, ri - 0.5 * overlap));
                         }
-                        contacts += 1;
-                        if overlap / ri > worst.fraction {
-                            worst = OverlapRecord {
-                                fraction: overlap / ri,
-                                overlap,
-                                sphere: i,
-                                partner: None,
-                            };
-                        }
+                        tally.count(
+                            overlap / ri,
+                            overlap,
+                            i,
+                            None,
+                            dot(relative_velocity, plane.normal),
+                        );
                     }
                 }
                 force[o] = f;
@@ -256,7 +247,7 @@ impl<T: TangentialLaw> Engine<T> {
                         + 0.2 * mass[i] * ri * ri * norm2(omega[o]);
                 }
             }
-            (energy, contacts, worst)
+            (energy, tally)
         };
 
         let spheres = (
@@ -268,29 +259,27 @@ impl<T: TangentialLaw> Engine<T> {
         )
             .into_par_iter()
             .enumerate();
-        let reduce =
-            |a: (usize, OverlapRecord), b: (usize, OverlapRecord)| (a.0 + b.0, a.1.max(b.1));
-        let (plane_contacts, plane_worst) = if np > 0 {
+        let planes_tally = if np > 0 {
             spheres
                 .zip(self.plane_history.par_chunks_mut(CHUNK * np))
                 .zip(self.plane_force.par_chunks_mut(CHUNK * np))
                 .map(|(((c, (f, t, v, w, e)), hist), wall)| {
-                    let (energy, k, worst) = chunk(c, f, t, v, w, hist, wall);
+                    let (energy, tally) = chunk(c, f, t, v, w, hist, wall);
                     *e = energy;
-                    (k, worst)
+                    tally
                 })
-                .reduce(|| (0, OverlapRecord::default()), reduce)
+                .reduce(ContactTally::default, ContactTally::merge)
         } else {
             spheres
                 .map(|(c, (f, t, v, w, e))| {
-                    let (energy, k, worst) = chunk(c, f, t, v, w, &mut [], &mut []);
+                    let (energy, tally) = chunk(c, f, t, v, w, &mut [], &mut []);
                     *e = energy;
-                    (k, worst)
+                    tally
                 })
-                .reduce(|| (0, OverlapRecord::default()), reduce)
+                .reduce(ContactTally::default, ContactTally::merge)
         };
-        self.contacts += plane_contacts;
-        self.max_overlap = self.max_overlap.max(plane_worst);
+        self.tally = self.tally.merge(planes_tally);
+        self.peak_normal_speed = self.peak_normal_speed.max(self.tally.normal_speed);
         // Fixed chunk order: the same sum for any thread count.
         self.kinetic_energy = self.kinetic_partials.iter().sum();
     }

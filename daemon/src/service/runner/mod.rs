@@ -95,6 +95,12 @@ pub struct Runner {
     pub wall_spheres: std::ops::Range<usize>,
     /// How the time step was chosen.
     pub timestep: TimeStepReport,
+    /// What the automatic step depends on, to choose it again when the walls start (`None`: the
+    /// scene fixes dt, which then stays).
+    pub timestep_model: Option<crate::scene::TimeStepModel>,
+    /// Choose the step of the shear phase before the first step (a run started from a settled
+    /// state, whose walls move from the start).
+    pub retime_at_start: bool,
     /// Step at which the run ends.
     pub end_step: u64,
     /// Running averages (`None`: not needed by this run).
@@ -167,6 +173,9 @@ struct Loop {
     fields_samples_published: u64,
     fields_samples_recorded: u64,
     dropped_particles: u64,
+    /// Largest contact normal speed already warned about, m/s (warned again only when twice
+    /// as fast).
+    warned_normal_speed: f64,
     /// Headline averages of the last fields publication: (value, standard error) of θx, φ and
     /// μ in the band, and the averaged time (s).
     headline: ([(f64, f64); 3], f64),
@@ -201,6 +210,7 @@ impl Runner {
             finished: false,
             stopping: None,
             checkpoint_on_exit: false,
+            warned_normal_speed: 0.0,
             next_checkpoint_time,
             last_checkpoint_step: 0,
             seq: [0, 0, 0, self.events_before],
@@ -267,6 +277,9 @@ impl Loop {
                 f64::NAN,
                 "started paused".into(),
             );
+        }
+        if self.r.retime_at_start {
+            self.retime_for_shear();
         }
         self.publish_due(true);
         loop {
@@ -417,6 +430,7 @@ impl Loop {
                 Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
             }
         }
+        self.watch_normal_speed();
         let t = self.r.sim.stats().time;
         if t >= self.next_checkpoint_time {
             self.next_checkpoint_time = t + self.r.checkpoint_every;
@@ -462,6 +476,63 @@ impl Loop {
                 Ok(()) => tracing::info!("settled state written to {}", path.display()),
                 Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
             }
+        }
+        self.retime_for_shear();
+    }
+
+    /// With `dt = "auto"`: choose the step again when the walls start, for the largest normal
+    /// contact speed of the settled bed and the shear velocity (see
+    /// [`crate::scene::TimeStepModel::shear_phase`]); the end step follows so the end time stays.
+    fn retime_for_shear(&mut self) {
+        let Some(model) = self.r.timestep_model.as_ref() else {
+            return;
+        };
+        let stats = self.r.sim.stats();
+        let shear_velocity = self.r.schedule.as_ref().map_or(0.0, |s| s.shear_velocity);
+        let old = self.r.timestep;
+        let new = model.shear_phase(stats.max_normal_speed, shear_velocity, &old);
+        if new.dt <= old.dt {
+            return;
+        }
+        if let Err(e) = self.r.sim.set_dt(new.dt) {
+            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            return;
+        }
+        // The engine's new step 0 (as `set_dt` computes it), so that a resumed run ends on the
+        // same step.
+        let start_time = stats.time - stats.steps as f64 * new.dt;
+        self.r.end_step = crate::physics::end_step(self.r.scene.time.until, start_time, new.dt);
+        self.r.timestep = new;
+        self.warned_normal_speed = 0.0;
+        let text = format!(
+            "time step for the shear phase: dt {} → {} s, chosen for impacts at {:.4} m/s = {} × max(largest normal contact speed of the settled bed {:.4} m/s, shear velocity {} m/s); {}",
+            num(old.dt),
+            num(new.dt),
+            new.impact_speed,
+            crate::physics::timestep::SHEAR_PHASE_SPEED_MARGIN,
+            stats.max_normal_speed,
+            shear_velocity,
+            new
+        );
+        self.emit(EventKind::TimeStep, new.dt, old.dt, text);
+    }
+
+    /// Warn when a contact was faster than the impact speed the step was chosen for (the guard
+    /// still watches overlaps and energy); again only when twice as fast as last warned.
+    fn watch_normal_speed(&mut self) {
+        let peak = self.r.sim.stats().peak_normal_speed;
+        let assumed = self.r.timestep.impact_speed;
+        if peak > assumed && peak > 2.0 * self.warned_normal_speed {
+            self.warned_normal_speed = peak;
+            self.emit(
+                EventKind::TimeStep,
+                peak,
+                assumed,
+                format!(
+                    "a contact's normal speed reached {peak:.4} m/s, above the {assumed:.4} m/s the time step {} s was chosen for (overlaps stay watched by the guard)",
+                    num(self.r.timestep.dt)
+                ),
+            );
         }
     }
 
@@ -522,6 +593,7 @@ impl Loop {
                 .unwrap_or(1),
             threads: rayon::current_num_threads(),
             paused: self.paused,
+            timestep: Some(self.r.timestep),
             snapshot: self.r.sim.snapshot(),
         }
     }

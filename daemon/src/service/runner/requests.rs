@@ -255,7 +255,7 @@ impl Loop {
                 let old = self.r.scene.time.until;
                 self.r.scene.time.until = v;
                 let dt = self.r.sim.dt();
-                self.r.end_step = s.steps + ((v - s.time) / dt - 1e-9).ceil().max(0.0) as u64;
+                self.r.end_step = crate::physics::end_step(v, s.time - s.steps as f64 * dt, dt);
                 if self.finished {
                     self.finished = false;
                     self.paused = true;
