@@ -598,7 +598,10 @@ mod tests {
         assert_eq!(shear, model.automatic(shear.impact_speed));
         // A bed still moving fast: its speed counts, and the step never gets shorter.
         let busy = model.shear_phase(0.5, v, &filling);
-        assert_eq!(busy.impact_speed, (SHEAR_PHASE_SPEED_MARGIN * 0.5).min(filling.impact_speed));
+        assert_eq!(
+            busy.impact_speed,
+            (SHEAR_PHASE_SPEED_MARGIN * 0.5).min(filling.impact_speed)
+        );
         assert_eq!(model.shear_phase(10.0, v, &filling), filling);
         // A fixed step stays: no model.
         let mut fixed = scene.clone();

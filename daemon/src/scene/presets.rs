@@ -181,8 +181,10 @@ pub struct PresetSummary {
     pub spheres: usize,
     /// Kinematic wall spheres of the cell.
     pub wall_spheres: usize,
-    /// Time step the preset runs with, s.
+    /// Time step the preset fills with, s.
     pub dt: f64,
+    /// Time step of its shear phase (`dt = "auto"` chooses it again when the walls start), s.
+    pub shear_dt: f64,
     /// Estimated wall time of the whole run on this machine, s.
     pub estimated_wall_seconds: f64,
 }
@@ -221,14 +223,27 @@ pub fn summarize(scene: &Scene) -> PresetSummary {
     for f in &mut small.fills {
         f.count = f.count.min(1);
     }
-    let dt =
-        super::build(&small, super::BuildOptions::default()).map_or(f64::NAN, |b| b.timestep.dt);
-    let steps = scene.time.until / dt;
+    let built = super::build(&small, super::BuildOptions::default()).ok();
+    let dt = built.as_ref().map_or(f64::NAN, |b| b.timestep.dt);
+    // The shear phase runs with the step chosen again for the shear (assumed from a quiet bed).
+    let shear_dt = match (&built, &scene.cell) {
+        (Some(b), Some(cell)) => b.timestep_model.as_ref().map_or(dt, |m| {
+            m.shear_phase(0.0, cell.shear_velocity, &b.timestep).dt
+        }),
+        _ => dt,
+    };
+    // Settling counted at its upper bound, the rest at the shear step.
+    let settle = scene
+        .cell
+        .as_ref()
+        .map_or(0.0, |c| c.settle_max_time.min(scene.time.until));
+    let steps = settle / dt + (scene.time.until - settle) / shear_dt;
     PresetSummary {
         grains,
         spheres,
         wall_spheres,
         dt,
+        shear_dt,
         estimated_wall_seconds: (spheres + wall_spheres) as f64 * steps
             / ESTIMATED_SPHERE_STEPS_PER_SECOND,
     }

@@ -1,6 +1,7 @@
 //! The verification suite (`lscd verify`): the engine checked against analytic results
 //! (`cases`), error against run time over time-step sweeps (`precision`), stiff and extreme
-//! cases (`stability`) and the statistical error of a sheared cell's averages (`statistics`).
+//! cases (`stability`), the statistical error of a sheared cell's averages (`statistics`) and
+//! the safety of the shear phase's time step (`timestep_policy`).
 //! `collision` and `scenes` are the setups they share, `plot` draws their SVGs.
 //!
 //! Dependencies run one way: cases, precision, stability and statistics use collision, scenes
@@ -13,5 +14,6 @@ pub mod precision;
 pub mod scenes;
 pub mod stability;
 pub mod statistics;
+pub mod timestep_policy;
 
 pub use cases::{VerifyReport, format_report, run_all};

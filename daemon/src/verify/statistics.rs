@@ -3,9 +3,10 @@
 //! averaging time in a sheared cell, compared with the 1/√t of independent batches.
 
 use crate::analysis::{
-    AveragingSettings, CoarseGrainer, DeriveSettings, FieldSelection, GridSpec, RunningAverage,
-    SamplingOptions,
+    AveragingSettings, CoarseGrainer, DeriveSettings, FieldAverages, FieldSelection, GridSpec,
+    RunningAverage, SamplingOptions,
 };
+use crate::physics::Simulation;
 use crate::scene::{BuildOptions, build};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
@@ -98,30 +99,19 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
             schedule.update(sim.as_mut())?;
         }
     }
-    let averaging_start = sim.stats().time + settings.warm_up;
-    let grid = GridSpec::for_scene(&settings.scene, None)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
-    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
-    let mut average = RunningAverage::new(
-        grainer,
-        AveragingSettings {
-            start_time: averaging_start,
-            end_time: f64::INFINITY,
-            sample_every_steps: settings.sample_every_steps,
-            batch_duration: settings.batch_duration,
-        },
-        derive,
-    )
-    .map_err(|e| e.to_string())?;
-    let end = averaging_start + settings.averaging;
-    let mut next_report = averaging_start + settings.report_every;
     let mut rows = Vec::new();
-    while sim.stats().time < end {
-        sim.step().map_err(|e| e.to_string())?;
-        average.observe(sim.as_ref());
-        if sim.stats().time >= next_report {
+    let mut next_report = sim.stats().time + settings.warm_up + settings.report_every;
+    shear_and_average(
+        sim.as_mut(),
+        &settings.scene,
+        settings.warm_up,
+        settings.averaging,
+        settings.batch_duration,
+        settings.sample_every_steps,
+        &mut |average, time| {
+            if time < next_report {
+                return;
+            }
             next_report += settings.report_every;
             let a = average.averages();
             let values = HEADLINES
@@ -138,8 +128,8 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
                 batches: a.complete_batches,
                 values,
             });
-        }
-    }
+        },
+    )?;
     let slopes = (0..HEADLINES.len())
         .map(|k| {
             let points: Vec<(f64, f64)> = rows
@@ -157,6 +147,48 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
         slopes,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// Shear `sim` (a cell of `scene` whose walls move) for `warm_up` s, then average every field
+/// for `averaging` s in batches of `batch_duration` s, sampling every `sample_every_steps`;
+/// `readout` sees the running average and the simulated time (s) after every step of the
+/// averaging. Returns the averages.
+pub fn shear_and_average(
+    sim: &mut dyn Simulation,
+    scene: &Scene,
+    warm_up: f64,
+    averaging: f64,
+    batch_duration: f64,
+    sample_every_steps: u64,
+    readout: &mut dyn FnMut(&RunningAverage, f64),
+) -> Result<FieldAverages, String> {
+    let averaging_start = sim.stats().time + warm_up;
+    let grid = GridSpec::for_scene(scene, None)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());
+    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
+    let mut average = RunningAverage::new(
+        grainer,
+        AveragingSettings {
+            start_time: averaging_start,
+            end_time: f64::INFINITY,
+            sample_every_steps,
+            batch_duration,
+        },
+        derive,
+    )
+    .map_err(|e| e.to_string())?;
+    let end = averaging_start + averaging;
+    while sim.stats().time < end {
+        sim.step().map_err(|e| e.to_string())?;
+        average.observe(sim);
+        let time = sim.stats().time;
+        if time >= averaging_start {
+            readout(&average, time);
+        }
+    }
+    Ok(average.averages())
 }
 
 /// Relative standard error (SE / |value|) against averaging time for every headline, with the

@@ -19,8 +19,10 @@ struct PresetRow {
     spheres: usize,
     /// Wall spheres of the shear cell.
     wall_spheres: usize,
-    /// Time step, s.
+    /// Time step of the filling, s.
     dt: f64,
+    /// Time step of the shear phase, s.
+    shear_dt: f64,
     /// Simulated end time, s.
     until: f64,
     /// Projected wall time of the whole run, s.
@@ -36,18 +38,19 @@ impl fmt::Display for PresetTable {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{:<22} {:>6} {:>8} {:>7} {:>11} {:>8} {:>12}  description",
-            "preset", "grains", "spheres", "walls", "dt (s)", "until", "est. wall"
+            "{:<22} {:>6} {:>8} {:>7} {:>11} {:>11} {:>8} {:>12}  description",
+            "preset", "grains", "spheres", "walls", "dt (s)", "shear dt", "until", "est. wall"
         )?;
         for r in &self.0 {
             writeln!(
                 f,
-                "{:<22} {:>6} {:>8} {:>7} {:>11.3e} {:>8} {:>12}  {}",
+                "{:<22} {:>6} {:>8} {:>7} {:>11.3e} {:>11.3e} {:>8} {:>12}  {}",
                 r.name,
                 r.grains,
                 r.spheres,
                 r.wall_spheres,
                 r.dt,
+                r.shear_dt,
                 r.until,
                 lsc_shared::format::duration(r.estimated_wall_seconds),
                 r.description
@@ -55,8 +58,8 @@ impl fmt::Display for PresetTable {
         }
         writeln!(
             f,
-            "\nestimated wall time = mobile spheres x steps / {:.2e} sphere-steps/s (lscd bench --preset paper-ar5-overlap \
-             on this machine, 2 threads)",
+            "\nestimated wall time = (mobile + wall spheres) x steps / {:.2e} sphere-steps/s (lscd bench --preset paper-ar5-overlap \
+             on this machine, 2 threads); steps: settling at dt for at most the cell's settle_max_time, the rest at the shear dt",
             presets::ESTIMATED_SPHERE_STEPS_PER_SECOND
         )
     }
@@ -77,6 +80,7 @@ pub fn presets(json: bool) -> Result<(), CommandError> {
                     spheres: summary.spheres,
                     wall_spheres: summary.wall_spheres,
                     dt: summary.dt,
+                    shear_dt: summary.shear_dt,
                     estimated_wall_seconds: summary.estimated_wall_seconds,
                 }
             })

@@ -1,12 +1,13 @@
-//! `lscd verify [cases | stability | work-precision | statistics]`: the verification suite.
+//! `lscd verify [cases | stability | work-precision | statistics | time-step-policy]`: the
+//! verification suite.
 //! The flags of earlier versions (`--stability`, `--work-precision`, `--statistics`) still
 //! work as aliases of the subcommands.
 
 use super::{print_report, with_threads};
-use lsc_daemon::args::seconds_above_zero;
+use lsc_daemon::args::{seconds_above_zero, seconds_at_least_zero};
 use lsc_daemon::error::CommandError;
 use lsc_daemon::scene::presets;
-use lsc_daemon::verify::{cases, precision, stability, statistics};
+use lsc_daemon::verify::{cases, precision, stability, statistics, timestep_policy};
 use std::path::{Path, PathBuf};
 
 /// Options of `lscd verify`.
@@ -65,6 +66,20 @@ enum Mode {
         /// Also draw the standard errors against averaging time to this SVG.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
+    },
+    /// Whether the longer step `dt = "auto"` takes when the walls start is safe: one settled
+    /// bed sheared with the filling's step and with the shear phase's, φ, μ and θx in the band
+    /// compared with their standard errors (several minutes).
+    TimeStepPolicy {
+        /// The preset to shear.
+        #[arg(long, default_value = "demo")]
+        preset: String,
+        /// Seconds of shear before averaging.
+        #[arg(long, default_value_t = 1.0, value_parser = seconds_at_least_zero)]
+        warm_up: f64,
+        /// Seconds of averaging of each run.
+        #[arg(long, default_value_t = 3.0, value_parser = seconds_above_zero)]
+        averaging: f64,
     },
 }
 
@@ -131,6 +146,29 @@ pub fn verify(args: VerifyArgs) -> Result<(), CommandError> {
                 None => Ok(()),
             }
         }
+        Mode::TimeStepPolicy {
+            preset,
+            warm_up,
+            averaging,
+        } => {
+            let settings = timestep_policy::PolicySettings {
+                scene: cell_preset(&preset)?,
+                warm_up,
+                averaging,
+                batch_duration: 0.25,
+                sample_every_steps: 100,
+            };
+            let report = with_threads(None, || timestep_policy::run_policy_check(&settings))?
+                .map_err(CommandError::Failed)?;
+            print_report(json, &report)?;
+            if report.passed() {
+                Ok(())
+            } else {
+                Err(CommandError::failed(
+                    "the shear phase's time step moved a band average by a standard error or more",
+                ))
+            }
+        }
         Mode::Statistics {
             preset,
             averaging,
@@ -151,6 +189,20 @@ fn run_statistics(
     preset: &str,
     averaging: f64,
 ) -> Result<statistics::StatisticsReport, CommandError> {
+    let scene = cell_preset(preset)?;
+    let settings = statistics::StatisticsSettings {
+        scene,
+        warm_up: 1.0,
+        averaging,
+        batch_duration: 0.25,
+        sample_every_steps: 100,
+        report_every: 0.25,
+    };
+    with_threads(None, || statistics::run_statistics(&settings))?.map_err(CommandError::Failed)
+}
+
+/// The scene of `preset`, which must have a shear cell.
+fn cell_preset(preset: &str) -> Result<lsc_shared::scene::Scene, CommandError> {
     let scene = presets::preset(preset)
         .map_err(|known| {
             CommandError::bad_input(format!(
@@ -164,15 +216,7 @@ fn run_statistics(
             "--preset = {preset}: allowed a preset with a shear cell"
         )));
     }
-    let settings = statistics::StatisticsSettings {
-        scene,
-        warm_up: 1.0,
-        averaging,
-        batch_duration: 0.25,
-        sample_every_steps: 100,
-        report_every: 0.25,
-    };
-    with_threads(None, || statistics::run_statistics(&settings))?.map_err(CommandError::Failed)
+    Ok(scene)
 }
 
 /// Write a drawn plot to `path`.
