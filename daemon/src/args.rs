@@ -45,3 +45,116 @@ mod tests {
         assert!(count_at_least_one::<u64>("-2").is_err());
     }
 }
+
+/// One target of `lscd run --until-error`: a published headline average and the batch-means
+/// standard error at or below which the run may end.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ErrorGoal {
+    /// Name of a scalar of the fields catalogue (e.g. `friction_coefficient_band`).
+    pub name: String,
+    /// Standard error to reach, in the average's unit (> 0).
+    pub target: f64,
+}
+
+/// The targets of `--until-error NAME=SE[,NAME=SE…]`.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct ErrorGoals(pub Vec<ErrorGoal>);
+
+/// Names `--until-error` accepts: the headline scalars of the published catalogue.
+pub fn error_goal_names() -> Vec<&'static str> {
+    lsc_shared::fields::CATALOGUE
+        .iter()
+        .filter(|e| e.shape == lsc_shared::fields::Shape::Scalar)
+        .map(|e| e.name)
+        .collect()
+}
+
+/// Parse `NAME=SE[,NAME=SE…]`: known names, each once, finite targets > 0, at most
+/// [`lsc_shared::protocol::MAX_ERROR_TARGETS`].
+pub fn error_goals(text: &str) -> Result<ErrorGoals, String> {
+    let known = error_goal_names();
+    let allowed = || {
+        format!(
+            "allowed NAME=SE[,NAME=SE…] with SE > 0, at most {} targets, NAME one of {}",
+            lsc_shared::protocol::MAX_ERROR_TARGETS,
+            known.join(", ")
+        )
+    };
+    let mut goals: Vec<ErrorGoal> = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let Some((name, se)) = part.split_once('=') else {
+            return Err(format!("\"{part}\" is not NAME=SE: {}", allowed()));
+        };
+        let name = name.trim();
+        if !known.contains(&name) {
+            return Err(format!("unknown average \"{name}\": {}", allowed()));
+        }
+        if goals.iter().any(|g| g.name == name) {
+            return Err(format!("\"{name}\" given twice: {}", allowed()));
+        }
+        match se.trim().parse::<f64>() {
+            Ok(target) if target.is_finite() && target > 0.0 => goals.push(ErrorGoal {
+                name: name.to_string(),
+                target,
+            }),
+            _ => return Err(format!("{name} = {}: {}", se.trim(), allowed())),
+        }
+    }
+    if goals.len() > lsc_shared::protocol::MAX_ERROR_TARGETS {
+        return Err(format!("{} targets: {}", goals.len(), allowed()));
+    }
+    Ok(ErrorGoals(goals))
+}
+
+#[cfg(test)]
+mod error_goal_tests {
+    use super::*;
+
+    #[test]
+    fn targets_are_parsed_and_bad_ones_named() {
+        let g = error_goals("friction_coefficient_band=0.005, theta_x_band=0.01").unwrap();
+        assert_eq!(g.0.len(), 2);
+        assert_eq!(g.0[1].name, "theta_x_band");
+        assert_eq!(g.0[0].target, 0.005);
+        let e = error_goals("mu_band=0.005").unwrap_err();
+        assert!(
+            e.contains("unknown average \"mu_band\"") && e.contains("theta_x_band"),
+            "{e}"
+        );
+        assert!(
+            error_goals("theta_x_band=0")
+                .unwrap_err()
+                .contains("theta_x_band = 0")
+        );
+        assert!(error_goals("theta_x_band=-1").is_err());
+        assert!(error_goals("theta_x_band=nan").is_err());
+        assert!(error_goals("theta_x_band").is_err());
+        assert!(
+            error_goals("theta_x_band=1,theta_x_band=2")
+                .unwrap_err()
+                .contains("twice")
+        );
+        assert!(error_goals("").is_err());
+    }
+}
+
+/// Where `--average-from` opens the averaging window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AverageFrom {
+    /// At this simulated time, s.
+    At(f64),
+    /// When the walls start, restarted at a later batch boundary for as long as the
+    /// steady-state check finds the window's halves drifting apart.
+    Auto,
+}
+
+/// `auto` or a finite number of seconds ≥ 0.
+pub fn average_from(text: &str) -> Result<AverageFrom, String> {
+    if text.trim() == "auto" {
+        return Ok(AverageFrom::Auto);
+    }
+    seconds_at_least_zero(text)
+        .map(AverageFrom::At)
+        .map_err(|e| format!("{e}, or auto"))
+}

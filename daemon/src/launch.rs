@@ -1,7 +1,10 @@
 //! `lscd run`: read the scene (or a checkpoint), build the engine, and run it as a daemon (live
 //! services, control, recording, checkpoints) or headless.
 
-use crate::args::{count_at_least_one, seconds_above_zero, seconds_at_least_zero};
+use crate::args::{
+    AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, seconds_above_zero,
+    seconds_at_least_zero,
+};
 use crate::error::CommandError;
 use crate::physics::end_step;
 use crate::scene::{BuildOptions, build, presets};
@@ -82,8 +85,19 @@ pub struct RunArgs {
     pub fields_out: Option<PathBuf>,
     /// Start of the averaging window, s (default: 80 % of the end time with --fields-out, as the
     /// paper's 80–100 s; otherwise when the walls start, so a live view shows the band forming).
-    #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
-    pub average_from: Option<f64>,
+    /// `auto`: when the walls start, restarted at a batch boundary while the steady-state check
+    /// finds the window's halves drifting apart.
+    #[arg(long, allow_negative_numbers = true, value_parser = average_from)]
+    pub average_from: Option<AverageFrom>,
+    /// Batch length of the batch-means standard errors, s (default 1; longer than the
+    /// correlation time of the averages).
+    #[arg(long, value_name = "SECONDS", value_parser = seconds_above_zero)]
+    pub batch_duration: Option<f64>,
+    /// End the run once the batch-means standard errors of these headline averages are at or
+    /// below the targets (`--until` stays the upper bound), e.g.
+    /// `friction_coefficient_band=0.005,theta_x_band=0.01`.
+    #[arg(long, value_name = "NAME=SE[,NAME=SE…]", value_parser = error_goals)]
+    pub until_error: Option<ErrorGoals>,
     /// Sample the fields every this many steps (default 200).
     #[arg(long, value_parser = count_at_least_one::<u64>)]
     pub sample_every: Option<u64>,
@@ -292,8 +306,13 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         (None, None) => None,
     };
     let recording = record_path.clone().map(|p| (p, segment));
+    let average_auto = match args.average_from {
+        Some(a) => a == AverageFrom::Auto,
+        None => resume.as_ref().is_some_and(|c| c.average_auto),
+    };
     let average_from = match (&resume, args.average_from) {
-        (_, Some(t)) => Some(t),
+        (_, Some(AverageFrom::At(t))) => Some(t),
+        (_, Some(AverageFrom::Auto)) => None,
         (Some(c), None) => c.average_from,
         (None, None) if args.fields_out.is_some() => Some(0.8 * scene.time.until),
         (None, None) => None,
@@ -301,7 +320,16 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let sample_every = args
         .sample_every
         .or(resume.as_ref().and_then(|c| c.sample_every));
-    let needs_averages = services || record_path.is_some() || args.fields_out.is_some();
+    let batch_duration = args
+        .batch_duration
+        .or(resume.as_ref().and_then(|c| c.batch_duration));
+    let until_error = match (&args.until_error, &resume) {
+        (Some(g), _) => g.clone(),
+        (None, Some(c)) => c.until_error.clone(),
+        (None, None) => ErrorGoals::default(),
+    };
+    let needs_averages =
+        services || record_path.is_some() || args.fields_out.is_some() || !until_error.0.is_empty();
     let averages = if needs_averages {
         let walls_pending = schedule.as_ref().is_some_and(|s| s.started_at.is_none());
         let start = match average_from {
@@ -310,12 +338,18 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             None if walls_pending => f64::MAX,
             None => stats.time,
         };
-        let mut a = crate::analysis::all_fields_average(&scene, sim.as_ref(), start, sample_every)
-            .map_err(|e| {
-                bad_input(format!(
-                    "--fields-out / --sample-every / --average-from: {e}"
-                ))
-            })?;
+        let mut a = crate::analysis::all_fields_average(
+            &scene,
+            sim.as_ref(),
+            start,
+            sample_every,
+            batch_duration,
+        )
+        .map_err(|e| {
+            bad_input(format!(
+                "--fields-out / --sample-every / --average-from: {e}"
+            ))
+        })?;
         // A resumed run continues its averages (unless --average-from moves the window).
         if let Some(state) = resume.as_ref().and_then(|c| c.averages.clone())
             && args.average_from.is_none()
@@ -356,10 +390,13 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         timestep,
         timestep_model: built.timestep_model,
         retime_at_start: start_from.is_some(),
+        average_auto,
+        until_error,
         end_step,
         averages,
         average_from,
         sample_every,
+        batch_duration,
         recorder: None,
         inbox: inbox_rx,
         rates,

@@ -41,8 +41,8 @@ fn sheared_averages(shape: ShapeSpec, count: usize, seconds: f64) -> FieldAverag
     schedule
         .set_walls(sim.as_mut(), schedule.shear_velocity)
         .unwrap_or_else(|e| panic!("{e}"));
-    let mut averages =
-        all_fields_average(&scene, sim.as_ref(), 0.0, Some(25)).unwrap_or_else(|e| panic!("{e}"));
+    let mut averages = all_fields_average(&scene, sim.as_ref(), 0.0, Some(25), None)
+        .unwrap_or_else(|e| panic!("{e}"));
     let steps = (seconds / sim.dt()).ceil() as u64;
     for _ in 0..steps {
         sim.step().unwrap_or_else(|e| panic!("{e}"));

@@ -247,3 +247,95 @@ fn field_averages_are_written_with_errors() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// A small cell of the demo's rods whose walls start at once, for runs of a few thousand steps.
+fn quick_cell(dir: &std::path::Path) -> String {
+    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = String::from_utf8_lossy(&o.stdout)
+        .replace("count = 600", "count = 120")
+        .replace("settle_max_time = 5.0", "settle_max_time = 0.004");
+    assert!(toml.contains("count = 120") && toml.contains("settle_max_time = 0.004"));
+    write_file(dir, "quick.toml", &toml)
+}
+
+#[test]
+fn until_error_ends_a_run_when_its_errors_are_small_enough_and_until_bounds_it() {
+    let dir = scratch("until-error");
+    let scene = quick_cell(&dir);
+    let d = dir.to_string_lossy().into_owned();
+    let run = |extra: &[&str], tag: &str| {
+        let (state, fields) = (format!("{d}/{tag}.json"), format!("{d}/{tag}-fields.json"));
+        let mut args = vec![
+            "run",
+            "--headless",
+            "--scene",
+            &scene,
+            "--batch-duration",
+            "0.005",
+            "--sample-every",
+            "20",
+            "--final-state",
+            &state,
+            "--fields-out",
+            &fields,
+            "--average-from",
+            "auto",
+        ];
+        args.extend_from_slice(extra);
+        let o = lscd(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let read = |p: &str| -> serde_json::Value {
+            serde_json::from_str(&std::fs::read_to_string(p).expect("written")).expect("JSON")
+        };
+        (read(&state), read(&fields), stderr(&o))
+    };
+    // Loose targets: reached after the first few batches, long before the end time.
+    let (state, fields, log) = run(
+        &[
+            "--until",
+            "1",
+            "--until-error",
+            "friction_coefficient_band=10,packing_fraction_band=10",
+        ],
+        "loose",
+    );
+    assert!(log.contains("standard errors reached"), "{log}");
+    let t = state["time"].as_f64().expect("time");
+    assert!(t < 0.1, "ended at {t} s");
+    assert!(fields["complete_batches"].as_u64() >= Some(2), "{fields}");
+    let verdict = fields["steady_state"]["verdict"]
+        .as_str()
+        .expect("a verdict");
+    assert!(
+        ["unknown", "steady", "drifting"].contains(&verdict),
+        "{verdict}"
+    );
+    // A target out of reach: --until ends the run.
+    let (state, _, log) = run(
+        &[
+            "--until",
+            "0.03",
+            "--until-error",
+            "friction_coefficient_band=1e-12",
+        ],
+        "tight",
+    );
+    assert!(!log.contains("standard errors reached"), "{log}");
+    assert!(state["time"].as_f64() >= Some(0.03), "{state}");
+    // Bad targets are refused with the name, the value and what is allowed.
+    for (value, needle) in [
+        ("mu_band=0.005", "unknown average \"mu_band\""),
+        ("theta_x_band=0", "theta_x_band = 0"),
+        ("theta_x_band=-1", "theta_x_band = -1"),
+    ] {
+        let o = lscd(&["run", "--headless", "--until-error", value]);
+        assert_eq!(o.status.code(), Some(2), "{value}");
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("--until-error = {value}")) && err.contains(needle),
+            "{err}"
+        );
+        assert!(err.contains("friction_coefficient_band"), "{err}");
+    }
+}

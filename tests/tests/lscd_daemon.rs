@@ -348,14 +348,16 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
 
 #[test]
 fn a_run_whose_time_step_changes_for_the_shear_resumes_bit_for_bit() {
-    // The demo with the walls starting at 4 ms, so the automatic step is chosen again (and a
-    // checkpoint taken) well before the end.
+    // The demo with the filling counted as settled at once (the walls start at the first
+    // check, 64 steps), so the automatic step is chosen again well before the checkpoint.
     let dir = scratch("retime-scene");
     let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let toml = String::from_utf8_lossy(&o.stdout)
-        .replace("settle_max_time = 5.0", "settle_max_time = 0.004");
-    assert!(toml.contains("settle_max_time = 0.004"), "{toml}");
+    let toml = String::from_utf8_lossy(&o.stdout).replace(
+        "settle_max_time = 5.0",
+        "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
+    );
+    assert!(toml.contains("settle_kinetic_energy = 1.0"), "{toml}");
     let scene = lsc_tests::write_file(&dir, "early-walls.toml", &toml);
     let out = resumed_run_matches_the_uninterrupted_one("retime", &["--scene", &scene]);
     // The final state carries the step of the shear phase, chosen for a slower impact than the

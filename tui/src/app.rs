@@ -225,7 +225,7 @@ impl App {
                 {
                     self.requested_wall_velocity = None;
                 }
-                self.status = Some(s);
+                self.status = Some(*s);
                 self.status_age_s = 0;
                 if !self.is_replay() {
                     self.connected = true;
@@ -485,7 +485,7 @@ mod tests {
             },
             Palette::Rgb,
         );
-        app.apply(Update::Status(synthetic::status(3.0, 1)));
+        app.apply(Update::Status(Box::new(synthetic::status(3.0, 1))));
         app
     }
 
@@ -496,7 +496,7 @@ mod tests {
         assert!(matches!(c[..], [SourceCommand::Control(r)] if r.command == Command::Pause.code()));
         let mut s = synthetic::status(3.1, 2);
         s.state = RunState::Paused.code();
-        app.apply(Update::Status(s));
+        app.apply(Update::Status(Box::new(s)));
         let c = app.update(Action::TogglePause);
         assert!(
             matches!(c[..], [SourceCommand::Control(r)] if r.command == Command::Resume.code())

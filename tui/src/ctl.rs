@@ -213,6 +213,33 @@ pub fn status_json(name: &str, s: &StatusFrame) -> Value {
     if let Value::Object(m) = &mut v {
         m.insert("daemon".into(), json!(name));
         m.insert("state".into(), json!(s.run_state().name()));
+        let count = (s.error_target_count as usize).min(s.error_targets.len());
+        let targets: Vec<Value> = s.error_targets[..count]
+            .iter()
+            .map(|t| {
+                let name = lsc_shared::fields::CATALOGUE
+                    .get(t.catalogue_index as usize)
+                    .map_or("?", |e| e.name);
+                let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+                json!({
+                    "name": name,
+                    "target": finite(t.target),
+                    "current": finite(t.current),
+                    "projected_wall_s": finite(t.projected_wall_s),
+                })
+            })
+            .collect();
+        m.insert("until_error".into(), Value::Array(targets));
+        m.remove("error_targets");
+        m.remove("error_target_count");
+        m.insert(
+            "steady_state".into(),
+            json!(match s.steady_state {
+                1 => "steady",
+                2 => "drifting",
+                _ => "unknown",
+            }),
+        );
     }
     v
 }
@@ -277,6 +304,20 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             )
         ),
         format!(
+            "steady      {}",
+            match s.steady_state {
+                1 => format!(
+                    "yes: the halves of the window agree within {} standard errors",
+                    n(s.steady_state_drift, 2)
+                ),
+                2 => format!(
+                    "no: the halves of the window drift {} standard errors apart (it starts too early)",
+                    n(s.steady_state_drift, 2)
+                ),
+                _ => "not yet judged (fewer than 4 batches)".to_string(),
+            }
+        ),
+        format!(
             "rates       status {} Hz, fields {} Hz, particles {} Hz, recorded fields {} Hz, particles {} Hz",
             n(s.status_rate_hz, 2),
             n(s.fields_rate_hz, 2),
@@ -295,6 +336,21 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             s.events
         ),
     ];
+    for t in &s.error_targets[..(s.error_target_count as usize).min(s.error_targets.len())] {
+        let name = lsc_shared::fields::CATALOGUE
+            .get(t.catalogue_index as usize)
+            .map_or("?", |e| e.name);
+        lines.push(format!(
+            "until SE    {name}: {} now, target {}, {}",
+            n(t.current, 3),
+            n(t.target, 3),
+            if t.projected_wall_s == 0.0 {
+                "reached".to_string()
+            } else {
+                format!("projected in {}", format::duration(t.projected_wall_s))
+            }
+        ));
+    }
     lines.push(String::new());
     lines.join("\n")
 }

@@ -94,6 +94,7 @@ pub fn status(t: f64, seq: u64) -> StatusFrame {
         last_checkpoint_step: 0,
         events: 0,
         scene: Text::new("demo"),
+        ..StatusFrame::default()
     }
 }
 

@@ -73,7 +73,7 @@ fn live(palette: Palette, t: f64) -> App {
         up: true,
         reason: "connected to daemon demo".into(),
     });
-    app.apply(Update::Status(synthetic::status(t, 1)));
+    app.apply(Update::Status(Box::new(synthetic::status(t, 1))));
     app.apply(Update::Fields(Box::new(synthetic::fields(t, 1, 24, 12))));
     for e in synthetic::events()
         .into_iter()
@@ -408,7 +408,7 @@ fn a_silent_daemon_is_flagged_after_three_status_intervals() {
     // At 0.1 Hz a status every 10 s is on time.
     let mut slow = synthetic::status(6.0, 2);
     slow.status_rate_hz = 0.1;
-    app.apply(Update::Status(slow));
+    app.apply(Update::Status(Box::new(slow)));
     for _ in 0..29 {
         app.tick();
     }

@@ -181,6 +181,118 @@ pub struct FieldAverages {
     pub z_profiles: Vec<AveragedValues>,
     /// Headline scalars.
     pub scalars: Vec<AveragedScalar>,
+    /// Whether the window started in steady state (the two halves of its batches compared).
+    pub steady_state: SteadyState,
+}
+
+/// Headline averages whose drift the steady-state check looks for.
+pub const STEADY_STATE_AVERAGES: [&str; 5] = [
+    "theta_x_band",
+    "theta_x_outside_band",
+    "packing_fraction_band",
+    "packing_fraction_outside_band",
+    "friction_coefficient_band",
+];
+
+/// A drift between the halves of the window larger than this many standard errors of the
+/// difference counts as "not steady" (five averages at 3 SE: about 1 % false alarms).
+pub const STEADY_STATE_LIMIT: f64 = 3.0;
+
+/// Fewest complete batches for a verdict (two per half).
+pub const STEADY_STATE_MIN_BATCHES: usize = 4;
+
+/// The verdict of the steady-state check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SteadyVerdict {
+    /// Fewer than [`STEADY_STATE_MIN_BATCHES`] batches.
+    Unknown,
+    /// No average drifted by more than [`STEADY_STATE_LIMIT`] standard errors.
+    Steady,
+    /// Some average did: the window starts too early.
+    Drifting,
+}
+
+/// One average's two halves of the window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HalfComparison {
+    /// Name of the average.
+    pub name: &'static str,
+    /// Mean of the batch values of the first and of the second half.
+    pub halves: [f64; 2],
+    /// |second − first| over the standard error of the difference.
+    pub drift: f64,
+}
+
+/// The steady-state check: the batches of the window split into an earlier and a later half,
+/// each of [`STEADY_STATE_AVERAGES`] compared between them (a drift still going on when
+/// averaging starts shows as a difference of the halves).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SteadyState {
+    /// The verdict.
+    pub verdict: SteadyVerdict,
+    /// Complete batches in each half (an odd one in the middle is left out).
+    pub batches_per_half: usize,
+    /// The largest drift, standard errors (NaN before a verdict).
+    pub largest_drift: f64,
+    /// Per average.
+    pub averages: Vec<HalfComparison>,
+}
+
+impl SteadyState {
+    /// Compare the halves of `batches` (values of `names`, batch by batch).
+    fn check(names: &[&'static str], batches: &[Vec<f64>]) -> Self {
+        let half = batches.len() / 2;
+        let mut out = Self {
+            verdict: SteadyVerdict::Unknown,
+            batches_per_half: half,
+            largest_drift: f64::NAN,
+            averages: Vec::new(),
+        };
+        if batches.len() < STEADY_STATE_MIN_BATCHES {
+            return out;
+        }
+        let (first, second) = (&batches[..half], &batches[batches.len() - half..]);
+        for name in STEADY_STATE_AVERAGES {
+            let Some(k) = names.iter().position(|n| *n == name) else {
+                continue;
+            };
+            let mean_and_variance = |part: &[Vec<f64>]| {
+                let x: Vec<f64> = part
+                    .iter()
+                    .map(|b| b[k])
+                    .filter(|v| v.is_finite())
+                    .collect();
+                let n = x.len() as f64;
+                let mean = x.iter().sum::<f64>() / n;
+                let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                (mean, var / n)
+            };
+            let ((m1, v1), (m2, v2)) = (mean_and_variance(first), mean_and_variance(second));
+            let drift = (m2 - m1).abs() / (v1 + v2).sqrt();
+            if !drift.is_finite() {
+                continue;
+            }
+            out.largest_drift = if out.largest_drift.is_nan() {
+                drift
+            } else {
+                out.largest_drift.max(drift)
+            };
+            out.averages.push(HalfComparison {
+                name,
+                halves: [m1, m2],
+                drift,
+            });
+        }
+        if !out.averages.is_empty() {
+            out.verdict = if out.largest_drift > STEADY_STATE_LIMIT {
+                SteadyVerdict::Drifting
+            } else {
+                SteadyVerdict::Steady
+            };
+        }
+        out
+    }
 }
 
 impl FieldAverages {
@@ -209,6 +321,21 @@ impl FieldAverages {
             "after {:.3} s of averaging ({} samples, {} complete batches of {} s)",
             self.averaged_time, self.samples, self.complete_batches, self.settings.batch_duration
         ));
+        let st = &self.steady_state;
+        out.push_str(&match st.verdict {
+            SteadyVerdict::Unknown => format!(
+                "\nsteady state: not yet judged (fewer than {STEADY_STATE_MIN_BATCHES} batches)"
+            ),
+            verdict => format!(
+                "\nsteady state: {} (largest drift between the halves of the window {:.2} standard errors, limit {STEADY_STATE_LIMIT})",
+                if verdict == SteadyVerdict::Steady {
+                    "steady"
+                } else {
+                    "drifting: the window starts too early"
+                },
+                st.largest_drift
+            ),
+        });
         out
     }
 
@@ -333,6 +460,10 @@ pub struct AveragingState {
     complete_batches: u64,
     first_sample_time: Option<f64>,
     last_sample_time: Option<f64>,
+    /// Values of the headline scalars batch by batch, for the steady-state check (absent in
+    /// checkpoints of older versions: the check then starts afresh).
+    #[serde(default)]
+    scalar_batches: Vec<Vec<f64>>,
 }
 
 /// Time averages of coarse-grained fields with batch-means errors.
@@ -350,6 +481,10 @@ pub struct RunningAverage {
     first_sample_time: Option<f64>,
     last_sample_time: Option<f64>,
     last_sample: Option<Sample>,
+    /// Names of the derived scalars, in the order of `scalar_batches` rows.
+    scalar_names: Vec<&'static str>,
+    /// Values of the derived scalars of each complete batch.
+    scalar_batches: Vec<Vec<f64>>,
 }
 
 impl RunningAverage {
@@ -372,6 +507,8 @@ impl RunningAverage {
             first_sample_time: None,
             last_sample_time: None,
             last_sample: None,
+            scalar_names: Vec::new(),
+            scalar_batches: Vec::new(),
         })
     }
 
@@ -448,6 +585,9 @@ impl RunningAverage {
         }
         let derived = self.grainer.derive(&self.batch.mean(), &self.derive);
         self.batch_statistics.add(&flatten(&derived));
+        self.scalar_names = derived.scalars.iter().map(|s| s.name).collect();
+        self.scalar_batches
+            .push(derived.scalars.iter().map(|s| s.value).collect());
         self.complete_batches += 1;
         self.batch.clear();
     }
@@ -463,6 +603,7 @@ impl RunningAverage {
             complete_batches: self.complete_batches,
             first_sample_time: self.first_sample_time,
             last_sample_time: self.last_sample_time,
+            scalar_batches: self.scalar_batches.clone(),
         }
     }
 
@@ -490,6 +631,14 @@ impl RunningAverage {
         self.first_sample_time = state.first_sample_time;
         self.last_sample_time = state.last_sample_time;
         self.last_sample = None;
+        self.scalar_batches = state.scalar_batches;
+        self.scalar_names = self
+            .grainer
+            .derive(&self.total.mean(), &self.derive)
+            .scalars
+            .iter()
+            .map(|s| s.name)
+            .collect();
         Ok(())
     }
 
@@ -503,6 +652,12 @@ impl RunningAverage {
         self.first_sample_time = None;
         self.last_sample_time = None;
         self.last_sample = None;
+        self.scalar_batches.clear();
+    }
+
+    /// Batches complete so far (the errors use these).
+    pub fn complete_batches(&self) -> u64 {
+        self.complete_batches
     }
 
     /// Samples averaged so far.
@@ -573,6 +728,7 @@ impl RunningAverage {
             y_profiles,
             z_profiles,
             scalars,
+            steady_state: SteadyState::check(&self.scalar_names, &self.scalar_batches),
         }
     }
 }
@@ -583,6 +739,42 @@ mod tests {
     use crate::analysis::fields::{FieldSelection, SamplingOptions};
     use crate::analysis::grid::GridSpec;
     use crate::physics::{BodySet, SphereInit, SphereState};
+
+    #[test]
+    fn the_steady_state_check_tells_a_drift_from_noise() {
+        let names = ["theta_x_band", "friction_coefficient_band"];
+        // Alternating noise of ±0.01 about constants: steady.
+        let noise: Vec<Vec<f64>> = (0..12)
+            .map(|b| {
+                let e = if b % 2 == 0 { 0.01 } else { -0.01 };
+                vec![0.5 + e, 0.3 - e]
+            })
+            .collect();
+        let st = SteadyState::check(&names, &noise);
+        assert_eq!(st.verdict, SteadyVerdict::Steady, "{st:?}");
+        assert_eq!(st.batches_per_half, 6);
+        assert!(st.largest_drift < 1e-9, "{st:?}");
+        // μ still rising through the window: drifting.
+        let drift: Vec<Vec<f64>> = (0..12)
+            .map(|b| {
+                vec![
+                    0.5,
+                    0.3 + 0.01 * b as f64 + if b % 2 == 0 { 0.002 } else { -0.002 },
+                ]
+            })
+            .collect();
+        let st = SteadyState::check(&names, &drift);
+        assert_eq!(st.verdict, SteadyVerdict::Drifting, "{st:?}");
+        // θx is constant (no spread, no verdict of its own); μ drifts.
+        assert_eq!(st.averages.len(), 1);
+        assert_eq!(st.averages[0].name, "friction_coefficient_band");
+        assert!(st.averages[0].drift > STEADY_STATE_LIMIT);
+        // Too few batches: no verdict.
+        assert_eq!(
+            SteadyState::check(&names, &noise[..3]).verdict,
+            SteadyVerdict::Unknown
+        );
+    }
 
     fn one_sphere(vx: f64) -> SphereState {
         let mut s = SphereState::default();

@@ -21,7 +21,7 @@ pub mod overlap;
 
 pub use average::{
     AveragedScalar, AveragedValues, AveragingSettings, AveragingState, FieldAverages,
-    RunningAverage,
+    RunningAverage, STEADY_STATE_AVERAGES, SteadyState, SteadyVerdict,
 };
 pub use fields::{
     CoarseGrainer, DeriveSettings, Derived, Field, FieldSelection, NamedScalar, NamedValues,
@@ -31,20 +31,21 @@ pub use grid::{AnalysisError, DEFAULT_CELL_SIZE_IN_DIAMETERS, Grid, GridScratch,
 pub use orientation::{FLOW_DIRECTION, alignment_angle};
 
 /// The running averages of every field on the scene's default grid, sampled every
-/// `sample_every_steps` steps from `start_time` (s) on — what `lscd run --fields-out` and
-/// `lscd bench --fields` use.
+/// `sample_every_steps` steps from `start_time` (s) on, in batches of `batch_duration` s (default
+/// 1 s) — what `lscd run --fields-out` and `lscd bench --fields` use.
 pub fn all_fields_average(
     scene: &lsc_shared::scene::Scene,
     sim: &dyn crate::physics::Simulation,
     start_time: f64,
     sample_every_steps: Option<u64>,
+    batch_duration: Option<f64>,
 ) -> Result<RunningAverage, AnalysisError> {
     let defaults = AveragingSettings::default();
     let settings = AveragingSettings {
         start_time,
         end_time: f64::INFINITY,
         sample_every_steps: sample_every_steps.unwrap_or(defaults.sample_every_steps),
-        ..defaults
+        batch_duration: batch_duration.unwrap_or(defaults.batch_duration),
     };
     let grid = GridSpec::for_scene(scene, None).build()?;
     let grainer = CoarseGrainer::new(grid, FieldSelection::all(), SamplingOptions::default());

@@ -110,7 +110,7 @@ pub fn daemon_overhead(
         start_from: Some(settled_path),
         until: Some(until),
         threads,
-        average_from: Some(0.0),
+        average_from: Some(crate::args::AverageFrom::At(0.0)),
         checkpoint: Some(dir.join("checkpoint.json")),
         ..RunArgs::default()
     };

@@ -120,9 +120,10 @@ pub fn run_scene_bench(
     let mut averages = if with_fields {
         let start_time = sim.stats().time;
         Some(
-            crate::analysis::all_fields_average(scene, sim.as_ref(), start_time, None).map_err(
-                |e| SceneError::new("bench --fields", e, "an analysis grid for this scene"),
-            )?,
+            crate::analysis::all_fields_average(scene, sim.as_ref(), start_time, None, None)
+                .map_err(|e| {
+                    SceneError::new("bench --fields", e, "an analysis grid for this scene")
+                })?,
         )
     } else {
         None

@@ -20,7 +20,9 @@ pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
 pub use engine::Engine;
 pub use guard::GuardTrip;
 pub use material::{PairCoefficients, PairTable};
-pub use simulation::{ContactView, EngineSettings, OverlapRecord, Simulation, StepStats, end_step};
+pub use simulation::{
+    ContactView, EngineSettings, OverlapRecord, Simulation, StepStats, bed_speeds, end_step,
+};
 pub use snapshot::{EngineSnapshot, SNAPSHOT_FORMAT};
 pub use state::{SphereInit, SphereState};
 pub use timestep::TimeStepReport;

@@ -144,3 +144,15 @@ pub struct ContactView {
 pub fn end_step(end_time: f64, start_time: f64, dt: f64) -> u64 {
     ((end_time - start_time) / dt - 1e-9).ceil().max(0.0) as u64
 }
+
+/// How fast a bed still moves, m/s: the largest relative normal speed of a touching pair in the
+/// last force pass, and the largest speed of a mobile sphere (a filling whose walls started by
+/// the time limit may still be falling). The shear phase's time step is chosen from the larger.
+pub fn bed_speeds(sim: &dyn Simulation) -> (f64, f64) {
+    let st = sim.state();
+    let fastest_sphere = (0..st.len())
+        .filter(|&i| !st.kinematic[i])
+        .map(|i| crate::math::norm(st.velocity[i]))
+        .fold(0.0, f64::max);
+    (sim.stats().max_normal_speed, fastest_sphere)
+}

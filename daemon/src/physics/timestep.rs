@@ -109,8 +109,8 @@ pub fn pair_stability_limit(
 pub const SHEAR_PHASE_SPEED_MARGIN: f64 = 3.0;
 
 /// The impact speed the automatic step of the shear phase is chosen for, m/s:
-/// [`SHEAR_PHASE_SPEED_MARGIN`] times the larger of the largest relative normal speed of
-/// touching pairs `measured` in the settled bed and the shear velocity V (the walls' speed
+/// [`SHEAR_PHASE_SPEED_MARGIN`] times the larger of the speed `measured` in the settled bed
+/// (its fastest contact or grain, [`super::bed_speeds`]) and the shear velocity V (the walls' speed
 /// difference, the largest relative speed steady shear imposes on neighbours), and never more
 /// than the `filling` phase's speed (the step never shrinks when the walls start).
 pub fn shear_phase_impact_speed(measured: f64, shear_velocity: f64, filling: f64) -> f64 {

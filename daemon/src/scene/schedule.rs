@@ -27,13 +27,18 @@ impl ShearSchedule {
             return Ok(false);
         }
         let stats = sim.stats();
-        let per_grain = stats.kinetic_energy / self.grains.max(1) as f64;
-        if per_grain < self.settle_kinetic_energy || stats.time >= self.settle_max_time {
+        if self.is_settled(sim) || stats.time >= self.settle_max_time {
             self.set_walls(sim, self.shear_velocity)?;
             self.started_at = Some(stats.time);
             return Ok(true);
         }
         Ok(false)
+    }
+
+    /// Whether the filling counts as settled: mean kinetic energy per grain below
+    /// `settle_kinetic_energy`.
+    pub fn is_settled(&self, sim: &dyn Simulation) -> bool {
+        sim.stats().kinetic_energy / (self.grains.max(1) as f64) < self.settle_kinetic_energy
     }
 
     /// Set the wall speeds for shear velocity `v` (m/s): left −v/2, right +v/2 along x.

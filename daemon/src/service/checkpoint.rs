@@ -78,6 +78,9 @@ pub struct Checkpoint {
     pub average_from: Option<f64>,
     /// Sampling interval of the averages, steps.
     pub sample_every: Option<u64>,
+    /// Batch length of the standard errors, s (`null`: 1 s).
+    #[serde(default)]
+    pub batch_duration: Option<f64>,
     /// The running averages so far (`null`: none), so they continue across the resume.
     pub averages: Option<crate::analysis::AveragingState>,
     /// Simulated seconds between periodic checkpoints (0: none).
@@ -96,6 +99,12 @@ pub struct Checkpoint {
     /// resumed `dt = "auto"` run takes the step of the shear phase from here after checking it.
     #[serde(default)]
     pub timestep: Option<crate::physics::TimeStepReport>,
+    /// `--average-from auto`: the window restarts while it is not in steady state.
+    #[serde(default)]
+    pub average_auto: bool,
+    /// Targets of `--until-error` (empty: none; absent in checkpoints of older versions).
+    #[serde(default)]
+    pub until_error: crate::args::ErrorGoals,
     /// The engine state.
     pub snapshot: EngineSnapshot,
 }

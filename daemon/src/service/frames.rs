@@ -120,7 +120,7 @@ mod tests {
             .scene;
         let built = build(&scene, BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         let mut sim = built.simulation;
-        let mut avg = crate::analysis::all_fields_average(&scene, sim.as_ref(), 0.0, Some(1))
+        let mut avg = crate::analysis::all_fields_average(&scene, sim.as_ref(), 0.0, Some(1), None)
             .unwrap_or_else(|e| panic!("{e}"));
         for _ in 0..3 {
             sim.step().unwrap_or_else(|e| panic!("{e}"));

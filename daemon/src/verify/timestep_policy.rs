@@ -91,8 +91,9 @@ pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, Strin
         }
     }
     let settled = sim.snapshot();
+    let (contact_speed, fastest_sphere) = crate::physics::bed_speeds(sim.as_ref());
     let shear = model.shear_phase(
-        sim.stats().max_normal_speed,
+        contact_speed.max(fastest_sphere),
         schedule.shear_velocity,
         &filling,
     );

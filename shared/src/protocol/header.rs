@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// Version of the payload types and service settings; bumped on any change to them.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 /// First word of every header: "LSC" and a zero byte, little-endian.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"LSC\0");
 

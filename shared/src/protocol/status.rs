@@ -140,6 +140,60 @@ pub struct StatusFrame {
     pub events: u64,
     /// Name of the scene being run.
     pub scene: Text,
+    /// Targets of `lscd run --until-error`: the first `error_target_count` entries.
+    #[serde(default)]
+    pub error_targets: [ErrorTarget; MAX_ERROR_TARGETS],
+    /// Entries of `error_targets` in use.
+    #[serde(default)]
+    pub error_target_count: u32,
+    /// Steady-state check of the averaging window: 0 not yet judged, 1 steady, 2 drifting (the
+    /// window starts too early).
+    #[serde(default)]
+    pub steady_state: u32,
+    /// Largest drift of a headline average between the halves of the window, standard errors.
+    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    pub steady_state_drift: f64,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// Most targets `--until-error` takes.
+pub const MAX_ERROR_TARGETS: usize = 4;
+
+/// One target of `--until-error`: a headline average, the standard error it must reach, where it
+/// stands and how long it is projected to take.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("lsc::ErrorTarget")]
+pub struct ErrorTarget {
+    /// Index of the average in the fields catalogue (`lsc_shared::fields::CATALOGUE`).
+    pub catalogue_index: u32,
+    /// Padding, zero.
+    pub reserved: u32,
+    /// The standard error to reach, in the average's unit.
+    #[serde(with = "crate::protocol::nullable")]
+    pub target: f64,
+    /// The current batch-means standard error (NaN before two batches).
+    #[serde(with = "crate::protocol::nullable")]
+    pub current: f64,
+    /// Projected wall seconds until it is reached, from SE ∝ 1/√t fitted to the run so far (0
+    /// when reached, NaN while unknown).
+    #[serde(with = "crate::protocol::nullable")]
+    pub projected_wall_s: f64,
+}
+
+impl Default for ErrorTarget {
+    fn default() -> Self {
+        Self {
+            catalogue_index: 0,
+            reserved: 0,
+            target: f64::NAN,
+            current: f64::NAN,
+            projected_wall_s: f64::NAN,
+        }
+    }
 }
 
 impl Default for StatusFrame {
@@ -180,6 +234,10 @@ impl Default for StatusFrame {
             last_checkpoint_step: 0,
             events: 0,
             scene: Text::default(),
+            error_targets: [ErrorTarget::default(); MAX_ERROR_TARGETS],
+            error_target_count: 0,
+            steady_state: 0,
+            steady_state_drift: f64::NAN,
         }
     }
 }

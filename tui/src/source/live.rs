@@ -76,7 +76,7 @@ impl LiveSource {
             match s.header.check() {
                 Ok(()) => {
                     self.pid = s.pid;
-                    out.push(Update::Status(s));
+                    out.push(Update::Status(Box::new(s)));
                 }
                 Err(e) => self.complain(out, e.to_string()),
             }

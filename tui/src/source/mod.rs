@@ -22,8 +22,8 @@ use tokio::sync::mpsc::{UnboundedReceiver, UnboundedSender, unbounded_channel};
 /// What a source reports.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Update {
-    /// The latest status.
-    Status(StatusFrame),
+    /// The latest status (boxed: it is the largest update by far).
+    Status(Box<StatusFrame>),
     /// The latest field averages.
     Fields(Box<FieldsFrame>),
     /// The latest particle frame (its header; the views show counts only).

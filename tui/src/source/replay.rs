@@ -240,7 +240,7 @@ impl ReplaySource {
             (i > 0 && times[i - 1] > from).then(|| i - 1)
         };
         if let Some(i) = newer(&r.status.times) {
-            out.push(Update::Status(r.status.items[i]));
+            out.push(Update::Status(Box::new(r.status.items[i])));
         }
         if let Some(i) = newer(&r.fields.times) {
             out.push(Update::Fields(Box::new(r.fields.items[i].clone())));
@@ -262,7 +262,7 @@ impl ReplaySource {
         let mut out = vec![Update::Reset];
         let r = &self.recording;
         if let Some(s) = r.status.latest_until(self.at_s) {
-            out.push(Update::Status(*s));
+            out.push(Update::Status(Box::new(*s)));
         }
         if let Some(f) = r.fields.latest_until(self.at_s) {
             out.push(Update::Fields(Box::new(f.clone())));

@@ -43,7 +43,7 @@ pub fn draw(f: &mut Frame, app: &App) {
         Constraint::Length(1),
         Constraint::Min(5),
         Constraint::Length(profile_rows),
-        Constraint::Length(2),
+        Constraint::Length(status::details_rows(app)),
         Constraint::Length(log_rows),
         Constraint::Length(u16::from(replay)),
         Constraint::Length(1),

@@ -116,7 +116,54 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
     Line::from(spans)
 }
 
-/// The two lines of details, in a short form when `width` is below 120 columns.
+/// Rows of the details: two, and a third for the error targets and the steady-state check
+/// when the daemon reports either.
+pub fn details_rows(app: &App) -> u16 {
+    2 + u16::from(
+        app.status
+            .as_ref()
+            .is_some_and(|s| targets_line(s).is_some()),
+    )
+}
+
+/// The `--until-error` targets (current → target standard error, projected time) and the
+/// steady-state verdict of the averaging window, if the daemon reports any.
+pub fn targets_line(s: &lsc_shared::protocol::StatusFrame) -> Option<String> {
+    let count = (s.error_target_count as usize).min(s.error_targets.len());
+    let mut parts: Vec<String> = s.error_targets[..count]
+        .iter()
+        .map(|t| {
+            let label = lsc_shared::fields::CATALOGUE
+                .get(t.catalogue_index as usize)
+                .map_or("?", |e| e.label);
+            let eta = if t.projected_wall_s == 0.0 {
+                "reached".to_string()
+            } else {
+                format!("~{}", format::duration(t.projected_wall_s))
+            };
+            format!(
+                "SE {label} {} → {} ({eta})",
+                format::number(t.current, 2),
+                format::number(t.target, 2)
+            )
+        })
+        .collect();
+    match s.steady_state {
+        1 => parts.push(format!(
+            "window steady (drift {} SE)",
+            format::number(s.steady_state_drift, 2)
+        )),
+        2 => parts.push(format!(
+            "window NOT steady (drift {} SE): starts too early",
+            format::number(s.steady_state_drift, 2)
+        )),
+        _ => {}
+    }
+    (!parts.is_empty()).then(|| format!(" {}", parts.join(" · ")))
+}
+
+/// The lines of details (see [`details_rows`]), in a short form when `width` is below 120
+/// columns.
 pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
     let short = width < 120;
     let Some(s) = app.status else {
@@ -152,7 +199,9 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
             format::number(s.averaging_from_s, 3),
             format::number(s.averaging_from_s + s.averaged_time_s, 3),
         );
-        return vec![Line::from(first), Line::from(second)];
+        let mut lines = vec![Line::from(first), Line::from(second)];
+        lines.extend(targets_line(&s).map(Line::from));
+        return lines;
     }
     let second = format!(
         " avg {}–{} s ({} samples) · θx band {} rad · φ band {} · μ band {}",
@@ -167,5 +216,7 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
             3
         ),
     );
-    vec![Line::from(first), Line::from(second)]
+    let mut lines = vec![Line::from(first), Line::from(second)];
+    lines.extend(targets_line(&s).map(Line::from));
+    lines
 }

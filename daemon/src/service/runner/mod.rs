@@ -20,8 +20,8 @@ use crate::analysis::RunningAverage;
 use crate::physics::{GuardTrip, Simulation, TimeStepReport};
 use crate::scene::ShearSchedule;
 use lsc_shared::protocol::{
-    Command, ControlReply, ControlRequest, EventFrame, EventKind, FrameHeader, ReplyCode, RunState,
-    StatusFrame, Text,
+    Command, ControlReply, ControlRequest, ErrorTarget, EventFrame, EventKind, FrameHeader,
+    MAX_ERROR_TARGETS, ReplyCode, RunState, StatusFrame, Text,
 };
 use lsc_shared::scene::Scene;
 use progress::progress_line;
@@ -101,6 +101,11 @@ pub struct Runner {
     /// Choose the step of the shear phase before the first step (a run started from a settled
     /// state, whose walls move from the start).
     pub retime_at_start: bool,
+    /// End the run once these standard errors are reached (`--until-error`; empty: never).
+    pub until_error: crate::args::ErrorGoals,
+    /// `--average-from auto`: restart the window at a batch boundary while the steady-state
+    /// check finds it drifting.
+    pub average_auto: bool,
     /// Step at which the run ends.
     pub end_step: u64,
     /// Running averages (`None`: not needed by this run).
@@ -109,6 +114,8 @@ pub struct Runner {
     pub average_from: Option<f64>,
     /// Sampling interval of the averages, steps.
     pub sample_every: Option<u64>,
+    /// Batch length of the standard errors, s (`None`: 1 s).
+    pub batch_duration: Option<f64>,
     /// Queue to the recorder (`None`: not recording).
     pub recorder: Option<tokio::sync::mpsc::Sender<Record>>,
     /// Requests, signals and warnings.
@@ -176,6 +183,12 @@ struct Loop {
     /// Largest contact normal speed already warned about, m/s (warned again only when twice
     /// as fast).
     warned_normal_speed: f64,
+    /// Complete batches of the averages when the error goals were last looked at.
+    goal_batches: u64,
+    /// Where each `--until-error` goal stands, as published.
+    error_progress: Vec<ErrorTarget>,
+    /// The steady-state check of the last averages: verdict code and largest drift (SE).
+    steady_state: (u32, f64),
     /// Headline averages of the last fields publication: (value, standard error) of θx, φ and
     /// μ in the band, and the averaged time (s).
     headline: ([(f64, f64); 3], f64),
@@ -183,6 +196,18 @@ struct Loop {
 
 fn interval(hz: f64) -> Option<Duration> {
     (hz > 0.0).then(|| Duration::from_secs_f64(1.0 / hz))
+}
+
+/// The steady-state verdict as the status frame carries it: (0 unknown, 1 steady, 2 drifting;
+/// largest drift in standard errors).
+fn steady_state_code(st: &crate::analysis::SteadyState) -> (u32, f64) {
+    use crate::analysis::SteadyVerdict;
+    let code = match st.verdict {
+        SteadyVerdict::Unknown => 0,
+        SteadyVerdict::Steady => 1,
+        SteadyVerdict::Drifting => 2,
+    };
+    (code, st.largest_drift)
 }
 
 /// `v` formatted for messages: 4 significant digits.
@@ -211,6 +236,9 @@ impl Runner {
             stopping: None,
             checkpoint_on_exit: false,
             warned_normal_speed: 0.0,
+            goal_batches: 0,
+            error_progress: Vec::new(),
+            steady_state: (0, f64::NAN),
             next_checkpoint_time,
             last_checkpoint_step: 0,
             seq: [0, 0, 0, self.events_before],
@@ -414,6 +442,7 @@ impl Loop {
             self.r.sim.as_ref(),
             from,
             self.r.sample_every,
+            self.r.batch_duration,
         )
         .map_err(|e| e.to_string())?;
         self.r.averages = Some(a);
@@ -431,6 +460,7 @@ impl Loop {
             }
         }
         self.watch_normal_speed();
+        self.check_error_goals();
         let t = self.r.sim.stats().time;
         if t >= self.next_checkpoint_time {
             self.next_checkpoint_time = t + self.r.checkpoint_every;
@@ -490,8 +520,28 @@ impl Loop {
         let stats = self.r.sim.stats();
         let shear_velocity = self.r.schedule.as_ref().map_or(0.0, |s| s.shear_velocity);
         let old = self.r.timestep;
-        let new = model.shear_phase(stats.max_normal_speed, shear_velocity, &old);
+        let (contact_speed, fastest_sphere) = crate::physics::bed_speeds(self.r.sim.as_ref());
+        let measured = contact_speed.max(fastest_sphere);
+        let new = model.shear_phase(measured, shear_velocity, &old);
         if new.dt <= old.dt {
+            return;
+        }
+        // Walls started by the time limit: the bed may still be falling, keep the step.
+        let settled = self
+            .r
+            .schedule
+            .as_ref()
+            .is_none_or(|s| self.r.retime_at_start || s.is_settled(self.r.sim.as_ref()));
+        if !settled {
+            self.emit(
+                EventKind::TimeStep,
+                old.dt,
+                old.dt,
+                format!(
+                    "the walls started by the time limit before the filling settled: the filling's step {} s stays",
+                    num(old.dt)
+                ),
+            );
             return;
         }
         if let Err(e) = self.r.sim.set_dt(new.dt) {
@@ -505,16 +555,108 @@ impl Loop {
         self.r.timestep = new;
         self.warned_normal_speed = 0.0;
         let text = format!(
-            "time step for the shear phase: dt {} → {} s, chosen for impacts at {:.4} m/s = {} × max(largest normal contact speed of the settled bed {:.4} m/s, shear velocity {} m/s); {}",
+            "time step for the shear phase: dt {} → {} s, chosen for impacts at {:.4} m/s = {} × max(largest normal contact speed {:.4} m/s and grain speed {:.4} m/s of the settled bed, shear velocity {} m/s); {}",
             num(old.dt),
             num(new.dt),
             new.impact_speed,
             crate::physics::timestep::SHEAR_PHASE_SPEED_MARGIN,
-            stats.max_normal_speed,
+            contact_speed,
+            fastest_sphere,
             shear_velocity,
             new
         );
         self.emit(EventKind::TimeStep, new.dt, old.dt, text);
+    }
+
+    /// With `--until-error`: after each complete batch of the averages, update where every goal
+    /// stands and end the run (at this step) once all are reached. Batches close at fixed
+    /// simulated times, so where the run ends does not depend on the wall clock.
+    fn check_error_goals(&mut self) {
+        if (self.r.until_error.0.is_empty() && !self.r.average_auto) || self.finished {
+            return;
+        }
+        let Some(a) = self.r.averages.as_ref() else {
+            return;
+        };
+        let batches = a.complete_batches();
+        if batches == self.goal_batches {
+            return;
+        }
+        self.goal_batches = batches;
+        let averages = a.averages();
+        self.steady_state = steady_state_code(&averages.steady_state);
+        if self.r.average_auto
+            && averages.steady_state.verdict == crate::analysis::SteadyVerdict::Drifting
+        {
+            let t = self.r.sim.stats().time;
+            let text = format!(
+                "averaging window restarted at t = {t:.4} s: its halves drifted {:.2} standard errors apart (limit {}), so it started before steady state",
+                averages.steady_state.largest_drift,
+                crate::analysis::average::STEADY_STATE_LIMIT
+            );
+            match self.restart_averages(t) {
+                Ok(()) => self.emit(EventKind::AveragingWindow, t, f64::NAN, text),
+                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+            }
+            self.goal_batches = 0;
+            return;
+        }
+        // Simulated seconds per wall second at the current pace.
+        let pace = self.clock.steps_per_second * self.r.sim.dt();
+        self.error_progress = self
+            .r
+            .until_error
+            .0
+            .iter()
+            .map(|goal| {
+                let current = averages
+                    .scalar(&goal.name)
+                    .map_or(f64::NAN, |s| s.standard_error);
+                // SE ∝ 1/√t: t_needed = t (SE / target)².
+                let remaining =
+                    averages.averaged_time * ((current / goal.target).powi(2) - 1.0).max(0.0);
+                ErrorTarget {
+                    catalogue_index: lsc_shared::fields::index_of(&goal.name).unwrap_or(0) as u32,
+                    reserved: 0,
+                    target: goal.target,
+                    current,
+                    projected_wall_s: if current <= goal.target {
+                        0.0
+                    } else if pace > 0.0 {
+                        remaining / pace
+                    } else {
+                        f64::NAN
+                    },
+                }
+            })
+            .collect();
+        let reached = self
+            .error_progress
+            .iter()
+            .all(|t| t.current.is_finite() && t.current <= t.target);
+        if reached {
+            let s = self.r.sim.stats();
+            let text = self
+                .r
+                .until_error
+                .0
+                .iter()
+                .zip(&self.error_progress)
+                .map(|(g, t)| format!("{} ± {:.3e} (target {:.3e})", g.name, t.current, t.target))
+                .collect::<Vec<_>>()
+                .join(", ");
+            self.emit(
+                EventKind::EndTime,
+                s.time,
+                self.r.scene.time.until,
+                format!(
+                    "standard errors reached after {:.3} s of averaging ({batches} batches): {text}; the run ends at t = {:.6} s",
+                    averages.averaged_time, s.time
+                ),
+            );
+            self.r.scene.time.until = s.time;
+            self.r.end_step = s.steps;
+        }
     }
 
     /// Warn when a contact was faster than the impact speed the step was chosen for (the guard
@@ -579,6 +721,7 @@ impl Loop {
             }),
             average_from: self.r.average_from,
             sample_every: self.r.sample_every,
+            batch_duration: self.r.batch_duration,
             averages: self.r.averages.as_ref().map(|a| a.state()),
             checkpoint_every: self.r.checkpoint_every,
             rates: self.r.rates,
@@ -594,6 +737,8 @@ impl Loop {
             threads: rayon::current_num_threads(),
             paused: self.paused,
             timestep: Some(self.r.timestep),
+            until_error: self.r.until_error.clone(),
+            average_auto: self.r.average_auto,
             snapshot: self.r.sim.snapshot(),
         }
     }
@@ -682,7 +827,15 @@ impl Loop {
             Some(sch) => (0.0, sch.shear_velocity),
             None => (f64::NAN, f64::NAN),
         };
+        let mut error_targets = [ErrorTarget::default(); MAX_ERROR_TARGETS];
+        for (slot, t) in error_targets.iter_mut().zip(&self.error_progress) {
+            *slot = *t;
+        }
         let mut frame = StatusFrame {
+            error_targets,
+            error_target_count: self.error_progress.len().min(MAX_ERROR_TARGETS) as u32,
+            steady_state: self.steady_state.0,
+            steady_state_drift: self.steady_state.1,
             header: FrameHeader::new(self.seq[0], s.steps, s.time),
             state: state.code(),
             pid: std::process::id(),
@@ -901,6 +1054,7 @@ impl Loop {
             ],
             averages.averaged_time,
         );
+        self.steady_state = steady_state_code(&averages.steady_state);
         let (h, d) = fields_frame(&averages, FrameHeader::new(self.seq[1], s.steps, s.time));
         if live && let Some(ports) = self.live.as_mut() {
             ports.fields(&h, &d);
