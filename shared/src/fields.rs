@@ -184,9 +184,20 @@ pub struct FieldsFrame {
 }
 
 impl FieldsFrame {
-    /// A frame checked against its header (version, length).
+    /// A frame of a live header (exact protocol version), its slice checked against the layout.
     pub fn new(header: FieldsHeader, data: Vec<f32>) -> Result<Self, ProtocolError> {
         header.header.check()?;
+        Self::with_layout_checked(header, data)
+    }
+
+    /// A frame read back from a recording (an earlier protocol version is fine, see
+    /// [`crate::protocol::FrameHeader::check_recorded`]).
+    pub fn recorded(header: FieldsHeader, data: Vec<f32>) -> Result<Self, ProtocolError> {
+        header.header.check_recorded()?;
+        Self::with_layout_checked(header, data)
+    }
+
+    fn with_layout_checked(header: FieldsHeader, data: Vec<f32>) -> Result<Self, ProtocolError> {
         FieldsLayout::of(&header).check(&data)?;
         Ok(Self { header, data })
     }

@@ -162,7 +162,7 @@ pub fn encode_status(frame: &StatusFrame) -> Vec<u8> {
 /// Decode a status frame (checks the version).
 pub fn decode_status(bytes: &[u8]) -> Result<StatusFrame, DecodeError> {
     let frame: StatusFrame = serde_json::from_slice(bytes)?;
-    frame.header.check()?;
+    frame.header.check_recorded()?;
     Ok(frame)
 }
 
@@ -239,7 +239,7 @@ pub fn encode_fields(header: &FieldsHeader, data: &[f32]) -> Vec<u8> {
 pub fn decode_fields(bytes: &[u8]) -> Result<FieldsFrame, DecodeError> {
     let r: FieldsRecord = serde_json::from_slice(bytes)?;
     let header = r.lsc.header;
-    header.header.check()?;
+    header.header.check_recorded()?;
     let layout = FieldsLayout::of(&header);
     let (cells, others) = split_catalogue();
     let grid = floats_from_base64(&r.data)?;
@@ -278,7 +278,7 @@ pub fn decode_fields(bytes: &[u8]) -> Result<FieldsFrame, DecodeError> {
         fill(v);
         fill(e);
     }
-    Ok(FieldsFrame::new(header, data)?)
+    Ok(FieldsFrame::recorded(header, data)?)
 }
 
 /// Encode particles as a `foxglove.PointCloud` at `wall_ns`.
@@ -311,7 +311,7 @@ struct ParticlesRecord {
 /// Decode particles: the header and `count` × [`FLOATS_PER_PARTICLE`] floats.
 pub fn decode_particles(bytes: &[u8]) -> Result<(ParticlesHeader, Vec<f32>), DecodeError> {
     let r: ParticlesRecord = serde_json::from_slice(bytes)?;
-    r.lsc.header.check()?;
+    r.lsc.header.check_recorded()?;
     let data = floats_from_base64(&r.data)?;
     let needed = r.lsc.count as usize * FLOATS_PER_PARTICLE;
     if data.len() < needed {
@@ -363,7 +363,7 @@ pub fn encode_event(event: &EventFrame, wall_ns: u64) -> Vec<u8> {
 /// Decode an event.
 pub fn decode_event(bytes: &[u8]) -> Result<EventFrame, DecodeError> {
     let r: EventRecord = serde_json::from_slice(bytes)?;
-    r.lsc.header.check()?;
+    r.lsc.header.check_recorded()?;
     Ok(EventFrame {
         header: r.lsc.header,
         kind: r.lsc.kind.code(),

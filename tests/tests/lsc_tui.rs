@@ -221,8 +221,9 @@ fn a_recording_of_the_real_daemon_replays_with_the_same_views() {
     let screen = tmux.wait_for("end of the recording", 10, |s| {
         s.contains("φ packing fraction") && s.contains('⏸') && s.contains('●')
     });
+    // The last events of the run (the walls' start, or the step chosen for the shear just after).
     assert!(
-        screen.contains("filling settled"),
+        screen.contains("filling settled") || screen.contains("time step for the shear phase"),
         "no event of the run:\n{screen}"
     );
     // Back to the start: no fields yet, the first status.

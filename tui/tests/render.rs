@@ -429,8 +429,9 @@ fn the_sample_recording_replays_with_every_view() {
     let [status, fields, _, events] = recording.counts();
     assert!(
         status > 100 && fields > 10 && events > 2,
-        "{:?}",
-        recording.counts()
+        "{:?} {:?}",
+        recording.counts(),
+        recording.problems
     );
     assert!(recording.problems.is_empty(), "{:?}", recording.problems);
     let mut source = ReplaySource::new(recording, 16.0);

@@ -35,6 +35,18 @@ impl ShearSchedule {
         Ok(false)
     }
 
+    /// Step `sim` until the walls start (looked at every 64 steps, as a run does); errors say
+    /// why the stepping stopped (a guard trip).
+    pub fn settle(&mut self, sim: &mut dyn Simulation) -> Result<(), String> {
+        while self.started_at.is_none() {
+            sim.step().map_err(|e| e.to_string())?;
+            if sim.stats().steps.is_multiple_of(64) {
+                self.update(sim)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Whether the filling counts as settled: mean kinetic energy per grain below
     /// `settle_kinetic_energy`.
     pub fn is_settled(&self, sim: &dyn Simulation) -> bool {

@@ -92,13 +92,7 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
     let mut schedule = built
         .schedule
         .ok_or("the statistics report needs a shear cell ([cell])")?;
-    // Settle and start the walls.
-    while schedule.started_at.is_none() {
-        sim.step().map_err(|e| e.to_string())?;
-        if sim.stats().steps.is_multiple_of(64) {
-            schedule.update(sim.as_mut())?;
-        }
-    }
+    schedule.settle(sim.as_mut())?;
     let mut rows = Vec::new();
     let mut next_report = sim.stats().time + settings.warm_up + settings.report_every;
     shear_and_average(

@@ -84,12 +84,7 @@ pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, Strin
     let mut schedule = built
         .schedule
         .ok_or("the time-step check needs a shear cell ([cell])")?;
-    while schedule.started_at.is_none() {
-        sim.step().map_err(|e| e.to_string())?;
-        if sim.stats().steps.is_multiple_of(64) {
-            schedule.update(sim.as_mut())?;
-        }
-    }
+    schedule.settle(sim.as_mut())?;
     let settled = sim.snapshot();
     let (contact_speed, fastest_sphere) = crate::physics::bed_speeds(sim.as_ref());
     let shear = model.shear_phase(

@@ -96,6 +96,21 @@ impl FrameHeader {
         }
         Ok(())
     }
+
+    /// Check a header read back from a recording: the magic, and a version no newer than this
+    /// program's. Recorded frames are JSON whose later fields have defaults, so recordings of
+    /// earlier versions stay readable (protocol 1 lacks the error targets and the steady state).
+    pub fn check_recorded(&self) -> Result<(), ProtocolError> {
+        if self.magic != MAGIC {
+            return Err(ProtocolError::BadMagic(self.magic));
+        }
+        if !(1..=PROTOCOL_VERSION).contains(&self.version) {
+            return Err(ProtocolError::Version {
+                theirs: self.version,
+            });
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
