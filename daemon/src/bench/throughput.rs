@@ -5,7 +5,7 @@
 use crate::physics::Simulation;
 use crate::scene::paper::PAPER_DIAMETER;
 use crate::scene::{BuildOptions, build};
-use lsc_shared::scene::{Scene, SceneError};
+use lsc_shared::scene::{Scene, SceneError, TimeStep};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -75,15 +75,56 @@ pub fn preset_bench_scene(name: &str) -> Result<Scene, SceneError> {
     Ok(scene)
 }
 
+/// The settled bed of spheres of `sim` (built from `scene`) as a scene of explicit spheres in a
+/// random (seeded) order, built with the same step; the tangential springs start afresh.
+fn shuffled_bed(scene: &Scene, sim: &dyn Simulation) -> Result<Box<dyn Simulation>, SceneError> {
+    if !sim.bodies().is_empty() || scene.cell.is_some() {
+        return Err(SceneError::new(
+            "--shuffled",
+            "a scene with bodies or a cell",
+            "a bed of spheres (the default bench scene)",
+        ));
+    }
+    let st = sim.state();
+    let mut order: Vec<usize> = (0..st.len()).collect();
+    let mut rng = crate::scene::Rng::new(0x5eed);
+    for i in (1..order.len()).rev() {
+        let j = ((rng.uniform() * (i + 1) as f64) as usize).min(i);
+        order.swap(i, j);
+    }
+    let material = scene
+        .generated
+        .first()
+        .map_or_else(|| "default".to_string(), |g| g.material.clone());
+    let mut shuffled = scene.clone();
+    shuffled.generated.clear();
+    shuffled.spheres = order
+        .iter()
+        .map(|&i| lsc_shared::scene::SphereSpec {
+            diameter: 2.0 * st.radius[i],
+            position: st.position[i],
+            velocity: st.velocity[i],
+            angular_velocity: st.omega[i],
+            fixed: st.kinematic[i],
+            material: material.clone(),
+        })
+        .collect();
+    shuffled.time.dt = TimeStep::Fixed(sim.dt());
+    Ok(build(&shuffled, BuildOptions { force_dt: true })?.simulation)
+}
+
 /// Settle `scene` for `settle` simulated seconds (a cell's walls start when settled, as in a
 /// run), then time `steps` steps in segments. `until`, if given, is the simulated end time whose
-/// wall time is projected from the measured rate.
+/// wall time is projected from the measured rate. `shuffled` (a bed of spheres only): before
+/// timing, the settled bed is listed again sphere by sphere in a random order, so that the
+/// figure does not depend on a scene listing its spheres in spatial order.
 pub fn run_scene_bench(
     scene: &Scene,
     settle: f64,
     steps: u64,
     until: Option<f64>,
     with_fields: bool,
+    shuffled: bool,
 ) -> Result<BenchReport, SceneError> {
     let built = build(scene, BuildOptions::default())?;
     let mut sim = built.simulation;
@@ -112,6 +153,9 @@ pub fn run_scene_bench(
         let v = s.shear_velocity;
         s.set_walls(sim.as_mut(), v)
             .map_err(|e| SceneError::new("bench", e, "walls that can start"))?;
+    }
+    if shuffled {
+        sim = shuffled_bed(scene, sim.as_ref())?;
     }
     let settle_wall_seconds = settle_start.elapsed().as_secs_f64();
     let builds_before = sim.stats().neighbour_builds;

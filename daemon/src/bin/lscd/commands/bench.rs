@@ -41,6 +41,10 @@ pub struct BenchArgs {
     /// of the step time.
     #[arg(long)]
     fields: bool,
+    /// Before timing, list the settled bed of spheres again in a random order (the figure must
+    /// not depend on the order in which a scene lists its spheres).
+    #[arg(long, conflicts_with_all = ["rods", "preset", "daemon"])]
+    shuffled: bool,
     /// Measure the cost of the live services and the recording instead: a preset's sheared
     /// cell (default demo) run alternately headless and as a daemon at the default rates,
     /// from the same settled state, five times each; prints the throughput and CPU ratios.
@@ -90,7 +94,14 @@ fn bench_in_pool(args: &BenchArgs) -> Result<(), CommandError> {
         args.steps,
         rayon::current_num_threads()
     );
-    let report =
-        bench::run_scene_bench(&scene, settle, args.steps, until, args.fields).map_err(bad)?;
+    let report = bench::run_scene_bench(
+        &scene,
+        settle,
+        args.steps,
+        until,
+        args.fields,
+        args.shuffled,
+    )
+    .map_err(bad)?;
     print_report(args.json, &report)
 }
