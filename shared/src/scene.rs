@@ -173,6 +173,29 @@ pub struct TimeSettings {
     /// height the particles start above the box floor.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub impact_speed: Option<f64>,
+    /// The step of a shear cell once its walls move, with `dt = "auto"`: "filling" (default)
+    /// keeps the filling's step; "auto" chooses it again for the settled bed and the shear
+    /// speed (longer; `lscd verify time-step-policy` checks what it changes).
+    #[serde(skip_serializing_if = "ShearStep::is_filling")]
+    pub shear_step: ShearStep,
+}
+
+/// The time step of the shear phase (see [`TimeSettings::shear_step`]).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ShearStep {
+    /// Keep the filling's step.
+    #[default]
+    Filling,
+    /// Choose the step again when the walls start.
+    Auto,
+}
+
+impl ShearStep {
+    /// True for the default, [`ShearStep::Filling`].
+    pub fn is_filling(&self) -> bool {
+        *self == Self::Filling
+    }
 }
 
 impl Default for TimeSettings {
@@ -181,6 +204,7 @@ impl Default for TimeSettings {
             dt: TimeStep::Auto,
             until: 1.0,
             impact_speed: None,
+            shear_step: ShearStep::Filling,
         }
     }
 }

@@ -353,11 +353,16 @@ fn a_run_whose_time_step_changes_for_the_shear_resumes_bit_for_bit() {
     let dir = scratch("retime-scene");
     let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let toml = String::from_utf8_lossy(&o.stdout).replace(
-        "settle_max_time = 5.0",
-        "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
+    let toml = String::from_utf8_lossy(&o.stdout)
+        .replace(
+            "settle_max_time = 5.0",
+            "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
+        )
+        .replace("[time]\n", "[time]\nshear_step = \"auto\"\n");
+    assert!(
+        toml.contains("settle_kinetic_energy = 1.0") && toml.contains("shear_step"),
+        "{toml}"
     );
-    assert!(toml.contains("settle_kinetic_energy = 1.0"), "{toml}");
     let scene = lsc_tests::write_file(&dir, "early-walls.toml", &toml);
     let out = resumed_run_matches_the_uninterrupted_one("retime", &["--scene", &scene]);
     // The final state carries the step of the shear phase, chosen for a slower impact than the

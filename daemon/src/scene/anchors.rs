@@ -37,6 +37,7 @@ pub fn bench_scene(particles: usize) -> Scene {
             dt: TimeStep::Fixed(BENCH_DT),
             until: 1.0,
             impact_speed: Some(0.5),
+            ..TimeSettings::default()
         },
         neighbour: Default::default(),
         guard: Default::default(),

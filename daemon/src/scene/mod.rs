@@ -42,8 +42,8 @@ pub struct BuiltScene {
     pub simulation: Box<dyn Simulation>,
     /// How the time step was chosen.
     pub timestep: TimeStepReport,
-    /// What the step depends on, for choosing it again when the walls start; `None` when the
-    /// scene fixes dt.
+    /// What the step depends on, for choosing it again when the walls start; `None` unless the
+    /// scene has a cell, `dt = "auto"` and `shear_step = "auto"`.
     pub timestep_model: Option<TimeStepModel>,
     /// Names of the materials by id.
     pub material_names: Vec<String>,
@@ -574,7 +574,10 @@ fn build_with_impact_speed(
         wall_spheres,
         simulation,
         timestep,
-        timestep_model: automatic.then_some(model),
+        timestep_model: (automatic
+            && scene.cell.is_some()
+            && scene.time.shear_step == lsc_shared::scene::ShearStep::Auto)
+            .then_some(model),
         material_names: names,
     })
 }
@@ -586,9 +589,17 @@ mod tests {
 
     #[test]
     fn the_shear_phase_step_is_chosen_for_the_shear_and_never_shrinks() {
-        let scene = presets::preset("demo").expect("demo preset").scene;
+        let mut scene = presets::preset("demo").expect("demo preset").scene;
+        let kept = build(&scene, BuildOptions::default()).expect("demo builds");
+        assert!(
+            kept.timestep_model.is_none(),
+            "the filling's step is the default"
+        );
+        scene.time.shear_step = lsc_shared::scene::ShearStep::Auto;
         let built = build(&scene, BuildOptions::default()).expect("demo builds");
-        let model = built.timestep_model.expect("dt = auto keeps its model");
+        let model = built
+            .timestep_model
+            .expect("shear_step = auto keeps its model");
         let filling = built.timestep;
         let v = scene.cell.as_ref().expect("a cell").shear_velocity;
         // A quiet settled bed: the shear velocity sets the speed.

@@ -223,6 +223,8 @@ pub fn summarize(scene: &Scene) -> PresetSummary {
     for f in &mut small.fills {
         f.count = f.count.min(1);
     }
+    // The projection assumes `shear_step = "auto"` (the shear phase at its longer step).
+    small.time.shear_step = lsc_shared::scene::ShearStep::Auto;
     let built = super::build(&small, super::BuildOptions::default()).ok();
     let dt = built.as_ref().map_or(f64::NAN, |b| b.timestep.dt);
     // The shear phase runs with the step chosen again for the shear (assumed from a quiet bed).

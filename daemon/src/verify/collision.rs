@@ -110,6 +110,7 @@ impl Collision {
                 dt: TimeStep::Fixed(self.hertz_contact_time() / self.steps_per_contact),
                 until: 1.0,
                 impact_speed: Some(self.speed),
+                ..Default::default()
             },
             neighbour: Default::default(),
             guard: Default::default(),

@@ -39,6 +39,7 @@ pub fn lattice_bed_scene(
         dt: TimeStep::Auto,
         until: 1.0,
         impact_speed,
+        ..TimeSettings::default()
     };
     scene.generated = vec![GenerateSpec {
         count: spheres,

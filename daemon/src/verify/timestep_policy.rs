@@ -75,7 +75,9 @@ impl PolicyReport {
 
 /// Settle the scene once, then shear that bed with each step and compare the band averages.
 pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, String> {
-    let built = build(&settings.scene, BuildOptions::default()).map_err(|e| e.to_string())?;
+    let mut scene = settings.scene.clone();
+    scene.time.shear_step = lsc_shared::scene::ShearStep::Auto;
+    let built = build(&scene, BuildOptions::default()).map_err(|e| e.to_string())?;
     let model = built
         .timestep_model
         .ok_or("the scene fixes dt: the policy applies to dt = \"auto\"")?;
