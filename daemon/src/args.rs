@@ -20,6 +20,18 @@ pub fn seconds_above_zero(text: &str) -> Result<f64, String> {
     }
 }
 
+/// Shortest and longest flush interval of a recording, s.
+pub const FLUSH_INTERVAL_RANGE: (f64, f64) = (1e-3, 3600.0);
+
+/// A flush interval of the recording, s, within [`FLUSH_INTERVAL_RANGE`].
+pub fn flush_interval(text: &str) -> Result<f64, String> {
+    let (lo, hi) = FLUSH_INTERVAL_RANGE;
+    match text.trim().parse::<f64>() {
+        Ok(t) if (lo..=hi).contains(&t) => Ok(t),
+        _ => Err(format!("allowed {lo} to {hi} seconds")),
+    }
+}
+
 /// A whole number ≥ 1 (counts of steps, particles, samples).
 pub fn count_at_least_one<T: FromStr + Default + PartialEq>(text: &str) -> Result<T, String> {
     match text.trim().parse::<T>() {

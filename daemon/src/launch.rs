@@ -2,8 +2,8 @@
 //! services, control, recording, checkpoints) or headless.
 
 use crate::args::{
-    AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, seconds_above_zero,
-    seconds_at_least_zero,
+    AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, flush_interval,
+    seconds_above_zero, seconds_at_least_zero,
 };
 use crate::error::CommandError;
 use crate::physics::end_step;
@@ -62,7 +62,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = seconds_above_zero)]
     pub record_fields_every: Option<f64>,
     /// Flush the recording every this many wall seconds (the most a SIGKILL can lose; default 1).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = seconds_above_zero)]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = flush_interval)]
     pub flush_every: Option<f64>,
     /// Simulated end time, s (overrides the scene's time.until).
     #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]

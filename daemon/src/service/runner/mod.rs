@@ -194,8 +194,14 @@ struct Loop {
     headline: ([(f64, f64); 3], f64),
 }
 
+/// The period of a rate of `hz`; `None` for 0 (off) and for rates so low that their period is
+/// beyond what a `Duration` holds (it would never come due anyway).
 fn interval(hz: f64) -> Option<Duration> {
-    (hz > 0.0).then(|| Duration::from_secs_f64(1.0 / hz))
+    if hz > 0.0 {
+        Duration::try_from_secs_f64(1.0 / hz).ok()
+    } else {
+        None
+    }
 }
 
 /// The steady-state verdict as the status frame carries it: (0 unknown, 1 steady, 2 drifting;
@@ -1141,5 +1147,21 @@ impl Loop {
             steps,
             wall_seconds: wall,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_of_any_size_give_a_period_or_none_without_panicking() {
+        assert_eq!(interval(10.0), Some(Duration::from_millis(100)));
+        assert_eq!(interval(0.0), None);
+        assert_eq!(interval(-1.0), None);
+        assert_eq!(interval(f64::NAN), None);
+        // A period beyond what a Duration holds: never due.
+        assert_eq!(interval(1e-30), None);
+        assert!(interval(1e-12).is_some());
     }
 }
