@@ -178,10 +178,11 @@ mod tests {
     fn paper_material_times_match_the_reference_notes() {
         let m = Material::default();
         let c = PairCoefficients::new(&m, &m);
-        let r: f64 = 8.55e-3 / 2.0;
+        let r: f64 = crate::scene::paper::PAPER_DIAMETER / 2.0;
         let mass = m.density * 4.0 / 3.0 * PI * r.powi(3);
         let tc = |v| hertz_contact_time(mass / 2.0, r / 2.0, c.effective_youngs_modulus, v);
-        assert!((tc(0.038) / 1.07e-3 - 1.0).abs() < 0.01, "{}", tc(0.038));
+        let v = crate::scene::paper::PAPER_SHEAR_VELOCITY;
+        assert!((tc(v) / 1.07e-3 - 1.0).abs() < 0.01, "{}", tc(v));
         assert!((tc(0.5) / 0.64e-3 - 1.0).abs() < 0.01, "{}", tc(0.5));
         let tr = rayleigh_time(r, m.density, m.shear_modulus(), m.poisson_ratio);
         assert!((tr / 0.218e-3 - 1.0).abs() < 0.01, "{tr}");

@@ -9,7 +9,7 @@ use lsc_shared::scene::{
 };
 
 /// Spheres of the reference bed (the LIGGGHTS anchor's count).
-pub const REFERENCE_SPHERES: usize = 4318;
+pub const REFERENCE_SPHERES: usize = super::paper::PAPER_BODIES;
 /// Time step of the anchor, s.
 pub const BENCH_DT: f64 = 2.0e-5;
 /// The bench scene for `particles` mobile spheres: the 25 d × 25 d footprint of the anchor for
