@@ -4,4 +4,7 @@
 pub mod overhead;
 pub mod throughput;
 
-pub use throughput::{BenchReport, SEGMENTS, SETTLE_TIME, preset_bench_scene, run_scene_bench};
+pub use throughput::{
+    BenchReport, SEGMENTS, SETTLE_TIME, ScalingReport, preset_bench_scene, run_scaling,
+    run_scene_bench,
+};

@@ -3,6 +3,7 @@
 //! in a 25 d_p × 25 d_p cell, periodic in x, with a floor and two side walls, dt = 2e-5 s.
 
 use crate::physics::Simulation;
+use crate::scene::anchors::{REFERENCE_SPHERES, bench_scene};
 use crate::scene::paper::PAPER_DIAMETER;
 use crate::scene::{BuildOptions, build};
 use lsc_shared::scene::{Scene, SceneError, TimeStep};
@@ -273,6 +274,113 @@ impl std::fmt::Display for BenchReport {
             self.neighbour_rebuilds,
             self.bytes_per_sphere,
             self.settle_wall_seconds
+        )
+    }
+}
+
+/// Sizes of `lscd bench --scaling`: the anchor's bed and 10 and 100 times as many spheres.
+pub const SCALING_SIZES: [usize; 3] = [
+    REFERENCE_SPHERES,
+    10 * REFERENCE_SPHERES,
+    100 * REFERENCE_SPHERES,
+];
+
+/// How far the cost per sphere-step may spread over the sizes (±15 %).
+pub const SCALING_TOLERANCE: f64 = 0.15;
+
+/// One size of the scaling benchmark.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScalingRow {
+    /// Mobile spheres.
+    pub spheres: usize,
+    /// Timed steps (fewer for larger beds: the same number of sphere-steps).
+    pub steps: u64,
+    /// Median throughput, sphere-steps/s.
+    pub sphere_steps_per_second: f64,
+    /// Wall time per sphere-step, ns.
+    pub nanoseconds_per_sphere_step: f64,
+    /// Bytes held per sphere.
+    pub bytes_per_sphere: f64,
+    /// Contacts per sphere.
+    pub contacts_per_sphere: f64,
+}
+
+/// `lscd bench --scaling`: cost per sphere-step and memory per sphere at each of
+/// [`SCALING_SIZES`].
+#[derive(Debug, Clone, Serialize)]
+pub struct ScalingReport {
+    /// Threads.
+    pub threads: usize,
+    /// Simulated settling time of each bed, s.
+    pub settle: f64,
+    /// One row per size.
+    pub rows: Vec<ScalingRow>,
+    /// Largest over smallest cost per sphere-step, minus 1.
+    pub spread: f64,
+}
+
+/// Settle a bench bed of each size for `settle` s and time `reference_steps` × 4318 / n steps.
+pub fn run_scaling(settle: f64, reference_steps: u64) -> Result<ScalingReport, SceneError> {
+    let mut rows = Vec::new();
+    for n in SCALING_SIZES {
+        let steps = (reference_steps * REFERENCE_SPHERES as u64)
+            .div_ceil(n as u64)
+            .max(SEGMENTS);
+        let r = run_scene_bench(&bench_scene(n), settle, steps, None, false, false)?;
+        rows.push(ScalingRow {
+            spheres: r.particles,
+            steps,
+            sphere_steps_per_second: r.particle_steps_per_second,
+            nanoseconds_per_sphere_step: 1e9 / r.particle_steps_per_second,
+            bytes_per_sphere: r.bytes_per_sphere,
+            contacts_per_sphere: r.contacts_per_particle,
+        });
+    }
+    let cost = |r: &ScalingRow| r.nanoseconds_per_sphere_step;
+    let lo = rows.iter().map(cost).fold(f64::INFINITY, f64::min);
+    let hi = rows.iter().map(cost).fold(0.0, f64::max);
+    Ok(ScalingReport {
+        threads: rayon::current_num_threads(),
+        settle,
+        rows,
+        spread: hi / lo - 1.0,
+    })
+}
+
+impl std::fmt::Display for ScalingReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "scaling on {} threads (beds settled {} s): cost per sphere-step and memory per sphere",
+            self.threads, self.settle
+        )?;
+        writeln!(
+            f,
+            "{:>9} {:>7} {:>16} {:>12} {:>13} {:>16}",
+            "spheres", "steps", "sphere-steps/s", "ns/sph-step", "bytes/sphere", "contacts/sphere"
+        )?;
+        for r in &self.rows {
+            writeln!(
+                f,
+                "{:>9} {:>7} {:>16.4e} {:>12.1} {:>13.0} {:>16.3}",
+                r.spheres,
+                r.steps,
+                r.sphere_steps_per_second,
+                r.nanoseconds_per_sphere_step,
+                r.bytes_per_sphere,
+                r.contacts_per_sphere
+            )?;
+        }
+        writeln!(
+            f,
+            "spread of the cost: {:+.1} % (target within ±{:.0} %): {}",
+            100.0 * self.spread,
+            100.0 * SCALING_TOLERANCE,
+            if self.spread <= 2.0 * SCALING_TOLERANCE {
+                "within"
+            } else {
+                "OUTSIDE"
+            }
         )
     }
 }

@@ -7,6 +7,8 @@ use lsc_daemon::bench::{self, overhead};
 use lsc_daemon::error::CommandError;
 use lsc_daemon::scene::anchors;
 
+/// Settling time of the scaling beds, s (short: the largest bed has 431 800 spheres).
+const SCALING_SETTLE_TIME: f64 = 0.1;
 /// Alternating pairs of runs of `lscd bench --daemon`.
 const OVERHEAD_REPEATS: usize = 5;
 /// Settling time of a preset before timing, s (the filling is inserted low, see
@@ -45,6 +47,10 @@ pub struct BenchArgs {
     /// not depend on the order in which a scene lists its spheres).
     #[arg(long, conflicts_with_all = ["rods", "preset", "daemon"])]
     shuffled: bool,
+    /// Cost per sphere-step and bytes per sphere on beds of 4318, 43 180 and 431 800 spheres
+    /// (settled --settle s, default 0.1; timed --steps × 4318 / N steps each).
+    #[arg(long, conflicts_with_all = ["rods", "preset", "daemon", "fields", "shuffled"])]
+    scaling: bool,
     /// Measure the cost of the live services and the recording instead: a preset's sheared
     /// cell (default demo) run alternately headless and as a daemon at the default rates,
     /// from the same settled state, five times each; prints the throughput and CPU ratios.
@@ -59,6 +65,12 @@ pub fn bench(args: BenchArgs) -> Result<(), CommandError> {
         let settle = args.settle.unwrap_or(PRESET_SETTLE_TIME);
         let report =
             overhead::daemon_overhead(preset, settle, args.steps, OVERHEAD_REPEATS, args.threads)?;
+        return print_report(args.json, &report);
+    }
+    if args.scaling {
+        let settle = args.settle.unwrap_or(SCALING_SETTLE_TIME);
+        let report = with_threads(args.threads, || bench::run_scaling(settle, args.steps))?
+            .map_err(|e| CommandError::bad_input(e.to_string()))?;
         return print_report(args.json, &report);
     }
     with_threads(args.threads, || bench_in_pool(&args))?
