@@ -432,13 +432,16 @@ fn build_with_impact_speed(
         mats: mats.clone(),
         table: table.clone(),
     };
-    let (contact_time, rayleigh, stability_limit) = model.limits(speed);
-    let (dt, automatic) = match scene.time.dt {
-        TimeStep::Auto => (
-            TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit),
-            true,
-        ),
+    let auto = model.automatic(speed);
+    let timestep = match scene.time.dt {
+        TimeStep::Auto => auto,
         TimeStep::Fixed(dt) => {
+            let TimeStepReport {
+                contact_time,
+                rayleigh_time: rayleigh,
+                stability_limit,
+                ..
+            } = auto;
             if dt > stability_limit && !options.force_dt {
                 return Err(SceneError::new(
                     "time.dt",
@@ -449,18 +452,15 @@ fn build_with_impact_speed(
                     ),
                 ));
             }
-            (dt, false)
+            TimeStepReport {
+                dt,
+                safety_factor: stability_limit / dt,
+                automatic: false,
+                ..auto
+            }
         }
     };
-    let timestep = TimeStepReport {
-        impact_speed: speed,
-        contact_time,
-        rayleigh_time: rayleigh,
-        stability_limit,
-        dt,
-        safety_factor: stability_limit / dt,
-        automatic,
-    };
+    let (dt, automatic) = (timestep.dt, timestep.automatic);
 
     let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
     let skin = scene.neighbour.skin_fraction * 2.0 * max_radius;
