@@ -213,8 +213,8 @@ pub fn status_json(name: &str, s: &StatusFrame) -> Value {
     if let Value::Object(m) = &mut v {
         m.insert("daemon".into(), json!(name));
         m.insert("state".into(), json!(s.run_state().name()));
-        let count = (s.error_target_count as usize).min(s.error_targets.len());
-        let targets: Vec<Value> = s.error_targets[..count]
+        let targets: Vec<Value> = s
+            .error_targets_in_use()
             .iter()
             .map(|t| {
                 let name = lsc_shared::fields::CATALOGUE
@@ -232,14 +232,7 @@ pub fn status_json(name: &str, s: &StatusFrame) -> Value {
         m.insert("until_error".into(), Value::Array(targets));
         m.remove("error_targets");
         m.remove("error_target_count");
-        m.insert(
-            "steady_state".into(),
-            json!(match s.steady_state {
-                1 => "steady",
-                2 => "drifting",
-                _ => "unknown",
-            }),
-        );
+        m.insert("steady_state".into(), json!(s.steady_state_name()));
     }
     v
 }
@@ -336,7 +329,7 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             s.events
         ),
     ];
-    for t in &s.error_targets[..(s.error_target_count as usize).min(s.error_targets.len())] {
+    for t in s.error_targets_in_use() {
         let name = lsc_shared::fields::CATALOGUE
             .get(t.catalogue_index as usize)
             .map_or("?", |e| e.name);

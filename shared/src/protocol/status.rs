@@ -243,6 +243,21 @@ impl Default for StatusFrame {
 }
 
 impl StatusFrame {
+    /// The `--until-error` targets in use (the first `error_target_count`).
+    pub fn error_targets_in_use(&self) -> &[ErrorTarget] {
+        let count = (self.error_target_count as usize).min(self.error_targets.len());
+        &self.error_targets[..count]
+    }
+
+    /// The steady-state verdict by name: `unknown`, `steady` or `drifting`.
+    pub fn steady_state_name(&self) -> &'static str {
+        match self.steady_state {
+            1 => "steady",
+            2 => "drifting",
+            _ => "unknown",
+        }
+    }
+
     /// The run state (Halted for an unknown code, which a checked header rules out).
     pub fn run_state(&self) -> RunState {
         RunState::from_code(self.state).unwrap_or(RunState::Halted)

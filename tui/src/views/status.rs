@@ -129,8 +129,8 @@ pub fn details_rows(app: &App) -> u16 {
 /// The `--until-error` targets (current → target standard error, projected time) and the
 /// steady-state verdict of the averaging window, if the daemon reports any.
 pub fn targets_line(s: &lsc_shared::protocol::StatusFrame) -> Option<String> {
-    let count = (s.error_target_count as usize).min(s.error_targets.len());
-    let mut parts: Vec<String> = s.error_targets[..count]
+    let mut parts: Vec<String> = s
+        .error_targets_in_use()
         .iter()
         .map(|t| {
             let label = lsc_shared::fields::CATALOGUE
