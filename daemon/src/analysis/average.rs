@@ -20,6 +20,10 @@
 //!
 //! Undefined values (NaN) are written as `null`. Keys:
 //!
+//! * `format_version`: [`FIELDS_FORMAT_VERSION`] (files before it have no such key: version 1);
+//! * `run` (written by `lscd run`, else `null`): `scene` (name), `shapes` (`aspect_ratio`,
+//!   `layout`, `subspheres`, `count` per kind of grain; spheres as AR 1), `shear_velocity` (m/s,
+//!   null without a cell), `end_time` (s);
 //! * `grid`: `x_length` (m), `y_edges`, `z_edges` (cell edges, m), `y_periodic`;
 //!   cell `(iy, iz)` of every cell field is element `iz * ny + iy` (rows of constant z);
 //! * `requested`, `computed`: field names (`packing_fraction`, `stress`, `shear_band`, …);
@@ -38,6 +42,8 @@
 //! * `scalars`: list of `{name, unit, value, standard_error}`: `theta_x_mean`, the band averages
 //!   `<field>_band` (of φ, γ̇, τ, P, μ, η, I, N1–N3), `packing_fraction_outside_band`,
 //!   `band_cell_fraction`, `theta_x_band`, `theta_x_outside_band`, `surface_depression_band`.
+//! * `batches`: `names` (the scalars' names) and `values` (one row per complete batch, in time
+//!   order): the batch means behind the errors, for autocorrelation and drift checks.
 //!
 //! Only the fields computed for the selection appear.
 
@@ -148,9 +154,101 @@ impl fmt::Display for AveragedScalar {
     }
 }
 
+/// Version of the fields JSON ([`FieldAverages::to_json`]); readers refuse other versions.
+pub const FIELDS_FORMAT_VERSION: u32 = 2;
+
+/// What was run, written into the fields JSON so a report can tell its runs apart.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct RunInfo {
+    /// Scene name.
+    pub scene: String,
+    /// Kinds of grain: shape and count.
+    pub shapes: Vec<ShapeCount>,
+    /// Shear velocity V of the cell, m/s (None without a cell).
+    pub shear_velocity: Option<f64>,
+    /// Simulated end time, s.
+    pub end_time: f64,
+}
+
+/// Grains of one shape in a scene.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct ShapeCount {
+    /// Aspect ratio (1 for spheres).
+    pub aspect_ratio: f64,
+    /// Subsphere layout (`overlapping` or `touching`; spheres count as either).
+    pub layout: String,
+    /// Subspheres per grain.
+    pub subspheres: usize,
+    /// Grains.
+    pub count: usize,
+}
+
+impl RunInfo {
+    /// The run of `scene`: its generated spheres, fills and bodies grouped by shape.
+    pub fn of_scene(scene: &lsc_shared::scene::Scene) -> Self {
+        let mut shapes: Vec<ShapeCount> = Vec::new();
+        let mut add =
+            |aspect_ratio: f64, layout: &str, subspheres: usize, count: usize| match shapes
+                .iter_mut()
+                .find(|s| {
+                    s.aspect_ratio == aspect_ratio
+                        && s.layout == layout
+                        && s.subspheres == subspheres
+                }) {
+                Some(s) => s.count += count,
+                None => shapes.push(ShapeCount {
+                    aspect_ratio,
+                    layout: layout.to_string(),
+                    subspheres,
+                    count,
+                }),
+            };
+        let free_spheres = scene.generated.iter().map(|g| g.count).sum::<usize>()
+            + scene.spheres.iter().filter(|s| !s.fixed).count();
+        if free_spheres > 0 {
+            add(1.0, "overlapping", 1, free_spheres);
+        }
+        for f in &scene.fills {
+            add(
+                f.shape.aspect_ratio,
+                f.shape.layout.as_str(),
+                f.shape.subspheres,
+                f.count,
+            );
+        }
+        for b in &scene.bodies {
+            add(
+                b.shape.aspect_ratio,
+                b.shape.layout.as_str(),
+                b.shape.subspheres,
+                1,
+            );
+        }
+        Self {
+            scene: scene.name.clone(),
+            shapes,
+            shear_velocity: scene.cell.as_ref().map(|c| c.shear_velocity),
+            end_time: scene.time.until,
+        }
+    }
+}
+
+/// The batch means of the headline scalars, batch by batch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchSeries {
+    /// Scalar names, the columns of `values`.
+    pub names: Vec<&'static str>,
+    /// One row per complete batch, in time order.
+    pub values: Vec<Vec<f64>>,
+}
+
 /// Everything a publisher or recorder needs about the current averages.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FieldAverages {
+    /// [`FIELDS_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// What was run (set by the runner before writing; None elsewhere).
+    pub run: Option<RunInfo>,
     /// The grid (cell edges in y and z, the x length).
     pub grid: Grid,
     /// Fields asked for.
@@ -183,6 +281,8 @@ pub struct FieldAverages {
     pub scalars: Vec<AveragedScalar>,
     /// Whether the window started in steady state (the two halves of its batches compared).
     pub steady_state: SteadyState,
+    /// The batch means of the headline scalars.
+    pub batches: BatchSeries,
 }
 
 /// Headline averages whose drift the steady-state check looks for.
@@ -709,6 +809,8 @@ impl RunningAverage {
         let first = self.first_sample_time.unwrap_or(f64::NAN);
         let last = self.last_sample_time.unwrap_or(f64::NAN);
         FieldAverages {
+            format_version: FIELDS_FORMAT_VERSION,
+            run: None,
             grid: self.grainer.grid().clone(),
             requested: self.grainer.requested().fields().collect(),
             computed: self.grainer.selection().fields().collect(),
@@ -729,6 +831,10 @@ impl RunningAverage {
             z_profiles,
             scalars,
             steady_state: SteadyState::check(&self.scalar_names, &self.scalar_batches),
+            batches: BatchSeries {
+                names: self.scalar_names.clone(),
+                values: self.scalar_batches.clone(),
+            },
         }
     }
 }

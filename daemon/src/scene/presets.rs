@@ -1,4 +1,5 @@
-//! Scenes compiled into the binary: the paper's runs (`paper-ar…`) and a small `demo` cell.
+//! Scenes compiled into the binary: the paper's runs (`paper-ar…`), the reduced study that runs
+//! on a workstation (`study-ar…`) and a small `demo` cell.
 //! Every preset is an ordinary [`Scene`]; `lscd run --preset P --dump-scene` prints it as TOML.
 
 use lsc_shared::scene::{
@@ -107,6 +108,27 @@ pub fn cell_scene(
     scene
 }
 
+/// Study cell length in x, wall-sphere diameters: a third of the paper's 25 (x is periodic and
+/// averaged over, so it sets the statistics per snapshot, not the band).
+pub const STUDY_CELLS_X: usize = 8;
+/// Study cell width in y, wall-sphere diameters: the paper's, which shapes the band.
+pub const STUDY_CELLS_Y: usize = 25;
+/// Grains of a study run: the paper's grains per unit floor area, so its bed depth (≈ 6–7 d).
+pub const STUDY_BODIES: usize = PAPER_BODIES * STUDY_CELLS_X / STUDY_CELLS_Y;
+/// Shear velocity of the study, m/s: 2.6 × the paper's 0.038 m/s, so a steady band in a few
+/// seconds of shear; the inertial number in the band stays below about 0.1, the dense regime
+/// of the paper's Fig. 7 (the report shows the measured range).
+pub const STUDY_SHEAR_VELOCITY: f64 = 0.1;
+/// Simulated end time of a study run, s: filling and settling (≈ 1–2 s) and then shear.
+pub const STUDY_DURATION: f64 = 10.0;
+/// Height of the study's filling region, paper diameters (the paper's loose filling density
+/// is kept: 30 d over a floor of 25 d × 25 d, here 20 d over one of 8 d × 25 d at the same
+/// density of grains per volume within 50 %).
+pub const STUDY_FILL_HEIGHT: f64 = 20.0;
+
+/// The study presets: one per paper shape of the AR series 1, 2, 3, 5 (both layouts).
+pub const STUDY_ASPECT_RATIOS: [f64; 4] = [1.0, 2.0, 3.0, 5.0];
+
 /// Every preset, the demo first.
 pub fn presets() -> Vec<Preset> {
     let mut out = vec![Preset {
@@ -150,6 +172,33 @@ pub fn presets() -> Vec<Preset> {
                 30.0 * PAPER_DIAMETER,
                 PAPER_SHEAR_VELOCITY,
                 PAPER_DURATION,
+                Material::default(),
+            ),
+            name,
+        });
+    }
+    for (suffix, shape) in paper_shapes() {
+        if !STUDY_ASPECT_RATIOS.contains(&shape.aspect_ratio) {
+            continue;
+        }
+        let name = format!("study-{suffix}");
+        out.push(Preset {
+            description: format!(
+                "reduced study: {STUDY_BODIES} grains, AR {} {} (n = {}), {STUDY_CELLS_X} d x {STUDY_CELLS_Y} d cell, \
+                 V = {STUDY_SHEAR_VELOCITY} m/s, {STUDY_DURATION} s",
+                shape.aspect_ratio,
+                if shape.subspheres == 1 { "sphere" } else { shape.layout.as_str() },
+                shape.subspheres
+            ),
+            scene: cell_scene(
+                &name,
+                shape,
+                STUDY_BODIES,
+                STUDY_CELLS_X,
+                STUDY_CELLS_Y,
+                STUDY_FILL_HEIGHT * PAPER_DIAMETER,
+                STUDY_SHEAR_VELOCITY,
+                STUDY_DURATION,
                 Material::default(),
             ),
             name,

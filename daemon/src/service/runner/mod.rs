@@ -1097,7 +1097,8 @@ impl Loop {
             stats.neighbour_builds
         );
         if let (Some(path), Some(a)) = (self.r.files.fields_out.clone(), &self.r.averages) {
-            let fields = a.averages();
+            let mut fields = a.averages();
+            fields.run = Some(crate::analysis::average::RunInfo::of_scene(&self.r.scene));
             match fields.write_json(&path) {
                 Ok(()) => {
                     tracing::info!("{}", fields.summary().replace('\n', "\n  "));
