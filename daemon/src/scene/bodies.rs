@@ -153,6 +153,35 @@ impl InsertionGrid {
 /// Consecutive failed random trials after which the filling gives up (the region is full).
 const MAX_FAILED_TRIALS: usize = 20_000;
 
+/// How many wall spheres make up the cell, per half.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CellWallCounts {
+    /// Spheres along the periodic length x.
+    pub along_x: usize,
+    /// Floor rows of each half (the half width in diameters, rounded up).
+    pub floor_rows: usize,
+    /// Spheres up each side wall.
+    pub wall_rows: usize,
+}
+
+impl CellWallCounts {
+    /// The counts of `cell`.
+    pub fn of(cell: &CellSpec) -> Self {
+        let d = cell.wall_sphere_diameter;
+        Self {
+            along_x: (cell.length / d).round() as usize,
+            // Rounded up (less a hair for rounding), so a half width of 12.5 d gets 13 rows.
+            floor_rows: (cell.width / (2.0 * d) - 1e-9).ceil() as usize,
+            wall_rows: (cell.wall_height / d).ceil() as usize,
+        }
+    }
+
+    /// Wall spheres of both halves.
+    pub fn total(&self) -> usize {
+        2 * self.along_x * (self.floor_rows + self.wall_rows)
+    }
+}
+
 /// Wall spheres of the cell (kinematic, at rest until the walls start), as two groups: the left
 /// L (y < 0: half the floor and the side wall at y = −W/2) and the right L.
 pub fn add_cell_walls(
@@ -161,15 +190,19 @@ pub fn add_cell_walls(
     state: &mut SphereState,
 ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
     let d = cell.wall_sphere_diameter;
-    let nx = (cell.length / d).round() as usize;
-    let half_rows = (cell.width / (2.0 * d)).floor() as usize;
-    let nz = (cell.wall_height / d).ceil() as usize;
+    let CellWallCounts {
+        along_x: nx,
+        floor_rows: half_rows,
+        wall_rows: nz,
+    } = CellWallCounts::of(cell);
     let add_side = |state: &mut SphereState, sign: f64| {
         for i in 0..nx {
             let x = (i as f64 + 0.5) * d;
-            // Floor: rows of this half, centres half a diameter below z = 0.
+            // Floor: rows of this half, centres half a diameter below z = 0, one diameter apart
+            // from the split outwards; where the half width is not a whole number of diameters
+            // the outermost row moves in to touch the side wall, so no gap opens in the corner.
             for k in 0..half_rows {
-                let y = sign * (k as f64 + 0.5) * d;
+                let y = sign * ((k as f64 + 0.5) * d).min(0.5 * cell.width - 0.5 * d);
                 state.push(wall_sphere([x, y, -0.5 * d], d, material));
             }
             // Side wall: centres half a diameter outside y = ±W/2, from the floor up.
@@ -346,4 +379,51 @@ pub fn tip_effective_mass(bodies: &BodySet, b: usize) -> f64 {
         .map(|o| norm2(*o))
         .fold(0.0, f64::max);
     1.0 / (1.0 / bodies.mass[b] + arm2 / bodies.inertia[b][1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The widest gap, in wall-sphere diameters, between neighbouring wall spheres of one half
+    /// in the y–z section: along the floor and from the outermost floor row to the side wall.
+    fn widest_gap(width_in_diameters: f64) -> f64 {
+        let d = 8.55e-3;
+        let cell = CellSpec {
+            length: 4.0 * d,
+            width: width_in_diameters * d,
+            wall_height: 10.0 * d,
+            wall_sphere_diameter: d,
+            shear_velocity: 0.0,
+            settle_kinetic_energy: None,
+            settle_max_time: 1.0,
+            material: "default".into(),
+        };
+        let mut state = SphereState::default();
+        let (left, _) = add_cell_walls(&cell, 0, &mut state);
+        // The first slice in x of the left half: its floor rows, then the lowest wall sphere.
+        let counts = CellWallCounts::of(&cell);
+        let section: Vec<Vec3> = state.position[left]
+            .iter()
+            .take(counts.floor_rows + 1)
+            .copied()
+            .collect();
+        section
+            .windows(2)
+            .map(|p| {
+                let (dy, dz) = (p[1][1] - p[0][1], p[1][2] - p[0][2]);
+                ((dy * dy + dz * dz).sqrt() - d) / d
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    #[test]
+    fn no_gap_in_the_floor_corner_lets_a_small_subsphere_through() {
+        // The smallest subsphere of the paper (AR 5 from 9 overlapping spheres) is 0.54 d_p;
+        // a half width of 12.5 d (the paper's 25 d) once left a 0.58 d gap at the side wall.
+        for width in [14.0, 25.0, 25.3, 24.6, 7.0] {
+            let gap = widest_gap(width);
+            assert!(gap < 0.12, "width {width} d: widest gap {gap:.3} d");
+        }
+    }
 }

@@ -258,13 +258,10 @@ pub fn summarize(scene: &Scene) -> PresetSummary {
         .map(|b| b.shape.subspheres)
         .sum::<usize>();
     spheres += scene.spheres.iter().filter(|s| !s.fixed).count();
-    let wall_spheres = scene.cell.as_ref().map_or(0, |c| {
-        let d = c.wall_sphere_diameter;
-        let nx = (c.length / d).round() as usize;
-        let half_rows = (c.width / (2.0 * d)).floor() as usize;
-        let nz = (c.wall_height / d).ceil() as usize;
-        2 * nx * (half_rows + nz)
-    });
+    let wall_spheres = scene
+        .cell
+        .as_ref()
+        .map_or(0, |c| super::bodies::CellWallCounts::of(c).total());
     let mut small = scene.clone();
     for g in &mut small.generated {
         g.count = g.count.min(1);

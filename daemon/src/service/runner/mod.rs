@@ -1119,6 +1119,7 @@ impl Loop {
                 dt: self.r.sim.dt(),
                 wall_seconds: wall,
                 stopped_by_guard: self.halted.clone(),
+                complete: self.finished,
             };
             let fs = FinalState::new(
                 self.r.sim.as_ref(),
