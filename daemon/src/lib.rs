@@ -15,4 +15,5 @@ pub mod physics;
 pub mod scene;
 pub mod service;
 pub mod shape;
+pub mod sweep;
 pub mod verify;

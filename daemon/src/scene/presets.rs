@@ -119,8 +119,13 @@ pub const STUDY_BODIES: usize = PAPER_BODIES * STUDY_CELLS_X / STUDY_CELLS_Y;
 /// seconds of shear; the inertial number in the band stays below about 0.1, the dense regime
 /// of the paper's Fig. 7 (the report shows the measured range).
 pub const STUDY_SHEAR_VELOCITY: f64 = 0.1;
-/// Simulated end time of a study run, s: filling and settling (≈ 1–2 s) and then shear.
-pub const STUDY_DURATION: f64 = 10.0;
+/// Simulated end time of a study run, s: filling and settling (≈ 0.3 s for AR 5) and then
+/// shear; at V = 0.1 m/s the band has sheared by a strain of about 5 after 2 s (see
+/// [`STUDY_AVERAGE_FROM`]).
+pub const STUDY_DURATION: f64 = 6.0;
+/// Start of the study's averaging window, s (`lscd sweep … -- --average-from 2.5`): over two
+/// seconds of shear after the walls start, so the window holds the last 3.5 s.
+pub const STUDY_AVERAGE_FROM: f64 = 2.5;
 /// Height of the study's filling region, paper diameters (the paper's loose filling density
 /// is kept: 30 d over a floor of 25 d × 25 d, here 20 d over one of 8 d × 25 d at the same
 /// density of grains per volume within 50 %).

@@ -60,6 +60,8 @@ pub struct FinalState {
     pub last_step: Option<StepStats>,
     /// Set when the stability guard stopped the run.
     pub stopped_by_guard: Option<GuardTrip>,
+    /// Whether the run reached its end ([`RunReport::complete`]).
+    pub complete: bool,
     /// Every particle in scene order (spheres, then multisphere bodies by their centre of mass);
     /// empty when the state holds non-finite numbers (they are never written).
     pub particles: Vec<ParticleState>,
@@ -116,6 +118,7 @@ impl FinalState {
             timestep,
             last_step,
             stopped_by_guard: report.stopped_by_guard.clone(),
+            complete: report.complete,
             particles,
         }
     }

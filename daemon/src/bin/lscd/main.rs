@@ -1,4 +1,4 @@
-//! `lscd`: the LSC simulation daemon and its tools (run, verify, bench, presets, shapes).
+//! `lscd`: the LSC simulation daemon and its tools (run, sweep, verify, bench, presets, shapes).
 //!
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
 //! 1 anything else (including a run stopped by the stability guard). Each command lives in a
@@ -35,6 +35,9 @@ enum Command {
     Presets(commands::JsonFlag),
     /// List the multisphere shapes of the paper.
     Shapes(commands::JsonFlag),
+    /// Run a set of runs (presets, scene files, AR series) K at a time or as a Slurm job
+    /// array, into one directory; an interrupted sweep carries on where it stopped.
+    Sweep(Box<commands::sweep::SweepArgs>),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +53,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => commands::bench::bench(args),
         Command::Presets(args) => commands::presets::presets(args.json),
         Command::Shapes(args) => commands::shapes::shapes(args.json),
+        Command::Sweep(args) => commands::sweep::sweep(*args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

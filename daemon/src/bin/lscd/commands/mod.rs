@@ -5,6 +5,7 @@ pub mod bench;
 pub mod presets;
 pub mod run;
 pub mod shapes;
+pub mod sweep;
 pub mod verify;
 
 use lsc_daemon::error::CommandError;

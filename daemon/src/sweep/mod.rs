@@ -1,0 +1,571 @@
+//! `lscd sweep`: a set of runs (the paper's AR series, say) carried out K at a time on this
+//! machine, or as a Slurm job array, into one directory that keeps every run's results and lets
+//! an interrupted sweep carry on where it stopped.
+//!
+//! # The sweep directory
+//!
+//! * `sweep.json`: the manifest ([`Manifest`]): the runs in order and the arguments every run
+//!   gets; written once, and a later `lscd sweep` into the same directory must ask for the same
+//!   runs (or none: it then carries on with the manifest's);
+//! * `<run>/scene.toml`: the run's scene, written when the sweep is planned (a preset changed by
+//!   a later version cannot change a half-done sweep);
+//! * `<run>/recording.mcap` (and segments `recording.<k>.mcap` of resumed attempts),
+//!   `<run>/fields.json` (`--fields-out`), `<run>/final.json` (`--final-state`),
+//!   `<run>/checkpoint.json`, `<run>/run.log` (the daemon's output, appended per attempt),
+//!   `<run>/failed.json` when a run failed.
+//!
+//! A run is **done** when its `final.json` says it reached its end and its `fields.json` exists;
+//! done runs are never started again, so their results are never overwritten. A run with a
+//! checkpoint and no end resumes from it (bit for bit the uninterrupted trajectory at the same
+//! thread count); one without starts afresh, its earlier recording kept beside the new one.
+
+pub mod local;
+pub mod slurm;
+mod watch;
+
+use crate::error::CommandError;
+use crate::scene::presets;
+use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
+use lsc_shared::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Version of `sweep.json`; other versions are refused.
+pub const MANIFEST_VERSION: u32 = 1;
+/// The manifest's file name in the sweep directory.
+pub const MANIFEST_FILE: &str = "sweep.json";
+/// Simulated seconds between checkpoints of a sweep's runs unless told otherwise: what an
+/// interruption can cost.
+pub const DEFAULT_CHECKPOINT_EVERY: f64 = 0.5;
+
+/// One run of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepRun {
+    /// Run name: its directory in the sweep and its daemon name (`lsc attach NAME`).
+    pub name: String,
+    /// Where the scene came from (`preset NAME` or a file path), for the reader.
+    pub source: String,
+}
+
+/// `sweep.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`MANIFEST_VERSION`].
+    pub version: u32,
+    /// The runs, in the order they are started.
+    pub runs: Vec<SweepRun>,
+    /// Extra `lscd run` arguments of every run's first attempt (a resumed attempt takes its
+    /// settings from the checkpoint).
+    pub run_args: Vec<String>,
+    /// Simulated seconds between checkpoints.
+    pub checkpoint_every: f64,
+}
+
+/// What the command line asks for: presets, scene files, or families expanded over aspect
+/// ratios and layouts.
+#[derive(Debug, Clone, Default)]
+pub struct SweepRequest {
+    /// Presets (`study-ar5-overlap`), scene files (`*.toml`) or, with `aspect_ratios`, preset
+    /// families (`study`, `paper`).
+    pub runs: Vec<String>,
+    /// Aspect ratios a family is expanded over.
+    pub aspect_ratios: Vec<f64>,
+    /// Layouts a family is expanded over (`overlap`, `touching`).
+    pub layouts: Vec<String>,
+    /// Extra `lscd run` arguments.
+    pub run_args: Vec<String>,
+    /// Simulated seconds between checkpoints.
+    pub checkpoint_every: f64,
+}
+
+/// A planned sweep: its directory, manifest and scenes.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The sweep directory.
+    pub dir: PathBuf,
+    /// The manifest.
+    pub manifest: Manifest,
+    /// The scenes, in manifest order.
+    pub scenes: Vec<Scene>,
+}
+
+/// Files of one run in the sweep directory.
+#[derive(Debug, Clone)]
+pub struct RunFiles {
+    /// `<dir>/<run>`.
+    pub dir: PathBuf,
+}
+
+impl RunFiles {
+    /// The files of run `name` in sweep directory `sweep_dir`.
+    pub fn new(sweep_dir: &Path, name: &str) -> Self {
+        Self {
+            dir: sweep_dir.join(name),
+        }
+    }
+    /// The scene the run was planned with.
+    pub fn scene(&self) -> PathBuf {
+        self.dir.join("scene.toml")
+    }
+    /// The first recording; resumed attempts add segments beside it.
+    pub fn recording(&self) -> PathBuf {
+        self.dir.join("recording.mcap")
+    }
+    /// The field averages at the end.
+    pub fn fields(&self) -> PathBuf {
+        self.dir.join("fields.json")
+    }
+    /// The final state and run report.
+    pub fn final_state(&self) -> PathBuf {
+        self.dir.join("final.json")
+    }
+    /// The checkpoint.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.json")
+    }
+    /// The daemon's output, all attempts.
+    pub fn log(&self) -> PathBuf {
+        self.dir.join("run.log")
+    }
+    /// Written when the run failed: why.
+    pub fn failed(&self) -> PathBuf {
+        self.dir.join("failed.json")
+    }
+}
+
+/// Where a run stands, from its files.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunProgress {
+    /// Reached its end; results complete.
+    Done {
+        /// Wall seconds of the last attempt's stepping.
+        wall_seconds: f64,
+    },
+    /// Failed (guard trip, bad input): not retried unless asked.
+    Failed {
+        /// Why.
+        reason: String,
+    },
+    /// Interrupted with a checkpoint: resumes from it.
+    Resumable {
+        /// Simulated time of the checkpoint, s.
+        time: f64,
+    },
+    /// Not started, or interrupted before its first checkpoint: starts afresh.
+    Fresh,
+}
+
+/// Why a run failed, as written to `failed.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunFailure {
+    /// Exit status of `lscd run` (None when it was killed by a signal).
+    pub exit_status: Option<i32>,
+    /// What went wrong: the daemon's last error line or the guard trip.
+    pub reason: String,
+}
+
+impl RunFiles {
+    /// Where the run stands.
+    pub fn progress(&self) -> RunProgress {
+        if let Ok(text) = std::fs::read_to_string(self.failed())
+            && let Ok(f) = serde_json::from_str::<RunFailure>(&text)
+        {
+            return RunProgress::Failed { reason: f.reason };
+        }
+        if let Some(report) = read_json(&self.final_state())
+            && report["complete"].as_bool() == Some(true)
+            && self.fields().exists()
+        {
+            return RunProgress::Done {
+                wall_seconds: report["wall_seconds"].as_f64().unwrap_or(f64::NAN),
+            };
+        }
+        match read_json(&self.checkpoint()) {
+            Some(c) => {
+                // The engine's clock: start time plus whole steps (see `Simulation::set_dt`).
+                let s = &c["snapshot"];
+                let number = |key: &str| s[key].as_f64().unwrap_or(f64::NAN);
+                RunProgress::Resumable {
+                    time: number("start_time") + number("steps") * number("dt"),
+                }
+            }
+            None => RunProgress::Fresh,
+        }
+    }
+
+    /// A recording path that does not exist yet: the first recording, or (for a fresh start
+    /// after an attempt that left no checkpoint) `recording-<k>.mcap`, keeping the old one.
+    pub fn free_recording(&self) -> PathBuf {
+        let first = self.recording();
+        if !first.exists() {
+            return first;
+        }
+        (2..)
+            .map(|k| self.dir.join(format!("recording-{k}.mcap")))
+            .find(|p| !p.exists())
+            .expect("an unused file name")
+    }
+}
+
+fn read_json(path: &Path) -> Option<serde_json::Value> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
+
+fn bad_input(message: impl Into<String>) -> CommandError {
+    CommandError::bad_input(message)
+}
+
+impl SweepRequest {
+    /// The runs asked for, as (name, source, scene), duplicates of the same scene left out
+    /// (AR 1 is the same sphere in both layouts). Errors name the argument and what is allowed.
+    pub fn plan(&self) -> Result<Vec<(String, String, Scene)>, CommandError> {
+        let mut wanted: Vec<(String, String, Scene)> = Vec::new();
+        let known = || presets::presets().into_iter().map(|p| p.name).collect::<Vec<_>>();
+        let preset = |name: &str| -> Result<(String, String, Scene), CommandError> {
+            let p = presets::preset(name).map_err(|known| {
+                bad_input(format!(
+                    "sweep run = {name}: allowed a preset ({}), a scene file (*.toml), or a family with --ar",
+                    known.join(", ")
+                ))
+            })?;
+            Ok((p.name.clone(), format!("preset {}", p.name), p.scene))
+        };
+        if !self.aspect_ratios.is_empty() || !self.layouts.is_empty() {
+            if self.aspect_ratios.is_empty() || self.layouts.is_empty() {
+                return Err(bad_input(
+                    "--ar and --layout: allowed both or neither (a family is expanded over both)",
+                ));
+            }
+            for layout in &self.layouts {
+                if !["overlap", "touching"].contains(&layout.as_str()) {
+                    return Err(bad_input(format!(
+                        "--layout = {layout}: allowed overlap, touching"
+                    )));
+                }
+            }
+            for family in &self.runs {
+                let prefix = format!("{family}-ar");
+                if !known().iter().any(|n| n.starts_with(&prefix)) {
+                    return Err(bad_input(format!(
+                        "sweep family = {family}: allowed a family of presets named FAMILY-arAR-LAYOUT (study, paper)"
+                    )));
+                }
+                for ar in &self.aspect_ratios {
+                    for layout in &self.layouts {
+                        wanted.push(preset(&format!("{family}-ar{ar}-{layout}"))?);
+                    }
+                }
+            }
+        } else {
+            for run in &self.runs {
+                if run.ends_with(".toml") || Path::new(run).is_file() {
+                    let path = PathBuf::from(run);
+                    let scene = crate::launch::load_scene(Some(&path), None)?;
+                    let name = if scene.name.is_empty() {
+                        path.file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default()
+                    } else {
+                        scene.name.clone()
+                    };
+                    let name = daemon_name_for_scene(&name);
+                    let source = std::fs::canonicalize(&path)
+                        .unwrap_or(path)
+                        .display()
+                        .to_string();
+                    wanted.push((name, source, scene));
+                } else {
+                    wanted.push(preset(run)?);
+                }
+            }
+        }
+        if wanted.is_empty() {
+            return Err(bad_input(
+                "sweep runs = (none): allowed one or more presets, scene files, or a family with --ar and --layout",
+            ));
+        }
+        let mut out: Vec<(String, String, Scene)> = Vec::new();
+        for (name, source, scene) in wanted {
+            validate_daemon_name(&name)
+                .map_err(|e| bad_input(format!("sweep run name = {name}: {e}")))?;
+            let same_scene = out
+                .iter()
+                .find(|(_, _, s)| same_apart_from_name(s, &scene));
+            if let Some((first, _, _)) = same_scene {
+                eprintln!("lscd sweep: {name} is the same scene as {first}: run once");
+                continue;
+            }
+            if out.iter().any(|(n, _, _)| *n == name) {
+                return Err(bad_input(format!(
+                    "sweep run name = {name}: two different scenes have this name; allowed unique scene names"
+                )));
+            }
+            out.push((name, source, scene));
+        }
+        Ok(out)
+    }
+}
+
+fn same_apart_from_name(a: &Scene, b: &Scene) -> bool {
+    let mut b = b.clone();
+    b.name = a.name.clone();
+    a.to_toml() == b.to_toml()
+}
+
+impl Sweep {
+    /// Plan `request` into `dir`: create the directory, write the manifest and scenes, or check
+    /// that an existing sweep there is the same one. An empty request carries on with the
+    /// manifest already in `dir`.
+    pub fn prepare(dir: &Path, request: &SweepRequest) -> Result<Self, CommandError> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(bad_input(format!(
+                "--out = {}: it is a file; allowed a directory (created if missing)",
+                dir.display()
+            )));
+        }
+        let existing = Self::open(dir).ok();
+        if request.runs.is_empty() {
+            return existing.ok_or_else(|| {
+                bad_input(format!(
+                    "sweep runs = (none): {} holds no {MANIFEST_FILE}; allowed one or more presets, scene files, or a family with --ar and --layout",
+                    dir.display()
+                ))
+            });
+        }
+        let planned = request.plan()?;
+        let manifest = Manifest {
+            version: MANIFEST_VERSION,
+            runs: planned
+                .iter()
+                .map(|(name, source, _)| SweepRun {
+                    name: name.clone(),
+                    source: source.clone(),
+                })
+                .collect(),
+            run_args: request.run_args.clone(),
+            checkpoint_every: request.checkpoint_every,
+        };
+        let scenes: Vec<Scene> = planned.into_iter().map(|(_, _, s)| s).collect();
+        if let Some(old) = existing {
+            let names = |m: &Manifest| m.runs.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
+            if names(&old.manifest) != names(&manifest)
+                || old.manifest.run_args != manifest.run_args
+            {
+                return Err(bad_input(format!(
+                    "--out = {}: it holds another sweep (runs {}; run arguments {:?}); allowed the same runs and arguments to carry it on, or another directory",
+                    dir.display(),
+                    names(&old.manifest).join(", "),
+                    old.manifest.run_args
+                )));
+            }
+            for (run, (scene, old_scene)) in manifest
+                .runs
+                .iter()
+                .zip(scenes.iter().zip(old.scenes.iter()))
+            {
+                if scene.to_toml() != old_scene.to_toml() {
+                    return Err(bad_input(format!(
+                        "sweep run = {}: its scene differs from {} planned earlier (a sweep never changes a run it has started); allowed the same scene, or another --out",
+                        run.name,
+                        RunFiles::new(dir, &run.name).scene().display()
+                    )));
+                }
+            }
+            return Ok(old);
+        }
+        let unwritable = |e: std::io::Error, path: &Path| {
+            bad_input(format!(
+                "--out = {}: cannot write {}: {e}; allowed a writable directory",
+                dir.display(),
+                path.display()
+            ))
+        };
+        std::fs::create_dir_all(dir).map_err(|e| unwritable(e, dir))?;
+        for (run, scene) in manifest.runs.iter().zip(&scenes) {
+            let files = RunFiles::new(dir, &run.name);
+            std::fs::create_dir_all(&files.dir).map_err(|e| unwritable(e, &files.dir))?;
+            let mut scene = scene.clone();
+            scene.name = run.name.clone();
+            let path = files.scene();
+            if !path.exists() {
+                std::fs::write(&path, scene.to_toml()).map_err(|e| unwritable(e, &path))?;
+            }
+        }
+        let path = dir.join(MANIFEST_FILE);
+        crate::service::state_files::write_json_atomically(&path, &manifest)
+            .map_err(|e| unwritable(std::io::Error::other(e), &path))?;
+        Self::open(dir)
+    }
+
+    /// The sweep in `dir` (its manifest and planned scenes).
+    pub fn open(dir: &Path) -> Result<Self, CommandError> {
+        let path = dir.join(MANIFEST_FILE);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| bad_input(format!("--out = {}: no sweep there ({e})", dir.display())))?;
+        let manifest: Manifest = serde_json::from_str(&text)
+            .map_err(|e| bad_input(format!("{}: not a sweep manifest: {e}", path.display())))?;
+        if manifest.version != MANIFEST_VERSION {
+            return Err(bad_input(format!(
+                "{}: version = {}: allowed {MANIFEST_VERSION}",
+                path.display(),
+                manifest.version
+            )));
+        }
+        let mut scenes = Vec::new();
+        for run in &manifest.runs {
+            let scene_path = RunFiles::new(dir, &run.name).scene();
+            scenes.push(crate::launch::load_scene(Some(&scene_path), None)?);
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            manifest,
+            scenes,
+        })
+    }
+
+    /// The files of run `k`.
+    pub fn files(&self, k: usize) -> RunFiles {
+        RunFiles::new(&self.dir, &self.manifest.runs[k].name)
+    }
+
+    /// `lscd run` arguments of run `k`'s next attempt with `threads` worker threads: a resume
+    /// from its checkpoint, or a fresh start with the sweep's run arguments.
+    pub fn run_arguments(&self, k: usize, threads: usize) -> Vec<String> {
+        let files = self.files(k);
+        let name = &self.manifest.runs[k].name;
+        let path = |p: PathBuf| p.display().to_string();
+        let mut args: Vec<String> = vec!["run".into()];
+        match files.progress() {
+            RunProgress::Resumable { .. } => {
+                args.extend(["--resume".into(), path(files.checkpoint())]);
+            }
+            _ => {
+                args.extend(["--scene".into(), path(files.scene())]);
+                args.extend(["--record".into(), path(files.free_recording())]);
+                args.extend([
+                    "--checkpoint-every".into(),
+                    self.manifest.checkpoint_every.to_string(),
+                ]);
+            }
+        }
+        args.extend(["--name".into(), name.clone()]);
+        args.extend(["--checkpoint".into(), path(files.checkpoint())]);
+        args.extend(["--fields-out".into(), path(files.fields())]);
+        args.extend(["--final-state".into(), path(files.final_state())]);
+        args.extend(["--threads".into(), threads.to_string()]);
+        if !matches!(files.progress(), RunProgress::Resumable { .. }) {
+            args.extend(self.manifest.run_args.iter().cloned());
+        }
+        args
+    }
+
+    /// Projected wall seconds of run `k` from scratch (the `lscd presets` estimate).
+    pub fn estimated_wall_seconds(&self, k: usize) -> f64 {
+        presets::summarize(&self.scenes[k]).estimated_wall_seconds
+    }
+
+    /// One line per run: name, where it stands, source.
+    pub fn status_table(&self) -> String {
+        let width = self
+            .manifest
+            .runs
+            .iter()
+            .map(|r| r.name.len())
+            .max()
+            .unwrap_or(0);
+        let mut out = String::new();
+        for (k, run) in self.manifest.runs.iter().enumerate() {
+            let state = match self.files(k).progress() {
+                RunProgress::Done { wall_seconds } => format!(
+                    "done ({} of stepping)",
+                    lsc_shared::format::duration(wall_seconds)
+                ),
+                RunProgress::Failed { reason } => format!("failed: {reason}"),
+                RunProgress::Resumable { time } => {
+                    format!("interrupted at t = {time:.3} s (resumes from its checkpoint)")
+                }
+                RunProgress::Fresh => "not started".into(),
+            };
+            out.push_str(&format!("{:width$}  {state}\n", run.name));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(runs: &[&str], ar: &[f64], layouts: &[&str]) -> SweepRequest {
+        SweepRequest {
+            runs: runs.iter().map(|s| s.to_string()).collect(),
+            aspect_ratios: ar.to_vec(),
+            layouts: layouts.iter().map(|s| s.to_string()).collect(),
+            run_args: Vec::new(),
+            checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+        }
+    }
+
+    #[test]
+    fn a_family_expands_over_ar_and_layout_and_the_sphere_runs_once() {
+        let plan = request(&["study"], &[1.0, 2.0, 5.0], &["overlap", "touching"])
+            .plan()
+            .unwrap();
+        let names: Vec<&str> = plan.iter().map(|(n, _, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "study-ar1-overlap",
+                "study-ar2-overlap",
+                "study-ar2-touching",
+                "study-ar5-overlap",
+                "study-ar5-touching"
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_requests_name_the_value_and_what_is_allowed() {
+        let message = |r: SweepRequest| r.plan().unwrap_err().to_string();
+        assert!(message(request(&[], &[], &[])).contains("sweep runs = (none)"));
+        assert!(message(request(&["nosuch"], &[], &[])).contains("sweep run = nosuch"));
+        assert!(message(request(&["study"], &[1.0], &["sideways"])).contains("--layout = sideways"));
+        assert!(message(request(&["study"], &[7.0], &["overlap"])).contains("study-ar7-overlap"));
+        assert!(message(request(&["study"], &[1.0], &[])).contains("--ar and --layout"));
+        assert!(matches!(
+            request(&["nosuch"], &[], &[]).plan(),
+            Err(CommandError::BadInput(_))
+        ));
+    }
+
+    #[test]
+    fn a_sweep_directory_refuses_another_sweep_and_keeps_its_scenes() {
+        let dir = std::env::temp_dir().join(format!("lsc-sweep-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let first = request(&["study-ar1-overlap", "study-ar2-touching"], &[], &[]);
+        let sweep = Sweep::prepare(&dir, &first).unwrap();
+        assert_eq!(sweep.manifest.runs.len(), 2);
+        assert_eq!(sweep.files(1).progress(), RunProgress::Fresh);
+        // The same request again carries it on; no request at all too.
+        assert_eq!(Sweep::prepare(&dir, &first).unwrap().manifest, sweep.manifest);
+        let carried = Sweep::prepare(&dir, &request(&[], &[], &[])).unwrap();
+        assert_eq!(carried.manifest, sweep.manifest);
+        // Another set of runs is refused.
+        let other = Sweep::prepare(&dir, &request(&["study-ar3-overlap"], &[], &[]));
+        assert!(other.unwrap_err().to_string().contains("holds another sweep"));
+        // A fresh attempt never reuses a recording name.
+        std::fs::write(sweep.files(0).recording(), b"old").unwrap();
+        assert_eq!(
+            sweep.files(0).free_recording(),
+            sweep.files(0).dir.join("recording-2.mcap")
+        );
+        let args = sweep.run_arguments(0, 2);
+        assert!(args.windows(2).any(|w| w[0] == "--record" && w[1].ends_with("recording-2.mcap")));
+        // A file where the directory should be is refused.
+        let file = dir.join("plain-file");
+        std::fs::write(&file, b"x").unwrap();
+        let refused = Sweep::prepare(&file, &first).unwrap_err().to_string();
+        assert!(refused.contains("it is a file"), "{refused}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
