@@ -126,10 +126,11 @@ pub const STUDY_DURATION: f64 = 6.0;
 /// Start of the study's averaging window, s (`lscd sweep … -- --average-from 2.5`): over two
 /// seconds of shear after the walls start, so the window holds the last 3.5 s.
 pub const STUDY_AVERAGE_FROM: f64 = 2.5;
-/// Height of the study's filling region, paper diameters (the paper's loose filling density
-/// is kept: 30 d over a floor of 25 d × 25 d, here 20 d over one of 8 d × 25 d at the same
-/// density of grains per volume within 50 %).
-pub const STUDY_FILL_HEIGHT: f64 = 20.0;
+/// Height of the study's filling region, paper diameters: the paper fills 30 d over its floor
+/// (loose enough for random insertion of every shape); 26 d over the study's floor holds the
+/// same grains per floor area at 1.15 × the paper's density per volume (20 d was too dense to
+/// insert 1381 AR-5 touching grains).
+pub const STUDY_FILL_HEIGHT: f64 = 26.0;
 
 /// The study presets: one per paper shape of the AR series 1, 2, 3, 5 (both layouts).
 pub const STUDY_ASPECT_RATIOS: [f64; 4] = [1.0, 2.0, 3.0, 5.0];
