@@ -223,10 +223,7 @@ impl Sweep {
             .stderr(err)
             .spawn()
             .map_err(|e| {
-                CommandError::failed(format!(
-                    "cannot start {}: {e}",
-                    options.lscd.display()
-                ))
+                CommandError::failed(format!("cannot start {}: {e}", options.lscd.display()))
             })?;
         eprintln!(
             "lscd sweep: {}: {} ({} threads; `lsc attach {}` to watch; log {})",
@@ -280,10 +277,8 @@ impl Sweep {
                     exit_status: status.code(),
                     reason: reason.clone(),
                 };
-                let _ = crate::service::state_files::write_json_atomically(
-                    &files.failed(),
-                    &failure,
-                );
+                let _ =
+                    crate::service::state_files::write_json_atomically(&files.failed(), &failure);
                 outcome.failed += 1;
                 eprintln!("lscd sweep: {}: failed: {reason}", self.name(r.run));
             }

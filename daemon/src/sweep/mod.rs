@@ -220,7 +220,12 @@ impl SweepRequest {
     /// (AR 1 is the same sphere in both layouts). Errors name the argument and what is allowed.
     pub fn plan(&self) -> Result<Vec<(String, String, Scene)>, CommandError> {
         let mut wanted: Vec<(String, String, Scene)> = Vec::new();
-        let known = || presets::presets().into_iter().map(|p| p.name).collect::<Vec<_>>();
+        let known = || {
+            presets::presets()
+                .into_iter()
+                .map(|p| p.name)
+                .collect::<Vec<_>>()
+        };
         let preset = |name: &str| -> Result<(String, String, Scene), CommandError> {
             let p = presets::preset(name).map_err(|known| {
                 bad_input(format!(
@@ -288,9 +293,7 @@ impl SweepRequest {
         for (name, source, scene) in wanted {
             validate_daemon_name(&name)
                 .map_err(|e| bad_input(format!("sweep run name = {name}: {e}")))?;
-            let same_scene = out
-                .iter()
-                .find(|(_, _, s)| same_apart_from_name(s, &scene));
+            let same_scene = out.iter().find(|(_, _, s)| same_apart_from_name(s, &scene));
             if let Some((first, _, _)) = same_scene {
                 eprintln!("lscd sweep: {name} is the same scene as {first}: run once");
                 continue;
@@ -529,7 +532,9 @@ mod tests {
         let message = |r: SweepRequest| r.plan().unwrap_err().to_string();
         assert!(message(request(&[], &[], &[])).contains("sweep runs = (none)"));
         assert!(message(request(&["nosuch"], &[], &[])).contains("sweep run = nosuch"));
-        assert!(message(request(&["study"], &[1.0], &["sideways"])).contains("--layout = sideways"));
+        assert!(
+            message(request(&["study"], &[1.0], &["sideways"])).contains("--layout = sideways")
+        );
         assert!(message(request(&["study"], &[7.0], &["overlap"])).contains("study-ar7-overlap"));
         assert!(message(request(&["study"], &[1.0], &[])).contains("--ar and --layout"));
         assert!(matches!(
@@ -547,12 +552,20 @@ mod tests {
         assert_eq!(sweep.manifest.runs.len(), 2);
         assert_eq!(sweep.files(1).progress(), RunProgress::Fresh);
         // The same request again carries it on; no request at all too.
-        assert_eq!(Sweep::prepare(&dir, &first).unwrap().manifest, sweep.manifest);
+        assert_eq!(
+            Sweep::prepare(&dir, &first).unwrap().manifest,
+            sweep.manifest
+        );
         let carried = Sweep::prepare(&dir, &request(&[], &[], &[])).unwrap();
         assert_eq!(carried.manifest, sweep.manifest);
         // Another set of runs is refused.
         let other = Sweep::prepare(&dir, &request(&["study-ar3-overlap"], &[], &[]));
-        assert!(other.unwrap_err().to_string().contains("holds another sweep"));
+        assert!(
+            other
+                .unwrap_err()
+                .to_string()
+                .contains("holds another sweep")
+        );
         // A fresh attempt never reuses a recording name.
         std::fs::write(sweep.files(0).recording(), b"old").unwrap();
         assert_eq!(
@@ -560,7 +573,10 @@ mod tests {
             sweep.files(0).dir.join("recording-2.mcap")
         );
         let args = sweep.run_arguments(0, 2);
-        assert!(args.windows(2).any(|w| w[0] == "--record" && w[1].ends_with("recording-2.mcap")));
+        assert!(
+            args.windows(2)
+                .any(|w| w[0] == "--record" && w[1].ends_with("recording-2.mcap"))
+        );
         // A file where the directory should be is refused.
         let file = dir.join("plain-file");
         std::fs::write(&file, b"x").unwrap();

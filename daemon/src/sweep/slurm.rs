@@ -51,7 +51,11 @@ fn check_value(flag: &str, value: &str) -> Result<(), CommandError> {
 impl Sweep {
     /// The job-array script for this sweep, run by `lscd` at `lscd` (an absolute path that the
     /// compute nodes see).
-    pub fn slurm_script(&self, options: &SlurmOptions, lscd: &Path) -> Result<String, CommandError> {
+    pub fn slurm_script(
+        &self,
+        options: &SlurmOptions,
+        lscd: &Path,
+    ) -> Result<String, CommandError> {
         if options.cpus == 0 {
             return Err(CommandError::bad_input(
                 "--cpus = 0: allowed at least 1 CPU per task",

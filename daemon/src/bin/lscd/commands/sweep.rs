@@ -104,7 +104,10 @@ pub fn sweep(args: SweepArgs) -> Result<(), CommandError> {
         );
         if args.submit {
             let job = slurm::submit(&script)?;
-            println!("submitted job array {job}; follow it with `squeue -j {job}` and `lscd sweep --out {} --status`", args.out.display());
+            println!(
+                "submitted job array {job}; follow it with `squeue -j {job}` and `lscd sweep --out {} --status`",
+                args.out.display()
+            );
         } else {
             println!("submit it with `sbatch {}`", script.display());
         }

@@ -1,0 +1,316 @@
+//! End-to-end tests of `lscd sweep`: runs K at a time into one directory, an interrupted sweep
+//! carried on from its checkpoints, bad input, and a job array on a real one-node Slurm cluster
+//! (`tests/slurm/cluster.sh`; skipped with a message where Slurm is not installed).
+
+use lsc_tests::{binary, lscd, scratch, stderr};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// The scene of `preset` renamed `name` (daemon names must be unique to this test process:
+/// daemons share /dev/shm with other tests), written into `dir`.
+fn scene_file(dir: &Path, preset: &str, name: &str) -> String {
+    let o = lscd(&["run", "--preset", preset, "--dump-scene"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).replacen(
+        &format!("name = \"{preset}\""),
+        &format!("name = \"{name}\""),
+        1,
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| {
+        panic!("{}: {e}", path.display());
+    }))
+    .unwrap()
+}
+
+#[test]
+fn a_sweep_runs_its_runs_resumes_when_interrupted_and_never_reruns_a_done_one() {
+    let dir = scratch("sweep");
+    let out = dir.join("out");
+    let tag = std::process::id();
+    let a = scene_file(&dir, "demo", &format!("s{tag}-a"));
+    let b = scene_file(&dir, "study-ar1-overlap", &format!("s{tag}-b"));
+    let out_s = out.to_str().unwrap();
+    // Start the sweep and stop it (SIGTERM) once the first run has written a checkpoint.
+    let mut sweep = Command::new(binary("lscd"))
+        .args([
+            "sweep",
+            &a,
+            &b,
+            "--out",
+            out_s,
+            "--jobs",
+            "1",
+            "--threads",
+            "1",
+        ])
+        .args(["--checkpoint-every", "0.01", "--progress-every", "1"])
+        .args(["--", "--until", "0.06"])
+        .stderr(std::fs::File::create(dir.join("first.log")).unwrap())
+        .spawn()
+        .unwrap();
+    let first = out.join(format!("s{tag}-a"));
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !first.join("checkpoint.json").exists() {
+        assert!(Instant::now() < deadline, "no checkpoint within 120 s");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let pid = sweep.id().to_string();
+    Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+    let status = sweep.wait().unwrap();
+    let log = std::fs::read_to_string(dir.join("first.log")).unwrap();
+    assert_eq!(status.code(), Some(1), "{log}");
+    assert!(log.contains("interrupted"), "{log}");
+    let listed = lscd(&["sweep", "--out", out_s, "--status"]);
+    let table = String::from_utf8_lossy(&listed.stdout).into_owned();
+    assert!(table.contains("interrupted at t ="), "{table}");
+    assert!(table.contains("not started"), "{table}");
+
+    // Carry on: the first run resumes from its checkpoint (a second recording segment), the
+    // second starts; both end with their results.
+    let o = lscd(&["sweep", "--out", out_s, "--jobs", "2", "--threads", "1"]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("resuming from t ="), "{err}");
+    assert!(err.contains("2 done, 0 failed"), "{err}");
+    for run in [format!("s{tag}-a"), format!("s{tag}-b")] {
+        let files = out.join(&run);
+        let fin = json(&files.join("final.json"));
+        assert_eq!(fin["complete"], true, "{run}");
+        assert!(fin["time"].as_f64().unwrap() >= 0.06 - 1e-9, "{run}");
+        let fields = json(&files.join("fields.json"));
+        assert_eq!(fields["format_version"], 2);
+        assert_eq!(fields["run"]["scene"], run.as_str());
+        assert!(files.join("recording.mcap").exists(), "{run}");
+    }
+    assert!(
+        first.join("recording.2.mcap").exists(),
+        "the resumed segment"
+    );
+    // The resumed run ends where an uninterrupted one would: whole steps to the same end.
+    let fin = json(&first.join("final.json"));
+    let steps = fin["steps"].as_u64().unwrap();
+    let dt = fin["dt"].as_f64().unwrap();
+    assert_eq!(steps, lsc_daemon::physics::end_step(0.06, 0.0, dt));
+
+    // Again: nothing is rerun, nothing overwritten.
+    let before = std::fs::metadata(first.join("fields.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let o = lscd(&["sweep", &a, &b, "--out", out_s, "--", "--until", "0.06"]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("done before, kept").count(), 2, "{err}");
+    let after = std::fs::metadata(first.join("fields.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after);
+
+    // Another sweep into the same directory is refused.
+    let o = lscd(&["sweep", &a, "--out", out_s]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("holds another sweep"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_sweep_input_exits_2_naming_the_value() {
+    let dir = scratch("sweep-bad");
+    let file = dir.join("plain");
+    std::fs::write(&file, "x").unwrap();
+    let out = dir.join("out");
+    let out_s = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["sweep", "--out", out_s], "sweep runs = (none)"),
+        (
+            vec!["sweep", "nosuch", "--out", out_s],
+            "sweep run = nosuch",
+        ),
+        (
+            vec!["sweep", "study", "--ar", "1,2", "--out", out_s],
+            "--ar and --layout",
+        ),
+        (
+            vec![
+                "sweep", "study", "--ar", "0.5", "--layout", "overlap", "--out", out_s,
+            ],
+            "--ar = 0.5",
+        ),
+        (
+            vec![
+                "sweep", "study", "--ar", "2", "--layout", "upside", "--out", out_s,
+            ],
+            "--layout = upside",
+        ),
+        (
+            vec!["sweep", "demo", "--out", file.to_str().unwrap()],
+            "it is a file",
+        ),
+        (
+            vec!["sweep", "demo", "--out", out_s, "--jobs", "0"],
+            "--jobs = 0",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = lscd(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+    // A task outside the sweep.
+    let o = lscd(&["sweep", "demo", "--out", out_s, "--task", "3"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--task = 3: allowed 0 to 0"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// A one-node Slurm cluster in a directory of its own, stopped when dropped.
+struct Cluster {
+    dir: PathBuf,
+    conf: String,
+}
+
+impl Cluster {
+    fn script() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("slurm/cluster.sh")
+    }
+
+    /// Start one, or say why not (the test then skips).
+    fn start(dir: &Path) -> Result<Self, String> {
+        let available = Command::new(Self::script()).arg("available").output();
+        match available {
+            Ok(o) if o.status.success() => {}
+            Ok(o) => return Err(String::from_utf8_lossy(&o.stderr).trim().to_string()),
+            Err(e) => return Err(format!("cannot run cluster.sh: {e}")),
+        }
+        let uid = Command::new("id")
+            .arg("-u")
+            .output()
+            .map_err(|e| e.to_string())?;
+        if String::from_utf8_lossy(&uid.stdout).trim() != "0" {
+            return Err("the one-node cluster runs as root, and this test does not".into());
+        }
+        let o = Command::new(Self::script())
+            .arg("start")
+            .arg(dir)
+            .output()
+            .map_err(|e| e.to_string())?;
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        let conf = stdout
+            .lines()
+            .last()
+            .and_then(|l| l.strip_prefix("export SLURM_CONF="))
+            .map(str::to_string);
+        let cluster = Self {
+            dir: dir.to_path_buf(),
+            conf: conf.clone().unwrap_or_default(),
+        };
+        if !o.status.success() || conf.is_none() {
+            // Stopped by the drop.
+            panic!(
+                "cluster.sh start failed although Slurm is installed:\n{}\n{}",
+                stdout,
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        Ok(cluster)
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = Command::new(Self::script())
+            .arg("stop")
+            .arg(&self.dir)
+            .output();
+    }
+}
+
+#[test]
+fn a_sweep_runs_as_a_job_array_on_a_real_slurm_cluster() {
+    let dir = scratch("sweep-slurm");
+    let cluster = match Cluster::start(&dir.join("cluster")) {
+        Ok(c) => c,
+        Err(why) => {
+            eprintln!("SKIPPED: the Slurm job-array test needs a one-node Slurm cluster: {why}");
+            return;
+        }
+    };
+    let tag = std::process::id();
+    let runs = [
+        scene_file(&dir, "demo", &format!("j{tag}-a")),
+        scene_file(&dir, "study-ar1-overlap", &format!("j{tag}-b")),
+        scene_file(&dir, "study-ar2-touching", &format!("j{tag}-c")),
+    ];
+    let out = dir.join("out");
+    let out_s = out.to_str().unwrap();
+    let mut args = vec!["sweep"];
+    args.extend(runs.iter().map(String::as_str));
+    args.extend(["--out", out_s, "--slurm", "--cpus", "1", "--submit"]);
+    args.extend(["--", "--until", "0.03"]);
+    let o = Command::new(binary("lscd"))
+        .args(&args)
+        .env("SLURM_CONF", &cluster.conf)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{text}{}", stderr(&o));
+    let script = std::fs::read_to_string(out.join("sweep.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-2"), "{script}");
+    let job = text
+        .split("submitted job array ")
+        .nth(1)
+        .and_then(|t| t.split(';').next())
+        .map(|t| t.trim().to_string())
+        .expect("a job id");
+    // Every task writes its results (poll the files: a task is RUNNING before it writes).
+    let deadline = Instant::now() + Duration::from_secs(600);
+    loop {
+        let done = (0..3)
+            .filter(|&k| {
+                let run = out.join(format!("j{tag}-{}", ['a', 'b', 'c'][k]));
+                run.join("fields.json").exists()
+                    && run.join("final.json").exists()
+                    && std::fs::read_to_string(run.join("final.json"))
+                        .is_ok_and(|t| t.contains("\"complete\":true"))
+            })
+            .count();
+        if done == 3 {
+            break;
+        }
+        if Instant::now() > deadline {
+            let queue = Command::new("squeue")
+                .args(["-j", &job])
+                .env("SLURM_CONF", &cluster.conf)
+                .output()
+                .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+                .unwrap_or_default();
+            let outputs: String = std::fs::read_dir(&out)
+                .unwrap()
+                .filter_map(|e| e.ok())
+                .filter(|e| e.file_name().to_string_lossy().starts_with("slurm-"))
+                .map(|e| std::fs::read_to_string(e.path()).unwrap_or_default())
+                .collect();
+            panic!("{done} of 3 tasks done after 600 s; squeue:\n{queue}\noutputs:\n{outputs}");
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let listed = lscd(&["sweep", "--out", out_s, "--status"]);
+    let table = String::from_utf8_lossy(&listed.stdout).into_owned();
+    assert_eq!(table.matches(" done (").count(), 3, "{table}");
+    // Each task runs with the CPUs Slurm gave it.
+    assert!(
+        script.contains("--threads \"${SLURM_CPUS_PER_TASK:-1}\""),
+        "{script}"
+    );
+    drop(cluster);
+}
