@@ -210,3 +210,29 @@ fn verify_json_lists_every_case_with_its_fields() {
         assert_eq!(c["passed"], true, "{c}");
     }
 }
+
+#[test]
+fn a_sphere_that_leaves_the_domain_halts_the_run() {
+    // No floor: the sphere falls out of the bottom of the box within 0.2 s.
+    let dir = scratch("left-domain");
+    let scene = write_file(
+        &dir,
+        "fall.toml",
+        r#"
+name = "fall"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.1]
+gravity = [0.0, 0.0, -9.81]
+[time]
+until = 0.5
+[[sphere]]
+diameter = 0.01
+position = [0.05, 0.05, 0.05]
+"#,
+    );
+    let o = lscd(&["run", "--headless", "--scene", &scene]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("sphere 0 left the domain along z"), "{err}");
+}

@@ -52,6 +52,21 @@ pub enum GuardTrip {
         /// Its speed, m/s.
         fastest_speed: f64,
     },
+    /// A mobile sphere left the domain across a non-periodic side by more than its diameter:
+    /// it escaped through a gap in the walls (or was flung out), and the run no longer holds
+    /// the grains it was set up with.
+    LeftDomain {
+        /// Step number.
+        step: u64,
+        /// Simulated time, s.
+        time: f64,
+        /// Sphere index.
+        sphere: usize,
+        /// Its centre, m.
+        position: [f64; 3],
+        /// The axis it left along (0 = x, 1 = y, 2 = z).
+        axis: usize,
+    },
 }
 
 impl fmt::Display for GuardTrip {
@@ -100,6 +115,21 @@ impl fmt::Display for GuardTrip {
                 f,
                 "stability guard: kinetic energy jumped from {before:.4e} J to {after:.4e} J (more than {limit}x) \
                  at step {step}, t = {time:.6e} s; fastest sphere {fastest_sphere} at {fastest_speed:.4e} m/s"
+            ),
+            GuardTrip::LeftDomain {
+                step,
+                time,
+                sphere,
+                position,
+                axis,
+            } => write!(
+                f,
+                "stability guard: sphere {sphere} left the domain along {} at step {step}, t = {time:.6e} s \
+                 (centre [{:.4e}, {:.4e}, {:.4e}] m); a gap in the walls, or a grain flung out",
+                ["x", "y", "z"][*axis],
+                position[0],
+                position[1],
+                position[2]
             ),
         }
     }

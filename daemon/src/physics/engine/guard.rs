@@ -1,5 +1,5 @@
-//! The stability guard's check after each step: non-finite values, overlaps beyond the limit and
-//! jumps of the kinetic energy.
+//! The stability guard's check after each step: non-finite values, overlaps beyond the limit,
+//! jumps of the kinetic energy and spheres that left the domain.
 
 use super::Engine;
 use crate::math::{is_finite, norm2};
@@ -57,6 +57,7 @@ impl<T: TangentialLaw> Engine<T> {
             });
         }
         if step.is_multiple_of(g.check_interval as u64) {
+            self.check_inside_domain(step, time)?;
             let before = self.kinetic_energy_at_check;
             let after = self.kinetic_energy;
             self.kinetic_energy_at_check = after;
@@ -74,6 +75,30 @@ impl<T: TangentialLaw> Engine<T> {
                     limit: g.kinetic_energy_jump,
                     fastest_sphere,
                     fastest_speed,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Every mobile sphere within the domain (less its diameter) along the non-periodic axes.
+    fn check_inside_domain(&self, step: u64, time: f64) -> Result<(), GuardTrip> {
+        let per = self.settings.periodicity;
+        let st = &self.state;
+        for a in (0..3).filter(|&a| !per.periodic[a]) {
+            let (lo, hi) = (per.lo[a], per.lo[a] + per.length[a]);
+            let outside = (0..st.len()).find(|&i| {
+                let margin = 2.0 * st.radius[i];
+                !st.kinematic[i]
+                    && (st.position[i][a] < lo - margin || st.position[i][a] > hi + margin)
+            });
+            if let Some(sphere) = outside {
+                return Err(GuardTrip::LeftDomain {
+                    step,
+                    time,
+                    sphere,
+                    position: st.position[sphere],
+                    axis: a,
                 });
             }
         }
