@@ -12,6 +12,7 @@ pub mod error;
 pub mod launch;
 pub mod math;
 pub mod physics;
+pub mod report;
 pub mod scene;
 pub mod service;
 pub mod shape;

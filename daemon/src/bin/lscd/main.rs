@@ -1,4 +1,4 @@
-//! `lscd`: the LSC simulation daemon and its tools (run, verify, bench, presets, shapes).
+//! `lscd`: the LSC simulation daemon and its tools (run, verify, bench, presets, shapes, report).
 //!
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
 //! 1 anything else (including a run stopped by the stability guard). Each command lives in a
@@ -35,6 +35,8 @@ enum Command {
     Presets(commands::JsonFlag),
     /// List the multisphere shapes of the paper.
     Shapes(commands::JsonFlag),
+    /// Figures 3–7 of the paper and its claims tested against runs (fields JSON or MCAP).
+    Report(commands::report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => commands::bench::bench(args),
         Command::Presets(args) => commands::presets::presets(args.json),
         Command::Shapes(args) => commands::shapes::shapes(args.json),
+        Command::Report(args) => commands::report::report(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod presets;
+pub mod report;
 pub mod run;
 pub mod shapes;
 pub mod verify;

@@ -1,0 +1,32 @@
+//! `lscd report DIR|FIELDS.json|REC.mcap … --out REPORT_DIR`: the paper's figures 3–7 as SVG
+//! and its claims tested against the runs (findings.md, findings.json).
+
+use lsc_daemon::error::CommandError;
+use lsc_daemon::report;
+use std::path::PathBuf;
+
+/// Options of `lscd report`.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// Inputs: directories (every `<run>/fields.json`, `*.json` and `*.mcap` in them), fields
+    /// JSON files (`lscd run --fields-out`) or MCAP recordings.
+    #[arg(required = true, value_name = "DIR|FIELDS.json|REC.mcap")]
+    inputs: Vec<PathBuf>,
+    /// Directory of the report (created if missing).
+    #[arg(long, value_name = "REPORT_DIR")]
+    out: PathBuf,
+}
+
+/// `lscd report`.
+pub fn report(args: ReportArgs) -> Result<(), CommandError> {
+    let outcome = report::build_report(&args.inputs, &args.out)?;
+    for warning in &outcome.warnings {
+        eprintln!("lscd: warning: {warning}");
+    }
+    print!("{}", report::claims_table(&outcome.findings));
+    println!("\nwritten:");
+    for path in &outcome.written {
+        println!("  {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,756 @@
+//! The report's inputs: fields JSON files (`lscd run --fields-out`, format
+//! [`FIELDS_FORMAT_VERSION`]) and MCAP recordings, found under directories or named one by one,
+//! read into one [`RunResult`] each.
+//!
+//! A recording holds no batch means and only the recorded catalogue
+//! ([`lsc_shared::fields::CATALOGUE`]): the normal stress differences per cell are formed from
+//! the diagonal stresses, and the band averages the catalogue lacks (N1–N3, η, I, γ̇) are the
+//! means over the band cells with the *mean* of the cells' standard errors as their error (an
+//! upper bound, whatever the correlation between cells).
+
+use crate::analysis::average::{FIELDS_FORMAT_VERSION, RunInfo};
+use crate::error::CommandError;
+use lsc_shared::fields::{CATALOGUE, Shape};
+use lsc_shared::record::{METADATA_SCENE, TOPIC_FIELDS, decode_fields};
+use lsc_shared::scene::{Layout, Scene};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Cells with a packing fraction below this are near-empty surface cells, left out of the local
+/// (per-cell) plots and averages, 1 (the analysis's default bulk threshold).
+pub const MIN_BULK_PACKING_FRACTION: f64 = 0.3;
+
+/// Where a run's numbers come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Origin {
+    /// A fields JSON file (with batch means).
+    FieldsJson,
+    /// The last fields frame of an MCAP recording (no batch means).
+    Recording,
+}
+
+/// The grain of a run: spheres belong to both layout series.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Grain {
+    /// Aspect ratio, 1 for spheres.
+    pub aspect_ratio: f64,
+    /// Subspheres per grain (1 for spheres).
+    pub subspheres: usize,
+    /// Subsphere layout; `None` for spheres (they count as either).
+    pub layout: Option<Layout>,
+}
+
+impl Grain {
+    /// True for single spheres (AR 1, one subsphere).
+    pub fn is_sphere(&self) -> bool {
+        self.layout.is_none()
+    }
+
+    /// True when the run belongs to the series of `layout` (spheres belong to both).
+    pub fn in_series(&self, layout: Layout) -> bool {
+        self.layout.is_none_or(|l| l == layout)
+    }
+
+    /// `AR 3 touching`, `AR 1 spheres`.
+    pub fn label(&self) -> String {
+        match self.layout {
+            Some(l) => format!("AR {} {}", self.aspect_ratio, l.as_str()),
+            None => format!("AR {} spheres", self.aspect_ratio),
+        }
+    }
+}
+
+/// Values and standard errors of one field or profile (NaN where undefined).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FieldValues {
+    /// SI unit.
+    pub unit: String,
+    /// Values (cell `(iy, iz)` at `iz * ny + iy`).
+    pub value: Vec<f64>,
+    /// Standard errors, same layout.
+    pub standard_error: Vec<f64>,
+}
+
+impl FieldValues {
+    /// Value `k` (NaN outside).
+    pub fn at(&self, k: usize) -> f64 {
+        self.value.get(k).copied().unwrap_or(f64::NAN)
+    }
+
+    /// Standard error `k` (NaN outside).
+    pub fn error_at(&self, k: usize) -> f64 {
+        self.standard_error.get(k).copied().unwrap_or(f64::NAN)
+    }
+}
+
+/// A headline scalar: value and standard error (NaN where undefined).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScalarValue {
+    /// Value, SI.
+    pub value: f64,
+    /// Batch-means standard error, SI.
+    pub standard_error: f64,
+}
+
+/// The batch means of the headline scalars, batch by batch (time order).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BatchMeans {
+    /// Scalar names, the columns.
+    pub names: Vec<String>,
+    /// One row per complete batch.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl BatchMeans {
+    /// The series of scalar `name` over the batches, if recorded.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.names.iter().position(|n| n == name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+}
+
+/// One run, whichever file it came from: what the figures and findings need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Short name: the directory of a `<run>/fields.json`, else the file stem.
+    pub name: String,
+    /// The file read.
+    pub source: PathBuf,
+    /// Fields JSON or recording.
+    pub origin: Origin,
+    /// Scene name.
+    pub scene: String,
+    /// The grain shape.
+    pub grain: Grain,
+    /// Shear velocity V, m/s (None without a cell).
+    pub shear_velocity: Option<f64>,
+    /// Cell edges along y, m.
+    pub y_edges: Vec<f64>,
+    /// Cell edges along z, m.
+    pub z_edges: Vec<f64>,
+    /// Cell fields by name.
+    pub cells: BTreeMap<String, FieldValues>,
+    /// y profiles by name.
+    pub y_profiles: BTreeMap<String, FieldValues>,
+    /// z profiles by name.
+    pub z_profiles: BTreeMap<String, FieldValues>,
+    /// Headline scalars by name.
+    pub scalars: BTreeMap<String, ScalarValue>,
+    /// Complete batches behind the errors, B.
+    pub complete_batches: u64,
+    /// Batch length, s (for a recording: averaged time / B, an upper bound).
+    pub batch_duration: Option<f64>,
+    /// Steady-state verdict of the run (`steady`, `drifting`, `unknown`, or `not recorded`).
+    pub steady_state: String,
+    /// Largest drift between the halves of the window, standard errors.
+    pub largest_drift: Option<f64>,
+    /// Batch means (fields JSON only).
+    pub batch_means: Option<BatchMeans>,
+}
+
+impl RunResult {
+    /// Cells along y.
+    pub fn ny(&self) -> usize {
+        self.y_edges.len().saturating_sub(1)
+    }
+
+    /// Cells along z.
+    pub fn nz(&self) -> usize {
+        self.z_edges.len().saturating_sub(1)
+    }
+
+    /// Centres of the y cells, m.
+    pub fn y_centres(&self) -> Vec<f64> {
+        self.y_edges
+            .windows(2)
+            .map(|w| 0.5 * (w[0] + w[1]))
+            .collect()
+    }
+
+    /// Centres of the z cells, m.
+    pub fn z_centres(&self) -> Vec<f64> {
+        self.z_edges
+            .windows(2)
+            .map(|w| 0.5 * (w[0] + w[1]))
+            .collect()
+    }
+
+    /// The cell field `name`.
+    pub fn cell(&self, name: &str) -> Option<&FieldValues> {
+        self.cells.get(name)
+    }
+
+    /// The scalar `name` when its value is finite.
+    pub fn scalar(&self, name: &str) -> Option<ScalarValue> {
+        self.scalars
+            .get(name)
+            .copied()
+            .filter(|s| s.value.is_finite())
+    }
+
+    /// Indices of the band cells: `shear_band` = 1, a finite packing fraction of at least
+    /// [`MIN_BULK_PACKING_FRACTION`].
+    pub fn band_cells(&self) -> Vec<usize> {
+        let (Some(band), Some(phi)) = (self.cell("shear_band"), self.cell("packing_fraction"))
+        else {
+            return Vec::new();
+        };
+        (0..self.ny() * self.nz())
+            .filter(|&c| {
+                band.at(c) >= 0.5 && phi.at(c).is_finite() && phi.at(c) >= MIN_BULK_PACKING_FRACTION
+            })
+            .collect()
+    }
+
+    /// Range [min, max] of the inertial number over the band cells (None without any).
+    pub fn band_inertial_number_range(&self) -> Option<[f64; 2]> {
+        let i = self.cell("inertial_number")?;
+        let values: Vec<f64> = self
+            .band_cells()
+            .into_iter()
+            .map(|c| i.at(c))
+            .filter(|v| v.is_finite())
+            .collect();
+        if values.is_empty() {
+            return None;
+        }
+        Some([
+            values.iter().copied().fold(f64::INFINITY, f64::min),
+            values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ])
+    }
+
+    /// Fill in what one source lacks and the other has: the cell fields N1–N3 from the
+    /// diagonal stresses (error √(SE₁² + SE₂²), taking the two as uncorrelated) and the band
+    /// averages of the cell fields the paper reports over the band, as band-cell means with the
+    /// mean cell error (an upper bound of the error of the mean).
+    fn complete_derived(&mut self) {
+        for (name, a, b) in [
+            ("n1", "stress_xx", "stress_yy"),
+            ("n2", "stress_yy", "stress_zz"),
+            ("n3", "stress_zz", "stress_xx"),
+        ] {
+            if self.cells.contains_key(name) {
+                continue;
+            }
+            let (Some(fa), Some(fb)) = (self.cells.get(a), self.cells.get(b)) else {
+                continue;
+            };
+            let n = fa.value.len().min(fb.value.len());
+            let derived = FieldValues {
+                unit: "Pa".to_string(),
+                value: (0..n).map(|k| fa.at(k) - fb.at(k)).collect(),
+                standard_error: (0..n)
+                    .map(|k| fa.error_at(k).hypot(fb.error_at(k)))
+                    .collect(),
+            };
+            self.cells.insert(name.to_string(), derived);
+        }
+        let band = self.band_cells();
+        for field in [
+            "n1",
+            "n2",
+            "n3",
+            "viscosity",
+            "inertial_number",
+            "strain_rate",
+            "shear_stress",
+            "pressure",
+            "friction_coefficient",
+            "packing_fraction",
+        ] {
+            let scalar = format!("{field}_band");
+            if self.scalar(&scalar).is_some() {
+                continue;
+            }
+            let Some(f) = self.cells.get(field) else {
+                continue;
+            };
+            if let Some(mean) = band_mean(f, &band) {
+                self.scalars.insert(scalar, mean);
+            }
+        }
+    }
+}
+
+/// Mean of a cell field over `cells` (finite values) with the mean of their standard errors.
+pub fn band_mean(field: &FieldValues, cells: &[usize]) -> Option<ScalarValue> {
+    let (mut sum, mut error_sum, mut n) = (0.0, 0.0, 0usize);
+    for &c in cells {
+        let v = field.at(c);
+        if v.is_finite() {
+            sum += v;
+            error_sum += field.error_at(c);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| ScalarValue {
+        value: sum / n as f64,
+        standard_error: error_sum / n as f64,
+    })
+}
+
+/// A run that was read but is left out of the report, and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SkippedRun {
+    /// The file.
+    pub source: PathBuf,
+    /// Why it is left out.
+    pub reason: String,
+}
+
+/// The input files named by `paths`: a directory gives its `*/fields.json`, its `*.json` and
+/// its `*.mcap` (in name order); a file is taken as it is. A missing path, or nothing found at
+/// all, is bad input.
+pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CommandError> {
+    let mut files = Vec::new();
+    for path in paths {
+        if path.is_dir() {
+            let entries = std::fs::read_dir(path).map_err(|e| {
+                CommandError::bad_input(format!(
+                    "{}: cannot list the directory: {e}",
+                    path.display()
+                ))
+            })?;
+            let mut found: Vec<PathBuf> = Vec::new();
+            for entry in entries.flatten() {
+                let p = entry.path();
+                if p.is_dir() {
+                    let nested = p.join("fields.json");
+                    if nested.is_file() {
+                        found.push(nested);
+                    }
+                } else if matches!(
+                    p.extension().and_then(|e| e.to_str()),
+                    Some("json") | Some("mcap")
+                ) {
+                    found.push(p);
+                }
+            }
+            found.sort();
+            files.extend(found);
+        } else if path.is_file() {
+            files.push(path.clone());
+        } else {
+            return Err(CommandError::bad_input(format!(
+                "{}: no such file or directory (allowed: a directory of runs, a fields JSON file or an MCAP recording)",
+                path.display()
+            )));
+        }
+    }
+    files.dedup();
+    if files.is_empty() {
+        let shown: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        return Err(CommandError::bad_input(format!(
+            "no inputs found in {}: allowed are <run>/fields.json and *.json fields files in a directory, or *.mcap recordings",
+            if shown.is_empty() {
+                "(none given)".to_string()
+            } else {
+                shown.join(", ")
+            }
+        )));
+    }
+    Ok(files)
+}
+
+/// Read one input file: an MCAP recording by its extension, else a fields JSON. A run that can
+/// be read but not placed in a series (no run description, several shapes) is `Ok(Err(..))`.
+pub fn read_run(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+    if path.extension().and_then(|e| e.to_str()) == Some("mcap") {
+        read_recording(path)
+    } else {
+        read_fields_json(path)
+    }
+}
+
+/// The short name of a run read from `path`.
+fn run_name(path: &Path) -> String {
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .to_string();
+    if stem == "fields"
+        && let Some(dir) = path
+            .parent()
+            .and_then(|p| p.file_name())
+            .and_then(|n| n.to_str())
+    {
+        return dir.to_string();
+    }
+    stem
+}
+
+/// The grain of a run description, or why it has none usable.
+fn grain_of(info: &RunInfo) -> Result<Grain, String> {
+    let shapes: Vec<_> = info.shapes.iter().filter(|s| s.count > 0).collect();
+    let [shape] = shapes.as_slice() else {
+        return Err(format!(
+            "{} kinds of grain (the report compares runs of one shape each)",
+            shapes.len()
+        ));
+    };
+    if !(shape.aspect_ratio.is_finite() && shape.aspect_ratio >= 1.0) {
+        return Err(format!(
+            "aspect_ratio = {} (allowed: a finite number ≥ 1)",
+            shape.aspect_ratio
+        ));
+    }
+    if shape.subspheres <= 1 && shape.aspect_ratio == 1.0 {
+        return Ok(Grain {
+            aspect_ratio: 1.0,
+            subspheres: 1,
+            layout: None,
+        });
+    }
+    let layout = match shape.layout.as_str() {
+        "overlapping" => Layout::Overlapping,
+        "touching" => Layout::Touching,
+        other => {
+            return Err(format!(
+                "layout = {other:?} (allowed: \"overlapping\", \"touching\")"
+            ));
+        }
+    };
+    Ok(Grain {
+        aspect_ratio: shape.aspect_ratio,
+        subspheres: shape.subspheres,
+        layout: Some(layout),
+    })
+}
+
+/// The fields JSON as written by `FieldAverages::to_json` (only what the report reads).
+#[derive(Deserialize)]
+struct FieldsJson {
+    run: Option<RunJson>,
+    grid: GridJson,
+    #[serde(default)]
+    cell_fields: Vec<ValuesJson>,
+    #[serde(default)]
+    y_profiles: Vec<ValuesJson>,
+    #[serde(default)]
+    z_profiles: Vec<ValuesJson>,
+    #[serde(default)]
+    scalars: Vec<ScalarJson>,
+    settings: Option<SettingsJson>,
+    #[serde(default)]
+    complete_batches: u64,
+    steady_state: Option<SteadyJson>,
+    batches: Option<BatchesJson>,
+}
+
+#[derive(Deserialize)]
+struct RunJson {
+    scene: Option<String>,
+    #[serde(default)]
+    shapes: Vec<ShapeJson>,
+    shear_velocity: Option<f64>,
+    end_time: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct ShapeJson {
+    aspect_ratio: Option<f64>,
+    layout: Option<String>,
+    subspheres: Option<usize>,
+    count: Option<usize>,
+}
+
+#[derive(Deserialize)]
+struct GridJson {
+    #[serde(default)]
+    y_edges: Vec<Option<f64>>,
+    #[serde(default)]
+    z_edges: Vec<Option<f64>>,
+}
+
+#[derive(Deserialize)]
+struct ValuesJson {
+    name: String,
+    #[serde(default)]
+    unit: String,
+    #[serde(default)]
+    value: Vec<Option<f64>>,
+    #[serde(default)]
+    standard_error: Vec<Option<f64>>,
+}
+
+#[derive(Deserialize)]
+struct ScalarJson {
+    name: String,
+    value: Option<f64>,
+    standard_error: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct SettingsJson {
+    batch_duration: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct SteadyJson {
+    verdict: Option<String>,
+    largest_drift: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct BatchesJson {
+    #[serde(default)]
+    names: Vec<String>,
+    #[serde(default)]
+    values: Vec<Vec<Option<f64>>>,
+}
+
+fn numbers(values: &[Option<f64>]) -> Vec<f64> {
+    values.iter().map(|v| v.unwrap_or(f64::NAN)).collect()
+}
+
+fn named_values(list: Vec<ValuesJson>) -> BTreeMap<String, FieldValues> {
+    list.into_iter()
+        .map(|v| {
+            (
+                v.name,
+                FieldValues {
+                    unit: v.unit,
+                    value: numbers(&v.value),
+                    standard_error: numbers(&v.standard_error),
+                },
+            )
+        })
+        .collect()
+}
+
+/// Read a fields JSON file (format version [`FIELDS_FORMAT_VERSION`] only).
+fn read_fields_json(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
+    let document: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: not a fields JSON file: {e}")))?;
+    match document.get("format_version") {
+        Some(serde_json::Value::Number(n))
+            if n.as_u64() == Some(u64::from(FIELDS_FORMAT_VERSION)) => {}
+        Some(other) => {
+            return Err(CommandError::bad_input(format!(
+                "{shown}: format_version = {other} (allowed: {FIELDS_FORMAT_VERSION}, the fields JSON of this lscd)"
+            )));
+        }
+        None => {
+            return Err(CommandError::bad_input(format!(
+                "{shown}: format_version missing (a version-1 file; allowed: {FIELDS_FORMAT_VERSION}, re-run with this lscd)"
+            )));
+        }
+    }
+    let file: FieldsJson = serde_json::from_value(document).map_err(|e| {
+        CommandError::bad_input(format!(
+            "{shown}: not a fields JSON file of version {FIELDS_FORMAT_VERSION}: {e}"
+        ))
+    })?;
+    let skip = |reason: String| {
+        Ok(Err(SkippedRun {
+            source: path.to_path_buf(),
+            reason,
+        }))
+    };
+    let Some(run) = file.run else {
+        return skip("no `run` description (scene, shapes): cannot tell its aspect ratio".into());
+    };
+    let info = RunInfo {
+        scene: run.scene.unwrap_or_else(|| "?".to_string()),
+        shapes: run
+            .shapes
+            .into_iter()
+            .map(|s| crate::analysis::average::ShapeCount {
+                aspect_ratio: s.aspect_ratio.unwrap_or(f64::NAN),
+                layout: s.layout.unwrap_or_default(),
+                subspheres: s.subspheres.unwrap_or(1),
+                count: s.count.unwrap_or(0),
+            })
+            .collect(),
+        shear_velocity: run.shear_velocity,
+        end_time: run.end_time.unwrap_or(f64::NAN),
+    };
+    let grain = match grain_of(&info) {
+        Ok(g) => g,
+        Err(reason) => return skip(reason),
+    };
+    let scalars = file
+        .scalars
+        .into_iter()
+        .map(|s| {
+            (
+                s.name,
+                ScalarValue {
+                    value: s.value.unwrap_or(f64::NAN),
+                    standard_error: s.standard_error.unwrap_or(f64::NAN),
+                },
+            )
+        })
+        .collect();
+    let steady = file.steady_state;
+    let mut result = RunResult {
+        name: run_name(path),
+        source: path.to_path_buf(),
+        origin: Origin::FieldsJson,
+        scene: info.scene,
+        grain,
+        shear_velocity: info.shear_velocity,
+        y_edges: numbers(&file.grid.y_edges),
+        z_edges: numbers(&file.grid.z_edges),
+        cells: named_values(file.cell_fields),
+        y_profiles: named_values(file.y_profiles),
+        z_profiles: named_values(file.z_profiles),
+        scalars,
+        complete_batches: file.complete_batches,
+        batch_duration: file.settings.and_then(|s| s.batch_duration),
+        steady_state: steady
+            .as_ref()
+            .and_then(|s| s.verdict.clone())
+            .unwrap_or_else(|| "not recorded".to_string()),
+        largest_drift: steady.and_then(|s| s.largest_drift),
+        batch_means: file.batches.map(|b| BatchMeans {
+            names: b.names,
+            rows: b.values.iter().map(|r| numbers(r)).collect(),
+        }),
+    };
+    result.complete_derived();
+    Ok(Ok(result))
+}
+
+/// Read the last fields frame of an MCAP recording and its scene.
+fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+    let shown = path.display();
+    let bytes = std::fs::read(path)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
+    let stream = mcap::MessageStream::new(&bytes)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: not an MCAP recording: {e}")))?;
+    let mut last = None;
+    let mut undecodable = None;
+    for message in stream {
+        // A damaged end loses only what follows it: keep the frames read so far.
+        let Ok(message) = message else { break };
+        if message.channel.topic != TOPIC_FIELDS {
+            continue;
+        }
+        match decode_fields(&message.data) {
+            Ok(frame) => last = Some(frame),
+            Err(e) => {
+                undecodable.get_or_insert(e.to_string());
+            }
+        }
+    }
+    let Some(frame) = last else {
+        return Err(CommandError::bad_input(format!(
+            "{shown}: no fields frames on {TOPIC_FIELDS}{} (allowed: a recording of a run with field averages)",
+            undecodable
+                .map(|e| format!(" that could be decoded (first error: {e})"))
+                .unwrap_or_default()
+        )));
+    };
+    let scene = scene_of_recording(&bytes);
+    let skip = |reason: String| {
+        Ok(Err(SkippedRun {
+            source: path.to_path_buf(),
+            reason,
+        }))
+    };
+    let scene = match scene {
+        Ok(s) => s,
+        Err(reason) => return skip(reason),
+    };
+    let info = RunInfo::of_scene(&scene);
+    let grain = match grain_of(&info) {
+        Ok(g) => g,
+        Err(reason) => return skip(reason),
+    };
+    let to_f64 = |s: &[f32]| s.iter().map(|&v| f64::from(v)).collect::<Vec<f64>>();
+    let (mut cells, mut y_profiles, mut z_profiles, mut scalars) = (
+        BTreeMap::new(),
+        BTreeMap::new(),
+        BTreeMap::new(),
+        BTreeMap::new(),
+    );
+    for entry in CATALOGUE {
+        let Some(v) = frame.get(entry.name) else {
+            continue;
+        };
+        let values = FieldValues {
+            unit: entry.unit.to_string(),
+            value: to_f64(v.value),
+            standard_error: to_f64(v.error),
+        };
+        let name = entry.name.to_string();
+        match entry.shape {
+            Shape::Cells => {
+                cells.insert(name, values);
+            }
+            Shape::AlongY => {
+                y_profiles.insert(name, values);
+            }
+            Shape::AlongZ => {
+                z_profiles.insert(name, values);
+            }
+            Shape::Scalar => {
+                scalars.insert(
+                    name,
+                    ScalarValue {
+                        value: values.at(0),
+                        standard_error: values.error_at(0),
+                    },
+                );
+            }
+        }
+    }
+    let batches = frame.header.complete_batches;
+    let averaged = frame.header.averaged_time_s;
+    let mut result = RunResult {
+        name: run_name(path),
+        source: path.to_path_buf(),
+        origin: Origin::Recording,
+        scene: info.scene,
+        grain,
+        shear_velocity: info.shear_velocity,
+        y_edges: to_f64(frame.y_edges()),
+        z_edges: to_f64(frame.z_edges()),
+        cells,
+        y_profiles,
+        z_profiles,
+        scalars,
+        complete_batches: batches,
+        batch_duration: (batches > 0 && averaged.is_finite()).then(|| averaged / batches as f64),
+        steady_state: "not recorded".to_string(),
+        largest_drift: None,
+        batch_means: None,
+    };
+    result.complete_derived();
+    Ok(Ok(result))
+}
+
+/// The scene of a recording from its [`METADATA_SCENE`] record.
+fn scene_of_recording(bytes: &[u8]) -> Result<Scene, String> {
+    let reader = mcap::read::LinearReader::new(bytes)
+        .map_err(|e| format!("cannot read the metadata: {e}"))?;
+    for record in reader {
+        let Ok(record) = record else { break };
+        if let mcap::records::Record::Metadata(m) = record
+            && m.name == METADATA_SCENE
+        {
+            let toml = m
+                .metadata
+                .get("toml")
+                .ok_or_else(|| format!("metadata {METADATA_SCENE} has no `toml`"))?;
+            return Scene::from_toml(toml)
+                .map_err(|e| format!("the recorded scene does not parse: {e}"));
+        }
+    }
+    Err(format!(
+        "no {METADATA_SCENE} metadata: cannot tell the grain shape"
+    ))
+}

@@ -1,0 +1,410 @@
+//! `lscd report`: the paper's figures 3–7 and a table of its claims, each tested against the
+//! runs given (fields JSON of `lscd run --fields-out` or MCAP recordings).
+//!
+//! * [`input`]: finding and reading the inputs into one [`RunResult`] each;
+//! * [`stats`]: t intervals with the batches' degrees of freedom, Welch–Satterthwaite, fits,
+//!   autocorrelation of batch means, verdict rules;
+//! * [`findings`]: the claims and their verdicts, the per-run list, the batch checks;
+//! * [`figures`]: the SVG figures.
+//!
+//! Runs are grouped by (layout, aspect ratio); a run of spheres belongs to both layout series,
+//! a run of several grain shapes is skipped with a warning. [`build_report`] writes
+//! `findings.md`, `findings.json` and the figures into the output directory.
+
+pub mod figures;
+pub mod findings;
+pub mod input;
+pub mod stats;
+
+pub use findings::{Findings, evaluate};
+pub use input::RunResult;
+
+use crate::error::CommandError;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What [`build_report`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportOutcome {
+    /// The findings written.
+    pub findings: Findings,
+    /// Every file written (figures, findings.md, findings.json).
+    pub written: Vec<PathBuf>,
+    /// Warnings (skipped runs).
+    pub warnings: Vec<String>,
+}
+
+/// Prepare `out` for writing: create it when missing; refuse a path that is a file or cannot
+/// be created or written.
+pub fn prepare_output_directory(out: &Path) -> Result<(), CommandError> {
+    if out.exists() && !out.is_dir() {
+        return Err(CommandError::bad_input(format!(
+            "--out = {}: is a file (allowed: a directory, created if missing)",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|e| {
+        CommandError::bad_input(format!(
+            "--out = {}: cannot create the directory: {e} (allowed: a writable directory)",
+            out.display()
+        ))
+    })?;
+    let probe = out.join(".lscd-report-write-test");
+    std::fs::write(&probe, b"").map_err(|e| {
+        CommandError::bad_input(format!(
+            "--out = {}: cannot write into it: {e} (allowed: a writable directory)",
+            out.display()
+        ))
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Read the runs under `inputs` (directories, fields JSON files, recordings), test the claims,
+/// and write the figures, `findings.md` and `findings.json` into `out`.
+pub fn build_report(inputs: &[PathBuf], out: &Path) -> Result<ReportOutcome, CommandError> {
+    let files = input::discover(inputs)?;
+    prepare_output_directory(out)?;
+    let mut runs = Vec::new();
+    let mut skipped = Vec::new();
+    for file in &files {
+        match input::read_run(file)? {
+            Ok(run) => runs.push(run),
+            Err(skip) => skipped.push(skip),
+        }
+    }
+    let warnings: Vec<String> = skipped
+        .iter()
+        .map(|s| format!("{}: skipped: {}", s.source.display(), s.reason))
+        .collect();
+    if runs.is_empty() {
+        return Err(CommandError::bad_input(format!(
+            "no usable runs among {} input file(s): {}",
+            files.len(),
+            warnings.join("; ")
+        )));
+    }
+    runs.sort_by(|a, b| {
+        (a.grain.layout.map(|l| l.as_str()), a.grain.aspect_ratio)
+            .partial_cmp(&(b.grain.layout.map(|l| l.as_str()), b.grain.aspect_ratio))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let findings = evaluate(&runs, skipped);
+    let mut written = figures::write_figures(&runs, out).map_err(CommandError::Failed)?;
+    let markdown_path = out.join("findings.md");
+    write_file(&markdown_path, &markdown(&findings, &written))?;
+    written.push(markdown_path);
+    let json_path = out.join("findings.json");
+    let json = serde_json::to_string_pretty(&findings)
+        .map_err(|e| CommandError::failed(format!("cannot serialise the findings: {e}")))?;
+    write_file(&json_path, &json)?;
+    written.push(json_path);
+    Ok(ReportOutcome {
+        findings,
+        written,
+        warnings,
+    })
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), CommandError> {
+    std::fs::write(path, text)
+        .map_err(|e| CommandError::failed(format!("{}: cannot write it: {e}", path.display())))
+}
+
+/// Text of a cell of a Markdown table (pipes escaped, empty as a dash).
+fn cell(text: &str) -> String {
+    if text.is_empty() {
+        "—".to_string()
+    } else {
+        text.replace('|', "\\|")
+    }
+}
+
+/// The claims table alone (what `lscd report` prints).
+pub fn claims_table(findings: &Findings) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| claim | paper | subject | measured (± SE, 95 % t interval) | verdict | method | note |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for f in &findings.findings {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | **{}** | {} | {} |",
+            f.claim,
+            cell(f.statement),
+            cell(&f.subject),
+            cell(&f.measured),
+            f.verdict,
+            cell(&f.method),
+            cell(&f.note)
+        );
+    }
+    s
+}
+
+/// `findings.md`: the runs, the batch checks, the claims and the figures.
+pub fn markdown(findings: &Findings, figures: &[PathBuf]) -> String {
+    use findings::sig;
+    let mut s = String::new();
+    let _ = writeln!(s, "# LSC report: the paper's claims against these runs\n");
+    let _ = writeln!(
+        s,
+        "Verdicts use 95 % Student-t intervals with ν = B − 1 for B complete batches (Welch–Satterthwaite ν for combinations of runs). \
+         A sign claim **agrees** when the whole interval has the claimed sign, **disagrees** when the whole interval has the opposite sign, \
+         else it is **inconclusive**; **not measured** means the inputs lack what the claim needs. \
+         Band quantities are the band averages of the runs (cells with shear_band = 1 and φ ≥ {}).\n",
+        input::MIN_BULK_PACKING_FRACTION
+    );
+    let _ = writeln!(s, "## Runs\n");
+    let _ = writeln!(
+        s,
+        "| run | scene | AR | layout | subspheres | V (m/s) | batches B | batch (s) | steady state | band I range | band cells | source |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &findings.runs {
+        let steady = match r.largest_drift {
+            Some(d) => format!("{} (largest drift {:.2} SE)", r.steady_state, d),
+            None => r.steady_state.clone(),
+        };
+        let range = r.band_inertial_number.map_or("—".to_string(), |[a, b]| {
+            format!("{} – {}", sig(a), sig(b))
+        });
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&r.name),
+            cell(&r.scene),
+            sig(r.aspect_ratio),
+            r.layout,
+            r.subspheres,
+            r.shear_velocity.map_or("—".to_string(), sig),
+            r.complete_batches,
+            r.batch_duration.map_or("—".to_string(), sig),
+            cell(&steady),
+            range,
+            r.band_cells,
+            cell(&r.source)
+        );
+    }
+    if !findings.skipped.is_empty() {
+        let _ = writeln!(s, "\nSkipped:\n");
+        for k in &findings.skipped {
+            let _ = writeln!(s, "* {}: {}", k.source.display(), k.reason);
+        }
+    }
+    let _ = writeln!(s, "\n## Claims\n");
+    s.push_str(&claims_table(findings));
+    let _ = writeln!(s, "\n## Batch independence\n");
+    let _ = writeln!(
+        s,
+        "Lag-1 autocorrelation r1 of the batch means; batches look independent when |r1| < 2/√B. \
+         Where r1 > 0 the standard error is multiplied by √((1 + r1)/(1 − r1)) before the verdicts; \
+         the autocorrelation time is estimated as −T_batch / ln r1 (r1 > 0) or < T_batch (r1 ≤ 0). \
+         Cell-derived quantities (σxx/P, η(I) fits) have no batch means and are not inflated.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| run | quantity | batch (s) | B | r1 | independent | autocorrelation time | SE factor | status |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for c in &findings.batch_checks {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {} |",
+            cell(&c.run),
+            c.quantity,
+            c.batch_duration.map_or("—".to_string(), sig),
+            c.batches,
+            c.r1.map_or("—".to_string(), |r| format!("{r:.2}")),
+            c.independent
+                .map_or("—".to_string(), |i| if i { "yes" } else { "no" }
+                    .to_string()),
+            c.autocorrelation_time,
+            c.error_inflation,
+            c.status
+        );
+    }
+    let _ = writeln!(s, "\n## Figures\n");
+    for f in figures {
+        if let Some(name) = f.file_name().and_then(|n| n.to_str()) {
+            let _ = writeln!(s, "* [{name}]({name})");
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::average::FIELDS_FORMAT_VERSION;
+    use serde_json::json;
+
+    /// A fields JSON of a 4 × 3 grid whose middle columns are the band, for AR `ar` with
+    /// `layout`, with four batches of batch means.
+    fn synthetic_fields(ar: f64, layout: &str, subspheres: usize, n1: f64) -> serde_json::Value {
+        let (ny, nz) = (4usize, 3usize);
+        let cells = ny * nz;
+        let band: Vec<f64> = (0..cells)
+            .map(|c| if matches!(c % ny, 1 | 2) { 1.0 } else { 0.0 })
+            .collect();
+        let field = |name: &str, unit: &str, f: &dyn Fn(usize) -> f64| {
+            json!({"name": name, "unit": unit,
+                   "value": (0..cells).map(f).collect::<Vec<f64>>(),
+                   "standard_error": vec![0.01; cells]})
+        };
+        let p = |c: usize| 100.0 + 10.0 * (c / ny) as f64;
+        let scalars = [
+            ("theta_x_mean", 0.5 / ar),
+            ("theta_x_band", 0.4 / ar),
+            ("theta_x_outside_band", 0.6 / ar),
+            ("packing_fraction_band", 0.58),
+            ("packing_fraction_outside_band", 0.6),
+            ("friction_coefficient_band", 0.3 + 0.05 * ar),
+            ("n1_band", n1),
+            ("n2_band", 2.0),
+            ("n3_band", -n1 - 2.0),
+            ("pressure_band", 110.0),
+            ("surface_depression_band", 0.001),
+        ];
+        json!({
+            "format_version": FIELDS_FORMAT_VERSION,
+            "run": {"scene": format!("synthetic-ar{ar}"),
+                    "shapes": [{"aspect_ratio": ar, "layout": layout, "subspheres": subspheres, "count": 100}],
+                    "shear_velocity": 0.1, "end_time": 10.0},
+            "grid": {"x_length": 0.01, "y_edges": [0.0, 0.01, 0.02, 0.03, 0.04],
+                     "z_edges": [0.0, 0.01, 0.02, 0.03], "y_periodic": false},
+            "cell_fields": [
+                field("packing_fraction", "1", &|_| 0.6),
+                field("shear_band", "1", &|c| band[c]),
+                field("stress_xx", "Pa", &|c| p(c) + n1 / 2.0),
+                field("stress_yy", "Pa", &|c| p(c) - n1 / 2.0),
+                field("stress_zz", "Pa", &|c| p(c)),
+                field("pressure", "Pa", &p),
+                field("shear_stress", "Pa", &|c| 0.4 * p(c)),
+                field("strain_rate", "1/s", &|c| 1.0 + c as f64),
+                field("viscosity", "Pa s", &|c| 40.0 / (1.0 + c as f64)),
+                field("inertial_number", "1", &|c| 0.01 * (1.0 + c as f64)),
+                field("n1", "Pa", &|_| n1),
+            ],
+            "y_profiles": [{"name": "theta_x_profile", "unit": "rad",
+                            "value": [0.6, 0.4, null, 0.6], "standard_error": [0.01, 0.01, null, 0.01]}],
+            "z_profiles": [{"name": "band_centre", "unit": "m", "value": [0.02, 0.02, null],
+                            "standard_error": [0.001, 0.001, null]},
+                           {"name": "band_width", "unit": "m", "value": [0.01, 0.012, null],
+                            "standard_error": [0.001, 0.001, null]}],
+            "scalars": scalars.iter().map(|(n, v)| json!({"name": n, "unit": "1", "value": v, "standard_error": 0.001 * (1.0 + v.abs())})).collect::<Vec<_>>(),
+            "settings": {"batch_duration": 0.5},
+            "complete_batches": 4,
+            "steady_state": {"verdict": "steady", "largest_drift": 1.2},
+            "batches": {"names": scalars.iter().map(|s| s.0).collect::<Vec<_>>(),
+                        "values": (0..4).map(|b| scalars.iter().map(|(_, v)| v + 0.001 * [1.0, -1.0, 0.5, -0.5][b]).collect::<Vec<f64>>()).collect::<Vec<_>>()}
+        })
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("lsc-report-test-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        dir
+    }
+
+    fn write_run(dir: &Path, run: &str, value: &serde_json::Value) {
+        let run_dir = dir.join(run);
+        std::fs::create_dir_all(&run_dir).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(run_dir.join("fields.json"), value.to_string())
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn report_reads_synthetic_fields_json() {
+        let dir = scratch("read");
+        write_run(&dir, "ar3t", &synthetic_fields(3.0, "touching", 3, -5.0));
+        let run = input::read_run(&dir.join("ar3t/fields.json"))
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|s| panic!("{}", s.reason));
+        assert_eq!(run.name, "ar3t");
+        assert_eq!(run.grain.aspect_ratio, 3.0);
+        assert!(run.grain.in_series(lsc_shared::scene::Layout::Touching));
+        assert!(!run.grain.in_series(lsc_shared::scene::Layout::Overlapping));
+        assert_eq!((run.ny(), run.nz(), run.complete_batches), (4, 3, 4));
+        assert_eq!(run.band_cells(), vec![1, 2, 5, 6, 9, 10]);
+        // n2, n3 are derived from the diagonal stresses; the null of the profile is NaN.
+        let n2 = run.cell("n2").unwrap_or_else(|| panic!("n2"));
+        // σyy − σzz = (P − N1/2) − P = 2.5 Pa for N1 = −5 Pa.
+        assert!((n2.at(0) - 2.5).abs() < 1e-12, "{}", n2.at(0));
+        assert!(run.y_profiles["theta_x_profile"].at(2).is_nan());
+        let theta = run
+            .scalar("theta_x_band")
+            .unwrap_or_else(|| panic!("theta"));
+        assert!((theta.value - 0.4 / 3.0).abs() < 1e-12);
+        let batches = run
+            .batch_means
+            .as_ref()
+            .unwrap_or_else(|| panic!("batches"));
+        assert_eq!(batches.column("n1_band").map(|c| c.len()), Some(4));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn report_writes_figures_and_findings_for_a_directory() {
+        let dir = scratch("dir");
+        let out = dir.join("out");
+        write_run(&dir, "ar1", &synthetic_fields(1.0, "overlapping", 1, -0.1));
+        write_run(&dir, "ar3t", &synthetic_fields(3.0, "touching", 3, -5.0));
+        let outcome = build_report(&[dir.clone()], &out).unwrap_or_else(|e| panic!("{e}"));
+        for name in [
+            "fig3a_theta_x_profile.svg",
+            "fig3b_theta_x_mean.svg",
+            "fig4_packing.svg",
+            "fig5_normal_stress.svg",
+            "fig6a_tau_vs_p.svg",
+            "fig6b_mu.svg",
+            "fig7a_viscosity.svg",
+            "fig7b_scaled_viscosity.svg",
+            "findings.md",
+            "findings.json",
+        ] {
+            let path = out.join(name);
+            let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+            assert!(size > 100, "{name}: {size} bytes");
+            assert!(size < 200_000, "{name}: {size} bytes");
+            assert!(outcome.written.contains(&path), "{name} not listed");
+        }
+        assert_eq!(outcome.findings.runs.len(), 2);
+        let md = std::fs::read_to_string(out.join("findings.md")).unwrap_or_default();
+        assert!(
+            md.contains("n1_negative") && md.contains("not measured"),
+            "{md}"
+        );
+        // N1 < 0 with a tiny error: the AR-3 run agrees.
+        let n1 = outcome
+            .findings
+            .findings
+            .iter()
+            .find(|f| f.claim == "n1_negative" && f.subject == "AR 3 touching")
+            .unwrap_or_else(|| panic!("n1 finding"));
+        assert_eq!(n1.verdict, stats::Verdict::Agrees);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn report_refuses_another_format_version() {
+        let dir = scratch("version");
+        let mut old = synthetic_fields(3.0, "touching", 3, -5.0);
+        old["format_version"] = json!(1);
+        write_run(&dir, "old", &old);
+        let err = build_report(&[dir.clone()], &dir.join("out")).expect_err("version 1 refused");
+        let message = err.to_string();
+        assert_eq!(err.exit_status(), 2);
+        assert!(
+            message.contains("format_version = 1") && message.contains("old/fields.json"),
+            "{message}"
+        );
+        let err = build_report(&[dir.join("missing")], &dir.join("out")).expect_err("missing");
+        assert!(err.to_string().contains("missing"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
