@@ -204,7 +204,7 @@ where
         .axis_desc_style(("sans-serif", 15))
         .x_label_formatter(&x_format)
         .y_label_formatter(&y_format)
-        .light_line_style(WHITE)
+        .max_light_lines(0)
         .draw()
         .map_err(draw_error)?;
     let mut labelled = false;
@@ -236,7 +236,7 @@ where
         }
     }
     for s in &panel.series {
-        let points: Vec<(f64, f64, Option<(f64, f64)>)> = s
+        let points: Vec<ChartPoint> = s
             .points
             .iter()
             .filter_map(|p| {
@@ -305,6 +305,9 @@ where
     }
     Ok(())
 }
+
+/// A point in chart coordinates with its error bar's ends, if any.
+type ChartPoint = (f64, f64, Option<(f64, f64)>);
 
 /// The marker of `shape` at `at`.
 fn marker_element<DB: DrawingBackend, C: Clone + 'static>(
@@ -662,6 +665,11 @@ fn viscosity(runs: &[RunResult], palette: &Palette, scaled: bool) -> Panel {
     panel
 }
 
+/// True for at least two finite, increasing cell edges.
+fn edges_usable(edges: &[f64]) -> bool {
+    edges.len() >= 2 && edges.iter().all(|e| e.is_finite()) && edges.windows(2).all(|w| w[0] < w[1])
+}
+
 /// One heat map of fig4.
 struct HeatPanel<'a> {
     run: &'a RunResult,
@@ -686,13 +694,17 @@ fn ramp(t: f64) -> RGBColor {
 
 /// Colour levels of the heat maps (adjacent cells of one level are merged into one rectangle,
 /// which keeps the SVG small).
-const HEAT_LEVELS: usize = 32;
+const HEAT_LEVELS: usize = 16;
 
 /// fig4: φ over y–z per run, band edges dashed, one colour bar.
 fn packing_maps(runs: &[RunResult]) -> Result<String, String> {
     let panels: Vec<HeatPanel> = runs
         .iter()
-        .filter(|r| r.cell("packing_fraction").is_some() && r.ny() > 0 && r.nz() > 0)
+        .filter(|r| {
+            r.cell("packing_fraction").is_some()
+                && edges_usable(&r.y_edges)
+                && edges_usable(&r.z_edges)
+        })
         .map(|run| HeatPanel { run })
         .collect();
     let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -704,7 +716,7 @@ fn packing_maps(runs: &[RunResult]) -> Result<String, String> {
             }
         }
     }
-    if !(low < high) {
+    if low.is_nan() || high.is_nan() || low >= high {
         low = 0.0;
         high = 0.7;
     }
@@ -739,7 +751,7 @@ fn packing_maps(runs: &[RunResult]) -> Result<String, String> {
             .disable_x_axis()
             .y_labels(8)
             .label_style(("sans-serif", 13))
-            .light_line_style(WHITE)
+            .max_light_lines(0)
             .draw()
             .map_err(draw_error)?;
         let step = (high - low) / HEAT_LEVELS as f64;
@@ -786,7 +798,7 @@ where
         .y_labels(8)
         .label_style(("sans-serif", 12))
         .axis_desc_style(("sans-serif", 13))
-        .light_line_style(WHITE)
+        .max_light_lines(0)
         .draw()
         .map_err(draw_error)?;
     let level = |v: f64| -> Option<usize> {
@@ -794,23 +806,40 @@ where
             (((v - low) / (high - low) * HEAT_LEVELS as f64) as usize).min(HEAT_LEVELS - 1)
         })
     };
+    // Runs of one level along y, merged with identical runs of the rows above: few rectangles.
     let mut rectangles = Vec::new();
-    for iz in 0..nz {
+    let mut open: Vec<(usize, usize, usize, usize)> = Vec::new(); // (iy, end, level, iz start)
+    for iz in 0..=nz {
+        let mut row = Vec::new();
         let mut iy = 0;
-        while iy < ny {
+        while iz < nz && iy < ny {
             let current = level(phi.at(iz * ny + iy));
             let mut end = iy + 1;
             while end < ny && level(phi.at(iz * ny + end)) == current {
                 end += 1;
             }
             if let Some(k) = current {
-                rectangles.push(Rectangle::new(
-                    [(ye[iy], ze[iz]), (ye[end], ze[iz + 1])],
-                    ramp((k as f64 + 0.5) / HEAT_LEVELS as f64).filled(),
-                ));
+                row.push((iy, end, k));
             }
             iy = end;
         }
+        let mut still_open = Vec::new();
+        for &(iy, end, k, z_start) in &open {
+            if row.contains(&(iy, end, k)) {
+                still_open.push((iy, end, k, z_start));
+            } else {
+                rectangles.push(Rectangle::new(
+                    [(ye[iy], ze[z_start]), (ye[end], ze[iz])],
+                    ramp((k as f64 + 0.5) / HEAT_LEVELS as f64).filled(),
+                ));
+            }
+        }
+        for &(iy, end, k) in &row {
+            if !still_open.iter().any(|o| (o.0, o.1, o.2) == (iy, end, k)) {
+                still_open.push((iy, end, k, iz));
+            }
+        }
+        open = still_open;
     }
     chart.draw_series(rectangles).map_err(draw_error)?;
     if let (Some(centre), Some(width)) = (

@@ -341,7 +341,7 @@ pub fn describe(e: &Estimate, unit: &str) -> String {
 }
 
 /// The runs of the `layout` series (spheres included), by aspect ratio.
-pub fn series<'a>(runs: &'a [RunResult], layout: Layout) -> Vec<&'a RunResult> {
+pub fn series(runs: &[RunResult], layout: Layout) -> Vec<&RunResult> {
     let mut out: Vec<&RunResult> = runs.iter().filter(|r| r.grain.in_series(layout)).collect();
     out.sort_by(|a, b| a.grain.aspect_ratio.total_cmp(&b.grain.aspect_ratio));
     out
@@ -688,6 +688,41 @@ fn packing_claims(c: &mut Claims) {
         Sign::Positive,
         |r| scalar_estimate(r, "surface_depression_band"),
     );
+    const FLAT: &str = "AR 1: the surface of spheres stays flat (no depression at the band)";
+    let spheres: Vec<&RunResult> = c.runs.iter().filter(|r| r.grain.is_sphere()).collect();
+    let mut any = false;
+    for run in spheres {
+        let Some((e, inflation)) = scalar_estimate(run, "surface_depression_band") else {
+            continue;
+        };
+        any = true;
+        let (reference, reference_note) =
+            match largest_ar_reference(c.runs, "surface_depression_band") {
+                Some((v, label)) => (v, format!("reference depression of {label} = {} m", sig(v))),
+                None => (
+                    f64::NAN,
+                    "no larger AR with a depression to compare with".to_string(),
+                ),
+            };
+        let (verdict, why) = near_zero_verdict(&e, reference);
+        c.push(
+            "surface_flat_spheres",
+            FLAT,
+            run.grain.label(),
+            "surface_depression_band ≈ 0: agrees if the 95 % interval contains 0 with a half-width ≤ 25 % of the reference (or lies within ±10 % of it)",
+            describe(&e, "m"),
+            Some(e),
+            verdict,
+            [reference_note, why, inflation]
+                .into_iter()
+                .filter(|s| !s.is_empty())
+                .collect::<Vec<_>>()
+                .join("; "),
+        );
+    }
+    if !any {
+        c.not_measured("surface_flat_spheres", FLAT, "a run of spheres (AR 1)");
+    }
 }
 
 /// The magnitude of `name` at the largest AR among the non-sphere runs (the larger |value|

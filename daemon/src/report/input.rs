@@ -306,11 +306,27 @@ pub struct SkippedRun {
     pub reason: String,
 }
 
+/// One file to read, and whether it was named on the command line (strict) or found in a
+/// directory (a JSON file there that is no fields file at all, e.g. a sweep's own summary, is
+/// skipped with a warning rather than refused).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Named explicitly rather than found in a directory.
+    pub explicit: bool,
+}
+
 /// The input files named by `paths`: a directory gives its `*/fields.json`, its `*.json` and
 /// its `*.mcap` (in name order); a file is taken as it is. A missing path, or nothing found at
 /// all, is bad input.
-pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CommandError> {
-    let mut files = Vec::new();
+pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
+    let mut files: Vec<InputFile> = Vec::new();
+    let mut add = |path: PathBuf, explicit: bool| {
+        if !files.iter().any(|f| f.path == path) {
+            files.push(InputFile { path, explicit });
+        }
+    };
     for path in paths {
         if path.is_dir() {
             let entries = std::fs::read_dir(path).map_err(|e| {
@@ -335,9 +351,11 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CommandError> {
                 }
             }
             found.sort();
-            files.extend(found);
+            for p in found {
+                add(p, false);
+            }
         } else if path.is_file() {
-            files.push(path.clone());
+            add(path.clone(), true);
         } else {
             return Err(CommandError::bad_input(format!(
                 "{}: no such file or directory (allowed: a directory of runs, a fields JSON file or an MCAP recording)",
@@ -345,7 +363,6 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CommandError> {
             )));
         }
     }
-    files.dedup();
     if files.is_empty() {
         let shown: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
         return Err(CommandError::bad_input(format!(
@@ -361,12 +378,13 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CommandError> {
 }
 
 /// Read one input file: an MCAP recording by its extension, else a fields JSON. A run that can
-/// be read but not placed in a series (no run description, several shapes) is `Ok(Err(..))`.
-pub fn read_run(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
-    if path.extension().and_then(|e| e.to_str()) == Some("mcap") {
-        read_recording(path)
+/// be read but not placed in a series (no run description, several shapes), or a JSON file
+/// found in a directory that is no fields file, is `Ok(Err(..))`.
+pub fn read_run(file: &InputFile) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+    if file.path.extension().and_then(|e| e.to_str()) == Some("mcap") {
+        read_recording(&file.path)
     } else {
-        read_fields_json(path)
+        read_fields_json(&file.path, file.explicit)
     }
 }
 
@@ -528,12 +546,21 @@ fn named_values(list: Vec<ValuesJson>) -> BTreeMap<String, FieldValues> {
 }
 
 /// Read a fields JSON file (format version [`FIELDS_FORMAT_VERSION`] only).
-fn read_fields_json(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+fn read_fields_json(
+    path: &Path,
+    explicit: bool,
+) -> Result<Result<RunResult, SkippedRun>, CommandError> {
     let shown = path.display();
     let text = std::fs::read_to_string(path)
         .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
     let document: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| CommandError::bad_input(format!("{shown}: not a fields JSON file: {e}")))?;
+    if !explicit && document.get("format_version").is_none() && document.get("grid").is_none() {
+        return Ok(Err(SkippedRun {
+            source: path.to_path_buf(),
+            reason: "not a fields file (no format_version, no grid)".to_string(),
+        }));
+    }
     match document.get("format_version") {
         Some(serde_json::Value::Number(n))
             if n.as_u64() == Some(u64::from(FIELDS_FORMAT_VERSION)) => {}

@@ -322,7 +322,11 @@ mod tests {
     fn report_reads_synthetic_fields_json() {
         let dir = scratch("read");
         write_run(&dir, "ar3t", &synthetic_fields(3.0, "touching", 3, -5.0));
-        let run = input::read_run(&dir.join("ar3t/fields.json"))
+        let file = input::InputFile {
+            path: dir.join("ar3t/fields.json"),
+            explicit: true,
+        };
+        let run = input::read_run(&file)
             .unwrap_or_else(|e| panic!("{e}"))
             .unwrap_or_else(|s| panic!("{}", s.reason));
         assert_eq!(run.name, "ar3t");
@@ -354,7 +358,8 @@ mod tests {
         let out = dir.join("out");
         write_run(&dir, "ar1", &synthetic_fields(1.0, "overlapping", 1, -0.1));
         write_run(&dir, "ar3t", &synthetic_fields(3.0, "touching", 3, -5.0));
-        let outcome = build_report(&[dir.clone()], &out).unwrap_or_else(|e| panic!("{e}"));
+        let outcome =
+            build_report(std::slice::from_ref(&dir), &out).unwrap_or_else(|e| panic!("{e}"));
         for name in [
             "fig3a_theta_x_profile.svg",
             "fig3b_theta_x_mean.svg",
@@ -396,7 +401,8 @@ mod tests {
         let mut old = synthetic_fields(3.0, "touching", 3, -5.0);
         old["format_version"] = json!(1);
         write_run(&dir, "old", &old);
-        let err = build_report(&[dir.clone()], &dir.join("out")).expect_err("version 1 refused");
+        let err = build_report(std::slice::from_ref(&dir), &dir.join("out"))
+            .expect_err("version 1 refused");
         let message = err.to_string();
         assert_eq!(err.exit_status(), 2);
         assert!(
@@ -405,6 +411,48 @@ mod tests {
         );
         let err = build_report(&[dir.join("missing")], &dir.join("out")).expect_err("missing");
         assert!(err.to_string().contains("missing"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn report_refuses_bad_output_and_recordings_without_fields() {
+        let dir = scratch("bad");
+        write_run(&dir, "ar3t", &synthetic_fields(3.0, "touching", 3, -5.0));
+        // --out is a file.
+        let file = dir.join("taken");
+        std::fs::write(&file, "x").unwrap_or_else(|e| panic!("{e}"));
+        let err = build_report(&[dir.join("ar3t")], &file).expect_err("file as --out");
+        assert!(
+            err.to_string().contains("is a file") && err.exit_status() == 2,
+            "{err}"
+        );
+        // An MCAP with a channel but no fields frame.
+        // (in a subdirectory, so the directory itself holds only the fields run)
+        std::fs::create_dir_all(dir.join("rec")).unwrap_or_else(|e| panic!("{e}"));
+        let recording = dir.join("rec").join("empty.mcap");
+        {
+            let out = std::fs::File::create(&recording).unwrap_or_else(|e| panic!("{e}"));
+            let mut writer =
+                mcap::Writer::new(std::io::BufWriter::new(out)).unwrap_or_else(|e| panic!("{e}"));
+            writer.finish().unwrap_or_else(|e| panic!("{e}"));
+        }
+        let err = build_report(&[recording], &dir.join("out")).expect_err("no fields frames");
+        let message = err.to_string();
+        assert!(
+            message.contains("empty.mcap") && message.contains("no fields frames"),
+            "{message}"
+        );
+        assert_eq!(err.exit_status(), 2);
+        // A JSON in the directory that is no fields file is skipped, not refused.
+        std::fs::write(dir.join("sweep.json"), "{\"runs\": []}").unwrap_or_else(|e| panic!("{e}"));
+        let outcome = build_report(std::slice::from_ref(&dir), &dir.join("out"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(outcome.findings.runs.len(), 1);
+        assert!(
+            outcome.warnings.iter().any(|w| w.contains("sweep.json")),
+            "{:?}",
+            outcome.warnings
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -168,7 +168,7 @@ pub fn lag1_autocorrelation(series: &[f64]) -> Option<f64> {
 /// The factor √((1 + r₁)/(1 − r₁)) by which positively correlated batch means understate the
 /// standard error (AR(1) model); 1 for r₁ ≤ 0, capped at 10 for r₁ near 1.
 pub fn autocorrelation_inflation(r1: f64) -> f64 {
-    if !(r1 > 0.0) {
+    if r1.is_nan() || r1 <= 0.0 {
         return 1.0;
     }
     ((1.0 + r1) / (1.0 - r1).max(1e-9)).sqrt().min(10.0)
@@ -219,7 +219,7 @@ pub fn weighted_line_fit(points: &[(f64, Estimate)]) -> Option<LineFit> {
         .zip(&weights)
         .map(|((x, _), w)| w * (x - x_mean).powi(2))
         .sum();
-    if !(sxx > 0.0) {
+    if sxx.is_nan() || sxx <= 0.0 {
         return None;
     }
     let slope_terms: Vec<(f64, Estimate)> = used
@@ -287,7 +287,7 @@ pub fn ordinary_line_fit(points: &[(f64, f64)], x0: f64) -> Option<(LineFit, Est
     let x_mean = used.iter().map(|p| p.0).sum::<f64>() / nf;
     let y_mean = used.iter().map(|p| p.1).sum::<f64>() / nf;
     let sxx: f64 = used.iter().map(|p| (p.0 - x_mean).powi(2)).sum();
-    if !(sxx > 0.0) {
+    if sxx.is_nan() || sxx <= 0.0 {
         return None;
     }
     let sxy: f64 = used.iter().map(|p| (p.0 - x_mean) * (p.1 - y_mean)).sum();
