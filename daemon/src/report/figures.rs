@@ -185,6 +185,9 @@ where
         .filter_map(|v| axis_value(v, ly));
     let (x0, x1) = padded_range(xs);
     let (y0, y1) = padded_range(ys);
+    // Headroom for the legend in the upper right, so it does not hide the data.
+    let entries = panel.series.len() + panel.lines.iter().filter(|l| !l.label.is_empty()).count();
+    let y1 = y1 + (y1 - y0) * (0.06 * entries as f64).min(0.45);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 20))
         .margin(12)
@@ -192,8 +195,9 @@ where
         .y_label_area_size(78)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(draw_error)?;
-    let x_format = move |v: &f64| tick_label(*v, lx);
-    let y_format = move |v: &f64| tick_label(*v, ly);
+    let (x_span, y_span) = (x1 - x0, y1 - y0);
+    let x_format = move |v: &f64| tick_label(*v, lx, x_span);
+    let y_format = move |v: &f64| tick_label(*v, ly, y_span);
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
@@ -230,8 +234,13 @@ where
         };
         if !line.label.is_empty() {
             labelled = true;
+            let dashed = line.dashed;
             anno.label(line.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(r, g, b).stroke_width(2))
+                let style = RGBColor(r, g, b).stroke_width(2);
+                let second = if dashed { (11, 18) } else { (0, 18) };
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (7, 0)], style)
+                    + PathElement::new(vec![(second.0, 0), (second.1, 0)], style)
             });
         }
     }
@@ -267,17 +276,18 @@ where
         for &(x, _, bar) in &points {
             if let Some((low, high)) = bar {
                 chart
-                    .draw_series([
-                        PathElement::new(vec![(x, low), (x, high)], colour.stroke_width(1)),
-                        PathElement::new(
-                            vec![(x - cap, low), (x + cap, low)],
-                            colour.stroke_width(1),
-                        ),
-                        PathElement::new(
-                            vec![(x - cap, high), (x + cap, high)],
-                            colour.stroke_width(1),
-                        ),
-                    ])
+                    // One polyline per bar: lower cap, stem, upper cap.
+                    .draw_series([PathElement::new(
+                        vec![
+                            (x - cap, low),
+                            (x + cap, low),
+                            (x, low),
+                            (x, high),
+                            (x - cap, high),
+                            (x + cap, high),
+                        ],
+                        colour.stroke_width(1),
+                    )])
                     .map_err(draw_error)?;
             }
         }
@@ -322,8 +332,12 @@ fn marker_element<DB: DrawingBackend, C: Clone + 'static>(
     }
 }
 
-/// A tick label: the value, or 10^value on a log axis.
-fn tick_label(v: f64, log: bool) -> String {
+/// A tick label: the value, or 10^value on a log axis; on a linear axis a value within rounding
+/// of zero (relative to the axis `span`) is 0.
+fn tick_label(v: f64, log: bool, span: f64) -> String {
+    if !log && v.abs() < 1e-9 * span {
+        return "0".to_string();
+    }
     let v = if log { 10f64.powf(v) } else { v };
     let a = v.abs();
     if a != 0.0 && !(1e-2..1e4).contains(&a) {
@@ -665,6 +679,65 @@ fn viscosity(runs: &[RunResult], palette: &Palette, scaled: bool) -> Panel {
     panel
 }
 
+/// The SVG with its opaque filled rectangles (the heat-map cells, one `<rect>` line each as
+/// plotters writes them) gathered into one `<path>` per fill colour, placed where the first
+/// rectangle of that colour was: a heat map of a few thousand cells shrinks about sixfold.
+/// White rectangles (backgrounds) and anything else are left as they are; heat-map cells do not
+/// overlap, and moving a cell earlier never puts it above the lines drawn after it.
+pub fn compact_rectangles(svg: &str) -> String {
+    fn attribute<'a>(line: &'a str, name: &str) -> Option<&'a str> {
+        let key = format!(" {name}=\"");
+        let start = line.find(&key)? + key.len();
+        let len = line[start..].find('"')?;
+        Some(&line[start..start + len])
+    }
+    // The placeholder of a colour's path: a line starting with NUL, then the fill.
+    let mut paths: std::collections::HashMap<String, String> = std::collections::HashMap::new();
+    let mut lines: Vec<String> = Vec::new();
+    for line in svg.lines() {
+        let trimmed = line.trim_start();
+        let cell = trimmed.starts_with("<rect ")
+            && trimmed.ends_with("/>")
+            && attribute(trimmed, "opacity") == Some("1")
+            && attribute(trimmed, "stroke") == Some("none");
+        let parsed = cell
+            .then(|| {
+                let fill = attribute(trimmed, "fill")?;
+                let number = |n: &str| attribute(trimmed, n)?.parse::<i64>().ok();
+                let (x, y, w, h) = (
+                    number("x")?,
+                    number("y")?,
+                    number("width")?,
+                    number("height")?,
+                );
+                (fill != "#FFFFFF").then(|| (fill.to_string(), format!("M{x} {y}h{w}v{h}h-{w}z")))
+            })
+            .flatten();
+        match parsed {
+            Some((fill, d)) => {
+                if !paths.contains_key(&fill) {
+                    lines.push(format!("\u{0}{fill}"));
+                }
+                paths.entry(fill).or_default().push_str(&d);
+            }
+            None => lines.push(line.to_string()),
+        }
+    }
+    let mut out = String::with_capacity(svg.len() / 3);
+    for line in lines {
+        if let Some(fill) = line.strip_prefix('\u{0}') {
+            let d = paths.get(fill).map_or("", |d| d.as_str());
+            out.push_str(&format!(
+                "<path fill=\"{fill}\" stroke=\"none\" d=\"{d}\"/>\n"
+            ));
+        } else {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
 /// True for at least two finite, increasing cell edges.
 fn edges_usable(edges: &[f64]) -> bool {
     edges.len() >= 2 && edges.iter().all(|e| e.is_finite()) && edges.windows(2).all(|w| w[0] < w[1])
@@ -722,7 +795,7 @@ fn packing_maps(runs: &[RunResult]) -> Result<String, String> {
     }
     let columns = panels.len().clamp(1, 4);
     let rows = panels.len().div_ceil(columns).max(1);
-    let (width, height) = (360u32, 560u32);
+    let (width, height) = (360u32, 420u32);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(
@@ -783,12 +856,17 @@ where
     let Some(phi) = run.cell("packing_fraction") else {
         return Ok(());
     };
+    // Up to a little above the highest row holding material (the grid reaches the box top).
+    let top_row = (0..nz)
+        .rev()
+        .find(|&iz| (0..ny).any(|iy| phi.at(iz * ny + iy) >= 0.05))
+        .map_or(nz, |iz| (iz + 1 + nz / 20 + 1).min(nz));
     let mut chart = ChartBuilder::on(area)
         .caption(format!("(4) φ, {}", run.grain.label()), ("sans-serif", 17))
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(55)
-        .build_cartesian_2d(ye[0]..ye[ny], ze[0]..ze[nz])
+        .build_cartesian_2d(ye[0]..ye[ny], ze[0]..ze[top_row])
         .map_err(draw_error)?;
     chart
         .configure_mesh()
@@ -809,10 +887,10 @@ where
     // Runs of one level along y, merged with identical runs of the rows above: few rectangles.
     let mut rectangles = Vec::new();
     let mut open: Vec<(usize, usize, usize, usize)> = Vec::new(); // (iy, end, level, iz start)
-    for iz in 0..=nz {
+    for iz in 0..=top_row {
         let mut row = Vec::new();
         let mut iy = 0;
-        while iz < nz && iy < ny {
+        while iz < top_row && iy < ny {
             let current = level(phi.at(iz * ny + iy));
             let mut end = iy + 1;
             while end < ny && level(phi.at(iz * ny + end)) == current {
@@ -848,7 +926,7 @@ where
     ) {
         let zc = run.z_centres();
         for side in [-0.5, 0.5] {
-            let edge: Vec<(f64, f64)> = (0..nz)
+            let edge: Vec<(f64, f64)> = (0..top_row)
                 .filter_map(|iz| {
                     let (c, w) = (centre.at(iz), width.at(iz));
                     (c.is_finite() && w.is_finite()).then(|| (c + side * w, zc[iz]))
@@ -886,7 +964,7 @@ pub fn write_figures(runs: &[RunResult], out: &Path) -> Result<Vec<PathBuf>, Str
                 single,
             )?,
         ),
-        ("fig4_packing.svg", packing_maps(runs)?),
+        ("fig4_packing.svg", compact_rectangles(&packing_maps(runs)?)),
         (
             "fig5_normal_stress.svg",
             panels_svg(&normal_stresses(runs, &palette), 2, (760, 540))?,
@@ -925,4 +1003,37 @@ pub fn write_figures(runs: &[RunResult], out: &Path) -> Result<Vec<PathBuf>, Str
         written.push(path);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_heat_map_cells_gathered_by_colour() {
+        let svg = "<svg>\n<rect x=\"0\" y=\"0\" width=\"9\" height=\"9\" opacity=\"1\" fill=\"#FFFFFF\" stroke=\"none\"/>\n\
+                   <rect x=\"1\" y=\"2\" width=\"3\" height=\"4\" opacity=\"1\" fill=\"#112233\" stroke=\"none\"/>\n\
+                   <line x1=\"0\"/>\n\
+                   <rect x=\"5\" y=\"2\" width=\"3\" height=\"4\" opacity=\"1\" fill=\"#112233\" stroke=\"none\"/>\n</svg>";
+        let out = compact_rectangles(svg);
+        assert!(out.contains("fill=\"#FFFFFF\""), "{out}");
+        assert!(
+            out.contains("<path fill=\"#112233\" stroke=\"none\" d=\"M1 2h3v4h-3zM5 2h3v4h-3z\"/>"),
+            "{out}"
+        );
+        // The path stands where the first cell of its colour was, before the line.
+        assert!(out.find("<path").unwrap_or(usize::MAX) < out.find("<line").unwrap_or(0));
+        assert_eq!(out.matches("<rect").count(), 1);
+    }
+
+    #[test]
+    fn report_binning_means_and_errors() {
+        let points: Vec<(f64, f64)> = (0..6).map(|k| (k as f64, 2.0 * k as f64)).collect();
+        let bins = binned(&points, 3);
+        assert_eq!(bins.len(), 3);
+        assert!((bins[0].x - 0.5).abs() < 1e-12 && (bins[0].y - 1.0).abs() < 1e-12);
+        // Two values 0 and 2: s = √2, SE = s/√2 = 1.
+        assert!((bins[0].y_error - 1.0).abs() < 1e-12);
+        assert!(binned(&[(f64::NAN, 1.0)], 3).is_empty());
+    }
 }

@@ -491,7 +491,7 @@ impl<'a> Claims<'a> {
                 );
                 continue;
             }
-            let ars: Vec<String> = points.iter().map(|p| sig(p.0)).collect();
+            let ars: Vec<String> = points.iter().map(|p| p.0.to_string()).collect();
             let method = format!(
                 "weighted least-squares slope of {what} against AR ({}), t interval with Welch ν",
                 ars.join(", ")
@@ -960,7 +960,7 @@ fn friction_claims(c: &mut Claims) {
         c.push(
             "mu_overlapping_above_touching",
             OVERLAP,
-            format!("AR {}", sig(run.grain.aspect_ratio)),
+            format!("AR {}", run.grain.aspect_ratio),
             "μ_band(overlapping) − μ_band(touching), independent runs, Welch ν; agrees if the 95 % interval is > 0",
             describe(&d, ""),
             Some(d),
