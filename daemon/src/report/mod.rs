@@ -176,12 +176,17 @@ pub fn markdown(findings: &Findings, figures: &[PathBuf]) -> String {
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(&r.name),
             cell(&r.scene),
-            sig(r.aspect_ratio),
+            r.aspect_ratio,
             r.layout,
             r.subspheres,
             r.shear_velocity.map_or("—".to_string(), sig),
             r.complete_batches,
-            r.batch_duration.map_or("—".to_string(), sig),
+            match (r.batch_duration, r.origin) {
+                (None, _) => "—".to_string(),
+                // A recording holds no batch length: averaged time / B bounds it from above.
+                (Some(t), input::Origin::Recording) => format!("≤ {} (recording)", sig(t)),
+                (Some(t), input::Origin::FieldsJson) => sig(t),
+            },
             cell(&steady),
             range,
             r.band_cells,
@@ -358,8 +363,23 @@ mod tests {
         let out = dir.join("out");
         write_run(&dir, "ar1", &synthetic_fields(1.0, "overlapping", 1, -0.1));
         write_run(&dir, "ar3t", &synthetic_fields(3.0, "touching", 3, -5.0));
+        // A run of two grain shapes is skipped with a warning.
+        let mut mixed = synthetic_fields(2.0, "touching", 2, -5.0);
+        mixed["run"]["shapes"] = json!([
+            {"aspect_ratio": 2.0, "layout": "touching", "subspheres": 2, "count": 10},
+            {"aspect_ratio": 3.0, "layout": "touching", "subspheres": 3, "count": 10}
+        ]);
+        write_run(&dir, "mixed", &mixed);
         let outcome =
             build_report(std::slice::from_ref(&dir), &out).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            outcome
+                .warnings
+                .iter()
+                .any(|w| w.contains("mixed") && w.contains("2 kinds of grain")),
+            "{:?}",
+            outcome.warnings
+        );
         for name in [
             "fig3a_theta_x_profile.svg",
             "fig3b_theta_x_mean.svg",
@@ -411,6 +431,34 @@ mod tests {
         );
         let err = build_report(&[dir.join("missing")], &dir.join("out")).expect_err("missing");
         assert!(err.to_string().contains("missing"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn report_survives_nulls_and_empty_arrays() {
+        let dir = scratch("odd");
+        let mut odd = synthetic_fields(5.0, "overlapping", 9, -5.0);
+        odd["grid"]["y_edges"] = json!([]);
+        odd["grid"]["z_edges"] = json!([null, null]);
+        odd["cell_fields"] =
+            json!([{"name": "packing_fraction", "unit": "1", "value": [], "standard_error": []}]);
+        odd["scalars"] = json!([{"name": "n1_band", "unit": "Pa", "value": null, "standard_error": null},
+                                {"name": "theta_x_band", "unit": "rad", "value": 0.5, "standard_error": null}]);
+        odd["batches"] = json!({"names": ["theta_x_band"], "values": [[null], []]});
+        odd["complete_batches"] = json!(1);
+        odd["steady_state"] = json!(null);
+        write_run(&dir, "odd", &odd);
+        let outcome = build_report(std::slice::from_ref(&dir), &dir.join("out"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(outcome.findings.runs.len(), 1);
+        // θx in the band has a value but no error: inconclusive, not a panic or an agreement.
+        let theta = outcome
+            .findings
+            .findings
+            .iter()
+            .find(|f| f.claim == "theta_band_value")
+            .unwrap_or_else(|| panic!("theta finding"));
+        assert_eq!(theta.verdict, stats::Verdict::Inconclusive);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
