@@ -471,6 +471,10 @@ impl<'a> Claims<'a> {
                 .filter_map(|r| Some((r.grain.aspect_ratio, estimate_of(r)?)))
                 .filter(|(_, e)| e.value.is_finite())
                 .collect();
+            let members: Vec<&RunResult> = series(self.runs, layout)
+                .into_iter()
+                .filter(|r| estimate_of(r).is_some_and(|e| e.value.is_finite()))
+                .collect();
             let distinct = distinct_count(points.iter().map(|p| p.0));
             let subject = format!("{} series", layout.as_str());
             if distinct < 2 {
@@ -498,7 +502,7 @@ impl<'a> Claims<'a> {
             );
             match weighted_line_fit(&points) {
                 Some(fit) => {
-                    let note = if fit.reduced_chi_squared > 1.0 {
+                    let scaled = if fit.reduced_chi_squared > 1.0 {
                         format!(
                             "SE scaled by √χ²_red = {:.2} (scatter beyond the errors)",
                             fit.reduced_chi_squared.sqrt()
@@ -506,6 +510,7 @@ impl<'a> Claims<'a> {
                     } else {
                         String::new()
                     };
+                    let note = join_notes(&[scaled, comparability_note(&members)]);
                     let slope_unit = if unit == "1" {
                         "per unit AR".to_string()
                     } else {
@@ -535,6 +540,51 @@ impl<'a> Claims<'a> {
             }
         }
     }
+}
+
+/// The non-empty notes joined by "; ".
+fn join_notes(notes: &[String]) -> String {
+    notes
+        .iter()
+        .filter(|s| !s.is_empty())
+        .cloned()
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A warning when runs compared with each other differ in shear velocity or in the cell's
+/// width (the grid's y extent) by more than 1 %: their differences are then not only the
+/// grain's. Empty when they agree.
+pub fn comparability_note(runs: &[&RunResult]) -> String {
+    let differs = |values: Vec<f64>| {
+        let finite: Vec<f64> = values.into_iter().filter(|v| v.is_finite()).collect();
+        let low = finite.iter().copied().fold(f64::INFINITY, f64::min);
+        let high = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        finite.len() > 1 && high - low > 0.01 * high.abs()
+    };
+    let width = |r: &RunResult| match (r.y_edges.first(), r.y_edges.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => f64::NAN,
+    };
+    let mut out = Vec::new();
+    if differs(
+        runs.iter()
+            .map(|r| r.shear_velocity.unwrap_or(f64::NAN))
+            .collect(),
+    ) {
+        out.push("the runs differ in shear velocity".to_string());
+    }
+    if differs(runs.iter().map(|r| width(r)).collect()) {
+        let widths: Vec<String> = runs
+            .iter()
+            .map(|r| format!("{} {} m", r.name, sig(width(r))))
+            .collect();
+        out.push(format!(
+            "the runs' cells differ in width ({})",
+            widths.join(", ")
+        ));
+    }
+    out.join("; ")
 }
 
 /// Number of distinct values (to 1e-6) in `values`.
@@ -965,7 +1015,7 @@ fn friction_claims(c: &mut Claims) {
             describe(&d, ""),
             Some(d),
             sign_verdict(&d, Sign::Positive),
-            [a.1, b.1].into_iter().filter(|s| !s.is_empty()).collect::<Vec<_>>().join("; "),
+            join_notes(&[a.1, b.1, comparability_note(&[run, other])]),
         );
     }
     if !any {
@@ -1089,7 +1139,10 @@ fn viscosity_claims(c: &mut Claims) {
             format!("d ln η / d AR = {}", describe(&fit.slope, "")),
             Some(fit.slope),
             sign_verdict(&fit.slope, Sign::Positive),
-            note,
+            join_notes(&[
+                note,
+                comparability_note(&fits.iter().map(|f| f.0).collect::<Vec<_>>()),
+            ]),
         );
     }
 }

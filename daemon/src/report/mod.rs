@@ -232,6 +232,13 @@ pub fn markdown(findings: &Findings, figures: &[PathBuf]) -> String {
         );
     }
     let _ = writeln!(s, "\n## Figures\n");
+    let _ = writeln!(
+        s,
+        "Error bars are ±1 standard error. Local (per-cell) plots show the band cells binned along the abscissa \
+         into {} groups of about equal count per run (mean ± standard error of the mean of the group); \
+         colours mark the aspect ratio, markers the layout (● overlapping, ▲ touching, × spheres).\n",
+        figures::LOCAL_BINS
+    );
     for f in figures {
         if let Some(name) = f.file_name().and_then(|n| n.to_str()) {
             let _ = writeln!(s, "* [{name}]({name})");
