@@ -122,6 +122,8 @@ pub struct Findings {
     pub batch_checks: Vec<BatchCheck>,
     /// The claims, subject by subject.
     pub findings: Vec<Finding>,
+    /// File names of the figures written next to the findings.
+    pub figures: Vec<String>,
 }
 
 /// Scalars whose batch independence is checked (the ones the claims use).
@@ -645,6 +647,7 @@ pub fn evaluate(runs: &[RunResult], skipped: Vec<SkippedRun>) -> Findings {
         skipped,
         batch_checks,
         findings: c.out,
+        figures: Vec::new(),
     }
 }
 

@@ -89,10 +89,14 @@ pub fn build_report(inputs: &[PathBuf], out: &Path) -> Result<ReportOutcome, Com
             .partial_cmp(&(b.grain.layout.map(|l| l.as_str()), b.grain.aspect_ratio))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let findings = evaluate(&runs, skipped);
+    let mut findings = evaluate(&runs, skipped);
     let mut written = figures::write_figures(&runs, out).map_err(CommandError::Failed)?;
+    findings.figures = written
+        .iter()
+        .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(str::to_string))
+        .collect();
     let markdown_path = out.join("findings.md");
-    write_file(&markdown_path, &markdown(&findings, &written))?;
+    write_file(&markdown_path, &markdown(&findings))?;
     written.push(markdown_path);
     let json_path = out.join("findings.json");
     let json = serde_json::to_string_pretty(&findings)
@@ -145,7 +149,7 @@ pub fn claims_table(findings: &Findings) -> String {
 }
 
 /// `findings.md`: the runs, the batch checks, the claims and the figures.
-pub fn markdown(findings: &Findings, figures: &[PathBuf]) -> String {
+pub fn markdown(findings: &Findings) -> String {
     use findings::sig;
     let mut s = String::new();
     let _ = writeln!(s, "# LSC report: the paper's claims against these runs\n");
@@ -239,10 +243,8 @@ pub fn markdown(findings: &Findings, figures: &[PathBuf]) -> String {
          colours mark the aspect ratio, markers the layout (● overlapping, ▲ touching, × spheres).\n",
         figures::LOCAL_BINS
     );
-    for f in figures {
-        if let Some(name) = f.file_name().and_then(|n| n.to_str()) {
-            let _ = writeln!(s, "* [{name}]({name})");
-        }
+    for name in &findings.figures {
+        let _ = writeln!(s, "* [{name}]({name})");
     }
     s
 }
@@ -406,6 +408,12 @@ mod tests {
             assert!(outcome.written.contains(&path), "{name} not listed");
         }
         assert_eq!(outcome.findings.runs.len(), 2);
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("findings.json")).unwrap_or_default(),
+        )
+        .unwrap_or_else(|e| panic!("findings.json: {e}"));
+        assert_eq!(json["figures"].as_array().map(|a| a.len()), Some(8));
+        assert!(json["findings"].as_array().is_some_and(|a| a.len() > 15));
         let md = std::fs::read_to_string(out.join("findings.md")).unwrap_or_default();
         assert!(
             md.contains("n1_negative") && md.contains("not measured"),
