@@ -450,6 +450,30 @@ mod tests {
     }
 
     #[test]
+    fn report_reads_the_demo_recording() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/demo.mcap");
+        let file = input::InputFile {
+            path,
+            explicit: true,
+        };
+        let run = input::read_run(&file)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|s| panic!("{}", s.reason));
+        assert_eq!(run.origin, input::Origin::Recording);
+        assert_eq!(run.grain.aspect_ratio, 3.0);
+        assert_eq!(
+            run.grain.layout,
+            Some(lsc_shared::scene::Layout::Overlapping)
+        );
+        assert!(!run.band_cells().is_empty());
+        // N1 per cell and its band mean are derived from the recorded diagonal stresses.
+        let n1 = run.scalar("n1_band").unwrap_or_else(|| panic!("n1_band"));
+        assert!(n1.value.is_finite() && n1.standard_error > 0.0, "{n1:?}");
+        let check = findings::batch_check(&run, "n1_band");
+        assert_eq!(check.status, "not available (recording)");
+    }
+
+    #[test]
     fn report_survives_nulls_and_empty_arrays() {
         let dir = scratch("odd");
         let mut odd = synthetic_fields(5.0, "overlapping", 9, -5.0);
