@@ -1,4 +1,5 @@
-//! `lscd`: the LSC simulation daemon and its tools (run, sweep, verify, bench, presets, shapes).
+//! `lscd`: the LSC simulation daemon and its tools (run, sweep, report, verify, bench, presets,
+//! shapes).
 //!
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
 //! 1 anything else (including a run stopped by the stability guard). Each command lives in a
@@ -38,6 +39,8 @@ enum Command {
     /// Run a set of runs (presets, scene files, AR series) K at a time or as a Slurm job
     /// array, into one directory; an interrupted sweep carries on where it stopped.
     Sweep(Box<commands::sweep::SweepArgs>),
+    /// Figures 3–7 of the paper and its claims tested against runs (fields JSON or MCAP).
+    Report(commands::report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
         Command::Presets(args) => commands::presets::presets(args.json),
         Command::Shapes(args) => commands::shapes::shapes(args.json),
         Command::Sweep(args) => commands::sweep::sweep(*args),
+        Command::Report(args) => commands::report::report(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
