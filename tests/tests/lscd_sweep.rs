@@ -114,6 +114,39 @@ fn a_sweep_runs_its_runs_resumes_when_interrupted_and_never_reruns_a_done_one() 
         .unwrap();
     assert_eq!(before, after);
 
+    // The report reads the sweep directory: figures and findings of both runs.
+    let report = dir.join("report");
+    let o = lscd(&["report", out_s, "--out", report.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for file in [
+        "findings.md",
+        "findings.json",
+        "fig4_packing.svg",
+        "fig6b_mu.svg",
+    ] {
+        assert!(report.join(file).exists(), "{file} missing");
+    }
+    let findings = json(&report.join("findings.json"));
+    assert_eq!(
+        findings["runs"].as_array().map(Vec::len),
+        Some(2),
+        "{findings}"
+    );
+    // A fields file of another format version is refused, naming it.
+    let old = dir.join("old-fields.json");
+    let text = std::fs::read_to_string(first.join("fields.json"))
+        .unwrap()
+        .replacen("\"format_version\": 2", "\"format_version\": 1", 1);
+    std::fs::write(&old, text).unwrap();
+    let o = lscd(&[
+        "report",
+        old.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("format_version"), "{}", stderr(&o));
+
     // Another sweep into the same directory is refused.
     let o = lscd(&["sweep", &a, "--out", out_s]);
     assert_eq!(o.status.code(), Some(2));
