@@ -48,8 +48,9 @@ pub struct RunArgs {
     /// Keep serving after the end time until stopped (`lsc ctl NAME stop`, SIGTERM).
     #[arg(long)]
     pub linger: bool,
-    /// Start paused (resume with `lsc ctl NAME resume`).
-    #[arg(long)]
+    /// Start paused (resume with `lsc ctl NAME resume`; not with --headless, which has no
+    /// control to resume it).
+    #[arg(long, conflicts_with = "headless")]
     pub paused: bool,
     /// Checkpoint file (default: NAME.checkpoint.json beside the recording, or here).
     #[arg(long, value_name = "FILE")]
@@ -295,6 +296,11 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     }
 
     let services = !args.headless;
+    if args.headless && resume.as_ref().is_some_and(|c| c.paused) {
+        tracing::info!(
+            "the checkpoint was taken while paused; a headless run has no control to resume it, so it continues at once"
+        );
+    }
     // The recording: a resumed run writes the next segment beside the first unless told.
     let segment = resume.as_ref().map(|c| c.segment + 1).unwrap_or(1);
     let record_path = match (
@@ -410,7 +416,8 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             recording: recording.clone(),
         },
         linger: args.linger,
-        start_paused: args.paused || resume.as_ref().is_some_and(|c| c.paused),
+        // A headless run has no control to resume it: a checkpoint taken while paused continues.
+        start_paused: args.paused || (resume.as_ref().is_some_and(|c| c.paused) && !args.headless),
         events_before: resume.as_ref().map(|c| c.events).unwrap_or(0),
         resumed_from_step: resume.as_ref().map(|_| stats.steps),
         scene: scene.clone(),

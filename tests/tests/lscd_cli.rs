@@ -236,3 +236,43 @@ position = [0.05, 0.05, 0.05]
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("sphere 0 left the domain along z"), "{err}");
 }
+
+#[test]
+fn a_headless_run_is_never_left_paused() {
+    // `--paused` needs the control service to be resumed: refused with --headless (exit 2).
+    let o = lscd(&["run", "--headless", "--paused", "--preset", "demo"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--paused"), "{}", stderr(&o));
+    // A checkpoint taken while paused, resumed headless, runs to its end.
+    let dir = scratch("headless-paused");
+    let scene = write_file(&dir, "pair.toml", SPHERES);
+    let ck = dir.join("ck.json");
+    let o = lscd(&[
+        "run",
+        "--headless",
+        "--scene",
+        &scene,
+        "--until",
+        "0.001",
+        "--checkpoint",
+        ck.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
+    v["paused"] = serde_json::Value::Bool(true);
+    v["until"] = serde_json::json!(0.002);
+    std::fs::write(&ck, v.to_string()).unwrap();
+    let o = lscd(&[
+        "run",
+        "--headless",
+        "--resume",
+        ck.to_str().unwrap(),
+        "--until",
+        "0.002",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("continues at once"), "{err}");
+    assert!(err.contains("done: t = 0.002"), "{err}");
+}
