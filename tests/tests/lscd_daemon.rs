@@ -96,6 +96,23 @@ fn control_requests_are_answered_and_recorded() {
     other_version.version += 1;
     let r = ask(&name, other_version);
     assert_eq!(r.reply_code(), ReplyCode::VersionMismatch);
+    assert!(
+        r.message.as_str().contains("request of protocol version"),
+        "{}",
+        r.message.as_str()
+    );
+    // A wrong magic is not a version question (it once read "version 1 … speaks version 1").
+    let mut wrong_magic = request(&name, Command::Pause);
+    wrong_magic.magic = 0xdead_beef;
+    let r = ask(&name, wrong_magic);
+    assert_eq!(r.reply_code(), ReplyCode::VersionMismatch);
+    assert!(
+        r.message
+            .as_str()
+            .contains("not an LSC request: magic 0xdeadbeef"),
+        "{}",
+        r.message.as_str()
+    );
     let r = ask(
         &name,
         request(&name, Command::SetPublishRate)

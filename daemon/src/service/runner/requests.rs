@@ -30,13 +30,23 @@ impl Loop {
 
     fn answer_inner(&mut self, q: &ControlRequest) -> ControlReply {
         use ReplyCode::*;
-        if q.magic != MAGIC || q.version != PROTOCOL_VERSION {
+        if q.magic != MAGIC {
             return self.reply(
                 VersionMismatch,
                 f64::NAN,
                 format!(
-                    "request of protocol version {} (magic {:#010x}); this daemon speaks version {PROTOCOL_VERSION}: use lsc and lscd of the same release",
-                    q.version, q.magic
+                    "not an LSC request: magic {:#010x}, allowed {MAGIC:#010x} (\"LSC\\0\"); use lsc, or a client that follows the wire contract",
+                    q.magic
+                ),
+            );
+        }
+        if q.version != PROTOCOL_VERSION {
+            return self.reply(
+                VersionMismatch,
+                f64::NAN,
+                format!(
+                    "request of protocol version {}; this daemon speaks version {PROTOCOL_VERSION}: use lsc and lscd of the same release",
+                    q.version
                 ),
             );
         }
