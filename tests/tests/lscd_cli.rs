@@ -276,3 +276,40 @@ fn a_headless_run_is_never_left_paused() {
     assert!(err.contains("continues at once"), "{err}");
     assert!(err.contains("done: t = 0.002"), "{err}");
 }
+
+#[test]
+fn zero_tiny_and_endless_time_steps_are_refused_naming_time_dt() {
+    let dir = scratch("tiny-dt");
+    let cases = [
+        // A user step of 1e-300 s: never-ending.
+        (
+            "[time]\nuntil = 0.002\n",
+            "[time]\nuntil = 0.002\ndt = 1e-300\n",
+            "at least 1e-12 s",
+        ),
+        // Damping so strong that the automatic step is 0.
+        (
+            "[time]\n",
+            "[material]\nnormal_damping = 1e12\n[time]\n",
+            "auto = ",
+        ),
+        // A modulus so soft that one step outlasts the run (it once ended after 0 steps).
+        (
+            "[time]\n",
+            "[material]\nyoungs_modulus = 1e-300\n[time]\n",
+            "shorter than the run",
+        ),
+        // Too many steps for the run's length.
+        ("until = 0.002", "until = 1e6", "at most 1e9 steps"),
+    ];
+    for (k, (from, to, needle)) in cases.into_iter().enumerate() {
+        let scene = write_file(&dir, &format!("s{k}.toml"), &SPHERES.replacen(from, to, 1));
+        let o = lscd(&["run", "--headless", "--scene", &scene]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "case {k}: {err}");
+        assert!(
+            err.contains("time.dt") && err.contains(needle),
+            "case {k}: {err}"
+        );
+    }
+}

@@ -299,6 +299,61 @@ fn timestep_limits(
     (contact_time, rayleigh, limit.min(rayleigh))
 }
 
+/// Shortest time step a run accepts, s: below it the steps of any run are beyond counting (and
+/// an automatic step this short says the materials are not physical).
+pub const MIN_TIME_STEP: f64 = 1e-12;
+/// Most steps a run may take unless `--force-dt`: about 70 times the paper's 100 s at its step
+/// (1.5e7), weeks of wall time for a small scene.
+pub const MAX_STEPS: f64 = 1e9;
+
+/// Refuse a time step that is not finite, below [`MIN_TIME_STEP`], longer than the run, or that
+/// makes the run longer than [`MAX_STEPS`] steps (the last unless `force_dt`).
+fn check_step_count(
+    scene: &Scene,
+    timestep: &TimeStepReport,
+    force_dt: bool,
+) -> Result<(), SceneError> {
+    let dt = timestep.dt;
+    let value = if timestep.automatic {
+        format!("auto = {dt:e} s")
+    } else {
+        format!("{dt:e} s")
+    };
+    let hint = if timestep.automatic {
+        " (the automatic step of these materials and time.impact_speed: check youngs_modulus, \
+         normal_damping, density)"
+    } else {
+        ""
+    };
+    if !(dt.is_finite() && dt >= MIN_TIME_STEP) {
+        return Err(SceneError::new(
+            "time.dt",
+            value,
+            format!("a finite step of at least {MIN_TIME_STEP:e} s{hint}"),
+        ));
+    }
+    let until = scene.time.until;
+    if until > 0.0 && dt >= until {
+        return Err(SceneError::new(
+            "time.dt",
+            value,
+            format!("a step shorter than the run (time.until = {until} s){hint}"),
+        ));
+    }
+    let steps = until / dt;
+    if steps > MAX_STEPS && !force_dt {
+        return Err(SceneError::new(
+            "time.dt",
+            value,
+            format!(
+                "a step that keeps the run to at most {MAX_STEPS:e} steps (time.until = {until} s needs \
+                 {steps:.3e}){hint}; use --force-dt to run anyway"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Build the engine of a validated scene.
 pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneError> {
     let built = build_with_impact_speed(scene, options, scene.time.impact_speed)?;
@@ -460,6 +515,7 @@ fn build_with_impact_speed(
             }
         }
     };
+    check_step_count(scene, &timestep, options.force_dt)?;
     let (dt, automatic) = (timestep.dt, timestep.automatic);
 
     let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
