@@ -100,14 +100,18 @@ impl Material {
 #[serde(deny_unknown_fields)]
 pub struct Domain {
     /// Lower corner, m.
+    #[serde(deserialize_with = "exact_array")]
     pub min: [f64; 3],
     /// Upper corner, m.
+    #[serde(deserialize_with = "exact_array")]
     pub max: [f64; 3],
     /// Periodic axes (x, y, z); along a non-periodic axis the box only bounds the neighbour grid.
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub periodic: [bool; 3],
     /// Gravitational acceleration, m/s² (default 0, −9.81 along z for the shear cell).
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub gravity: [f64; 3],
 }
 
@@ -256,12 +260,15 @@ pub struct SphereSpec {
     /// Diameter, m.
     pub diameter: f64,
     /// Centre, m.
+    #[serde(deserialize_with = "exact_array")]
     pub position: [f64; 3],
     /// Velocity, m/s; for a fixed sphere its prescribed constant velocity.
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub velocity: [f64; 3],
     /// Angular velocity, rad/s; for a fixed sphere its prescribed spin.
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub angular_velocity: [f64; 3],
     /// Kinematic (infinitely massive): moves only with its prescribed velocity.
     #[serde(default)]
@@ -295,14 +302,17 @@ pub struct GenerateSpec {
     /// Diameter, m.
     pub diameter: f64,
     /// Lower corner of the region that holds the sphere centres' extents, m.
+    #[serde(deserialize_with = "exact_array")]
     pub region_min: [f64; 3],
     /// Upper corner of that region, m.
+    #[serde(deserialize_with = "exact_array")]
     pub region_max: [f64; 3],
     /// Placement (default random).
     #[serde(default = "default_arrangement")]
     pub arrangement: Arrangement,
     /// Initial velocity of every generated sphere, m/s.
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub velocity: [f64; 3],
     /// Material name (default "default").
     #[serde(default = "default_material_name")]
@@ -318,11 +328,14 @@ fn default_arrangement() -> Arrangement {
 #[serde(deny_unknown_fields)]
 pub struct PlaneSpec {
     /// A point of the plane, m.
+    #[serde(deserialize_with = "exact_array")]
     pub point: [f64; 3],
     /// Normal pointing to the side where the particles are (normalised on load).
+    #[serde(deserialize_with = "exact_array")]
     pub normal: [f64; 3],
     /// Wall velocity, m/s (in-plane motion drags particles through friction).
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub velocity: [f64; 3],
     /// Material name (default "default").
     #[serde(default = "default_material_name")]
@@ -377,15 +390,19 @@ pub struct BodySpec {
     /// Diameter of the sphere of equal volume, m.
     pub equivalent_diameter: f64,
     /// Centre of mass, m.
+    #[serde(deserialize_with = "exact_array")]
     pub position: [f64; 3],
     /// Orientation quaternion [w, x, y, z] taking the body axis (x) to space (normalised on load).
     #[serde(default = "identity_quaternion")]
+    #[serde(deserialize_with = "exact_array")]
     pub orientation: [f64; 4],
     /// Centre-of-mass velocity, m/s.
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub velocity: [f64; 3],
     /// Angular velocity in the space frame, rad/s.
     #[serde(default)]
+    #[serde(deserialize_with = "exact_array")]
     pub angular_velocity: [f64; 3],
     /// Material name (default "default").
     #[serde(default = "default_material_name")]
@@ -407,8 +424,10 @@ pub struct FillSpec {
     /// Diameter of the sphere of equal volume, m.
     pub equivalent_diameter: f64,
     /// Lower corner of the region the bodies must lie in, m.
+    #[serde(deserialize_with = "exact_array")]
     pub region_min: [f64; 3],
     /// Upper corner of that region, m.
+    #[serde(deserialize_with = "exact_array")]
     pub region_max: [f64; 3],
     /// Material name (default "default").
     #[serde(default = "default_material_name")]
@@ -484,6 +503,20 @@ impl fmt::Display for SceneError {
 }
 
 impl std::error::Error for SceneError {}
+
+/// Deserialize a fixed-size array, refusing extra or missing elements: serde's arrays read N
+/// elements and leave the rest unread, so `max = [1, 1, 1, 7, 8]` would pass as `[1, 1, 1]`.
+fn exact_array<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v: Vec<T> = Vec::deserialize(d)?;
+    let n = v.len();
+    v.try_into().map_err(|_| {
+        <D::Error as serde::de::Error>::invalid_length(n, &format!("exactly {N} elements").as_str())
+    })
+}
 
 fn vec_str(v: [f64; 3]) -> String {
     format!("[{}, {}, {}]", v[0], v[1], v[2])
@@ -822,6 +855,26 @@ mod tests {
     use super::*;
 
     const MINIMAL: &str = "[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n";
+
+    #[test]
+    fn arrays_of_the_wrong_length_are_refused() {
+        let scene =
+            |domain: &str| format!("name = \"x\"\n[domain]\n{domain}\n[time]\nuntil = 0.001\n");
+        let ok = scene("min = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]");
+        assert!(Scene::from_toml(&ok).is_ok());
+        for bad in [
+            "min = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0, 7.0, 8.0]",
+            "min = [0.0, 0.0]\nmax = [0.1, 0.1, 0.1]",
+            "min = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]\ngravity = [0.0, 0.0, -9.81, \"junk\"]",
+            "min = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]\nperiodic = [true, false, false, true]",
+        ] {
+            let e = Scene::from_toml(&scene(bad)).unwrap_err();
+            assert!(
+                e.contains("exactly 3 elements") || e.contains("junk"),
+                "{bad}: {e}"
+            );
+        }
+    }
 
     #[test]
     fn defaults_are_the_papers_table_one() {
