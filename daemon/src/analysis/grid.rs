@@ -233,18 +233,12 @@ impl Grid {
 
     /// Centres of the cells along y, m.
     pub fn y_centres(&self) -> Vec<f64> {
-        self.y_edges
-            .windows(2)
-            .map(|w| 0.5 * (w[0] + w[1]))
-            .collect()
+        cell_centres(&self.y_edges)
     }
 
     /// Centres of the cells along z, m.
     pub fn z_centres(&self) -> Vec<f64> {
-        self.z_edges
-            .windows(2)
-            .map(|w| 0.5 * (w[0] + w[1]))
-            .collect()
+        cell_centres(&self.z_edges)
     }
 
     /// Period in y, m.
@@ -422,6 +416,11 @@ fn span(e: &[f64], lo: f64, hi: f64) -> Option<(usize, usize)> {
     let first = slot(e, lo.max(e[0])).unwrap_or(0);
     let last = slot(e, hi).unwrap_or(n - 1);
     Some((first, last.max(first)))
+}
+
+/// Midpoints of consecutive cell edges (same unit as the edges).
+pub fn cell_centres(edges: &[f64]) -> Vec<f64> {
+    edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
 }
 
 #[cfg(test)]

@@ -391,10 +391,21 @@ impl<'a> Claims<'a> {
 
     fn not_measured(&mut self, claim: &'static str, statement: &'static str, needs: &str) {
         let note = format!("needs {needs} ({})", available(self.runs));
+        self.not_measured_in(claim, statement, "—".to_string(), note);
+    }
+
+    /// A claim that could not be measured for `subject` (a series or a run), and why.
+    fn not_measured_in(
+        &mut self,
+        claim: &'static str,
+        statement: &'static str,
+        subject: String,
+        note: String,
+    ) {
         self.push(
             claim,
             statement,
-            "—".to_string(),
+            subject,
             "—",
             "—".to_string(),
             None,
@@ -485,16 +496,7 @@ impl<'a> Claims<'a> {
                     layout.as_str(),
                     available(self.runs)
                 );
-                self.push(
-                    claim,
-                    statement,
-                    subject,
-                    "—",
-                    "—".to_string(),
-                    None,
-                    Verdict::NotMeasured,
-                    note,
-                );
+                self.not_measured_in(claim, statement, subject, note);
                 continue;
             }
             let ars: Vec<String> = points.iter().map(|p| p.0.to_string()).collect();
@@ -838,16 +840,7 @@ fn normal_stress_claims(c: &mut Claims) {
                 layout.as_str(),
                 available(c.runs)
             );
-            c.push(
-                "n3_changes_sign",
-                N3,
-                subject,
-                "—",
-                "—".into(),
-                None,
-                Verdict::NotMeasured,
-                note,
-            );
+            c.not_measured_in("n3_changes_sign", N3, subject, note);
             continue;
         }
         let (first, last) = (&points[0], &points[points.len() - 1]);
@@ -951,16 +944,7 @@ fn friction_claims(c: &mut Claims) {
                 layout.as_str(),
                 available(c.runs)
             );
-            c.push(
-                "mu_saturates",
-                SATURATES,
-                subject,
-                "—",
-                "—".into(),
-                None,
-                Verdict::NotMeasured,
-                note,
-            );
+            c.not_measured_in("mu_saturates", SATURATES, subject, note);
             continue;
         }
         let n = points.len();
@@ -1080,16 +1064,7 @@ fn viscosity_claims(c: &mut Claims) {
                 layout.as_str(),
                 available(c.runs)
             );
-            c.push(
-                "eta_rises_with_ar",
-                RISES,
-                subject,
-                "—",
-                "—".into(),
-                None,
-                Verdict::NotMeasured,
-                note,
-            );
+            c.not_measured_in("eta_rises_with_ar", RISES, subject, note);
             continue;
         }
         let low = fits

@@ -168,18 +168,12 @@ impl RunResult {
 
     /// Centres of the y cells, m.
     pub fn y_centres(&self) -> Vec<f64> {
-        self.y_edges
-            .windows(2)
-            .map(|w| 0.5 * (w[0] + w[1]))
-            .collect()
+        crate::analysis::grid::cell_centres(&self.y_edges)
     }
 
     /// Centres of the z cells, m.
     pub fn z_centres(&self) -> Vec<f64> {
-        self.z_edges
-            .windows(2)
-            .map(|w| 0.5 * (w[0] + w[1]))
-            .collect()
+        crate::analysis::grid::cell_centres(&self.z_edges)
     }
 
     /// The cell field `name`.

@@ -38,6 +38,19 @@ fn paper_shapes() -> Vec<(String, ShapeSpec)> {
         .collect()
 }
 
+/// `AR 5 overlapping (n = 9)`, `AR 1 sphere (n = 1)`: a shape in a preset's description.
+fn shape_text(shape: ShapeSpec) -> String {
+    let kind = if shape.subspheres == 1 {
+        "sphere"
+    } else {
+        shape.layout.as_str()
+    };
+    format!(
+        "AR {} {kind} (n = {})",
+        shape.aspect_ratio, shape.subspheres
+    )
+}
+
 /// A shear cell of `cells_x` × `cells_y` wall-sphere diameters filled with `count` grains of
 /// `shape`, sheared at `shear_velocity` until `until`.
 #[allow(clippy::too_many_arguments)]
@@ -163,11 +176,9 @@ pub fn presets() -> Vec<Preset> {
         let name = format!("paper-{suffix}");
         out.push(Preset {
             description: format!(
-                "paper run: {PAPER_BODIES} grains, AR {} {} (n = {}), 25 d x 25 d cell, V = {PAPER_SHEAR_VELOCITY} m/s, \
+                "paper run: {PAPER_BODIES} grains, {}, 25 d x 25 d cell, V = {PAPER_SHEAR_VELOCITY} m/s, \
                  {PAPER_DURATION} s (averages 80-100 s)",
-                shape.aspect_ratio,
-                if shape.subspheres == 1 { "sphere" } else { shape.layout.as_str() },
-                shape.subspheres
+                shape_text(shape)
             ),
             scene: cell_scene(
                 &name,
@@ -190,11 +201,9 @@ pub fn presets() -> Vec<Preset> {
         let name = format!("study-{suffix}");
         out.push(Preset {
             description: format!(
-                "reduced study: {STUDY_BODIES} grains, AR {} {} (n = {}), {STUDY_CELLS_X} d x {STUDY_CELLS_Y} d cell, \
+                "reduced study: {STUDY_BODIES} grains, {}, {STUDY_CELLS_X} d x {STUDY_CELLS_Y} d cell, \
                  V = {STUDY_SHEAR_VELOCITY} m/s, {STUDY_DURATION} s",
-                shape.aspect_ratio,
-                if shape.subspheres == 1 { "sphere" } else { shape.layout.as_str() },
-                shape.subspheres
+                shape_text(shape)
             ),
             scene: cell_scene(
                 &name,

@@ -438,25 +438,23 @@ impl Sweep {
         let name = &self.manifest.runs[k].name;
         let path = |p: PathBuf| p.display().to_string();
         let mut args: Vec<String> = vec!["run".into()];
-        match files.progress() {
-            RunProgress::Resumable { .. } => {
-                args.extend(["--resume".into(), path(files.checkpoint())]);
-            }
-            _ => {
-                args.extend(["--scene".into(), path(files.scene())]);
-                args.extend(["--record".into(), path(files.free_recording())]);
-                args.extend([
-                    "--checkpoint-every".into(),
-                    self.manifest.checkpoint_every.to_string(),
-                ]);
-            }
+        let resumes = matches!(files.progress(), RunProgress::Resumable { .. });
+        if resumes {
+            args.extend(["--resume".into(), path(files.checkpoint())]);
+        } else {
+            args.extend(["--scene".into(), path(files.scene())]);
+            args.extend(["--record".into(), path(files.free_recording())]);
+            args.extend([
+                "--checkpoint-every".into(),
+                self.manifest.checkpoint_every.to_string(),
+            ]);
         }
         args.extend(["--name".into(), name.clone()]);
         args.extend(["--checkpoint".into(), path(files.checkpoint())]);
         args.extend(["--fields-out".into(), path(files.fields())]);
         args.extend(["--final-state".into(), path(files.final_state())]);
         args.extend(["--threads".into(), threads.to_string()]);
-        if !matches!(files.progress(), RunProgress::Resumable { .. }) {
+        if !resumes {
             args.extend(self.manifest.run_args.iter().cloned());
         }
         args
