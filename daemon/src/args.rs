@@ -20,6 +20,14 @@ pub fn seconds_above_zero(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A memory bound in GiB: finite and > 0.
+pub fn gib_above_zero(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(g) if g.is_finite() && g > 0.0 => Ok(g),
+        _ => Err("allowed a finite number of GiB > 0".into()),
+    }
+}
+
 /// Shortest and longest flush interval of a recording, s.
 pub const FLUSH_INTERVAL_RANGE: (f64, f64) = (1e-3, 3600.0);
 

@@ -3,11 +3,11 @@
 
 use crate::args::{
     AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, flush_interval,
-    seconds_above_zero, seconds_at_least_zero,
+    gib_above_zero, seconds_above_zero, seconds_at_least_zero,
 };
 use crate::error::CommandError;
 use crate::physics::end_step;
-use crate::scene::{BuildOptions, build, presets};
+use crate::scene::{BuildOptions, DEFAULT_MAX_MEMORY_GIB, GIB, build, presets};
 use crate::service::checkpoint::ScheduleState;
 use crate::service::state_files::{SETTLED_STATE_KIND, SettledState};
 use crate::service::{
@@ -77,6 +77,10 @@ pub struct RunArgs {
     /// Accept a user time step above the stability limit.
     #[arg(long)]
     pub force_dt: bool,
+    /// Refuse a scene estimated to need more memory than this, GiB (default 8; the estimate is
+    /// printed with the refusal), before anything is allocated.
+    #[arg(long, value_name = "GIB", value_parser = gib_above_zero)]
+    pub max_memory: Option<f64>,
     /// Print the scene as TOML and exit.
     #[arg(long)]
     pub dump_scene: bool,
@@ -195,8 +199,14 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let start_from = args.start_from.as_ref().map(read_settled).transpose()?;
     let force_dt = args.force_dt || resume.as_ref().is_some_and(|c| c.force_dt);
 
-    let built =
-        build(&scene, BuildOptions { force_dt }).map_err(|e| bad_input(format!("scene: {e}")))?;
+    let built = build(
+        &scene,
+        BuildOptions {
+            force_dt,
+            max_memory_bytes: args.max_memory.unwrap_or(DEFAULT_MAX_MEMORY_GIB) * GIB,
+        },
+    )
+    .map_err(|e| bad_input(format!("scene: {e}")))?;
     let mut sim = built.simulation;
     let mut schedule = built.schedule;
     let mut timestep = built.timestep;

@@ -8,6 +8,8 @@ use std::fmt;
 
 /// Name of the material that `[material]` defines and that particles use unless told otherwise.
 pub const DEFAULT_MATERIAL: &str = "default";
+/// Most named materials a scene may define (ids are 16-bit; the pair table grows as the square).
+pub const MAX_NAMED_MATERIALS: usize = 1023;
 
 /// A whole scene: materials, domain, time settings and the particles and walls in it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -629,6 +631,23 @@ impl Scene {
         }
     }
 
+    fn check_inside_domain(&self, field: &str, p: [f64; 3]) -> Result<(), SceneError> {
+        let d = &self.domain;
+        if (0..3).all(|a| p[a] >= d.min[a] && p[a] <= d.max[a]) {
+            Ok(())
+        } else {
+            Err(SceneError::new(
+                field,
+                vec_str(p),
+                format!(
+                    "a point inside the domain {} .. {}",
+                    vec_str(d.min),
+                    vec_str(d.max)
+                ),
+            ))
+        }
+    }
+
     /// Range-check every field; the first problem found is returned.
     pub fn validate(&self) -> Result<(), SceneError> {
         self.material.validate("material")?;
@@ -657,6 +676,23 @@ impl Scene {
                     ),
                 ));
             }
+            if !(d.max[a] - d.min[a]).is_finite() {
+                return Err(SceneError::new(
+                    "domain.max",
+                    vec_str(d.max),
+                    format!(
+                        "a box of finite edge lengths from domain.min = {}",
+                        vec_str(d.min)
+                    ),
+                ));
+            }
+        }
+        if self.materials.len() > MAX_NAMED_MATERIALS {
+            return Err(SceneError::new(
+                "materials",
+                format!("{} materials", self.materials.len()),
+                format!("at most {MAX_NAMED_MATERIALS} named materials besides the default"),
+            ));
         }
         match self.time.dt {
             TimeStep::Auto => {}
@@ -706,19 +742,7 @@ impl Scene {
             check_finite3(&f("velocity"), sp.velocity)?;
             check_finite3(&f("angular_velocity"), sp.angular_velocity)?;
             self.check_material_name(&f("material"), &sp.material)?;
-            for a in 0..3 {
-                if sp.position[a] < d.min[a] || sp.position[a] > d.max[a] {
-                    return Err(SceneError::new(
-                        f("position"),
-                        vec_str(sp.position),
-                        format!(
-                            "a point inside the domain {} .. {}",
-                            vec_str(d.min),
-                            vec_str(d.max)
-                        ),
-                    ));
-                }
-            }
+            self.check_inside_domain(&f("position"), sp.position)?;
         }
         for (i, block) in self.generated.iter().enumerate() {
             let f = |k: &str| format!("generate[{i}].{k}");
@@ -771,6 +795,7 @@ impl Scene {
                 ));
             }
             self.check_material_name(&f("material"), &b.material)?;
+            self.check_inside_domain(&f("position"), b.position)?;
         }
         for (i, fill) in self.fills.iter().enumerate() {
             let f = |k: &str| format!("fill[{i}].{k}");
@@ -789,6 +814,8 @@ impl Scene {
                     ));
                 }
             }
+            self.check_inside_domain(&f("region_min"), fill.region_min)?;
+            self.check_inside_domain(&f("region_max"), fill.region_max)?;
             self.check_material_name(&f("material"), &fill.material)?;
         }
         if let Some(c) = &self.cell {

@@ -29,6 +29,21 @@ pub fn lscd(args: &[&str]) -> Output {
         .expect("start lscd")
 }
 
+/// Run `lscd` with `args` with its address space limited to `max_bytes` (`ulimit -v`), so an
+/// allocation beyond the bound fails (abort, exit 134) instead of passing unnoticed.
+pub fn lscd_within_memory(max_bytes: u64, args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v {} && exec \"$0\" \"$@\"",
+            max_bytes / 1024
+        ))
+        .arg(binary("lscd"))
+        .args(args)
+        .output()
+        .expect("start lscd under sh")
+}
+
 /// A fresh scratch directory for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("lsc-tests-{}-{name}", std::process::id()));

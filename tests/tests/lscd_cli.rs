@@ -1,7 +1,7 @@
 //! End-to-end tests of the `lscd` command line: headless runs, final state, verification output
 //! and the handling of bad input (exit status 2, a message naming field, value and range).
 
-use lsc_tests::{lscd, scratch, stderr, write_file};
+use lsc_tests::{lscd, lscd_within_memory, scratch, stderr, write_file};
 
 const SPHERES: &str = r#"
 name = "pair"
@@ -312,4 +312,69 @@ fn zero_tiny_and_endless_time_steps_are_refused_naming_time_dt() {
             "case {k}: {err}"
         );
     }
+}
+
+/// Scene files whose few lines imply gigabytes (issue 13, item 4): each either runs or is refused
+/// (exit 2, naming the field and the estimate) within 1 GiB of address space. Before, the 1 m box
+/// used 3.9 GB (a 1024³ neighbour grid), the 100 m box and ±1e308 aborted, `count = 1e12` tried
+/// 24 TB, 70 000 materials 196 GB and a scene with only a domain took 389 MB to refuse.
+#[test]
+fn small_scene_files_never_allocate_gigabytes() {
+    let dir = scratch("memory-bound");
+    let one_sphere = |lo: &str, hi: &str, extra: &str| {
+        format!(
+            "name = \"m\"\n[domain]\nmin = [{lo}, {lo}, {lo}]\nmax = [{hi}, {hi}, {hi}]\n\
+             [time]\nuntil = 0.0005\n[[sphere]]\ndiameter = 0.001\nposition = [0.5, 0.5, 0.5]\n{extra}"
+        )
+    };
+    let materials: String = (0..70_000).map(|i| format!("m{i} = {{}}\n")).collect();
+    let rod = "[[body]]\nequivalent_diameter = 0.01\nposition = [5.0, 0.5, 0.5]\n\
+               [body.shape]\naspect_ratio = 3.0\nlayout = \"overlapping\"\nsubspheres = 5\n";
+    let generate = "[[generate]]\ncount = 1000000000000\ndiameter = 0.001\n\
+                    region_min = [0, 0, 0]\nregion_max = [1, 1, 1]\n";
+    let demo = String::from_utf8(lscd(&["run", "--dump-scene"]).stdout).unwrap();
+    // (scene, expected exit status, what the message must name)
+    let cases: Vec<(String, i32, &str)> = vec![
+        (one_sphere("0.0", "1.0", ""), 0, ""),
+        (one_sphere("0.0", "100.0", ""), 0, ""),
+        (one_sphere("-1e308", "1e308", ""), 2, "domain.max"),
+        (one_sphere("0.0", "1.0", generate), 2, "GiB"),
+        (
+            one_sphere("0.0", "1.0", &format!("[materials]\n{materials}")),
+            2,
+            "at most 1023 named materials",
+        ),
+        (one_sphere("0.0", "1.0", rod), 2, "body[0].position"),
+        (
+            one_sphere("0.0", "1.0", "").replace("diameter = 0.001", "diameter = 5e-324"),
+            2,
+            "time.dt",
+        ),
+        (
+            "name = \"m\"\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n".to_string(),
+            2,
+            "no mobile sphere",
+        ),
+        (demo.replace("width = 0.1197", "width = 1e12"), 2, "GiB"),
+        (
+            demo.replace(
+                "wall_sphere_diameter = 0.00855",
+                "wall_sphere_diameter = 1e-6",
+            ),
+            2,
+            "GiB",
+        ),
+    ];
+    for (k, (scene, status, needle)) in cases.iter().enumerate() {
+        let path = write_file(&dir, &format!("s{k}.toml"), scene);
+        let o = lscd_within_memory(1 << 30, &["run", "--headless", "--scene", &path]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(*status), "case {k}: {err}");
+        assert!(err.contains(needle), "case {k}: {needle:?} not in {err}");
+    }
+    // The bound is a default that a flag raises: the estimate, not the limit, is the scene's.
+    let path = write_file(&dir, "big.toml", &one_sphere("0.0", "1.0", generate));
+    let o = lscd(&["run", "--headless", "--scene", &path, "--max-memory", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--max-memory"), "{}", stderr(&o));
 }

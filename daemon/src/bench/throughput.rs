@@ -111,7 +111,14 @@ fn shuffled_bed(scene: &Scene, sim: &dyn Simulation) -> Result<Box<dyn Simulatio
         })
         .collect();
     shuffled.time.dt = TimeStep::Fixed(sim.dt());
-    Ok(build(&shuffled, BuildOptions { force_dt: true })?.simulation)
+    Ok(build(
+        &shuffled,
+        BuildOptions {
+            force_dt: true,
+            ..BuildOptions::default()
+        },
+    )?
+    .simulation)
 }
 
 /// Settle `scene` for `settle` simulated seconds (a cell's walls start when settled, as in a

@@ -12,6 +12,60 @@ use rayon::prelude::*;
 /// reduction is summed in the same order whatever the pool size.
 pub const CHUNK: usize = 32;
 
+/// Most cells a search grid over `items` points gets: a few per point (a dense bed has about one
+/// point in two or three cells), so the grid's memory is bounded by the point count.
+pub(crate) fn max_grid_cells(items: usize) -> usize {
+    4 * items + 64
+}
+
+/// Cells per axis of a search grid over lengths `span` (m): as many as fit with edges of at least
+/// `reach` (m), at least one, coarsened alike on every axis until there are at most `max_cells`.
+/// Coarser cells only cost more candidate checks, never a missed pair.
+pub(crate) fn grid_cells(span: Vec3, reach: f64, max_cells: usize) -> [usize; 3] {
+    let fit = |length: f64, edge: f64| -> usize {
+        let k = (length / edge).floor();
+        if k.is_finite() && k >= 1.0 {
+            k.min(u32::MAX as f64) as usize
+        } else {
+            1
+        }
+    };
+    let mut edge = reach;
+    loop {
+        let cells = [fit(span[0], edge), fit(span[1], edge), fit(span[2], edge)];
+        let total = cells.iter().fold(1f64, |t, &c| t * c as f64);
+        if total <= max_cells as f64 || !edge.is_finite() {
+            return cells;
+        }
+        edge *= (total / max_cells as f64).cbrt().max(1.01);
+    }
+}
+
+/// Lower corner and lengths (m) the neighbour grid covers: the box along periodic axes, the
+/// finite sphere centres' extent along the others (at least a hair, so a cell has a size).
+fn grid_span(state: &SphereState, periodicity: &Periodicity) -> (Vec3, Vec3) {
+    let mut lo = periodicity.lo;
+    let mut span = periodicity.length;
+    for a in 0..3 {
+        if periodicity.periodic[a] {
+            continue;
+        }
+        let (min, max) = state
+            .position
+            .iter()
+            .map(|p| p[a])
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+        if min <= max {
+            lo[a] = min;
+            span[a] = (max - min).max(f64::MIN_POSITIVE);
+        }
+    }
+    (lo, span)
+}
+
 /// Half Verlet list with per-pair history `H`.
 #[derive(Debug, Clone)]
 pub struct VerletList<H> {
@@ -79,20 +133,21 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         let n = state.len();
         let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
         let reach = 2.0 * max_radius + self.skin;
-        // Cell grid: at least `reach` per cell so neighbours are within the 27 around.
-        let mut cells = [1usize; 3];
-        for (a, c) in cells.iter_mut().enumerate() {
-            *c = ((periodicity.length[a] / reach).floor() as usize).clamp(1, 1 << 10);
-        }
+        // Cell grid: at least `reach` per cell so neighbours are within the 27 around. It spans
+        // the box along periodic axes and the spheres' extent along the others (a small bed in
+        // a tall box gets no empty cells), with at most a few cells per sphere, so its memory
+        // follows the sphere count, not the box (a 1 m box with one 1 mm sphere had 1024³).
+        let (grid_lo, span) = grid_span(state, periodicity);
+        let cells = grid_cells(span, reach, max_grid_cells(n));
         let cell_size: Vec3 = [
-            periodicity.length[0] / cells[0] as f64,
-            periodicity.length[1] / cells[1] as f64,
-            periodicity.length[2] / cells[2] as f64,
+            span[0] / cells[0] as f64,
+            span[1] / cells[1] as f64,
+            span[2] / cells[2] as f64,
         ];
         let cell_index = |p: &Vec3| -> [usize; 3] {
             let mut c = [0usize; 3];
             for a in 0..3 {
-                let f = ((p[a] - periodicity.lo[a]) / cell_size[a]).floor();
+                let f = ((p[a] - grid_lo[a]) / cell_size[a]).floor();
                 c[a] = if !f.is_finite() {
                     0
                 } else if periodicity.periodic[a] {
@@ -309,6 +364,22 @@ mod tests {
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn grid_cells_are_at_least_the_reach_and_bounded_in_number() {
+        // A dense box: one cell per reach.
+        assert_eq!(grid_cells([1.0, 2.0, 3.0], 0.1, 1 << 20), [10, 20, 30]);
+        // A 1 m box of reach 2.5 mm with one sphere: 400³ cells once, now at most 68.
+        let cells = grid_cells([1.0; 3], 0.0025, max_grid_cells(1));
+        let total: usize = cells.iter().product();
+        assert!(total <= max_grid_cells(1), "{cells:?}");
+        assert!(cells.iter().all(|&c| 1.0 / c as f64 >= 0.0025), "{cells:?}");
+        // Degenerate spans and an infinite box get one cell, never a panic.
+        assert_eq!(
+            grid_cells([0.0, f64::INFINITY, 1e-300], 0.1, 100),
+            [1, 1, 1]
+        );
     }
 
     #[test]

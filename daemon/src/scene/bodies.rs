@@ -3,6 +3,7 @@
 
 use super::generate::Rng;
 use crate::math::{Vec3, add, norm2, sub};
+use crate::physics::neighbour::{grid_cells, max_grid_cells};
 use crate::physics::{BodySet, SphereInit, SphereState};
 use crate::shape::ShapeTemplate;
 use lsc_shared::scene::{CellSpec, Material, Scene, SceneError, ShapeSpec};
@@ -70,14 +71,17 @@ struct InsertionGrid {
 }
 
 impl InsertionGrid {
-    fn new(scene: &Scene, reach: f64) -> Self {
+    /// A grid over the domain for about `items` centres (its cell count follows them: a
+    /// domain-only scene allocated 256³ empty cells, 389 MB).
+    fn new(scene: &Scene, reach: f64, items: usize) -> Self {
         let d = &scene.domain;
-        let mut cells = [1usize; 3];
         let mut size = [0.0; 3];
         let mut length = [0.0; 3];
         for a in 0..3 {
             length[a] = d.max[a] - d.min[a];
-            cells[a] = ((length[a] / reach).floor() as usize).clamp(1, 256);
+        }
+        let cells = grid_cells(length, reach, max_grid_cells(items));
+        for a in 0..3 {
             size[a] = length[a] / cells[a] as f64;
         }
         Self {
@@ -265,7 +269,17 @@ pub fn add_bodies(
         .chain(inits.iter().map(|b| 0.5 * b.template.subsphere_diameter))
         .chain(scene.fills.iter().map(|f| f.equivalent_diameter))
         .fold(0.0, f64::max);
-    let mut grid = InsertionGrid::new(scene, 2.0 * max_radius);
+    let items = state.len()
+        + inits
+            .iter()
+            .map(|b| b.template.offsets.len())
+            .sum::<usize>()
+        + scene
+            .fills
+            .iter()
+            .map(|f| f.count.saturating_mul(f.shape.subspheres.max(1)))
+            .fold(0usize, usize::saturating_add);
+    let mut grid = InsertionGrid::new(scene, 2.0 * max_radius, items);
     for i in 0..state.len() {
         grid.insert(state.position[i], state.radius[i]);
     }

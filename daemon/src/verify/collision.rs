@@ -148,8 +148,14 @@ impl Collision {
     /// Integrate the collision with the engine and measure it.
     pub fn run(&self) -> CollisionResult {
         let scene = self.scene();
-        let built =
-            build(&scene, BuildOptions { force_dt: true }).expect("verification scene is valid");
+        let built = build(
+            &scene,
+            BuildOptions {
+                force_dt: true,
+                ..BuildOptions::default()
+            },
+        )
+        .expect("verification scene is valid");
         let mut sim = built.simulation;
         let dt = sim.dt();
         let r = self.radius;

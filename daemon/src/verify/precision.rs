@@ -652,9 +652,15 @@ fn fixed_time_sweep(
     let run_level = |n: f64| -> Result<(Vec<f64>, f64), String> {
         let mut s = scene.clone();
         s.time.dt = TimeStep::Fixed(contact_time / n);
-        let mut sim = build(&s, BuildOptions { force_dt: true })
-            .map_err(|e| format!("scene refused at dt = t_c/{n}: {e}"))?
-            .simulation;
+        let mut sim = build(
+            &s,
+            BuildOptions {
+                force_dt: true,
+                ..BuildOptions::default()
+            },
+        )
+        .map_err(|e| format!("scene refused at dt = t_c/{n}: {e}"))?
+        .simulation;
         let steps = ((coarse_steps * n / coarsest).round() as u64)
             .min(super::stability::MAX_CASE_STEPS * 4);
         let start = Instant::now();

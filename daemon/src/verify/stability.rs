@@ -161,7 +161,13 @@ pub fn build_with_step(scene: &Scene, step: StepChoice) -> Result<BuiltScene, Sc
             s.time.dt = TimeStep::Auto;
             let limit = build(&s, BuildOptions::default())?.timestep.stability_limit;
             s.time.dt = TimeStep::Fixed(factor * limit);
-            build(&s, BuildOptions { force_dt: force })
+            build(
+                &s,
+                BuildOptions {
+                    force_dt: force,
+                    ..BuildOptions::default()
+                },
+            )
         }
     }
 }
