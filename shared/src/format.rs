@@ -17,9 +17,57 @@ pub fn duration(seconds: f64) -> String {
     }
 }
 
+/// A number as an error message echoes it: the shortest text that reads back to the same value,
+/// in exponent form when long (`1e300`, not 301 digits; `7.796158191784612e-6`).
+pub fn number(v: f64) -> String {
+    let plain = v.to_string();
+    let short = format!("{v:e}");
+    if plain.len() <= short.len() {
+        plain
+    } else {
+        short
+    }
+}
+
+/// Longest text an error message echoes of what it was given, characters.
+pub const MAX_ECHOED_CHARS: usize = 80;
+
+/// Given text as an error message echoes it: quoted, cut after [`MAX_ECHOED_CHARS`] characters
+/// with its full length said (a 10 MB name is not echoed whole).
+pub fn echoed(text: &str) -> String {
+    match text.char_indices().nth(MAX_ECHOED_CHARS) {
+        None => format!("{text:?}"),
+        Some((cut, _)) => format!("{:?}… ({} bytes)", &text[..cut], text.len()),
+    }
+}
+
+/// [`echoed`] for text that is already formatted (no quotes added).
+pub fn cut_for_echo(text: &str) -> String {
+    match text.char_indices().nth(MAX_ECHOED_CHARS) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}… ({} bytes)", &text[..cut], text.len()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn echoed_values_stay_short() {
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(0.35), "0.35");
+        assert_eq!(number(10.0), "10");
+        assert_eq!(number(7.796158191784612e-6), "7.796158191784612e-6");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(echoed("demo"), "\"demo\"");
+        let long = "x".repeat(10 << 20);
+        let e = echoed(&long);
+        assert!(e.len() < 120 && e.ends_with("(10485760 bytes)"), "{e}");
+        assert!(cut_for_echo(&long).len() < 120);
+        // Cut on a character boundary.
+        assert!(echoed(&"é".repeat(200)).contains("(400 bytes)"));
+    }
 
     #[test]
     fn durations_read_well() {

@@ -2,6 +2,7 @@
 //! Table I) and its validation. Every field is range-checked here, once, so that the engine never
 //! sees a value it cannot handle; errors name the field, the value and what is allowed.
 
+use crate::format::{cut_for_echo, number};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -499,7 +500,9 @@ impl fmt::Display for SceneError {
         write!(
             f,
             "{} = {}: allowed {}",
-            self.field, self.value, self.allowed
+            cut_for_echo(&self.field),
+            cut_for_echo(&self.value),
+            self.allowed
         )
     }
 }
@@ -521,14 +524,14 @@ where
 }
 
 fn vec_str(v: [f64; 3]) -> String {
-    format!("[{}, {}, {}]", v[0], v[1], v[2])
+    format!("[{}, {}, {}]", number(v[0]), number(v[1]), number(v[2]))
 }
 
 fn check_positive(field: &str, v: f64) -> Result<(), SceneError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SceneError::new(field, v, "a finite number > 0"))
+        Err(SceneError::new(field, number(v), "a finite number > 0"))
     }
 }
 
@@ -536,7 +539,7 @@ fn check_non_negative(field: &str, v: f64) -> Result<(), SceneError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(SceneError::new(field, v, "a finite number >= 0"))
+        Err(SceneError::new(field, number(v), "a finite number >= 0"))
     }
 }
 
@@ -556,7 +559,7 @@ impl Material {
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return Err(SceneError::new(
                 format!("{prefix}.poisson_ratio"),
-                nu,
+                number(nu),
                 "a number in (-1, 0.5)",
             ));
         }
@@ -564,7 +567,7 @@ impl Material {
         if !(mu.is_finite() && (0.0..=10.0).contains(&mu)) {
             return Err(SceneError::new(
                 format!("{prefix}.friction"),
-                mu,
+                number(mu),
                 "a number in [0, 10]",
             ));
         }
@@ -706,7 +709,7 @@ impl Scene {
         if !(s.is_finite() && s > 0.0 && s <= 2.0) {
             return Err(SceneError::new(
                 "neighbour.skin_fraction",
-                s,
+                number(s),
                 "a number in (0, 2]",
             ));
         }
@@ -717,14 +720,14 @@ impl Scene {
         {
             return Err(SceneError::new(
                 "guard.max_overlap_fraction",
-                g.max_overlap_fraction,
+                number(g.max_overlap_fraction),
                 "a number in (0, 0.5]",
             ));
         }
         if !(g.kinetic_energy_jump.is_finite() && g.kinetic_energy_jump > 1.0) {
             return Err(SceneError::new(
                 "guard.kinetic_energy_jump",
-                g.kinetic_energy_jump,
+                number(g.kinetic_energy_jump),
                 "a finite number > 1",
             ));
         }
@@ -827,7 +830,7 @@ impl Scene {
             if !(v.is_finite() && v.abs() <= 10.0) {
                 return Err(SceneError::new(
                     "cell.shear_velocity",
-                    v,
+                    number(v),
                     "a number of m/s in [-10, 10]",
                 ));
             }
@@ -840,7 +843,7 @@ impl Scene {
             if (cells_x - cells_x.round()).abs() > 1e-6 || cells_x.round() < 3.0 {
                 return Err(SceneError::new(
                     "cell.length",
-                    c.length,
+                    number(c.length),
                     format!(
                         "a whole number (>= 3) of wall sphere diameters ({} m)",
                         c.wall_sphere_diameter
@@ -850,7 +853,7 @@ impl Scene {
             if c.width < 2.0 * c.wall_sphere_diameter {
                 return Err(SceneError::new(
                     "cell.width",
-                    c.width,
+                    number(c.width),
                     format!(
                         "at least two wall sphere diameters ({} m)",
                         2.0 * c.wall_sphere_diameter

@@ -378,3 +378,34 @@ fn small_scene_files_never_allocate_gigabytes() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--max-memory"), "{}", stderr(&o));
 }
+
+/// Error messages echo what they were given in short (issue 13, item 12): `friction = 1e300` was
+/// echoed as 301 digits, `--until 1e300` too, and a long `--name` whole.
+#[test]
+fn huge_values_and_names_are_echoed_short() {
+    let dir = scratch("echo-short");
+    let scene = write_file(
+        &dir,
+        "s.toml",
+        &SPHERES.replacen("[time]", "[material]\nfriction = 1e300\n[time]", 1),
+    );
+    let o = lscd(&["run", "--headless", "--scene", &scene]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("material.friction = 1e300: allowed"), "{err}");
+    let scene = write_file(&dir, "t.toml", SPHERES);
+    let o = lscd(&["run", "--headless", "--scene", &scene, "--until", "1e300"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("time.until = 1e300 s"), "{err}");
+    // (an argument is at most 128 kB on Linux)
+    let name = "x".repeat(100_000);
+    let o = lscd(&["run", "--headless", "--scene", &scene, "--name", &name]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.len() < 1000 && err.contains("(100000 bytes)"),
+        "{}",
+        err.len()
+    );
+}

@@ -408,11 +408,12 @@ fn check_step_count(
         ));
     }
     let until = scene.time.until;
+    let until_text = lsc_shared::format::number(until);
     if until > 0.0 && dt >= until {
         return Err(SceneError::new(
             "time.dt",
             value,
-            format!("a step shorter than the run (time.until = {until} s){hint}"),
+            format!("a step shorter than the run (time.until = {until_text} s){hint}"),
         ));
     }
     let steps = until / dt;
@@ -421,7 +422,7 @@ fn check_step_count(
             "time.dt",
             value,
             format!(
-                "a step that keeps the run to at most {MAX_STEPS:e} steps (time.until = {until} s needs \
+                "a step that keeps the run to at most {MAX_STEPS:e} steps (time.until = {until_text} s needs \
                  {steps:.3e}){hint}; use --force-dt to run anyway"
             ),
         ));

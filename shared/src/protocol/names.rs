@@ -17,8 +17,8 @@ impl fmt::Display for NameError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "daemon name = {:?}: allowed 1 to {MAX_DAEMON_NAME} characters of A–Z, a–z, 0–9, '.', '_', '-'",
-            self.name
+            "daemon name = {}: allowed 1 to {MAX_DAEMON_NAME} characters of A–Z, a–z, 0–9, '.', '_', '-'",
+            crate::format::echoed(&self.name)
         )
     }
 }
