@@ -1,9 +1,8 @@
 //! Multisphere bodies and the shear cell in a scene: explicit bodies, random filling with
 //! non-overlapping positions and orientations, and the two L-shaped walls of kinematic spheres.
 
-use super::generate::Rng;
-use crate::math::{Vec3, add, norm2, sub};
-use crate::physics::neighbour::{grid_cells, max_grid_cells};
+use super::generate::{InsertionGrid, MAX_FAILED_TRIALS, Rng};
+use crate::math::{Vec3, add, norm2};
 use crate::physics::{BodySet, SphereInit, SphereState};
 use crate::shape::ShapeTemplate;
 use lsc_shared::scene::{CellSpec, Material, Scene, SceneError, ShapeSpec};
@@ -59,103 +58,6 @@ fn random_orientation(rng: &mut Rng) -> [f64; 4] {
         b * (tau * u3).cos(),
     ]
 }
-
-/// Hash grid of sphere centres for overlap checks during insertion.
-struct InsertionGrid {
-    lo: Vec3,
-    size: Vec3,
-    cells: [usize; 3],
-    periodic: [bool; 3],
-    length: Vec3,
-    items: Vec<Vec<(Vec3, f64)>>,
-}
-
-impl InsertionGrid {
-    /// A grid over the domain for about `items` centres (its cell count follows them: a
-    /// domain-only scene allocated 256³ empty cells, 389 MB).
-    fn new(scene: &Scene, reach: f64, items: usize) -> Self {
-        let d = &scene.domain;
-        let mut size = [0.0; 3];
-        let mut length = [0.0; 3];
-        for a in 0..3 {
-            length[a] = d.max[a] - d.min[a];
-        }
-        let cells = grid_cells(length, reach, max_grid_cells(items));
-        for a in 0..3 {
-            size[a] = length[a] / cells[a] as f64;
-        }
-        Self {
-            lo: d.min,
-            size,
-            cells,
-            periodic: d.periodic,
-            length,
-            items: vec![Vec::new(); cells[0] * cells[1] * cells[2]],
-        }
-    }
-
-    fn cell(&self, p: Vec3) -> [i64; 3] {
-        let mut c = [0i64; 3];
-        for a in 0..3 {
-            let f = ((p[a] - self.lo[a]) / self.size[a]).floor() as i64;
-            c[a] = if self.periodic[a] {
-                f.rem_euclid(self.cells[a] as i64)
-            } else {
-                f.clamp(0, self.cells[a] as i64 - 1)
-            };
-        }
-        c
-    }
-
-    fn flat(&self, c: [i64; 3]) -> usize {
-        (c[2] as usize * self.cells[1] + c[1] as usize) * self.cells[0] + c[0] as usize
-    }
-
-    fn insert(&mut self, p: Vec3, r: f64) {
-        let k = self.flat(self.cell(p));
-        self.items[k].push((p, r));
-    }
-
-    fn overlaps(&self, p: Vec3, r: f64) -> bool {
-        let c = self.cell(p);
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let mut q = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    let mut inside = true;
-                    for a in 0..3 {
-                        let m = self.cells[a] as i64;
-                        if q[a] < 0 || q[a] >= m {
-                            if self.periodic[a] {
-                                q[a] = q[a].rem_euclid(m);
-                            } else {
-                                inside = false;
-                            }
-                        }
-                    }
-                    if !inside {
-                        continue;
-                    }
-                    for (o, ro) in &self.items[self.flat(q)] {
-                        let mut d = sub(p, *o);
-                        for a in 0..3 {
-                            if self.periodic[a] {
-                                d[a] -= self.length[a] * (d[a] / self.length[a]).round();
-                            }
-                        }
-                        if norm2(d) < (r + ro) * (r + ro) {
-                            return true;
-                        }
-                    }
-                }
-            }
-        }
-        false
-    }
-}
-
-/// Consecutive failed random trials after which the filling gives up (the region is full).
-const MAX_FAILED_TRIALS: usize = 20_000;
 
 /// How many wall spheres make up the cell, per half.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

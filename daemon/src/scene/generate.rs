@@ -3,6 +3,7 @@
 
 use crate::math::{Vec3, norm2, sub};
 use crate::physics::SphereState;
+use crate::physics::neighbour::{grid_cells, max_grid_cells};
 use lsc_shared::scene::{Arrangement, GenerateSpec, Scene};
 
 /// Seeded pseudo-random generator (xoshiro256**, seeded by SplitMix64): small, fast, and the same
@@ -57,7 +58,7 @@ const LATTICE_SPACING: f64 = 1.05;
 /// Largest random displacement of a lattice site in diameters.
 const LATTICE_JITTER: f64 = 0.02;
 /// Consecutive failed random trials after which random sequential addition gives up.
-const MAX_FAILED_TRIALS: usize = 20_000;
+pub(super) const MAX_FAILED_TRIALS: usize = 20_000;
 
 /// Centres for one generated block that overlap neither each other nor the spheres already in
 /// `existing`. On failure returns how many could be placed.
@@ -70,6 +71,20 @@ pub fn place_spheres(
     match spec.arrangement {
         Arrangement::Lattice => lattice(spec, scene, rng),
         Arrangement::Random => random(spec, existing, scene, rng),
+    }
+}
+
+/// Most lattice sites along one axis: 2²¹, so that the sites of a box (2⁶³) fit a count.
+const MAX_LATTICE_SITES_PER_AXIS: f64 = (1u64 << 21) as f64;
+
+/// Whole lattice sites in `spacings` (floored), at most [`MAX_LATTICE_SITES_PER_AXIS`] (a
+/// diameter of 5e-324 made the count overflow).
+fn lattice_sites(spacings: f64) -> usize {
+    let n = spacings.floor();
+    if n.is_nan() || n < 0.0 {
+        0
+    } else {
+        n.min(MAX_LATTICE_SITES_PER_AXIS) as usize
     }
 }
 
@@ -86,11 +101,11 @@ fn lattice(spec: &GenerateSpec, scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3
             && spec.region_max[ax] >= scene.domain.max[ax];
         if full {
             // The lattice closes on itself across the periodic boundary.
-            count[ax] = ((len / a).floor() as usize).max(1);
+            count[ax] = lattice_sites(len / a).max(1);
             spacing[ax] = len / count[ax] as f64;
             start[ax] = spec.region_min[ax] + 0.5 * spacing[ax];
         } else {
-            count[ax] = ((len - d) / a).floor() as usize + 1;
+            count[ax] = lattice_sites((len - d) / a + 1.0);
             start[ax] =
                 spec.region_min[ax] + 0.5 * d + 0.5 * (len - d - (count[ax] - 1) as f64 * a);
         }
@@ -127,38 +142,11 @@ fn random(
     rng: &mut Rng,
 ) -> Result<Vec<Vec3>, usize> {
     let r = 0.5 * spec.diameter;
-    let dom = &scene.domain;
     let max_r = existing.radius.iter().cloned().fold(r, f64::max);
-    // Uniform hash grid over the domain with cells of at least two largest radii.
-    let mut cells = [1usize; 3];
-    let mut size = [0.0; 3];
-    for a in 0..3 {
-        let len = dom.max[a] - dom.min[a];
-        cells[a] = ((len / (2.0 * max_r)).floor() as usize).clamp(1, 512);
-        size[a] = len / cells[a] as f64;
-    }
-    let cell_of = |p: &Vec3| -> [i64; 3] {
-        let mut c = [0i64; 3];
-        for a in 0..3 {
-            c[a] = (((p[a] - dom.min[a]) / size[a]).floor() as i64).clamp(0, cells[a] as i64 - 1);
-        }
-        c
-    };
-    let flat =
-        |c: [i64; 3]| ((c[2] as usize * cells[1]) + c[1] as usize) * cells[0] + c[0] as usize;
-    let mut grid: Vec<Vec<(Vec3, f64)>> = vec![Vec::new(); cells[0] * cells[1] * cells[2]];
+    let mut grid = InsertionGrid::new(scene, 2.0 * max_r, existing.len() + spec.count);
     for i in 0..existing.len() {
-        grid[flat(cell_of(&existing.position[i]))].push((existing.position[i], existing.radius[i]));
+        grid.insert(existing.position[i], existing.radius[i]);
     }
-    let min_image = |mut d: Vec3| {
-        for a in 0..3 {
-            if dom.periodic[a] {
-                let l = dom.max[a] - dom.min[a];
-                d[a] -= l * (d[a] / l).round();
-            }
-        }
-        d
-    };
     let mut out = Vec::with_capacity(spec.count);
     let mut failed = 0usize;
     while out.len() < spec.count {
@@ -170,17 +158,85 @@ fn random(
         for a in 0..3 {
             p[a] = rng.range(spec.region_min[a] + r, spec.region_max[a] - r);
         }
-        let c = cell_of(&p);
-        let mut free = true;
-        'scan: for dz in -1..=1 {
+        if !grid.overlaps(p, r) {
+            grid.insert(p, r);
+            out.push(p);
+            failed = 0;
+        }
+    }
+    Ok(out)
+}
+
+/// Hash grid of sphere centres for overlap checks during insertion (generated spheres and filled
+/// bodies alike).
+pub(super) struct InsertionGrid {
+    lo: Vec3,
+    size: Vec3,
+    cells: [usize; 3],
+    periodic: [bool; 3],
+    length: Vec3,
+    items: Vec<Vec<(Vec3, f64)>>,
+}
+
+impl InsertionGrid {
+    /// A grid over the domain for about `items` centres (its cell count follows them: a
+    /// domain-only scene allocated 256³ empty cells, 389 MB).
+    pub(super) fn new(scene: &Scene, reach: f64, items: usize) -> Self {
+        let d = &scene.domain;
+        let mut size = [0.0; 3];
+        let mut length = [0.0; 3];
+        for a in 0..3 {
+            length[a] = d.max[a] - d.min[a];
+        }
+        let cells = grid_cells(length, reach, max_grid_cells(items));
+        for a in 0..3 {
+            size[a] = length[a] / cells[a] as f64;
+        }
+        Self {
+            lo: d.min,
+            size,
+            cells,
+            periodic: d.periodic,
+            length,
+            items: vec![Vec::new(); cells[0] * cells[1] * cells[2]],
+        }
+    }
+
+    fn cell(&self, p: Vec3) -> [i64; 3] {
+        let mut c = [0i64; 3];
+        for a in 0..3 {
+            let f = ((p[a] - self.lo[a]) / self.size[a]).floor() as i64;
+            c[a] = if self.periodic[a] {
+                f.rem_euclid(self.cells[a] as i64)
+            } else {
+                f.clamp(0, self.cells[a] as i64 - 1)
+            };
+        }
+        c
+    }
+
+    fn flat(&self, c: [i64; 3]) -> usize {
+        (c[2] as usize * self.cells[1] + c[1] as usize) * self.cells[0] + c[0] as usize
+    }
+
+    /// Add a sphere of radius `r` at `p`.
+    pub(super) fn insert(&mut self, p: Vec3, r: f64) {
+        let k = self.flat(self.cell(p));
+        self.items[k].push((p, r));
+    }
+
+    /// Whether a sphere of radius `r` at `p` overlaps one inserted before (periodic images too).
+    pub(super) fn overlaps(&self, p: Vec3, r: f64) -> bool {
+        let c = self.cell(p);
+        for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
                     let mut q = [c[0] + dx, c[1] + dy, c[2] + dz];
                     let mut inside = true;
                     for a in 0..3 {
-                        let m = cells[a] as i64;
+                        let m = self.cells[a] as i64;
                         if q[a] < 0 || q[a] >= m {
-                            if dom.periodic[a] {
+                            if self.periodic[a] {
                                 q[a] = q[a].rem_euclid(m);
                             } else {
                                 inside = false;
@@ -190,21 +246,20 @@ fn random(
                     if !inside {
                         continue;
                     }
-                    for (o, ro) in &grid[flat(q)] {
-                        let need = r + ro;
-                        if norm2(min_image(sub(p, *o))) < need * need {
-                            free = false;
-                            break 'scan;
+                    for (o, ro) in &self.items[self.flat(q)] {
+                        let mut d = sub(p, *o);
+                        for a in 0..3 {
+                            if self.periodic[a] {
+                                d[a] -= self.length[a] * (d[a] / self.length[a]).round();
+                            }
+                        }
+                        if norm2(d) < (r + ro) * (r + ro) {
+                            return true;
                         }
                     }
                 }
             }
         }
-        if free {
-            grid[flat(c)].push((p, r));
-            out.push(p);
-            failed = 0;
-        }
+        false
     }
-    Ok(out)
 }
