@@ -194,10 +194,14 @@ struct Loop {
     headline: ([(f64, f64); 3], f64),
 }
 
+/// Longest period a rate may have, s (a century): beyond it a rate never comes due, and an
+/// `Instant` plus a longer period may overflow (1e-19 Hz panicked the simulation thread).
+const MAX_INTERVAL_S: f64 = 100.0 * 365.25 * 86_400.0;
+
 /// The period of a rate of `hz`; `None` for 0 (off) and for rates so low that their period is
-/// beyond what a `Duration` holds (it would never come due anyway).
+/// beyond [`MAX_INTERVAL_S`] (it would never come due anyway).
 fn interval(hz: f64) -> Option<Duration> {
-    if hz > 0.0 {
+    if hz > 0.0 && 1.0 / hz <= MAX_INTERVAL_S {
         Duration::try_from_secs_f64(1.0 / hz).ok()
     } else {
         None
@@ -1164,6 +1168,8 @@ mod tests {
         assert_eq!(interval(f64::NAN), None);
         // A period beyond what a Duration holds: never due.
         assert_eq!(interval(1e-30), None);
+        // Found by the control fuzz suite: a period that fits a Duration but not an Instant.
+        assert_eq!(interval(1e-19), None);
         assert!(interval(1e-12).is_some());
     }
 }
