@@ -8,13 +8,16 @@
 //! - [`fields`]: the catalogue of averages and the layout of the fields slice; imports
 //!   [`protocol`] (the fields header, protocol errors);
 //! - [`record`]: the MCAP encoding; imports [`protocol`] and [`fields`];
-//! - [`format`]: text forms of quantities (durations) for both programs; imports nothing.
+//! - [`format`]: text forms of quantities (durations) for both programs; imports nothing;
+//! - [`bus`]: where one user's iceoryx2 shared memory lives and how every process makes its
+//!   node; imports nothing.
 //!
 //! So `protocol ← fields ← record`, with `scene` beside them.
 
 // Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bus;
 pub mod fields;
 pub mod format;
 pub mod protocol;
