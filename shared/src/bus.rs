@@ -239,8 +239,9 @@ impl Bus {
         }
     }
 
-    /// The management segments of this bus in `/dev/shm` (one per iceoryx2 version).
-    fn management_segments(&self) -> Vec<PathBuf> {
+    /// The management segments of this bus in `/dev/shm` (one per iceoryx2 version that used
+    /// it): what [`Bus::node`] checks before and secures after making a node.
+    pub fn management_segments(&self) -> Vec<PathBuf> {
         let suffix = self.config.global.node.global_mgmt_suffix.to_string();
         let Ok(entries) = std::fs::read_dir(SHM_DIRECTORY) else {
             return Vec::new();

@@ -152,10 +152,7 @@ pub mod client {
 
     fn node() -> Node<ipc::Service> {
         iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
-        NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .expect("iceoryx2 node")
+        lsc_shared::bus::node(None, lsc_shared::bus::DEFAULT_NODE_TIMEOUT).expect("iceoryx2 node")
     }
 
     /// The latest status of daemon `name`, if it serves one.
@@ -251,10 +248,7 @@ pub mod client {
     pub fn attach_and_hold(name: &str, node_name: &str) -> ! {
         iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
         let names = ServiceNames::new(name).expect("name");
-        let node = NodeBuilder::new()
-            .name(&node_name.try_into().expect("node name"))
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
+        let node = lsc_shared::bus::node(Some(node_name), lsc_shared::bus::DEFAULT_NODE_TIMEOUT)
             .expect("node");
         let req = client_requirements().expect("requirements");
         let status_name: ServiceName = names.status.as_str().try_into().expect("service name");
@@ -289,7 +283,8 @@ pub mod client {
     /// Nodes called `node_name` known to iceoryx2 (alive or dead, not yet cleaned up).
     pub fn nodes_named(node_name: &str) -> usize {
         let mut n = 0;
-        let _ = Node::<ipc::Service>::list(iceoryx2::config::Config::global_config(), |state| {
+        let bus = lsc_shared::bus::bus().expect("bus");
+        let _ = Node::<ipc::Service>::list(bus.config(), |state| {
             use iceoryx2::node::NodeView;
             let details = match &state {
                 NodeState::Alive(v) => v.details().clone(),

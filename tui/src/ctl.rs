@@ -108,7 +108,7 @@ pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
     lsc_shared::protocol::validate_daemon_name(&args.name)
         .map_err(|e| Failure::rejected(e.to_string()))?;
     if args.command == CtlCommand::Status {
-        let client = Client::new()?;
+        let client = Client::with_timeout(timeout)?;
         let status = client.status(&args.name, timeout)?;
         return Ok(if args.json {
             format!("{}\n", status_json(&args.name, &status))
@@ -117,7 +117,7 @@ pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
         });
     }
     let request = request_of(&args.command)?;
-    let client = Client::new()?;
+    let client = Client::with_timeout(timeout)?;
     let reply = client.control(&args.name, request, timeout)?;
     let command = Command::from_code(request.command).map_or("?", Command::name);
     let text = if args.json {

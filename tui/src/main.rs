@@ -3,7 +3,7 @@
 use clap::Parser;
 use lsc_tui::app::{App, SourceKind};
 use lsc_tui::cli::{Cli, CliCommand};
-use lsc_tui::client::{Client, LIST_STATUS_WAIT};
+use lsc_tui::client::{Client, LIST_STATUS_WAIT, nobody_running};
 use lsc_tui::failure::Failure;
 use lsc_tui::palette::Palette;
 use lsc_tui::source::{self, LiveSource, Recording, ReplaySource, SPEEDS};
@@ -32,7 +32,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Some(CliCommand::List { json }) => {
             let text = ctl::list(json)?;
             if text.is_empty() && !json {
-                eprintln!("lsc: no daemon is running (start one with `lsc demo` or `lscd run`)");
+                eprintln!("lsc: {}", nobody_running());
             }
             print!("{text}");
             Ok(())
@@ -79,9 +79,7 @@ fn choose_daemon() -> Result<String, Failure> {
         .filter(|d| d.status.is_some())
         .collect();
     match daemons.len() {
-        0 => Err(Failure::no_daemon(
-            "no daemon is running: `lsc demo` starts the demo, `lscd run` any scene",
-        )),
+        0 => Err(Failure::no_daemon(nobody_running())),
         1 => Ok(daemons[0].name.clone()),
         n => {
             if !std::io::stdin().is_terminal() {

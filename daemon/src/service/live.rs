@@ -4,6 +4,7 @@
 
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use lsc_shared::bus::{self, BusError, DEFAULT_NODE_TIMEOUT};
 use lsc_shared::protocol::{
     EventFrame, FieldsHeader, INITIAL_FIELDS_SLICE, ParticlesHeader, ServiceNames, StatusFrame,
     Stream, client_requirements, events_service, fields_service, notify_service, particles_service,
@@ -29,6 +30,8 @@ pub struct LivePorts {
 pub enum OpenError {
     /// Another daemon of this name is running.
     NameTaken(String),
+    /// The bus cannot be used (permission, damage, timeout).
+    Bus(BusError),
     /// Anything else (shared memory, a client of another protocol version holding the service).
     Other(String),
 }
@@ -37,23 +40,15 @@ impl std::fmt::Display for OpenError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::NameTaken(s) | Self::Other(s) => f.write_str(s),
+            Self::Bus(e) => write!(f, "{e}"),
         }
     }
 }
 
-/// A node of this process with the signal handling left to us (tokio handles SIGINT/SIGTERM).
-pub fn daemon_node(name: &str) -> Result<Node<ipc::Service>, String> {
-    let node_name = format!("lscd/{name}");
-    let node = NodeBuilder::new()
-        .name(
-            &node_name
-                .as_str()
-                .try_into()
-                .map_err(|e| format!("node name {node_name}: {e:?}"))?,
-        )
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| format!("cannot create an iceoryx2 node: {e:?}"))?;
+/// A node `lscd/NAME` of this process on the user's bus (signal handling left to us: tokio
+/// handles SIGINT/SIGTERM), made within [`DEFAULT_NODE_TIMEOUT`].
+pub fn daemon_node(name: &str) -> Result<Node<ipc::Service>, BusError> {
+    let node = bus::node(Some(&format!("lscd/{name}")), DEFAULT_NODE_TIMEOUT)?;
     // Resources of daemons and clients that died (SIGKILL) are removed before we look.
     node.try_cleanup_dead_nodes();
     Ok(node)
@@ -64,7 +59,7 @@ impl LivePorts {
     /// them.
     pub fn open(name: &str) -> Result<Self, OpenError> {
         let names = ServiceNames::new(name).map_err(|e| OpenError::Other(e.to_string()))?;
-        let node = daemon_node(name).map_err(OpenError::Other)?;
+        let node = daemon_node(name).map_err(OpenError::Bus)?;
         let attrs = client_requirements().map_err(|e| OpenError::Other(e.to_string()))?;
         let other = |what: &str, e: &dyn std::fmt::Debug| {
             OpenError::Other(format!(

@@ -95,6 +95,10 @@ pub fn serve(
             let _ = sim_thread.join();
             return Err(CommandError::Failed(m));
         }
+        Ok(Err(OpenError::Bus(e))) => {
+            let _ = sim_thread.join();
+            return Err(e.into());
+        }
         Err(_) => {
             return Err(CommandError::Failed(
                 "the simulation thread ended early".into(),
@@ -192,7 +196,7 @@ async fn signals(
 async fn control(daemon: String, inbox: std::sync::mpsc::Sender<Inbox>) {
     let serve = || -> Result<_, String> {
         let names = ServiceNames::new(&daemon).map_err(|e| e.to_string())?;
-        let node = daemon_node(&format!("{daemon}/control"))?;
+        let node = daemon_node(&format!("{daemon}/control")).map_err(|e| e.to_string())?;
         let attrs = client_requirements().map_err(|e| e.to_string())?;
         let name: ServiceName = names
             .control

@@ -18,6 +18,27 @@ pub const EVENT_HISTORY: usize = 64;
 /// Largest grid the fields service is sized for at first (it grows by powers of two).
 pub const INITIAL_FIELDS_SLICE: usize = 64 * 1024;
 
+/// Clients reading one daemon's status, events and notifications at once (a subscriber or
+/// listener each): `lsc ctl N status`, `lsc list`, attached views, sweep watchers. The next one
+/// is told "too many clients".
+pub const MAX_STATUS_READERS: usize = 64;
+/// Attached views (`lsc attach`, `lsc demo`) of one daemon at once: the fields and particles
+/// subscribers, which are the large ones in shared memory (each slot reserves room for a few
+/// frames of up to megabytes).
+pub const MAX_VIEWS: usize = 16;
+/// Clients holding one daemon's control port at once: each attached view, and each
+/// `lsc ctl N pause|resume|step|set|checkpoint|stop` while it waits for its reply.
+pub const MAX_CONTROLLERS: usize = 16;
+/// Nodes of the daemon itself on its services (the simulation thread's and the control
+/// server's).
+pub const DAEMON_NODES: usize = 2;
+/// Processes (iceoryx2 nodes) that may have one service of a daemon open at once: every reader
+/// and controller plus the daemon; larger than any port limit, so that a client finds its port
+/// slot taken ("too many clients") before iceoryx2's node limit (its default of 20 was below the
+/// 32 subscribers configured before: 30 parallel `lsc ctl N status` failed 63 times in 7665 with
+/// "ExceedsMaxNumberOfNodes").
+pub const MAX_NODES: usize = MAX_STATUS_READERS + MAX_CONTROLLERS + DAEMON_NODES;
+
 /// Status service: latest wins, the last one kept for late subscribers, one publisher (which is
 /// how a second daemon of the same name is refused).
 pub fn status_service<S: iceoryx2::service::Service>(
@@ -26,7 +47,8 @@ pub fn status_service<S: iceoryx2::service::Service>(
     builder
         .publish_subscribe::<StatusFrame>()
         .max_publishers(1)
-        .max_subscribers(32)
+        .max_subscribers(MAX_STATUS_READERS)
+        .max_nodes(MAX_NODES)
         .history_size(1)
         .subscriber_max_buffer_size(4)
         .enable_safe_overflow(true)
@@ -40,7 +62,8 @@ pub fn fields_service<S: iceoryx2::service::Service>(
         .publish_subscribe::<[f32]>()
         .user_header::<FieldsHeader>()
         .max_publishers(1)
-        .max_subscribers(32)
+        .max_subscribers(MAX_VIEWS)
+        .max_nodes(MAX_NODES)
         .history_size(1)
         .subscriber_max_buffer_size(2)
         .enable_safe_overflow(true)
@@ -54,7 +77,8 @@ pub fn particles_service<S: iceoryx2::service::Service>(
         .publish_subscribe::<[f32]>()
         .user_header::<ParticlesHeader>()
         .max_publishers(1)
-        .max_subscribers(32)
+        .max_subscribers(MAX_VIEWS)
+        .max_nodes(MAX_NODES)
         .history_size(1)
         .subscriber_max_buffer_size(2)
         .enable_safe_overflow(true)
@@ -67,7 +91,8 @@ pub fn events_service<S: iceoryx2::service::Service>(
     builder
         .publish_subscribe::<EventFrame>()
         .max_publishers(1)
-        .max_subscribers(32)
+        .max_subscribers(MAX_STATUS_READERS)
+        .max_nodes(MAX_NODES)
         .history_size(EVENT_HISTORY)
         .subscriber_max_buffer_size(EVENT_HISTORY)
         .enable_safe_overflow(true)
@@ -80,7 +105,8 @@ pub fn control_service<S: iceoryx2::service::Service>(
     builder
         .request_response::<ControlRequest, ControlReply>()
         .max_servers(1)
-        .max_clients(32)
+        .max_clients(MAX_CONTROLLERS)
+        .max_nodes(MAX_NODES)
         .max_active_requests_per_client(4)
         .max_response_buffer_size(4)
         .enable_safe_overflow_for_requests(true)
@@ -94,7 +120,8 @@ pub fn notify_service<S: iceoryx2::service::Service>(
     builder
         .event()
         .max_notifiers(1)
-        .max_listeners(32)
+        .max_listeners(MAX_STATUS_READERS)
+        .max_nodes(MAX_NODES)
         .event_id_max_value(8)
 }
 
@@ -133,7 +160,9 @@ mod tests {
     #[test]
     fn services_open_with_the_settings_they_were_created_with()
     -> Result<(), Box<dyn std::error::Error>> {
-        let node = NodeBuilder::new().create::<local::Service>()?;
+        let node = NodeBuilder::new()
+            .config(crate::bus::bus()?.config())
+            .create::<local::Service>()?;
         let names = ServiceNames::new("protocol-test")?;
         let attrs = client_requirements()?;
         let created = status_service(node.service_builder(&names.status.as_str().try_into()?))

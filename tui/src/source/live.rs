@@ -46,13 +46,14 @@ impl LiveSource {
         if !c.has_publisher() {
             return None;
         }
+        let reason = match &c.refused {
+            None => format!("connected to daemon {}", self.name),
+            Some(too_many) => format!("connected to daemon {} ({too_many})", self.name),
+        };
         self.connection = Some(c);
         self.last_event_seq = 0;
         self.pid = 0;
-        Some(Update::Link {
-            up: true,
-            reason: format!("connected to daemon {}", self.name),
-        })
+        Some(Update::Link { up: true, reason })
     }
 
     fn lost(&mut self, reason: String) -> Update {

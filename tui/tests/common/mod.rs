@@ -79,9 +79,7 @@ fn serve(
     requests: &Mutex<Vec<u32>>,
     ready: std::sync::mpsc::Sender<()>,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()?;
+    let node = lsc_shared::bus::node(None, lsc_shared::bus::DEFAULT_NODE_TIMEOUT)?;
     let names = ServiceNames::new(name)?;
     let attrs = client_requirements()?;
     let sn = |s: &str| ServiceName::new(s);
