@@ -157,6 +157,74 @@ mod tests {
     use super::*;
     use crate::protocol::{Command, FrameHeader, ServiceNames, Stream, Text};
 
+    /// What the limits of issue 13 (64 status readers, 16 views and controllers, 82 nodes) do to
+    /// a client that still asks for the settings before them (32 ports of each kind, iceoryx2's
+    /// default of 20 nodes). Such a client cannot meet these services anyway (it looks on
+    /// iceoryx2's default bus, not on the user's), so the payloads being unchanged the protocol
+    /// version stays; were it pointed at the user's bus, this is what it would get.
+    #[test]
+    fn clients_of_the_previous_settings_open_what_did_not_shrink()
+    -> Result<(), Box<dyn std::error::Error>> {
+        use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
+        use iceoryx2::service::builder::request_response::RequestResponseOpenError;
+        let node = NodeBuilder::new()
+            .config(crate::bus::bus()?.config())
+            .create::<local::Service>()?;
+        let names = ServiceNames::new("compat-test")?;
+        let attrs = client_requirements()?;
+        let status_name: ServiceName = names.status.as_str().try_into()?;
+        let control_name: ServiceName = names.control.as_str().try_into()?;
+        let _status = status_service(node.service_builder(&status_name))
+            .open_or_create_with_attributes(&attrs)?;
+        let _control = control_service(node.service_builder(&control_name))
+            .open_or_create_with_attributes(&attrs)?;
+        // Status (and events, notify): 64 ≥ 32, opened as before.
+        let previous_status = node
+            .service_builder(&status_name)
+            .publish_subscribe::<StatusFrame>()
+            .max_publishers(1)
+            .max_subscribers(32)
+            .max_nodes(20)
+            .history_size(1)
+            .subscriber_max_buffer_size(4)
+            .enable_safe_overflow(true)
+            .open_with_attributes(&client_requirements()?);
+        assert!(previous_status.is_ok());
+        // Control (and fields, particles): 16 < 32, refused by iceoryx2 naming why.
+        let previous_control = node
+            .service_builder(&control_name)
+            .request_response::<ControlRequest, ControlReply>()
+            .max_servers(1)
+            .max_clients(32)
+            .max_active_requests_per_client(4)
+            .max_response_buffer_size(4)
+            .enable_safe_overflow_for_requests(true)
+            .enable_safe_overflow_for_responses(true)
+            .open_with_attributes(&client_requirements()?);
+        assert_eq!(
+            previous_control.err(),
+            Some(RequestResponseOpenError::DoesNotSupportRequestedAmountOfClients)
+        );
+        // A daemon of the previous settings, reached by a client of these: refused too.
+        let old_name: ServiceName = "lsc/compat-old/status".try_into()?;
+        let _old = node
+            .service_builder(&old_name)
+            .publish_subscribe::<StatusFrame>()
+            .max_publishers(1)
+            .max_subscribers(32)
+            .history_size(1)
+            .subscriber_max_buffer_size(4)
+            .enable_safe_overflow(true)
+            .open_or_create_with_attributes(&attrs)?;
+        let new_client = status_service(node.service_builder(&old_name))
+            .open_with_attributes(&client_requirements()?);
+        assert_eq!(
+            new_client.err(),
+            Some(PublishSubscribeOpenError::DoesNotSupportRequestedAmountOfSubscribers)
+        );
+        Ok(())
+    }
+
     #[test]
     fn services_open_with_the_settings_they_were_created_with()
     -> Result<(), Box<dyn std::error::Error>> {
