@@ -163,4 +163,26 @@ fn another_local_user_neither_sees_nor_touches_the_bus_and_is_told_why() {
         "{}",
         stderr(&out)
     );
+
+    // So is a management segment planted under their prefix (its name is predictable).
+    let ours = bus.management_segments();
+    let ours = ours[0].file_name().expect("segment name").to_string_lossy();
+    let planted = std::path::Path::new(SHM_DIRECTORY).join(ours.replacen(
+        bus.prefix(),
+        &format!("lsc-{uid}_"),
+        1,
+    ));
+    std::fs::write(&planted, [0u8; 16]).expect("planted segment");
+    std::fs::set_permissions(&planted, std::fs::Permissions::from_mode(0o666)).expect("chmod");
+    let out = as_user(user, &lsc, &["list"]);
+    clean_theirs();
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(&format!(
+            "{}: permission denied: owned by uid 0",
+            planted.display()
+        )),
+        "{}",
+        stderr(&out)
+    );
 }

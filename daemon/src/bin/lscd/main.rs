@@ -2,7 +2,8 @@
 //! shapes).
 //!
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
-//! 1 anything else (including a run stopped by the stability guard). Each command lives in a
+//! 3 the bus (iceoryx2 shared memory) cannot be used: permission denied, a damaged segment, or no
+//! node within the timeout; 1 anything else (including a run stopped by the stability guard). Each command lives in a
 //! file of its own under `commands/`; this file parses the command line and dispatches.
 
 mod commands;
