@@ -32,6 +32,17 @@ pub fn flush_interval(text: &str) -> Result<f64, String> {
     }
 }
 
+/// Permission bits of the files a run writes, octal (`0600`, `640`, `0o644`): at most 0777, and
+/// the owner may read and write (a run reads its own checkpoint back on `lsc ctl rewind`).
+pub fn file_mode(text: &str) -> Result<u32, String> {
+    let t = text.trim();
+    let digits = t.strip_prefix("0o").unwrap_or(t);
+    match u32::from_str_radix(digits, 8) {
+        Ok(mode) if mode <= 0o777 && mode & 0o600 == 0o600 => Ok(mode),
+        _ => Err("allowed an octal mode up to 0777 that lets the owner read and write, e.g. 0600 (the default), 0640, 0644".into()),
+    }
+}
+
 /// A whole number ≥ 1 (counts of steps, particles, samples).
 pub fn count_at_least_one<T: FromStr + Default + PartialEq>(text: &str) -> Result<T, String> {
     match text.trim().parse::<T>() {
@@ -55,6 +66,12 @@ mod tests {
         assert_eq!(count_at_least_one::<u64>("3"), Ok(3));
         assert!(count_at_least_one::<usize>("0").is_err());
         assert!(count_at_least_one::<u64>("-2").is_err());
+        assert_eq!(file_mode("0644"), Ok(0o644));
+        assert_eq!(file_mode("600"), Ok(0o600));
+        assert_eq!(file_mode("0o640"), Ok(0o640));
+        for bad in ["0400", "1777", "rw", "0999", ""] {
+            assert!(file_mode(bad).unwrap_err().contains("octal"), "{bad}");
+        }
     }
 }
 
@@ -98,25 +115,45 @@ pub fn error_goals(text: &str) -> Result<ErrorGoals, String> {
         let Some((name, se)) = part.split_once('=') else {
             return Err(format!("\"{part}\" is not NAME=SE: {}", allowed()));
         };
-        let name = name.trim();
-        if !known.contains(&name) {
-            return Err(format!("unknown average \"{name}\": {}", allowed()));
-        }
-        if goals.iter().any(|g| g.name == name) {
-            return Err(format!("\"{name}\" given twice: {}", allowed()));
-        }
-        match se.trim().parse::<f64>() {
-            Ok(target) if target.is_finite() && target > 0.0 => goals.push(ErrorGoal {
-                name: name.to_string(),
-                target,
-            }),
-            _ => return Err(format!("{name} = {}: {}", se.trim(), allowed())),
-        }
+        let Ok(target) = se.trim().parse::<f64>() else {
+            return Err(format!("{} = {}: {}", name.trim(), se.trim(), allowed()));
+        };
+        goals.push(ErrorGoal {
+            name: name.trim().to_string(),
+            target,
+        });
     }
-    if goals.len() > lsc_shared::protocol::MAX_ERROR_TARGETS {
-        return Err(format!("{} targets: {}", goals.len(), allowed()));
+    let goals = ErrorGoals(goals);
+    goals.check().map_err(|e| format!("{e}: {}", allowed()))?;
+    Ok(goals)
+}
+
+impl ErrorGoals {
+    /// Check the targets: known names, each once, finite targets > 0, at most
+    /// [`lsc_shared::protocol::MAX_ERROR_TARGETS`]; the error names the one at fault (the
+    /// command line and the checkpoint loader add what is allowed).
+    pub fn check(&self) -> Result<(), String> {
+        let known = error_goal_names();
+        for (k, goal) in self.0.iter().enumerate() {
+            let name = goal.name.as_str();
+            if !known.contains(&name) {
+                return Err(format!(
+                    "unknown average \"{}\"",
+                    lsc_shared::format::clipped(name)
+                ));
+            }
+            if self.0[..k].iter().any(|g| g.name == name) {
+                return Err(format!("\"{name}\" given twice"));
+            }
+            if !(goal.target.is_finite() && goal.target > 0.0) {
+                return Err(format!("{name} = {:?}", goal.target));
+            }
+        }
+        if self.0.len() > lsc_shared::protocol::MAX_ERROR_TARGETS {
+            return Err(format!("{} targets", self.0.len()));
+        }
+        Ok(())
     }
-    Ok(ErrorGoals(goals))
 }
 
 #[cfg(test)]

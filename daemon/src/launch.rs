@@ -2,14 +2,14 @@
 //! services, control, recording, checkpoints) or headless.
 
 use crate::args::{
-    AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, flush_interval,
-    seconds_above_zero, seconds_at_least_zero,
+    AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, file_mode,
+    flush_interval, seconds_above_zero, seconds_at_least_zero,
 };
 use crate::error::CommandError;
 use crate::physics::end_step;
 use crate::scene::{BuildOptions, build, presets};
 use crate::service::checkpoint::ScheduleState;
-use crate::service::state_files::{SETTLED_STATE_KIND, SettledState};
+use crate::service::state_files::{DEFAULT_FILE_MODE, SETTLED_STATE_KIND, SettledState};
 use crate::service::{
     Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, RunOutcome, Runner,
     ServeOptions, segment_path, serve,
@@ -35,6 +35,16 @@ pub struct RunArgs {
     /// thread count the trajectory is bit for bit the uninterrupted one.
     #[arg(long, value_name = "CHECKPOINT", conflicts_with = "start_from")]
     pub resume: Option<PathBuf>,
+    /// Resume a checkpoint although its checksum or scene digest says it was edited (or it is of
+    /// format 1, which has none); what differs in the scene is logged. Every field is still
+    /// checked against the range the run allows.
+    #[arg(long, requires = "resume")]
+    pub accept_edited: bool,
+    /// Permission bits of the checkpoints, the recording and the state files the run writes,
+    /// octal (default 0600: the owner only; the umask still applies), e.g. 0640 or 0644 to share
+    /// them.
+    #[arg(long, value_name = "MODE", value_parser = file_mode)]
+    pub file_mode: Option<u32>,
     /// Daemon name (default: from the scene name); services are lsc/NAME/*.
     #[arg(long)]
     pub name: Option<String>,
@@ -166,12 +176,19 @@ fn read_settled(path: &PathBuf) -> Result<SettledState, CommandError> {
 /// `lscd run`; returns how the run ended (a guard trip is an error, exit status 1).
 pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let resume = match &args.resume {
-        Some(p) => Some(Checkpoint::read(p).map_err(bad_input)?),
+        Some(p) => Some(read_checkpoint(p, args.accept_edited)?),
         None => None,
     };
     let mut scene = match &resume {
-        Some(c) => Scene::from_toml(&c.scene_toml)
-            .map_err(|e| bad_input(format!("--resume: the checkpoint's scene: {e}")))?,
+        Some(c) => {
+            let scene = Scene::from_toml(&c.scene_toml)
+                .map_err(|e| bad_input(format!("--resume: the checkpoint's scene: {e}")))?;
+            check_checkpoint_against_scene(c, &scene).map_err(|e| {
+                let from = args.resume.as_ref().map(|p| p.display().to_string());
+                bad_input(format!("--resume = {}: {e}", from.unwrap_or_default()))
+            })?;
+            scene
+        }
         None => load_scene(args.scene.as_ref(), args.preset.as_deref())?,
     };
     if let Some(t) = args.until {
@@ -235,7 +252,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             timestep = ts;
         }
         sim.restore(&c.snapshot)
-            .map_err(|e| bad_input(format!("--resume = {from}: {e}")))?;
+            .map_err(|e| bad_input(format!("--resume = {from}: snapshot: {e}")))?;
         if let (
             Some(s),
             Some(ScheduleState {
@@ -360,8 +377,10 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         if let Some(state) = resume.as_ref().and_then(|c| c.averages.clone())
             && args.average_from.is_none()
         {
-            a.restore(state)
-                .map_err(|e| bad_input(format!("--resume: the checkpoint's averages: {e}")))?;
+            a.restore(state).map_err(|e| {
+                let from = args.resume.as_ref().map(|p| p.display().to_string());
+                bad_input(format!("--resume = {}: {e}", from.unwrap_or_default()))
+            })?;
         }
         Some(a)
     } else {
@@ -384,8 +403,16 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     })?;
     let mut rates = resume.as_ref().map(|c| c.rates).unwrap_or_default();
     if let Some(t) = args.record_fields_every {
+        crate::service::runner::check_stream_rate(1.0 / t, false).map_err(|_| {
+            bad_input(format!(
+                "--record-fields-every = {t:?}: allowed {} to {} s",
+                1.0 / lsc_shared::protocol::MAX_RATE_HZ,
+                1.0 / lsc_shared::protocol::MIN_RATE_HZ
+            ))
+        })?;
         rates.record_fields_hz = 1.0 / t;
     }
+    let file_mode = args.file_mode.unwrap_or(DEFAULT_FILE_MODE);
     let (inbox_tx, inbox_rx) = std::sync::mpsc::channel::<Inbox>();
     let runner = Runner {
         daemon: name.clone(),
@@ -414,6 +441,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             final_state: args.final_state.clone(),
             settled_state: args.settled_state.clone(),
             recording: recording.clone(),
+            file_mode,
         },
         linger: args.linger,
         // A headless run has no control to resume it: a checkpoint taken while paused continues.
@@ -442,11 +470,63 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             services,
             record,
             flush_every,
+            file_mode,
         },
     )?;
     match &outcome.guard_trip {
         Some(trip) => Err(other(format!("run stopped: {trip}"))),
         None => Ok(outcome),
+    }
+}
+
+/// Read the checkpoint of `--resume` ([`Checkpoint::read`]): an edited or damaged one (or one
+/// of format 1, without checksum) is refused unless `accept_edited`, which logs what differs.
+fn read_checkpoint(
+    path: &std::path::Path,
+    accept_edited: bool,
+) -> Result<Checkpoint, CommandError> {
+    let read = Checkpoint::read(path).map_err(bad_input)?;
+    if !read.edits.is_empty() {
+        if !accept_edited {
+            return Err(bad_input(format!(
+                "--resume = {}: the checkpoint is not as lscd wrote it:\n  {}\nallowed: an intact checkpoint; resume it anyway with --accept-edited (every field is still checked)",
+                path.display(),
+                read.edits.join("\n  ")
+            )));
+        }
+        for edit in &read.edits {
+            tracing::warn!("--accept-edited: {}: {edit}", path.display());
+        }
+    }
+    let c = read.checkpoint;
+    if let Some(trip) = &c.halted_by {
+        tracing::warn!(
+            "{} was written while the stability guard had halted the run ({}); it continues from that state",
+            path.display(),
+            lsc_shared::format::clipped(trip)
+        );
+    }
+    Ok(c)
+}
+
+/// The checks of a checkpoint that need its scene: the end time is the scene's, and the shear
+/// schedule is there exactly when the scene has a cell.
+fn check_checkpoint_against_scene(c: &Checkpoint, scene: &Scene) -> Result<(), String> {
+    if c.until != scene.time.until {
+        return Err(format!(
+            "until = {:?} s: allowed the end time of its scene_toml, time.until = {:?} s",
+            c.until, scene.time.until
+        ));
+    }
+    match (&c.schedule, scene.cell.is_some()) {
+        (Some(_), false) => {
+            Err("schedule = {…}: allowed null (its scene_toml has no shear cell)".to_string())
+        }
+        (None, true) => Err(
+            "schedule = null: allowed the shear schedule (its scene_toml has a shear cell)"
+                .to_string(),
+        ),
+        _ => Ok(()),
     }
 }
 

@@ -31,3 +31,31 @@ mod tests {
         assert_eq!(duration(-1.0), "—");
     }
 }
+
+/// Longest text echoed whole in a message, characters.
+pub const MAX_ECHOED_CHARS: usize = 80;
+
+/// `text` for a message: whole when it is at most [`MAX_ECHOED_CHARS`] characters, else its
+/// start and how long it was (a 10 MB name in a file must not become a 10 MB log line).
+pub fn clipped(text: &str) -> String {
+    match text.char_indices().nth(MAX_ECHOED_CHARS) {
+        None => text.to_string(),
+        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
+    }
+}
+
+#[cfg(test)]
+mod clipped_tests {
+    use super::*;
+
+    #[test]
+    fn long_text_is_cut_with_its_length() {
+        assert_eq!(clipped("demo"), "demo");
+        let long = "é".repeat(1000);
+        let c = clipped(&long);
+        assert!(
+            c.starts_with(&"é".repeat(MAX_ECHOED_CHARS)) && c.ends_with("(2000 bytes)"),
+            "{c}"
+        );
+    }
+}

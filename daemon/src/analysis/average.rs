@@ -547,6 +547,15 @@ impl PrimarySums {
     }
 }
 
+/// A length as a refusal prints it: `N values`.
+struct ValueCount(usize);
+
+impl std::fmt::Debug for ValueCount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} values", self.0)
+    }
+}
+
 /// What a [`RunningAverage`] has accumulated, for checkpoints: the window start, the sums and
 /// the batch statistics (the grid and the rest of the settings come from the scene).
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
@@ -561,9 +570,35 @@ pub struct AveragingState {
     first_sample_time: Option<f64>,
     last_sample_time: Option<f64>,
     /// Values of the headline scalars batch by batch, for the steady-state check (absent in
-    /// checkpoints of older versions: the check then starts afresh).
-    #[serde(default)]
+    /// checkpoints of older versions: the check then starts afresh). A scalar undefined in a
+    /// batch (no band found) is NaN, written `null`.
+    #[serde(default, with = "nullable_rows")]
     scalar_batches: Vec<Vec<f64>>,
+}
+
+/// Serde of rows of numbers that may be NaN (`null` in JSON, read back as NaN): without it a
+/// checkpoint holding an undefined batch scalar was written but could not be read.
+mod nullable_rows {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    struct Value(#[serde(with = "lsc_shared::protocol::nullable")] f64);
+
+    pub fn serialize<S: Serializer>(rows: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
+        let rows: Vec<Vec<Value>> = rows
+            .iter()
+            .map(|r| r.iter().map(|&v| Value(v)).collect())
+            .collect();
+        rows.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+        let rows = Vec::<Vec<Value>>::deserialize(d)?;
+        Ok(rows
+            .into_iter()
+            .map(|r| r.into_iter().map(|v| v.0).collect())
+            .collect())
+    }
 }
 
 /// Time averages of coarse-grained fields with batch-means errors.
@@ -708,19 +743,136 @@ impl RunningAverage {
     }
 
     /// Continue from a checkpoint's state (made by an average of the same grid and fields).
+    /// Every array must have this average's layout and every number be finite, so that a
+    /// checkpoint cut short or edited is refused here, naming the field, instead of an index
+    /// panic at the next batch.
     pub fn restore(&mut self, state: AveragingState) -> Result<(), AnalysisError> {
         let len = self.grainer.sample_len();
-        for (what, n) in [
-            ("total", state.total.sum.len()),
-            ("batch", state.batch.sum.len()),
-        ] {
-            if n != 0 && n != len {
-                return Err(AnalysisError::new(
+        // The layout of the derived values and scalars (fixed by the selection).
+        let derived = self.grainer.derive(&vec![0.0; len], &self.derive);
+        let derived_len = flatten(&derived).len();
+        let scalar_names: Vec<&'static str> = derived.scalars.iter().map(|s| s.name).collect();
+        let layout = |what: &str, n: usize, want: usize, of: &str| {
+            if n != 0 && n != want {
+                Err(AnalysisError::new(
                     format!("averages.{what}"),
-                    n,
-                    format!("{len} values (the grid and fields of this scene)"),
+                    ValueCount(n),
+                    format!("0 or {want} values ({of} of this scene)"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let finite = |what: &str, values: &[f64]| match values.iter().position(|v| !v.is_finite()) {
+            Some(k) => Err(AnalysisError::new(
+                format!("averages.{what}[{k}]"),
+                values[k],
+                "a finite number",
+            )),
+            None => Ok(()),
+        };
+        if !state.start_time.is_finite() {
+            return Err(AnalysisError::new(
+                "averages.start_time",
+                state.start_time,
+                "a finite time (s)",
+            ));
+        }
+        for (what, sums) in [("total", &state.total), ("batch", &state.batch)] {
+            layout(
+                &format!("{what}.sum"),
+                sums.sum.len(),
+                len,
+                "the grid and fields",
+            )?;
+            finite(&format!("{what}.sum"), &sums.sum)?;
+            if sums.sum.is_empty() && sums.samples != 0 {
+                return Err(AnalysisError::new(
+                    format!("averages.{what}.samples"),
+                    sums.samples,
+                    "0 when its sum is empty",
                 ));
             }
+        }
+        if state.batch.samples > state.total.samples {
+            return Err(AnalysisError::new(
+                "averages.batch.samples",
+                state.batch.samples,
+                format!("at most averages.total.samples = {}", state.total.samples),
+            ));
+        }
+        let stats = &state.batch_statistics;
+        for (what, n) in [
+            ("count", stats.count.len()),
+            ("mean", stats.mean.len()),
+            ("squared_deviations", stats.squared_deviations.len()),
+        ] {
+            layout(
+                &format!("batch_statistics.{what}"),
+                n,
+                derived_len,
+                "the derived fields",
+            )?;
+            if n != stats.mean.len() {
+                return Err(AnalysisError::new(
+                    format!("averages.batch_statistics.{what}"),
+                    ValueCount(n),
+                    format!("as many as batch_statistics.mean ({})", stats.mean.len()),
+                ));
+            }
+        }
+        finite("batch_statistics.mean", &stats.mean)?;
+        finite(
+            "batch_statistics.squared_deviations",
+            &stats.squared_deviations,
+        )?;
+        if let Some(k) = stats
+            .count
+            .iter()
+            .position(|&c| u64::from(c) > state.complete_batches)
+        {
+            return Err(AnalysisError::new(
+                format!("averages.batch_statistics.count[{k}]"),
+                stats.count[k],
+                format!("at most complete_batches = {}", state.complete_batches),
+            ));
+        }
+        if state.scalar_batches.len() as u64 > state.complete_batches {
+            return Err(AnalysisError::new(
+                "averages.scalar_batches",
+                ValueCount(state.scalar_batches.len()),
+                format!("at most complete_batches = {}", state.complete_batches),
+            ));
+        }
+        for (k, row) in state.scalar_batches.iter().enumerate() {
+            if row.len() != scalar_names.len() {
+                return Err(AnalysisError::new(
+                    format!("averages.scalar_batches[{k}]"),
+                    ValueCount(row.len()),
+                    format!("{} values (the headline scalars)", scalar_names.len()),
+                ));
+            }
+        }
+        for (what, t) in [
+            ("first_sample_time", state.first_sample_time),
+            ("last_sample_time", state.last_sample_time),
+        ] {
+            if t.is_some_and(|t| !t.is_finite()) {
+                return Err(AnalysisError::new(
+                    format!("averages.{what}"),
+                    t,
+                    "null or a finite time (s)",
+                ));
+            }
+        }
+        if let (Some(first), Some(last)) = (state.first_sample_time, state.last_sample_time)
+            && last < first
+        {
+            return Err(AnalysisError::new(
+                "averages.last_sample_time",
+                last,
+                format!("at least first_sample_time = {first} s"),
+            ));
         }
         self.settings.start_time = state.start_time;
         self.total = state.total;
@@ -732,13 +884,7 @@ impl RunningAverage {
         self.last_sample_time = state.last_sample_time;
         self.last_sample = None;
         self.scalar_batches = state.scalar_batches;
-        self.scalar_names = self
-            .grainer
-            .derive(&self.total.mean(), &self.derive)
-            .scalars
-            .iter()
-            .map(|s| s.name)
-            .collect();
+        self.scalar_names = scalar_names;
         Ok(())
     }
 
@@ -845,6 +991,68 @@ mod tests {
     use crate::analysis::fields::{FieldSelection, SamplingOptions};
     use crate::analysis::grid::GridSpec;
     use crate::physics::{BodySet, SphereInit, SphereState};
+
+    /// The demo cell averaged over 4 steps, a batch closing at every sample: the average and
+    /// its state (every array filled).
+    fn demo_average() -> (RunningAverage, AveragingState) {
+        use crate::scene::{BuildOptions, build, presets};
+        let scene = presets::preset("demo")
+            .unwrap_or_else(|known| panic!("demo not in {known:?}"))
+            .scene;
+        let built = build(&scene, BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut sim = built.simulation;
+        let batch = 0.99 * sim.dt();
+        let mut avg =
+            crate::analysis::all_fields_average(&scene, sim.as_ref(), 0.0, Some(1), Some(batch))
+                .unwrap_or_else(|e| panic!("{e}"));
+        for _ in 0..4 {
+            sim.step().unwrap_or_else(|e| panic!("{e}"));
+            assert!(avg.observe(sim.as_ref()));
+        }
+        let state = avg.state();
+        assert!(state.complete_batches >= 2 && !state.batch_statistics.mean.is_empty());
+        (avg, state)
+    }
+
+    #[test]
+    fn averages_cut_short_in_a_checkpoint_are_refused_naming_the_array() {
+        let (avg, state) = demo_average();
+        type Cut = fn(&mut AveragingState);
+        let cuts: [(&str, Cut); 6] = [
+            ("averages.total.sum", |s| s.total.sum.truncate(3)),
+            ("averages.batch.sum", |s| {
+                s.batch.sum.pop();
+            }),
+            ("averages.batch_statistics.squared_deviations", |s| {
+                s.batch_statistics.squared_deviations.truncate(1)
+            }),
+            ("averages.batch_statistics.count", |s| {
+                s.batch_statistics.count.truncate(2)
+            }),
+            ("averages.scalar_batches[0]", |s| {
+                s.scalar_batches[0].truncate(1)
+            }),
+            ("averages.batch_statistics.mean[0]", |s| {
+                s.batch_statistics.mean[0] = f64::NAN
+            }),
+        ];
+        for (field, cut) in cuts {
+            let mut bad = state.clone();
+            cut(&mut bad);
+            let mut a = avg.clone();
+            // Before: accepted, and the next batch or standard error indexed out of bounds.
+            let e = a.restore(bad).map(|()| a.averages()).expect_err(field);
+            assert_eq!(e.field, field, "{e}");
+        }
+        let mut a = avg.clone();
+        a.restore(state).expect("the intact state is taken");
+        assert!(
+            a.averages()
+                .scalars
+                .iter()
+                .any(|s| s.standard_error.is_finite())
+        );
+    }
 
     #[test]
     fn the_steady_state_check_tells_a_drift_from_noise() {

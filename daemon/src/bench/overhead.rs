@@ -102,7 +102,12 @@ pub fn daemon_overhead(
         snapshot: sim.snapshot(),
     };
     let settled_path = dir.join("settled.json");
-    write_json_atomically(&settled_path, &settled).map_err(fail)?;
+    write_json_atomically(
+        &settled_path,
+        &settled,
+        crate::service::state_files::DEFAULT_FILE_MODE,
+    )
+    .map_err(fail)?;
     // Whole steps from the run's start: until lands a quarter step before the last one.
     let until = (settle_steps + steps) as f64 * dt - 0.25 * dt;
     let base = RunArgs {

@@ -39,6 +39,8 @@ pub struct ServeOptions {
     pub record: Option<(std::path::PathBuf, RecordingInfo)>,
     /// Flush interval of the recording.
     pub flush_every: Duration,
+    /// Permission bits of the recording (`--file-mode`).
+    pub file_mode: u32,
 }
 
 /// Run `runner` as a daemon until it stops; returns how the run ended.
@@ -104,7 +106,7 @@ pub fn serve(
     // Only now that the name is ours: create the recording (never over an existing file).
     let recorder = match &options.record {
         None => None,
-        Some((path, info)) => match Recorder::create(path, info) {
+        Some((path, info)) => match Recorder::create(path, info, options.file_mode) {
             Ok(r) => Some(r),
             Err(m) => {
                 drop(go_tx);

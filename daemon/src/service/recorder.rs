@@ -69,11 +69,14 @@ pub fn wall_ns() -> u64 {
 }
 
 impl Recorder {
-    /// Create a new recording at `path` (an existing file is never overwritten).
-    pub fn create(path: &Path, info: &RecordingInfo) -> Result<Self, String> {
+    /// Create a new recording at `path` with permission bits `mode` (an existing file is never
+    /// overwritten).
+    pub fn create(path: &Path, info: &RecordingInfo, mode: u32) -> Result<Self, String> {
+        use std::os::unix::fs::OpenOptionsExt;
         let file = File::options()
             .write(true)
             .create_new(true)
+            .mode(mode)
             .open(path)
             .map_err(|e| {
                 if e.kind() == std::io::ErrorKind::AlreadyExists {

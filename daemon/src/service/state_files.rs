@@ -5,6 +5,7 @@
 use crate::math::is_finite;
 use crate::physics::{GuardTrip, Simulation, StepStats, TimeStepReport};
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// How a headless run ended.
 #[derive(Debug, Clone, Serialize)]
@@ -141,15 +142,117 @@ pub struct SettledState {
 /// The `kind` of a settled-state file.
 pub const SETTLED_STATE_KIND: &str = "lsc settled state";
 
-/// Write `value` as JSON to `path` atomically (a temporary file renamed over it), so a reader
-/// never sees half a file.
-pub fn write_json_atomically(path: &std::path::Path, value: &impl Serialize) -> Result<(), String> {
-    let text = serde_json::to_string(value)
-        .map_err(|e| format!("cannot encode {}: {e}", path.display()))?;
+/// Permission bits of the files a run writes (checkpoints and their temporary files,
+/// recordings, state files) unless `lscd run --file-mode` says otherwise: read and write for the
+/// owner only, as a run's state is nobody else's to read (the umask still applies).
+pub const DEFAULT_FILE_MODE: u32 = 0o600;
+
+/// The temporary file beside `path` that [`write_atomically`] writes first: `PATH.tmp`.
+pub fn temporary_path(path: &Path) -> PathBuf {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, text + "\n")
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    PathBuf::from(tmp)
+}
+
+/// Write a file atomically: `write` fills a new temporary file ([`temporary_path`], created
+/// with permission bits `mode`, never through a link left in its place), which is flushed to
+/// the disk and renamed over `path`, so a reader never sees half a file. When any step fails
+/// (a full disk, a quota) the temporary file is removed: the previous file stays as it was and
+/// nothing partial is left beside it. The error names `path` and the cause.
+pub fn write_atomically(
+    path: &Path,
+    mode: u32,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<(), String> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let tmp = temporary_path(path);
+    // A stale temporary file (a crash mid-write) or anything planted under its name goes.
+    match std::fs::remove_file(&tmp) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(format!(
+                "cannot write {}: {}: {e}",
+                path.display(),
+                tmp.display()
+            ));
+        }
+        _ => {}
+    }
+    let result = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(mode)
+        .open(&tmp)
+        .and_then(|mut file| {
+            write(&mut file)?;
+            file.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path));
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("cannot write {}: {e}", path.display())
+    })
+}
+
+/// Write `value` as JSON to `path` atomically ([`write_atomically`], permission bits `mode`).
+pub fn write_json_atomically(path: &Path, value: &impl Serialize, mode: u32) -> Result<(), String> {
+    let text = serde_json::to_string(value)
+        .map_err(|e| format!("cannot encode {}: {e}", path.display()))?;
+    write_atomically(path, mode, |file| {
+        use std::io::Write;
+        file.write_all(text.as_bytes())?;
+        file.write_all(b"\n")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+    use std::os::unix::fs::PermissionsExt;
+
+    fn scratch(tag: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("lsc-state-files-{}-{tag}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("scratch directory");
+        dir
+    }
+
+    #[test]
+    fn a_failed_write_leaves_the_previous_file_and_no_temporary_file() {
+        let dir = scratch("enospc");
+        let path = dir.join("ck.json");
+        write_json_atomically(&path, &"good", DEFAULT_FILE_MODE).expect("first write");
+        // The disk fills up half-way through the next one.
+        let e = write_atomically(&path, DEFAULT_FILE_MODE, |file| {
+            file.write_all(b"{\"half")?;
+            Err(std::io::Error::from_raw_os_error(libc::ENOSPC))
+        })
+        .expect_err("the write fails");
+        assert!(e.contains("ck.json") && e.contains("No space left"), "{e}");
+        assert!(!temporary_path(&path).exists(), "no partial ck.json.tmp");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "\"good\"\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn files_are_written_for_the_owner_only_unless_told() {
+        let dir = scratch("mode");
+        let path = dir.join("ck.json");
+        // A world-readable file from before is replaced by an owner-only one.
+        std::fs::write(&path, "old").unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644)).unwrap();
+        // A link planted as the temporary file is removed, not followed.
+        let target = dir.join("elsewhere");
+        std::fs::write(&target, "keep").unwrap();
+        std::os::unix::fs::symlink(&target, temporary_path(&path)).unwrap();
+        write_json_atomically(&path, &1, DEFAULT_FILE_MODE).unwrap();
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
+        write_json_atomically(&path, &2, 0o640).unwrap();
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode & 0o640, 0o640, "{mode:o}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

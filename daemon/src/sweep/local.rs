@@ -277,8 +277,11 @@ impl Sweep {
                     exit_status: status.code(),
                     reason: reason.clone(),
                 };
-                let _ =
-                    crate::service::state_files::write_json_atomically(&files.failed(), &failure);
+                let _ = crate::service::state_files::write_json_atomically(
+                    &files.failed(),
+                    &failure,
+                    crate::service::state_files::DEFAULT_FILE_MODE,
+                );
                 outcome.failed += 1;
                 eprintln!("lscd sweep: {}: failed: {reason}", self.name(r.run));
             }

@@ -395,8 +395,12 @@ impl Sweep {
             }
         }
         let path = dir.join(MANIFEST_FILE);
-        crate::service::state_files::write_json_atomically(&path, &manifest)
-            .map_err(|e| unwritable(std::io::Error::other(e), &path))?;
+        crate::service::state_files::write_json_atomically(
+            &path,
+            &manifest,
+            crate::service::state_files::DEFAULT_FILE_MODE,
+        )
+        .map_err(|e| unwritable(std::io::Error::other(e), &path))?;
         Self::open(dir)
     }
 

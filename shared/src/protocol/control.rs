@@ -65,6 +65,22 @@ pub const MAX_STEP_REQUEST: u64 = 10_000_000;
 pub const MAX_WALL_VELOCITY: f64 = 10.0;
 /// Highest publish or record rate accepted, Hz.
 pub const MAX_RATE_HZ: f64 = 100.0;
+/// Lowest non-zero publish or record rate accepted, Hz: one frame per 1000 s of wall clock
+/// (anything slower cannot be told from off, and periods of 1e19 s overflowed the timers).
+pub const MIN_RATE_HZ: f64 = 1e-3;
+
+/// Check a publish or record rate of `hz`: within `lowest..=`[`MAX_RATE_HZ`], or 0 (off) when
+/// `off_allowed`. The error says what is allowed; the caller names the field and the value, so
+/// `lsc ctl set …`, the command line and the checkpoint loader apply one rule.
+pub fn check_rate(hz: f64, lowest: f64, off_allowed: bool) -> Result<(), String> {
+    if (off_allowed && hz == 0.0) || (lowest..=MAX_RATE_HZ).contains(&hz) {
+        Ok(())
+    } else if off_allowed {
+        Err(format!("allowed 0 (off) or {lowest:e} to {MAX_RATE_HZ} Hz"))
+    } else {
+        Err(format!("allowed {lowest:e} to {MAX_RATE_HZ} Hz"))
+    }
+}
 
 /// A control request: a command with its value or count. It has no frame header, so it carries
 /// magic and version itself and the daemon refuses another release's request.
@@ -193,5 +209,23 @@ impl ControlReply {
     /// The reply code (Failed for an unknown code).
     pub fn reply_code(&self) -> ReplyCode {
         ReplyCode::from_code(self.code).unwrap_or(ReplyCode::Failed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_are_off_or_between_a_thousandth_and_a_hundred_hertz() {
+        assert!(check_rate(0.0, MIN_RATE_HZ, true).is_ok());
+        assert!(check_rate(1e-3, MIN_RATE_HZ, true).is_ok());
+        assert!(check_rate(100.0, MIN_RATE_HZ, true).is_ok());
+        for bad in [1e-30, 1e-4, 100.5, f64::NAN, f64::INFINITY, -1.0] {
+            let e = check_rate(bad, MIN_RATE_HZ, true).unwrap_err();
+            assert!(e.contains("0 (off) or 1e-3 to 100 Hz"), "{bad}: {e}");
+        }
+        let e = check_rate(0.0, 0.2, false).unwrap_err();
+        assert!(e.contains("allowed 2e-1 to 100 Hz"), "{e}");
     }
 }

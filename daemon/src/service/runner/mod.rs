@@ -33,6 +33,18 @@ use std::time::{Duration, Instant};
 pub const MAX_PUBLISHED_PARTICLES: usize = 20_000;
 /// Lowest status rate accepted, Hz (clients must see the state change).
 pub const MIN_STATUS_RATE_HZ: f64 = 0.2;
+
+/// The rule of a publish or record rate: the status rate within [`MIN_STATUS_RATE_HZ`] to
+/// [`lsc_shared::protocol::MAX_RATE_HZ`] (never off), every other rate 0 (off) or within
+/// [`lsc_shared::protocol::MIN_RATE_HZ`] to the maximum. Control requests and the checkpoint
+/// loader both apply it; the error says what is allowed.
+pub fn check_stream_rate(hz: f64, status: bool) -> Result<(), String> {
+    if status {
+        lsc_shared::protocol::check_rate(hz, MIN_STATUS_RATE_HZ, false)
+    } else {
+        lsc_shared::protocol::check_rate(hz, lsc_shared::protocol::MIN_RATE_HZ, true)
+    }
+}
 /// Shortest periodic checkpoint interval, in time steps.
 pub const MIN_CHECKPOINT_STEPS: f64 = 1000.0;
 
@@ -63,7 +75,7 @@ pub enum Inbox {
 }
 
 /// Where the run writes its files.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunFiles {
     /// Checkpoint file (periodic, on request and at stop).
     pub checkpoint: PathBuf,
@@ -77,6 +89,9 @@ pub struct RunFiles {
     pub settled_state: Option<PathBuf>,
     /// The recording (first segment path as given) and this run's segment number.
     pub recording: Option<(PathBuf, u32)>,
+    /// Permission bits of the checkpoints and state files (`--file-mode`; the recording's are
+    /// set where it is created).
+    pub file_mode: u32,
 }
 
 /// Everything the simulation thread owns.
@@ -508,7 +523,7 @@ impl Loop {
                 time: stats.time,
                 snapshot: self.r.sim.snapshot(),
             };
-            match write_json_atomically(&path, &settled) {
+            match write_json_atomically(&path, &settled, self.r.files.file_mode) {
                 Ok(()) => tracing::info!("settled state written to {}", path.display()),
                 Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
             }
@@ -712,12 +727,13 @@ impl Loop {
     }
 
     fn checkpoint(&self) -> Checkpoint {
+        let scene_toml = self.r.scene.to_toml();
         Checkpoint {
             kind: CHECKPOINT_KIND.to_string(),
             format: CHECKPOINT_FORMAT,
             version: env!("CARGO_PKG_VERSION").to_string(),
             daemon: self.r.daemon.clone(),
-            scene_toml: self.r.scene.to_toml(),
+            scene_toml: scene_toml.clone(),
             force_dt: self.r.force_dt,
             until: self.r.scene.time.until,
             end_step: self.r.end_step,
@@ -746,13 +762,16 @@ impl Loop {
             until_error: self.r.until_error.clone(),
             average_auto: self.r.average_auto,
             snapshot: self.r.sim.snapshot(),
+            halted_by: self.halted.as_ref().map(|t| t.to_string()),
+            scene_digest: super::checkpoint::scene_digest(&scene_toml),
+            checksum: None,
         }
     }
 
     fn write_checkpoint(&mut self, why: &str) -> Result<String, String> {
         let path = self.r.files.checkpoint.clone();
         let c = self.checkpoint();
-        c.write(&path)?;
+        c.write(&path, self.r.files.file_mode)?;
         let s = self.r.sim.stats();
         self.last_checkpoint_step = s.steps;
         let text = format!(
@@ -1127,7 +1146,7 @@ impl Loop {
                 self.r.timestep,
                 self.r.wall_spheres.clone(),
             );
-            match write_json_atomically(&path, &fs) {
+            match write_json_atomically(&path, &fs, self.r.files.file_mode) {
                 Ok(()) => tracing::info!("final state written to {}", path.display()),
                 Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
             }

@@ -1,11 +1,11 @@
 //! Control requests: each is checked against the run's state and carried out between two steps;
 //! every path answers, with the reason when it refuses.
 
-use super::{Loop, MAX_END_TIME, MIN_STATUS_RATE_HZ, check_checkpoint_every};
+use super::{Loop, MAX_END_TIME, check_checkpoint_every, check_stream_rate};
 use crate::physics::GuardTrip;
 use lsc_shared::protocol::{
-    Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_RATE_HZ,
-    MAX_STEP_REQUEST, MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
+    Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_STEP_REQUEST,
+    MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
 };
 
 impl Loop {
@@ -179,13 +179,9 @@ impl Loop {
             }
             Command::SetPublishRate => {
                 let v = q.value;
-                let stream = Stream::from_id(q.count as usize);
-                let min = if stream == Some(Stream::Status) {
-                    MIN_STATUS_RATE_HZ
-                } else {
-                    0.0
-                };
-                let Some(stream) = stream.filter(|s| *s != Stream::Events) else {
+                let Some(stream) =
+                    Stream::from_id(q.count as usize).filter(|s| *s != Stream::Events)
+                else {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
@@ -195,14 +191,11 @@ impl Loop {
                         ),
                     );
                 };
-                if !(v.is_finite() && (min..=MAX_RATE_HZ).contains(&v)) {
+                if let Err(allowed) = check_stream_rate(v, stream == Stream::Status) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
-                        format!(
-                            "{stream:?} publish rate = {v} Hz: allowed {min}..={MAX_RATE_HZ} Hz{}",
-                            if min == 0.0 { " (0: off)" } else { "" }
-                        ),
+                        format!("{stream:?} publish rate = {v:?} Hz: {allowed}"),
                     );
                 }
                 let old = match stream {
@@ -221,13 +214,11 @@ impl Loop {
                     "particles"
                 };
                 let v = q.value;
-                if !(v.is_finite() && (0.0..=MAX_RATE_HZ).contains(&v)) {
+                if let Err(allowed) = check_stream_rate(v, false) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
-                        format!(
-                            "record-{what}-rate = {v} Hz: allowed 0..={MAX_RATE_HZ} Hz (0: none)"
-                        ),
+                        format!("record-{what}-rate = {v:?} Hz: {allowed}"),
                     );
                 }
                 if self.r.recorder.is_none() {
