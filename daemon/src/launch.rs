@@ -448,6 +448,11 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         start_paused: args.paused || (resume.as_ref().is_some_and(|c| c.paused) && !args.headless),
         events_before: resume.as_ref().map(|c| c.events).unwrap_or(0),
         resumed_from_step: resume.as_ref().map(|_| stats.steps),
+        // A tripped state (a side file) is no place to rewind to.
+        last_good_checkpoint: args
+            .resume
+            .clone()
+            .filter(|_| resume.as_ref().is_some_and(|c| c.halted_by.is_none())),
         scene: scene.clone(),
     };
     let record = record_path.map(|p| {

@@ -365,22 +365,10 @@ fn a_resumed_checkpoint_continues_bit_for_bit() {
 
 #[test]
 fn a_run_whose_time_step_changes_for_the_shear_resumes_bit_for_bit() {
-    // The demo with the filling counted as settled at once (the walls start at the first
-    // check, 64 steps), so the automatic step is chosen again well before the checkpoint.
+    // The demo with the walls started at once, so the automatic step is chosen again well
+    // before the checkpoint.
     let dir = scratch("retime-scene");
-    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let toml = String::from_utf8_lossy(&o.stdout)
-        .replace(
-            "settle_max_time = 5.0",
-            "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
-        )
-        .replace("[time]\n", "[time]\nshear_step = \"auto\"\n");
-    assert!(
-        toml.contains("settle_kinetic_energy = 1.0") && toml.contains("shear_step"),
-        "{toml}"
-    );
-    let scene = lsc_tests::write_file(&dir, "early-walls.toml", &toml);
+    let scene = early_walls_demo(&dir, "[time]\n", "[time]\nshear_step = \"auto\"\n");
     let out = resumed_run_matches_the_uninterrupted_one("retime", &["--scene", &scene]);
     // The final state carries the step of the shear phase, chosen for a slower impact than the
     // filling's free fall.
@@ -394,6 +382,97 @@ fn a_run_whose_time_step_changes_for_the_shear_resumes_bit_for_bit() {
         dt == filling && v["timestep"]["impact_speed"].as_f64() < Some(1.0),
         "{v}"
     );
+}
+
+/// The demo with the filling counted as settled at once (the walls start at the first check,
+/// 64 steps) and `from` replaced by `to`, written to `dir/early-walls.toml`: its path.
+fn early_walls_demo(dir: &std::path::Path, from: &str, to: &str) -> String {
+    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = String::from_utf8_lossy(&o.stdout)
+        .replace(
+            "settle_max_time = 5.0",
+            "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
+        )
+        .replace(from, to);
+    assert!(
+        toml.contains("settle_kinetic_energy = 1.0") && toml.contains(to),
+        "{toml}"
+    );
+    lsc_tests::write_file(dir, "early-walls.toml", &toml)
+}
+
+/// The reproduction: `set wall-velocity 10` on a settled bed trips the guard. While
+/// halted the wall velocity, end time and pause are taken; a checkpoint goes to a side file and
+/// the last good one stays; `rewind` goes back to it with the new settings, and the run goes on
+/// (and ends with status 0: nothing tripped is pending).
+#[test]
+fn a_guard_trip_from_the_wall_velocity_is_undone_by_rewind() {
+    let dir = scratch("rewind");
+    let name = unique_name("rewind");
+    let scene = early_walls_demo(&dir, "[time]\n", "[time]\n");
+    let mut d = Daemon::start(
+        &dir,
+        &name,
+        &["--scene", &scene, "--until", "100", "--threads", "1"],
+    );
+    // A bed on the floor, walls moving.
+    client::wait_for(&name, 120, |s| {
+        s.contacts > 1000 && s.wall_velocity_m_s > 0.0
+    });
+    let r = ask(&name, request(&name, Command::Checkpoint));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    let good_step = r.value as u64;
+    let ck = dir.join(format!("{name}.checkpoint.json"));
+    let good = std::fs::read(&ck).expect("the good checkpoint");
+    let r = ask(
+        &name,
+        request(&name, Command::SetWallVelocity).with_value(10.0),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    client::wait_for(&name, 60, |s| s.run_state() == RunState::Halted);
+    for q in [
+        request(&name, Command::SetWallVelocity).with_value(0.1),
+        request(&name, Command::SetEndTime).with_value(50.0),
+        request(&name, Command::Pause),
+    ] {
+        let r = ask(&name, q);
+        assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+        assert_eq!(r.state, RunState::Halted.code());
+    }
+    // The tripped state goes to the side file; the good checkpoint is untouched.
+    let r = ask(&name, request(&name, Command::Checkpoint));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    let tripped = dir.join(format!("{name}.tripped.checkpoint.json"));
+    assert!(
+        r.message.as_str().contains("tripped") && tripped.exists(),
+        "{}",
+        r.message.as_str()
+    );
+    assert!(
+        std::fs::read(&ck).expect("checkpoint") == good,
+        "the good checkpoint is kept"
+    );
+    let r = ask(&name, request(&name, Command::Rewind));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    assert_eq!(r.value as u64, good_step);
+    assert_eq!(
+        r.state,
+        RunState::Paused.code(),
+        "paused while halted: paused after"
+    );
+    let s = client::wait_for(&name, 10, |s| s.run_state() == RunState::Paused);
+    assert_eq!(s.header.step, good_step);
+    assert_eq!((s.wall_velocity_m_s, s.end_time_s), (0.1, 50.0));
+    let r = ask(&name, request(&name, Command::Resume));
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    let s = client::wait_for(&name, 60, |s| {
+        s.header.step > good_step + 300 || s.run_state() == RunState::Halted
+    });
+    assert_eq!(s.run_state(), RunState::Running, "no trip at 0.1 m/s");
+    let r = ask(&name, request(&name, Command::Stop));
+    assert_eq!(r.reply_code(), ReplyCode::Ok);
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
 }
 
 /// Run `scene` (lscd run arguments naming it) uninterrupted to 0.03 s, and again as a daemon to

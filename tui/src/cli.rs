@@ -96,8 +96,12 @@ pub enum CtlCommand {
         #[command(subcommand)]
         what: SetCommand,
     },
-    /// Write a checkpoint now.
+    /// Write a checkpoint now (while halted by the guard: to NAME.tripped.checkpoint.json,
+    /// keeping the last good one).
     Checkpoint,
+    /// Go back to the last good checkpoint (the way out of a guard trip): the state, schedule
+    /// and averages of that file, with the wall velocity and end time now in force.
+    Rewind,
     /// Finish the step, close the recording, write a checkpoint and exit.
     Stop,
 }

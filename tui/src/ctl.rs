@@ -157,6 +157,7 @@ pub fn request_of(command: &CtlCommand) -> Result<ControlRequest, Failure> {
         CtlCommand::Pause => Ok(ControlRequest::new(id, Command::Pause)),
         CtlCommand::Resume => Ok(ControlRequest::new(id, Command::Resume)),
         CtlCommand::Checkpoint => Ok(ControlRequest::new(id, Command::Checkpoint)),
+        CtlCommand::Rewind => Ok(ControlRequest::new(id, Command::Rewind)),
         CtlCommand::Stop => Ok(ControlRequest::new(id, Command::Stop)),
         CtlCommand::Step { count } => {
             let k = params::parse_step_count(count).map_err(Failure::rejected)?;

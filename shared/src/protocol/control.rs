@@ -54,6 +54,11 @@ pub enum Command {
     /// Set the rate of recorded field frames to `value` Hz (0: none).
     #[strum(serialize = "set record-fields-rate")]
     SetRecordFieldsRate,
+    /// Go back to the last good checkpoint this run wrote (or resumed from): the way out of a
+    /// guard trip. The engine state, the schedule's start and the averages come from the file;
+    /// the settings in force (wall velocity, end time, rates) stay as they are now, so a wall
+    /// velocity set while halted applies from the rewound step.
+    Rewind,
 }
 
 wire_codes!(Command, "command");

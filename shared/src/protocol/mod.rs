@@ -151,6 +151,7 @@ mod tests {
                 "checkpoint",
                 "stop",
                 "set record-fields-rate",
+                "rewind",
             ]
         );
         assert_eq!(

@@ -9,7 +9,9 @@
 mod progress;
 mod requests;
 
-use super::checkpoint::{CHECKPOINT_FORMAT, CHECKPOINT_KIND, Checkpoint, Rates, ScheduleState};
+use super::checkpoint::{
+    CHECKPOINT_FORMAT, CHECKPOINT_KIND, Checkpoint, Rates, ScheduleState, tripped_path,
+};
 use super::frames::{fields_frame, particles_frame};
 use super::live::LivePorts;
 use super::recorder::Record;
@@ -149,6 +151,9 @@ pub struct Runner {
     pub events_before: u64,
     /// Step the run started (or resumed) at.
     pub resumed_from_step: Option<u64>,
+    /// The last checkpoint of a good (not tripped) state, where `lsc ctl rewind` goes: the
+    /// checkpoint resumed from, then each one written while not halted.
+    pub last_good_checkpoint: Option<PathBuf>,
 }
 
 /// How the run ended.
@@ -701,7 +706,9 @@ impl Loop {
 
     fn halt(&mut self, trip: GuardTrip) {
         let text = if self.live.is_some() {
-            format!("{trip}; the run is halted: checkpoint, resume or stop it")
+            format!(
+                "{trip}; the run is halted: set wall-velocity or end-time and rewind to the last good checkpoint, or resume, checkpoint (to a side file) or stop it"
+            )
         } else {
             format!("{trip}")
         };
@@ -768,18 +775,39 @@ impl Loop {
         }
     }
 
+    /// Write a checkpoint. While the guard has halted the run the state is not a good one: it
+    /// goes to the side file ([`tripped_path`]) and the last good checkpoint stays as it was.
     fn write_checkpoint(&mut self, why: &str) -> Result<String, String> {
-        let path = self.r.files.checkpoint.clone();
+        let good = self.r.files.checkpoint.clone();
+        let path = if self.halted.is_some() {
+            tripped_path(&good)
+        } else {
+            good.clone()
+        };
         let c = self.checkpoint();
         c.write(&path, self.r.files.file_mode)?;
         let s = self.r.sim.stats();
-        self.last_checkpoint_step = s.steps;
-        let text = format!(
-            "checkpoint ({why}) at step {}, t = {:.6} s: {}",
-            s.steps,
-            s.time,
-            path.display()
-        );
+        let text = if self.halted.is_some() {
+            format!(
+                "checkpoint ({why}) of the tripped state at step {}, t = {:.6} s: {} (the last good checkpoint {} is kept; lsc ctl rewind goes back to it)",
+                s.steps,
+                s.time,
+                path.display(),
+                self.r
+                    .last_good_checkpoint
+                    .as_ref()
+                    .map_or_else(|| good.display().to_string(), |p| p.display().to_string())
+            )
+        } else {
+            self.last_checkpoint_step = s.steps;
+            self.r.last_good_checkpoint = Some(path.clone());
+            format!(
+                "checkpoint ({why}) at step {}, t = {:.6} s: {}",
+                s.steps,
+                s.time,
+                path.display()
+            )
+        };
         self.emit(
             EventKind::Checkpoint,
             s.steps as f64,
@@ -787,6 +815,114 @@ impl Loop {
             text.clone(),
         );
         Ok(text)
+    }
+
+    /// Go back to the last good checkpoint: its engine state, time step, schedule start and
+    /// averages; the settings in force now (wall velocity, end time, rates, pause) stay, so a
+    /// wall velocity set while halted applies from the rewound step. The run is no longer
+    /// halted. Returns what was done; an error leaves the run as it was.
+    fn rewind(&mut self) -> Result<String, String> {
+        let Some(path) = self.r.last_good_checkpoint.clone() else {
+            return Err(format!(
+                "this run has no good checkpoint to go back to yet (none written to {} before the trip); stop it, or resume from the tripped state",
+                self.r.files.checkpoint.display()
+            ));
+        };
+        let read = Checkpoint::read(&path).map_err(|e| format!("rewind: {e}"))?;
+        if !read.edits.is_empty() {
+            return Err(format!(
+                "rewind: {} is not as this run wrote it: {}",
+                path.display(),
+                read.edits.join("; ")
+            ));
+        }
+        let c = read.checkpoint;
+        // The same scene (the end time aside, which `set end-time` may have moved).
+        let mut scene = Scene::from_toml(&c.scene_toml)
+            .map_err(|e| format!("rewind: {}: its scene: {e}", path.display()))?;
+        scene.time.until = self.r.scene.time.until;
+        if scene.to_toml() != self.r.scene.to_toml() {
+            return Err(format!(
+                "rewind: {} holds another scene than this run's (\"{}\")",
+                path.display(),
+                lsc_shared::format::clipped(&scene.name)
+            ));
+        }
+        // The averages first, on a copy: a refusal leaves the run as it was.
+        let averages = match (self.r.averages.as_ref(), c.averages) {
+            (None, _) => None,
+            (Some(a), state) => {
+                let mut a = a.clone();
+                match state {
+                    Some(state) => a.restore(state).map_err(|e| format!("rewind: {e}"))?,
+                    None => a.reset(),
+                }
+                Some(a)
+            }
+        };
+        let old_dt = self.r.sim.dt();
+        if c.snapshot.dt != old_dt {
+            self.r.sim.set_dt(c.snapshot.dt)?;
+        }
+        if let Err(e) = self.r.sim.restore(&c.snapshot) {
+            let _ = self.r.sim.set_dt(old_dt);
+            return Err(format!("rewind: {}: snapshot: {e}", path.display()));
+        }
+        if let Some(ts) = c.timestep {
+            self.r.timestep = ts;
+        }
+        let mut wall_velocity = f64::NAN;
+        if let (Some(s), Some(state)) = (self.r.schedule.as_mut(), c.schedule) {
+            s.started_at = state.started_at;
+            wall_velocity = s.shear_velocity;
+            if s.started_at.is_some() {
+                // The velocity in force (perhaps set while halted) from the rewound step on.
+                let v = s.shear_velocity;
+                s.set_walls(self.r.sim.as_mut(), v)?;
+            }
+        }
+        let stats = self.r.sim.stats();
+        let dt = self.r.sim.dt();
+        self.r.end_step = if self.r.scene.time.until == c.until {
+            c.end_step
+        } else {
+            crate::physics::end_step(self.r.scene.time.until, c.snapshot.start_time, dt)
+        };
+        self.r.average_from = c.average_from;
+        self.r.averages = averages;
+        self.fields_samples_published = 0;
+        self.fields_samples_recorded = 0;
+        self.goal_batches = 0;
+        self.error_progress.clear();
+        self.steady_state = (0, f64::NAN);
+        self.headline = ([(f64::NAN, f64::NAN); 3], 0.0);
+        self.warned_normal_speed = 0.0;
+        self.halted = None;
+        self.finished = false;
+        self.stepping = 0;
+        self.last_checkpoint_step = stats.steps;
+        self.next_checkpoint_time = if self.r.checkpoint_every > 0.0 {
+            stats.time + self.r.checkpoint_every
+        } else {
+            f64::INFINITY
+        };
+        // Steps went back: the rate starts afresh.
+        self.clock.rate_from = (Instant::now(), stats.steps);
+        self.clock.steps_per_second = 0.0;
+        Ok(format!(
+            "rewound to the last good checkpoint {} at step {}, t = {:.6} s, dt = {} s; wall velocity {} m/s, end time {} s; {}",
+            path.display(),
+            stats.steps,
+            stats.time,
+            num(dt),
+            wall_velocity,
+            self.r.scene.time.until,
+            if self.paused {
+                "paused (resume to continue)"
+            } else {
+                "running"
+            }
+        ))
     }
 
     fn emit(&mut self, kind: EventKind, value: f64, previous: f64, text: String) {
@@ -1106,7 +1242,7 @@ impl Loop {
         }
         let stats = self.r.sim.stats();
         let wall = self.started.elapsed().as_secs_f64();
-        let steps = stats.steps - self.steps_at_start;
+        let steps = stats.steps.saturating_sub(self.steps_at_start);
         tracing::info!(
             "done: t = {:.6} s, {} steps in {} ({:.0} steps/s), {} neighbour builds",
             stats.time,

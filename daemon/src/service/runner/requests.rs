@@ -3,6 +3,7 @@
 
 use super::{Loop, MAX_END_TIME, check_checkpoint_every, check_stream_rate};
 use crate::physics::GuardTrip;
+use crate::service::checkpoint::tripped_path;
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_STEP_REQUEST,
     MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
@@ -75,6 +76,14 @@ impl Loop {
         match command {
             Command::Pause => match state {
                 RunState::Paused => self.reply(Ok, f64::NAN, "already paused"),
+                RunState::Halted => {
+                    self.paused = true;
+                    self.reply(
+                        Ok,
+                        f64::NAN,
+                        "the run stays halted by the guard; after rewind or resume it will be paused",
+                    )
+                }
                 RunState::Running | RunState::Filling => {
                     self.paused = true;
                     self.stepping = 0;
@@ -105,7 +114,7 @@ impl Loop {
                     self.halted = None;
                     self.paused = false;
                     let text = format!(
-                        "resumed after the guard trip at step {}, t = {:.6} s (the guard keeps watching)",
+                        "resumed after the guard trip at step {}, t = {:.6} s, from the tripped state (the guard keeps watching; lsc ctl rewind goes back to the last good checkpoint instead)",
                         s.steps, s.time
                     );
                     self.emit(EventKind::Resumed, f64::NAN, f64::NAN, text.clone());
@@ -250,9 +259,6 @@ impl Loop {
                         ),
                     );
                 }
-                if state == RunState::Halted {
-                    return not_in(self, "set end-time");
-                }
                 let old = self.r.scene.time.until;
                 self.r.scene.time.until = v;
                 let dt = self.r.sim.dt();
@@ -296,14 +302,42 @@ impl Loop {
             Command::Stop => {
                 self.checkpoint_on_exit = true;
                 self.stopping = Some("stop requested".to_string());
+                let checkpoint = if self.halted.is_some() {
+                    format!(
+                        "writing the tripped state to {} (the last good checkpoint is kept)",
+                        tripped_path(&self.r.files.checkpoint).display()
+                    )
+                } else {
+                    "writing the checkpoint".to_string()
+                };
                 self.reply(
                     Ok,
                     f64::NAN,
                     format!(
-                        "stopping at step {}: closing the recording and writing the checkpoint",
+                        "stopping at step {}: closing the recording and {checkpoint}",
                         s.steps
                     ),
                 )
+            }
+            Command::Rewind => {
+                if !matches!(
+                    state,
+                    RunState::Halted | RunState::Paused | RunState::Finished
+                ) {
+                    return self.reply(
+                        NotAllowed,
+                        f64::NAN,
+                        format!("rewind is for a halted, paused or finished run; the run is {state}: pause first"),
+                    );
+                }
+                match self.rewind() {
+                    Result::Ok(text) => {
+                        let s = self.r.sim.stats();
+                        self.emit(EventKind::Resumed, s.steps as f64, f64::NAN, text.clone());
+                        self.reply(Ok, s.steps as f64, text)
+                    }
+                    Err(e) => self.reply(Failed, f64::NAN, e),
+                }
             }
         }
     }
@@ -317,14 +351,6 @@ impl Loop {
                 format!(
                     "wall-velocity = {v} m/s: allowed a finite shear velocity in -{MAX_WALL_VELOCITY}..={MAX_WALL_VELOCITY} m/s (walls at ∓V/2)"
                 ),
-            );
-        }
-        let state = self.state();
-        if state == RunState::Halted {
-            return self.reply(
-                NotAllowed,
-                f64::NAN,
-                "set wall-velocity is not allowed while the run is halted by the guard",
             );
         }
         let Some(schedule) = self.r.schedule.as_mut() else {
