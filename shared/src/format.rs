@@ -41,11 +41,12 @@ pub fn echoed(text: &str) -> String {
     }
 }
 
-/// [`echoed`] for text that is already formatted (no quotes added).
-pub fn cut_for_echo(text: &str) -> String {
+/// `text` for a message, unquoted: whole when it is at most [`MAX_ECHOED_CHARS`] characters,
+/// else its start and how long it was (a 10 MB name in a file must not become a 10 MB log line).
+pub fn clipped(text: &str) -> String {
     match text.char_indices().nth(MAX_ECHOED_CHARS) {
         None => text.to_string(),
-        Some((cut, _)) => format!("{}… ({} bytes)", &text[..cut], text.len()),
+        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
     }
 }
 
@@ -64,7 +65,8 @@ mod tests {
         let long = "x".repeat(10 << 20);
         let e = echoed(&long);
         assert!(e.len() < 120 && e.ends_with("(10485760 bytes)"), "{e}");
-        assert!(cut_for_echo(&long).len() < 120);
+        assert!(clipped(&long).len() < 120);
+        assert_eq!(clipped("demo"), "demo");
         // Cut on a character boundary.
         assert!(echoed(&"é".repeat(200)).contains("(400 bytes)"));
     }

@@ -2,7 +2,7 @@
 //! Table I) and its validation. Every field is range-checked here, once, so that the engine never
 //! sees a value it cannot handle; errors name the field, the value and what is allowed.
 
-use crate::format::{cut_for_echo, number};
+use crate::format::{clipped, number};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -500,8 +500,8 @@ impl fmt::Display for SceneError {
         write!(
             f,
             "{} = {}: allowed {}",
-            cut_for_echo(&self.field),
-            cut_for_echo(&self.value),
+            clipped(&self.field),
+            clipped(&self.value),
             self.allowed
         )
     }
