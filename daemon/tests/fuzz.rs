@@ -1,7 +1,9 @@
 //! The fuzz suite (issue 13): mutated inputs of everything a careless or hostile user hands the
 //! daemon, asserting that nothing panics and nothing allocates beyond a bound.
 //!
-//! - scene files: parse, validate, estimate and (when small) build the engine;
+//! - scene files: parse, validate, estimate and (when small) build the engine (here);
+//! - checkpoints: resumed by the real `lscd` (`tests/tests/checkpoint_fuzz.rs`);
+//! - control requests: raw payloads to a running daemon (`tests/tests/control_fuzz.rs`).
 //!
 //! Inputs are seed files (`tests/fuzz_corpus/`, the presets, the example scenes) changed by
 //! proptest-generated mutations: a number swapped for an extreme value, lines deleted, duplicated

@@ -260,14 +260,15 @@ fn a_headless_run_is_never_left_paused() {
     assert!(o.status.success(), "{}", stderr(&o));
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
+    // (edited by hand here, so resumed with --accept-edited; the checksum tells it apart)
     v["paused"] = serde_json::Value::Bool(true);
-    v["until"] = serde_json::json!(0.002);
     std::fs::write(&ck, v.to_string()).unwrap();
     let o = lscd(&[
         "run",
         "--headless",
         "--resume",
         ck.to_str().unwrap(),
+        "--accept-edited",
         "--until",
         "0.002",
     ]);
