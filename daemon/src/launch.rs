@@ -480,6 +480,10 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     )?;
     match &outcome.guard_trip {
         Some(trip) => Err(other(format!("run stopped: {trip}"))),
+        None if !outcome.failed_writes.is_empty() => Err(other(format!(
+            "the run ended, but what it was to write is incomplete: {}",
+            outcome.failed_writes.join("; ")
+        ))),
         None => Ok(outcome),
     }
 }

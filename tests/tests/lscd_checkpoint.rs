@@ -209,3 +209,54 @@ fn crafted_checkpoints_are_refused_naming_the_field_never_panicking() {
         );
     }
 }
+
+/// A full disk, by a file-size limit (`ulimit -f`, SIGXFSZ ignored: writes past it fail as on a
+/// full disk, without root): the end-time checkpoint and the recording fail, the run ends with
+/// status 1 naming both, the previous checkpoint stays intact and no `*.tmp` is left behind.
+#[test]
+fn a_full_disk_fails_the_run_and_leaves_the_last_checkpoint_and_no_partial_file() {
+    let dir = scratch("ck-full");
+    let ck = demo_checkpoint(&dir);
+    let before = std::fs::read(&ck).expect("checkpoint");
+    let rec = dir.join("full.mcap");
+    let o = std::process::Command::new("sh")
+        .args([
+            "-c",
+            "ulimit -f 20; trap '' XFSZ; exec \"$0\" \"$@\"",
+            &lsc_tests::binary("lscd").to_string_lossy(),
+            "run",
+            "--resume",
+            &ck,
+            "--headless",
+            "--threads",
+            "1",
+            "--until",
+            "0.004",
+            "--checkpoint",
+            &ck,
+            "--record",
+            &rec.to_string_lossy(),
+        ])
+        .output()
+        .expect("sh");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("what it was to write is incomplete")
+            && err.contains(&format!("cannot write {ck}"))
+            && err.contains("recording"),
+        "{err}"
+    );
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "partial files left: {left:?}");
+    assert!(
+        std::fs::read(&ck).expect("checkpoint") == before,
+        "the last checkpoint is kept"
+    );
+    let o = resume(&ck, &[]);
+    assert!(o.status.success(), "it still resumes: {}", stderr(&o));
+}

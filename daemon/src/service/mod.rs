@@ -144,6 +144,7 @@ pub fn serve(
         if let Some(t) = control_task {
             t.abort();
         }
+        let mut recording_failed = None;
         if let Some(t) = recorder_task {
             match t.await {
                 Ok(Ok((path, messages))) => {
@@ -152,17 +153,26 @@ pub fn serve(
                         path.display()
                     )
                 }
-                Ok(Err(e)) => tracing::error!("{e}"),
-                Err(e) => tracing::error!("recorder: {e}"),
+                Ok(Err(e)) => {
+                    tracing::error!("{e}");
+                    recording_failed = Some(e);
+                }
+                Err(e) => {
+                    tracing::error!("recorder: {e}");
+                    recording_failed = Some(format!("recorder: {e}"));
+                }
             }
         }
-        Ok(())
+        Ok(recording_failed)
     });
     let outcome = sim_thread
         .join()
         .map_err(|_| CommandError::Failed("the simulation thread panicked".into()))?;
-    result?;
-    outcome.ok_or_else(|| CommandError::Failed("the simulation thread ended early".into()))
+    let recording_failed = result?;
+    let mut outcome =
+        outcome.ok_or_else(|| CommandError::Failed("the simulation thread ended early".into()))?;
+    outcome.failed_writes.extend(recording_failed);
+    Ok(outcome)
 }
 
 /// Forward SIGINT/SIGTERM to the simulation thread until it is done.

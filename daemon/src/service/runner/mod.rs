@@ -16,7 +16,8 @@ use super::frames::{fields_frame, particles_frame};
 use super::live::LivePorts;
 use super::recorder::Record;
 use super::state_files::{
-    FinalState, RunReport, SETTLED_STATE_KIND, SettledState, write_json_atomically,
+    FinalState, RunReport, SETTLED_STATE_KIND, SettledState, write_atomically,
+    write_json_atomically,
 };
 use crate::analysis::RunningAverage;
 use crate::physics::{GuardTrip, Simulation, TimeStepReport};
@@ -165,6 +166,9 @@ pub struct RunOutcome {
     pub steps: u64,
     /// Wall seconds.
     pub wall_seconds: f64,
+    /// Files the run was to write and could not (a full disk): each error, naming the file. The
+    /// recording's failure is added by the daemon. Not empty: the run ends with status 1.
+    pub failed_writes: Vec<String>,
 }
 
 struct Clock {
@@ -183,6 +187,10 @@ struct Clock {
 
 struct Loop {
     r: Runner,
+    /// Files the run could not write and has not written since (e.g. the disk is full): what
+    /// (`checkpoint`, `final state`, `field averages`) → the error. Left at the end, the run
+    /// ends with status 1.
+    failed_writes: std::collections::BTreeMap<&'static str, String>,
     live: Option<LivePorts>,
     paused: bool,
     stepping: u64,
@@ -254,6 +262,7 @@ impl Runner {
         };
         let paused = self.start_paused;
         let l = Loop {
+            failed_writes: Default::default(),
             live,
             paused,
             stepping: 0,
@@ -491,7 +500,7 @@ impl Loop {
         if t >= self.next_checkpoint_time {
             self.next_checkpoint_time = t + self.r.checkpoint_every;
             if let Err(e) = self.write_checkpoint("periodic") {
-                self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+                self.write_failed("checkpoint", e);
             }
         }
     }
@@ -728,7 +737,7 @@ impl Loop {
         if self.r.files.checkpoint_at_end
             && let Err(e) = self.write_checkpoint("at the end time")
         {
-            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            self.write_failed("checkpoint", e);
         }
         self.publish_due(true);
     }
@@ -786,6 +795,7 @@ impl Loop {
         };
         let c = self.checkpoint();
         c.write(&path, self.r.files.file_mode)?;
+        self.failed_writes.remove("checkpoint");
         let s = self.r.sim.stats();
         let text = if self.halted.is_some() {
             format!(
@@ -815,6 +825,12 @@ impl Loop {
             text.clone(),
         );
         Ok(text)
+    }
+
+    /// A file could not be written: warn (an event) and remember it until written again.
+    fn write_failed(&mut self, what: &'static str, error: String) {
+        self.failed_writes.insert(what, error.clone());
+        self.emit(EventKind::Warning, f64::NAN, f64::NAN, error);
     }
 
     /// Go back to the last good checkpoint: its engine state, time step, schedule start and
@@ -1238,7 +1254,7 @@ impl Loop {
             && finite_state
             && let Err(e) = self.write_checkpoint("at stop")
         {
-            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            self.write_failed("checkpoint", e);
         }
         let stats = self.r.sim.stats();
         let wall = self.started.elapsed().as_secs_f64();
@@ -1254,17 +1270,20 @@ impl Loop {
         if let (Some(path), Some(a)) = (self.r.files.fields_out.clone(), &self.r.averages) {
             let mut fields = a.averages();
             fields.run = Some(crate::analysis::average::RunInfo::of_scene(&self.r.scene));
-            match fields.write_json(&path) {
+            let written = fields
+                .to_json()
+                .map_err(|e| format!("cannot encode {}: {e}", path.display()))
+                .and_then(|text| {
+                    write_atomically(&path, self.r.files.file_mode, |file| {
+                        std::io::Write::write_all(file, text.as_bytes())
+                    })
+                });
+            match written {
                 Ok(()) => {
                     tracing::info!("{}", fields.summary().replace('\n', "\n  "));
                     tracing::info!("field averages written to {}", path.display());
                 }
-                Err(e) => self.emit(
-                    EventKind::Warning,
-                    f64::NAN,
-                    f64::NAN,
-                    format!("cannot write {}: {e}", path.display()),
-                ),
+                Err(e) => self.write_failed("field averages", e),
             }
         }
         if let Some(path) = self.r.files.final_state.clone() {
@@ -1284,7 +1303,7 @@ impl Loop {
             );
             match write_json_atomically(&path, &fs, self.r.files.file_mode) {
                 Ok(()) => tracing::info!("final state written to {}", path.display()),
-                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+                Err(e) => self.write_failed("final state", e),
             }
         }
         if self.dropped_particles > 0 {
@@ -1303,6 +1322,7 @@ impl Loop {
             guard_trip: self.halted.clone(),
             steps,
             wall_seconds: wall,
+            failed_writes: self.failed_writes.into_values().collect(),
         }
     }
 }
