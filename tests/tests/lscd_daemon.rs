@@ -475,6 +475,57 @@ fn a_guard_trip_from_the_wall_velocity_is_undone_by_rewind() {
     assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
 }
 
+/// Floods: 40 checkpoint requests in a row write one or two checkpoints (the rest are answered
+/// with the one just written), and 40 refused requests log one WARN line and a summary.
+#[test]
+fn floods_of_checkpoint_and_refused_requests_are_coalesced() {
+    let dir = scratch("flood");
+    let name = unique_name("flood");
+    let mut d = Daemon::start(&dir, &name, LONG_DEMO);
+    let started = std::time::Instant::now();
+    let mut steps = Vec::new();
+    for _ in 0..40 {
+        let r = ask(&name, request(&name, Command::Checkpoint));
+        assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+        assert!(
+            r.message.as_str().contains(".checkpoint.json"),
+            "{}",
+            r.message.as_str()
+        );
+        steps.push(r.value as u64);
+    }
+    let seconds = started.elapsed().as_secs();
+    for _ in 0..40 {
+        let r = ask(&name, request(&name, Command::Step).with_count(1));
+        assert_eq!(
+            r.reply_code(),
+            ReplyCode::NotAllowed,
+            "{}",
+            r.message.as_str()
+        );
+    }
+    let r = ask(&name, request(&name, Command::Stop));
+    assert_eq!(r.reply_code(), ReplyCode::Ok);
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+    let log = d.log_text();
+    let written = log.matches("checkpoint (on request)").count();
+    assert!(
+        written >= 1 && written as u64 <= 2 + seconds,
+        "{written} checkpoints written for 40 requests in {seconds} s"
+    );
+    steps.dedup();
+    assert_eq!(
+        steps.len(),
+        written,
+        "each reply names the checkpoint written: {steps:?}"
+    );
+    assert_eq!(log.matches("request step refused").count(), 1, "{log}");
+    assert!(
+        log.contains("39 more requests refused in the last"),
+        "{log}"
+    );
+}
+
 /// Run `scene` (lscd run arguments naming it) uninterrupted to 0.03 s, and again as a daemon to
 /// 0.013 s with a checkpoint, resumed to 0.03 s: the final states and averages must be the same.
 /// Returns the directory holding their files.

@@ -187,6 +187,11 @@ struct Clock {
 
 struct Loop {
     r: Runner,
+    /// Coalesced checkpoint requests and the refusals not yet logged.
+    floods: requests::Floods,
+    /// Changes made by control requests (and guard trips) so far: a checkpoint request is
+    /// coalesced with the last one only while this has not moved.
+    revision: u64,
     /// Files the run could not write and has not written since (e.g. the disk is full): what
     /// (`checkpoint`, `final state`, `field averages`) → the error. Left at the end, the run
     /// ends with status 1.
@@ -262,6 +267,8 @@ impl Runner {
         };
         let paused = self.start_paused;
         let l = Loop {
+            floods: Default::default(),
+            revision: 0,
             failed_writes: Default::default(),
             live,
             paused,
@@ -450,14 +457,18 @@ impl Loop {
             Inbox::Control(request, reply_to) => {
                 let reply = self.answer(&request);
                 let code = reply.reply_code();
+                let command = Command::from_code(request.command);
                 if code != ReplyCode::Ok {
-                    tracing::warn!(
+                    // A flood of refusals must not flood the log.
+                    self.floods.refused(format!(
                         "request {} refused: {}",
-                        Command::from_code(request.command)
+                        command
                             .map(|c| c.name().to_string())
                             .unwrap_or_else(|| format!("code {}", request.command)),
                         reply.message.as_str()
-                    );
+                    ));
+                } else if command != Some(Command::Checkpoint) {
+                    self.revision += 1;
                 }
                 let _ = reply_to.send(reply);
                 // Show the effect at once.
@@ -723,6 +734,7 @@ impl Loop {
         };
         self.emit(EventKind::GuardTripped, f64::NAN, f64::NAN, text);
         self.halted = Some(trip);
+        self.revision += 1;
         self.publish_due(true);
     }
 
@@ -1098,6 +1110,7 @@ impl Loop {
         }
         if now >= self.clock.progress {
             self.clock.progress = now + Duration::from_secs(2);
+            self.floods.summarise_refusals_due(false);
             // Clean up after clients that died.
             if let Some(live) = self.live.as_mut() {
                 live.cleanup_dead_nodes();
@@ -1256,6 +1269,7 @@ impl Loop {
         {
             self.write_failed("checkpoint", e);
         }
+        self.floods.summarise_refusals_due(true);
         let stats = self.r.sim.stats();
         let wall = self.started.elapsed().as_secs_f64();
         let steps = stats.steps.saturating_sub(self.steps_at_start);

@@ -8,8 +8,96 @@ use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_STEP_REQUEST,
     MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
 };
+use std::time::{Duration, Instant};
+
+/// Shortest wall time between two checkpoints written on request: later requests are answered
+/// with the one just written (94 requests a second cut the steps per second by 3.4×).
+pub const MIN_CHECKPOINT_REQUEST_INTERVAL: Duration = Duration::from_secs(1);
+/// … and at least this many times as long as the last one took to write, so that a flood costs
+/// a large scene at most about a tenth of its time.
+pub const CHECKPOINT_REQUEST_COST_FACTOR: u32 = 10;
+/// Window of the log of refused requests: the first one is logged, the rest counted and summed
+/// up in one line when the window has passed.
+pub const REFUSAL_LOG_WINDOW: Duration = Duration::from_secs(10);
+
+/// What keeps a flood of requests cheap: the last checkpoint written on request (for
+/// coalescing) and the refusals not yet logged.
+#[derive(Debug, Default)]
+pub(super) struct Floods {
+    /// The last checkpoint written on request: when, how long it took, the revision of the
+    /// settings then, the step and the reply's text.
+    last_checkpoint: Option<(Instant, Duration, u64, u64, String)>,
+    /// When the current window of the refusal log opened (`None`: no refusal logged lately).
+    refusals_from: Option<Instant>,
+    /// Refusals counted, not logged, in the current window.
+    refusals_unlogged: u64,
+}
+
+impl Floods {
+    /// Log a refused request: the first of a window as it is, the rest counted.
+    pub(super) fn refused(&mut self, line: String) {
+        let now = Instant::now();
+        match self.refusals_from {
+            Some(from) if now.duration_since(from) < REFUSAL_LOG_WINDOW => {
+                self.refusals_unlogged += 1;
+            }
+            _ => {
+                self.summarise_refusals();
+                tracing::warn!("{line}");
+                self.refusals_from = Some(now);
+            }
+        }
+    }
+
+    /// Log how many refusals were counted and not logged, once their window has passed (or
+    /// at once with `now`, at the end of the run).
+    pub(super) fn summarise_refusals_due(&mut self, now: bool) {
+        if let Some(from) = self.refusals_from
+            && (now || from.elapsed() >= REFUSAL_LOG_WINDOW)
+        {
+            self.summarise_refusals();
+            self.refusals_from = None;
+        }
+    }
+
+    fn summarise_refusals(&mut self) {
+        if self.refusals_unlogged > 0 {
+            tracing::warn!(
+                "{} more requests refused in the last {} s (logged once per {} s)",
+                self.refusals_unlogged,
+                self.refusals_from.map_or(0, |t| t
+                    .elapsed()
+                    .as_secs()
+                    .min(REFUSAL_LOG_WINDOW.as_secs())),
+                REFUSAL_LOG_WINDOW.as_secs()
+            );
+            self.refusals_unlogged = 0;
+        }
+    }
+}
 
 impl Loop {
+    /// The reply to a checkpoint request when one was written on request so recently (and
+    /// nothing was changed by a request since) that this one is coalesced with it.
+    fn coalesced_checkpoint(&self) -> Option<ControlReply> {
+        let (at, took, revision, step, text) = self.floods.last_checkpoint.as_ref()?;
+        let wait = MIN_CHECKPOINT_REQUEST_INTERVAL.max(*took * CHECKPOINT_REQUEST_COST_FACTOR);
+        let age = at.elapsed();
+        if *revision != self.revision || age >= wait {
+            return None;
+        }
+        Some(self.reply(
+            ReplyCode::Ok,
+            *step as f64,
+            format!(
+                "{text} (written {:.2} s ago; checkpoint requests are served at most once per {:.1} s, the next in {:.2} s)",
+                age.as_secs_f64(),
+                wait.as_secs_f64(),
+                (wait - age).as_secs_f64()
+            ),
+        ))
+    }
+
     fn reply(&self, code: ReplyCode, value: f64, message: impl AsRef<str>) -> ControlReply {
         let s = self.r.sim.stats();
         ControlReply {
@@ -294,8 +382,21 @@ impl Loop {
                         "checkpoint is not allowed: the state holds non-finite values (the last good checkpoint is kept)",
                     );
                 }
+                if let Some(reply) = self.coalesced_checkpoint() {
+                    return reply;
+                }
+                let started = Instant::now();
                 match self.write_checkpoint("on request") {
-                    Result::Ok(text) => self.reply(Ok, s.steps as f64, text),
+                    Result::Ok(text) => {
+                        self.floods.last_checkpoint = Some((
+                            Instant::now(),
+                            started.elapsed(),
+                            self.revision,
+                            s.steps,
+                            text.clone(),
+                        ));
+                        self.reply(Ok, s.steps as f64, text)
+                    }
                     Err(e) => self.reply(Failed, f64::NAN, e),
                 }
             }
