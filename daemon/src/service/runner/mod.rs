@@ -1359,6 +1359,7 @@ mod tests {
         assert_eq!(interval(1e-30), None);
         // Found by the control fuzz suite: a period that fits a Duration but not an Instant.
         assert_eq!(interval(1e-19), None);
-        assert!(interval(1e-12).is_some());
+        assert!(interval(1e-9).is_some());
+        assert_eq!(interval(1e-12), None);
     }
 }
