@@ -125,7 +125,16 @@ fn random_control_requests_are_all_answered_and_the_daemon_keeps_running() {
             d.child.try_wait(),
             d.log_text()
         );
-        assert_eq!(reply.unwrap().header.seq, id, "reply to another request");
+        let reply = reply.unwrap();
+        assert_eq!(reply.header.seq, id, "reply to another request");
+        // Values are echoed in short (1e300 was echoed as 301 digits).
+        let message = reply.message.as_str();
+        let longest_number = message
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(longest_number < 24, "request {id} {q:?}: {message}");
         // Every 25 requests: a daemon that died between two requests shows here.
         if id % 25 == 0 {
             assert!(

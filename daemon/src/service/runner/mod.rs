@@ -55,11 +55,11 @@ pub const MIN_CHECKPOINT_STEPS: f64 = 1000.0;
 /// says what is allowed (the caller names the field and value).
 pub fn check_checkpoint_every(seconds: f64, dt: f64) -> Result<(), String> {
     let min = MIN_CHECKPOINT_STEPS * dt;
-    if seconds.is_finite() && (seconds == 0.0 || seconds >= min) {
+    if seconds == 0.0 || (min..=MAX_END_TIME).contains(&seconds) {
         Ok(())
     } else {
         Err(format!(
-            "allowed 0 (off) or at least {} s ({MIN_CHECKPOINT_STEPS} time steps)",
+            "allowed 0 (off) or {} s ({MIN_CHECKPOINT_STEPS} time steps) to {MAX_END_TIME} s (the latest end time)",
             num(min)
         ))
     }

@@ -4,6 +4,7 @@
 use super::{Loop, MAX_END_TIME, check_checkpoint_every, check_stream_rate};
 use crate::physics::GuardTrip;
 use crate::service::checkpoint::tripped_path;
+use lsc_shared::format::number;
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_STEP_REQUEST,
     MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
@@ -246,12 +247,13 @@ impl Loop {
             Command::SetWallVelocity => self.set_wall_velocity(q.value),
             Command::SetAveragingFrom => {
                 let v = q.value;
+                let v_text = number(v);
                 if !(v.is_finite() && v >= 0.0) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
                         format!(
-                            "averaging-from = {v}: allowed a finite time >= 0 s (earlier than now means from now)"
+                            "averaging-from = {v_text}: allowed a finite time >= 0 s (earlier than now means from now)"
                         ),
                     );
                 }
@@ -300,7 +302,7 @@ impl Loop {
                     Stream::Fields => std::mem::replace(&mut self.r.rates.fields_hz, v),
                     _ => std::mem::replace(&mut self.r.rates.particles_hz, v),
                 };
-                let text = format!("{stream:?} publish rate {old} → {v} Hz");
+                let text = format!("{stream:?} publish rate {} → {} Hz", number(old), number(v));
                 self.emit(EventKind::Rate, v, old, text.clone());
                 self.reply(Ok, v, text)
             }
@@ -331,18 +333,19 @@ impl Loop {
                     &mut self.r.rates.record_particles_hz
                 };
                 let old = std::mem::replace(rate, v);
-                let text = format!("recorded {what} {old} → {v} Hz");
+                let text = format!("recorded {what} {} → {} Hz", number(old), number(v));
                 self.emit(EventKind::Rate, v, old, text.clone());
                 self.reply(Ok, v, text)
             }
             Command::SetEndTime => {
                 let v = q.value;
+                let v_text = number(v);
                 if !(v.is_finite() && v > s.time && v <= MAX_END_TIME) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
                         format!(
-                            "end-time = {v} s: allowed a time after now ({:.6} s) and at most {MAX_END_TIME} s",
+                            "end-time = {v_text} s: allowed a time after now ({:.6} s) and at most {MAX_END_TIME} s",
                             s.time
                         ),
                     );
@@ -355,22 +358,27 @@ impl Loop {
                     self.finished = false;
                     self.paused = true;
                 }
-                let text = format!("end time {old} → {v} s");
+                let text = format!("end time {} → {} s", number(old), number(v));
                 self.emit(EventKind::EndTime, v, old, text.clone());
                 self.reply(Ok, v, text)
             }
             Command::SetCheckpointEvery => {
                 let v = q.value;
+                let v_text = number(v);
                 if let Err(allowed) = check_checkpoint_every(v, self.r.sim.dt()) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
-                        format!("checkpoint-every = {v} s: {allowed}"),
+                        format!("checkpoint-every = {v_text} s: {allowed}"),
                     );
                 }
                 let old = std::mem::replace(&mut self.r.checkpoint_every, v);
                 self.next_checkpoint_time = if v > 0.0 { s.time + v } else { f64::INFINITY };
-                let text = format!("periodic checkpoints every {old} → {v} s of simulated time");
+                let text = format!(
+                    "periodic checkpoints every {} → {} s of simulated time",
+                    number(old),
+                    number(v)
+                );
                 self.emit(EventKind::Rate, v, old, text.clone());
                 self.reply(Ok, v, text)
             }
@@ -446,11 +454,12 @@ impl Loop {
     fn set_wall_velocity(&mut self, v: f64) -> ControlReply {
         use ReplyCode::*;
         if !(v.is_finite() && v.abs() <= MAX_WALL_VELOCITY) {
+            let v_text = number(v);
             return self.reply(
                 InvalidValue,
                 f64::NAN,
                 format!(
-                    "wall-velocity = {v} m/s: allowed a finite shear velocity in -{MAX_WALL_VELOCITY}..={MAX_WALL_VELOCITY} m/s (walls at ∓V/2)"
+                    "wall-velocity = {v_text} m/s: allowed a finite shear velocity in -{MAX_WALL_VELOCITY}..={MAX_WALL_VELOCITY} m/s (walls at ∓V/2)"
                 ),
             );
         }
@@ -466,10 +475,19 @@ impl Loop {
             if let Err(e) = schedule.set_walls(self.r.sim.as_mut(), v) {
                 return self.reply(Failed, f64::NAN, e);
             }
-            format!("wall velocity {old} → {v} m/s (walls at ∓{} m/s)", 0.5 * v)
+            format!(
+                "wall velocity {} → {} m/s (walls at ∓{} m/s)",
+                number(old),
+                number(v),
+                number(0.5 * v)
+            )
         } else {
             schedule.shear_velocity = v;
-            format!("wall velocity {old} → {v} m/s, from when the filling has settled")
+            format!(
+                "wall velocity {} → {} m/s, from when the filling has settled",
+                number(old),
+                number(v)
+            )
         };
         self.emit(EventKind::WallVelocity, v, old, text.clone());
         self.reply(Ok, v, text)
