@@ -261,8 +261,9 @@ fn a_headless_run_is_never_left_paused() {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
     v["paused"] = serde_json::Value::Bool(true);
-    v["until"] = serde_json::json!(0.002);
-    std::fs::write(&ck, v.to_string()).unwrap();
+    // Sealed again with a matching checksum, as a daemon paused at the checkpoint writes it.
+    let paused: lsc_daemon::service::Checkpoint = serde_json::from_value(v).unwrap();
+    paused.write(&ck, 0o600).unwrap();
     let o = lscd(&[
         "run",
         "--headless",
