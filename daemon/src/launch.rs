@@ -494,7 +494,7 @@ fn read_checkpoint(
     path: &std::path::Path,
     accept_edited: bool,
 ) -> Result<Checkpoint, CommandError> {
-    let read = Checkpoint::read(path).map_err(bad_input)?;
+    let read = Checkpoint::read(path).map_err(|e| bad_input(format!("--resume = {e}")))?;
     if !read.edits.is_empty() {
         if !accept_edited {
             return Err(bad_input(format!(

@@ -314,3 +314,28 @@ fn zero_tiny_and_endless_time_steps_are_refused_naming_time_dt() {
         );
     }
 }
+
+#[test]
+fn a_record_interval_beyond_the_rate_limits_is_refused() {
+    // 1e30 s between recorded fields is a rate of 1e-30 Hz: below the lowest rate (1e-3 Hz).
+    for (every, shown) in [("1e30", "1e30"), ("0.001", "0.001")] {
+        let o = lscd(&[
+            "run",
+            "--headless",
+            "--preset",
+            "demo",
+            "--until",
+            "0.001",
+            "--record-fields-every",
+            every,
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!(
+                "--record-fields-every = {shown}: allowed 0.01 to 1000 s"
+            )),
+            "{err}"
+        );
+    }
+}

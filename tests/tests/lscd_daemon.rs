@@ -122,6 +122,22 @@ fn control_requests_are_answered_and_recorded() {
     assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
     let r = ask(&name, request(&name, Command::SetEndTime).with_value(-1.0));
     assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
+    // A rate so low it cannot be told from off: refused with the range (one rule with the
+    // checkpoint loader).
+    let r = ask(
+        &name,
+        request(&name, Command::SetPublishRate)
+            .with_count(Stream::Fields as u64)
+            .with_value(1e-30),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::InvalidValue);
+    assert!(
+        r.message
+            .as_str()
+            .contains("publish rate = 1e-30 Hz: allowed 0 (off) or 1e-3 to 100 Hz"),
+        "{}",
+        r.message.as_str()
+    );
     let before = client::status(&name).map(|s| s.header.step).unwrap_or(0);
     std::thread::sleep(Duration::from_millis(300));
     let after = client::status(&name).map(|s| s.header.step).unwrap_or(0);

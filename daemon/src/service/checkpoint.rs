@@ -194,10 +194,10 @@ impl Checkpoint {
 
     /// Read a checkpoint, check that it is one (kind, format), what differs from the content
     /// as written (checksum, scene digest) and every field ([`Checkpoint::validate`]). Errors
-    /// name the file, the field, its value and what is allowed. An edited file is returned with
+    /// start with the file's path and name the field, its value and what is allowed. An edited file is returned with
     /// its edits listed; the caller refuses it unless told to accept it.
     pub fn read(path: &Path) -> Result<ReadCheckpoint, String> {
-        let at = |m: String| format!("--resume = {}: {m}", path.display());
+        let at = |m: String| format!("{}: {m}", path.display());
         let text = std::fs::read_to_string(path).map_err(|e| at(format!("cannot read it: {e}")))?;
         let mut c: Checkpoint =
             serde_json::from_str(&text).map_err(|e| at(format!("not an lscd checkpoint: {e}")))?;
