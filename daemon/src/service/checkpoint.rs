@@ -220,7 +220,7 @@ impl Checkpoint {
                     )),
                     Some(_) => {}
                 }
-                edits.extend(scene_edits(&c.scene_digest, &scene_digest(&c.scene_toml)));
+                edits.extend(scene_edits(&c.scene_digest, &c.scene_toml));
             }
             UNCHECKED_CHECKPOINT_FORMAT => edits.push(format!(
                 "format {UNCHECKED_CHECKPOINT_FORMAT} (written by lscd {}) has no checksum: nothing tells whether it was edited",
@@ -486,14 +486,24 @@ const SCENE_DIGEST_HEX: usize = 16;
 /// → the first [`SCENE_DIGEST_HEX`] hex digits of the SHA-256 of its value. Text that is not
 /// TOML gives one key, `(scene_toml)`, of the whole text.
 pub fn scene_digest(scene_toml: &str) -> BTreeMap<String, String> {
+    scene_leaves(scene_toml)
+        .into_iter()
+        .map(|(key, text)| {
+            (
+                key,
+                sha256_hex(text.as_bytes())[..SCENE_DIGEST_HEX].to_string(),
+            )
+        })
+        .collect()
+}
+
+/// Every leaf of a scene's TOML by dotted key, as JSON text (what [`scene_digest`] hashes).
+fn scene_leaves(scene_toml: &str) -> BTreeMap<String, String> {
     let mut out = BTreeMap::new();
     match scene_toml.parse::<toml::Table>() {
         Ok(table) => flatten_toml("", &toml::Value::Table(table), &mut out),
         Err(_) => {
-            out.insert(
-                "(scene_toml)".to_string(),
-                sha256_hex(scene_toml.as_bytes())[..SCENE_DIGEST_HEX].to_string(),
-            );
+            out.insert("(scene_toml)".to_string(), scene_toml.to_string());
         }
     }
     out
@@ -520,23 +530,23 @@ fn flatten_toml(key: &str, value: &toml::Value, out: &mut BTreeMap<String, Strin
         }
         leaf => {
             let text = serde_json::to_string(leaf).unwrap_or_else(|_| leaf.to_string());
-            out.insert(
-                key.to_string(),
-                sha256_hex(text.as_bytes())[..SCENE_DIGEST_HEX].to_string(),
-            );
+            out.insert(key.to_string(), text);
         }
     }
 }
 
-/// What differs between the scene digest written (`written`) and that of the scene now in the
-/// file (`now`): one line per key changed, added or removed.
-fn scene_edits(written: &BTreeMap<String, String>, now: &BTreeMap<String, String>) -> Vec<String> {
+/// What differs between the scene digest written (`written`) and the scene now in the file
+/// (`scene_toml`): one line per key changed or added (with its value now) or removed.
+fn scene_edits(written: &BTreeMap<String, String>, scene_toml: &str) -> Vec<String> {
+    let leaves = scene_leaves(scene_toml);
+    let now = scene_digest(scene_toml);
     let mut edits = Vec::new();
-    for (key, digest) in now {
+    for (key, digest) in &now {
+        let value = lsc_shared::format::clipped(&leaves[key]);
         match written.get(key) {
             Some(d) if d == digest => {}
-            Some(_) => edits.push(format!("scene_toml: {key} changed")),
-            None => edits.push(format!("scene_toml: {key} added")),
+            Some(_) => edits.push(format!("scene_toml: {key} changed (now {value})")),
+            None => edits.push(format!("scene_toml: {key} added (= {value})")),
         }
     }
     for key in written.keys().filter(|k| !now.contains_key(*k)) {
@@ -683,10 +693,7 @@ mod tests {
         edited.write(&path, 0o600).expect("written");
         let edits = Checkpoint::read(&path).expect("valid fields").edits;
         assert_eq!(edits.len(), 1, "{edits:?}");
-        assert!(
-            edits[0].starts_with("scene_toml: material") && edits[0].ends_with("friction changed"),
-            "{edits:?}"
-        );
+        assert_eq!(edits[0], "scene_toml: material.friction changed (now 0.4)");
         // A format-1 checkpoint carries no checksum: read as possibly edited.
         let mut old = c.clone();
         old.format = UNCHECKED_CHECKPOINT_FORMAT;
