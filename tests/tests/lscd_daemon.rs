@@ -491,6 +491,57 @@ fn a_guard_trip_from_the_wall_velocity_is_undone_by_rewind() {
     assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
 }
 
+/// A rewound run continues bit for bit: 500 steps straight, and 200 steps, a checkpoint, 300
+/// steps, rewind, 300 steps, end in the same state.
+#[test]
+fn a_rewound_run_continues_bit_for_bit() {
+    let dir = scratch("rewind-bits");
+    let final_state = |tag: &str, steps: &[(Command, u64)]| -> serde_json::Value {
+        let name = unique_name(tag);
+        let out = dir.join(format!("{tag}.json"));
+        let out_s = out.to_string_lossy().into_owned();
+        let mut args = LONG_DEMO.to_vec();
+        args.extend(["--paused", "--final-state", &out_s]);
+        let mut d = Daemon::start(&dir, &name, &args);
+        for &(command, count) in steps {
+            let r = ask(&name, request(&name, command).with_count(count));
+            assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+            if command == Command::Step {
+                let target = r.header.step + count;
+                client::wait_for(&name, 60, |s| {
+                    s.header.step == target && s.run_state() == RunState::Paused
+                });
+            }
+        }
+        let r = ask(&name, request(&name, Command::Stop));
+        assert_eq!(r.reply_code(), ReplyCode::Ok);
+        assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("final state")).expect("JSON")
+    };
+    let straight = final_state("straight", &[(Command::Step, 500)]);
+    let rewound = final_state(
+        "rewound",
+        &[
+            (Command::Step, 200),
+            (Command::Checkpoint, 0),
+            (Command::Step, 300),
+            (Command::Rewind, 0),
+            (Command::Step, 300),
+        ],
+    );
+    assert_eq!(straight["steps"], 500);
+    assert_eq!(rewound["steps"], 500);
+    assert_eq!(
+        straight["particles"].as_array().map(|p| p.len()),
+        Some(600),
+        "every grain, finite"
+    );
+    assert_eq!(
+        straight["particles"], rewound["particles"],
+        "positions, velocities, orientations bit for bit"
+    );
+}
+
 /// Floods: 40 checkpoint requests in a row write one or two checkpoints (the rest are answered
 /// with the one just written), and 40 refused requests log one WARN line and a summary.
 #[test]
