@@ -223,6 +223,8 @@ mod tests {
         assert!(e.to_string().contains("events"), "{e}");
         let e = parse(&["ctl", "d", "jump"]).expect_err("unknown");
         assert_eq!(e.exit_code(), 2);
+        let cli = parse(&["ctl", "d", "rewind"]).unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(cli.command, Some(CliCommand::Ctl(c)) if c.command == CtlCommand::Rewind));
     }
 
     #[test]

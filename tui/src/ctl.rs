@@ -383,5 +383,7 @@ mod tests {
         assert!(e.message.contains("wall-velocity = \"fast\""), "{e}");
         let r = request_of(&CtlCommand::Step { count: "20".into() }).expect("step");
         assert_eq!((r.command, r.count), (Command::Step.code(), 20));
+        let r = request_of(&CtlCommand::Rewind).expect("rewind");
+        assert_eq!(r.command, Command::Rewind.code());
     }
 }
