@@ -79,7 +79,7 @@ pub struct RunArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
     pub until: Option<f64>,
     /// Worker threads of the force computation (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=crate::service::checkpoint::MAX_THREADS as i64))]
     pub threads: Option<u32>,
     /// Write positions, velocities and run statistics here when the run ends (JSON).
     #[arg(long)]

@@ -784,7 +784,11 @@ fn lsc_lists_pauses_steers_checkpoints_and_stops_a_daemon() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let o = lsc(&["ctl", &name, "rewind"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(text(&o).contains("rewound to the last good checkpoint"), "{}", text(&o));
+    assert!(
+        text(&o).contains("rewound to the last good checkpoint"),
+        "{}",
+        text(&o)
+    );
     let o = lsc(&["ctl", &format!("{name}-absent"), "status"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let o = lsc(&["ctl", &name, "stop"]);
