@@ -260,15 +260,15 @@ fn a_headless_run_is_never_left_paused() {
     assert!(o.status.success(), "{}", stderr(&o));
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
-    // (edited by hand here, so resumed with --accept-edited; the checksum tells it apart)
     v["paused"] = serde_json::Value::Bool(true);
-    std::fs::write(&ck, v.to_string()).unwrap();
+    // Sealed again with a matching checksum, as a daemon paused at the checkpoint writes it.
+    let paused: lsc_daemon::service::Checkpoint = serde_json::from_value(v).unwrap();
+    paused.write(&ck, 0o600).unwrap();
     let o = lscd(&[
         "run",
         "--headless",
         "--resume",
         ck.to_str().unwrap(),
-        "--accept-edited",
         "--until",
         "0.002",
     ]);
@@ -409,4 +409,29 @@ fn huge_values_and_names_are_echoed_short() {
         "{}",
         err.len()
     );
+}
+
+#[test]
+fn a_record_interval_beyond_the_rate_limits_is_refused() {
+    // 1e30 s between recorded fields is a rate of 1e-30 Hz: below the lowest rate (1e-3 Hz).
+    for (every, shown) in [("1e30", "1e30"), ("0.001", "0.001")] {
+        let o = lscd(&[
+            "run",
+            "--headless",
+            "--preset",
+            "demo",
+            "--until",
+            "0.001",
+            "--record-fields-every",
+            every,
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!(
+                "--record-fields-every = {shown}: allowed 0.01 to 1000 s"
+            )),
+            "{err}"
+        );
+    }
 }
