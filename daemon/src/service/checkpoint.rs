@@ -752,7 +752,7 @@ mod tests {
             ),
             ("until = inf s", |c| c.until = f64::INFINITY),
             (
-                "checkpoint_every = 1e-9 s: allowed 0 (off) or at least",
+                "checkpoint_every = 1e-9 s: allowed 0 (off) or 7.7962e-3 s",
                 |c| c.checkpoint_every = 1e-9,
             ),
             ("threads = 0: allowed 1 to 1024", |c| c.threads = 0),

@@ -947,8 +947,8 @@ impl Loop {
             stats.steps,
             stats.time,
             num(dt),
-            wall_velocity,
-            self.r.scene.time.until,
+            lsc_shared::format::number(wall_velocity),
+            lsc_shared::format::number(self.r.scene.time.until),
             if self.paused {
                 "paused (resume to continue)"
             } else {

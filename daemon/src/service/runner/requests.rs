@@ -248,12 +248,12 @@ impl Loop {
             Command::SetAveragingFrom => {
                 let v = q.value;
                 let v_text = number(v);
-                if !(v.is_finite() && v >= 0.0) {
+                if !(0.0..=MAX_END_TIME).contains(&v) {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
                         format!(
-                            "averaging-from = {v_text}: allowed a finite time >= 0 s (earlier than now means from now)"
+                            "averaging-from = {v_text}: allowed a time from 0 to {MAX_END_TIME} s (the latest end time; earlier than now means from now)"
                         ),
                     );
                 }
