@@ -257,6 +257,31 @@ impl Bus {
             .collect()
     }
 
+    /// A bus of domain `domain` whose management segment has been truncated, as a crashed or
+    /// hostile process might leave it: for tests of the damaged-bus path (use a domain of the
+    /// test's own, so that no other test meets it). Panics when the bus cannot be set up.
+    pub fn damaged_for_tests(domain: &str) -> Bus {
+        let bus = Bus::open(Some(domain)).expect("bus");
+        drop(bus.node(None, DEFAULT_NODE_TIMEOUT).expect("node"));
+        let segments = bus.management_segments();
+        assert_eq!(segments.len(), 1, "{segments:?}");
+        std::fs::File::options()
+            .write(true)
+            .open(&segments[0])
+            .and_then(|f| f.set_len(0))
+            .expect("truncate");
+        bus
+    }
+
+    /// Remove this bus's management segments and root directory (the clean-up of a test's own
+    /// bus domain).
+    pub fn remove_for_tests(&self) {
+        for s in self.management_segments() {
+            let _ = std::fs::remove_file(s);
+        }
+        let _ = std::fs::remove_dir_all(self.root());
+    }
+
     /// Refuse a management segment that another user owns (planted to spy or block) or that is
     /// shorter than iceoryx2 makes it (truncated: node creation would spin or crash on it).
     fn check_management_segments(&self) -> Result<(), BusError> {
@@ -514,15 +539,7 @@ mod tests {
 
     #[test]
     fn a_truncated_management_segment_is_refused_at_once() {
-        let bus = Bus::open(Some(&format!("t{}-truncated", std::process::id()))).expect("bus");
-        drop(bus.node(None, DEFAULT_NODE_TIMEOUT).expect("node"));
-        let segments = bus.management_segments();
-        assert_eq!(segments.len(), 1, "{segments:?}");
-        std::fs::File::options()
-            .write(true)
-            .open(&segments[0])
-            .and_then(|f| f.set_len(0))
-            .expect("truncate");
+        let bus = Bus::damaged_for_tests(&format!("t{}-truncated", std::process::id()));
         let start = std::time::Instant::now();
         let e = bus
             .node(None, Duration::from_secs(2))
@@ -543,7 +560,9 @@ mod tests {
         assert!(matches!(e, BusError::Timeout(_)), "{e}");
         assert!(e.message().contains("within 0.5 s"), "{e}");
         // The spinning thread makes a fresh segment (and a node) once the damaged one is gone.
-        let _ = std::fs::remove_file(&segments[0]);
+        for s in bus.management_segments() {
+            let _ = std::fs::remove_file(s);
+        }
         std::thread::sleep(Duration::from_millis(300));
         for s in bus.management_segments() {
             let _ = std::fs::remove_file(s);

@@ -2,7 +2,7 @@
 //! a damaged bus ends `lscd` at once with exit 3; another user neither sees nor touches a user's
 //! bus and is told why, with exit 3.
 
-use lsc_shared::bus::{Bus, DEFAULT_NODE_TIMEOUT, DOMAIN_VARIABLE, SHM_DIRECTORY, effective_uid};
+use lsc_shared::bus::{Bus, DOMAIN_VARIABLE, SHM_DIRECTORY, effective_uid};
 use lsc_tests::{Daemon, binary, scratch, stderr, unique_name};
 use std::os::unix::fs::PermissionsExt;
 use std::process::{Command, Output};
@@ -14,15 +14,7 @@ const LONG_DEMO: &[&str] = &["--preset", "demo", "--until", "100", "--threads", 
 fn lscd_refuses_a_damaged_bus_at_once_with_exit_3() {
     // A private domain, so that no other test meets the damaged segment.
     let domain = format!("t{}-lscd-damaged", std::process::id());
-    let bus = Bus::open(Some(&domain)).expect("bus");
-    drop(bus.node(None, DEFAULT_NODE_TIMEOUT).expect("node"));
-    let segments = bus.management_segments();
-    assert_eq!(segments.len(), 1, "{segments:?}");
-    std::fs::File::options()
-        .write(true)
-        .open(&segments[0])
-        .and_then(|f| f.set_len(0))
-        .expect("truncate");
+    let bus = Bus::damaged_for_tests(&domain);
     let dir = scratch("lscd-damaged");
     let name = unique_name("damaged");
     let start = Instant::now();
@@ -35,8 +27,7 @@ fn lscd_refuses_a_damaged_bus_at_once_with_exit_3() {
         .output()
         .expect("run lscd");
     let took = start.elapsed();
-    let _ = std::fs::remove_file(&segments[0]);
-    let _ = std::fs::remove_dir_all(bus.root());
+    bus.remove_for_tests();
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     assert!(
         stderr(&out).contains("is damaged: 0 bytes, at least 16 expected"),

@@ -154,15 +154,7 @@ fn a_config_file_in_the_working_directory_is_ignored() {
 fn a_damaged_bus_is_reported_at_once_with_exit_3() {
     // A private domain, so that no other test meets the damaged segment.
     let domain = format!("t{}-damaged", std::process::id());
-    let bus = Bus::open(Some(&domain)).expect("bus");
-    drop(bus.node(None, DEFAULT_NODE_TIMEOUT).expect("node"));
-    let segments = bus.management_segments();
-    assert_eq!(segments.len(), 1, "{segments:?}");
-    std::fs::File::options()
-        .write(true)
-        .open(&segments[0])
-        .and_then(|f| f.set_len(0))
-        .expect("truncate");
+    let bus = Bus::damaged_for_tests(&domain);
     // Before: every new lsc and lscd hung in node creation, --timeout did not bound it.
     let start = Instant::now();
     let out = lsc_in(
@@ -171,8 +163,7 @@ fn a_damaged_bus_is_reported_at_once_with_exit_3() {
         &["ctl", "anyone", "status", "--timeout", "1"],
     );
     let took = start.elapsed();
-    let _ = std::fs::remove_file(&segments[0]);
-    let _ = std::fs::remove_dir_all(bus.root());
+    bus.remove_for_tests();
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     assert!(
         stderr(&out).contains("is damaged: 0 bytes, at least 16 expected"),
