@@ -358,6 +358,67 @@ pub mod client {
     }
 }
 
+/// `python3` with the independent MCAP reader importable: the machine's own `mcap` package
+/// when it has one (`.ci/run` installs it), else one that the first test to need it installs
+/// with pip into `target/python-mcap` (so the README's `cargo test --workspace` passes on a
+/// fresh machine that has only Python with pip; nothing outside the build directory changes).
+pub fn python_with_mcap() -> Command {
+    static PYTHONPATH: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
+    let has_mcap = |path: Option<&PathBuf>| {
+        let mut c = Command::new("python3");
+        c.args(["-c", "import mcap, zstandard"]);
+        if let Some(p) = path {
+            c.env("PYTHONPATH", p);
+        }
+        c.output().is_ok_and(|o| o.status.success())
+    };
+    let path = PYTHONPATH.get_or_init(|| {
+        if has_mcap(None) {
+            return None;
+        }
+        let target = binary("lscd")
+            .parent()
+            .and_then(|d| d.parent())
+            .expect("target directory")
+            .join("python-mcap");
+        if !has_mcap(Some(&target)) {
+            // Installed beside, then renamed into place: test processes running at once never
+            // see half an installation.
+            let staging = target.with_extension(format!("{}", std::process::id()));
+            let o = Command::new("python3")
+                .args([
+                    "-m",
+                    "pip",
+                    "install",
+                    "--quiet",
+                    "--disable-pip-version-check",
+                ])
+                .arg("--target")
+                .arg(&staging)
+                .args(["mcap", "zstandard"])
+                .output()
+                .expect("python3 -m pip");
+            assert!(
+                o.status.success(),
+                "the end-to-end tests read recordings with the Python mcap package; \
+                 `python3 -m pip install --target {} mcap zstandard` failed: {}",
+                staging.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            if std::fs::rename(&staging, &target).is_err() {
+                // Another test process was first.
+                let _ = std::fs::remove_dir_all(&staging);
+            }
+        }
+        Some(target)
+    });
+    let mut c = Command::new("python3");
+    if let Some(p) = path {
+        c.env("PYTHONPATH", p);
+    }
+    c
+}
+
 /// Read an MCAP file with the independent Python `mcap` reader: the JSON it prints (topics with
 /// message counts, metadata names, event kinds in order, whether the summary was readable).
 pub fn python_mcap_report(path: &std::path::Path) -> serde_json::Value {
@@ -402,13 +463,13 @@ with open(sys.argv[1], "rb") as f:
         out["error"] = repr(e)
 print(json.dumps(out))
 "#;
-    let o = Command::new("python3")
+    let o = python_with_mcap()
         .args(["-c", script, &path.to_string_lossy()])
         .output()
         .expect("python3");
     assert!(
         o.status.success(),
-        "python mcap reader failed (pip install mcap): {}",
+        "python mcap reader failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
     serde_json::from_slice(&o.stdout).expect("reader JSON")

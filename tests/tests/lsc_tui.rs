@@ -3,11 +3,24 @@
 //! velocity; `?` opens the help; `q` detaches and leaves the daemon running; a killed daemon shows
 //! as disconnected and the client reconnects to a new one of the same name.
 //!
-//! Needs tmux (`apt-get install tmux`) and the binaries built (`cargo test --workspace`).
+//! Needs tmux (`apt-get install tmux`, which `.ci/run` does) and the binaries built (`cargo test
+//! --workspace`); on a machine without tmux each test says so and skips.
 
 use lsc_tests::{Daemon, binary, scratch, unique_name};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
+
+/// Whether tmux runs here; if not, say that the calling test skips.
+fn tmux_available() -> bool {
+    let ok = Command::new("tmux")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        eprintln!("skipped: this test needs tmux (apt-get install tmux; .ci/run installs it)");
+    }
+    ok
+}
 
 /// A tmux server of its own (socket named after the test) running one 80×24 session.
 struct Tmux {
@@ -16,11 +29,6 @@ struct Tmux {
 
 impl Tmux {
     fn start(socket: &str, command: &str) -> Tmux {
-        let version = Command::new("tmux").arg("-V").output();
-        assert!(
-            version.as_ref().is_ok_and(|o| o.status.success()),
-            "this test needs tmux (apt-get install tmux)"
-        );
         let t = Tmux {
             socket: socket.to_string(),
         };
@@ -104,6 +112,9 @@ fn ctl_json(name: &str, args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn space_pauses_the_daemon_from_the_terminal_client_and_q_leaves_it_running() {
+    if !tmux_available() {
+        return;
+    }
     let dir = scratch("lsc-tui-e2e");
     let name = unique_name("tui");
     let args = ["--preset", "demo", "--linger", "--threads", "1"];
@@ -185,6 +196,9 @@ fn space_pauses_the_daemon_from_the_terminal_client_and_q_leaves_it_running() {
 
 #[test]
 fn a_recording_of_the_real_daemon_replays_with_the_same_views() {
+    if !tmux_available() {
+        return;
+    }
     let dir = scratch("lsc-tui-replay");
     let name = unique_name("rec");
     let recording = dir.join("run.mcap");
@@ -247,6 +261,9 @@ impl Drop for StopOnDrop {
 
 #[test]
 fn lsc_demo_starts_the_daemon_in_the_background_and_attaches() {
+    if !tmux_available() {
+        return;
+    }
     let dir = scratch("lsc-tui-demo");
     let name = unique_name("demo");
     let _stop = StopOnDrop(name.clone());
