@@ -658,18 +658,22 @@ fn band_and_surface_of_a_synthetic_shear_profile() {
 
 /// Footprint of the hydrostatic beds: 12 d × 12 d, periodic in x and y (no side walls, so no
 /// wall friction carries weight: the row average of σ_zz must equal the weight above).
+/// Side of the square footprint of the sphere bed (periodic in x and y).
 const BED_WIDTH: f64 = 12.0 * D;
+/// Side of the rod bed's footprint: narrower, so the bed is as deep with half the rods.
+const ROD_BED_WIDTH: f64 = 8.0 * D;
 
 /// A bed of `particles` (a `[[generate]]` or `[[fill]]` block without its region, which is the
-/// footprint up to `region_height`) on a floor, with time settings `time` (a `[time]` table),
-/// settled for `settle_seconds`.
+/// footprint `width` × `width` up to `region_height`) on a floor, with time settings `time` (a
+/// `[time]` table), settled for `settle_seconds`.
 fn settled_bed(
     particles: &str,
+    width: f64,
     region_height: f64,
     time: &str,
     settle_seconds: f64,
 ) -> Box<dyn Simulation> {
-    let l = BED_WIDTH;
+    let l = width;
     let text = format!(
         r#"
         seed = 7
@@ -699,7 +703,12 @@ fn settled_bed(
 /// Averages σ_zz over 50 samples (2500 steps) of a settled bed and compares its row averages with
 /// the weight above per area; returns the worst relative error over rows more than 2 d above
 /// the floor and below the highest particle centre, after printing the profile.
-fn hydrostatic_error(mut sim: Box<dyn Simulation>, label: &str, min_rows: usize) -> f64 {
+fn hydrostatic_error(
+    mut sim: Box<dyn Simulation>,
+    width: f64,
+    label: &str,
+    min_rows: usize,
+) -> f64 {
     let state = sim.state();
     let bodies = sim.bodies();
     let mobile_mass: f64 = (0..state.len())
@@ -736,7 +745,7 @@ fn hydrostatic_error(mut sim: Box<dyn Simulation>, label: &str, min_rows: usize)
         "{label}: not settled"
     );
 
-    let l = BED_WIDTH;
+    let l = width;
     let spec = GridSpec {
         x_length: l,
         y_range: [0.0, l],
@@ -870,6 +879,7 @@ fn settled_bed_of_spheres_has_hydrostatic_vertical_stress() {
             diameter = {D}
             arrangement = "lattice""#
         ),
+        BED_WIDTH,
         40.0 * D,
         "[time]\ndt = 2.0e-5\nimpact_speed = 0.5",
         0.8,
@@ -878,33 +888,33 @@ fn settled_bed_of_spheres_has_hydrostatic_vertical_stress() {
         "settled 2500 spheres for 0.8 s in {:.1} s wall",
         start.elapsed().as_secs_f64()
     );
-    let worst = hydrostatic_error(sim, "spheres", 15);
+    let worst = hydrostatic_error(sim, BED_WIDTH, "spheres", 15);
     assert!(worst <= 0.03, "hydrostatic error {worst}");
 }
 
 #[test]
-#[ignore = "settling 6000 subspheres takes minutes; run with --ignored --nocapture"]
 fn settled_bed_of_rods_has_hydrostatic_vertical_stress() {
     // AR = 3 rods of 5 overlapping subspheres: the stress of rigid bodies (contact legs to the
-    // centres of mass) must balance their weight as for spheres.
+    // centres of mass) must balance their weight as for spheres, within 1 % (issue 11).
     let start = Instant::now();
     let sim = settled_bed(
         &format!(
             r#"[[fill]]
-            count = 1200
+            count = 540
             shape = {{ aspect_ratio = 3.0, layout = "overlapping", subspheres = 5 }}
             equivalent_diameter = {D}"#
         ),
+        ROD_BED_WIDTH,
         25.0 * D,
         "[time]\ndt = \"auto\"",
         1.0,
     );
     eprintln!(
-        "settled 1200 rods for 1.0 s in {:.1} s wall",
+        "settled 540 rods for 1.0 s in {:.1} s wall",
         start.elapsed().as_secs_f64()
     );
-    let worst = hydrostatic_error(sim, "rods", 5);
-    assert!(worst <= 0.03, "hydrostatic error {worst}");
+    let worst = hydrostatic_error(sim, ROD_BED_WIDTH, "rods", 5);
+    assert!(worst <= 0.01, "hydrostatic error {worst}");
 }
 
 /// Prints the cost of sampling `sim` for several field selections against its step time
