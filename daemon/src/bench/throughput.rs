@@ -5,8 +5,8 @@
 use crate::physics::Simulation;
 use crate::scene::anchors::{REFERENCE_SPHERES, bench_scene};
 use crate::scene::paper::PAPER_DIAMETER;
-use crate::scene::{BuildOptions, build};
-use lsc_shared::scene::{Scene, SceneError, TimeStep};
+use crate::scene::{BuildOptions, build, listed_spheres, shuffled_order};
+use lsc_shared::scene::{Scene, SceneError};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -79,38 +79,15 @@ pub fn preset_bench_scene(name: &str) -> Result<Scene, SceneError> {
 /// The settled bed of spheres of `sim` (built from `scene`) as a scene of explicit spheres in a
 /// random (seeded) order, built with the same step; the tangential springs start afresh.
 fn shuffled_bed(scene: &Scene, sim: &dyn Simulation) -> Result<Box<dyn Simulation>, SceneError> {
-    if !sim.bodies().is_empty() || scene.cell.is_some() {
+    if sim.body_count() > 0 || scene.cell.is_some() {
         return Err(SceneError::new(
             "--shuffled",
             "a scene with bodies or a cell",
             "a bed of spheres (the default bench scene)",
         ));
     }
-    let st = sim.state();
-    let mut order: Vec<usize> = (0..st.len()).collect();
-    let mut rng = crate::scene::Rng::new(0x5eed);
-    for i in (1..order.len()).rev() {
-        let j = ((rng.uniform() * (i + 1) as f64) as usize).min(i);
-        order.swap(i, j);
-    }
-    let material = scene
-        .generated
-        .first()
-        .map_or_else(|| "default".to_string(), |g| g.material.clone());
-    let mut shuffled = scene.clone();
-    shuffled.generated.clear();
-    shuffled.spheres = order
-        .iter()
-        .map(|&i| lsc_shared::scene::SphereSpec {
-            diameter: 2.0 * st.radius[i],
-            position: st.position[i],
-            velocity: st.velocity[i],
-            angular_velocity: st.omega[i],
-            fixed: st.kinematic[i],
-            material: material.clone(),
-        })
-        .collect();
-    shuffled.time.dt = TimeStep::Fixed(sim.dt());
+    let order = shuffled_order(sim.sphere_count(), 0x5eed);
+    let shuffled = listed_spheres(scene, sim.state(), &order, sim.dt());
     Ok(build(
         &shuffled,
         BuildOptions {

@@ -143,11 +143,56 @@ impl BodySet {
         }
         self.first_sphere.push(first_sphere + offsets.len());
         self.offsets.extend_from_slice(offsets);
+        self.update_chunk_bounds();
+    }
+
+    fn update_chunk_bounds(&mut self) {
         let base = self.first_sphere[0];
         self.chunk_bounds = (0..self.len().div_ceil(BODY_CHUNK))
             .map(|c| self.first_sphere[c * BODY_CHUNK] - base)
             .chain(std::iter::once(self.first_sphere[self.len()] - base))
             .collect();
+    }
+
+    /// The same bodies in another order: body `k` of the result is body `order[k]` of this set,
+    /// its subspheres moved with it (still contiguous, from the same first sphere on). The
+    /// engine keeps bodies in memory order with this; `order` must be a permutation.
+    pub fn permuted(&self, order: &[u32]) -> BodySet {
+        debug_assert_eq!(order.len(), self.len());
+        if self.is_empty() {
+            return self.clone();
+        }
+        let pick = |v: &[Vec3]| -> Vec<Vec3> { order.iter().map(|&b| v[b as usize]).collect() };
+        let base = self.first_sphere[0];
+        let mut first_sphere = Vec::with_capacity(self.len() + 1);
+        let mut offsets = Vec::with_capacity(self.offsets.len());
+        first_sphere.push(base);
+        for &b in order {
+            let (lo, hi) = (
+                self.first_sphere[b as usize],
+                self.first_sphere[b as usize + 1],
+            );
+            offsets.extend_from_slice(&self.offsets[lo - base..hi - base]);
+            first_sphere.push(base + offsets.len());
+        }
+        let mut out = BodySet {
+            position: pick(&self.position),
+            velocity: pick(&self.velocity),
+            orientation: order
+                .iter()
+                .map(|&b| self.orientation[b as usize])
+                .collect(),
+            angular_momentum: pick(&self.angular_momentum),
+            mass: order.iter().map(|&b| self.mass[b as usize]).collect(),
+            inertia: pick(&self.inertia),
+            force: pick(&self.force),
+            torque: pick(&self.torque),
+            first_sphere,
+            offsets,
+            chunk_bounds: Vec::new(),
+        };
+        out.update_chunk_bounds();
+        out
     }
 
     /// Angular velocity of body b in the space frame, rad/s.

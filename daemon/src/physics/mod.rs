@@ -17,7 +17,7 @@ pub mod timestep;
 pub use body::BodySet;
 pub use boundary::{Periodicity, PlaneWall};
 pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
-pub use engine::Engine;
+pub use engine::{Engine, RENUMBER_MIN_SPHERES};
 pub use guard::GuardTrip;
 pub use material::{PairCoefficients, PairTable};
 pub use simulation::{

@@ -66,6 +66,61 @@ fn grid_span(state: &SphereState, periodicity: &Periodicity) -> (Vec3, Vec3) {
     (lo, span)
 }
 
+/// The linked-cell grid of a neighbour search: cells of at least the largest pair's reach
+/// (2 R_max + skin), so every partner lies in the 27 cells around a sphere's own.
+#[derive(Debug, Clone, Copy)]
+pub struct SearchGrid {
+    /// Lower corner, m.
+    pub lo: Vec3,
+    /// Cell edges, m.
+    pub cell_size: Vec3,
+    /// Cells per axis.
+    pub cells: [usize; 3],
+    /// Periodic axes (cells wrap there; elsewhere points beyond the extent clamp to the edge).
+    pub periodic: [bool; 3],
+}
+
+impl SearchGrid {
+    /// The grid over `state` for a list with `skin` (m): it spans the box along periodic axes and
+    /// the spheres' extent along the others (a small bed in a tall box gets no empty cells),
+    /// with at most a few cells per sphere, so its memory follows the sphere count, not the box
+    /// (a 1 m box with one 1 mm sphere had 1024³).
+    pub fn new(state: &SphereState, periodicity: &Periodicity, skin: f64) -> Self {
+        let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
+        let reach = 2.0 * max_radius + skin;
+        let (lo, span) = grid_span(state, periodicity);
+        let cells = grid_cells(span, reach, max_grid_cells(state.len()));
+        Self {
+            lo,
+            cell_size: [
+                span[0] / cells[0] as f64,
+                span[1] / cells[1] as f64,
+                span[2] / cells[2] as f64,
+            ],
+            cells,
+            periodic: periodicity.periodic,
+        }
+    }
+
+    /// The cell of point `p` (m), per axis.
+    #[inline]
+    pub fn cell(&self, p: &Vec3) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let f = ((p[a] - self.lo[a]) / self.cell_size[a]).floor();
+            c[a] = if !f.is_finite() {
+                0
+            } else if self.periodic[a] {
+                // Subspheres of a body wrapped by its centre may lie just outside the box.
+                (f as i64).rem_euclid(self.cells[a] as i64) as usize
+            } else {
+                f.clamp(0.0, (self.cells[a] - 1) as f64) as usize
+            };
+        }
+        c
+    }
+}
+
 /// Half Verlet list with per-pair history `H`.
 #[derive(Debug, Clone)]
 pub struct VerletList<H> {
@@ -129,36 +184,18 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
 
     /// Rebuild the list from scratch for the current positions (which must already be wrapped
     /// into the box along periodic axes), carrying the history of pairs listed before.
-    pub fn rebuild(&mut self, state: &SphereState, periodicity: &Periodicity) {
+    /// `renumbered`, when the spheres were put in a new order since the last build, gives the
+    /// old index of each sphere, so each pair finds its old history.
+    pub fn rebuild(
+        &mut self,
+        state: &SphereState,
+        periodicity: &Periodicity,
+        renumbered: Option<&[u32]>,
+    ) {
         let n = state.len();
-        let max_radius = state.radius.iter().cloned().fold(0.0, f64::max);
-        let reach = 2.0 * max_radius + self.skin;
-        // Cell grid: at least `reach` per cell so neighbours are within the 27 around. It spans
-        // the box along periodic axes and the spheres' extent along the others (a small bed in
-        // a tall box gets no empty cells), with at most a few cells per sphere, so its memory
-        // follows the sphere count, not the box (a 1 m box with one 1 mm sphere had 1024³).
-        let (grid_lo, span) = grid_span(state, periodicity);
-        let cells = grid_cells(span, reach, max_grid_cells(n));
-        let cell_size: Vec3 = [
-            span[0] / cells[0] as f64,
-            span[1] / cells[1] as f64,
-            span[2] / cells[2] as f64,
-        ];
-        let cell_index = |p: &Vec3| -> [usize; 3] {
-            let mut c = [0usize; 3];
-            for a in 0..3 {
-                let f = ((p[a] - grid_lo[a]) / cell_size[a]).floor();
-                c[a] = if !f.is_finite() {
-                    0
-                } else if periodicity.periodic[a] {
-                    // Subspheres of a body wrapped by its centre may lie just outside the box.
-                    (f as i64).rem_euclid(cells[a] as i64) as usize
-                } else {
-                    f.clamp(0.0, (cells[a] - 1) as f64) as usize
-                };
-            }
-            c
-        };
+        let grid = SearchGrid::new(state, periodicity, self.skin);
+        let cells = grid.cells;
+        let cell_index = |p: &Vec3| grid.cell(p);
         let ncells = cells[0] * cells[1] * cells[2];
         let flat = |c: [usize; 3]| (c[2] * cells[1] + c[1]) * cells[0] + c[0];
         // Counting sort of spheres into cells (ascending index within a cell).
@@ -285,6 +322,13 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
                 .par_iter()
                 .zip(second.par_iter())
                 .map(|(&i, &j)| {
+                    let (i, j) = match renumbered {
+                        Some(old) => {
+                            let (a, b) = (old[i as usize], old[j as usize]);
+                            (a.min(b), a.max(b))
+                        }
+                        None => (i, j),
+                    };
                     let i = i as usize;
                     if i + 1 >= old_row_start.len() {
                         return H::default();
@@ -404,7 +448,7 @@ mod tests {
             });
         }
         let mut list = VerletList::<()>::new(0.01);
-        list.rebuild(&s, &per);
+        list.rebuild(&s, &per, None);
         let mut brute = Vec::new();
         for i in 0..s.len() {
             for j in i + 1..s.len() {
@@ -444,7 +488,7 @@ mod tests {
             });
         }
         let mut list = VerletList::<[f64; 3]>::new(0.01);
-        list.rebuild(&s, &per);
+        list.rebuild(&s, &per, None);
         for k in 0..list.len() {
             list.history[k] = [list.first[k] as f64, list.second[k] as f64, 1.0];
         }
@@ -458,7 +502,7 @@ mod tests {
             material: 0,
             kinematic: false,
         });
-        list.rebuild(&s, &per);
+        list.rebuild(&s, &per, None);
         let mut carried = 0;
         for k in 0..list.len() {
             let (i, j) = (list.first[k], list.second[k]);

@@ -91,8 +91,15 @@ pub struct StepStats {
 pub trait Simulation: Send {
     /// Advance one step; stops (and leaves the state as it is) when the guard trips.
     fn step(&mut self) -> Result<(), GuardTrip>;
-    /// The sphere state.
+    /// The sphere state, in scene order (a copy made on demand when the engine keeps its own
+    /// arrays in another order: for figures that need every sphere, not for counts).
     fn state(&self) -> &SphereState;
+    /// Number of spheres (mobile, kinematic and subspheres).
+    fn sphere_count(&self) -> usize;
+    /// Number of mobile (non-kinematic) spheres.
+    fn mobile_count(&self) -> usize;
+    /// Number of rigid bodies.
+    fn body_count(&self) -> usize;
     /// Figures of the last step.
     fn stats(&self) -> StepStats;
     /// The time step, s.

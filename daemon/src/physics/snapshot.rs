@@ -37,9 +37,17 @@ pub struct EngineSnapshot {
     pub body_force: Vec<Vec3>,
     /// Body torques of the last evaluation, N m.
     pub body_torque: Vec<Vec3>,
-    /// Neighbour pairs, first sphere (row order).
+    /// The engine's memory order: the scene id of the free sphere in each slot (empty: scene
+    /// order). The pairs below are in slots, so a restored run keeps the same layout and bits.
+    #[serde(default)]
+    pub free_sphere_order: Vec<u32>,
+    /// The scene id of the body in each body slot (empty: scene order); subspheres follow their
+    /// bodies.
+    #[serde(default)]
+    pub body_order: Vec<u32>,
+    /// Neighbour pairs, first sphere slot (row order).
     pub pair_first: Vec<u32>,
-    /// Neighbour pairs, second sphere.
+    /// Neighbour pairs, second sphere slot.
     pub pair_second: Vec<u32>,
     /// Stored tangential spring of each pair, N (empty without friction).
     pub pair_spring: Vec<Vec3>,
@@ -53,5 +61,6 @@ pub struct EngineSnapshot {
     pub kinetic_energy: [f64; 2],
 }
 
-/// Current layout version of [`EngineSnapshot`].
-pub const SNAPSHOT_FORMAT: u32 = 1;
+/// Current layout version of [`EngineSnapshot`]: 2 added the memory order (format 1 is read as
+/// scene order).
+pub const SNAPSHOT_FORMAT: u32 = 2;

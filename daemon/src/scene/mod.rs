@@ -430,6 +430,43 @@ fn check_step_count(
     Ok(())
 }
 
+/// A random (seeded) order of `n` items (Fisher–Yates).
+pub fn shuffled_order(n: usize, seed: u64) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut rng = Rng::new(seed);
+    for i in (1..order.len()).rev() {
+        let j = ((rng.uniform() * (i + 1) as f64) as usize).min(i);
+        order.swap(i, j);
+    }
+    order
+}
+
+/// `scene` with its spheres replaced by the spheres of `state` listed explicitly, sphere
+/// `order[k]` as the k-th, with a fixed step `dt` (s): the same bed as another listing (for the
+/// shuffled bench and the test that the engine's memory order hides the listing). The spheres
+/// take the material of the scene's first generated bed.
+pub fn listed_spheres(scene: &Scene, state: &SphereState, order: &[usize], dt: f64) -> Scene {
+    let material = scene
+        .generated
+        .first()
+        .map_or_else(|| "default".to_string(), |g| g.material.clone());
+    let mut listed = scene.clone();
+    listed.generated.clear();
+    listed.spheres = order
+        .iter()
+        .map(|&i| lsc_shared::scene::SphereSpec {
+            diameter: 2.0 * state.radius[i],
+            position: state.position[i],
+            velocity: state.velocity[i],
+            angular_velocity: state.omega[i],
+            fixed: state.kinematic[i],
+            material: material.clone(),
+        })
+        .collect();
+    listed.time.dt = TimeStep::Fixed(dt);
+    listed
+}
+
 /// Build the engine of a validated scene.
 pub fn build(scene: &Scene, options: BuildOptions) -> Result<BuiltScene, SceneError> {
     let built = build_with_impact_speed(scene, options, scene.time.impact_speed)?;

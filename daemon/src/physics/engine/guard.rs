@@ -29,7 +29,7 @@ impl<T: TangentialLaw> Engine<T> {
                     if spheres.is_empty() {
                         quantity = what.to_string();
                     }
-                    spheres.push(i);
+                    spheres.push(self.order.sphere(i));
                     if spheres.len() == 8 {
                         break;
                     }
@@ -49,8 +49,8 @@ impl<T: TangentialLaw> Engine<T> {
             return Err(GuardTrip::Overlap {
                 step,
                 time,
-                sphere: m.sphere,
-                partner: m.partner,
+                sphere: self.order.sphere(m.sphere),
+                partner: m.partner.map(|j| self.order.sphere(j)),
                 overlap: m.overlap,
                 fraction: m.fraction,
                 limit: g.max_overlap_fraction,
@@ -73,7 +73,7 @@ impl<T: TangentialLaw> Engine<T> {
                     before,
                     after,
                     limit: g.kinetic_energy_jump,
-                    fastest_sphere,
+                    fastest_sphere: self.order.sphere(fastest_sphere),
                     fastest_speed,
                 });
             }
@@ -96,7 +96,7 @@ impl<T: TangentialLaw> Engine<T> {
                 return Err(GuardTrip::LeftDomain {
                     step,
                     time,
-                    sphere,
+                    sphere: self.order.sphere(sphere),
                     position: st.position[sphere],
                     axis: a,
                 });

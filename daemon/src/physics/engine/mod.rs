@@ -3,11 +3,15 @@
 //! give the same bits), plane walls, gravity, and the stability guard.
 //!
 //! `passes` holds the force and integration passes of a step, `guard` the stability check,
-//! `snapshot` the conversion to and from [`EngineSnapshot`].
+//! `order` the memory order (spheres renumbered in cell order, invisible outside), `snapshot`
+//! the conversion to and from [`EngineSnapshot`].
 
 mod guard;
+mod order;
 mod passes;
 mod snapshot;
+
+pub use order::RENUMBER_MIN_SPHERES;
 
 use super::body::BodySet;
 use super::contact::TangentialLaw;
@@ -17,7 +21,16 @@ use super::simulation::{ContactView, EngineSettings, OverlapRecord, Simulation, 
 use super::snapshot::EngineSnapshot;
 use super::state::SphereState;
 use crate::math::{Vec3, ZERO, is_finite, norm2, scale, sub};
+use order::MemoryOrder;
 use rayon::prelude::*;
+use std::sync::OnceLock;
+
+/// The state and bodies in scene order, made when asked for after a step in memory order.
+#[derive(Debug)]
+struct SceneView {
+    state: SphereState,
+    bodies: BodySet,
+}
 
 /// What the force pass of one pair leaves for its second sphere, in the incoming-ordered buffer.
 #[derive(Debug, Clone, Copy, Default)]
@@ -52,6 +65,10 @@ pub struct Engine<T: TangentialLaw> {
     tally: ContactTally,
     /// Largest normal contact speed since the time step was last set, m/s.
     peak_normal_speed: f64,
+    /// Where each scene sphere and body sits in the arrays above.
+    order: MemoryOrder,
+    /// `state` and `bodies` in scene order, when they are not (made on demand, reset each step).
+    scene_view: OnceLock<SceneView>,
 }
 
 /// What a force pass counts over its contacts: how many, the largest overlap, and the largest
@@ -128,6 +145,8 @@ impl<T: TangentialLaw> Engine<T> {
             kinetic_energy_at_check: 0.0,
             tally: ContactTally::default(),
             peak_normal_speed: 0.0,
+            order: MemoryOrder::default(),
+            scene_view: OnceLock::new(),
         };
         engine.rebuild();
         engine.pair_pass();
@@ -142,8 +161,8 @@ impl<T: TangentialLaw> Engine<T> {
         self.start_time + self.steps as f64 * self.settings.dt
     }
 
-    /// Wrap into the box (spheres one by one, bodies by their centre so they stay whole) and
-    /// rebuild the neighbour list.
+    /// Wrap into the box (spheres one by one, bodies by their centre so they stay whole), put
+    /// them in cell order and rebuild the neighbour list.
     fn rebuild(&mut self) {
         let per = self.settings.periodicity;
         for p in self.state.position[..self.member_start].iter_mut() {
@@ -155,7 +174,8 @@ impl<T: TangentialLaw> Engine<T> {
             }
             self.place_members();
         }
-        self.list.rebuild(&self.state, &per);
+        let renumbered = self.renumber();
+        self.list.rebuild(&self.state, &per, renumbered.as_deref());
         self.pair_output
             .resize(self.list.len(), PairOutput::default());
     }
@@ -174,6 +194,7 @@ impl<T: TangentialLaw> Engine<T> {
 
 impl<T: TangentialLaw> Simulation for Engine<T> {
     fn step(&mut self) -> Result<(), GuardTrip> {
+        self.scene_view.take();
         let dt = self.settings.dt;
         let mut displacement2 = self.kick_drift();
         if !self.bodies.is_empty() {
@@ -211,7 +232,19 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
     }
 
     fn state(&self) -> &SphereState {
-        &self.state
+        self.scene_view().0
+    }
+
+    fn sphere_count(&self) -> usize {
+        self.state.len()
+    }
+
+    fn mobile_count(&self) -> usize {
+        self.state.mobile_count()
+    }
+
+    fn body_count(&self) -> usize {
+        self.bodies.len()
     }
 
     fn stats(&self) -> StepStats {
@@ -220,7 +253,11 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             time: self.time(),
             kinetic_energy: self.kinetic_energy,
             contacts: self.tally.contacts,
-            max_overlap: self.tally.worst,
+            max_overlap: OverlapRecord {
+                sphere: self.order.sphere(self.tally.worst.sphere),
+                partner: self.tally.worst.partner.map(|j| self.order.sphere(j)),
+                ..self.tally.worst
+            },
             max_normal_speed: self.tally.normal_speed,
             peak_normal_speed: self.peak_normal_speed,
             neighbour_builds: self.list.builds,
@@ -333,6 +370,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             + bytes(&self.pair_output)
             + bytes(&self.plane_force)
             + self.history_bytes()
+            + self.order.bytes()
     }
 
     fn contacts(&self) -> Vec<ContactView> {
@@ -348,8 +386,8 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
                 continue;
             }
             out.push(ContactView {
-                sphere: i,
-                partner: Some(j),
+                sphere: self.order.sphere(i),
+                partner: Some(self.order.sphere(j)),
                 force: self.pair_output[self.list.incoming_slot[k] as usize].force,
                 branch,
                 point: sub(
@@ -371,7 +409,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
                 }
                 let branch = scale(plane.normal, dist);
                 out.push(ContactView {
-                    sphere: i,
+                    sphere: self.order.sphere(i),
                     partner: None,
                     force: self.plane_force[i * self.settings.planes.len() + pi],
                     branch,
@@ -383,7 +421,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
     }
 
     fn bodies(&self) -> &BodySet {
-        &self.bodies
+        self.scene_view().1
     }
 
     fn snapshot(&self) -> EngineSnapshot {
@@ -391,6 +429,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
     }
 
     fn restore(&mut self, snapshot: &EngineSnapshot) -> Result<(), String> {
+        self.scene_view.take();
         self.restore_snapshot(snapshot)
     }
 
@@ -413,8 +452,10 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
         if !is_finite(velocity) {
             return Err(format!("velocity {velocity:?} is not finite"));
         }
-        for v in &mut self.state.velocity[range] {
-            *v = velocity;
+        self.scene_view.take();
+        for id in range {
+            let slot = self.order.slot(id);
+            self.state.velocity[slot] = velocity;
         }
         Ok(())
     }

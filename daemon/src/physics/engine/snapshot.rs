@@ -10,22 +10,25 @@ impl<T: TangentialLaw> Engine<T> {
     pub(super) fn take_snapshot(&self) -> EngineSnapshot {
         let st = &self.state;
         let b = &self.bodies;
+        let (free_sphere_order, body_order) = self.order_for_snapshot();
         EngineSnapshot {
             format: SNAPSHOT_FORMAT,
             steps: self.steps,
             start_time: self.start_time,
             dt: self.settings.dt,
-            position: st.position.clone(),
-            velocity: st.velocity.clone(),
-            omega: st.omega.clone(),
-            force: st.force.clone(),
-            torque: st.torque.clone(),
-            body_position: b.position.clone(),
-            body_velocity: b.velocity.clone(),
-            body_orientation: b.orientation.clone(),
-            body_angular_momentum: b.angular_momentum.clone(),
-            body_force: b.force.clone(),
-            body_torque: b.torque.clone(),
+            position: self.to_scene(&st.position),
+            velocity: self.to_scene(&st.velocity),
+            omega: self.to_scene(&st.omega),
+            force: self.to_scene(&st.force),
+            torque: self.to_scene(&st.torque),
+            body_position: self.bodies_to_scene(&b.position),
+            body_velocity: self.bodies_to_scene(&b.velocity),
+            body_orientation: self.bodies_to_scene(&b.orientation),
+            body_angular_momentum: self.bodies_to_scene(&b.angular_momentum),
+            body_force: self.bodies_to_scene(&b.force),
+            body_torque: self.bodies_to_scene(&b.torque),
+            free_sphere_order,
+            body_order,
             pair_first: self.list.first.clone(),
             pair_second: self.list.second.clone(),
             pair_spring: if T::ACTIVE {
@@ -33,10 +36,11 @@ impl<T: TangentialLaw> Engine<T> {
             } else {
                 Vec::new()
             },
-            position_at_build: self.list.position_at_build.clone(),
+            position_at_build: self.to_scene(&self.list.position_at_build),
             list_builds: self.list.builds,
             plane_spring: if T::ACTIVE {
-                self.plane_history.iter().map(T::stored_force).collect()
+                let springs: Vec<Vec3> = self.plane_history.iter().map(T::stored_force).collect();
+                self.plane_entries_to_scene(&springs)
             } else {
                 Vec::new()
             },
@@ -49,8 +53,13 @@ impl<T: TangentialLaw> Engine<T> {
         let n = self.state.len();
         let nb = self.bodies.len();
         let pairs = s.pair_first.len();
+        if !(1..=SNAPSHOT_FORMAT).contains(&s.format) {
+            return Err(format!(
+                "snapshot format {} is not known here (formats 1 to {SNAPSHOT_FORMAT})",
+                s.format
+            ));
+        }
         let checks = [
-            ("format", s.format as usize, SNAPSHOT_FORMAT as usize),
             ("spheres", s.position.len(), n),
             ("sphere velocities", s.velocity.len(), n),
             ("sphere spins", s.omega.len(), n),
@@ -109,19 +118,20 @@ impl<T: TangentialLaw> Engine<T> {
         {
             return Err("snapshot holds non-finite positions or velocities".into());
         }
-        let st = &mut self.state;
-        st.position.clone_from(&s.position);
-        st.velocity.clone_from(&s.velocity);
-        st.omega.clone_from(&s.omega);
-        st.force.clone_from(&s.force);
-        st.torque.clone_from(&s.torque);
-        let b = &mut self.bodies;
-        b.position.clone_from(&s.body_position);
-        b.velocity.clone_from(&s.body_velocity);
-        b.orientation.clone_from(&s.body_orientation);
-        b.angular_momentum.clone_from(&s.body_angular_momentum);
-        b.force.clone_from(&s.body_force);
-        b.torque.clone_from(&s.body_torque);
+        // The memory order first (it moves the scene's own per-sphere data), then the dynamic
+        // state from scene order into it.
+        self.adopt_order(&s.free_sphere_order, &s.body_order)?;
+        self.state.position = self.to_slots(&s.position);
+        self.state.velocity = self.to_slots(&s.velocity);
+        self.state.omega = self.to_slots(&s.omega);
+        self.state.force = self.to_slots(&s.force);
+        self.state.torque = self.to_slots(&s.torque);
+        self.bodies.position = self.bodies_to_slots(&s.body_position);
+        self.bodies.velocity = self.bodies_to_slots(&s.body_velocity);
+        self.bodies.orientation = self.bodies_to_slots(&s.body_orientation);
+        self.bodies.angular_momentum = self.bodies_to_slots(&s.body_angular_momentum);
+        self.bodies.force = self.bodies_to_slots(&s.body_force);
+        self.bodies.torque = self.bodies_to_slots(&s.body_torque);
         let history: Vec<T::History> = if T::ACTIVE {
             s.pair_spring
                 .iter()
@@ -135,12 +145,13 @@ impl<T: TangentialLaw> Engine<T> {
             s.pair_first.clone(),
             s.pair_second.clone(),
             history,
-            s.position_at_build.clone(),
+            self.to_slots(&s.position_at_build),
             s.list_builds,
         );
         self.pair_output = vec![PairOutput::default(); pairs];
         if T::ACTIVE {
-            for (h, f) in self.plane_history.iter_mut().zip(&s.plane_spring) {
+            let springs = self.plane_entries_to_slots(&s.plane_spring);
+            for (h, f) in self.plane_history.iter_mut().zip(&springs) {
                 *h = T::history_from_force(*f);
             }
         }

@@ -324,7 +324,7 @@ impl Loop {
             None => format!(
                 "started \"{}\": {} spheres, dt = {} s, until {} s",
                 self.r.scene.name,
-                self.r.sim.state().len(),
+                self.r.sim.sphere_count(),
                 num(self.r.sim.dt()),
                 self.r.scene.time.until
             ),
@@ -1012,8 +1012,8 @@ impl Loop {
         };
         let grains = match &self.r.schedule {
             Some(sch) => sch.grains,
-            None if !self.r.sim.bodies().is_empty() => self.r.sim.bodies().len(),
-            None => self.r.sim.state().mobile_count(),
+            None if self.r.sim.body_count() > 0 => self.r.sim.body_count(),
+            None => self.r.sim.mobile_count(),
         };
         let (wall, target) = match &self.r.schedule {
             Some(sch) if sch.started_at.is_some() => (sch.shear_velocity, sch.shear_velocity),
@@ -1045,7 +1045,7 @@ impl Loop {
             kinetic_energy_j: s.kinetic_energy,
             max_overlap_fraction: s.max_overlap.fraction,
             contacts: s.contacts as u64,
-            spheres: self.r.sim.state().len() as u64,
+            spheres: self.r.sim.sphere_count() as u64,
             grains: grains as u64,
             wall_velocity_m_s: wall,
             target_wall_velocity_m_s: target,
