@@ -54,6 +54,10 @@ pub struct Engine<T: TangentialLaw> {
     plane_history: Vec<T::History>,
     /// Force on each sphere from each plane in the last evaluation, `planes` per sphere, N.
     plane_force: Vec<Vec3>,
+    /// Which planes (bit p for the first 64) each sphere touched in the last evaluation, so the
+    /// sphere pass reads a sphere's plane entries only to clear a contact that just ended.
+    /// All bits set means "check them all" (after a restore).
+    plane_touching: Vec<u64>,
     kinetic_partials: Vec<f64>,
     /// Per-chunk kinetic energies of the bodies (fixed summation order).
     body_partials: Vec<f64>,
@@ -137,6 +141,7 @@ impl<T: TangentialLaw> Engine<T> {
             pair_output: Vec::new(),
             plane_history: vec![T::History::default(); n * planes],
             plane_force: vec![ZERO; n * planes],
+            plane_touching: vec![0; if planes > 0 { n } else { 0 }],
             kinetic_partials: vec![0.0; n.div_ceil(CHUNK)],
             body_partials: Vec::new(),
             steps: 0,
@@ -369,6 +374,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             + bytes(&l.position_at_build)
             + bytes(&self.pair_output)
             + bytes(&self.plane_force)
+            + bytes(&self.plane_touching)
             + self.history_bytes()
             + self.order.bytes()
     }

@@ -188,6 +188,9 @@ impl<T: TangentialLaw> Engine<T> {
         let np = self.settings.planes.len();
         self.plane_history = gather_blocks(&self.plane_history, np, &spheres);
         self.plane_force = gather_blocks(&self.plane_force, np, &spheres);
+        if np > 0 {
+            self.plane_touching = gather(&self.plane_touching, &spheres);
+        }
         let o = &self.order;
         let sphere_id: Vec<u32> = spheres
             .iter()

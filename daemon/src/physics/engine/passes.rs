@@ -173,13 +173,15 @@ impl<T: TangentialLaw> Engine<T> {
         );
 
         // One chunk of spheres; `plane_history` holds their plane springs (empty without friction).
+        #[allow(clippy::too_many_arguments)]
         let chunk = |c: usize,
                      force: &mut [Vec3],
                      torque: &mut [Vec3],
                      velocity: &mut [Vec3],
                      omega: &mut [Vec3],
                      plane_history: &mut [T::History],
-                     plane_force: &mut [Vec3]|
+                     plane_force: &mut [Vec3],
+                     plane_touching: &mut [u64]|
          -> (f64, ContactTally) {
             let mut energy = 0.0;
             let mut tally = ContactTally::default();
@@ -199,15 +201,26 @@ impl<T: TangentialLaw> Engine<T> {
                 if np > 0 && !kinematic[i] {
                     let hist = &mut plane_history[o * np..(o + 1) * np];
                     let wall = &mut plane_force[o * np..(o + 1) * np];
+                    let touched = plane_touching[o];
+                    let mut touching = 0u64;
                     for (p, plane) in planes.iter().enumerate() {
                         let overlap = ri - plane.distance(position[i], time);
                         if overlap <= 0.0 {
-                            // Most spheres touch no wall: only write what has to change.
-                            if wall[p] != ZERO || hist[p] != T::History::default() {
+                            // Most spheres touch no wall: only clear a contact that just ended
+                            // (planes beyond the mask's 64 are checked by their entries).
+                            let was = if p < 64 {
+                                touched & (1 << p) != 0
+                            } else {
+                                wall[p] != ZERO || hist[p] != T::History::default()
+                            };
+                            if was {
                                 hist[p] = T::History::default();
                                 wall[p] = ZERO;
                             }
                             continue;
+                        }
+                        if p < 64 {
+                            touching |= 1 << p;
                         }
                         let relative_velocity = sub(velocity[o], plane.velocity);
                         let kin = ContactKinematics {
@@ -235,6 +248,7 @@ impl<T: TangentialLaw> Engine<T> {
                             dot(relative_velocity, plane.normal),
                         );
                     }
+                    plane_touching[o] = touching;
                 }
                 force[o] = f;
                 torque[o] = t;
@@ -263,8 +277,9 @@ impl<T: TangentialLaw> Engine<T> {
             spheres
                 .zip(self.plane_history.par_chunks_mut(CHUNK * np))
                 .zip(self.plane_force.par_chunks_mut(CHUNK * np))
-                .map(|(((c, (f, t, v, w, e)), hist), wall)| {
-                    let (energy, tally) = chunk(c, f, t, v, w, hist, wall);
+                .zip(self.plane_touching.par_chunks_mut(CHUNK))
+                .map(|((((c, (f, t, v, w, e)), hist), wall), touching)| {
+                    let (energy, tally) = chunk(c, f, t, v, w, hist, wall, touching);
                     *e = energy;
                     tally
                 })
@@ -272,7 +287,7 @@ impl<T: TangentialLaw> Engine<T> {
         } else {
             spheres
                 .map(|(c, (f, t, v, w, e))| {
-                    let (energy, tally) = chunk(c, f, t, v, w, &mut [], &mut []);
+                    let (energy, tally) = chunk(c, f, t, v, w, &mut [], &mut [], &mut []);
                     *e = energy;
                     tally
                 })

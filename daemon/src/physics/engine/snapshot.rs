@@ -155,6 +155,9 @@ impl<T: TangentialLaw> Engine<T> {
                 *h = T::history_from_force(*f);
             }
         }
+        // The plane forces are of this engine's first evaluation, not the snapshot's: let the
+        // next pass check every entry and clear what does not touch.
+        self.plane_touching.fill(u64::MAX);
         self.steps = s.steps;
         self.start_time = s.start_time;
         self.kinetic_energy = s.kinetic_energy[0];
