@@ -8,7 +8,7 @@
 //! flight and the energy without drift; translation is velocity Verlet as for spheres.
 
 use crate::math::{Vec3, add, cross, scale, sub};
-use crate::physics::parallel::split_by_bounds;
+use crate::physics::parallel::DisjointPieces;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
@@ -227,15 +227,16 @@ impl BodySet {
     pub fn place_spheres(&self, position: &mut [Vec3], velocity: &mut [Vec3], omega: &mut [Vec3]) {
         let base = self.first_sphere.first().copied().unwrap_or(0);
         let bounds = &self.chunk_bounds;
-        let parts = split_by_bounds(position, bounds)
-            .into_iter()
-            .zip(split_by_bounds(velocity, bounds))
-            .zip(split_by_bounds(omega, bounds));
-        let parts: Vec<_> = parts.collect();
-        parts
+        let (position, velocity, omega) = (
+            DisjointPieces::new(position, bounds),
+            DisjointPieces::new(velocity, bounds),
+            DisjointPieces::new(omega, bounds),
+        );
+        (0..bounds.len().saturating_sub(1))
             .into_par_iter()
-            .enumerate()
-            .for_each(|(c, ((x, v), w))| {
+            .for_each(|c| {
+                // SAFETY: chunk c takes its own pieces once.
+                let (x, v, w) = unsafe { (position.piece(c), velocity.piece(c), omega.piece(c)) };
                 let lo = c * BODY_CHUNK;
                 let hi = (lo + BODY_CHUNK).min(self.len());
                 let chunk_base = self.first_sphere[lo];
@@ -270,11 +271,11 @@ impl BodySet {
         omega: &mut [Vec3],
     ) {
         let bounds = &self.chunk_bounds;
-        let spheres: Vec<_> = split_by_bounds(position, bounds)
-            .into_iter()
-            .zip(split_by_bounds(velocity, bounds))
-            .zip(split_by_bounds(omega, bounds))
-            .collect();
+        let (position, velocity, omega) = (
+            DisjointPieces::new(position, bounds),
+            DisjointPieces::new(velocity, bounds),
+            DisjointPieces::new(omega, bounds),
+        );
         let base = self.first_sphere.first().copied().unwrap_or(0);
         let (first, offsets) = (&self.first_sphere, &self.offsets);
         let half = 0.5 * dt;
@@ -287,11 +288,13 @@ impl BodySet {
             self.torque.par_chunks(BODY_CHUNK),
             self.mass.par_chunks(BODY_CHUNK),
             self.inertia.par_chunks(BODY_CHUNK),
-            spheres.into_par_iter(),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(c, (x, v, q, pi, f, t, m, inertia, ((sx, sv), sw)))| {
+            .for_each(|(c, (x, v, q, pi, f, t, m, inertia))| {
+                // SAFETY: chunk c takes its own pieces once.
+                let (sx, sv, sw) =
+                    unsafe { (position.piece(c), velocity.piece(c), omega.piece(c)) };
                 let chunk_base = first[c * BODY_CHUNK];
                 for o in 0..x.len() {
                     let b = c * BODY_CHUNK + o;

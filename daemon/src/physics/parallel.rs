@@ -1,5 +1,5 @@
 //! Helpers that let passes run in parallel and still give the same bits for any thread count:
-//! the worker pool, a writer to disjoint slots of one slice, and splits into fixed pieces.
+//! the worker pool, a writer to disjoint slots of one slice, and one slice in disjoint pieces.
 
 /// Writes to distinct elements of one slice from several threads at once.
 pub struct DisjointWriter<'a, T> {
@@ -36,16 +36,45 @@ impl<'a, T> DisjointWriter<'a, T> {
     }
 }
 
-/// Split `slice` into consecutive pieces `bounds[k]..bounds[k + 1]` (bounds ascending, starting
-/// at 0 and ending at the slice length), for parallel work on variable-size groups.
-pub fn split_by_bounds<'a, T>(mut slice: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
-    let mut parts = Vec::with_capacity(bounds.len().saturating_sub(1));
-    for w in bounds.windows(2) {
-        let (head, tail) = slice.split_at_mut(w[1] - w[0]);
-        parts.push(head);
-        slice = tail;
+/// One slice handed to parallel work items in the consecutive pieces `bounds[k]..bounds[k + 1]`
+/// (variable-size groups: a chunk's pairs, a body chunk's subspheres), without building a list of
+/// sub-slices each step.
+pub struct DisjointPieces<'a, T> {
+    ptr: *mut T,
+    bounds: &'a [usize],
+    _slice: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: each piece is handed out once (the contract of `piece`), and pieces do not overlap.
+unsafe impl<T: Send> Send for DisjointPieces<'_, T> {}
+unsafe impl<T: Send> Sync for DisjointPieces<'_, T> {}
+
+impl<'a, T> DisjointPieces<'a, T> {
+    /// The pieces of `slice` between `bounds` (ascending, from 0 to the slice length).
+    pub fn new(slice: &'a mut [T], bounds: &'a [usize]) -> Self {
+        assert!(bounds.first().is_none_or(|&b| b == 0));
+        assert!(bounds.last().is_none_or(|&b| b == slice.len()));
+        assert!(bounds.windows(2).all(|w| w[0] <= w[1]));
+        Self {
+            ptr: slice.as_mut_ptr(),
+            bounds,
+            _slice: std::marker::PhantomData,
+        }
     }
-    parts
+
+    /// Piece `k`.
+    ///
+    /// # Safety
+    /// No two calls during the value's life may ask for the same piece (each work item takes
+    /// its own chunk's piece once).
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn piece(&self, k: usize) -> &'a mut [T] {
+        let (lo, hi) = (self.bounds[k], self.bounds[k + 1]);
+        // SAFETY: within the slice (bounds checked ascending up to its length in `new`) and not
+        // aliased (pieces are disjoint and each is taken once, the caller's contract).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(lo), hi - lo) }
+    }
 }
 
 /// A rayon pool of `threads` workers (default: one per core), for the time loop to run in.

@@ -6,7 +6,7 @@ use crate::math::Vec3;
 use crate::math::{ZERO, add, dot, norm2, scale, sub};
 use crate::physics::contact::{ContactKinematics, TangentialLaw, contact_force};
 use crate::physics::neighbour::CHUNK;
-use crate::physics::parallel::{DisjointWriter, split_by_bounds};
+use crate::physics::parallel::{DisjointPieces, DisjointWriter};
 use crate::physics::state::SphereState;
 use rayon::prelude::*;
 
@@ -38,8 +38,8 @@ impl<T: TangentialLaw> Engine<T> {
         let list = &mut self.list;
         let row_start = &list.row_start[..];
         let second = &list.second[..];
-        // Pair ranges of the sphere chunks (whole rows), as disjoint slices of the history.
-        let parts = split_by_bounds(&mut list.history[..], &list.chunk_pair_bounds);
+        // Pair ranges of the sphere chunks (whole rows), as disjoint pieces of the history.
+        let history = DisjointPieces::new(&mut list.history[..], &list.chunk_pair_bounds);
         let incoming_slot = &list.incoming_slot[..];
         let outputs = DisjointWriter::new(&mut self.pair_output[..]);
         let SphereState {
@@ -57,9 +57,10 @@ impl<T: TangentialLaw> Engine<T> {
         let tally = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
-            .zip(parts.into_par_iter())
             .enumerate()
-            .map(|(c, ((force, torque), hist))| {
+            .map(|(c, (force, torque))| {
+                // SAFETY: chunk c takes its own piece once.
+                let hist = unsafe { history.piece(c) };
                 let mut tally = ContactTally::default();
                 let base = row_start[c * CHUNK] as usize;
                 for o in 0..force.len() {
