@@ -8,6 +8,7 @@
 //! sphere or segment that sticks out of one side is wrapped onto the other side.
 
 use super::overlap::{segment_rectangle_overlap_fraction, sphere_block_overlap_volumes};
+use super::piece::{SpherePiece, piece_block_overlap_volumes};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 use std::fmt;
@@ -293,25 +294,58 @@ impl Grid {
         centre_y: f64,
         centre_z: f64,
         scratch: &mut GridScratch,
+        share: impl FnMut(usize, f64),
+    ) -> f64 {
+        if !(radius > 0.0 && centre_y.is_finite() && centre_z.is_finite()) {
+            return 0.0;
+        }
+        let y = [centre_y - radius, centre_y + radius];
+        let z = [centre_z - radius, centre_z + radius];
+        self.block_shares(y, z, scratch, share, |shift, ys, zs, nodes, volumes| {
+            sphere_block_overlap_volumes(radius, centre_y + shift, centre_z, ys, zs, nodes, volumes)
+        })
+    }
+
+    /// As [`Grid::sphere_shares`] for a piece of a sphere cut to a slab (a subsphere's part of a
+    /// multisphere union, or a cap it gives up): the shares are its volume inside the cells to
+    /// 1e-12 of the sphere's volume and sum to its volume inside the grid to round-off.
+    pub fn piece_shares(
+        &self,
+        piece: &SpherePiece,
+        scratch: &mut GridScratch,
+        share: impl FnMut(usize, f64),
+    ) -> f64 {
+        let (y, z) = (piece.extent(1), piece.extent(2));
+        self.block_shares(y, z, scratch, share, |shift, ys, zs, nodes, volumes| {
+            let mut moved = *piece;
+            moved.centre[1] += shift;
+            piece_block_overlap_volumes(&moved, ys, zs, nodes, volumes)
+        })
+    }
+
+    /// Shares of a solid occupying `y_extent` × `z_extent` (m): `block(y shift, y edges, z
+    /// edges, nodes, volumes)` fills the volumes of the block of cells around each periodic
+    /// image, which are passed to `share`. Returns their sum, m³.
+    fn block_shares(
+        &self,
+        y_extent: [f64; 2],
+        z_extent: [f64; 2],
+        scratch: &mut GridScratch,
         mut share: impl FnMut(usize, f64),
+        mut block: impl FnMut(f64, &[f64], &[f64], &mut Vec<f64>, &mut Vec<f64>),
     ) -> f64 {
         let mut inside = 0.0;
-        if !(radius > 0.0 && centre_y.is_finite() && centre_z.is_finite()) {
-            return inside;
-        }
-        let Some((iz0, iz1)) = span(&self.z_edges, centre_z - radius, centre_z + radius) else {
+        let Some((iz0, iz1)) = span(&self.z_edges, z_extent[0], z_extent[1]) else {
             return inside;
         };
-        for shift in self.y_images(centre_y - radius, centre_y + radius) {
-            let cy = centre_y + shift;
-            let Some((iy0, iy1)) = span(&self.y_edges, cy - radius, cy + radius) else {
+        for shift in self.y_images(y_extent[0], y_extent[1]) {
+            let Some((iy0, iy1)) = span(&self.y_edges, y_extent[0] + shift, y_extent[1] + shift)
+            else {
                 continue;
             };
             let GridScratch { nodes, volumes } = scratch;
-            sphere_block_overlap_volumes(
-                radius,
-                cy,
-                centre_z,
+            block(
+                shift,
                 &self.y_edges[iy0..=iy1 + 1],
                 &self.z_edges[iz0..=iz1 + 1],
                 nodes,

@@ -1,7 +1,8 @@
 //! Analysis of the simulated state: exact coarse-graining on a y–z grid.
 //!
 //! * [`grid`]: the grid of prisms over the periodic x and the exact sharing of sphere volumes
-//!   and contact branch segments among its cells ([`overlap`] has the geometry);
+//!   and contact branch segments among its cells ([`overlap`] has the geometry, [`piece`] the
+//!   pieces of multisphere unions);
 //! * [`fields`]: what one state gives (φ, ρ, momentum, kinetic and contact stress) and what is
 //!   derived from it (v, γ̇, σ, τ, P, μ, η, I, N1–N3, θx, the shear band);
 //! * [`band`]: erf fit of the flow profile (band centre and width) and the surface height;
@@ -18,6 +19,7 @@ pub mod fields;
 pub mod grid;
 pub mod orientation;
 pub mod overlap;
+pub mod piece;
 
 pub use average::{
     AveragedScalar, AveragedValues, AveragingSettings, AveragingState, FieldAverages,

@@ -22,9 +22,10 @@
 //!   (a plane, or a kinematic sphere, which is not material) uses the segment from the contact
 //!   point to the centre and r = centre − contact point.
 //!
-//! Subspheres of a rigid multisphere body: each carries `m_b / Σ_s m_s` of its own volume and
-//! mass, so a body with overlapping subspheres counts its true volume and mass once (the share
-//! of a cell is then approximate where subspheres overlap, the totals exact); its shares move
+//! A rigid multisphere body is one particle: `V_ic` is the volume of the *union* of its
+//! subspheres inside the cell, exact per cell (the union split into per-subsphere pieces by the
+//! radical planes between neighbours, [`crate::analysis::piece`]), its mass share is
+//! `m_b V_ic / V_b`; its shares move
 //! with the body's centre-of-mass velocity (for the momentum and the kinetic stress); and the
 //! branch of its contacts runs from the body's centre of mass to the contact point, so that
 //! `Σ f ⊗ (X_a − X_b)` counts what the rigid body transmits internally and the momentum balance

@@ -5,14 +5,15 @@
 use super::{CoarseGrainer, SYMMETRIC};
 use crate::analysis::grid::GridScratch;
 use crate::analysis::orientation::alignment_angle;
+use crate::analysis::piece::SpherePiece;
 use crate::math::{Vec3, add, sub};
 use crate::physics::{BodySet, ContactView, SphereState};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
 
-/// Spheres per parallel task when computing volume shares.
-const SPHERES_PER_TASK: usize = 256;
+/// Grains (spheres or bodies) per parallel task when computing volume shares.
+const GRAINS_PER_TASK: usize = 128;
 /// Contacts per parallel task when computing segment shares.
 const CONTACTS_PER_TASK: usize = 1024;
 
@@ -21,13 +22,13 @@ pub(super) fn sphere_volume(r: f64) -> f64 {
     4.0 / 3.0 * PI * r * r * r
 }
 
-/// Shares of a run of items (spheres or contacts), computed by one parallel task: `(cell,
+/// Shares of a run of items (grains or contact legs), computed by one parallel task: `(cell,
 /// share)` pairs item after item, `ends` holding (item, end of its shares).
 #[derive(Debug, Default)]
 struct ShareRun {
     shares: Vec<(u32, f64)>,
     ends: Vec<(usize, usize)>,
-    /// Volume of the spheres (m³) or number of contacts of the run.
+    /// Volume of the grains (m³) or number of contacts of the run.
     total: f64,
     /// Part of `total` inside the grid.
     inside: f64,
@@ -44,11 +45,10 @@ struct ContactLeg {
     to: [f64; 2],
 }
 
-/// Which rigid body each sphere belongs to, for the mass, velocity and centre its shares use.
-/// A subsphere carries `body mass / Σ subsphere masses` of its own volume and mass (so
-/// overlapping subspheres are not counted twice and a body's shares sum to its true volume and
-/// mass), moves with the body's centre-of-mass velocity (rotation is not a streaming velocity),
-/// and its contacts reach to the body's centre of mass.
+/// Which rigid body each sphere belongs to, for the volume, velocity and centre its shares use.
+/// A body's shares are those of the exact union of its subspheres (see [`union_shares`]), carry
+/// its mass in proportion, move with its centre-of-mass velocity (rotation is not a streaming
+/// velocity), and its contacts reach to its centre of mass.
 pub(super) struct Particles<'a> {
     /// Spheres that can be indexed safely in every array used.
     pub(super) spheres: usize,
@@ -56,8 +56,6 @@ pub(super) struct Particles<'a> {
     pub(super) bodies: Option<&'a BodySet>,
     /// Body of each sphere (`u32::MAX` for none).
     body_of: Vec<u32>,
-    /// Volume and mass scale of each body's subspheres.
-    body_scale: Vec<f64>,
 }
 
 impl<'a> Particles<'a> {
@@ -83,18 +81,10 @@ impl<'a> Particles<'a> {
             .iter()
             .all(|&len| len == nb);
         let mut body_of = Vec::new();
-        let mut body_scale = Vec::new();
         if consistent {
             body_of = vec![u32::MAX; spheres];
             for b in 0..nb {
-                let members = bodies.first_sphere[b]..bodies.first_sphere[b + 1];
-                let member_mass: f64 = state.mass[members.clone()].iter().sum();
-                body_scale.push(if member_mass > 0.0 {
-                    bodies.mass[b] / member_mass
-                } else {
-                    1.0
-                });
-                for s in members {
+                for s in bodies.first_sphere[b]..bodies.first_sphere[b + 1] {
                     body_of[s] = b as u32;
                 }
             }
@@ -103,7 +93,6 @@ impl<'a> Particles<'a> {
             spheres,
             bodies: consistent.then_some(bodies),
             body_of,
-            body_scale,
         }
     }
 
@@ -115,17 +104,24 @@ impl<'a> Particles<'a> {
         }
     }
 
-    /// Scale of sphere i's volume and mass shares.
-    fn volume_scale(&self, i: usize) -> f64 {
-        self.body(i).map_or(1.0, |b| self.body_scale[b])
-    }
-
-    /// Velocity carried by sphere i's shares, m/s.
-    fn velocity(&self, state: &SphereState, i: usize) -> Vec3 {
-        match (self.body(i), self.bodies) {
-            (Some(b), Some(set)) => set.velocity[b],
-            _ => state.velocity[i],
+    /// The grains whose volume is shared out: every body (with its first subsphere material)
+    /// and every material sphere that belongs to none.
+    fn grains(&self, material: impl Fn(usize) -> bool) -> Vec<Grain> {
+        let mut grains: Vec<Grain> = (0..self.spheres)
+            .filter(|&i| self.body(i).is_none() && material(i))
+            .map(Grain::Sphere)
+            .collect();
+        if let Some(set) = self.bodies {
+            grains.extend(
+                (0..set.len())
+                    .filter(|&b| {
+                        let members = set.first_sphere[b]..set.first_sphere[b + 1];
+                        !members.is_empty() && material(members.start)
+                    })
+                    .map(Grain::Body),
+            );
         }
+        grains
     }
 
     /// From sphere i's centre to its particle's centre (zero for a free sphere), m. Bodies are
@@ -136,6 +132,79 @@ impl<'a> Particles<'a> {
             _ => [0.0; 3],
         }
     }
+}
+
+/// One grain of the volume sums.
+#[derive(Debug, Clone, Copy)]
+enum Grain {
+    /// A sphere that belongs to no body (its index in the state).
+    Sphere(usize),
+    /// A rigid body (its index in the body set).
+    Body(usize),
+}
+
+/// Appends to `shares` the exact volumes (m³) of the union of the subspheres `members` inside
+/// the grid's cells, one entry per cell, and returns the union's volume (m³). The subspheres of
+/// a body lie on a line in order; the union is each sphere minus the caps beyond the radical
+/// planes with its neighbours (the midplanes for equal radii), so it is `Σ spheres − Σ caps`:
+/// spheres in closed form, caps by [`Grid::piece_shares`]. Touching or separate neighbours
+/// give no caps.
+fn union_shares(
+    grid: &crate::analysis::grid::Grid,
+    state: &SphereState,
+    members: std::ops::Range<usize>,
+    scratch: &mut GridScratch,
+    shares: &mut Vec<(u32, f64)>,
+) -> f64 {
+    let from = shares.len();
+    let mut volume = 0.0;
+    for i in members.clone() {
+        let (p, r) = (state.position[i], state.radius[i]);
+        volume += sphere_volume(r);
+        grid.sphere_shares(r, p[1], p[2], scratch, |c, v| shares.push((c as u32, v)));
+    }
+    for k in members.start..members.end.saturating_sub(1) {
+        let (ci, cj) = (state.position[k], state.position[k + 1]);
+        let (ri, rj) = (state.radius[k], state.radius[k + 1]);
+        let gap = sub(cj, ci);
+        let d = (gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]).sqrt();
+        // Touching neighbours (to round-off of their distance) share no volume.
+        if !(d > 0.0 && d < (ri + rj) * (1.0 - 1e-12)) {
+            continue;
+        }
+        let axis = gap.map(|g| g / d);
+        // Radical plane, measured from sphere k along the axis.
+        let plane = (d * d + ri * ri - rj * rj) / (2.0 * d);
+        let caps = [
+            SpherePiece::new(ci, ri, axis, [plane, ri]),
+            SpherePiece::new(cj, rj, axis, [-rj, plane - d]),
+        ];
+        for cap in caps.into_iter().flatten() {
+            volume -= cap.volume();
+            grid.piece_shares(&cap, scratch, |c, v| shares.push((c as u32, -v)));
+        }
+    }
+    // One entry per cell: the union's volume there, ≥ 0 (a cap lies inside its sphere, so
+    // a negative sum is round-off).
+    shares[from..].sort_by_key(|s| s.0);
+    let mut kept = from;
+    for k in from..shares.len() {
+        let (c, v) = shares[k];
+        if kept > from && shares[kept - 1].0 == c {
+            shares[kept - 1].1 += v;
+        } else {
+            if kept > from && shares[kept - 1].1 <= 0.0 {
+                kept -= 1;
+            }
+            shares[kept] = (c, v);
+            kept += 1;
+        }
+    }
+    if kept > from && shares[kept - 1].1 <= 0.0 {
+        kept -= 1;
+    }
+    shares.truncate(kept);
+    volume
 }
 
 impl ShareRun {
@@ -164,7 +233,7 @@ pub struct SamplingOptions {
 pub struct Sample {
     /// Simulated time of the state, s.
     pub time: f64,
-    /// Volume of the spheres that were coarse-grained, m³.
+    /// Volume of the grains that were coarse-grained (a body's is its subspheres' union), m³.
     pub solid_volume: f64,
     /// Part of it inside the grid, m³ (equal to `solid_volume` to round-off when the grid
     /// covers every sphere).
@@ -240,46 +309,59 @@ impl CoarseGrainer {
         sample
     }
 
-    /// Volume, mass, momentum and kinetic-stress sums of the material spheres. The exact shares
-    /// (the expensive part) are computed in parallel over fixed runs of spheres and applied in
-    /// sphere order, so the result does not depend on the number of threads.
+    /// Volume, mass, momentum and kinetic-stress sums of the material grains. The exact shares
+    /// (the expensive part) are computed in parallel over fixed runs of grains and applied in
+    /// grain order, so the result does not depend on the number of threads.
     fn sample_spheres(&self, state: &SphereState, particles: &Particles, sample: &mut Sample) {
         let l = self.layout;
         if l.volume.is_none() && l.mass.is_none() {
             return;
         }
-        let n = particles.spheres;
-        let material: Vec<usize> = (0..n)
-            .filter(|&i| !self.is_boundary(state, i) && sphere_volume(state.radius[i]) > 0.0)
-            .collect();
+        let grains = particles
+            .grains(|i| !self.is_boundary(state, i) && sphere_volume(state.radius[i]) > 0.0);
         let grid = &self.grid;
-        let runs: Vec<ShareRun> = material
-            .par_chunks(SPHERES_PER_TASK)
+        // Per run: (density kg/m³, velocity m/s) of each grain, and the grains' shares.
+        let runs: Vec<(Vec<(f64, Vec3)>, ShareRun)> = grains
+            .par_chunks(GRAINS_PER_TASK)
             .map(|chunk| {
                 let mut scratch = GridScratch::new();
+                let mut carried = Vec::with_capacity(chunk.len());
                 let mut run = ShareRun::default();
-                for &i in chunk {
-                    let (p, r) = (state.position[i], state.radius[i]);
-                    let scale = particles.volume_scale(i);
-                    run.total += scale * sphere_volume(r);
-                    let shares = &mut run.shares;
-                    let inside = grid.sphere_shares(r, p[1], p[2], &mut scratch, |c, v| {
-                        shares.push((c as u32, scale * v));
-                    });
-                    run.inside += scale * inside;
-                    run.ends.push((i, run.shares.len()));
+                for &grain in chunk {
+                    let from = run.shares.len();
+                    let (volume, mass, velocity) = match (grain, particles.bodies) {
+                        (Grain::Body(b), Some(set)) => {
+                            let members = set.first_sphere[b]..set.first_sphere[b + 1];
+                            let volume =
+                                union_shares(grid, state, members, &mut scratch, &mut run.shares);
+                            (volume, set.mass[b], set.velocity[b])
+                        }
+                        // Bodies are listed only when their set is consistent.
+                        (Grain::Body(_), None) => continue,
+                        (Grain::Sphere(i), _) => {
+                            let (p, r) = (state.position[i], state.radius[i]);
+                            let shares = &mut run.shares;
+                            grid.sphere_shares(r, p[1], p[2], &mut scratch, |c, v| {
+                                shares.push((c as u32, v));
+                            });
+                            (sphere_volume(r), state.mass[i], state.velocity[i])
+                        }
+                    };
+                    run.total += volume;
+                    run.inside += run.shares[from..].iter().map(|s| s.1).sum::<f64>();
+                    let density = if volume > 0.0 { mass / volume } else { 0.0 };
+                    run.ends.push((carried.len(), run.shares.len()));
+                    carried.push((density, velocity));
                 }
-                run
+                (carried, run)
             })
             .collect();
         let values = &mut sample.values;
-        for run in &runs {
+        for (carried, run) in &runs {
             sample.solid_volume += run.total;
             sample.solid_volume_in_grid += run.inside;
-            run.for_each(|i, shares| {
-                // Mass per (scaled) volume: the sphere's density.
-                let density = state.mass[i] / sphere_volume(state.radius[i]);
-                let v = particles.velocity(state, i);
+            run.for_each(|k, shares| {
+                let (density, v) = carried[k];
                 for &(c, vol) in shares {
                     let c = c as usize;
                     if let Some(s) = l.volume {
@@ -301,10 +383,9 @@ impl CoarseGrainer {
             return;
         };
         // Second pass: fluctuations about this sample's local mean velocity.
-        for run in &runs {
-            run.for_each(|i, shares| {
-                let density = state.mass[i] / sphere_volume(state.radius[i]);
-                let v = particles.velocity(state, i);
+        for (carried, run) in &runs {
+            run.for_each(|k, shares| {
+                let (density, v) = carried[k];
                 for &(c, vol) in shares {
                     let c = c as usize;
                     let m = values[mass + c];
@@ -479,3 +560,7 @@ impl CoarseGrainer {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "union_tests.rs"]
+mod union_tests;

@@ -1,0 +1,524 @@
+//! Volumes of sphere pieces inside the y–z grid prisms, for the exact union volume of a
+//! multisphere body.
+//!
+//! The union of collinear subspheres splits exactly into pieces cut by the radical planes
+//! between neighbouring centres (the midplanes for equal spheres): a point of the union belongs
+//! to the sphere whose power (here: distance) is least, and along a line of centres that is the
+//! sphere whose slab between consecutive radical planes contains the point's axial coordinate.
+//! Each piece is its sphere minus the caps beyond its planes, so the union is
+//! `Σ spheres − Σ caps`; the spheres' shares are closed form ([`super::overlap`]), the caps'
+//! shares come from here.
+//!
+//! A [`SpherePiece`] is a sphere of radius R cut to the slab `t_lo ≤ (p − c)·v ≤ t_hi` along a
+//! unit axis v. Its volume in the quadrant prism `{y > a, z > b}` (x unbounded) is
+//! `Q(a, b) = ∫ A(t) dt` over the slab, with A(t) the area of the slice disc (radius
+//! `√(R² − t²)`, perpendicular to v) on the positive side of the two lines where the planes
+//! y = a and z = b cross the slice. A(t) is closed form (a circular segment, or a disc cut by
+//! two lines), but it has square-root kinks where a line becomes tangent to the slice disc or
+//! where the lines' crossing point leaves it; those t (roots of quadratics) split the slab, and
+//! on each part Gauss–Legendre in θ with `t = m − h cos θ` integrates to round-off (the
+//! substitution makes the endpoint square roots analytic). Parts where neither line cuts the
+//! disc are integrated exactly (`π ∫ (R² − t²) dt`). Cell volumes follow from the node values by
+//! inclusion–exclusion, as for whole spheres, so the shares of one piece over the cells of a
+//! block sum to its volume inside the block to round-off whatever the quadrature error.
+
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+/// Gauss–Legendre points per part of the slab (after the substitution `t = m − h cos θ`).
+/// 12 gives node values within 2.4e-13 of the sphere's volume of those with 64 points (10:
+/// 1.6e-11, 16: 4e-16; `piece_node_values_converge`).
+const POINTS: usize = 12;
+
+/// A sphere cut to a slab along an axis: what one subsphere contributes to a union, or a cap
+/// it has to give up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpherePiece {
+    /// Centre of the sphere, m.
+    pub centre: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    /// Unit axis the slab is measured along.
+    pub axis: [f64; 3],
+    /// Slab `[t_lo, t_hi]` along the axis from the centre, m (clipped to `[−R, R]`).
+    pub slab: [f64; 2],
+}
+
+impl SpherePiece {
+    /// The piece with its slab clipped to the sphere, or `None` when it is empty or any input
+    /// is not finite (the axis must have length 1 to 1e-9).
+    pub fn new(centre: [f64; 3], radius: f64, axis: [f64; 3], slab: [f64; 2]) -> Option<Self> {
+        let norm2 = axis.iter().map(|a| a * a).sum::<f64>();
+        let finite = centre
+            .iter()
+            .chain(&axis)
+            .chain(&slab)
+            .all(|v| v.is_finite());
+        if !(finite && radius.is_finite() && radius > 0.0 && (norm2 - 1.0).abs() < 1e-9) {
+            return None;
+        }
+        let lo = slab[0].max(-radius);
+        let hi = slab[1].min(radius);
+        (hi > lo).then_some(Self {
+            centre,
+            radius,
+            axis,
+            slab: [lo, hi],
+        })
+    }
+
+    /// Volume of the piece, m³ (closed form).
+    pub fn volume(&self) -> f64 {
+        full_slices(self.radius, self.slab[0], self.slab[1])
+    }
+
+    /// Range of y (axis 1) or z (axis 2) the piece occupies, m.
+    pub fn extent(&self, axis: usize) -> [f64; 2] {
+        let (r, v) = (self.radius, self.axis[axis]);
+        let spread = (1.0 - v * v).max(0.0).sqrt();
+        let [lo, hi] = self.slab;
+        // Farthest reach along +e of the slice discs: t v + √(R² − t²)·spread, greatest at
+        // t = R v (the sphere's own extreme point) when that is in the slab.
+        let reach = |v: f64| {
+            let t = (r * v).clamp(lo, hi);
+            t * v + (r * r - t * t).max(0.0).sqrt() * spread
+        };
+        let c = self.centre[axis];
+        [c - reach(-v), c + reach(v)]
+    }
+}
+
+/// `π ∫_lo^hi (R² − t²) dt`: the volume of whole slices, m³.
+fn full_slices(r: f64, lo: f64, hi: f64) -> f64 {
+    let f = |t: f64| t * (r * r - t * t / 3.0);
+    PI * (f(hi) - f(lo))
+}
+
+/// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of `piece` inside every
+/// cell of a rectilinear block: cell `(i, j)` is `y ∈ [y_edges[i], y_edges[i + 1]]`,
+/// `z ∈ [z_edges[j], z_edges[j + 1]]` (x unbounded), written to
+/// `volumes[j * (y_edges.len() − 1) + i]`; `volumes` is resized to the number of cells and
+/// `nodes` is scratch. As for [`super::overlap::sphere_block_overlap_volumes`], node values are
+/// shared by the four cells meeting there, so the block's volumes sum to the piece's volume
+/// inside the block to round-off. Edges must be finite and non-decreasing, else every volume
+/// is 0.
+pub fn piece_block_overlap_volumes(
+    piece: &SpherePiece,
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+    volumes: &mut Vec<f64>,
+) {
+    let cells_y = y_edges.len().saturating_sub(1);
+    let cells_z = z_edges.len().saturating_sub(1);
+    volumes.clear();
+    volumes.resize(cells_y * cells_z, 0.0);
+    let ordered = |e: &[f64]| e.iter().all(|v| v.is_finite()) && e.windows(2).all(|w| w[0] <= w[1]);
+    if volumes.is_empty() || !ordered(y_edges) || !ordered(z_edges) {
+        return;
+    }
+    let quadrant = Quadrants::new(piece);
+    let nodes_y = y_edges.len();
+    nodes.clear();
+    nodes.reserve(nodes_y * z_edges.len());
+    for &b in z_edges {
+        for &a in y_edges {
+            nodes.push(quadrant.value(a, b, rule()));
+        }
+    }
+    let whole = quadrant.volume;
+    for j in 0..cells_z {
+        for i in 0..cells_y {
+            let k = j * nodes_y + i;
+            let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
+            let v = v.clamp(0.0, whole);
+            if v > 0.0 {
+                volumes[j * cells_y + i] = v;
+            }
+        }
+    }
+}
+
+/// One coordinate plane (y = a or z = b) as seen in the slices of a piece.
+#[derive(Debug, Clone, Copy)]
+struct Cut {
+    /// Offset of the plane from the sphere's centre along its coordinate, m.
+    offset: f64,
+    /// That coordinate of the axis.
+    along: f64,
+    /// Length of the coordinate's gradient within a slice, `√(1 − along²)`.
+    spread: f64,
+}
+
+impl Cut {
+    /// Signed distance in the slice at `t` from the disc centre to the line, positive when the
+    /// centre is on the excluded side: the kept side is `n·p > d` (`None` when the plane is
+    /// parallel to the slices; then `keeps_slice` says all or nothing).
+    fn distance(&self, t: f64) -> Option<f64> {
+        (self.spread > 0.0).then(|| (self.offset - t * self.along) / self.spread)
+    }
+
+    /// For a plane parallel to the slices: whether the slice at `t` is on the kept side.
+    fn keeps_slice(&self, t: f64) -> bool {
+        t * self.along > self.offset
+    }
+}
+
+/// Where the line of `cut` (if any) is tangent to the slice disc of a sphere of radius `r` (or,
+/// for a plane parallel to the slices, where it is the slice), passed to `out`.
+fn push_events(cut: Option<Cut>, r: f64, out: &mut impl FnMut(f64)) {
+    let Some(c) = cut else { return };
+    if c.spread > 0.0 {
+        let disc = r * r - c.offset * c.offset;
+        if disc > 0.0 {
+            let half = c.spread * disc.sqrt();
+            out(c.offset * c.along - half);
+            out(c.offset * c.along + half);
+        }
+    } else if c.along != 0.0 {
+        out(c.offset / c.along);
+    }
+}
+
+/// Node values `Q(a, b)` of one piece (see the module documentation).
+struct Quadrants<'a> {
+    piece: &'a SpherePiece,
+    volume: f64,
+    y_range: [f64; 2],
+    z_range: [f64; 2],
+    /// In the slice basis (e1 along the y line's normal, e2 = v × e1): the z line's normal.
+    z_normal: [f64; 2],
+}
+
+impl<'a> Quadrants<'a> {
+    fn new(piece: &'a SpherePiece) -> Self {
+        let v = piece.axis;
+        // Normals in the slice plane of the lines y = a and z = b: the projections of ŷ and ẑ.
+        let gy = [-v[1] * v[0], 1.0 - v[1] * v[1], -v[1] * v[2]];
+        let gz = [-v[2] * v[0], -v[2] * v[1], 1.0 - v[2] * v[2]];
+        let norm = |g: [f64; 3]| g.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let (ny, nz) = (norm(gy), norm(gz));
+        let z_normal = if ny > 0.0 && nz > 0.0 {
+            let e1 = gy.map(|x| x / ny);
+            let e2 = [
+                v[1] * e1[2] - v[2] * e1[1],
+                v[2] * e1[0] - v[0] * e1[2],
+                v[0] * e1[1] - v[1] * e1[0],
+            ];
+            let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            [dot(gz, e1) / nz, dot(gz, e2) / nz]
+        } else {
+            [0.0, 1.0]
+        };
+        Self {
+            piece,
+            volume: piece.volume(),
+            y_range: piece.extent(1),
+            z_range: piece.extent(2),
+            z_normal,
+        }
+    }
+
+    fn cut(&self, axis: usize, at: f64) -> Cut {
+        let v = self.piece.axis[axis];
+        Cut {
+            offset: at - self.piece.centre[axis],
+            along: v,
+            spread: (1.0 - v * v).max(0.0).sqrt(),
+        }
+    }
+
+    /// Volume of the piece with y > a and z > b, m³, integrating each part with `rule` (pairs
+    /// from [`rule`]).
+    fn value(&self, a: f64, b: f64, rule: &[(f64, f64)]) -> f64 {
+        if a >= self.y_range[1] || b >= self.z_range[1] {
+            return 0.0;
+        }
+        let y_cut = (a > self.y_range[0]).then(|| self.cut(1, a));
+        let z_cut = (b > self.z_range[0]).then(|| self.cut(2, b));
+        if y_cut.is_none() && z_cut.is_none() {
+            return self.volume;
+        }
+        let r = self.piece.radius;
+        let [lo, hi] = self.piece.slab;
+        // Where the integrand has square-root kinks: two tangencies per line, two corner
+        // events and the poles ±R (where the slice radius √(R² − t²) branches), at most 8, in
+        // the slab or not (those outside still slow the quadrature down near the ends of the
+        // parts, see `integrate`).
+        let mut kinks = [-r, r, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut count = 2;
+        let mut push = |t: f64| {
+            kinks[count] = t;
+            count += 1;
+        };
+        push_events(y_cut, r, &mut push);
+        push_events(z_cut, r, &mut push);
+        if let (Some(yc), Some(zc)) = (y_cut, z_cut) {
+            // Where the x-line through (a, b) pierces the sphere, its slices' corner is on the
+            // circle.
+            let (al, be) = (yc.offset, zc.offset);
+            let disc = r * r - al * al - be * be;
+            if disc > 0.0 {
+                let v = self.piece.axis;
+                let mid = v[1] * al + v[2] * be;
+                let half = v[0].abs() * disc.sqrt();
+                push(mid - half);
+                push(mid + half);
+            }
+        }
+        let kinks = &mut kinks[..count];
+        kinks.sort_by(f64::total_cmp);
+        let mut total = 0.0;
+        let mut p = lo;
+        let inside = kinks.iter().copied().filter(|&t| t > lo && t < hi);
+        for q in inside.chain([hi]) {
+            let p = std::mem::replace(&mut p, q);
+            if q <= p {
+                continue;
+            }
+            let m = 0.5 * (p + q);
+            // Which lines cut the disc in the middle of the part decides the integrand's form.
+            let rho = (r * r - m * m).max(0.0).sqrt();
+            let state = |c: Option<Cut>| match c {
+                None => Side::Kept,
+                Some(c) => match c.distance(m) {
+                    None if c.keeps_slice(m) => Side::Kept,
+                    None => Side::Dropped,
+                    Some(d) if d <= -rho => Side::Kept,
+                    Some(d) if d >= rho => Side::Dropped,
+                    Some(_) => Side::Cuts,
+                },
+            };
+            match (state(y_cut), state(z_cut)) {
+                (Side::Dropped, _) | (_, Side::Dropped) => {}
+                (Side::Kept, Side::Kept) => total += full_slices(r, p, q),
+                _ => {
+                    // Nearest kinks beyond the part's ends.
+                    let before = kinks
+                        .iter()
+                        .rev()
+                        .find(|&&t| t < p)
+                        .map_or(f64::INFINITY, |t| p - t);
+                    let after = kinks
+                        .iter()
+                        .find(|&&t| t > q)
+                        .map_or(f64::INFINITY, |t| t - q);
+                    let area = |t: f64| self.slice_area(t, y_cut, z_cut);
+                    total += integrate(&area, p, q, before, after, rule, 0);
+                }
+            }
+        }
+        total.clamp(0.0, self.volume)
+    }
+
+    /// Area of the slice disc at `t` on the kept side of both lines, m².
+    fn slice_area(&self, t: f64, y_cut: Option<Cut>, z_cut: Option<Cut>) -> f64 {
+        let r = self.piece.radius;
+        let rho2 = (r * r - t * t).max(0.0);
+        // A line parallel to the slices keeps all or nothing; a missing line keeps all.
+        let line = |c: Option<Cut>| match c {
+            None => Ok(None),
+            Some(c) => match c.distance(t) {
+                Some(d) => Ok(Some(d)),
+                None if c.keeps_slice(t) => Ok(None),
+                None => Err(()),
+            },
+        };
+        match (line(y_cut), line(z_cut)) {
+            (Err(()), _) | (_, Err(())) => 0.0,
+            (Ok(None), Ok(None)) => PI * rho2,
+            (Ok(Some(d)), Ok(None)) | (Ok(None), Ok(Some(d))) => segment_area(rho2, d),
+            (Ok(Some(d1)), Ok(Some(d2))) => two_line_area(rho2, d1, self.z_normal, d2),
+        }
+    }
+}
+
+/// `∫_p^q f` by `rule`, halving the part towards an end while a kink lies beyond that end
+/// closer than the part is long (`before`, `after`: distances to the nearest kinks beyond p and
+/// q): the substitution only smooths kinks at the ends themselves, and a kink just outside
+/// would spoil the convergence.
+fn integrate(
+    f: &impl Fn(f64) -> f64,
+    p: f64,
+    q: f64,
+    before: f64,
+    after: f64,
+    rule: &[(f64, f64)],
+    depth: u32,
+) -> f64 {
+    let (m, h) = (0.5 * (p + q), 0.5 * (q - p));
+    if depth < MAX_HALVINGS && before.min(after) < KINK_CLEARANCE * (q - p) {
+        return integrate(f, p, m, before, after + h, rule, depth + 1)
+            + integrate(f, m, q, before + h, after, rule, depth + 1);
+    }
+    h * rule.iter().map(|&(c, w)| w * f(m + h * c)).sum::<f64>()
+}
+
+/// A part is integrated whole when the kinks beyond its ends are at least this many times its
+/// length away.
+const KINK_CLEARANCE: f64 = 0.5;
+/// Most halvings of a part (a kink closer than 2^-12 of the part carries a negligible volume).
+const MAX_HALVINGS: u32 = 12;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    Kept,
+    Dropped,
+    Cuts,
+}
+
+/// Gauss–Legendre rule for `∫_{m−h}^{m+h} f(t) dt ≈ h Σ w f(m + h c)` with `t = m − h cos θ`:
+/// pairs (c, w) = (−cos θ_i, (π/2) w_i sin θ_i).
+fn rule() -> &'static [(f64, f64)] {
+    static RULE: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    RULE.get_or_init(|| substituted_rule(POINTS))
+}
+
+/// The `n`-point rule of [`rule`].
+fn substituted_rule(n: usize) -> Vec<(f64, f64)> {
+    gauss_legendre(n)
+        .into_iter()
+        .map(|(x, w)| {
+            let theta = 0.5 * PI * (1.0 + x);
+            (-theta.cos(), 0.5 * PI * w * theta.sin())
+        })
+        .collect()
+}
+
+/// Nodes and weights of the `n`-point Gauss–Legendre rule on [−1, 1] (Newton on P_n).
+pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let k = k as f64;
+                    let p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                let pn = if n == 0 { 1.0 } else { p1 };
+                let pm = if n == 1 { 1.0 } else { p0 };
+                dp = n as f64 * (x * pn - pm) / (x * x - 1.0);
+                let step = pn / dp;
+                x -= step;
+                if step.abs() < 1e-16 {
+                    break;
+                }
+            }
+            (x, 2.0 / ((1.0 - x * x) * dp * dp))
+        })
+        .collect()
+}
+
+/// Area of the disc of radius² `rho2` centred at the origin on the side `n·p > d` of a line
+/// at distance `d` (|n| = 1), m².
+fn segment_area(rho2: f64, d: f64) -> f64 {
+    let q = rho2 - d * d;
+    if q <= 0.0 {
+        return if d < 0.0 { PI * rho2 } else { 0.0 };
+    }
+    let s = q.sqrt();
+    rho2 * s.atan2(d) - d * s
+}
+
+/// Area of the disc of radius² `rho2` at the origin with `p·(1, 0) > d1` and `p·n2 > d2`
+/// (|n2| = 1), m².
+fn two_line_area(rho2: f64, d1: f64, n2: [f64; 2], d2: f64) -> f64 {
+    let n1 = [1.0, 0.0];
+    if d1 * d1 >= rho2 {
+        return if d1 < 0.0 {
+            segment_area(rho2, d2)
+        } else {
+            0.0
+        };
+    }
+    if d2 * d2 >= rho2 {
+        return if d2 < 0.0 {
+            segment_area(rho2, d1)
+        } else {
+            0.0
+        };
+    }
+    // Both lines cut the disc. Their crossing point P solves p·n1 = d1, p·n2 = d2.
+    let cross = n1[0] * n2[1] - n1[1] * n2[0];
+    let corner = (cross != 0.0).then(|| {
+        let py = d1;
+        let pz = (d2 - n2[0] * d1) / n2[1];
+        [py, pz]
+    });
+    match corner {
+        Some(p) if p[0] * p[0] + p[1] * p[1] < rho2 => wedge_area(rho2, p, n1, n2),
+        _ => {
+            // The chords do not cross inside the disc: each lies wholly on one side of the
+            // other line (tested at its midpoint, the foot of the perpendicular d·n).
+            let first_kept_by_second = d1 * (n1[0] * n2[0] + n1[1] * n2[1]) > d2;
+            let second_kept_by_first = d2 * n2[0] > d1;
+            let (s1, s2) = (segment_area(rho2, d1), segment_area(rho2, d2));
+            match (first_kept_by_second, second_kept_by_first) {
+                (true, true) => (s1 + s2 - PI * rho2).max(0.0),
+                (true, false) => s1,
+                (false, true) => s2,
+                (false, false) => 0.0,
+            }
+        }
+    }
+}
+
+/// Area of the disc of radius² `rho2` at the origin inside the wedge with apex `p` (inside the
+/// disc) kept by `n1·x > n1·p` and `n2·x > n2·p`: Green's theorem over the two rays and the arc,
+/// the arc split at the bisector so each part spans less than π.
+fn wedge_area(rho2: f64, p: [f64; 2], n1: [f64; 2], n2: [f64; 2]) -> f64 {
+    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    // Ray along line 1 into the side kept by line 2, and vice versa.
+    let along = |n: [f64; 2], other: [f64; 2]| {
+        let e = [-n[1], n[0]];
+        if dot(e, other) >= 0.0 {
+            e
+        } else {
+            [-e[0], -e[1]]
+        }
+    };
+    let mut w1 = along(n1, n2);
+    let mut w2 = along(n2, n1);
+    if cross(w1, w2) < 0.0 {
+        std::mem::swap(&mut w1, &mut w2);
+    }
+    let p2 = dot(p, p);
+    let exit = |w: [f64; 2]| {
+        let pw = dot(p, w);
+        let lambda = -pw + (pw * pw + (rho2 - p2)).max(0.0).sqrt();
+        [p[0] + lambda * w[0], p[1] + lambda * w[1]]
+    };
+    let mid = {
+        let s = [w1[0] + w2[0], w1[1] + w2[1]];
+        let l = dot(s, s).sqrt();
+        [s[0] / l, s[1] / l]
+    };
+    let (a1, am, a2) = (exit(w1), exit(mid), exit(w2));
+    let angle = |x: [f64; 2], y: [f64; 2]| cross(x, y).atan2(dot(x, y)).max(0.0);
+    let area = 0.5 * (cross(p, a1) + rho2 * (angle(a1, am) + angle(am, a2)) + cross(a2, p));
+    area.clamp(0.0, PI * rho2)
+}
+
+/// Volume (m³) of `piece` inside `y ∈ [y0, y1]`, `z ∈ [z0, z1]` with an `points`-point rule
+/// per part: an independent high-resolution value for tests.
+#[cfg(test)]
+pub(crate) fn rectangle_volume(
+    piece: &SpherePiece,
+    y: [f64; 2],
+    z: [f64; 2],
+    points: usize,
+) -> f64 {
+    let rule = substituted_rule(points);
+    let q = Quadrants::new(piece);
+    (q.value(y[0], z[0], &rule) - q.value(y[1], z[0], &rule))
+        - (q.value(y[0], z[1], &rule) - q.value(y[1], z[1], &rule))
+}
+
+#[cfg(test)]
+#[path = "piece_tests.rs"]
+mod tests;
