@@ -2,27 +2,33 @@
 //! daemon writes with these encoders, `lsc replay` and the tests read with the decoders, so the
 //! two cannot drift apart.
 //!
-//! Channels (all JSON, schemas `jsonschema`):
-//! - [`TOPIC_STATUS`] `lsc.Status`: a [`StatusFrame`] (NaN as `null`);
+//! Channels (all JSON, schemas `jsonschema`, embedded from `shared/schemas/recorded/`: the
+//! official Foxglove schemas of `shared/schemas/foxglove/` with one added property `lsc`):
+//! - [`TOPIC_STATUS`] `lsc.Status`: a [`StatusFrame`], `state` and `steady_state` by name;
 //! - [`TOPIC_FIELDS`] `foxglove.Grid`: the cell fields and their errors as float32 grid fields
-//!   (columns along y, rows along z; timestamp = simulated time), and under the extra key `lsc`
-//!   the [`FieldsHeader`] and the rest of the live slice (edges, profiles, scalars) as base64
-//!   float32: together exactly the live frame (lossless; what replay reads), and it opens in
-//!   Foxglove;
+//!   (columns along y, rows along z), and under the extra key `lsc` the [`FieldsHeader`] and the
+//!   rest of the live slice (edges, profiles, scalars) as base64 float32: together exactly the
+//!   live frame (lossless; what replay reads), and it opens in Foxglove;
 //! - [`TOPIC_PARTICLES`] `foxglove.PointCloud`: x, y, z, qw, qx, qy, qz as float32, with our
 //!   [`ParticlesHeader`] under the extra key `lsc`;
-//! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text, with kind, seq, step, sim time, value and
-//!   previous under `lsc`.
+//! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text (guard trips at level ERROR, warnings at
+//!   WARNING, the rest INFO), with kind, header, value and previous under `lsc`.
 //!
-//! Log and publish times are wall-clock nanoseconds since the Unix epoch (replay runs at the pace
-//! the run had); simulated time is in every payload. Metadata records: [`METADATA_SCENE`]
-//! (`name`, `toml`) and [`METADATA_BUILD`] (`version`, `protocol`, `daemon`, `segment`,
-//! `resumed_from_step`).
+//! Numbers that are not finite (NaN, ±∞) are `null`.
+//!
+//! One clock ([`CLOCK_POLICY`]): the log time, the publish time and the `timestamp` of every
+//! Foxglove message are the same wall-clock instant, nanoseconds since the Unix epoch, when the
+//! daemon recorded the message; simulated time is in every payload (`header.sim_time_s`, under
+//! `lsc` in the Foxglove messages). Metadata records: [`METADATA_SCENE`] (`name`, `toml`) and
+//! [`METADATA_BUILD`] (`version`, `protocol`, `daemon`, `segment`, `resumed_from_step`).
+//!
+//! Recordings made before (Grid `timestamp` in simulated time, `state` as a code, `"inf"` for
+//! infinite numbers) decode the same: replay orders by log time, which was always wall clock.
 
 use crate::fields::{CATALOGUE, FieldsFrame, FieldsLayout, Shape};
 use crate::protocol::{
     EventFrame, EventKind, FLOATS_PER_PARTICLE, FieldsHeader, FrameHeader, ParticlesHeader,
-    ProtocolError, StatusFrame, Text, nullable,
+    ProtocolError, RunState, StatusFrame, Text, nullable,
 };
 use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD as BASE64;
@@ -55,39 +61,34 @@ pub struct Channel {
     pub schema_json: &'static str,
 }
 
+/// Why every timestamp of a recording is wall clock, in one sentence for the docs and the MCAP
+/// `lsc.build` metadata.
+pub const CLOCK_POLICY: &str = "log time, publish time and every message timestamp are the wall \
+clock (ns since the Unix epoch) when the message was recorded: it only moves forward, through \
+pauses, rewinds and resumed segments, and it is what replay paces by; simulated time is in \
+every payload (header.sim_time_s)";
+
 /// Every channel, in the order the daemon adds them.
 pub const CHANNELS: [Channel; 4] = [
     Channel {
         topic: TOPIC_STATUS,
         schema: "lsc.Status",
-        schema_json: r#"{"type":"object","description":"lscd status (SI units; null where undefined)"}"#,
+        schema_json: include_str!("../schemas/recorded/lsc.Status.json"),
     },
     Channel {
         topic: TOPIC_FIELDS,
         schema: "foxglove.Grid",
-        schema_json: concat!(
-            r#"{"type":"object","properties":{"timestamp":"#,
-            r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
-            r#","frame_id":{"type":"string"},"pose":{"type":"object"},"column_count":{"type":"integer"},"cell_size":{"type":"object"},"row_stride":{"type":"integer"},"cell_stride":{"type":"integer"},"fields":{"type":"array"},"data":{"type":"string","contentEncoding":"base64"},"lsc":{"type":"object","description":"FieldsHeader and the non-cell part of the slice (base64 float32)"}}}"#
-        ),
+        schema_json: include_str!("../schemas/recorded/foxglove.Grid.json"),
     },
     Channel {
         topic: TOPIC_PARTICLES,
         schema: "foxglove.PointCloud",
-        schema_json: concat!(
-            r#"{"type":"object","properties":{"timestamp":"#,
-            r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
-            r#","frame_id":{"type":"string"},"pose":{"type":"object"},"point_stride":{"type":"integer"},"fields":{"type":"array"},"data":{"type":"string","contentEncoding":"base64"}}}"#
-        ),
+        schema_json: include_str!("../schemas/recorded/foxglove.PointCloud.json"),
     },
     Channel {
         topic: TOPIC_EVENTS,
         schema: "foxglove.Log",
-        schema_json: concat!(
-            r#"{"type":"object","properties":{"timestamp":"#,
-            r#"{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}}"#,
-            r#","level":{"type":"integer"},"message":{"type":"string"},"name":{"type":"string"},"file":{"type":"string"},"line":{"type":"integer"}}}"#
-        ),
+        schema_json: include_str!("../schemas/recorded/foxglove.Log.json"),
     },
 ];
 
@@ -154,14 +155,46 @@ fn floats_from_base64(text: &str) -> Result<Vec<f32>, DecodeError> {
         .collect())
 }
 
-/// Encode a status frame.
+/// Encode a status frame: its fields, with `state` and `steady_state` by name.
 pub fn encode_status(frame: &StatusFrame) -> Vec<u8> {
-    serde_json::to_vec(frame).unwrap_or_default()
+    let mut value = serde_json::to_value(frame).unwrap_or(Value::Null);
+    if let Value::Object(m) = &mut value {
+        m.insert("state".into(), json!(frame.run_state().name()));
+        m.insert("steady_state".into(), json!(frame.steady_state_name()));
+    }
+    serde_json::to_vec(&value).unwrap_or_default()
 }
 
-/// Decode a status frame (checks the version).
+/// Decode a status frame (checks the version). `state` and `steady_state` are read by name, or
+/// as the codes that recordings made before held.
 pub fn decode_status(bytes: &[u8]) -> Result<StatusFrame, DecodeError> {
-    let frame: StatusFrame = serde_json::from_slice(bytes)?;
+    let mut value: Value = serde_json::from_slice(bytes)?;
+    let bad = |field: &str, name: &str, allowed: String| {
+        DecodeError::Json(<serde_json::Error as serde::de::Error>::custom(format!(
+            "status {field} = {name:?}: allowed {allowed}"
+        )))
+    };
+    if let Some(Value::String(name)) = value.get("state").cloned() {
+        let state = RunState::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| bad("state", &name, RunState::ALL.map(RunState::name).join(", ")))?;
+        value["state"] = json!(state.code());
+    }
+    if let Some(Value::String(name)) = value.get("steady_state").cloned() {
+        let verdict = |code| StatusFrame {
+            steady_state: code,
+            ..StatusFrame::default()
+        };
+        let code = (0..3)
+            .find(|&c| verdict(c).steady_state_name() == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = (0..3).map(|c| verdict(c).steady_state_name()).collect();
+                bad("steady_state", &name, names.join(", "))
+            })?;
+        value["steady_state"] = json!(code);
+    }
+    let frame: StatusFrame = serde_json::from_value(value)?;
     frame.header.check_recorded()?;
     Ok(frame)
 }
@@ -184,8 +217,8 @@ fn split_catalogue() -> (Vec<usize>, Vec<usize>) {
 }
 
 /// Encode a fields frame as a `foxglove.Grid` with the `lsc` extension (lossless): rows along z,
-/// columns along y, uniform cells of the first cell's size, stamped with the simulated time.
-pub fn encode_fields(header: &FieldsHeader, data: &[f32]) -> Vec<u8> {
+/// columns along y, uniform cells of the first cell's size, stamped `wall_ns` ([`CLOCK_POLICY`]).
+pub fn encode_fields(header: &FieldsHeader, data: &[f32], wall_ns: u64) -> Vec<u8> {
     let layout = FieldsLayout::of(header);
     let (cells, others) = split_catalogue();
     let value = |i: usize| data.get(i).copied().unwrap_or(f32::NAN);
@@ -216,9 +249,8 @@ pub fn encode_fields(header: &FieldsHeader, data: &[f32]) -> Vec<u8> {
     let first = |r: std::ops::Range<usize>| (value(r.start), value(r.start + 1) - value(r.start));
     let (y0, dy) = first(layout.y_edges());
     let (z0, dz) = first(layout.z_edges());
-    let t = header.header.sim_time_s.max(0.0);
     serde_json::to_vec(&json!({
-        "timestamp": {"sec": t.floor() as u64, "nsec": ((t - t.floor()) * 1e9) as u64},
+        "timestamp": timestamp(wall_ns),
         "frame_id": FRAME_ID,
         // The grid's x axis (columns) is the cell's y, its y axis (rows) the cell's z: a 120°
         // rotation about (1, 1, 1), which takes x to y and y to z.
@@ -281,7 +313,7 @@ pub fn decode_fields(bytes: &[u8]) -> Result<FieldsFrame, DecodeError> {
     Ok(FieldsFrame::recorded(header, data)?)
 }
 
-/// Encode particles as a `foxglove.PointCloud` at `wall_ns`.
+/// Encode particles as a `foxglove.PointCloud` stamped `wall_ns` ([`CLOCK_POLICY`]).
 pub fn encode_particles(header: &ParticlesHeader, data: &[f32], wall_ns: u64) -> Vec<u8> {
     let names = ["x", "y", "z", "qw", "qx", "qy", "qz"];
     let fields: Vec<Value> = names
@@ -340,12 +372,28 @@ struct EventRecord {
     lsc: EventDetails,
 }
 
-/// Encode an event as a `foxglove.Log` at `wall_ns` (warnings and guard trips at level WARNING).
+/// Foxglove log levels (`foxglove.LogLevel`) used for events.
+const LOG_INFO: u32 = 2;
+const LOG_WARNING: u32 = 3;
+const LOG_ERROR: u32 = 4;
+
+/// The Foxglove log level of an event: a guard trip stops the run (ERROR), a warning needs the
+/// user's attention (WARNING), everything else is information (INFO).
+pub fn log_level(kind: EventKind) -> u32 {
+    match kind {
+        EventKind::GuardTripped => LOG_ERROR,
+        EventKind::Warning => LOG_WARNING,
+        _ => LOG_INFO,
+    }
+}
+
+/// Encode an event as a `foxglove.Log` stamped `wall_ns` ([`CLOCK_POLICY`]; level by
+/// [`log_level`]).
 pub fn encode_event(event: &EventFrame, wall_ns: u64) -> Vec<u8> {
     let kind = event.event_kind();
     serde_json::to_vec(&json!({
         "timestamp": timestamp(wall_ns),
-        "level": if kind.is_warning() { 3 } else { 2 },
+        "level": log_level(kind),
         "message": event.text.as_str(),
         "name": format!("lscd.{}", kind.name()),
         "file": "",
@@ -377,23 +425,56 @@ pub fn decode_event(bytes: &[u8]) -> Result<EventFrame, DecodeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::protocol::RunState;
 
     #[test]
-    fn status_round_trips_with_nan_and_infinity() {
+    fn status_round_trips_with_states_by_name_and_null_for_non_finite() {
         let mut s = StatusFrame {
             header: FrameHeader::new(3, 400, 0.25),
             kinetic_energy_j: 1.5e-6,
             state: RunState::Paused.code(),
+            steady_state: 2,
             ..StatusFrame::default()
         };
         s.eta_s = f64::INFINITY;
-        let back = decode_status(&encode_status(&s)).unwrap_or_else(|e| panic!("{e}"));
+        let encoded = encode_status(&s);
+        let json: Value = serde_json::from_slice(&encoded).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(json["state"], "paused");
+        assert_eq!(json["steady_state"], "drifting");
+        assert_eq!(
+            json["eta_s"],
+            Value::Null,
+            "infinity is null, never \"inf\""
+        );
+        assert_eq!(json["wall_velocity_m_s"], Value::Null);
+        let back = decode_status(&encoded).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(back.header, s.header);
         assert_eq!(back.kinetic_energy_j, 1.5e-6);
         assert!(back.wall_velocity_m_s.is_nan());
-        assert_eq!(back.eta_s, f64::INFINITY);
+        assert!(back.eta_s.is_nan(), "null reads back as NaN");
         assert_eq!(back.run_state(), RunState::Paused);
+        assert_eq!(back.steady_state, 2);
+    }
+
+    #[test]
+    fn status_recorded_before_with_codes_and_inf_still_decodes() {
+        let mut old: Value =
+            serde_json::from_slice(&encode_status(&StatusFrame::default())).unwrap_or_default();
+        old["state"] = json!(RunState::Halted.code());
+        old["steady_state"] = json!(1);
+        old["eta_s"] = json!("inf");
+        let bytes = serde_json::to_vec(&old).unwrap_or_default();
+        let back = decode_status(&bytes).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.run_state(), RunState::Halted);
+        assert_eq!(back.steady_state_name(), "steady");
+        assert_eq!(back.eta_s, f64::INFINITY);
+        old["state"] = json!("sleeping");
+        let e = decode_status(&serde_json::to_vec(&old).unwrap_or_default())
+            .expect_err("unknown state");
+        assert!(
+            e.to_string()
+                .contains("state = \"sleeping\": allowed filling, running, paused"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -407,7 +488,7 @@ mod tests {
         };
         let n = FieldsLayout::of(&header).len();
         let data: Vec<f32> = (0..n).map(|i| i as f32 * 0.5 - 3.0).collect();
-        let encoded = encode_fields(&header, &data);
+        let encoded = encode_fields(&header, &data, 1_765_000_000_500_000_000);
         let frame = decode_fields(&encoded).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(frame.data, data);
         assert!(frame.header.window_from_s.is_nan());
@@ -443,7 +524,14 @@ mod tests {
             previous: f64::NAN,
             text: Text::new("wall velocity 0.038 → 0.050 m/s"),
         };
-        let back = decode_event(&encode_event(&event, 1)).unwrap_or_else(|e| panic!("{e}"));
+        let encoded = encode_event(&event, 1_765_000_000_000_000_001);
+        let json: Value = serde_json::from_slice(&encoded).unwrap_or_default();
+        assert_eq!(
+            json["timestamp"],
+            json!({"sec": 1_765_000_000u64, "nsec": 1})
+        );
+        assert_eq!(json["level"], LOG_INFO);
+        let back = decode_event(&encoded).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(back.header, event.header);
         assert_eq!(back.event_kind(), EventKind::WallVelocity);
         assert_eq!(back.text.as_str(), event.text.as_str());
@@ -456,5 +544,179 @@ mod tests {
         s.header.version += 1;
         let e = decode_status(&encode_status(&s)).expect_err("other version");
         assert!(e.to_string().contains("protocol version"), "{e}");
+    }
+
+    #[test]
+    fn every_message_is_stamped_with_the_wall_clock_given() {
+        let wall = 1_765_000_123_250_000_000;
+        let fields = FieldsHeader {
+            header: FrameHeader::new(1, 10, 7.5),
+            ny: 2,
+            nz: 2,
+            ..FieldsHeader::default()
+        };
+        let data = vec![0.0; FieldsLayout::of(&fields).len()];
+        let particles = ParticlesHeader {
+            header: FrameHeader::new(1, 10, 7.5),
+            ..ParticlesHeader::default()
+        };
+        let event = EventFrame {
+            header: FrameHeader::new(1, 10, 7.5),
+            ..EventFrame::default()
+        };
+        for (bytes, frame_header) in [
+            (encode_fields(&fields, &data, wall), "/lsc/header/header"),
+            (encode_particles(&particles, &[], wall), "/lsc/header"),
+            (encode_event(&event, wall), "/lsc/header"),
+        ] {
+            let json: Value = serde_json::from_slice(&bytes).unwrap_or_default();
+            assert_eq!(
+                json["timestamp"],
+                json!({"sec": 1_765_000_123u64, "nsec": 250_000_000u64}),
+                "{json}"
+            );
+            let sim_time = json.pointer(&format!("{frame_header}/sim_time_s"));
+            assert_eq!(sim_time, Some(&json!(7.5)), "sim time in the payload");
+        }
+    }
+
+    #[test]
+    fn guard_trips_are_errors_warnings_warnings_the_rest_information() {
+        for kind in EventKind::ALL {
+            let expected = match kind {
+                EventKind::GuardTripped => 4,
+                EventKind::Warning => 3,
+                _ => 2,
+            };
+            assert_eq!(log_level(kind), expected, "{kind:?}");
+        }
+    }
+
+    /// The official Foxglove schemas, as copied (see `shared/schemas/foxglove/LICENSE`).
+    const OFFICIAL: [(&str, &str); 3] = [
+        (
+            "foxglove.Grid",
+            include_str!("../schemas/foxglove/Grid.json"),
+        ),
+        (
+            "foxglove.PointCloud",
+            include_str!("../schemas/foxglove/PointCloud.json"),
+        ),
+        ("foxglove.Log", include_str!("../schemas/foxglove/Log.json")),
+    ];
+
+    fn parsed(text: &str) -> Value {
+        serde_json::from_str(text).unwrap_or_else(|e| panic!("schema: {e}"))
+    }
+
+    #[test]
+    fn embedded_foxglove_schemas_are_the_official_ones_plus_the_lsc_property() {
+        for (name, official) in OFFICIAL {
+            let channel = CHANNELS
+                .iter()
+                .find(|c| c.schema == name)
+                .unwrap_or_else(|| panic!("no channel of {name}"));
+            let mut embedded = parsed(channel.schema_json);
+            let extension = embedded["properties"]
+                .as_object_mut()
+                .and_then(|p| p.remove("lsc"))
+                .unwrap_or_else(|| panic!("{name}: no lsc property"));
+            assert_eq!(
+                embedded,
+                parsed(official),
+                "{name} differs from the official"
+            );
+            assert_eq!(extension["additionalProperties"], false, "{name}");
+        }
+    }
+
+    /// The property names of `schema` (an object schema) and of its `required`, sorted.
+    fn properties_and_required(schema: &Value) -> (Vec<String>, Vec<String>) {
+        let mut properties: Vec<String> = schema["properties"]
+            .as_object()
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default();
+        let mut required: Vec<String> = schema["required"]
+            .as_array()
+            .map(|r| {
+                r.iter()
+                    .filter_map(|v| v.as_str().map(String::from))
+                    .collect()
+            })
+            .unwrap_or_default();
+        properties.sort();
+        required.sort();
+        (properties, required)
+    }
+
+    fn keys(value: &Value) -> Vec<String> {
+        let mut keys: Vec<String> = value
+            .as_object()
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default();
+        keys.sort();
+        keys
+    }
+
+    /// Every key the encoders write has a schema, and every schema property is written and
+    /// required: a field added to a frame fails here until its schema is written.
+    #[test]
+    fn schemas_name_exactly_the_keys_written() {
+        let status = parsed(CHANNELS[0].schema_json);
+        let written: Value =
+            serde_json::from_slice(&encode_status(&StatusFrame::default())).unwrap_or_default();
+        let (properties, required) = properties_and_required(&status);
+        assert_eq!(properties, keys(&written), "lsc.Status properties");
+        assert_eq!(required, properties, "lsc.Status required");
+        assert_eq!(
+            properties_and_required(&status["properties"]["header"]).0,
+            keys(&written["header"])
+        );
+        assert_eq!(
+            properties_and_required(&status["properties"]["error_targets"]["items"]).0,
+            keys(&written["error_targets"][0])
+        );
+        let fields = FieldsHeader::default();
+        let data = vec![0.0; FieldsLayout::of(&fields).len()];
+        let particles = ParticlesHeader::default();
+        let written = [
+            encode_fields(&fields, &data, 0),
+            encode_particles(&particles, &[], 0),
+            encode_event(&EventFrame::default(), 0),
+        ];
+        for (channel, bytes) in CHANNELS[1..].iter().zip(written) {
+            let schema = parsed(channel.schema_json);
+            let json: Value = serde_json::from_slice(&bytes).unwrap_or_default();
+            let extension = &schema["properties"]["lsc"];
+            let (properties, required) = properties_and_required(extension);
+            assert_eq!(properties, keys(&json["lsc"]), "{} lsc", channel.schema);
+            assert_eq!(required, properties, "{} lsc required", channel.schema);
+            let (foxglove, _) = properties_and_required(&schema);
+            for key in keys(&json) {
+                assert!(
+                    foxglove.contains(&key),
+                    "{}: {key} has no schema",
+                    channel.schema
+                );
+            }
+        }
+        let fields_header =
+            &parsed(CHANNELS[1].schema_json)["properties"]["lsc"]["properties"]["header"];
+        let written: Value = serde_json::to_value(fields).unwrap_or_default();
+        assert_eq!(properties_and_required(fields_header).0, keys(&written));
+    }
+
+    #[test]
+    fn state_and_kind_enums_list_every_name() {
+        let status = parsed(CHANNELS[0].schema_json);
+        assert_eq!(
+            status["properties"]["state"]["enum"],
+            json!(RunState::ALL.map(RunState::name))
+        );
+        let log = parsed(CHANNELS[3].schema_json);
+        assert_eq!(
+            log["properties"]["lsc"]["properties"]["kind"]["enum"],
+            json!(EventKind::ALL.map(EventKind::name))
+        );
     }
 }

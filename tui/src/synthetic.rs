@@ -319,7 +319,13 @@ pub fn write_recording(path: &Path, ny: usize, nz: usize) -> Result<(), String> 
         put(&mut w, TOPIC_STATUS, t, &encode_status(&status(t, i + 1)))?;
         if i % 10 == 0 {
             let f = fields(t, i / 10 + 1, ny, nz);
-            put(&mut w, TOPIC_FIELDS, t, &encode_fields(&f.header, &f.data))?;
+            let ns = t0 + (t * 1e9) as u64;
+            put(
+                &mut w,
+                TOPIC_FIELDS,
+                t,
+                &encode_fields(&f.header, &f.data, ns),
+            )?;
         }
     }
     let mut meta = BTreeMap::new();

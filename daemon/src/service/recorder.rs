@@ -1,5 +1,6 @@
 //! The MCAP recorder: the live streams as JSON channels (layout in `lsc_shared::record`), zstd
-//! chunks, the scene and build as metadata, a summary with indexes so replay can seek.
+//! chunks, the scene and build as metadata, a summary with indexes so replay can seek. Every
+//! message is stamped once, with the wall clock when it is written (`record::CLOCK_POLICY`).
 //!
 //! Durability: the open chunk is closed and flushed to the file every `flush_every` (default
 //! 1 s), so after a SIGKILL every complete chunk is readable and at most the last flush interval
@@ -9,8 +10,8 @@ use lsc_shared::protocol::{
     EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader, StatusFrame,
 };
 use lsc_shared::record::{
-    CHANNELS, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_PARTICLES,
-    TOPIC_STATUS, encode_event, encode_fields, encode_particles, encode_status,
+    CHANNELS, CLOCK_POLICY, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS,
+    TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields, encode_particles, encode_status,
 };
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -125,6 +126,7 @@ impl Recorder {
                 "resumed_from_step".to_string(),
                 info.resumed_from_step.to_string(),
             ),
+            ("clock".to_string(), CLOCK_POLICY.to_string()),
         ]);
         writer
             .write_metadata(&mcap::records::Metadata {
@@ -164,7 +166,7 @@ impl Recorder {
         let wall = wall_ns();
         match record {
             Record::Status(s) => self.put(TOPIC_STATUS, &encode_status(s), wall),
-            Record::Fields(h, d) => self.put(TOPIC_FIELDS, &encode_fields(h, d), wall),
+            Record::Fields(h, d) => self.put(TOPIC_FIELDS, &encode_fields(h, d, wall), wall),
             Record::Particles(h, d) => {
                 self.put(TOPIC_PARTICLES, &encode_particles(h, d, wall), wall)
             }

@@ -1,5 +1,7 @@
 //! Serde helpers writing non-finite f64 as `null` and reading `null` back as NaN (JSON has no
-//! NaN; serde_json would write `null` and then refuse to read it).
+//! NaN or infinity; serde_json would write `null` and then refuse to read it). Infinity is
+//! `null` too, so that every number in our JSON is a number or `null` (plot panels and schema
+//! validators take nothing else); files written before, with `"inf"` / `"-inf"`, still read.
 
 use serde::{Deserialize, Deserializer, Serializer};
 
@@ -7,14 +9,12 @@ use serde::{Deserialize, Deserializer, Serializer};
 pub fn serialize<S: Serializer>(value: &f64, s: S) -> Result<S::Ok, S::Error> {
     if value.is_finite() {
         s.serialize_f64(*value)
-    } else if value.is_infinite() {
-        s.serialize_str(if *value > 0.0 { "inf" } else { "-inf" })
     } else {
         s.serialize_none()
     }
 }
 
-/// Read a number, `null` (NaN) or `"inf"` / `"-inf"`.
+/// Read a number, `null` (NaN) or `"inf"` / `"-inf"` (as written before).
 pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     #[derive(Deserialize)]
     #[serde(untagged)]
