@@ -17,6 +17,16 @@ pub struct Text {
     bytes: [u8; TEXT_BYTES],
 }
 
+/// The fields of [`Text`] (name, offset, size in bytes), for the protocol's layout table.
+pub const TEXT_FIELDS: [(&str, usize, usize); 2] = [
+    (
+        "len",
+        std::mem::offset_of!(Text, len),
+        std::mem::size_of::<u32>(),
+    ),
+    ("bytes", std::mem::offset_of!(Text, bytes), TEXT_BYTES),
+];
+
 impl Default for Text {
     fn default() -> Self {
         Self {

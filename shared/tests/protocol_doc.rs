@@ -1,0 +1,299 @@
+//! docs/protocol.md against the Rust types and services: every type table (type name, size,
+//! alignment, each field's offset and size), every code table and every service row (payload
+//! and header types, each setting, the attribute) must say what the code does, so a change to
+//! either shows up here.
+
+use iceoryx2::prelude::*;
+use lsc_shared::protocol::layout::{TypeLayout, layouts};
+use lsc_shared::protocol::{
+    Command, EventKind, PROTOCOL_ATTRIBUTE, PROTOCOL_VERSION, ReplyCode, RunState, ServiceNames,
+    attribute, client_requirements, control_service, events_service, fields_service,
+    notify_service, particles_service, status_service,
+};
+use std::collections::BTreeMap;
+
+fn document() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/protocol.md");
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The lines of the section headed `### {title}`, up to the next heading.
+fn section<'a>(doc: &'a str, title: &str) -> Vec<&'a str> {
+    let heading = format!("### {title}");
+    let mut lines = doc.lines().skip_while(|l| l.trim() != heading);
+    assert!(
+        lines.next().is_some(),
+        "docs/protocol.md has no section {heading:?}"
+    );
+    lines.take_while(|l| !l.starts_with('#')).collect()
+}
+
+/// The cells of the table rows of `lines` (without the header and rule rows).
+fn rows(lines: &[&str]) -> Vec<Vec<String>> {
+    lines
+        .iter()
+        .filter(|l| l.starts_with('|'))
+        .skip(2)
+        .map(|l| {
+            l.trim()
+                .trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().replace('`', ""))
+                .collect()
+        })
+        .collect()
+}
+
+fn documented_layout(doc: &str, name: &'static str) -> TypeLayout {
+    let lines = section(doc, name);
+    let summary = lines
+        .iter()
+        .find(|l| l.starts_with("type name"))
+        .unwrap_or_else(|| panic!("{name}: no \"type name …, size …, alignment …\" line"));
+    let words: Vec<&str> = summary
+        .split([' ', ',', '`'])
+        .filter(|w| !w.is_empty())
+        .collect();
+    let number = |key: &str| -> usize {
+        let i = words.iter().position(|w| *w == key);
+        i.and_then(|i| words.get(i + 1))
+            .and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("{name}: no {key} in {summary:?}"))
+    };
+    let type_name = words.get(2).copied().unwrap_or("");
+    let fields = rows(&lines)
+        .into_iter()
+        .map(|r| {
+            let n = |i: usize| -> usize {
+                r[i].parse()
+                    .unwrap_or_else(|_| panic!("{name}: bad row {r:?}"))
+            };
+            let field: &'static str = Box::leak(r[2].clone().into_boxed_str());
+            (field, n(0), n(1))
+        })
+        .collect();
+    TypeLayout {
+        name,
+        type_name: Box::leak(type_name.to_string().into_boxed_str()),
+        size: number("size"),
+        alignment: number("alignment"),
+        fields,
+    }
+}
+
+#[test]
+fn every_type_table_is_the_rust_layout() {
+    let doc = document();
+    for layout in layouts() {
+        assert_eq!(
+            documented_layout(&doc, layout.name),
+            layout,
+            "docs/protocol.md, section {}: update the table to the Rust type",
+            layout.name
+        );
+    }
+}
+
+fn check_codes(doc: &str, title: &str, names: &[&str]) {
+    let documented: Vec<(usize, String)> = rows(&section(doc, title))
+        .into_iter()
+        .map(|r| (r[0].parse().unwrap_or(usize::MAX), r[1].clone()))
+        .collect();
+    let expected: Vec<(usize, String)> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (i, n.to_string()))
+        .collect();
+    assert_eq!(documented, expected, "docs/protocol.md, section {title}");
+}
+
+#[test]
+fn every_code_table_is_the_rust_enum() {
+    let doc = document();
+    check_codes(&doc, "RunState codes", &RunState::ALL.map(RunState::name));
+    check_codes(
+        &doc,
+        "EventKind codes",
+        &EventKind::ALL.map(EventKind::name),
+    );
+    check_codes(&doc, "Command codes", &Command::ALL.map(Command::name));
+    check_codes(
+        &doc,
+        "ReplyCode codes",
+        &ReplyCode::ALL.map(ReplyCode::name),
+    );
+}
+
+/// The service rows of the "Services" table: service (with N) → (pattern, payload, header,
+/// settings as key → value).
+fn service_rows(doc: &str) -> BTreeMap<String, (String, String, String, BTreeMap<String, String>)> {
+    let lines: Vec<&str> = doc
+        .lines()
+        .skip_while(|l| l.trim() != "## Services")
+        .take_while(|l| !l.starts_with("## Types"))
+        .collect();
+    rows(&lines)
+        .into_iter()
+        .map(|r| {
+            let settings = r[4]
+                .split(',')
+                .filter_map(|kv| {
+                    let (k, v) = kv.trim().split_once(' ')?;
+                    Some((k.to_string(), v.to_string()))
+                })
+                .collect();
+            (
+                r[0].clone(),
+                (r[1].clone(), r[2].clone(), r[3].clone(), settings),
+            )
+        })
+        .collect()
+}
+
+fn type_name(
+    detail: &iceoryx2::service::static_config::message_type_details::TypeDetail,
+) -> String {
+    let name = detail.type_name().to_string();
+    if detail.variant()
+        == iceoryx2::service::static_config::message_type_details::TypeVariant::Dynamic
+    {
+        format!("[{name}]")
+    } else {
+        name
+    }
+}
+
+/// The settings a service was made with, by the names the table uses.
+type Settings = BTreeMap<String, String>;
+
+fn settings<const N: usize>(pairs: [(&str, String); N]) -> Settings {
+    pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+}
+
+#[test]
+fn every_service_row_is_what_the_daemon_creates() -> Result<(), Box<dyn std::error::Error>> {
+    let doc = document();
+    assert!(
+        doc.contains(&format!("`{PROTOCOL_ATTRIBUTE}` = `{PROTOCOL_VERSION}`")),
+        "docs/protocol.md: the attribute {PROTOCOL_ATTRIBUTE} = {PROTOCOL_VERSION}"
+    );
+    let documented = service_rows(&doc);
+    let node = NodeBuilder::new()
+        .config(lsc_shared::bus::bus()?.config())
+        .create::<local::Service>()?;
+    let daemon = format!("protocol-doc-{}", std::process::id());
+    let names = ServiceNames::new(&daemon)?;
+    let attrs = client_requirements()?;
+    let service =
+        |n: &str| -> Result<ServiceName, Box<dyn std::error::Error>> { Ok(n.try_into()?) };
+    let mut actual: BTreeMap<String, (String, String, String, Settings)> = BTreeMap::new();
+    let mut pubsub =
+        |stream: &str,
+         config: &iceoryx2::service::static_config::publish_subscribe::StaticConfig,
+         attributes: &AttributeSet| {
+            assert_eq!(
+                attribute(attributes, PROTOCOL_ATTRIBUTE),
+                Some(PROTOCOL_VERSION.to_string())
+            );
+            let details = config.message_type_details();
+            actual.insert(
+                format!("lsc/N/{stream}"),
+                (
+                    "publish-subscribe".to_string(),
+                    type_name(&details.payload),
+                    type_name(&details.user_header),
+                    settings([
+                        ("max_publishers", config.max_publishers().to_string()),
+                        ("max_subscribers", config.max_subscribers().to_string()),
+                        ("max_nodes", config.max_nodes().to_string()),
+                        ("history_size", config.history_size().to_string()),
+                        (
+                            "subscriber_max_buffer_size",
+                            config.subscriber_max_buffer_size().to_string(),
+                        ),
+                        ("safe_overflow", config.has_safe_overflow().to_string()),
+                    ]),
+                ),
+            );
+        };
+    let status = status_service(node.service_builder(&service(&names.status)?))
+        .open_or_create_with_attributes(&attrs)?;
+    pubsub("status", status.static_config(), status.attributes());
+    let fields = fields_service(node.service_builder(&service(&names.fields)?))
+        .open_or_create_with_attributes(&attrs)?;
+    pubsub("fields", fields.static_config(), fields.attributes());
+    let particles = particles_service(node.service_builder(&service(&names.particles)?))
+        .open_or_create_with_attributes(&attrs)?;
+    pubsub(
+        "particles",
+        particles.static_config(),
+        particles.attributes(),
+    );
+    let events = events_service(node.service_builder(&service(&names.events)?))
+        .open_or_create_with_attributes(&attrs)?;
+    pubsub("events", events.static_config(), events.attributes());
+    let control = control_service(node.service_builder(&service(&names.control)?))
+        .open_or_create_with_attributes(&attrs)?;
+    let c = control.static_config();
+    let (request, reply) = (
+        c.request_message_type_details(),
+        c.response_message_type_details(),
+    );
+    assert_eq!(type_name(&request.user_header), "()");
+    assert_eq!(type_name(&reply.user_header), "()");
+    actual.insert(
+        "lsc/N/control".to_string(),
+        (
+            "request-response".to_string(),
+            format!(
+                "{} → {}",
+                type_name(&request.payload),
+                type_name(&reply.payload)
+            ),
+            "() both ways".to_string(),
+            settings([
+                ("max_servers", c.max_servers().to_string()),
+                ("max_clients", c.max_clients().to_string()),
+                ("max_nodes", c.max_nodes().to_string()),
+                (
+                    "max_active_requests_per_client",
+                    c.max_active_requests_per_client().to_string(),
+                ),
+                (
+                    "max_response_buffer_size",
+                    c.max_response_buffer_size().to_string(),
+                ),
+                (
+                    "safe_overflow_for_requests",
+                    c.has_safe_overflow_for_requests().to_string(),
+                ),
+                (
+                    "safe_overflow_for_responses",
+                    c.has_safe_overflow_for_responses().to_string(),
+                ),
+            ]),
+        ),
+    );
+    let notify = notify_service(node.service_builder(&service(&names.notify)?))
+        .open_or_create_with_attributes(&attrs)?;
+    let e = notify.static_config();
+    actual.insert(
+        "lsc/N/notify".to_string(),
+        (
+            "event".to_string(),
+            "—".to_string(),
+            "—".to_string(),
+            settings([
+                ("max_notifiers", e.max_notifiers().to_string()),
+                ("max_listeners", e.max_listeners().to_string()),
+                ("max_nodes", e.max_nodes().to_string()),
+                ("event_id_max_value", e.event_id_max_value().to_string()),
+            ]),
+        ),
+    );
+    assert_eq!(
+        documented, actual,
+        "docs/protocol.md, table Services: update it to shared/src/protocol/services.rs"
+    );
+    Ok(())
+}
