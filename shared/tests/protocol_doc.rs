@@ -124,9 +124,14 @@ fn every_code_table_is_the_rust_enum() {
     );
 }
 
-/// The service rows of the "Services" table: service (with N) → (pattern, payload, header,
-/// settings as key → value).
-fn service_rows(doc: &str) -> BTreeMap<String, (String, String, String, BTreeMap<String, String>)> {
+/// The settings of a service by the names the table uses.
+type Settings = BTreeMap<String, String>;
+
+/// A row of the "Services" table: pattern, payload type, header type, settings.
+type ServiceRow = (String, String, String, Settings);
+
+/// The service rows of the "Services" table by service name (with N).
+fn service_rows(doc: &str) -> BTreeMap<String, ServiceRow> {
     let lines: Vec<&str> = doc
         .lines()
         .skip_while(|l| l.trim() != "## Services")
@@ -163,9 +168,6 @@ fn type_name(
     }
 }
 
-/// The settings a service was made with, by the names the table uses.
-type Settings = BTreeMap<String, String>;
-
 fn settings<const N: usize>(pairs: [(&str, String); N]) -> Settings {
     pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
 }
@@ -186,7 +188,7 @@ fn every_service_row_is_what_the_daemon_creates() -> Result<(), Box<dyn std::err
     let attrs = client_requirements()?;
     let service =
         |n: &str| -> Result<ServiceName, Box<dyn std::error::Error>> { Ok(n.try_into()?) };
-    let mut actual: BTreeMap<String, (String, String, String, Settings)> = BTreeMap::new();
+    let mut actual: BTreeMap<String, ServiceRow> = BTreeMap::new();
     let mut pubsub =
         |stream: &str,
          config: &iceoryx2::service::static_config::publish_subscribe::StaticConfig,

@@ -1,0 +1,422 @@
+"""A small Python client of a running `lscd`: its status, events and control over iceoryx2.
+
+The wire contract is written down in docs/protocol.md; the ctypes classes here follow it field
+for field, and each carries the exact iceoryx2 type name of its Rust twin (`type_name()`), since
+iceoryx2 refuses a service whose type name, size or alignment differ. Needs the Python package
+`iceoryx2` of the same minor version as the daemon's crate (0.10.x).
+
+    import lsc_client
+    with lsc_client.Daemon("demo") as d:
+        print(d.status().state_name(), d.status().header.sim_time_s)
+        print(d.control("pause").message_text())
+        print(d.control("resume").message_text())
+
+Run as a script it prints the layout of every type as JSON (`--layout`), which the end-to-end
+test compares with the Rust types.
+"""
+
+import ctypes
+import json
+import math
+import os
+import sys
+import time
+
+PROTOCOL_VERSION = 2
+"""Version of the payload types and service settings (service attribute `lsc.protocol`)."""
+PROTOCOL_ATTRIBUTE = "lsc.protocol"
+MAGIC = int.from_bytes(b"LSC\0", "little")
+"""First word of every frame header and control request."""
+TEXT_BYTES = 240
+MAX_ERROR_TARGETS = 4
+FLOATS_PER_PARTICLE = 7
+"""x, y, z (m), then the orientation quaternion w, x, y, z, per particle."""
+
+RUN_STATES = ["filling", "running", "paused", "halted", "finished", "stopping"]
+"""Names of the RunState codes 0, 1, 2, ..."""
+EVENT_KINDS = [
+    "started", "walls_started", "paused", "resumed", "stepped", "wall_velocity",
+    "averaging_window", "rate", "end_time", "checkpoint", "warning", "guard_tripped",
+    "finished", "stopping", "time_step",
+]
+"""Names of the EventKind codes 0, 1, 2, ..."""
+COMMANDS = [
+    "pause", "resume", "step", "set wall-velocity", "set averaging-from", "set publish-rate",
+    "set record-particles-rate", "set end-time", "set checkpoint-every", "checkpoint", "stop",
+    "set record-fields-rate", "rewind",
+]
+"""Names of the Command codes 0, 1, 2, ... (as `lsc ctl` spells them)."""
+REPLY_CODES = ["ok", "invalid value", "not allowed", "unknown command", "version mismatch", "failed"]
+"""Names of the ReplyCode codes 0, 1, 2, ..."""
+STREAMS = {"status": 1, "fields": 2, "particles": 3, "events": 4}
+"""Event ids on `lsc/N/notify`: which stream has a new sample."""
+
+# Service settings (docs/protocol.md, "Services"): a client opens with the daemon's own.
+MAX_STATUS_READERS = 64
+MAX_VIEWS = 16
+MAX_CONTROLLERS = 16
+MAX_NODES = MAX_STATUS_READERS + MAX_CONTROLLERS + 2
+EVENT_HISTORY = 64
+
+
+def _named(rust_name):
+    """Class decorator: the iceoryx2 type name of the Rust type."""
+
+    def decorate(cls):
+        cls.type_name = classmethod(lambda _cls: rust_name)
+        return cls
+
+    return decorate
+
+
+@_named("lsc::FrameHeader")
+class FrameHeader(ctypes.Structure):
+    """Header of every frame: magic, version, sequence number, step, simulated time (s)."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("step", ctypes.c_uint64),
+        ("sim_time_s", ctypes.c_double),
+    ]
+
+    def check(self):
+        """Raise ValueError unless the frame is of this protocol version."""
+        if self.magic != MAGIC:
+            raise ValueError(f"not an lsc frame (magic {self.magic:#010x})")
+        if self.version != PROTOCOL_VERSION:
+            raise ValueError(
+                f"the daemon speaks protocol version {self.version}, this client "
+                f"{PROTOCOL_VERSION}"
+            )
+
+
+@_named("lsc::Text")
+class Text(ctypes.Structure):
+    """UTF-8 text of at most TEXT_BYTES bytes: its length, then the bytes."""
+
+    _fields_ = [("len", ctypes.c_uint32), ("bytes", ctypes.c_ubyte * TEXT_BYTES)]
+
+    def __str__(self):
+        n = min(self.len, TEXT_BYTES)
+        return bytes(self.bytes[:n]).decode("utf-8", errors="replace")
+
+
+@_named("lsc::ErrorTarget")
+class ErrorTarget(ctypes.Structure):
+    """One target of `lscd run --until-error`."""
+
+    _fields_ = [
+        ("catalogue_index", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("target", ctypes.c_double),
+        ("current", ctypes.c_double),
+        ("projected_wall_s", ctypes.c_double),
+    ]
+
+
+@_named("lsc::StatusFrame")
+class StatusFrame(ctypes.Structure):
+    """The daemon's status, published a few times a second (SI units; NaN where undefined)."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("state", ctypes.c_uint32),
+        ("pid", ctypes.c_uint32),
+        ("threads", ctypes.c_uint32),
+        ("recording", ctypes.c_uint32),
+        ("dt_s", ctypes.c_double),
+        ("end_time_s", ctypes.c_double),
+        ("steps_per_second", ctypes.c_double),
+        ("eta_s", ctypes.c_double),
+        ("kinetic_energy_j", ctypes.c_double),
+        ("max_overlap_fraction", ctypes.c_double),
+        ("contacts", ctypes.c_uint64),
+        ("spheres", ctypes.c_uint64),
+        ("grains", ctypes.c_uint64),
+        ("wall_velocity_m_s", ctypes.c_double),
+        ("target_wall_velocity_m_s", ctypes.c_double),
+        ("averaging_from_s", ctypes.c_double),
+        ("averaged_time_s", ctypes.c_double),
+        ("averaging_samples", ctypes.c_uint64),
+        ("theta_x_band_rad", ctypes.c_double),
+        ("theta_x_band_error_rad", ctypes.c_double),
+        ("packing_fraction_band", ctypes.c_double),
+        ("packing_fraction_band_error", ctypes.c_double),
+        ("friction_coefficient_band", ctypes.c_double),
+        ("friction_coefficient_band_error", ctypes.c_double),
+        ("status_rate_hz", ctypes.c_double),
+        ("fields_rate_hz", ctypes.c_double),
+        ("particles_rate_hz", ctypes.c_double),
+        ("record_particles_rate_hz", ctypes.c_double),
+        ("record_fields_rate_hz", ctypes.c_double),
+        ("checkpoint_every_s", ctypes.c_double),
+        ("last_checkpoint_step", ctypes.c_uint64),
+        ("events", ctypes.c_uint64),
+        ("scene", Text),
+        ("error_targets", ErrorTarget * MAX_ERROR_TARGETS),
+        ("error_target_count", ctypes.c_uint32),
+        ("steady_state", ctypes.c_uint32),
+        ("steady_state_drift", ctypes.c_double),
+    ]
+
+    def state_name(self):
+        """The run state by name."""
+        return RUN_STATES[self.state] if self.state < len(RUN_STATES) else "unknown"
+
+
+@_named("lsc::EventFrame")
+class EventFrame(ctypes.Structure):
+    """One event of the run: what happened, in words and as numbers."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("kind", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("value", ctypes.c_double),
+        ("previous", ctypes.c_double),
+        ("text", Text),
+    ]
+
+    def kind_name(self):
+        """The event kind by name."""
+        return EVENT_KINDS[self.kind] if self.kind < len(EVENT_KINDS) else "warning"
+
+
+@_named("lsc::FieldsHeader")
+class FieldsHeader(ctypes.Structure):
+    """User header of `lsc/N/fields` (the payload is a slice of f32)."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("ny", ctypes.c_uint32),
+        ("nz", ctypes.c_uint32),
+        ("samples", ctypes.c_uint64),
+        ("complete_batches", ctypes.c_uint64),
+        ("window_from_s", ctypes.c_double),
+        ("averaged_time_s", ctypes.c_double),
+        ("x_length_m", ctypes.c_double),
+    ]
+
+
+@_named("lsc::ParticlesHeader")
+class ParticlesHeader(ctypes.Structure):
+    """User header of `lsc/N/particles` (the payload is `count` x 7 f32)."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("total", ctypes.c_uint64),
+        ("count", ctypes.c_uint64),
+        ("stride", ctypes.c_uint32),
+        ("floats_per_particle", ctypes.c_uint32),
+    ]
+
+
+@_named("lsc::ControlRequest")
+class ControlRequest(ctypes.Structure):
+    """A control request: command code, value (SI) and count, with magic and version."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("id", ctypes.c_uint64),
+        ("command", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("value", ctypes.c_double),
+        ("count", ctypes.c_uint64),
+    ]
+
+
+@_named("lsc::ControlReply")
+class ControlReply(ctypes.Structure):
+    """The reply: outcome, state afterwards, value in effect and a message."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("code", ctypes.c_uint32),
+        ("state", ctypes.c_uint32),
+        ("value", ctypes.c_double),
+        ("message", Text),
+    ]
+
+    def code_name(self):
+        """The reply code by name."""
+        return REPLY_CODES[self.code] if self.code < len(REPLY_CODES) else "failed"
+
+    def message_text(self):
+        """The message as a str."""
+        return str(self.message)
+
+
+TYPES = [
+    FrameHeader, Text, ErrorTarget, StatusFrame, EventFrame, FieldsHeader, ParticlesHeader,
+    ControlRequest, ControlReply,
+]
+
+
+def layout():
+    """Every type's name, size, alignment and fields (name, offset, size), bytes."""
+    out = {}
+    for t in TYPES:
+        fields = [[name, getattr(t, name).offset, getattr(t, name).size] for name, _ in t._fields_]
+        out[t.__name__] = {
+            "type_name": t.type_name(),
+            "size": ctypes.sizeof(t),
+            "alignment": ctypes.alignment(t),
+            "fields": fields,
+        }
+    return out
+
+
+def bus_config(iox2, domain=None):
+    """The iceoryx2 config of the user's bus: root `/tmp/lsc-<uid>/` and file prefix
+    `lsc-<uid>_`, or `/tmp/lsc-<uid>/TAG/` and `lsc-<uid>-TAG_` for `LSC_BUS_DOMAIN=TAG`."""
+    uid = os.geteuid()
+    domain = os.environ.get("LSC_BUS_DOMAIN") if domain is None else domain
+    root, prefix = f"/tmp/lsc-{uid}/", f"lsc-{uid}_"
+    if domain:
+        root, prefix = f"{root}{domain}/", f"lsc-{uid}-{domain}_"
+    if not os.path.isdir(root):
+        raise ConnectionError(f"no lsc bus at {root} (no daemon of this user has run)")
+    config = iox2.config.default()
+    config.global_cfg.root_path = iox2.Path.new(root)
+    config.global_cfg.prefix = iox2.FileName.new(prefix)
+    return config
+
+
+class Daemon:
+    """The services of daemon `name`: its status and events subscribed, its control port."""
+
+    def __init__(self, name, domain=None):
+        import iceoryx2 as iox2
+
+        self._iox2 = iox2
+        self.name = name
+        self.node = (
+            iox2.NodeBuilder.new()
+            .config(bus_config(iox2, domain))
+            .signal_handling_mode(iox2.SignalHandlingMode.Disabled)
+            .create(iox2.ServiceType.Ipc)
+        )
+        required = iox2.AttributeVerifier.new().require(
+            iox2.AttributeKey.new(PROTOCOL_ATTRIBUTE), iox2.AttributeValue.new(str(PROTOCOL_VERSION))
+        )
+        service = lambda stream: self.node.service_builder(  # noqa: E731
+            iox2.ServiceName.new(f"lsc/{name}/{stream}")
+        )
+        status = (
+            service("status")
+            .publish_subscribe(StatusFrame)
+            .max_publishers(1)
+            .max_subscribers(MAX_STATUS_READERS)
+            .max_nodes(MAX_NODES)
+            .history_size(1)
+            .subscriber_max_buffer_size(4)
+            .enable_safe_overflow(True)
+            .open_with_attributes(required)
+        )
+        events = (
+            service("events")
+            .publish_subscribe(EventFrame)
+            .max_publishers(1)
+            .max_subscribers(MAX_STATUS_READERS)
+            .max_nodes(MAX_NODES)
+            .history_size(EVENT_HISTORY)
+            .subscriber_max_buffer_size(EVENT_HISTORY)
+            .enable_safe_overflow(True)
+            .open_with_attributes(required)
+        )
+        control = (
+            service("control")
+            .request_response(ControlRequest, ControlReply)
+            .max_servers(1)
+            .max_clients(MAX_CONTROLLERS)
+            .max_nodes(MAX_NODES)
+            .max_active_requests_per_client(4)
+            .max_response_buffer_size(4)
+            .enable_safe_overflow_for_requests(True)
+            .enable_safe_overflow_for_responses(True)
+            .open_with_attributes(required)
+        )
+        self._status = status.subscriber_builder().create()
+        self._events = events.subscriber_builder().create()
+        self._control = control.client_builder().create()
+        self._latest = None
+        self._next_id = 1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *_):
+        self.close()
+
+    def close(self):
+        """Release the ports (the node goes with the last reference to it)."""
+        for port in (self._control, self._events, self._status):
+            port.delete()
+        self.node = None
+
+    def status(self, timeout_s=5.0):
+        """The newest status frame (waits up to `timeout_s` for the first)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            while True:
+                sample = self._status.receive()
+                if sample is None:
+                    break
+                frame = StatusFrame.from_buffer_copy(sample.payload().contents)
+                frame.header.check()
+                self._latest = frame
+                sample.delete()
+            if self._latest is not None or time.monotonic() > deadline:
+                break
+            time.sleep(0.02)
+        if self._latest is None:
+            raise TimeoutError(f"no status from daemon {self.name} within {timeout_s} s")
+        return self._latest
+
+    def events(self):
+        """The events received since the last call (the service keeps the last 64)."""
+        out = []
+        while True:
+            sample = self._events.receive()
+            if sample is None:
+                return out
+            out.append(EventFrame.from_buffer_copy(sample.payload().contents))
+            sample.delete()
+
+    def control(self, command, value=math.nan, count=0, timeout_s=5.0):
+        """Send `command` (a name of COMMANDS) and return the ControlReply."""
+        if command not in COMMANDS:
+            raise ValueError(f"command = {command!r}: allowed {', '.join(COMMANDS)}")
+        request = ControlRequest(
+            magic=MAGIC,
+            version=PROTOCOL_VERSION,
+            id=self._next_id,
+            command=COMMANDS.index(command),
+            reserved=0,
+            value=value,
+            count=count,
+        )
+        self._next_id += 1
+        pending = self._control.send_copy(request)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            response = pending.receive()
+            if response is not None:
+                reply = ControlReply.from_buffer_copy(response.payload().contents)
+                response.delete()
+                pending.delete()
+                return reply
+            time.sleep(0.01)
+        pending.delete()
+        raise TimeoutError(f"no reply from daemon {self.name} to {command} within {timeout_s} s")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--layout"]:
+        print(json.dumps(layout()))
+    else:
+        print("usage: lsc_client.py --layout", file=sys.stderr)
+        sys.exit(2)
