@@ -360,28 +360,45 @@ pub mod client {
 
 /// `python3` with the independent MCAP reader importable: the machine's own `mcap` package
 /// when it has one (`.ci/run` installs it), else one that the first test to need it installs
-/// with pip into `target/python-mcap` (so the README's `cargo test --workspace` passes on a
-/// fresh machine that has only Python with pip; nothing outside the build directory changes).
+/// with pip into `target/python-mcap` (see [`python_with`]).
 pub fn python_with_mcap() -> Command {
     static PYTHONPATH: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
-    let has_mcap = |path: Option<&PathBuf>| {
+    python_with(
+        &PYTHONPATH,
+        "mcap, zstandard",
+        "python-mcap",
+        &["mcap", "zstandard"],
+    )
+}
+
+/// `python3` able to `import {modules}`: as the machine has it, else with `packages` installed
+/// by the first test to need them with pip into `target/{directory}` (so the README's `cargo
+/// test --workspace` passes on a fresh machine that has only Python with pip; nothing outside
+/// the build directory changes). `cache` keeps the answer for the test process.
+pub fn python_with(
+    cache: &'static std::sync::OnceLock<Option<PathBuf>>,
+    modules: &str,
+    directory: &str,
+    packages: &[&str],
+) -> Command {
+    let importable = |path: Option<&PathBuf>| {
         let mut c = Command::new("python3");
-        c.args(["-c", "import mcap, zstandard"]);
+        c.args(["-c", &format!("import {modules}")]);
         if let Some(p) = path {
             c.env("PYTHONPATH", p);
         }
         c.output().is_ok_and(|o| o.status.success())
     };
-    let path = PYTHONPATH.get_or_init(|| {
-        if has_mcap(None) {
+    let path = cache.get_or_init(|| {
+        if importable(None) {
             return None;
         }
         let target = binary("lscd")
             .parent()
             .and_then(|d| d.parent())
             .expect("target directory")
-            .join("python-mcap");
-        if !has_mcap(Some(&target)) {
+            .join(directory);
+        if !importable(Some(&target)) {
             // Installed beside, then renamed into place: test processes running at once never
             // see half an installation.
             let staging = target.with_extension(format!("{}", std::process::id()));
@@ -395,14 +412,15 @@ pub fn python_with_mcap() -> Command {
                 ])
                 .arg("--target")
                 .arg(&staging)
-                .args(["mcap", "zstandard"])
+                .args(packages)
                 .output()
                 .expect("python3 -m pip");
             assert!(
                 o.status.success(),
-                "the end-to-end tests read recordings with the Python mcap package; \
-                 `python3 -m pip install --target {} mcap zstandard` failed: {}",
+                "the end-to-end tests need the Python modules {modules}; \
+                 `python3 -m pip install --target {} {}` failed: {}",
                 staging.display(),
+                packages.join(" "),
                 String::from_utf8_lossy(&o.stderr)
             );
             if std::fs::rename(&staging, &target).is_err() {
