@@ -34,7 +34,8 @@ fn python() -> Command {
         path.push(":");
         path.push(p);
     }
-    c.env("PYTHONPATH", path);
+    // No __pycache__ in the source tree.
+    c.env("PYTHONPATH", path).env("PYTHONDONTWRITEBYTECODE", "1");
     c
 }
 
@@ -64,6 +65,7 @@ fn run_python(script: &str, args: &[&str]) -> Value {
 #[test]
 fn the_python_ctypes_classes_have_the_rust_layout() {
     let o = Command::new("python3")
+        .env("PYTHONDONTWRITEBYTECODE", "1")
         .arg(clients().join("lsc_client.py"))
         .arg("--layout")
         .output()
