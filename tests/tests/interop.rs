@@ -35,7 +35,8 @@ fn python() -> Command {
         path.push(p);
     }
     // No __pycache__ in the source tree.
-    c.env("PYTHONPATH", path).env("PYTHONDONTWRITEBYTECODE", "1");
+    c.env("PYTHONPATH", path)
+        .env("PYTHONDONTWRITEBYTECODE", "1");
     c
 }
 
