@@ -40,6 +40,11 @@ const fn e(name: &'static str, label: &'static str, unit: &'static str, shape: S
     }
 }
 
+/// Cells with a lower packing fraction are not bulk (the dilute layer at the surface): the
+/// analysis leaves them out of the band and its averages, the client's heat maps out of their
+/// colour scale.
+pub const BULK_MIN_PACKING_FRACTION: f64 = 0.3;
+
 /// Every published quantity, in slice order (see [`FieldsLayout`]).
 pub const CATALOGUE: &[Entry] = &[
     e("packing_fraction", "φ", "1", Shape::Cells),

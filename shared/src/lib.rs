@@ -9,6 +9,8 @@
 //!   [`protocol`] (the fields header, protocol errors);
 //! - [`record`]: the MCAP encoding; imports [`protocol`] and [`fields`];
 //! - [`format`]: text forms of quantities (durations) for both programs; imports nothing;
+//! - [`limits`]: the allowed range of every control value and its message; imports
+//!   [`protocol`] and [`format`];
 //! - [`bus`]: where one user's iceoryx2 shared memory lives and how every process makes its
 //!   node; imports nothing.
 //!
@@ -20,6 +22,7 @@
 pub mod bus;
 pub mod fields;
 pub mod format;
+pub mod limits;
 pub mod protocol;
 pub mod record;
 pub mod scene;

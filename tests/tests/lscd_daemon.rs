@@ -134,7 +134,7 @@ fn control_requests_are_answered_and_recorded() {
     assert!(
         r.message
             .as_str()
-            .contains("publish rate = 1e-30 Hz: allowed 0 (off) or 1e-3 to 100 Hz"),
+            .contains("publish-rate fields = 1e-30 Hz: allowed 0 (off) or 1e-3 to 100 Hz"),
         "{}",
         r.message.as_str()
     );

@@ -153,6 +153,45 @@ pub struct StatusFrame {
     /// Largest drift of a headline average between the halves of the window, standard errors.
     #[serde(with = "crate::protocol::nullable", default = "nan")]
     pub steady_state_drift: f64,
+    /// Wall-clock time this run of the daemon started, s since the Unix epoch (NaN: unknown).
+    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    pub started_unix_s: f64,
+    /// Wall-clock window of `steps_per_second` and `eta_s`, s (they are averages over it).
+    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    pub rate_window_s: f64,
+    /// CPU the daemon process used over the last few seconds, in cores (1 = one core busy;
+    /// NaN: not known on this system).
+    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    pub cpu_cores: f64,
+    /// Resident memory of the daemon process, bytes (0: not known).
+    #[serde(default)]
+    pub memory_bytes: u64,
+    /// Operating-system threads of the daemon process (0: not known).
+    #[serde(default)]
+    pub process_threads: u32,
+    /// Padding, zero.
+    #[serde(default)]
+    pub reserved_process: u32,
+    /// Bytes of the recording written so far (0: not recording).
+    #[serde(default)]
+    pub recording_bytes: u64,
+    /// Free space for an unprivileged user on the file system of the recording (or, without
+    /// one, of the checkpoint), bytes (0: not known).
+    #[serde(default)]
+    pub free_disk_bytes: u64,
+    /// Wall-clock time the last good checkpoint was written, s since the Unix epoch (NaN: none
+    /// written by this run yet).
+    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    pub last_checkpoint_unix_s: f64,
+    /// Path of the recording (its first segment; empty: not recording).
+    #[serde(default)]
+    pub recording_path: Text,
+    /// Path of the checkpoint the run writes.
+    #[serde(default)]
+    pub checkpoint_path: Text,
+    /// Path of the daemon's log: its standard error when that is a file (empty otherwise).
+    #[serde(default)]
+    pub log_path: Text,
 }
 
 fn nan() -> f64 {
@@ -238,6 +277,18 @@ impl Default for StatusFrame {
             error_target_count: 0,
             steady_state: 0,
             steady_state_drift: f64::NAN,
+            started_unix_s: nan,
+            rate_window_s: nan,
+            cpu_cores: nan,
+            memory_bytes: 0,
+            process_threads: 0,
+            reserved_process: 0,
+            recording_bytes: 0,
+            free_disk_bytes: 0,
+            last_checkpoint_unix_s: nan,
+            recording_path: Text::default(),
+            checkpoint_path: Text::default(),
+            log_path: Text::default(),
         }
     }
 }

@@ -64,7 +64,7 @@ impl DeriveSettings {
             },
             particle_density: density,
             band_strain_rate_fraction: 0.8,
-            bulk_min_packing_fraction: 0.3,
+            bulk_min_packing_fraction: lsc_shared::fields::BULK_MIN_PACKING_FRACTION,
         }
     }
 }

@@ -6,6 +6,7 @@
 //! steps, so a run is the same whatever the clients did apart from those requests, and a resumed
 //! checkpoint continues bit for bit (same thread count).
 
+mod process;
 mod progress;
 mod requests;
 
@@ -34,38 +35,43 @@ use std::time::{Duration, Instant};
 
 /// Most grains in one particles frame (thinned beyond).
 pub const MAX_PUBLISHED_PARTICLES: usize = 20_000;
-/// Lowest status rate accepted, Hz (clients must see the state change).
-pub const MIN_STATUS_RATE_HZ: f64 = 0.2;
+pub use lsc_shared::limits::{
+    MAX_END_TIME_S as MAX_END_TIME, MIN_CHECKPOINT_STEPS, MIN_STATUS_RATE_HZ,
+};
+use lsc_shared::limits::{RunNow, Setting};
 
-/// The rule of a publish or record rate: the status rate within [`MIN_STATUS_RATE_HZ`] to
-/// [`lsc_shared::protocol::MAX_RATE_HZ`] (never off), every other rate 0 (off) or within
-/// [`lsc_shared::protocol::MIN_RATE_HZ`] to the maximum. Control requests and the checkpoint
-/// loader both apply it; the error says what is allowed.
+/// The rule of a publish or record rate (`lsc_shared::limits`): the status rate within
+/// [`MIN_STATUS_RATE_HZ`] to the maximum (never off), every other rate 0 (off) or within the
+/// lowest to the highest. The checkpoint loader applies it; the error says what is allowed.
 pub fn check_stream_rate(hz: f64, status: bool) -> Result<(), String> {
-    if status {
-        lsc_shared::protocol::check_rate(hz, MIN_STATUS_RATE_HZ, false)
+    let setting = if status {
+        Setting::PublishRate(lsc_shared::protocol::Stream::Status)
     } else {
-        lsc_shared::protocol::check_rate(hz, lsc_shared::protocol::MIN_RATE_HZ, true)
-    }
+        Setting::RecordFieldsRate
+    };
+    allowed_or(setting, hz, RunNow::UNKNOWN)
 }
-/// Shortest periodic checkpoint interval, in time steps.
-pub const MIN_CHECKPOINT_STEPS: f64 = 1000.0;
 
-/// Check a periodic checkpoint interval of `seconds` (simulated) for time step `dt`; the error
-/// says what is allowed (the caller names the field and value).
+/// Check a periodic checkpoint interval of `seconds` (simulated) for time step `dt`
+/// (`lsc_shared::limits`); the error says what is allowed (the caller names the field and value).
 pub fn check_checkpoint_every(seconds: f64, dt: f64) -> Result<(), String> {
-    let min = MIN_CHECKPOINT_STEPS * dt;
-    if seconds == 0.0 || (min..=MAX_END_TIME).contains(&seconds) {
+    allowed_or(
+        Setting::CheckpointEvery,
+        seconds,
+        RunNow {
+            sim_time_s: f64::NAN,
+            dt_s: dt,
+        },
+    )
+}
+
+fn allowed_or(setting: Setting, v: f64, now: RunNow) -> Result<(), String> {
+    if setting.contains(v, now) {
         Ok(())
     } else {
-        Err(format!(
-            "allowed 0 (off) or {} s ({MIN_CHECKPOINT_STEPS} time steps) to {MAX_END_TIME} s (the latest end time)",
-            num(min)
-        ))
+        Err(format!("allowed {}", setting.allowed(now)))
     }
 }
-/// Latest end time accepted, s.
-pub const MAX_END_TIME: f64 = 1.0e6;
 
 /// What reaches the simulation thread.
 pub enum Inbox {
@@ -225,7 +231,30 @@ struct Loop {
     /// Headline averages of the last fields publication: (value, standard error) of θx, φ and
     /// μ in the band, and the averaged time (s).
     headline: ([(f64, f64); 3], f64),
+    /// Steps per second over the last [`process::RATE_WINDOW`] of stepping (published, and the
+    /// pace of the ETA and the error goals).
+    rate: process::RateWindow,
+    /// CPU, memory, threads, recording size and free disk, sampled every 2 s.
+    probe: process::ProcessProbe,
+    /// Wall clock of the start, s since the epoch.
+    started_unix_s: f64,
+    /// Wall clock of the last good checkpoint written by this run, s since the epoch.
+    last_checkpoint_unix_s: f64,
+    /// The daemon's log file, if its standard error is one.
+    log_path: String,
+    /// Wall time spent not stepping (paused, halted, finished): left out of the final rate.
+    idle: Duration,
+    /// While not stepping: when a status was last recorded and its content (without what
+    /// changes by itself), so that only changes are recorded, and the rest at most once a
+    /// second.
+    last_recorded_status: Option<(Instant, Vec<u8>)>,
+    /// Step of the last recorded particle snapshot (a paused run records it once).
+    recorded_particles_step: Option<u64>,
 }
+
+/// Longest wall time between two recorded status frames of a run that is not stepping (paused,
+/// halted or finished and lingering): a changed status is recorded at once.
+pub const IDLE_STATUS_RECORD_INTERVAL: Duration = Duration::from_secs(1);
 
 /// Longest period a rate may have, s (a century): beyond it a rate never comes due, and an
 /// `Instant` plus a longer period may overflow (1e-19 Hz panicked the simulation thread).
@@ -307,6 +336,16 @@ impl Runner {
             fields_samples_recorded: 0,
             dropped_particles: 0,
             headline: ([(f64::NAN, f64::NAN); 3], 0.0),
+            rate: Default::default(),
+            probe: Default::default(),
+            started_unix_s: process::unix_now(),
+            last_checkpoint_unix_s: f64::NAN,
+            log_path: process::log_path()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            idle: Duration::ZERO,
+            last_recorded_status: None,
+            recorded_particles_step: None,
             r: self,
         };
         l.main()
@@ -355,6 +394,7 @@ impl Loop {
         if self.r.retime_at_start {
             self.retime_for_shear();
         }
+        self.sample_process();
         self.publish_due(true);
         loop {
             self.drain_inbox();
@@ -402,8 +442,11 @@ impl Loop {
                     self.publish_due(false);
                 }
             } else {
+                let idle_from = Instant::now();
                 self.publish_due(false);
-                match self.r.inbox.recv_timeout(Duration::from_millis(50)) {
+                let received = self.r.inbox.recv_timeout(Duration::from_millis(50));
+                self.idle += idle_from.elapsed();
+                match received {
                     Ok(msg) => self.handle(msg),
                     Err(RecvTimeoutError::Timeout) => {}
                     Err(RecvTimeoutError::Disconnected) => {
@@ -652,7 +695,7 @@ impl Loop {
             return;
         }
         // Simulated seconds per wall second at the current pace.
-        let pace = self.clock.steps_per_second * self.r.sim.dt();
+        let pace = self.rate.rate() * self.r.sim.dt();
         self.error_progress = self
             .r
             .until_error
@@ -826,6 +869,7 @@ impl Loop {
             )
         } else {
             self.last_checkpoint_step = s.steps;
+            self.last_checkpoint_unix_s = process::unix_now();
             self.r.last_good_checkpoint = Some(path.clone());
             format!(
                 "checkpoint ({why}) at step {}, t = {:.6} s: {}",
@@ -941,6 +985,7 @@ impl Loop {
         // Steps went back: the rate starts afresh.
         self.clock.rate_from = (Instant::now(), stats.steps);
         self.clock.steps_per_second = 0.0;
+        self.rate.clear();
         Ok(format!(
             "rewound to the last good checkpoint {} at step {}, t = {:.6} s, dt = {} s; wall velocity {} m/s, end time {} s; {}",
             path.display(),
@@ -1001,7 +1046,7 @@ impl Loop {
         self.seq[0] += 1;
         let s = self.r.sim.stats();
         let state = self.state();
-        let sps = self.clock.steps_per_second;
+        let sps = self.rate.rate();
         let remaining = self.r.end_step.saturating_sub(s.steps) as f64;
         let eta = if matches!(state, RunState::Running | RunState::Filling) && sps > 0.0 {
             remaining / sps
@@ -1066,6 +1111,29 @@ impl Loop {
             last_checkpoint_step: self.last_checkpoint_step,
             events: self.seq[3],
             scene: Text::new(&self.r.scene.name),
+            started_unix_s: self.started_unix_s,
+            rate_window_s: process::RATE_WINDOW.as_secs_f64(),
+            cpu_cores: self.probe.cpu_cores,
+            memory_bytes: self.probe.memory_bytes,
+            process_threads: self.probe.threads,
+            recording_bytes: if self.r.recorder.is_some() {
+                self.probe.recording_bytes
+            } else {
+                0
+            },
+            free_disk_bytes: self.probe.free_disk_bytes,
+            last_checkpoint_unix_s: self.last_checkpoint_unix_s,
+            recording_path: Text::new(
+                &self
+                    .r
+                    .files
+                    .recording
+                    .as_ref()
+                    .map(|(p, _)| p.display().to_string())
+                    .unwrap_or_default(),
+            ),
+            checkpoint_path: Text::new(&self.r.files.checkpoint.display().to_string()),
+            log_path: Text::new(&self.log_path),
             ..StatusFrame::default()
         };
         if let Some(a) = &self.r.averages {
@@ -1106,7 +1174,12 @@ impl Loop {
         let elapsed = now.duration_since(t0).as_secs_f64();
         let steps = self.r.sim.stats().steps;
         if elapsed >= 0.5 {
-            self.clock.steps_per_second = (steps - n0) as f64 / elapsed;
+            if self.is_stepping() {
+                self.rate.sample(now, steps);
+            } else {
+                self.rate.clear();
+            }
+            self.clock.steps_per_second = (steps.saturating_sub(n0)) as f64 / elapsed;
             self.clock.rate_from = (now, steps);
             // Look at the clock about every 5 ms of stepping: every step of a large scene, every
             // 64th of a small fast one.
@@ -1115,6 +1188,7 @@ impl Loop {
         if now >= self.clock.progress {
             self.clock.progress = now + Duration::from_secs(2);
             self.floods.summarise_refusals_due(false);
+            self.sample_process();
             // Clean up after clients that died.
             if let Some(live) = self.live.as_mut() {
                 live.cleanup_dead_nodes();
@@ -1176,8 +1250,11 @@ impl Loop {
         if let Some(step) = interval(self.r.rates.record_particles_hz)
             && now >= self.clock.record_particles
             && self.r.recorder.is_some()
+            && self.recorded_particles_step != Some(steps)
         {
             self.clock.record_particles = now + step;
+            // A run that does not step records its grains once, not every period.
+            self.recorded_particles_step = Some(steps);
             let (h, d) = self.particles();
             // Snapshots may be thinned when the recorder lags; averages and events never are.
             if let Some(rec) = &self.r.recorder
@@ -1194,12 +1271,48 @@ impl Loop {
             if let Some(live) = self.live.as_mut() {
                 live.status(&frame);
             }
-            if let Some(rec) = &self.r.recorder
+            if self.r.recorder.is_some()
+                && self.status_worth_recording(&frame, now)
+                && let Some(rec) = &self.r.recorder
                 && rec.blocking_send(Record::Status(Box::new(frame))).is_err()
             {
                 self.r.recorder = None;
             }
         }
+    }
+
+    /// Whether to record `frame`: always while stepping; otherwise (paused, halted, finished)
+    /// when it says something new, or a second after the last one recorded.
+    fn status_worth_recording(&mut self, frame: &StatusFrame, now: Instant) -> bool {
+        if self.is_stepping() {
+            self.last_recorded_status = None;
+            return true;
+        }
+        // What changes by itself is left out of the comparison.
+        let mut content = *frame;
+        content.header.seq = 0;
+        content.cpu_cores = f64::NAN;
+        content.memory_bytes = 0;
+        content.process_threads = 0;
+        content.recording_bytes = 0;
+        content.free_disk_bytes = 0;
+        let content = lsc_shared::record::encode_status(&content);
+        let due = match &self.last_recorded_status {
+            None => true,
+            Some((at, last)) => {
+                *last != content || now.duration_since(*at) >= IDLE_STATUS_RECORD_INTERVAL
+            }
+        };
+        if due {
+            self.last_recorded_status = Some((now, content));
+        }
+        due
+    }
+
+    /// Sample the process (CPU, memory, threads) and the files (recording size, free disk).
+    fn sample_process(&mut self) {
+        let recording = self.r.files.recording.as_ref().map(|(p, _)| p.as_path());
+        self.probe.sample(recording, &self.r.files.checkpoint);
     }
 
     /// The grains now, thinned, numbered with the particles stream's last seq.
@@ -1276,13 +1389,15 @@ impl Loop {
         self.floods.summarise_refusals_due(true);
         let stats = self.r.sim.stats();
         let wall = self.started.elapsed().as_secs_f64();
+        let stepping = (wall - self.idle.as_secs_f64()).max(0.0);
         let steps = stats.steps.saturating_sub(self.steps_at_start);
         tracing::info!(
-            "done: t = {:.6} s, {} steps in {} ({:.0} steps/s), {} neighbour builds",
+            "done: t = {:.6} s, {} steps in {} of stepping ({:.0} steps/s; {} in all, paused or finished the rest), {} neighbour builds",
             stats.time,
             steps,
+            lsc_shared::format::duration(stepping),
+            steps as f64 / stepping.max(1e-9),
             lsc_shared::format::duration(wall),
-            steps as f64 / wall.max(1e-9),
             stats.neighbour_builds
         );
         if let (Some(path), Some(a)) = (self.r.files.fields_out.clone(), &self.r.averages) {

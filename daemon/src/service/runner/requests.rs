@@ -1,13 +1,14 @@
 //! Control requests: each is checked against the run's state and carried out between two steps;
 //! every path answers, with the reason when it refuses.
 
-use super::{Loop, MAX_END_TIME, check_checkpoint_every, check_stream_rate};
+use super::Loop;
 use crate::physics::GuardTrip;
 use crate::service::checkpoint::tripped_path;
 use lsc_shared::format::number;
+use lsc_shared::limits::{RunNow, Setting, check_step_count};
 use lsc_shared::protocol::{
-    Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, MAX_STEP_REQUEST,
-    MAX_WALL_VELOCITY, PROTOCOL_VERSION, ReplyCode, RunState, Stream, Text,
+    Command, ControlReply, ControlRequest, EventKind, FrameHeader, MAGIC, PROTOCOL_VERSION,
+    ReplyCode, RunState, Stream, Text,
 };
 use std::time::{Duration, Instant};
 
@@ -97,6 +98,38 @@ impl Loop {
                 (wait - age).as_secs_f64()
             ),
         ))
+    }
+
+    /// What the limits of a setting depend on: the simulated time and time step now.
+    fn now(&self) -> RunNow {
+        RunNow {
+            sim_time_s: self.r.sim.stats().time,
+            dt_s: self.r.sim.dt(),
+        }
+    }
+
+    /// The refusal of `v` for `setting` by the one rule of `lsc_shared::limits`, if it is
+    /// outside the range.
+    fn refusal(&self, setting: Setting, v: f64) -> Option<ControlReply> {
+        setting
+            .check(v, self.now())
+            .err()
+            .map(|e| self.reply(ReplyCode::InvalidValue, f64::NAN, e))
+    }
+
+    /// The reply to a request that sets `setting` to the value it has already: done, and no
+    /// event (a change that changes nothing is not one).
+    fn unchanged(&self, setting: Setting, v: f64) -> ControlReply {
+        self.reply(
+            ReplyCode::Ok,
+            v,
+            format!(
+                "{} is {} {} already: nothing changed",
+                setting.name(),
+                number(v),
+                setting.unit()
+            ),
+        )
     }
 
     fn reply(&self, code: ReplyCode, value: f64, message: impl AsRef<str>) -> ControlReply {
@@ -219,12 +252,8 @@ impl Loop {
                         format!("step K is for a paused run; the run is {state}: pause first"),
                     );
                 }
-                if q.count == 0 || q.count > MAX_STEP_REQUEST {
-                    return self.reply(
-                        InvalidValue,
-                        f64::NAN,
-                        format!("step count = {}: allowed 1..={MAX_STEP_REQUEST}", q.count),
-                    );
+                if let Err(e) = check_step_count(q.count) {
+                    return self.reply(InvalidValue, f64::NAN, e);
                 }
                 let room = self.r.end_step.saturating_sub(s.steps);
                 if room == 0 {
@@ -247,15 +276,8 @@ impl Loop {
             Command::SetWallVelocity => self.set_wall_velocity(q.value),
             Command::SetAveragingFrom => {
                 let v = q.value;
-                let v_text = number(v);
-                if !(0.0..=MAX_END_TIME).contains(&v) {
-                    return self.reply(
-                        InvalidValue,
-                        f64::NAN,
-                        format!(
-                            "averaging-from = {v_text}: allowed a time from 0 to {MAX_END_TIME} s (the latest end time; earlier than now means from now)"
-                        ),
-                    );
+                if let Some(refusal) = self.refusal(Setting::AveragingFrom, v) {
+                    return refusal;
                 }
                 if self.r.averages.is_none() {
                     return self.reply(
@@ -290,12 +312,18 @@ impl Loop {
                         ),
                     );
                 };
-                if let Err(allowed) = check_stream_rate(v, stream == Stream::Status) {
-                    return self.reply(
-                        InvalidValue,
-                        f64::NAN,
-                        format!("{stream:?} publish rate = {v:?} Hz: {allowed}"),
-                    );
+                let setting = Setting::PublishRate(stream);
+                if let Some(refusal) = self.refusal(setting, v) {
+                    return refusal;
+                }
+                let rates = &self.r.rates;
+                let now = match stream {
+                    Stream::Status => rates.status_hz,
+                    Stream::Fields => rates.fields_hz,
+                    _ => rates.particles_hz,
+                };
+                if now == v {
+                    return self.unchanged(setting, v);
                 }
                 let old = match stream {
                     Stream::Status => std::mem::replace(&mut self.r.rates.status_hz, v),
@@ -307,18 +335,14 @@ impl Loop {
                 self.reply(Ok, v, text)
             }
             Command::SetRecordParticlesRate | Command::SetRecordFieldsRate => {
-                let what = if command == Command::SetRecordFieldsRate {
-                    "fields"
+                let (what, setting) = if command == Command::SetRecordFieldsRate {
+                    ("fields", Setting::RecordFieldsRate)
                 } else {
-                    "particles"
+                    ("particles", Setting::RecordParticlesRate)
                 };
                 let v = q.value;
-                if let Err(allowed) = check_stream_rate(v, false) {
-                    return self.reply(
-                        InvalidValue,
-                        f64::NAN,
-                        format!("record-{what}-rate = {v:?} Hz: {allowed}"),
-                    );
+                if let Some(refusal) = self.refusal(setting, v) {
+                    return refusal;
                 }
                 if self.r.recorder.is_none() {
                     return self.reply(
@@ -332,6 +356,9 @@ impl Loop {
                 } else {
                     &mut self.r.rates.record_particles_hz
                 };
+                if *rate == v {
+                    return self.unchanged(setting, v);
+                }
                 let old = std::mem::replace(rate, v);
                 let text = format!("recorded {what} {} → {} Hz", number(old), number(v));
                 self.emit(EventKind::Rate, v, old, text.clone());
@@ -339,18 +366,13 @@ impl Loop {
             }
             Command::SetEndTime => {
                 let v = q.value;
-                let v_text = number(v);
-                if !(v.is_finite() && v > s.time && v <= MAX_END_TIME) {
-                    return self.reply(
-                        InvalidValue,
-                        f64::NAN,
-                        format!(
-                            "end-time = {v_text} s: allowed a time after now ({:.6} s) and at most {MAX_END_TIME} s",
-                            s.time
-                        ),
-                    );
+                if let Some(refusal) = self.refusal(Setting::EndTime, v) {
+                    return refusal;
                 }
                 let old = self.r.scene.time.until;
+                if old == v {
+                    return self.unchanged(Setting::EndTime, v);
+                }
                 self.r.scene.time.until = v;
                 let dt = self.r.sim.dt();
                 self.r.end_step = crate::physics::end_step(v, s.time - s.steps as f64 * dt, dt);
@@ -364,13 +386,11 @@ impl Loop {
             }
             Command::SetCheckpointEvery => {
                 let v = q.value;
-                let v_text = number(v);
-                if let Err(allowed) = check_checkpoint_every(v, self.r.sim.dt()) {
-                    return self.reply(
-                        InvalidValue,
-                        f64::NAN,
-                        format!("checkpoint-every = {v_text} s: {allowed}"),
-                    );
+                if let Some(refusal) = self.refusal(Setting::CheckpointEvery, v) {
+                    return refusal;
+                }
+                if self.r.checkpoint_every == v {
+                    return self.unchanged(Setting::CheckpointEvery, v);
                 }
                 let old = std::mem::replace(&mut self.r.checkpoint_every, v);
                 self.next_checkpoint_time = if v > 0.0 { s.time + v } else { f64::INFINITY };
@@ -453,15 +473,8 @@ impl Loop {
 
     fn set_wall_velocity(&mut self, v: f64) -> ControlReply {
         use ReplyCode::*;
-        if !(v.is_finite() && v.abs() <= MAX_WALL_VELOCITY) {
-            let v_text = number(v);
-            return self.reply(
-                InvalidValue,
-                f64::NAN,
-                format!(
-                    "wall-velocity = {v_text} m/s: allowed a finite shear velocity in -{MAX_WALL_VELOCITY}..={MAX_WALL_VELOCITY} m/s (walls at ∓V/2)"
-                ),
-            );
+        if let Some(refusal) = self.refusal(Setting::WallVelocity, v) {
+            return refusal;
         }
         let Some(schedule) = self.r.schedule.as_mut() else {
             return self.reply(
@@ -471,6 +484,9 @@ impl Loop {
             );
         };
         let old = schedule.shear_velocity;
+        if old == v {
+            return self.unchanged(Setting::WallVelocity, v);
+        }
         let text = if schedule.started_at.is_some() {
             if let Err(e) = schedule.set_walls(self.r.sim.as_mut(), v) {
                 return self.reply(Failed, f64::NAN, e);
