@@ -5,12 +5,12 @@
 use crate::client::next_request_id;
 use crate::input::{Action, Mode};
 use crate::palette::Palette;
-use crate::params::{PARAMETERS, WALL_VELOCITY};
+use crate::params::{PARAMETERS, WALL_VELOCITY, run_now};
 use crate::source::{Position, SourceCommand, Timeline, Update};
 use lsc_shared::fields::FieldsFrame;
 use lsc_shared::protocol::{
-    Command, ControlRequest, EventFrame, MAX_WALL_VELOCITY, ParticlesHeader, ReplyCode, RunState,
-    StatusFrame,
+    Command, ControlRequest, EventFrame, EventKind, MAX_WALL_VELOCITY, ParticlesHeader, ReplyCode,
+    RunState, StatusFrame,
 };
 use std::collections::VecDeque;
 
@@ -36,6 +36,10 @@ pub const WALL_VELOCITY_STEP_M_S: f64 = 0.005;
 pub const STEP_KEY_COUNT: u64 = 100;
 /// Lines of the event log kept.
 pub const LOG_LINES: usize = 200;
+/// Seconds (ticks) a reply stays in the key line.
+pub const FLASH_TICKS: u32 = 8;
+/// Points of history kept for the sparklines (one per status that moved the run on).
+pub const HISTORY_POINTS: usize = 600;
 
 /// A profile along y.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, strum::VariantArray)]
@@ -103,8 +107,94 @@ pub struct Editor {
     pub selected: usize,
     /// The value being typed.
     pub input: String,
+    /// What is wrong with the input as typed so far (checked at every key by the daemon's rule).
+    pub problem: Option<String>,
     /// Why the input was refused, or the daemon's reply.
     pub message: Option<(String, bool)>,
+}
+
+/// What the history keeps of each status, in [`History::series`] order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, strum::VariantArray)]
+pub enum Series {
+    /// Kinetic energy, J.
+    KineticEnergy,
+    /// Steps per second.
+    StepsPerSecond,
+    /// θx in the band, rad.
+    ThetaXBand,
+    /// Its standard error, rad.
+    ThetaXBandError,
+    /// φ in the band.
+    PackingFractionBand,
+    /// Its standard error.
+    PackingFractionBandError,
+    /// μ in the band.
+    FrictionBand,
+    /// Its standard error.
+    FrictionBandError,
+}
+
+/// The whole run at a glance, for the sparklines: points of the statuses that moved the run
+/// on, thinned evenly (every other point dropped when full) so that the first and the last
+/// status of a 19-hour run are both in it.
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    points: Vec<[f64; 8]>,
+    /// Statuses per point.
+    stride: u64,
+    /// Statuses that moved the run on so far.
+    seen: u64,
+    /// Step of the last status taken.
+    last_step: Option<u64>,
+}
+
+impl History {
+    /// Add `s` unless the run has not moved since the last status taken (a rewind starts
+    /// afresh).
+    pub fn push(&mut self, s: &StatusFrame) {
+        let step = s.header.step;
+        match self.last_step {
+            Some(last) if last == step => return,
+            Some(last) if last > step => *self = Self::default(),
+            _ => {}
+        }
+        self.last_step = Some(step);
+        self.stride = self.stride.max(1);
+        self.seen += 1;
+        if !(self.seen - 1).is_multiple_of(self.stride) {
+            return;
+        }
+        self.points.push([
+            s.kinetic_energy_j,
+            s.steps_per_second,
+            s.theta_x_band_rad,
+            s.theta_x_band_error_rad,
+            s.packing_fraction_band,
+            s.packing_fraction_band_error,
+            s.friction_coefficient_band,
+            s.friction_coefficient_band_error,
+        ]);
+        if self.points.len() >= HISTORY_POINTS {
+            let kept: Vec<[f64; 8]> = self.points.iter().step_by(2).copied().collect();
+            self.points = kept;
+            self.stride *= 2;
+        }
+    }
+
+    /// Points held.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True before the first point.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// One quantity over the run, oldest first.
+    pub fn series(&self, which: Series) -> Vec<f64> {
+        self.points.iter().map(|p| p[which as usize]).collect()
+    }
 }
 
 /// The state of the client.
@@ -132,8 +222,27 @@ pub struct App {
     pub field: usize,
     /// Profile shown on the left.
     pub profile: Profile,
-    /// Row of cells (from the bottom) the height profiles use; None: a third of the fill.
-    pub height: Option<usize>,
+    /// Rows of cells above (+) or below (−) the automatic height of the height profiles (half
+    /// the mean surface height, so it starts inside the bed and follows it).
+    pub height_offset: i32,
+    /// Heat maps colour only bulk cells (φ ≥ [`lsc_shared::fields::BULK_MIN_PACKING_FRACTION`]).
+    pub bulk_only: bool,
+    /// The log overlay: lines scrolled up from the newest.
+    pub log_scroll: usize,
+    /// The last reply (or note) for the key line, with whether it is a refusal, and its age.
+    pub flash: Option<(String, bool, u32)>,
+    /// Live: the daemon stopped (its `stopping` event came, or its state said so).
+    pub daemon_stopped: bool,
+    /// The run over time (sparklines).
+    pub history: History,
+    /// Live: events up to this number were published before this client saw a status (no
+    /// bell for them).
+    events_seen_at_start: Option<u64>,
+    /// Ring the terminal bell at the next draw (a run finished, halted or lost its recording).
+    pub bell: bool,
+    /// Wall clock, s since the epoch, as of the last tick (what "done at", uptimes and ages
+    /// are reckoned from; tests set it).
+    pub now_unix_s: f64,
     /// Where keys go.
     pub mode: Mode,
     /// The parameter editor.
@@ -163,7 +272,15 @@ impl App {
             position: None,
             field: 0,
             profile: Profile::ThetaX,
-            height: None,
+            height_offset: 0,
+            bulk_only: true,
+            log_scroll: 0,
+            flash: None,
+            daemon_stopped: false,
+            history: History::default(),
+            events_seen_at_start: None,
+            bell: false,
+            now_unix_s: crate::format::unix_now(),
             mode: Mode::Normal,
             editor: Editor::default(),
             palette,
@@ -173,9 +290,26 @@ impl App {
         }
     }
 
-    /// Once a second: age the status.
+    /// Once a second: age the status and the reply in the key line.
     pub fn tick(&mut self) {
         self.status_age_s = self.status_age_s.saturating_add(1);
+        self.now_unix_s = crate::format::unix_now();
+        if let Some((_, _, age)) = &mut self.flash {
+            *age += 1;
+            if *age >= FLASH_TICKS {
+                self.flash = None;
+            }
+        }
+    }
+
+    /// Show `text` in the key line for a few seconds.
+    pub fn flash(&mut self, text: impl Into<String>, bad: bool) {
+        self.flash = Some((text.into(), bad, 0));
+    }
+
+    /// Whether the bell is due (and clear it).
+    pub fn take_bell(&mut self) -> bool {
+        std::mem::take(&mut self.bell)
     }
 
     /// True when replaying.
@@ -207,12 +341,46 @@ impl App {
             e.text.as_str().to_string(),
             kind.is_warning(),
         );
+        if self.is_replay() {
+            return;
+        }
+        if kind == EventKind::Stopping {
+            self.daemon_stopped = true;
+        }
+        let new = self
+            .events_seen_at_start
+            .is_some_and(|seen| e.header.seq > seen);
+        if new && matches!(kind, EventKind::Finished | EventKind::GuardTripped) {
+            self.bell = true;
+        }
     }
 
-    /// The row of cells the height profiles use.
+    /// The row of cells the height profiles use: half the mean surface height (inside the bed,
+    /// following it), moved by ↑/↓.
     pub fn profile_row(&self) -> usize {
-        let nz = self.fields.as_ref().map_or(1, |f| f.layout().nz.max(1));
-        self.height.unwrap_or(nz / 3).min(nz - 1)
+        let Some(f) = self.fields.as_ref() else {
+            return 0;
+        };
+        let nz = f.layout().nz.max(1);
+        let z = f.z_edges();
+        let surface = f.get("surface_height").map(|h| {
+            let finite: Vec<f64> = h
+                .value
+                .iter()
+                .filter(|v| v.is_finite())
+                .map(|&v| f64::from(v))
+                .collect();
+            finite.iter().sum::<f64>() / finite.len().max(1) as f64
+        });
+        let auto = match (surface, z.first()) {
+            (Some(h), Some(&z0)) if h.is_finite() && h > f64::from(z0) => {
+                let half = 0.5 * (f64::from(z0) + h);
+                z.partition_point(|&e| f64::from(e) <= half)
+                    .saturating_sub(1)
+            }
+            _ => nz / 3,
+        };
+        (auto as i64 + i64::from(self.height_offset)).clamp(0, nz as i64 - 1) as usize
     }
 
     /// Take in what a source reported.
@@ -225,6 +393,28 @@ impl App {
                 {
                     self.requested_wall_velocity = None;
                 }
+                if !self.is_replay() {
+                    if self.events_seen_at_start.is_none() {
+                        self.events_seen_at_start = Some(s.events);
+                    }
+                    if s.run_state() == RunState::Stopping {
+                        self.daemon_stopped = true;
+                    }
+                    // The recording was lost while the run goes on.
+                    if let Some(old) = self.status
+                        && old.recording != 0
+                        && s.recording == 0
+                        && !self.daemon_stopped
+                    {
+                        self.bell = true;
+                        self.note(
+                            s.header.sim_time_s,
+                            "the daemon stopped recording (see the warning above)",
+                            true,
+                        );
+                    }
+                }
+                self.history.push(&s);
                 self.status = Some(*s);
                 self.status_age_s = 0;
                 if !self.is_replay() {
@@ -250,6 +440,7 @@ impl App {
                 self.status = None;
                 self.fields = None;
                 self.particles = None;
+                self.history = History::default();
                 self.log.retain(|l| l.sim_time_s.is_nan());
             }
             Update::Note(n) => self.note(f64::NAN, n, true),
@@ -288,10 +479,18 @@ impl App {
         if self.mode == Mode::Editor {
             self.editor.message = Some((text.clone(), !ok));
         }
-        self.note(f64::NAN, text, !ok);
+        // What was done is logged once, by the daemon's event; refusals have none.
+        if !ok {
+            self.note(f64::NAN, text.clone(), true);
+        }
+        self.flash(text, !ok);
     }
 
     fn control(&mut self, request: ControlRequest) -> Vec<SourceCommand> {
+        if self.daemon_stopped {
+            self.flash("the daemon stopped: nothing to control (q quits)", true);
+            return Vec::new();
+        }
         if !self.connected {
             self.note(f64::NAN, "not connected: request not sent", true);
             return Vec::new();
@@ -336,8 +535,20 @@ impl App {
                 } else {
                     Mode::Log
                 };
+                self.log_scroll = 0;
                 Vec::new()
             }
+            Action::LogScroll(rows) => {
+                let max = self.log.len().saturating_sub(1);
+                self.log_scroll = self.log_scroll.saturating_add_signed(rows).min(max);
+                Vec::new()
+            }
+            Action::ToggleBulk => {
+                self.bulk_only = !self.bulk_only;
+                Vec::new()
+            }
+            Action::Rewind if replay => self.live_only("rewind"),
+            Action::Rewind => self.control(ControlRequest::new(id, Command::Rewind)),
             Action::Close => {
                 self.mode = Mode::Normal;
                 Vec::new()
@@ -411,13 +622,8 @@ impl App {
                 Vec::new()
             }
             Action::Height(up) => {
-                let nz = self.fields.as_ref().map_or(1, |f| f.layout().nz.max(1));
-                let row = self.profile_row();
-                self.height = Some(if up {
-                    (row + 1).min(nz - 1)
-                } else {
-                    row.saturating_sub(1)
-                });
+                let nz = self.fields.as_ref().map_or(1, |f| f.layout().nz.max(1)) as i32;
+                self.height_offset = (self.height_offset + if up { 1 } else { -1 }).clamp(-nz, nz);
                 Vec::new()
             }
             Action::SeekBy(dt) if replay => vec![SourceCommand::SeekBy(dt)],
@@ -437,19 +643,28 @@ impl App {
                 if self.editor.input.len() < 24 {
                     self.editor.input.push(c);
                 }
+                self.check_editor();
                 Vec::new()
             }
             Action::EditorBackspace => {
                 self.editor.input.pop();
+                self.check_editor();
                 Vec::new()
             }
             Action::EditorSubmit => {
                 let p = PARAMETERS[self.editor.selected];
-                match p.parse(&self.editor.input) {
+                match p.parse(&self.editor.input, run_now(self.status.as_ref())) {
                     Ok(v) => {
-                        self.editor.message =
-                            Some((format!("sent {} = {v} {}…", p.full_name(), p.unit), false));
-                        if p.command == Command::SetWallVelocity {
+                        self.editor.message = Some((
+                            format!(
+                                "sent {} = {} {}…",
+                                p.full_name(),
+                                lsc_shared::format::number(v),
+                                p.unit()
+                            ),
+                            false,
+                        ));
+                        if p.setting == lsc_shared::limits::Setting::WallVelocity {
                             self.requested_wall_velocity = Some(v);
                         }
                         self.control(p.request(id, v))
@@ -466,8 +681,20 @@ impl App {
     fn fill_editor(&mut self) {
         let p = PARAMETERS[self.editor.selected];
         self.editor.input = match self.status.map(|s| p.current(&s)) {
-            Some(v) if v.is_finite() => format!("{v}"),
+            Some(v) if v.is_finite() && v.abs() < 1e300 => crate::format::short(v),
             _ => String::new(),
+        };
+        self.check_editor();
+    }
+
+    /// Check the input as typed (nothing typed yet is not a problem).
+    fn check_editor(&mut self) {
+        let p = PARAMETERS[self.editor.selected];
+        self.editor.problem = if self.editor.input.trim().is_empty() {
+            None
+        } else {
+            p.parse(&self.editor.input, run_now(self.status.as_ref()))
+                .err()
         };
     }
 }

@@ -17,16 +17,22 @@ pub struct Cli {
     pub view: ViewOptions,
 }
 
-/// Options of the interactive client.
-#[derive(Debug, Clone, Args)]
+/// Options of the interactive client (attach, demo, replay; not of `ctl` and `list`).
+#[derive(Debug, Clone, Default, Args)]
 pub struct ViewOptions {
-    /// Most screen redraws per second (0.5 to 10; lower it on a slow link).
-    #[arg(long, global = true, default_value_t = 10.0, value_name = "FPS")]
-    pub fps: f64,
+    /// Most screen redraws per second (0.5 to 10, default 10; lower it on a slow link).
+    #[arg(long, value_name = "FPS")]
+    pub fps: Option<f64>,
     /// Monochrome glyph ramps even when the terminal has colour (also: NO_COLOR, TERM=dumb).
-    #[arg(long, global = true)]
+    #[arg(long)]
     pub mono: bool,
+    /// No terminal bell when a run finishes, halts on the guard or loses its recording.
+    #[arg(long)]
+    pub quiet: bool,
 }
+
+/// Redraws per second without `--fps`.
+pub const DEFAULT_FPS: f64 = 10.0;
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
@@ -35,6 +41,9 @@ pub enum CliCommand {
     Attach {
         /// Daemon name (see `lsc list`).
         name: String,
+        /// Options of the views.
+        #[command(flatten)]
+        view: ViewOptions,
     },
     /// Replay a recording (`lscd run --record FILE.mcap`) with the same views.
     Replay {
@@ -43,14 +52,21 @@ pub enum CliCommand {
         /// Playback speed to start with (0.25, 0.5, 1, 2, 4, 8 or 16; +/- change it).
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
+        /// Options of the views.
+        #[command(flatten)]
+        view: ViewOptions,
     },
     /// Start the demo daemon in the background unless it runs, then attach to it.
     Demo {
         /// Daemon name (another one keeps two users' demos apart).
         #[arg(long, default_value = crate::launch::DEMO_NAME)]
         name: String,
+        /// Options of the views.
+        #[command(flatten)]
+        view: ViewOptions,
     },
-    /// List the running daemons: name, scene, simulated time, state.
+    /// List the running daemons: state, simulated time of the end, percent done, steps/s,
+    /// ETA, uptime.
     List {
         /// One JSON array instead of lines.
         #[arg(long)]
@@ -181,13 +197,27 @@ impl RateStream {
 impl ViewOptions {
     /// Check the options: the error names the option, the value and what is allowed.
     pub fn check(&self) -> Result<(), String> {
-        if !(self.fps.is_finite() && (0.5..=10.0).contains(&self.fps)) {
+        let fps = self.fps();
+        if !(fps.is_finite() && (0.5..=10.0).contains(&fps)) {
             return Err(format!(
-                "--fps = {}: allowed a number of frames per second from 0.5 to 10",
-                self.fps
+                "--fps = {fps}: allowed a number of frames per second from 0.5 to 10"
             ));
         }
         Ok(())
+    }
+
+    /// Redraws per second.
+    pub fn fps(&self) -> f64 {
+        self.fps.unwrap_or(DEFAULT_FPS)
+    }
+
+    /// These options where given, else those given before the subcommand (`lsc --mono demo`).
+    pub fn or(&self, before: &ViewOptions) -> ViewOptions {
+        ViewOptions {
+            fps: self.fps.or(before.fps),
+            mono: self.mono || before.mono,
+            quiet: self.quiet || before.quiet,
+        }
     }
 }
 
@@ -229,10 +259,42 @@ mod tests {
 
     #[test]
     fn fps_is_capped() {
-        let cli = parse(&["--fps", "30", "list"]).unwrap_or_else(|e| panic!("{e}"));
+        let cli = parse(&["--fps", "30", "demo"]).unwrap_or_else(|e| panic!("{e}"));
         let e = cli.view.check().expect_err("30 fps");
         assert!(e.contains("--fps = 30") && e.contains("0.5 to 10"), "{e}");
         let cli = parse(&["replay", "x.mcap", "--fps", "2"]).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(cli.view.check(), Ok(()));
+        let Some(CliCommand::Replay { view, .. }) = cli.command else {
+            panic!("replay")
+        };
+        assert_eq!(view.or(&cli.view).fps(), 2.0);
+        assert_eq!(view.check(), Ok(()));
+    }
+
+    #[test]
+    fn view_options_are_not_options_of_ctl_and_list() {
+        // The issue: `lsc ctl --help` listed --fps and --mono, which mean nothing there.
+        for args in [
+            &["ctl", "demo", "status", "--fps", "2"][..],
+            &["ctl", "demo", "status", "--mono"],
+            &["list", "--quiet"],
+        ] {
+            let e = parse(args).expect_err("a view option of ctl or list");
+            assert_eq!(e.exit_code(), 2, "{args:?}");
+        }
+        let mut help = Vec::new();
+        let mut cmd = <Cli as clap::CommandFactory>::command();
+        let ctl = cmd.find_subcommand_mut("ctl").expect("ctl");
+        ctl.write_long_help(&mut help).expect("help");
+        let help = String::from_utf8_lossy(&help);
+        assert!(
+            !help.contains("--fps") && !help.contains("--mono"),
+            "{help}"
+        );
+        let cli = parse(&["--mono", "demo", "--quiet"]).unwrap_or_else(|e| panic!("{e}"));
+        let Some(CliCommand::Demo { view, .. }) = cli.command else {
+            panic!("demo")
+        };
+        let view = view.or(&cli.view);
+        assert!(view.mono && view.quiet && view.fps() == DEFAULT_FPS);
     }
 }

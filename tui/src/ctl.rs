@@ -6,7 +6,8 @@ use crate::cli::{CtlArgs, CtlCommand, SetCommand};
 use crate::client::{Client, DaemonInfo, LIST_STATUS_WAIT, next_request_id};
 use crate::failure::Failure;
 use crate::format;
-use crate::params::{self, Parameter};
+use crate::params;
+use lsc_shared::limits::{RunNow, Setting};
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, ReplyCode, RunState, StatusFrame,
 };
@@ -27,15 +28,21 @@ pub fn list(json: bool) -> Result<String, Failure> {
 
 fn daemon_json(d: &DaemonInfo) -> Value {
     match &d.status {
-        Some(s) => json!({
-            "name": d.name,
-            "scene": s.scene.as_str(),
-            "state": s.run_state().name(),
-            "sim_time_s": finite(s.header.sim_time_s),
-            "end_time_s": finite(s.end_time_s),
-            "steps_per_second": finite(s.steps_per_second),
-            "pid": s.pid,
-        }),
+        Some(s) => {
+            let p = progress(s);
+            json!({
+                "name": d.name,
+                "scene": s.scene.as_str(),
+                "state": s.run_state().name(),
+                "sim_time_s": finite(s.header.sim_time_s),
+                "end_time_s": finite(s.end_time_s),
+                "percent_done": finite(p.percent_done),
+                "steps_per_second": finite(s.steps_per_second),
+                "eta_s": finite(s.eta_s),
+                "uptime_s": finite(p.uptime_s),
+                "pid": s.pid,
+            })
+        }
         None => json!({"name": d.name, "state": null, "problem": d.problem}),
     }
 }
@@ -44,7 +51,39 @@ fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
-/// The table of `lsc list`.
+/// What `lsc list` and `status` derive from a status: how far the run is and how long the
+/// daemon has been up.
+struct Progress {
+    /// Simulated time over end time, %.
+    percent_done: f64,
+    /// Wall seconds since the daemon started this run.
+    uptime_s: f64,
+    /// Wall seconds since the last good checkpoint (NaN: none yet).
+    checkpoint_age_s: f64,
+    /// When the run will reach its end time at the current pace, s since the epoch.
+    done_at_unix_s: f64,
+}
+
+fn progress(s: &StatusFrame) -> Progress {
+    let now = format::unix_now();
+    Progress {
+        percent_done: if s.end_time_s > 0.0 {
+            (100.0 * s.header.sim_time_s / s.end_time_s).clamp(0.0, 100.0)
+        } else {
+            f64::NAN
+        },
+        uptime_s: now - s.started_unix_s,
+        checkpoint_age_s: (now - s.last_checkpoint_unix_s).max(0.0),
+        done_at_unix_s: if matches!(s.run_state(), RunState::Running | RunState::Filling) {
+            now + s.eta_s
+        } else {
+            f64::NAN
+        },
+    }
+}
+
+/// The table of `lsc list`: name, state, simulated time of the end, percent done, steps per
+/// second, ETA, uptime, scene.
 pub fn list_text(daemons: &[DaemonInfo]) -> String {
     let mut out = String::new();
     if daemons.is_empty() {
@@ -56,37 +95,37 @@ pub fn list_text(daemons: &[DaemonInfo]) -> String {
         .max()
         .unwrap_or(4)
         .max(4);
-    let scenes: Vec<String> = daemons
-        .iter()
-        .map(|d| {
-            d.status
-                .map(|s| s.scene.as_str().to_string())
-                .unwrap_or_default()
-        })
-        .collect();
-    let ws = scenes.iter().map(String::len).max().unwrap_or(5).max(5);
     out.push_str(&format!(
-        "{:w$}  {:ws$}  {:>22}  {:9}  PID\n",
-        "NAME", "SCENE", "SIM TIME", "STATE"
+        "{:w$}  {:9}  {:>19}  {:>5}  {:>8}  {:>8}  {:>8}  SCENE\n",
+        "NAME", "STATE", "SIM TIME", "DONE", "STEPS/S", "ETA", "UP"
     ));
-    for (d, scene) in daemons.iter().zip(&scenes) {
+    for d in daemons {
         match &d.status {
-            Some(s) => out.push_str(&format!(
-                "{:w$}  {:ws$}  {:>22}  {:9}  {}\n",
-                d.name,
-                scene,
-                format!(
-                    "{} / {} s",
-                    format::number(s.header.sim_time_s, 4),
-                    format::number(s.end_time_s, 4)
-                ),
-                s.run_state().name(),
-                s.pid
-            )),
+            Some(s) => {
+                let p = progress(s);
+                out.push_str(&format!(
+                    "{:w$}  {:9}  {:>19}  {:>5}  {:>8}  {:>8}  {:>8}  {}\n",
+                    d.name,
+                    s.run_state().name(),
+                    format!(
+                        "{} / {} s",
+                        format::number(s.header.sim_time_s, 4),
+                        format::number(s.end_time_s, 4)
+                    ),
+                    if p.percent_done.is_finite() {
+                        format!("{:.0} %", p.percent_done.floor())
+                    } else {
+                        "—".into()
+                    },
+                    format::rate(s.steps_per_second),
+                    format::duration(s.eta_s),
+                    format::duration(p.uptime_s),
+                    s.scene.as_str()
+                ));
+            }
             None => out.push_str(&format!(
-                "{:w$}  {:ws$}  {:>22}  {}\n",
+                "{:w$}  {:9}  {}\n",
                 d.name,
-                "?",
                 "?",
                 d.problem.as_deref().unwrap_or("?")
             )),
@@ -147,11 +186,13 @@ pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
 /// The request of a command-line control command (values checked by [`params`]).
 pub fn request_of(command: &CtlCommand) -> Result<ControlRequest, Failure> {
     let id = next_request_id();
-    let set = |p: &Parameter, text: &str| -> Result<ControlRequest, Failure> {
-        let v = p.parse(text).map_err(Failure::rejected)?;
+    // The run is not known here: the daemon checks what depends on it (end time after now,
+    // the checkpoint interval in time steps) with the same rule and words.
+    let set = |setting: Setting, text: &str| -> Result<ControlRequest, Failure> {
+        let p = params::find(setting);
+        let v = p.parse(text, RunNow::UNKNOWN).map_err(Failure::rejected)?;
         Ok(p.request(id, v))
     };
-    let param = |name: &str| params::find(name, None).expect("parameter in the table");
     match command {
         CtlCommand::Status => Err(Failure::other("status is not a request")),
         CtlCommand::Pause => Ok(ControlRequest::new(id, Command::Pause)),
@@ -164,16 +205,14 @@ pub fn request_of(command: &CtlCommand) -> Result<ControlRequest, Failure> {
             Ok(ControlRequest::new(id, Command::Step).with_count(k))
         }
         CtlCommand::Set { what } => match what {
-            SetCommand::WallVelocity { value } => set(param("wall-velocity"), value),
-            SetCommand::EndTime { value } => set(param("end-time"), value),
-            SetCommand::AveragingFrom { value } => set(param("averaging-from"), value),
-            SetCommand::CheckpointEvery { value } => set(param("checkpoint-every"), value),
-            SetCommand::RecordParticlesRate { value } => set(param("record-particles-rate"), value),
-            SetCommand::RecordFieldsRate { value } => set(param("record-fields-rate"), value),
+            SetCommand::WallVelocity { value } => set(Setting::WallVelocity, value),
+            SetCommand::EndTime { value } => set(Setting::EndTime, value),
+            SetCommand::AveragingFrom { value } => set(Setting::AveragingFrom, value),
+            SetCommand::CheckpointEvery { value } => set(Setting::CheckpointEvery, value),
+            SetCommand::RecordParticlesRate { value } => set(Setting::RecordParticlesRate, value),
+            SetCommand::RecordFieldsRate { value } => set(Setting::RecordFieldsRate, value),
             SetCommand::PublishRate { stream, value } => {
-                let p = params::find("publish-rate", Some(stream.stream()))
-                    .expect("rate parameter in the table");
-                set(p, value)
+                set(Setting::PublishRate(stream.stream()), value)
             }
         },
     }
@@ -234,6 +273,12 @@ pub fn status_json(name: &str, s: &StatusFrame) -> Value {
         m.remove("error_targets");
         m.remove("error_target_count");
         m.insert("steady_state".into(), json!(s.steady_state_name()));
+        m.remove("reserved_process");
+        let p = progress(s);
+        m.insert("percent_done".into(), finite(p.percent_done));
+        m.insert("uptime_s".into(), finite(p.uptime_s));
+        m.insert("checkpoint_age_s".into(), finite(p.checkpoint_age_s));
+        m.insert("done_at_unix_s".into(), finite(p.done_at_unix_s));
     }
     v
 }
@@ -256,10 +301,20 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             n(s.dt_s, 3)
         ),
         format!(
-            "speed       {} steps/s, ETA {}, {} threads",
+            "speed       {} steps/s over the last {} s of stepping, ETA {} (done at {}), {} threads",
             format::rate(s.steps_per_second),
+            n(s.rate_window_s, 2),
             format::duration(s.eta_s),
+            format::clock_time(progress(s).done_at_unix_s, format::unix_now()),
             s.threads
+        ),
+        format!(
+            "process     started {} (up {}), CPU {} cores, memory {}, {} threads",
+            format::clock_time(s.started_unix_s, format::unix_now()),
+            format::duration(progress(s).uptime_s),
+            n(s.cpu_cores, 2),
+            format::bytes(s.memory_bytes),
+            s.process_threads
         ),
         format!(
             "wall        {} m/s (set {} m/s)",
@@ -320,16 +375,35 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             n(s.record_particles_rate_hz, 2)
         ),
         format!(
-            "checkpoint  every {} s (0: none), last at step {}",
+            "checkpoint  every {} s (0: none), last at step {} ({})",
             n(s.checkpoint_every_s, 3),
-            s.last_checkpoint_step
+            s.last_checkpoint_step,
+            if s.last_checkpoint_unix_s.is_finite() {
+                format!("{} ago", format::duration(progress(s).checkpoint_age_s))
+            } else {
+                "none written by this run yet".to_string()
+            }
         ),
         format!(
-            "recording   {}, {} events",
-            if s.recording != 0 { "on" } else { "off" },
-            s.events
+            "recording   {}, {} events, {} free on its disk",
+            if s.recording != 0 {
+                format!("on, {}", format::bytes(s.recording_bytes))
+            } else {
+                "off".to_string()
+            },
+            s.events,
+            format::bytes(s.free_disk_bytes)
         ),
     ];
+    for (what, path) in [
+        ("log file   ", s.log_path.as_str()),
+        ("recording  ", s.recording_path.as_str()),
+        ("checkpoint ", s.checkpoint_path.as_str()),
+    ] {
+        if !path.is_empty() {
+            lines.push(format!("{what} {path}"));
+        }
+    }
     for t in s.error_targets_in_use() {
         let name = lsc_shared::fields::CATALOGUE
             .get(t.catalogue_index as usize)
@@ -362,13 +436,31 @@ mod tests {
             scene: lsc_shared::protocol::Text::new("demo"),
             ..StatusFrame::default()
         };
+        let mut s = s;
+        s.recording_path = lsc_shared::protocol::Text::new(
+            "/home/researcher/.local/state/lsc/demo-20261217-045100.mcap",
+        );
+        s.checkpoint_path = lsc_shared::protocol::Text::new("/tmp/demo.checkpoint.json");
         let text = status_text("demo", &s);
         assert!(text.contains("state       paused"), "{text}");
+        // Paths in full (the issue: they never appeared).
+        assert!(
+            text.contains(
+                "recording   /home/researcher/.local/state/lsc/demo-20261217-045100.mcap"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains("checkpoint  /tmp/demo.checkpoint.json"),
+            "{text}"
+        );
         let v = status_json("demo", &s);
         assert_eq!(v["state"], "paused");
         assert_eq!(v["daemon"], "demo");
         assert_eq!(v["header"]["sim_time_s"], 1.5);
         assert!(v["kinetic_energy_j"].is_null());
+        assert_eq!(v["checkpoint_path"], "/tmp/demo.checkpoint.json");
+        assert!(v.get("memory_bytes").is_some() && v.get("reserved_process").is_none());
     }
 
     #[test]
@@ -385,5 +477,21 @@ mod tests {
         assert_eq!((r.command, r.count), (Command::Step.code(), 20));
         let r = request_of(&CtlCommand::Rewind).expect("rewind");
         assert_eq!(r.command, Command::Rewind.code());
+        // The daemon's rules (the issue: fields 0 refused here, status 0.1 passed).
+        let rate = |stream, value: &str| {
+            request_of(&CtlCommand::Set {
+                what: SetCommand::PublishRate {
+                    stream,
+                    value: value.into(),
+                },
+            })
+        };
+        let r = rate(crate::cli::RateStream::Fields, "0").expect("fields off");
+        assert_eq!((r.value, r.count), (0.0, 2));
+        let e = rate(crate::cli::RateStream::Status, "0.1").expect_err("status 0.1");
+        assert_eq!(
+            e.message,
+            "publish-rate status = 0.1 Hz: allowed 0.2 to 100 Hz (never off)"
+        );
     }
 }

@@ -24,6 +24,12 @@ pub enum Action {
     OpenEditor,
     /// Live: write a checkpoint.
     Checkpoint,
+    /// Live: go back to the last good checkpoint (the way out of a guard trip).
+    Rewind,
+    /// Heat maps: colour only bulk cells, or every cell.
+    ToggleBulk,
+    /// Log overlay: scroll this many rows towards older lines (negative: newer).
+    LogScroll(isize),
     /// Live, while paused: take a few steps.
     Step,
     /// Show the next field in the heat map.
@@ -67,6 +73,8 @@ pub enum Mode {
 
 /// Seconds a seek key jumps in a replay.
 pub const SEEK_STEP_S: f64 = 10.0;
+/// Rows PgUp/PgDn scroll the log overlay.
+pub const LOG_PAGE_ROWS: isize = 10;
 
 /// The action of `key` in `mode`, if any.
 pub fn action_for(key: KeyEvent, mode: Mode) -> Option<Action> {
@@ -78,7 +86,16 @@ pub fn action_for(key: KeyEvent, mode: Mode) -> Option<Action> {
         return Some(Action::Quit);
     }
     match mode {
-        Mode::Help | Mode::Log => Some(Action::Close),
+        Mode::Log => match key.code {
+            KeyCode::PageUp => Some(Action::LogScroll(LOG_PAGE_ROWS)),
+            KeyCode::PageDown => Some(Action::LogScroll(-LOG_PAGE_ROWS)),
+            KeyCode::Up | KeyCode::Char('k') => Some(Action::LogScroll(1)),
+            KeyCode::Down | KeyCode::Char('j') => Some(Action::LogScroll(-1)),
+            KeyCode::Home | KeyCode::Char('g') => Some(Action::LogScroll(isize::MAX / 2)),
+            KeyCode::End | KeyCode::Char('G') => Some(Action::LogScroll(-(isize::MAX / 2))),
+            _ => Some(Action::Close),
+        },
+        Mode::Help => Some(Action::Close),
         Mode::Editor => match key.code {
             KeyCode::Esc => Some(Action::Close),
             KeyCode::Enter => Some(Action::EditorSubmit),
@@ -101,6 +118,8 @@ pub fn action_for(key: KeyEvent, mode: Mode) -> Option<Action> {
             }
             KeyCode::Char('e') => Some(Action::OpenEditor),
             KeyCode::Char('c') => Some(Action::Checkpoint),
+            KeyCode::Char('R') => Some(Action::Rewind),
+            KeyCode::Char('b') => Some(Action::ToggleBulk),
             KeyCode::Char('s') => Some(Action::Step),
             KeyCode::Char('f') | KeyCode::Tab => Some(Action::NextField),
             KeyCode::Char('F') | KeyCode::BackTab => Some(Action::PreviousField),
@@ -132,6 +151,7 @@ pub const KEYS: &[(&str, &str, &str)] = &[
     ),
     ("e", "edit wall velocity, end time, rates…", "—"),
     ("c", "write a checkpoint", "—"),
+    ("R", "rewind to the last good checkpoint", "—"),
     ("s", "take 100 steps (while paused)", "—"),
     ("← / →", "—", "back / forward 10 s"),
     ("Home / End", "—", "start / end"),
@@ -140,7 +160,8 @@ pub const KEYS: &[(&str, &str, &str)] = &[
     ("1 … 0", "field φ θx σxx σyy σzz τ P μ γ̇ v_x", "same"),
     ("v", "next profile: θx(y) φ(y) v_x(y) h(y)", "same"),
     ("↑ / ↓", "profile height up / down one cell", "same"),
-    ("L", "the whole event log", "same"),
+    ("b", "heat map: bulk cells only / all cells", "same"),
+    ("L", "the whole event log (PgUp/PgDn scroll)", "same"),
     ("?", "this help", "same"),
     ("q, Esc", "detach (the daemon keeps running)", "quit"),
 ];

@@ -1,7 +1,8 @@
 //! `lsc demo`: start the demo daemon in the background unless it runs, so that the client can
 //! attach to it. `lscd` is looked for beside this executable first, then on `PATH`; it runs in
 //! its own process group (a Ctrl-C in this terminal does not reach it) with its output in a log
-//! file, recording to an MCAP file next to the log.
+//! file, recording to an MCAP file and checkpointing to a file next to the log, all three named
+//! with the start's time stamp (the next demo does not overwrite this one's checkpoint).
 
 use crate::client::Client;
 use crate::failure::Failure;
@@ -25,6 +26,19 @@ pub struct Launched {
     pub log: PathBuf,
     /// Its recording.
     pub recording: PathBuf,
+    /// Its checkpoint.
+    pub checkpoint: PathBuf,
+}
+
+/// The log, recording and checkpoint of a demo daemon `name` started at `t`, in `dir`: one
+/// time stamp for the three.
+pub fn demo_files(dir: &Path, name: &str, t: SystemTime) -> (PathBuf, PathBuf, PathBuf) {
+    let base = format!("{name}-{}", stamp(t));
+    (
+        dir.join(format!("{base}.log")),
+        dir.join(format!("{base}.mcap")),
+        dir.join(format!("{base}.checkpoint.json")),
+    )
 }
 
 /// `lscd` beside the running executable, else on `PATH`.
@@ -99,9 +113,7 @@ pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Fail
     let dir = state_dir();
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::other(format!("{}: cannot create it: {e}", dir.display())))?;
-    let base = format!("{name}-{}", stamp(SystemTime::now()));
-    let log = dir.join(format!("{base}.log"));
-    let recording = dir.join(format!("{base}.mcap"));
+    let (log, recording, checkpoint) = demo_files(&dir, name, SystemTime::now());
     let out = std::fs::File::create(&log)
         .map_err(|e| Failure::other(format!("{}: cannot create it: {e}", log.display())))?;
     let err = out
@@ -113,6 +125,8 @@ pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Fail
             "run", "--preset", "demo", "--name", name, "--linger", "--record",
         ])
         .arg(&recording)
+        .arg("--checkpoint")
+        .arg(&checkpoint)
         .stdin(Stdio::null())
         .stdout(out)
         .stderr(err)
@@ -121,9 +135,10 @@ pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Fail
         .map_err(|e| Failure::other(format!("cannot start {}: {e}", lscd.display())))?;
     let pid = child.id();
     eprintln!(
-        "lsc: started the demo daemon (pid {pid}): {} run --preset demo --name {name} --linger --record {}",
+        "lsc: started the demo daemon (pid {pid}): {} run --preset demo --name {name} --linger --record {} --checkpoint {}",
         lscd.display(),
-        recording.display()
+        recording.display(),
+        checkpoint.display()
     );
     eprintln!("lsc: its log: {}", log.display());
     // Reap it if it ends while this client runs (no zombie that looks alive).
@@ -140,6 +155,7 @@ pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Fail
                 pid,
                 log,
                 recording,
+                checkpoint,
             }));
         }
         if exited.load(Ordering::Relaxed) {
@@ -169,5 +185,18 @@ mod tests {
         let t = UNIX_EPOCH + Duration::from_secs(1_765_600_000);
         assert_eq!(stamp(t), "20251213-042640");
         assert_eq!(stamp(UNIX_EPOCH), "19700101-000000");
+    }
+
+    #[test]
+    fn a_demo_s_files_share_its_time_stamp() {
+        // The issue: demo.checkpoint.json had none, so the next demo overwrote it.
+        let t = UNIX_EPOCH + Duration::from_secs(1_765_600_000);
+        let (log, rec, ckpt) = demo_files(Path::new("/s"), "demo", t);
+        assert_eq!(log, PathBuf::from("/s/demo-20251213-042640.log"));
+        assert_eq!(rec, PathBuf::from("/s/demo-20251213-042640.mcap"));
+        assert_eq!(
+            ckpt,
+            PathBuf::from("/s/demo-20251213-042640.checkpoint.json")
+        );
     }
 }

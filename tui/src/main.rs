@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use lsc_tui::app::{App, SourceKind};
-use lsc_tui::cli::{Cli, CliCommand};
+use lsc_tui::cli::{Cli, CliCommand, ViewOptions};
 use lsc_tui::client::{Client, LIST_STATUS_WAIT, nobody_running};
 use lsc_tui::failure::Failure;
 use lsc_tui::palette::Palette;
@@ -25,9 +25,15 @@ fn main() -> ExitCode {
 }
 
 fn dispatch(cli: Cli) -> Result<(), Failure> {
-    cli.view.check().map_err(Failure::rejected)?;
-    let palette = Palette::detect(cli.view.mono);
-    let fps = cli.view.fps;
+    let view = match &cli.command {
+        Some(
+            CliCommand::Attach { view, .. }
+            | CliCommand::Replay { view, .. }
+            | CliCommand::Demo { view, .. },
+        ) => view.or(&cli.view),
+        _ => cli.view.clone(),
+    };
+    view.check().map_err(Failure::rejected)?;
     match cli.command {
         Some(CliCommand::List { json }) => {
             let text = ctl::list(json)?;
@@ -42,14 +48,14 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             print!("{text}");
             Ok(())
         }
-        Some(CliCommand::Attach { name }) => attach(&name, palette, fps, None),
-        Some(CliCommand::Demo { name }) => {
+        Some(CliCommand::Attach { name, .. }) => attach(&name, &view, None),
+        Some(CliCommand::Demo { name, .. }) => {
             let client = Client::new()?;
             let launched = launch::ensure_demo(&client, &name)?;
             drop(client);
-            attach(&name, palette, fps, launched)
+            attach(&name, &view, launched)
         }
-        Some(CliCommand::Replay { file, speed }) => {
+        Some(CliCommand::Replay { file, speed, .. }) => {
             if !SPEEDS.contains(&speed) {
                 return Err(Failure::rejected(format!(
                     "--speed = {speed}: allowed one of {}",
@@ -59,13 +65,18 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             let recording =
                 Recording::open(&file).map_err(|e| Failure::rejected(format!("FILE = {e}")))?;
             let name = file.display().to_string();
-            let app = App::new(SourceKind::Replay { file: name }, palette);
+            let app = App::new(
+                SourceKind::Replay { file: name },
+                Palette::detect(view.mono),
+            );
             let handle = source::spawn(move || Ok(ReplaySource::new(recording, speed)));
-            run::interactive(app, handle, fps).map_err(Failure::other)
+            run::interactive(app, handle, &view)
+                .map(|_| ())
+                .map_err(Failure::other)
         }
         None => {
             let name = choose_daemon()?;
-            attach(&name, palette, fps, None)
+            attach(&name, &view, None)
         }
     }
 }
@@ -125,8 +136,7 @@ fn choose_daemon() -> Result<String, Failure> {
 
 fn attach(
     name: &str,
-    palette: Palette,
-    fps: f64,
+    view: &ViewOptions,
     launched: Option<launch::Launched>,
 ) -> Result<(), Failure> {
     {
@@ -137,24 +147,31 @@ fn attach(
         SourceKind::Live {
             daemon: name.to_string(),
         },
-        palette,
+        Palette::detect(view.mono),
     );
     if let Some(l) = &launched {
         app.note(
             f64::NAN,
             format!(
-                "started lscd (pid {}); log {} · recording {}",
+                "started lscd (pid {}); log {} · recording {} · checkpoint {}",
                 l.pid,
                 l.log.display(),
-                l.recording.display()
+                l.recording.display(),
+                l.checkpoint.display()
             ),
             false,
         );
     }
     let daemon = name.to_string();
     let handle = source::spawn(move || LiveSource::new(&daemon));
-    run::interactive(app, handle, fps).map_err(Failure::other)?;
-    eprintln!("lsc: detached from daemon {name}; it keeps running (`lsc ctl {name} stop` ends it)");
+    let app = run::interactive(app, handle, view).map_err(Failure::other)?;
+    if app.daemon_stopped {
+        eprintln!("lsc: daemon {name} stopped");
+    } else {
+        eprintln!(
+            "lsc: detached from daemon {name}; it keeps running (`lsc ctl {name} stop` ends it)"
+        );
+    }
     if let Some(l) = launched {
         eprintln!(
             "lsc: demo log {} · recording {} (replay it with `lsc replay {}`)",

@@ -4,6 +4,7 @@
 //! stays responsive over a slow SSH link. Generic over the ratatui backend.
 
 use crate::app::App;
+use crate::cli::ViewOptions;
 use crate::input::action_for;
 use crate::source::{SourceHandle, Update};
 use crate::views;
@@ -65,13 +66,13 @@ pub async fn run_loop<B, S>(
     app: &mut App,
     source: &mut SourceHandle,
     keys: &mut S,
-    fps: f64,
+    view: &ViewOptions,
 ) -> Result<(), String>
 where
     B: Backend,
     S: Stream<Item = io::Result<TermEvent>> + Unpin,
 {
-    let mut render = tokio::time::interval(Duration::from_secs_f64(1.0 / fps));
+    let mut render = tokio::time::interval(Duration::from_secs_f64(1.0 / view.fps()));
     render.set_missed_tick_behavior(MissedTickBehavior::Skip);
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     tick.set_missed_tick_behavior(MissedTickBehavior::Skip);
@@ -134,6 +135,12 @@ where
                         .map_err(|e| format!("terminal: {e}"))?;
                     dirty = false;
                 }
+                if app.take_bell() && !view.quiet {
+                    // BEL: the terminal (or tmux) rings or flags the window.
+                    let mut out = io::stdout();
+                    let _ = io::Write::write_all(&mut out, b"\x07");
+                    let _ = io::Write::flush(&mut out);
+                }
             }
         }
         if app.quit {
@@ -143,8 +150,12 @@ where
 }
 
 /// Take over the terminal (raw mode, alternate screen; restored on exit and on panic), run the
-/// loop on a tokio runtime, give the terminal back.
-pub fn interactive(mut app: App, mut source: SourceHandle, fps: f64) -> Result<(), String> {
+/// loop on a tokio runtime, give the terminal back; returns the app as it was at the end.
+pub fn interactive(
+    mut app: App,
+    mut source: SourceHandle,
+    view: &ViewOptions,
+) -> Result<App, String> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -156,8 +167,8 @@ pub fn interactive(mut app: App, mut source: SourceHandle, fps: f64) -> Result<(
         &mut app,
         &mut source,
         &mut keys,
-        fps,
+        view,
     ));
     ratatui::restore();
-    result
+    result.map(|()| app)
 }

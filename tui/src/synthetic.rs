@@ -23,6 +23,15 @@ pub const WALL_VELOCITY_M_S: f64 = 0.05;
 pub const END_TIME_S: f64 = 10.0;
 /// Simulated time at which the walls start (the filling has settled), s.
 pub const WALLS_START_S: f64 = 1.0;
+/// Wall clock at which the synthetic daemon started, s since the epoch (2025-12-06 05:46:40 UTC).
+pub const STARTED_UNIX_S: f64 = 1_765_000_000.0;
+/// Where the synthetic daemon records and checkpoints (long, as under a home directory).
+pub const RECORDING_PATH: &str = "/home/researcher/.local/state/lsc/demo-20251206-054640.mcap";
+/// Its checkpoint.
+pub const CHECKPOINT_PATH: &str =
+    "/home/researcher/.local/state/lsc/demo-20251206-054640.checkpoint.json";
+/// Its log.
+pub const LOG_PATH: &str = "/home/researcher/.local/state/lsc/demo-20251206-054640.log";
 
 fn erf(x: f64) -> f64 {
     // Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7): plenty for a picture.
@@ -67,9 +76,10 @@ pub fn status(t: f64, seq: u64) -> StatusFrame {
         recording: 1,
         dt_s: 2e-5,
         end_time_s: END_TIME_S,
-        steps_per_second: 8100.0,
+        // A little noise on the rate and a decay of the filling's energy, for the sparklines.
+        steps_per_second: 8100.0 + 300.0 * (3.0 * t).sin(),
         eta_s: (END_TIME_S - t).max(0.0) * 2.0e-5_f64.recip() / 8100.0,
-        kinetic_energy_j: 3.1e-6,
+        kinetic_energy_j: 3.1e-6 * (1.0 + 4.0 * (-t).exp()),
         max_overlap_fraction: 0.008,
         contacts: 21_004,
         spheres: 3_600,
@@ -94,6 +104,17 @@ pub fn status(t: f64, seq: u64) -> StatusFrame {
         last_checkpoint_step: 0,
         events: 0,
         scene: Text::new("demo"),
+        started_unix_s: STARTED_UNIX_S,
+        rate_window_s: 30.0,
+        cpu_cores: 1.9,
+        memory_bytes: 212_000_000,
+        process_threads: 23,
+        recording_bytes: (400_000.0 * t) as u64,
+        free_disk_bytes: 48_300_000_000,
+        last_checkpoint_unix_s: STARTED_UNIX_S + 60.0,
+        recording_path: Text::new(RECORDING_PATH),
+        checkpoint_path: Text::new(CHECKPOINT_PATH),
+        log_path: Text::new(LOG_PATH),
         ..StatusFrame::default()
     }
 }
@@ -256,12 +277,18 @@ pub fn events() -> Vec<EventFrame> {
         ),
         event(
             4,
-            6.0,
-            EventKind::WallVelocity,
-            "wall velocity 0.050 → 0.050 m/s",
+            5.0,
+            EventKind::Checkpoint,
+            &format!("checkpoint (on request) at step 250000, t = 5.000000 s: {CHECKPOINT_PATH}"),
         ),
         event(
             5,
+            6.0,
+            EventKind::WallVelocity,
+            "wall velocity 0.04 → 0.05 m/s (walls at ∓0.025 m/s)",
+        ),
+        event(
+            6,
             END_TIME_S,
             EventKind::Finished,
             "reached the end time 10 s",

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::screen;
+use common::{check_snapshot, draw};
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use lsc_tui::app::{App, SourceKind};
 use lsc_tui::input::{KEYS, Mode, action_for};
@@ -19,42 +19,6 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 const SIZES: [(u16, u16); 2] = [(80, 24), (160, 48)];
-
-fn draw(app: &App, w: u16, h: u16) -> String {
-    let mut terminal = Terminal::new(TestBackend::new(w, h)).expect("test terminal");
-    terminal.draw(|f| views::draw(f, app)).expect("draw");
-    screen(terminal.backend().buffer())
-}
-
-fn check_snapshot(name: &str, text: &str) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/snapshots")
-        .join(format!("{name}.txt"));
-    if std::env::var_os("LSC_UPDATE_SNAPSHOTS").is_some() {
-        std::fs::create_dir_all(path.parent().expect("dir")).expect("snapshot dir");
-        std::fs::write(&path, text).expect("write snapshot");
-        return;
-    }
-    let expected = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e} (create it with LSC_UPDATE_SNAPSHOTS=1)\n{text}",
-            path.display()
-        )
-    });
-    if expected != text {
-        let diff: Vec<String> = expected
-            .lines()
-            .zip(text.lines())
-            .enumerate()
-            .filter(|(_, (a, b))| a != b)
-            .map(|(i, (a, b))| format!("line {i}:\n  want {a:?}\n  got  {b:?}"))
-            .collect();
-        panic!(
-            "{name} differs from its snapshot:\n{}\nscreen:\n{text}",
-            diff.join("\n")
-        );
-    }
-}
 
 fn key(app: &mut App, code: KeyCode) {
     if let Some(a) = action_for(KeyEvent::new(code, KeyModifiers::NONE), app.mode) {
@@ -73,8 +37,16 @@ fn live(palette: Palette, t: f64) -> App {
         up: true,
         reason: "connected to daemon demo".into(),
     });
-    app.apply(Update::Status(Box::new(synthetic::status(t, 1))));
+    // A history: statuses from the start to `t`.
+    for i in 0..=(t * 10.0) as u64 {
+        app.apply(Update::Status(Box::new(synthetic::status(
+            i as f64 / 10.0,
+            i + 1,
+        ))));
+    }
     app.apply(Update::Fields(Box::new(synthetic::fields(t, 1, 24, 12))));
+    // Five minutes after the synthetic daemon started.
+    app.now_unix_s = synthetic::STARTED_UNIX_S + 300.0;
     for e in synthetic::events()
         .into_iter()
         .filter(|e| e.header.sim_time_s <= t)
@@ -106,14 +78,7 @@ fn live_screen_shows_status_heat_map_profiles_details_and_events() {
                 "wall 0.050 m/s",
             ]
         } else {
-            [
-                "demo",
-                "running",
-                "t 6.00/10.0 s",
-                "st/s",
-                "ETA",
-                "V 0.050 m/s",
-            ]
+            ["demo", "running", "t 6.00/10.0 s", "st/s", "ETA", "V 0.050"]
         };
         for part in parts {
             assert!(first.contains(part), "{part} missing from {first:?}");
@@ -123,14 +88,14 @@ fn live_screen_shows_status_heat_map_profiles_details_and_events() {
             "θx(y)",
             "surface h(y) · depression 4.0 mm",
             "KE 3.1e-6 J",
-            "filling settled",
+            "wall velocity 0.04 → 0.05 m/s",
             "space pause",
             "q detach",
         ] {
             assert!(text.contains(part), "{part:?} missing at {w}×{h}:\n{text}");
         }
         assert!(
-            text.contains("θx band 0.500 ± 0.015 rad") || text.contains("band θx 0.500±0.015 rad"),
+            text.contains("θx band 0.500±0.015") || text.contains("θx 0.500±0.015"),
             "headline average missing at {w}×{h}:\n{text}"
         );
         // The band outline, and half-block cells of the map.
@@ -182,7 +147,7 @@ fn field_and_profile_keys_change_the_views() {
     key(&mut app, KeyCode::Char('3'));
     let text = draw(&app, 80, 24);
     assert!(text.contains("σxx stress xx"), "{text}");
-    assert!(text.contains(" Pa "), "{text}");
+    assert!(text.contains("334 Pa"), "{text}");
     key(&mut app, KeyCode::Char('0'));
     key(&mut app, KeyCode::Char('v'));
     key(&mut app, KeyCode::Char('v'));
@@ -232,7 +197,7 @@ fn editor_shows_parameters_and_refuses_bad_input() {
             "edit parameters",
             "wall velocity V (m/s)",
             "end time (s)",
-            "fields rate (Hz)",
+            "fields rate (0: off) (Hz)",
             "not a number",
         ] {
             assert!(text.contains(part), "{part:?} missing at {w}×{h}:\n{text}");
@@ -291,7 +256,7 @@ fn replay_app(source: &mut ReplaySource, palette: Palette) -> App {
 #[test]
 fn replay_of_a_fixture_recording_uses_the_same_views_with_a_timeline() {
     let recording = fixture();
-    assert_eq!(recording.counts(), [101, 11, 0, 5]);
+    assert_eq!(recording.counts(), [101, 11, 0, 6]);
     assert!((recording.duration_s() - 10.0).abs() < 1e-6);
     for (w, h) in SIZES {
         let mut source = ReplaySource::new(recording.clone(), 1.0);
@@ -319,7 +284,7 @@ fn replay_of_a_fixture_recording_uses_the_same_views_with_a_timeline() {
             "{timeline}"
         );
         assert!(text.contains("φ packing fraction"), "{text}");
-        assert!(text.contains("averaging window opened"), "{text}");
+        assert!(text.contains("wall velocity 0.04 → 0.05"), "{text}");
         assert!(
             !text.contains("reached the end time"),
             "a future event shown:\n{text}"
@@ -461,12 +426,12 @@ fn the_whole_event_log_opens_over_the_views() {
     key(&mut app, KeyCode::Char('L'));
     assert_eq!(app.mode, Mode::Log);
     let text = draw(&app, 80, 24);
-    assert!(text.contains("event log · 36 lines"), "{text}");
+    assert!(text.contains("event log · 37 lines"), "{text}");
     assert!(
-        text.contains("note 29") && text.contains("note 10"),
+        text.contains("note 29") && text.contains("note 12"),
         "{text}"
     );
-    assert!(!text.contains("note 9 "), "{text}");
+    assert!(!text.contains("note 11 "), "{text}");
     key(&mut app, KeyCode::Char(' '));
     assert_eq!(app.mode, Mode::Normal);
 }

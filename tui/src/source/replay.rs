@@ -15,6 +15,9 @@ use lsc_shared::record::{
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// The first bytes of every MCAP file.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
 /// Playback speeds, slowest first.
 pub const SPEEDS: [f64; 7] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
 
@@ -25,13 +28,72 @@ struct Track<T> {
     items: Vec<T>,
 }
 
+/// Wall time of a stretch in which the run did not step (paused, halted, finished and
+/// lingering) that the replay keeps: the rest of the stretch is skipped, so the timeline and
+/// the seek keys move through the run, not through the time it sat still.
+pub const IDLE_KEPT_S: f64 = 2.0;
+
+/// The replay's clock: wall time of the run from its first message, with the stretches in
+/// which it did not step cut to [`IDLE_KEPT_S`] each.
+#[derive(Debug, Clone, Default)]
+struct PlayClock {
+    t0: u64,
+    /// Stretches (first and last log time, ns) of consecutive status frames of one step that
+    /// last longer than [`IDLE_KEPT_S`].
+    idle: Vec<(u64, u64)>,
+}
+
+impl PlayClock {
+    /// The clock of a recording whose first message is at `t0` and whose status frames are
+    /// `status` (log time, frame), in time order.
+    fn new(t0: u64, status: &[(u64, StatusFrame)]) -> Self {
+        let keep = (IDLE_KEPT_S * 1e9) as u64;
+        let mut idle = Vec::new();
+        let mut i = 0;
+        while i < status.len() {
+            let step = status[i].1.header.step;
+            let mut j = i;
+            while j + 1 < status.len() && status[j + 1].1.header.step == step {
+                j += 1;
+            }
+            let (a, b) = (status[i].0, status[j].0);
+            if b.saturating_sub(a) > keep {
+                idle.push((a, b));
+            }
+            i = j + 1;
+        }
+        Self { t0, idle }
+    }
+
+    /// Seconds on the replay's clock of log time `t`.
+    fn seconds(&self, t: u64) -> f64 {
+        let keep = IDLE_KEPT_S * 1e9;
+        let mut cut = 0.0;
+        for &(a, b) in &self.idle {
+            if t <= a {
+                break;
+            }
+            let len = (b - a) as f64;
+            if t >= b {
+                cut += len - keep;
+            } else {
+                // Inside the stretch: squeezed into the part kept.
+                let into = (t - a) as f64;
+                cut += into - into * keep / len;
+                break;
+            }
+        }
+        (t.saturating_sub(self.t0) as f64 - cut) * 1e-9
+    }
+}
+
 impl<T> Track<T> {
-    fn sort(items: Vec<(u64, T)>, t0: u64) -> Self {
+    fn sort(items: Vec<(u64, T)>, clock: &PlayClock) -> Self {
         let mut items = items;
         items.sort_by_key(|(t, _)| *t);
         let (times, items) = items
             .into_iter()
-            .map(|(t, x)| (t.saturating_sub(t0) as f64 * 1e-9, x))
+            .map(|(t, x)| (clock.seconds(t), x))
             .unzip();
         Self { times, items }
     }
@@ -70,6 +132,11 @@ impl Recording {
 
     /// Decode a recording held in memory (`file` names it in messages).
     pub fn from_bytes(file: &str, bytes: &[u8]) -> Result<Self, String> {
+        if !bytes.starts_with(MCAP_MAGIC) {
+            return Err(format!(
+                "{file}: not an MCAP file (it does not start with the MCAP magic bytes); give a recording of `lscd run --record FILE.mcap`"
+            ));
+        }
         let stream = mcap::MessageStream::new(bytes)
             .map_err(|e| format!("{file}: not an MCAP recording: {e}"))?;
         let mut problems = Vec::new();
@@ -123,6 +190,8 @@ impl Recording {
         };
         let t0 = all().min().unwrap_or(0);
         let t1 = all().max().unwrap_or(0);
+        status.sort_by_key(|(t, _)| *t);
+        let clock = PlayClock::new(t0, &status);
         let daemon = metadata_daemon(bytes).unwrap_or_else(|| {
             let s = &status[0].1;
             s.scene.as_str().to_string()
@@ -130,16 +199,16 @@ impl Recording {
         Ok(Self {
             file: file.to_string(),
             daemon,
-            status: Track::sort(status, t0),
-            fields: Track::sort(fields, t0),
-            particles: Track::sort(particles, t0),
-            events: Track::sort(events, t0),
-            duration_s: t1.saturating_sub(t0) as f64 * 1e-9,
+            status: Track::sort(status, &clock),
+            fields: Track::sort(fields, &clock),
+            particles: Track::sort(particles, &clock),
+            events: Track::sort(events, &clock),
+            duration_s: clock.seconds(t1),
             problems,
         })
     }
 
-    /// Length, s (wall clock of the run).
+    /// Length, s (wall clock of the run, stretches without steps cut to [`IDLE_KEPT_S`]).
     pub fn duration_s(&self) -> f64 {
         self.duration_s
     }
@@ -261,7 +330,8 @@ impl ReplaySource {
         self.last = Instant::now();
         let mut out = vec![Update::Reset];
         let r = &self.recording;
-        if let Some(s) = r.status.latest_until(self.at_s) {
+        // Before the first status (an event may come first): the first status.
+        if let Some(s) = r.status.latest_until(self.at_s).or(r.status.items.first()) {
             out.push(Update::Status(Box::new(*s)));
         }
         if let Some(f) = r.fields.latest_until(self.at_s) {

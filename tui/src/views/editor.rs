@@ -1,8 +1,10 @@
 //! The parameter editor (`e`): the parameters the daemon accepts with their values in effect, the
-//! value being typed, and the outcome (refused input, or the daemon's reply).
+//! value being typed (checked at every key by the daemon's rule, marked when it would be
+//! refused), what is allowed now, and the outcome (refused input, or the daemon's reply).
 
 use crate::app::App;
-use crate::params::PARAMETERS;
+use crate::format;
+use crate::params::{PARAMETERS, run_now};
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -24,13 +26,22 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         let current = app.status.map_or(f64::NAN, |s| p.current(&s));
         let selected = i == app.editor.selected;
         let value = if selected {
-            Span::styled(
-                format!("{}▏", app.editor.input),
-                Style::default().add_modifier(Modifier::REVERSED),
-            )
+            let style = if app.editor.problem.is_some() {
+                Style::default()
+                    .fg(Color::Red)
+                    .add_modifier(Modifier::REVERSED | Modifier::BOLD)
+            } else {
+                Style::default().add_modifier(Modifier::REVERSED)
+            };
+            let mark = if app.editor.problem.is_some() {
+                " ✗"
+            } else {
+                ""
+            };
+            Span::styled(format!("{}▏{mark}", app.editor.input), style)
         } else {
             Span::raw(if current.is_finite() && current.abs() < 1e300 {
-                format!("{current}")
+                format::short(current)
             } else {
                 "—".to_string()
             })
@@ -43,7 +54,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         };
         lines.push(Line::from(vec![
             Span::styled(
-                format!("{marker}{:<40}", format!("{} ({})", p.label, p.unit)),
+                format!("{marker}{:<40}", format!("{} ({})", p.label, p.unit())),
                 style,
             ),
             value,
@@ -53,9 +64,14 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let p = PARAMETERS[app.editor.selected];
     lines.push(Line::from(format!(
         " allowed: {}",
-        p.allowed.describe(p.unit)
+        p.setting.allowed(run_now(app.status.as_ref()))
     )));
-    if let Some((m, bad)) = &app.editor.message {
+    if let Some(problem) = &app.editor.problem {
+        lines.push(Line::from(Span::styled(
+            format!(" ✗ {problem}"),
+            Style::default().fg(Color::Red),
+        )));
+    } else if let Some((m, bad)) = &app.editor.message {
         let style = if *bad {
             Style::default()
                 .fg(Color::Yellow)

@@ -1,10 +1,14 @@
 //! Heat map of one cell field over the y–z plane (y across, z up), with the shear band outlined
 //! and a labelled scale. Colour: one character holds two rows of cells (`▀`, upper cell in the
 //! foreground, lower in the background). Monochrome: one glyph of the ramp per character.
+//!
+//! By default only bulk cells (φ ≥ [`BULK_MIN_PACKING_FRACTION`], the analysis's own threshold)
+//! are coloured and set the scale: the near-empty cells at the surface would swamp it (an
+//! inertial number of 1e18 there, 1e-3 in the bed); `b` shows every cell.
 
 use crate::format;
 use crate::palette::{Palette, RAMP};
-use lsc_shared::fields::FieldsFrame;
+use lsc_shared::fields::{BULK_MIN_PACKING_FRACTION, FieldsFrame};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -93,6 +97,27 @@ pub struct HeatMap<'a> {
     pub palette: Palette,
     /// The surrounding block (its title is set here).
     pub block: Block<'a>,
+    /// Colour only bulk cells (φ ≥ [`BULK_MIN_PACKING_FRACTION`]).
+    pub bulk_only: bool,
+}
+
+/// `values` with the cells that are not bulk (φ below [`BULK_MIN_PACKING_FRACTION`] or unknown)
+/// set to NaN; as they are when the frame has no packing fraction.
+pub fn bulk_cells(frame: &FieldsFrame, values: &[f32]) -> Vec<f32> {
+    let Some(phi) = frame.get("packing_fraction") else {
+        return values.to_vec();
+    };
+    values
+        .iter()
+        .zip(phi.value)
+        .map(|(&v, &p)| {
+            if f64::from(p) >= BULK_MIN_PACKING_FRACTION {
+                v
+            } else {
+                f32::NAN
+            }
+        })
+        .collect()
 }
 
 impl Widget for HeatMap<'_> {
@@ -105,11 +130,18 @@ impl Widget for HeatMap<'_> {
                 .render(inner, buf);
             return;
         };
-        let Some(values) = frame.get(self.field) else {
+        let Some(field) = frame.get(self.field) else {
             self.block.render(area, buf);
             return;
         };
-        let (unit, scale) = display_unit(values.entry.unit);
+        let (unit, scale) = display_unit(field.entry.unit);
+        let masked;
+        let cells: &[f32] = if self.bulk_only {
+            masked = bulk_cells(frame, field.value);
+            &masked
+        } else {
+            field.value
+        };
         let window = format!(
             "window {}–{} s",
             format::number(frame.header.window_from_s, 3),
@@ -117,7 +149,7 @@ impl Widget for HeatMap<'_> {
         );
         let title = Line::from(vec![
             Span::styled(
-                format!(" {} ", values.entry.label),
+                format!(" {} ", field.entry.label),
                 Style::default().add_modifier(Modifier::BOLD),
             ),
             Span::raw(format!(
@@ -126,10 +158,18 @@ impl Widget for HeatMap<'_> {
             )),
         ]);
         let top = visible_top(frame);
-        let range = visible_range(frame, values.value, top);
+        let range = visible_range(frame, cells, top);
+        let which = if self.bulk_only {
+            format!("φ≥{BULK_MIN_PACKING_FRACTION} ")
+        } else {
+            "all ".to_string()
+        };
         let scale_line = match range {
             Some((lo, hi)) => {
-                let mut spans = vec![Span::raw(format!(" {} ", format::number(lo * scale, 3)))];
+                let mut spans = vec![Span::raw(format!(
+                    " {which}{} ",
+                    format::number(lo * scale, 3)
+                ))];
                 for k in 0..6 {
                     let x = k as f64 / 5.0;
                     spans.push(if self.palette.is_mono() {
@@ -182,7 +222,7 @@ impl Widget for HeatMap<'_> {
             let z = z1 - (r as f64 + 0.5) / rows as f64 * (z1 - z0);
             let iy = cell_of(y_edges, y)?;
             let iz = cell_of(z_edges, z)?;
-            let v = *values.value.get(iz * ny + iy)?;
+            let v = *cells.get(iz * ny + iy)?;
             v.is_finite().then(|| (f64::from(v) - lo) / span)
         };
         for cy in 0..plot.height {

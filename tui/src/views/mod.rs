@@ -1,25 +1,29 @@
 //! Drawing: the whole screen from an [`App`], nothing else (no state, no I/O). Laid out for 80×24
-//! at least and growing with the terminal: status line, heat map, two profiles, details, event
-//! log, the replay timeline, the key line; help and editor as overlays.
+//! at least and growing with the terminal: status line, heat map, two profiles (at least 5
+//! rows), the history sparklines, details, event log, the replay timeline, the key line; help,
+//! editor and the whole log as overlays.
 
 mod editor;
 mod events;
 mod heatmap;
 mod help;
+mod history;
 mod profile;
 mod status;
 mod timeline;
 
-pub use heatmap::{HeatMap, band_edges, range};
+pub use events::wrap;
+pub use heatmap::{HeatMap, band_edges, bulk_cells, range};
+pub use history::bars as history_bars;
 pub use profile::points as profile_points;
 
 use crate::app::{App, HEATMAP_FIELDS, Profile};
 use crate::input::Mode;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout};
-use ratatui::style::{Modifier, Style};
+use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::Line;
-use ratatui::widgets::{Block, Paragraph};
+use ratatui::widgets::{Block, Borders, Paragraph};
 
 /// Shown where fields would be before the first fields frame.
 pub const NO_FIELDS: &str =
@@ -31,19 +35,34 @@ pub const LIVE_KEYS: &str =
 /// The key line of a replay.
 pub const REPLAY_KEYS: &str =
     " space play · ←/→ 10 s · n/p event · +/- speed · f field · ? help · q quit";
+/// The key line once the daemon has stopped.
+pub const STOPPED_KEYS: &str =
+    " the daemon stopped · L the whole log · f field · v profile · ? help · q quit";
 
 /// Draw the screen.
 pub fn draw(f: &mut Frame, app: &App) {
     let area = f.area();
     let replay = app.is_replay();
     let h = area.height;
-    let profile_rows = (h / 4).max(6);
+    // 80×24: header 1, heat map 7, profiles 8 (5 rows of plot), history 2, details 2, log 3,
+    // keys 1 (a replay's timeline takes a row of the map); the heat map takes what grows.
+    let profile_rows = if h >= 40 { h / 4 } else { 8 };
     let log_rows = if h >= 40 { h / 6 } else { 3 };
-    let [header, heat, profiles, details, log, timeline, keys] = Layout::vertical([
+    let [
+        header,
+        heat,
+        profiles,
+        history_area,
+        details,
+        log,
+        timeline,
+        keys,
+    ] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Min(5),
         Constraint::Length(profile_rows),
-        Constraint::Length(status::details_rows(app)),
+        Constraint::Length(history::rows(h)),
+        Constraint::Length(status::details_rows(app, area.width)),
         Constraint::Length(log_rows),
         Constraint::Length(u16::from(replay)),
         Constraint::Length(1),
@@ -58,7 +77,8 @@ pub fn draw(f: &mut Frame, app: &App) {
             frame: app.fields.as_ref(),
             field,
             palette: app.palette,
-            block: Block::bordered(),
+            block: Block::new().borders(Borders::TOP),
+            bulk_only: app.bulk_only,
         },
         heat,
     );
@@ -75,19 +95,43 @@ pub fn draw(f: &mut Frame, app: &App) {
     profile::draw(f, left, app.fields.as_ref(), app.profile, row);
     profile::draw(f, right, app.fields.as_ref(), second, row);
 
+    history::draw(f, app, history_area);
     f.render_widget(Paragraph::new(status::details(app, area.width)), details);
     f.render_widget(
-        Paragraph::new(events::lines(app, usize::from(log_rows))),
+        Paragraph::new(events::lines(
+            app,
+            usize::from(log_rows),
+            usize::from(area.width),
+            0,
+        )),
         log,
     );
     if replay {
         timeline::draw(app, timeline, f.buffer_mut());
     }
-    let keys_text = if replay { REPLAY_KEYS } else { LIVE_KEYS };
-    f.render_widget(
-        Paragraph::new(Line::from(keys_text).style(Style::default().add_modifier(Modifier::DIM))),
-        keys,
-    );
+    let keys_line = match &app.flash {
+        Some((text, bad, _)) => {
+            let style = if *bad {
+                Style::default()
+                    .fg(Color::Yellow)
+                    .add_modifier(Modifier::BOLD)
+            } else {
+                Style::default().fg(Color::Green)
+            };
+            Line::from(format!(" {text}")).style(style)
+        }
+        None => {
+            let text = if replay {
+                REPLAY_KEYS
+            } else if app.daemon_stopped {
+                STOPPED_KEYS
+            } else {
+                LIVE_KEYS
+            };
+            Line::from(text).style(Style::default().add_modifier(Modifier::DIM))
+        }
+    };
+    f.render_widget(Paragraph::new(keys_line), keys);
     match app.mode {
         Mode::Help => help::draw(f, area),
         Mode::Log => events::draw_overlay(f, app, area),

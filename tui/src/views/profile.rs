@@ -10,7 +10,7 @@ use ratatui::layout::Rect;
 use ratatui::style::{Color, Style};
 use ratatui::symbols::Marker;
 use ratatui::text::Line;
-use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph};
+use ratatui::widgets::{Axis, Block, Borders, Chart, Dataset, GraphType, Paragraph};
 
 /// Points (y in mm, value in display units) of `profile`, its title and unit.
 pub fn points(
@@ -69,7 +69,8 @@ pub fn points(
 
 /// Draw `profile` of `frame` into `area`.
 pub fn draw(f: &mut Frame, area: Rect, frame: Option<&FieldsFrame>, profile: Profile, row: usize) {
-    let block = Block::bordered();
+    // The title on the top border only: at 80×24 the plot keeps five rows of eight.
+    let block = Block::new().borders(Borders::TOP);
     let Some(frame) = frame else {
         f.render_widget(
             Paragraph::new(super::NO_FIELDS)

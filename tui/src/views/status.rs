@@ -1,10 +1,10 @@
-//! The status line at the top (who, state, time, speed, ETA, wall velocity) and the details under
-//! the profiles (energy, overlap, contacts, averaging window, headline averages with their
-//! standard errors).
+//! The status line at the top (who, state, time, speed, ETA and when the run will be done, wall
+//! velocity) and the details under the history (overlap, contacts, averaging window; the daemon
+//! process: start, CPU, memory, threads, recording size, free disk, checkpoint age).
 
 use crate::app::{App, SourceKind};
 use crate::format;
-use lsc_shared::protocol::RunState;
+use lsc_shared::protocol::{RunState, StatusFrame};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 
@@ -19,30 +19,44 @@ fn state_style(state: RunState) -> Style {
     }
 }
 
-/// The top line, in short forms when `width` is too narrow for the long one.
+/// The top line, in short forms when `width` is too narrow for the long one. Its pieces have
+/// fixed widths, so that it keeps its shape as the digits change.
 pub fn header(app: &App, width: u16) -> Line<'static> {
-    for level in 0..2 {
+    for level in 0..3 {
         let line = header_in(app, level);
         if line.width() <= usize::from(width) {
             return line;
         }
     }
-    header_in(app, 2)
+    header_in(app, 3)
 }
 
-/// The top line at `level` of brevity: 0 long, 1 short forms, 2 also without the client's name
-/// and the step rate.
+/// The top line at `level` of brevity: 0 long, 1 short forms, 2 also without "done at" and the
+/// wall velocity, 3 also without the client's name. Steps per second stay at every level.
 fn header_in(app: &App, level: u8) -> Line<'static> {
     let short = level >= 1;
     let dot = || Span::raw(" · ");
-    let mut spans = vec![Span::styled(
-        if level >= 2 { "" } else { " lsc" },
-        Style::default().add_modifier(Modifier::BOLD),
-    )];
+    let mut spans = Vec::new();
+    if !short {
+        spans.push(Span::styled(
+            " lsc",
+            Style::default().add_modifier(Modifier::BOLD),
+        ));
+        spans.push(dot());
+    } else {
+        spans.push(Span::raw(" "));
+    }
     match &app.kind {
         SourceKind::Live { daemon } => {
-            spans.push(if level >= 2 { Span::raw(" ") } else { dot() });
             spans.push(Span::raw(daemon.clone()));
+            if app.daemon_stopped && !app.connected {
+                spans.push(dot());
+                spans.push(Span::styled("stopped", state_style(RunState::Stopping)));
+                spans.push(Span::raw(
+                    " — the daemon has exited; its last frames stay (q quits)",
+                ));
+                return Line::from(spans);
+            }
             if !app.connected {
                 spans.push(dot());
                 spans.push(Span::styled(
@@ -56,7 +70,7 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
             }
         }
         SourceKind::Replay { .. } => {
-            spans.push(Span::raw(" replay · "));
+            spans.push(Span::raw("replay · "));
             let daemon = app.timeline.as_ref().map_or("", |t| t.daemon.as_str());
             spans.push(Span::raw(daemon.to_string()));
         }
@@ -68,38 +82,58 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
     };
     let state = s.run_state();
     spans.push(dot());
-    spans.push(Span::styled(state.name().to_string(), state_style(state)));
+    spans.push(Span::styled(
+        format!("{:<8}", state.name()),
+        state_style(state),
+    ));
     spans.push(dot());
     let digits = if short { 3 } else { 4 };
+    let w = digits + 1;
     spans.push(Span::raw(format!(
-        "t {}{}{} s",
+        "t {:>w$}{}{:<w$} s",
         format::number(s.header.sim_time_s, digits),
         if short { "/" } else { " / " },
         format::number(s.end_time_s, digits)
     )));
     spans.push(dot());
-    if level < 2 {
-        let steps = if short { "st/s" } else { "steps/s" };
-        spans.push(Span::raw(format!(
-            "{} {steps}",
-            format::rate(s.steps_per_second)
-        )));
-        spans.push(dot());
-    }
+    let steps = if short { "st/s" } else { "steps/s" };
+    spans.push(Span::raw(format!(
+        "{:>6} {steps}",
+        format::rate(s.steps_per_second)
+    )));
     if !(short && app.is_replay()) {
-        spans.push(Span::raw(format!("ETA {}", format::duration(s.eta_s))));
         spans.push(dot());
+        spans.push(Span::raw(format!("ETA {:>8}", format::duration(s.eta_s))));
+        let running = matches!(state, RunState::Running | RunState::Filling);
+        if level < 2 && !app.is_replay() {
+            let done = if running && s.eta_s.is_finite() {
+                format::clock_time(app.now_unix_s + s.eta_s, app.now_unix_s)
+            } else {
+                "--:--".to_string()
+            };
+            spans.push(Span::raw(if short {
+                format!(" → {done}")
+            } else {
+                format!(" (done at {done})")
+            }));
+        }
     }
-    let wall = format::fixed(s.wall_velocity_m_s, 3);
-    let target = format::fixed(s.target_wall_velocity_m_s, 3);
-    let name = if short { "V" } else { "wall" };
-    spans.push(Span::raw(
-        if wall == target || !s.target_wall_velocity_m_s.is_finite() {
-            format!("{name} {wall} m/s")
-        } else {
-            format!("{name} {wall} → {target} m/s")
-        },
-    ));
+    if level < 2 {
+        spans.push(dot());
+        let wall = format::fixed(s.wall_velocity_m_s, 3);
+        let target = format::fixed(s.target_wall_velocity_m_s, 3);
+        let (name, unit) = if short { ("V", "") } else { ("wall", " m/s") };
+        spans.push(Span::raw(
+            if wall == target || !s.target_wall_velocity_m_s.is_finite() {
+                format!("{name} {wall}{unit}")
+            } else {
+                format!("{name} {wall} → {target}{unit}")
+            },
+        ));
+    }
+    if level >= 3 {
+        spans.remove(0);
+    }
     // Late: three status intervals (at least 3 s) without one.
     let interval = if s.status_rate_hz > 0.0 {
         1.0 / s.status_rate_hz
@@ -116,9 +150,9 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
     Line::from(spans)
 }
 
-/// Rows of the details: two, and a third for the error targets and the steady-state check
-/// when the daemon reports either.
-pub fn details_rows(app: &App) -> u16 {
+/// Rows of the details: two (the run, the daemon process and its files), and a third for the
+/// error targets and the steady-state check when the daemon reports either.
+pub fn details_rows(app: &App, _width: u16) -> u16 {
     2 + u16::from(
         app.status
             .as_ref()
@@ -128,7 +162,7 @@ pub fn details_rows(app: &App) -> u16 {
 
 /// The `--until-error` targets (current → target standard error, projected time) and the
 /// steady-state verdict of the averaging window, if the daemon reports any.
-pub fn targets_line(s: &lsc_shared::protocol::StatusFrame) -> Option<String> {
+pub fn targets_line(s: &StatusFrame) -> Option<String> {
     let mut parts: Vec<String> = s
         .error_targets_in_use()
         .iter()
@@ -162,8 +196,56 @@ pub fn targets_line(s: &lsc_shared::protocol::StatusFrame) -> Option<String> {
     (!parts.is_empty()).then(|| format!(" {}", parts.join(" · ")))
 }
 
-/// The lines of details (see [`details_rows`]), in a short form when `width` is below 120
-/// columns.
+/// The daemon process and its files: start, CPU, memory, threads, recording size, free disk,
+/// the last checkpoint's age at wall clock `now` (s since the epoch; `short`: the compact form
+/// of 80 columns).
+pub fn process_line(s: &StatusFrame, now: f64, short: bool) -> String {
+    let mut parts = Vec::new();
+    // At 80 columns the start and uptime are left to `lsc list` and `lsc ctl N status`.
+    if s.started_unix_s.is_finite() && !short {
+        parts.push(format!(
+            "started {} (up {})",
+            format::clock_time(s.started_unix_s, now),
+            format::duration(now - s.started_unix_s)
+        ));
+    }
+    if s.cpu_cores.is_finite() {
+        parts.push(format!("CPU {:.1}", s.cpu_cores));
+    }
+    if s.memory_bytes > 0 {
+        parts.push(format!(
+            "{}{}",
+            if short { "" } else { "memory " },
+            format::bytes(s.memory_bytes)
+        ));
+    }
+    if s.process_threads > 0 {
+        parts.push(format!(
+            "{} thr{}",
+            s.process_threads,
+            if short { "" } else { "eads" }
+        ));
+    }
+    if s.recording != 0 && !s.recording_path.as_str().is_empty() {
+        parts.push(format!("rec {}", format::bytes(s.recording_bytes)));
+    }
+    if s.free_disk_bytes > 0 {
+        parts.push(format!("{} free", format::bytes(s.free_disk_bytes)));
+    }
+    parts.push(if s.last_checkpoint_unix_s.is_finite() {
+        format!(
+            "ckpt {} ago",
+            format::duration((now - s.last_checkpoint_unix_s).max(0.0))
+        )
+    } else {
+        "no ckpt yet".to_string()
+    });
+    format!(" {}", parts.join(" · "))
+}
+
+/// The lines of details (see [`details_rows`]): the run (energy, overlap, contacts, grains, the
+/// averaging window; the band's averages are in the history's labels), then the daemon process
+/// and its files; short forms below 120 columns.
 pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
     let short = width < 120;
     let Some(s) = app.status else {
@@ -174,49 +256,50 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
         .map(|p| format!(" · {} of {} grains sent", p.count, p.total))
         .unwrap_or_default();
     let particles = if short { String::new() } else { particles };
-    let first = format!(
-        " KE {} J · overlap max {} % R · {} contacts · {} grains{particles}{}",
-        format::number(s.kinetic_energy_j, 2),
-        format::number(100.0 * s.max_overlap_fraction, 2),
-        s.contacts,
-        s.grains,
-        if s.recording != 0 && !app.is_replay() {
-            " · recording"
-        } else {
-            ""
-        }
-    );
-    if short {
-        let e = |v: f64, err: f64| format::with_error(v, err, 3).replace(" ± ", "±");
-        let second = format!(
-            " band θx {} rad · φ {} · μ {} · avg {}–{} s",
-            e(s.theta_x_band_rad, s.theta_x_band_error_rad),
-            e(s.packing_fraction_band, s.packing_fraction_band_error),
-            e(
-                s.friction_coefficient_band,
-                s.friction_coefficient_band_error
-            ),
+    let first = if short {
+        format!(
+            " overlap {} % R · {} contacts · {} grains · avg {}–{} s{}",
+            format::number(100.0 * s.max_overlap_fraction, 2),
+            s.contacts,
+            s.grains,
             format::number(s.averaging_from_s, 3),
             format::number(s.averaging_from_s + s.averaged_time_s, 3),
-        );
-        let mut lines = vec![Line::from(first), Line::from(second)];
-        lines.extend(targets_line(&s).map(Line::from));
-        return lines;
-    }
-    let second = format!(
-        " avg {}–{} s ({} samples) · θx band {} rad · φ band {} · μ band {}",
-        format::number(s.averaging_from_s, 3),
-        format::number(s.averaging_from_s + s.averaged_time_s, 3),
-        s.averaging_samples,
-        format::with_error(s.theta_x_band_rad, s.theta_x_band_error_rad, 3),
-        format::with_error(s.packing_fraction_band, s.packing_fraction_band_error, 3),
-        format::with_error(
-            s.friction_coefficient_band,
-            s.friction_coefficient_band_error,
-            3
-        ),
-    );
-    let mut lines = vec![Line::from(first), Line::from(second)];
+            recording(app, &s)
+        )
+    } else {
+        format!(
+            " KE {} J · overlap max {} % R · {} contacts · {} grains{particles} · avg {}–{} s ({} samples){}",
+            format::number(s.kinetic_energy_j, 2),
+            format::number(100.0 * s.max_overlap_fraction, 2),
+            s.contacts,
+            s.grains,
+            format::number(s.averaging_from_s, 3),
+            format::number(s.averaging_from_s + s.averaged_time_s, 3),
+            s.averaging_samples,
+            recording(app, &s)
+        )
+    };
+    let mut lines = vec![Line::from(first)];
+    lines.push(Line::from(if app.is_replay() {
+        format!(
+            " scene {} · {} spheres · dt {} s · {} threads",
+            s.scene.as_str(),
+            s.spheres,
+            format::number(s.dt_s, 3),
+            s.threads
+        )
+    } else {
+        process_line(&s, app.now_unix_s, short)
+    }));
     lines.extend(targets_line(&s).map(Line::from));
     lines
+}
+
+/// " · recording" while the daemon records and runs (not in a replay, not once it stopped).
+fn recording(app: &App, s: &StatusFrame) -> &'static str {
+    if s.recording != 0 && !app.is_replay() && !app.daemon_stopped {
+        " · recording"
+    } else {
+        ""
+    }
 }

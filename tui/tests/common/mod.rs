@@ -203,3 +203,72 @@ pub fn screen(buffer: &ratatui::buffer::Buffer) -> String {
     }
     out
 }
+
+/// The screen of `app` drawn at `w`×`h` by the real views into a TestBackend.
+pub fn draw(app: &lsc_tui::app::App, w: u16, h: u16) -> String {
+    let mut terminal =
+        ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).expect("test terminal");
+    terminal
+        .draw(|f| lsc_tui::views::draw(f, app))
+        .expect("draw");
+    screen(terminal.backend().buffer())
+}
+
+/// `text` with every local clock time `HH:MM` written `hh:mm` (they depend on the time zone of
+/// the machine running the test); replay positions such as `0:06` stay.
+pub fn without_clock_times(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = c.clone();
+    for i in 0..c.len().saturating_sub(4) {
+        let digit = |k: usize| c[k].is_ascii_digit();
+        let before = i == 0 || !digit(i - 1);
+        let after = i + 5 >= c.len() || !digit(i + 5);
+        if before
+            && after
+            && digit(i)
+            && digit(i + 1)
+            && c[i + 2] == ':'
+            && digit(i + 3)
+            && digit(i + 4)
+        {
+            out[i] = 'h';
+            out[i + 1] = 'h';
+            out[i + 3] = 'm';
+            out[i + 4] = 'm';
+        }
+    }
+    out.into_iter().collect()
+}
+
+/// Compare `text` (clock times masked) with its snapshot `tests/snapshots/NAME.txt`; rewrite
+/// the snapshots with `LSC_UPDATE_SNAPSHOTS=1` after a deliberate change (and read the diff).
+pub fn check_snapshot(name: &str, text: &str) {
+    let text = without_clock_times(text);
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/snapshots")
+        .join(format!("{name}.txt"));
+    if std::env::var_os("LSC_UPDATE_SNAPSHOTS").is_some() {
+        std::fs::create_dir_all(path.parent().expect("dir")).expect("snapshot dir");
+        std::fs::write(&path, &text).expect("write snapshot");
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (create it with LSC_UPDATE_SNAPSHOTS=1)\n{text}",
+            path.display()
+        )
+    });
+    if expected != text {
+        let diff: Vec<String> = expected
+            .lines()
+            .zip(text.lines())
+            .enumerate()
+            .filter(|(_, (a, b))| a != b)
+            .map(|(i, (a, b))| format!("line {i}:\n  want {a:?}\n  got  {b:?}"))
+            .collect();
+        panic!(
+            "{name} differs from its snapshot:\n{}\nscreen:\n{text}",
+            diff.join("\n")
+        );
+    }
+}
