@@ -101,7 +101,12 @@ impl Setting {
             ),
             Self::EndTime if now.sim_time_s.is_finite() => format!(
                 "a time after now ({} s) and at most {} s",
-                number(now.sim_time_s),
+                // Six digits: the time moves on while the message is read.
+                number(
+                    format!("{:.5e}", now.sim_time_s)
+                        .parse()
+                        .unwrap_or(now.sim_time_s)
+                ),
                 number(MAX_END_TIME_S)
             ),
             Self::EndTime => format!("a time after now and at most {} s", number(MAX_END_TIME_S)),
