@@ -159,6 +159,18 @@ class StatusFrame(ctypes.Structure):
         ("error_target_count", ctypes.c_uint32),
         ("steady_state", ctypes.c_uint32),
         ("steady_state_drift", ctypes.c_double),
+        ("started_unix_s", ctypes.c_double),
+        ("rate_window_s", ctypes.c_double),
+        ("cpu_cores", ctypes.c_double),
+        ("memory_bytes", ctypes.c_uint64),
+        ("process_threads", ctypes.c_uint32),
+        ("reserved_process", ctypes.c_uint32),
+        ("recording_bytes", ctypes.c_uint64),
+        ("free_disk_bytes", ctypes.c_uint64),
+        ("last_checkpoint_unix_s", ctypes.c_double),
+        ("recording_path", Text),
+        ("checkpoint_path", Text),
+        ("log_path", Text),
     ]
 
     def state_name(self):
