@@ -236,8 +236,11 @@ fn a_recording_of_the_real_daemon_replays_with_the_same_views() {
         s.contains("φ packing fraction") && s.contains('⏸') && s.contains('●')
     });
     // The last events of the run (the walls' start, or the step chosen for the shear just after).
+    // (Events wrap: the walls' start may show only as its second line.)
     assert!(
-        screen.contains("filling settled") || screen.contains("time step for the shear phase"),
+        screen.contains("filling settled")
+            || screen.contains("started at ∓")
+            || screen.contains("time step for the shear phase"),
         "no event of the run:\n{screen}"
     );
     // Back to the start: no fields yet, the first status.
@@ -281,7 +284,12 @@ fn lsc_demo_starts_the_daemon_in_the_background_and_attaches() {
             .next()
             .is_some_and(|l| l.contains(&name) && (l.contains("filling") || l.contains("running")))
     });
-    assert!(screen.contains("started lscd (pid"), "{screen}");
+    assert!(screen.contains("connected to daemon"), "{screen}");
+    // The start-up line wraps over more than the event pane's lines: L shows the whole log.
+    tmux.keys("L");
+    let screen = tmux.wait_for("the whole event log", 10, |s| {
+        s.contains("started lscd (pid")
+    });
     // Its log and recording are where it said, under $XDG_STATE_HOME/lsc.
     let files: Vec<String> = std::fs::read_dir(dir.join("lsc"))
         .expect("state dir")
@@ -296,12 +304,14 @@ fn lsc_demo_starts_the_daemon_in_the_background_and_attaches() {
     let log = named(".log").unwrap_or_else(|| panic!("no log in {files:?}"));
     let recording = named(".mcap").unwrap_or_else(|| panic!("no recording in {files:?}"));
     assert!(log.ends_with(".log"), "{log}");
-    // (The line names the log under the state directory; it is cut at 80 columns.)
+    // The overlay names the log under the state directory in full.
     assert!(
-        screen.contains(&format!("log {}/lsc/", dir.display())),
+        screen.contains(&format!("log: {}/lsc/{log}", dir.display())),
         "{screen}"
     );
-    // q detaches; the daemon runs on.
+    // Any key closes the log; q detaches; the daemon runs on.
+    tmux.keys("Escape");
+    tmux.wait_for("the log closed", 10, |s| !s.contains("started lscd (pid"));
     tmux.keys("q");
     let deadline = Instant::now() + Duration::from_secs(5);
     while tmux.alive() {
