@@ -14,6 +14,7 @@
 //! [`RunningAverage::averages`] whenever the current values ± errors are wanted.
 
 pub mod average;
+pub mod ball_cut;
 pub mod band;
 pub mod fields;
 pub mod grid;

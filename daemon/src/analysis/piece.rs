@@ -22,6 +22,7 @@
 //! inclusion–exclusion, as for whole spheres, so the shares of one piece over the cells of a
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
+use super::ball_cut::{HalfSpace, cut_ball_volume};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -123,7 +124,7 @@ pub fn piece_block_overlap_volumes(
     nodes.reserve(nodes_y * z_edges.len());
     for &b in z_edges {
         for &a in y_edges {
-            nodes.push(quadrant.value(a, b, rule()));
+            nodes.push(quadrant.value(a, b));
         }
     }
     let whole = quadrant.volume;
@@ -228,9 +229,50 @@ impl<'a> Quadrants<'a> {
         }
     }
 
-    /// Volume of the piece with y > a and z > b, m³, integrating each part with `rule` (pairs
-    /// from [`rule`]).
-    fn value(&self, a: f64, b: f64, rule: &[(f64, f64)]) -> f64 {
+    /// Volume of the piece with y > a and z > b, m³: in closed form ([`cut_ball_volume`]) when
+    /// the piece has at most one plane of its own and the configuration is not within 1e-8 R of
+    /// a degenerate one, else by the quadrature of [`Self::integrated`].
+    fn value(&self, a: f64, b: f64) -> f64 {
+        if a >= self.y_range[1] || b >= self.z_range[1] {
+            return 0.0;
+        }
+        let y_cut = a > self.y_range[0];
+        let z_cut = b > self.z_range[0];
+        if !y_cut && !z_cut {
+            return self.volume;
+        }
+        let p = self.piece;
+        let (r, v) = (p.radius, p.axis);
+        let mut cuts = [HalfSpace {
+            normal: v,
+            offset: 0.0,
+        }; 4];
+        let mut count = 0;
+        let mut push = |normal: [f64; 3], offset: f64| {
+            cuts[count] = HalfSpace { normal, offset };
+            count += 1;
+        };
+        if p.slab[0] > -r {
+            push(v, p.slab[0]);
+        }
+        if p.slab[1] < r {
+            push(v.map(|x| -x), -p.slab[1]);
+        }
+        if y_cut {
+            push([0.0, 1.0, 0.0], a - p.centre[1]);
+        }
+        if z_cut {
+            push([0.0, 0.0, 1.0], b - p.centre[2]);
+        }
+        match cut_ball_volume(r, &cuts[..count]) {
+            Some(volume) => volume.clamp(0.0, self.volume),
+            None => self.integrated(a, b, rule()),
+        }
+    }
+
+    /// [`Self::value`] by quadrature: each part of the slab between the integrand's kinks with
+    /// `rule` (pairs from [`rule`]).
+    fn integrated(&self, a: f64, b: f64, rule: &[(f64, f64)]) -> f64 {
         if a >= self.y_range[1] || b >= self.z_range[1] {
             return 0.0;
         }
@@ -415,7 +457,7 @@ pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 
 /// Area of the disc of radius² `rho2` centred at the origin on the side `n·p > d` of a line
 /// at distance `d` (|n| = 1), m².
-fn segment_area(rho2: f64, d: f64) -> f64 {
+pub(crate) fn segment_area(rho2: f64, d: f64) -> f64 {
     let q = rho2 - d * d;
     if q <= 0.0 {
         return if d < 0.0 { PI * rho2 } else { 0.0 };
@@ -426,7 +468,7 @@ fn segment_area(rho2: f64, d: f64) -> f64 {
 
 /// Area of the disc of radius² `rho2` at the origin with `p·(1, 0) > d1` and `p·n2 > d2`
 /// (|n2| = 1), m².
-fn two_line_area(rho2: f64, d1: f64, n2: [f64; 2], d2: f64) -> f64 {
+pub(crate) fn two_line_area(rho2: f64, d1: f64, n2: [f64; 2], d2: f64) -> f64 {
     let n1 = [1.0, 0.0];
     if d1 * d1 >= rho2 {
         return if d1 < 0.0 {
@@ -515,10 +557,10 @@ pub(crate) fn rectangle_volume(
 ) -> f64 {
     let rule = substituted_rule(points);
     let q = Quadrants::new(piece);
-    (q.value(y[0], z[0], &rule) - q.value(y[1], z[0], &rule))
-        - (q.value(y[0], z[1], &rule) - q.value(y[1], z[1], &rule))
+    (q.integrated(y[0], z[0], &rule) - q.integrated(y[1], z[0], &rule))
+        - (q.integrated(y[0], z[1], &rule) - q.integrated(y[1], z[1], &rule))
 }
 
 #[cfg(test)]
 #[path = "piece_tests.rs"]
-mod tests;
+pub(crate) mod tests;

@@ -2,22 +2,22 @@ use super::*;
 use crate::analysis::overlap::sphere_prism_overlap_volume;
 
 /// splitmix64: deterministic pseudo-random numbers.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
-    fn unit(&mut self) -> f64 {
+    pub(crate) fn unit(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+    pub(crate) fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
     }
     /// A random unit vector; one in four is a coordinate axis or lies in a coordinate plane
     /// (the degenerate orientations of the slices).
-    fn axis(&mut self) -> [f64; 3] {
+    pub(crate) fn axis(&mut self) -> [f64; 3] {
         let mut v = loop {
             let v = [
                 self.range(-1.0, 1.0),
@@ -149,23 +149,26 @@ fn piece_node_values_converge() {
     // The production rule against 64 points per part, on caps of random poses and nodes.
     let mut rng = Rng(23);
     let fine = substituted_rule(64);
-    let coarse = substituted_rule(12);
-    let (mut worst, mut worst_coarse): (f64, f64) = (0.0, 0.0);
+    let coarse = substituted_rule(10);
+    let (mut worst, mut worst_coarse, mut closed_form): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for _ in 0..4000 {
         let r = 1.0;
         let lo = rng.range(-0.2, 0.95);
         let piece = SpherePiece::new([0.0; 3], r, rng.axis(), [lo, r]).expect("piece");
         let q = Quadrants::new(&piece);
         let (a, b) = (rng.range(-1.1, 1.1), rng.range(-1.1, 1.1));
-        let reference = q.value(a, b, &fine);
+        let reference = q.integrated(a, b, &fine);
         let whole = 4.0 / 3.0 * PI;
-        worst = worst.max((q.value(a, b, rule()) - reference).abs() / whole);
-        worst_coarse = worst_coarse.max((q.value(a, b, &coarse) - reference).abs() / whole);
+        worst = worst.max((q.integrated(a, b, rule()) - reference).abs() / whole);
+        worst_coarse = worst_coarse.max((q.integrated(a, b, &coarse) - reference).abs() / whole);
+        closed_form = closed_form.max((q.value(a, b) - reference).abs() / whole);
     }
     eprintln!(
-        "node values: {POINTS} points {worst:e}, 10 points {worst_coarse:e} of the sphere's volume"
+        "node values: {POINTS} points {worst:e}, 10 points {worst_coarse:e}, closed form \
+         {closed_form:e} of the sphere's volume"
     );
     assert!(worst < 1e-12, "{worst:e}");
+    assert!(closed_form < 1e-12, "closed form {closed_form:e}");
 }
 
 #[test]

@@ -1,0 +1,112 @@
+use super::*;
+use crate::analysis::piece::tests::Rng;
+
+const BALL: f64 = 4.0 * PI / 3.0;
+
+fn cut(normal: [f64; 3], offset: f64) -> HalfSpace {
+    let n = norm(normal);
+    HalfSpace {
+        normal: normal.map(|x| x / n),
+        offset,
+    }
+}
+
+fn close(got: Option<f64>, want: f64) {
+    let got = got.expect("a closed form");
+    assert!((got - want).abs() < 1e-14 * BALL, "{got} vs {want}");
+}
+
+#[test]
+fn analytic_cuts() {
+    let (x, y, z) = ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+    let minus = |v: [f64; 3]| v.map(|c: f64| -c);
+    close(cut_ball_volume(1.0, &[]), BALL);
+    // A cap of height h: π h² (3 − h) / 3, also on a ball of radius 2 (× 8).
+    let cap = |d: f64| PI * (1.0 - d) * (1.0 - d) * (2.0 + d) / 3.0;
+    for d in [-0.7, -0.2, 0.0, 0.3, 0.9] {
+        close(cut_ball_volume(1.0, &[cut([1.0, 2.0, -0.5], d)]), cap(d));
+        close(cut_ball_volume(2.0, &[cut(y, 2.0 * d)]), 8.0 * cap(d));
+    }
+    // Half, quarter and eighth of the ball.
+    close(cut_ball_volume(1.0, &[cut(x, 0.0)]), BALL / 2.0);
+    close(
+        cut_ball_volume(1.0, &[cut(x, 0.0), cut(y, 0.0)]),
+        BALL / 4.0,
+    );
+    close(
+        cut_ball_volume(1.0, &[cut(x, 0.0), cut(y, 0.0), cut(z, 0.0)]),
+        BALL / 8.0,
+    );
+    // A wedge through the centre whose normals are π − α apart opens by α: α / 2π of the ball.
+    let alpha: f64 = 1.1;
+    close(
+        cut_ball_volume(
+            1.0,
+            &[cut(y, 0.0), cut([0.0, -alpha.cos(), alpha.sin()], 0.0)],
+        ),
+        BALL * alpha / (2.0 * PI),
+    );
+    // Slab |x| ≤ 1/2: π (1 − 1/12); disjoint caps left by three planes; nothing left.
+    close(
+        cut_ball_volume(1.0, &[cut(x, -0.5), cut(minus(x), -0.5)]),
+        PI * (1.0 - 1.0 / 12.0),
+    );
+    close(
+        cut_ball_volume(1.0, &[cut(x, -0.75), cut(y, -0.75), cut(z, -0.75)]),
+        BALL - 3.0 * cap(0.75),
+    );
+    close(
+        cut_ball_volume(1.0, &[cut(x, 0.5), cut(minus(x), -0.3)]),
+        0.0,
+    );
+    close(cut_ball_volume(1.0, &[cut(x, 1.5)]), 0.0);
+    close(cut_ball_volume(1.0, &[cut(x, -1.5), cut(z, -2.0)]), BALL);
+    // Beyond three planes, or exactly degenerate: the caller integrates.
+    let four = [cut(x, 0.0), cut(y, 0.0), cut(z, 0.0), cut(minus(x), -0.5)];
+    assert_eq!(cut_ball_volume(1.0, &four), None);
+    let s = 0.5f64.sqrt();
+    // The line of two planes tangent to the sphere.
+    assert_eq!(cut_ball_volume(1.0, &[cut(x, s), cut(y, s)]), None);
+}
+
+/// Monte Carlo volume of the unit ball inside `cuts` with `n` points, and its standard error.
+fn monte_carlo(rng: &mut Rng, cuts: &[HalfSpace], n: usize) -> (f64, f64) {
+    let mut hits = 0usize;
+    for _ in 0..n {
+        let p = [
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        ];
+        if dot(p, p) <= 1.0 && cuts.iter().all(|c| dot(c.normal, p) >= c.offset) {
+            hits += 1;
+        }
+    }
+    // The error of a count of k hits is taken as √(k + 1): a tiny volume may get no hit.
+    let n = n as f64;
+    (8.0 * hits as f64 / n, 8.0 * (hits as f64 + 1.0).sqrt() / n)
+}
+
+#[test]
+fn random_cuts_match_monte_carlo() {
+    // Any branch or Euler-characteristic error is of order one; Monte Carlo at 2e5 points
+    // resolves 1e-2 of the ball.
+    let mut rng = Rng(7);
+    let mut closed = 0;
+    for case in 0..300 {
+        let planes = 1 + case % 3;
+        let cuts: Vec<HalfSpace> = (0..planes)
+            .map(|_| cut(rng.axis(), rng.range(-0.9, 0.7)))
+            .collect();
+        let Some(v) = cut_ball_volume(1.0, &cuts) else {
+            continue;
+        };
+        closed += 1;
+        let (mc, se) = monte_carlo(&mut rng, &cuts, 200_000);
+        assert!(
+            (v - mc).abs() < 5.0 * se,
+            "case {case}: {cuts:?}: closed form {v}, Monte Carlo {mc} ± {se}"
+        );
+    }
+    assert!(closed > 290, "{closed} of 300 in closed form");
+}
