@@ -22,7 +22,7 @@
 //! inclusion–exclusion, as for whole spheres, so the shares of one piece over the cells of a
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
-use super::ball_cut::{HalfSpace, cut_ball_volume};
+use super::ball_cut::CutBall;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -189,6 +189,9 @@ struct Quadrants<'a> {
     z_range: [f64; 2],
     /// In the slice basis (e1 along the y line's normal, e2 = v × e1): the z line's normal.
     z_normal: [f64; 2],
+    /// For a piece with one plane of its own (a cap): the directions of that plane, y and z,
+    /// and the plane's offset from the centre, m.
+    closed_form: Option<(CutBall, f64)>,
 }
 
 impl<'a> Quadrants<'a> {
@@ -211,12 +214,25 @@ impl<'a> Quadrants<'a> {
         } else {
             [0.0, 1.0]
         };
+        let r = piece.radius;
+        let own = match (piece.slab[0] > -r, piece.slab[1] < r) {
+            (true, false) => Some((v, piece.slab[0])),
+            (false, true) => Some((v.map(|x| -x), -piece.slab[1])),
+            _ => None,
+        };
+        let closed_form = own.map(|(normal, offset)| {
+            (
+                CutBall::new(&[normal, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+                offset,
+            )
+        });
         Self {
             piece,
             volume: piece.volume(),
             y_range: piece.extent(1),
             z_range: piece.extent(2),
             z_normal,
+            closed_form,
         }
     }
 
@@ -229,9 +245,9 @@ impl<'a> Quadrants<'a> {
         }
     }
 
-    /// Volume of the piece with y > a and z > b, m³: in closed form ([`cut_ball_volume`]) when
-    /// the piece has at most one plane of its own and the configuration is not within 1e-8 R of
-    /// a degenerate one, else by the quadrature of [`Self::integrated`].
+    /// Volume of the piece with y > a and z > b, m³: in closed form ([`CutBall`]) when the piece
+    /// has one plane of its own (a cap) and the configuration is not within 1e-8 R of a
+    /// degenerate one, else by the quadrature of [`Self::integrated`].
     fn value(&self, a: f64, b: f64) -> f64 {
         if a >= self.y_range[1] || b >= self.z_range[1] {
             return 0.0;
@@ -242,32 +258,19 @@ impl<'a> Quadrants<'a> {
             return self.volume;
         }
         let p = self.piece;
-        let (r, v) = (p.radius, p.axis);
-        let mut cuts = [HalfSpace {
-            normal: v,
-            offset: 0.0,
-        }; 4];
-        let mut count = 0;
-        let mut push = |normal: [f64; 3], offset: f64| {
-            cuts[count] = HalfSpace { normal, offset };
-            count += 1;
-        };
-        if p.slab[0] > -r {
-            push(v, p.slab[0]);
+        if let Some((cut, own)) = &self.closed_form {
+            // A plane that misses the ball stands for a missing cut.
+            let miss = -2.0 * p.radius;
+            let offsets = [
+                *own,
+                if y_cut { a - p.centre[1] } else { miss },
+                if z_cut { b - p.centre[2] } else { miss },
+            ];
+            if let Some(volume) = cut.volume(p.radius, &offsets) {
+                return volume.clamp(0.0, self.volume);
+            }
         }
-        if p.slab[1] < r {
-            push(v.map(|x| -x), -p.slab[1]);
-        }
-        if y_cut {
-            push([0.0, 1.0, 0.0], a - p.centre[1]);
-        }
-        if z_cut {
-            push([0.0, 0.0, 1.0], b - p.centre[2]);
-        }
-        match cut_ball_volume(r, &cuts[..count]) {
-            Some(volume) => volume.clamp(0.0, self.volume),
-            None => self.integrated(a, b, rule()),
-        }
+        self.integrated(a, b, rule())
     }
 
     /// [`Self::value`] by quadrature: each part of the slab between the integrand's kinks with
