@@ -421,6 +421,7 @@ impl App {
                     self.connected = true;
                 }
             }
+            Update::History(s) => self.history.push(&s),
             Update::Fields(f) => self.fields = Some(*f),
             Update::Particles(p) => self.particles = Some(p),
             Update::Event(e) => self.event(&e),

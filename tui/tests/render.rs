@@ -480,3 +480,41 @@ fn degenerate_field_frames_are_drawn_without_panic() {
         }
     }
 }
+
+#[test]
+fn a_seek_in_replay_keeps_the_history_up_to_there() {
+    // The fixture has 101 statuses over 10 s. Seeking to 6 s must give the sparklines the
+    // statuses from the start to 6 s, as if the replay had played there, not an empty history.
+    let mut source = ReplaySource::new(fixture(), 1.0);
+    let mut app = replay_app(&mut source, Palette::Indexed);
+    for u in source.command(SourceCommand::SeekBy(6.0)) {
+        app.apply(u);
+    }
+    let mut played_source = ReplaySource::new(fixture(), 1.0);
+    let mut played = replay_app(&mut played_source, Palette::Indexed);
+    for _ in 0..60 {
+        for u in played_source.advance(Duration::from_millis(100)) {
+            played.apply(u);
+        }
+    }
+    assert!((played_source.at_s() - 6.0).abs() < 1e-6);
+    // The statuses at 0, 0.1, …, 6 s; playing in steps of 0.1 s passes on only the latest
+    // status of each step, so it may miss one or two.
+    use lsc_tui::app::Series;
+    let (sought, seen) = (
+        app.history.series(Series::KineticEnergy),
+        played.history.series(Series::KineticEnergy),
+    );
+    assert_eq!(sought.len(), 61, "points after the seek");
+    assert!(seen.len() >= 58, "{} points played", seen.len());
+    let mut rest = sought.iter();
+    assert!(
+        seen.iter().all(|v| rest.any(|w| w == v)),
+        "the played history is not part of the sought one:\n{seen:?}\n{sought:?}"
+    );
+    // Back to the start: the history starts afresh.
+    for u in source.command(SourceCommand::SeekBy(-100.0)) {
+        app.apply(u);
+    }
+    assert!(app.history.len() <= 1, "{}", app.history.len());
+}

@@ -24,6 +24,9 @@ use tokio::sync::mpsc::{UnboundedReceiver, UnboundedSender, unbounded_channel};
 pub enum Update {
     /// The latest status (boxed: it is the largest update by far).
     Status(Box<StatusFrame>),
+    /// Replay, after a jump: an earlier status, for the sparklines' history only (no events,
+    /// no bell, not shown as the latest).
+    History(Box<StatusFrame>),
     /// The latest field averages.
     Fields(Box<FieldsFrame>),
     /// The latest particle frame (its header; the views show counts only).

@@ -6,6 +6,7 @@
 //! (the daemon was killed: no footer) is read up to its last complete chunk.
 
 use super::{Position, Source, SourceCommand, Timeline, Update};
+use crate::app::HISTORY_POINTS;
 use lsc_shared::fields::FieldsFrame;
 use lsc_shared::protocol::{EventFrame, ParticlesHeader, StatusFrame};
 use lsc_shared::record::{
@@ -330,6 +331,13 @@ impl ReplaySource {
         self.last = Instant::now();
         let mut out = vec![Update::Reset];
         let r = &self.recording;
+        // The sparklines' history up to `t`: at most [`HISTORY_POINTS`] statuses spread evenly
+        // over the run so far (the history thins itself out the same way as it grows).
+        let before = r.status.count_until(self.at_s);
+        let stride = before.div_ceil(HISTORY_POINTS).max(1);
+        for s in r.status.items[..before].iter().step_by(stride) {
+            out.push(Update::History(Box::new(*s)));
+        }
         // Before the first status (an event may come first): the first status.
         if let Some(s) = r.status.latest_until(self.at_s).or(r.status.items.first()) {
             out.push(Update::Status(Box::new(*s)));
