@@ -72,10 +72,14 @@ def validate(path):
             if len(report["invalid"]) < 20:
                 path_text = "/".join(str(p) for p in error.absolute_path)
                 report["invalid"].append(f"{m.topic} {path_text}: {error.message}")
-        stamp = m.json.get("timestamp")
+        # A foxglove.SceneUpdate has no timestamp of its own: its deletions and entities do.
+        stamps = [m.json.get("timestamp")]
+        for part in ("deletions", "entities"):
+            stamps += [item.get("timestamp") for item in m.json.get(part, [])]
         clocks = {m.log_time_ns, m.publish_time_ns}
-        if stamp is not None:
-            clocks.add(stamp["sec"] * 1_000_000_000 + stamp["nsec"])
+        for stamp in stamps:
+            if stamp is not None:
+                clocks.add(stamp["sec"] * 1_000_000_000 + stamp["nsec"])
         if len(clocks) != 1 and len(report["clock"]) < 20:
             report["clock"].append(f"{m.topic}: log, publish, timestamp = {sorted(clocks)}")
         if m.topic == "/events":

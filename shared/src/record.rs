@@ -11,8 +11,12 @@
 //!   live frame (lossless; what replay reads), and it opens in Foxglove;
 //! - [`TOPIC_PARTICLES`] `foxglove.PointCloud`: x, y, z, qw, qx, qy, qz as float32, with our
 //!   [`ParticlesHeader`] under the extra key `lsc`;
-//! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text (guard trips at level ERROR, warnings at
-//!   WARNING, the rest INFO), with kind, header, value and previous under `lsc`.
+//! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text (guard trips and failures at level ERROR,
+//!   other warnings at WARNING, the rest INFO: [`LogLevel`]), with kind, header, value and
+//!   previous under `lsc`;
+//! - [`TOPIC_GRAINS`] `foxglove.SceneUpdate`: the grains of each particles snapshot as
+//!   entities of spheres (one per subsphere, coloured by θx: [`theta_x_colour`]), with the
+//!   snapshot ([`GrainsSnapshot`]: centres, radii, velocities, axes, θx) under `lsc`.
 //!
 //! Numbers that are not finite (NaN, ±∞) are `null`.
 //!
@@ -43,6 +47,8 @@ pub const TOPIC_FIELDS: &str = "/fields";
 pub const TOPIC_PARTICLES: &str = "/particles";
 /// Events channel.
 pub const TOPIC_EVENTS: &str = "/events";
+/// Grains channel: every recorded grain as its subspheres (a Foxglove scene).
+pub const TOPIC_GRAINS: &str = "/grains";
 /// Metadata record with the scene.
 pub const METADATA_SCENE: &str = "lsc.scene";
 /// Metadata record with the build and segment.
@@ -69,7 +75,7 @@ pauses, rewinds and resumed segments, and it is what replay paces by; simulated 
 every payload (header.sim_time_s)";
 
 /// Every channel, in the order the daemon adds them.
-pub const CHANNELS: [Channel; 4] = [
+pub const CHANNELS: [Channel; 5] = [
     Channel {
         topic: TOPIC_STATUS,
         schema: "lsc.Status",
@@ -89,6 +95,11 @@ pub const CHANNELS: [Channel; 4] = [
         topic: TOPIC_EVENTS,
         schema: "foxglove.Log",
         schema_json: include_str!("../schemas/recorded/foxglove.Log.json"),
+    },
+    Channel {
+        topic: TOPIC_GRAINS,
+        schema: "foxglove.SceneUpdate",
+        schema_json: include_str!("../schemas/recorded/foxglove.SceneUpdate.json"),
     },
 ];
 
@@ -372,28 +383,48 @@ struct EventRecord {
     lsc: EventDetails,
 }
 
-/// Foxglove log levels (`foxglove.LogLevel`) used for events.
-const LOG_INFO: u32 = 2;
-const LOG_WARNING: u32 = 3;
-const LOG_ERROR: u32 = 4;
+/// How serious a recorded event is: its `foxglove.LogLevel` in `/events`, and the level the
+/// daemon logs it at. The recording's, not the wire's: a live [`EventFrame`] has only its kind,
+/// and a failure goes out live as a [`EventKind::Warning`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogLevel {
+    /// Information (`foxglove.LogLevel` INFO = 2).
+    Info,
+    /// Needs the user's attention, nothing failed (WARNING = 3).
+    Warning,
+    /// Something failed: the guard stopped the run, or a file (checkpoint, recording, state
+    /// file) could not be written, or a service could not be offered (ERROR = 4).
+    Error,
+}
 
-/// The Foxglove log level of an event: a guard trip stops the run (ERROR), a warning needs the
-/// user's attention (WARNING), everything else is information (INFO).
-pub fn log_level(kind: EventKind) -> u32 {
-    match kind {
-        EventKind::GuardTripped => LOG_ERROR,
-        EventKind::Warning => LOG_WARNING,
-        _ => LOG_INFO,
+impl LogLevel {
+    /// The level of an event of `kind` that reports no failure: a guard trip stops the run
+    /// (ERROR), a warning needs the user's attention (WARNING), everything else is INFO.
+    /// Failures reported as warnings are recorded at [`LogLevel::Error`] by their sender.
+    pub fn of(kind: EventKind) -> Self {
+        match kind {
+            EventKind::GuardTripped => Self::Error,
+            EventKind::Warning => Self::Warning,
+            _ => Self::Info,
+        }
+    }
+
+    /// The `foxglove.LogLevel` code.
+    pub fn foxglove_code(self) -> u32 {
+        match self {
+            Self::Info => 2,
+            Self::Warning => 3,
+            Self::Error => 4,
+        }
     }
 }
 
-/// Encode an event as a `foxglove.Log` stamped `wall_ns` ([`CLOCK_POLICY`]; level by
-/// [`log_level`]).
-pub fn encode_event(event: &EventFrame, wall_ns: u64) -> Vec<u8> {
+/// Encode an event as a `foxglove.Log` at `level` stamped `wall_ns` ([`CLOCK_POLICY`]).
+pub fn encode_event(event: &EventFrame, level: LogLevel, wall_ns: u64) -> Vec<u8> {
     let kind = event.event_kind();
     serde_json::to_vec(&json!({
         "timestamp": timestamp(wall_ns),
-        "level": log_level(kind),
+        "level": level.foxglove_code(),
         "message": event.text.as_str(),
         "name": format!("lscd.{}", kind.name()),
         "file": "",
@@ -419,6 +450,259 @@ pub fn decode_event(bytes: &[u8]) -> Result<EventFrame, DecodeError> {
         value: r.lsc.value,
         previous: r.lsc.previous,
         text: Text::new(&r.message),
+    })
+}
+
+/// One subsphere of a recorded grain (float32, as recorded).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RecordedSphere {
+    /// Centre, m.
+    pub position: [f32; 3],
+    /// Radius, m.
+    pub radius: f32,
+    /// Velocity of the centre (the rigid body's v + ω × arm for a subsphere), m/s.
+    pub velocity: [f32; 3],
+}
+
+/// Floats per subsphere in the `/grains` `lsc.spheres` array: x, y, z, radius, vx, vy, vz.
+pub const FLOATS_PER_RECORDED_SPHERE: usize = 7;
+/// Floats per grain in the `/grains` `lsc.grains` array: the axis x, y, z and θx.
+pub const FLOATS_PER_RECORDED_GRAIN: usize = 4;
+
+/// One grain of a `/grains` message: a rigid body with its subspheres, or a plain sphere.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RecordedGrain {
+    /// Index of the body in the run (of the sphere, in a scene of spheres).
+    pub id: u64,
+    /// Long axis (body x) in the cell frame, unit vector; NaN for a plain sphere.
+    pub axis: [f32; 3],
+    /// θx, the angle of the axis to the flow direction x folded into [0, π/2], rad (the
+    /// paper's θx, `lscd`'s `theta_x` fields); NaN for a plain sphere.
+    pub theta_x_rad: f32,
+    /// How many of the snapshot's spheres, following those of the grains before, are this
+    /// grain's.
+    pub sphere_count: u32,
+}
+
+/// The grains of one `/grains` message: recorded with the particles snapshot (same header,
+/// same thinning), for Foxglove (a `foxglove.SceneUpdate`) and for `lsc export --vtk`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GrainsSnapshot {
+    /// Header: the particles stream's, of the same snapshot.
+    pub header: FrameHeader,
+    /// Grains in the run.
+    pub total: u64,
+    /// Thinning: every `stride`-th grain is recorded.
+    pub stride: u32,
+    /// The grains recorded, in index order.
+    pub grains: Vec<RecordedGrain>,
+    /// Their subspheres, grain after grain (`sphere_count` each).
+    pub spheres: Vec<RecordedSphere>,
+}
+
+impl GrainsSnapshot {
+    /// Every grain with its subspheres.
+    pub fn grains_with_spheres(&self) -> impl Iterator<Item = (&RecordedGrain, &[RecordedSphere])> {
+        let mut from = 0;
+        self.grains.iter().map(move |g| {
+            let to = (from + g.sphere_count as usize).min(self.spheres.len());
+            let spheres = &self.spheres[from.min(to)..to];
+            from = to;
+            (g, spheres)
+        })
+    }
+}
+
+/// Colour of a grain in `/grains` (RGBA, 0 to 1) by its θx (rad): the viridis colour map over
+/// θx from 0 (aligned with the flow: dark violet #440154) through 45° (teal #21918c) to 90°
+/// (across the flow: yellow #fde725), linear between its five stops; grey for a plain sphere
+/// (θx NaN).
+pub fn theta_x_colour(theta_x_rad: f32) -> [f32; 4] {
+    const VIRIDIS: [[f32; 3]; 5] = [
+        [
+            0x44 as f32 / 255.0,
+            0x01 as f32 / 255.0,
+            0x54 as f32 / 255.0,
+        ],
+        [
+            0x3b as f32 / 255.0,
+            0x52 as f32 / 255.0,
+            0x8b as f32 / 255.0,
+        ],
+        [
+            0x21 as f32 / 255.0,
+            0x91 as f32 / 255.0,
+            0x8c as f32 / 255.0,
+        ],
+        [
+            0x5e as f32 / 255.0,
+            0xc9 as f32 / 255.0,
+            0x62 as f32 / 255.0,
+        ],
+        [
+            0xfd as f32 / 255.0,
+            0xe7 as f32 / 255.0,
+            0x25 as f32 / 255.0,
+        ],
+    ];
+    if !theta_x_rad.is_finite() {
+        return [0.7, 0.7, 0.7, 1.0];
+    }
+    let t = (theta_x_rad / std::f32::consts::FRAC_PI_2).clamp(0.0, 1.0) * 4.0;
+    let k = (t.floor() as usize).min(3);
+    let f = t - k as f32;
+    let (a, b) = (VIRIDIS[k], VIRIDIS[k + 1]);
+    [
+        a[0] + f * (b[0] - a[0]),
+        a[1] + f * (b[1] - a[1]),
+        a[2] + f * (b[2] - a[2]),
+        1.0,
+    ]
+}
+
+#[derive(Serialize, Deserialize)]
+struct GrainsExtension {
+    header: FrameHeader,
+    total: u64,
+    stride: u32,
+    ids: Vec<u64>,
+    sphere_counts: Vec<u32>,
+    grains: String,
+    spheres: String,
+}
+
+#[derive(Deserialize)]
+struct GrainsRecord {
+    lsc: GrainsExtension,
+}
+
+/// Encode grains as a `foxglove.SceneUpdate` stamped `wall_ns` ([`CLOCK_POLICY`]): a deletion
+/// of every entity before (so a change of thinning leaves none behind), then one entity per
+/// grain, id its index, with one `spheres` primitive per subsphere (size = diameter, colour
+/// [`theta_x_colour`]) and θx in degrees as metadata; under `lsc` the snapshot itself (ids,
+/// sphere counts, and base64 float32 axes, θx, subsphere centres, radii and velocities), which
+/// is what [`decode_grains`] reads. Subspheres with a non-finite centre or radius are left out
+/// of the entities (the schema wants numbers), not out of `lsc`.
+pub fn encode_grains(snapshot: &GrainsSnapshot, wall_ns: u64) -> Vec<u8> {
+    let stamp = timestamp(wall_ns);
+    let entities: Vec<Value> = snapshot
+        .grains_with_spheres()
+        .map(|(grain, spheres)| {
+            let [r, g, b, a] = theta_x_colour(grain.theta_x_rad);
+            let primitives: Vec<Value> = spheres
+                .iter()
+                .filter(|s| s.position.iter().all(|v| v.is_finite()) && s.radius.is_finite())
+                .map(|s| {
+                    let d = 2.0 * s.radius;
+                    json!({
+                        "pose": {
+                            "position": {"x": s.position[0], "y": s.position[1], "z": s.position[2]},
+                            "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+                        },
+                        "size": {"x": d, "y": d, "z": d},
+                        "color": {"r": r, "g": g, "b": b, "a": a},
+                    })
+                })
+                .collect();
+            let metadata: Vec<Value> = if grain.theta_x_rad.is_finite() {
+                vec![json!({
+                    "key": "theta_x_deg",
+                    "value": format!("{:.2}", grain.theta_x_rad.to_degrees()),
+                })]
+            } else {
+                Vec::new()
+            };
+            json!({
+                "timestamp": stamp,
+                "frame_id": FRAME_ID,
+                "id": grain.id.to_string(),
+                "lifetime": {"sec": 0, "nsec": 0},
+                "frame_locked": false,
+                "metadata": metadata,
+                "arrows": [], "cubes": [], "spheres": primitives, "cylinders": [],
+                "lines": [], "triangles": [], "texts": [], "models": [],
+            })
+        })
+        .collect();
+    let grains: Vec<f32> = snapshot
+        .grains
+        .iter()
+        .flat_map(|g| [g.axis[0], g.axis[1], g.axis[2], g.theta_x_rad])
+        .collect();
+    let spheres: Vec<f32> = snapshot
+        .spheres
+        .iter()
+        .flat_map(|s| {
+            let (p, v) = (s.position, s.velocity);
+            [p[0], p[1], p[2], s.radius, v[0], v[1], v[2]]
+        })
+        .collect();
+    serde_json::to_vec(&json!({
+        // Type 1: ALL, every entity of the topic recorded before.
+        "deletions": [{"timestamp": stamp, "type": 1, "id": ""}],
+        "entities": entities,
+        "lsc": GrainsExtension {
+            header: snapshot.header,
+            total: snapshot.total,
+            stride: snapshot.stride,
+            ids: snapshot.grains.iter().map(|g| g.id).collect(),
+            sphere_counts: snapshot.grains.iter().map(|g| g.sphere_count).collect(),
+            grains: floats_base64(&grains),
+            spheres: floats_base64(&spheres),
+        },
+    }))
+    .unwrap_or_default()
+}
+
+/// Decode a `/grains` message (checks the version and that the arrays agree in length).
+pub fn decode_grains(bytes: &[u8]) -> Result<GrainsSnapshot, DecodeError> {
+    let r: GrainsRecord = serde_json::from_slice(bytes)?;
+    let x = r.lsc;
+    x.header.check_recorded()?;
+    let grains = floats_from_base64(&x.grains)?;
+    let spheres = floats_from_base64(&x.spheres)?;
+    let n = x.ids.len();
+    let sphere_total: usize = x.sphere_counts.iter().map(|&c| c as usize).sum();
+    if x.sphere_counts.len() != n {
+        return Err(DecodeError::Json(
+            <serde_json::Error as serde::de::Error>::custom(format!(
+                "grains lsc.sphere_counts has {} entries for {n} lsc.ids: allowed one per grain",
+                x.sphere_counts.len()
+            )),
+        ));
+    }
+    for (needed, present) in [
+        (FLOATS_PER_RECORDED_GRAIN * n, grains.len()),
+        (FLOATS_PER_RECORDED_SPHERE * sphere_total, spheres.len()),
+    ] {
+        if present < needed {
+            return Err(ProtocolError::Truncated { needed, present }.into());
+        }
+    }
+    Ok(GrainsSnapshot {
+        header: x.header,
+        total: x.total,
+        stride: x.stride,
+        grains: (0..n)
+            .map(|k| {
+                let g = &grains[FLOATS_PER_RECORDED_GRAIN * k..];
+                RecordedGrain {
+                    id: x.ids[k],
+                    axis: [g[0], g[1], g[2]],
+                    theta_x_rad: g[3],
+                    sphere_count: x.sphere_counts[k],
+                }
+            })
+            .collect(),
+        spheres: spheres
+            .chunks_exact(FLOATS_PER_RECORDED_SPHERE)
+            .take(sphere_total)
+            .map(|s| RecordedSphere {
+                position: [s[0], s[1], s[2]],
+                radius: s[3],
+                velocity: [s[4], s[5], s[6]],
+            })
+            .collect(),
     })
 }
 
@@ -524,13 +808,13 @@ mod tests {
             previous: f64::NAN,
             text: Text::new("wall velocity 0.038 → 0.050 m/s"),
         };
-        let encoded = encode_event(&event, 1_765_000_000_000_000_001);
+        let encoded = encode_event(&event, LogLevel::Info, 1_765_000_000_000_000_001);
         let json: Value = serde_json::from_slice(&encoded).unwrap_or_default();
         assert_eq!(
             json["timestamp"],
             json!({"sec": 1_765_000_000u64, "nsec": 1})
         );
-        assert_eq!(json["level"], LOG_INFO);
+        assert_eq!(json["level"], 2);
         let back = decode_event(&encoded).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(back.header, event.header);
         assert_eq!(back.event_kind(), EventKind::WallVelocity);
@@ -567,7 +851,7 @@ mod tests {
         for (bytes, frame_header) in [
             (encode_fields(&fields, &data, wall), "/lsc/header/header"),
             (encode_particles(&particles, &[], wall), "/lsc/header"),
-            (encode_event(&event, wall), "/lsc/header"),
+            (encode_event(&event, LogLevel::Info, wall), "/lsc/header"),
         ] {
             let json: Value = serde_json::from_slice(&bytes).unwrap_or_default();
             assert_eq!(
@@ -588,12 +872,146 @@ mod tests {
                 EventKind::Warning => 3,
                 _ => 2,
             };
-            assert_eq!(log_level(kind), expected, "{kind:?}");
+            assert_eq!(LogLevel::of(kind).foxglove_code(), expected, "{kind:?}");
         }
     }
 
+    #[test]
+    fn a_failure_reported_as_a_warning_is_recorded_at_error() {
+        let event = EventFrame {
+            kind: EventKind::Warning.code(),
+            text: Text::new("checkpoint x.json: cannot write it: No space left on device"),
+            ..EventFrame::default()
+        };
+        let json: Value =
+            serde_json::from_slice(&encode_event(&event, LogLevel::Error, 0)).unwrap_or_default();
+        assert_eq!(json["level"], 4);
+        assert_eq!(json["lsc"]["kind"], "warning", "the kind stays the wire's");
+        let back = decode_event(&encode_event(&event, LogLevel::Error, 0))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.event_kind(), EventKind::Warning);
+    }
+
+    /// Two grains: a rod of two subspheres along x (θx 0) and a plain sphere.
+    fn sample_grains() -> GrainsSnapshot {
+        let sphere = |x: f32, r: f32| RecordedSphere {
+            position: [x, 0.5e-3, 2e-3],
+            radius: r,
+            velocity: [0.01, 0.0, -0.02],
+        };
+        GrainsSnapshot {
+            header: FrameHeader::new(4, 120, 0.012),
+            total: 6,
+            stride: 3,
+            grains: vec![
+                RecordedGrain {
+                    id: 0,
+                    axis: [1.0, 0.0, 0.0],
+                    theta_x_rad: 0.0,
+                    sphere_count: 2,
+                },
+                RecordedGrain {
+                    id: 3,
+                    axis: [f32::NAN; 3],
+                    theta_x_rad: f32::NAN,
+                    sphere_count: 1,
+                },
+            ],
+            spheres: vec![
+                sphere(1e-3, 0.4e-3),
+                sphere(1.8e-3, 0.4e-3),
+                sphere(5e-3, 0.6e-3),
+            ],
+        }
+    }
+
+    #[test]
+    fn grains_round_trip_as_entities_of_spheres_coloured_by_theta_x() {
+        let snapshot = sample_grains();
+        let encoded = encode_grains(&snapshot, 1_765_000_000_000_000_002);
+        let back = decode_grains(&encoded).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.header, snapshot.header);
+        assert_eq!((back.total, back.stride), (6, 3));
+        assert_eq!(back.spheres, snapshot.spheres);
+        assert_eq!(back.grains[0], snapshot.grains[0]);
+        assert!(back.grains[1].theta_x_rad.is_nan());
+        let json: Value = serde_json::from_slice(&encoded).unwrap_or_default();
+        assert_eq!(
+            json["deletions"][0]["type"], 1,
+            "every entity before deleted"
+        );
+        let entities = json["entities"].as_array().cloned().unwrap_or_default();
+        assert_eq!(entities.len(), 2);
+        assert_eq!(entities[1]["id"], "3");
+        let rod = &entities[0];
+        assert_eq!(rod["spheres"].as_array().map(Vec::len), Some(2));
+        let size = rod["spheres"][1]["size"]["x"].as_f64().unwrap_or(f64::NAN);
+        assert!((size - 0.8e-3).abs() < 1e-9, "size is the diameter: {size}");
+        assert_eq!(
+            rod["spheres"][1]["pose"]["position"]["x"],
+            json!(1.8e-3_f32)
+        );
+        assert_eq!(
+            rod["metadata"][0],
+            json!({"key": "theta_x_deg", "value": "0.00"})
+        );
+        let colour = &rod["spheres"][0]["color"];
+        assert_eq!(
+            colour["r"],
+            json!(0x44 as f32 / 255.0),
+            "θx 0: viridis' first stop"
+        );
+        assert_eq!(
+            entities[1]["spheres"][0]["color"]["r"],
+            json!(0.7_f32),
+            "grey sphere"
+        );
+        assert_eq!(
+            entities[0]["timestamp"],
+            json!({"sec": 1_765_000_000u64, "nsec": 2})
+        );
+    }
+
+    #[test]
+    fn grains_with_missing_floats_are_refused() {
+        let mut json: Value =
+            serde_json::from_slice(&encode_grains(&sample_grains(), 0)).unwrap_or_default();
+        json["lsc"]["sphere_counts"] = json!([2, 5]);
+        let e = decode_grains(&serde_json::to_vec(&json).unwrap_or_default())
+            .expect_err("more spheres counted than recorded");
+        assert!(e.to_string().contains("49"), "{e}");
+    }
+
+    #[test]
+    fn theta_x_colours_run_through_viridis() {
+        let close = |a: [f32; 4], b: [f32; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-6);
+        let hex = |h: u32| {
+            [
+                (h >> 16) as f32 / 255.0,
+                ((h >> 8) & 0xff) as f32 / 255.0,
+                (h & 0xff) as f32 / 255.0,
+            ]
+        };
+        let quarter = std::f32::consts::FRAC_PI_8;
+        assert!(close(theta_x_colour(0.0), hex(0x440154)));
+        assert!(close(theta_x_colour(2.0 * quarter), hex(0x21918c)));
+        assert!(close(theta_x_colour(4.0 * quarter), hex(0xfde725)));
+        assert!(close(theta_x_colour(9.0), hex(0xfde725)), "clamped");
+        let between = theta_x_colour(0.5 * quarter);
+        let (a, b) = (hex(0x440154), hex(0x3b528b));
+        assert!(close(
+            between,
+            [
+                0.5 * (a[0] + b[0]),
+                0.5 * (a[1] + b[1]),
+                0.5 * (a[2] + b[2])
+            ]
+        ));
+        assert_eq!(theta_x_colour(f32::NAN), [0.7, 0.7, 0.7, 1.0]);
+    }
+
     /// The official Foxglove schemas, as copied (see `shared/schemas/foxglove/LICENSE`).
-    const OFFICIAL: [(&str, &str); 3] = [
+    const OFFICIAL: [(&str, &str); 4] = [
         (
             "foxglove.Grid",
             include_str!("../schemas/foxglove/Grid.json"),
@@ -603,6 +1021,10 @@ mod tests {
             include_str!("../schemas/foxglove/PointCloud.json"),
         ),
         ("foxglove.Log", include_str!("../schemas/foxglove/Log.json")),
+        (
+            "foxglove.SceneUpdate",
+            include_str!("../schemas/foxglove/SceneUpdate.json"),
+        ),
     ];
 
     fn parsed(text: &str) -> Value {
@@ -682,7 +1104,8 @@ mod tests {
         let written = [
             encode_fields(&fields, &data, 0),
             encode_particles(&particles, &[], 0),
-            encode_event(&EventFrame::default(), 0),
+            encode_event(&EventFrame::default(), LogLevel::Info, 0),
+            encode_grains(&sample_grains(), 0),
         ];
         for (channel, bytes) in CHANNELS[1..].iter().zip(written) {
             let schema = parsed(channel.schema_json);

@@ -1,7 +1,8 @@
 //! Other tools against the real daemon: the Python client of `clients/python/` (ctypes classes
 //! with the exact iceoryx2 type names, over Python iceoryx2 0.10) reads a live daemon's status
 //! and pauses and resumes it; every message of a fresh recording passes the JSON schema embedded
-//! in the file (Python `jsonschema`) and the one clock policy; a guard trip is logged at ERROR.
+//! in the file (Python `jsonschema`), `/grains` (a `foxglove.SceneUpdate`) too, and the one clock
+//! policy; a guard trip is logged at ERROR.
 
 use lsc_shared::protocol::layout::layouts;
 use lsc_tests::{Daemon, client, python_with, scratch, unique_name, write_file};
@@ -190,7 +191,7 @@ fn a_python_client_pauses_and_resumes_a_live_daemon_whose_recording_validates() 
     assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
 
     let report = run_python(VALIDATE, &[&rec_s]);
-    for topic in ["/status", "/fields", "/particles", "/events"] {
+    for topic in ["/status", "/fields", "/particles", "/grains", "/events"] {
         assert!(
             report["counts"][topic].as_u64().unwrap_or(0) > 0,
             "{topic} recorded: {report}"

@@ -8,7 +8,8 @@ use lsc_shared::protocol::{
     EventFrame, EventKind, FieldsHeader, FrameHeader, RunState, StatusFrame, Text,
 };
 use lsc_shared::record::{
-    CHANNELS, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_STATUS, encode_event, encode_fields, encode_status,
+    CHANNELS, LogLevel, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_STATUS, encode_event, encode_fields,
+    encode_status,
 };
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -340,7 +341,7 @@ pub fn write_recording(path: &Path, ny: usize, nz: usize) -> Result<(), String> 
                 &mut w,
                 TOPIC_EVENTS,
                 e.header.sim_time_s,
-                &encode_event(&e, ns),
+                &encode_event(&e, LogLevel::of(e.event_kind()), ns),
             )?;
         }
         put(&mut w, TOPIC_STATUS, t, &encode_status(&status(t, i + 1)))?;

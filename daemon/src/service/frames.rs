@@ -2,9 +2,11 @@
 //! the shared catalogue, and the grains as a thinned particles slice.
 
 use crate::analysis::FieldAverages;
+use crate::analysis::orientation::alignment_angle;
 use crate::physics::Simulation;
 use lsc_shared::fields::{CATALOGUE, FieldsLayout, Shape};
 use lsc_shared::protocol::{FLOATS_PER_PARTICLE, FieldsHeader, FrameHeader, ParticlesHeader};
+use lsc_shared::record::{GrainsSnapshot, RecordedGrain, RecordedSphere};
 
 /// Pack `averages` into a fields slice (catalogue order; NaN where the scene has no such value);
 /// `header` carries the frame header to use.
@@ -57,15 +59,14 @@ pub fn fields_frame(averages: &FieldAverages, header: FrameHeader) -> (FieldsHea
     (header, data)
 }
 
-/// Grains of `sim` as a particles slice (x, y, z, qw, qx, qy, qz per grain), every `stride`-th
-/// grain so that at most `max_particles` are sent. Grains are the rigid bodies, or the mobile
-/// spheres (identity orientation) of a scene of spheres; `wall_spheres` are left out.
-pub fn particles_frame(
+/// Which grains a thinned snapshot holds: the run's grain count, the stride, and (in a scene of
+/// spheres) the indices of the mobile spheres that are its grains (empty when the grains are
+/// rigid bodies, which are all of `sim.bodies()`).
+fn grain_selection(
     sim: &dyn Simulation,
     wall_spheres: &std::ops::Range<usize>,
     max_particles: usize,
-    header: FrameHeader,
-) -> (ParticlesHeader, Vec<f32>) {
+) -> (usize, usize, Vec<usize>) {
     let bodies = sim.bodies();
     let st = sim.state();
     let spheres: Vec<usize> = if bodies.is_empty() {
@@ -81,6 +82,72 @@ pub fn particles_frame(
         bodies.len()
     };
     let stride = total.div_ceil(max_particles.max(1)).max(1);
+    (total, stride, spheres)
+}
+
+/// The grains of the particles snapshot `particles_frame(sim, wall_spheres, max_particles, …)`
+/// (the same grains, the same thinning) with their subspheres, for the recording's `/grains`:
+/// each subsphere's centre, radius and velocity as the engine last placed them (v + ω × arm),
+/// and each body's long axis and θx. A plain sphere is a grain of one sphere with no axis (NaN).
+pub fn grains_frame(
+    sim: &dyn Simulation,
+    wall_spheres: &std::ops::Range<usize>,
+    max_particles: usize,
+    header: FrameHeader,
+) -> GrainsSnapshot {
+    let (total, stride, spheres) = grain_selection(sim, wall_spheres, max_particles);
+    let bodies = sim.bodies();
+    let st = sim.state();
+    let f32x3 = |v: [f64; 3]| v.map(|c| c as f32);
+    let sphere = |i: usize| RecordedSphere {
+        position: f32x3(st.position[i]),
+        radius: st.radius[i] as f32,
+        velocity: f32x3(st.velocity[i]),
+    };
+    let mut snapshot = GrainsSnapshot {
+        header,
+        total: total as u64,
+        stride: stride as u32,
+        ..GrainsSnapshot::default()
+    };
+    if bodies.is_empty() {
+        for &i in spheres.iter().step_by(stride) {
+            snapshot.grains.push(RecordedGrain {
+                id: i as u64,
+                axis: [f32::NAN; 3],
+                theta_x_rad: f32::NAN,
+                sphere_count: 1,
+            });
+            snapshot.spheres.push(sphere(i));
+        }
+    } else {
+        for b in (0..bodies.len()).step_by(stride) {
+            let axis = bodies.axis(b);
+            let members = bodies.first_sphere[b]..bodies.first_sphere[b + 1];
+            snapshot.grains.push(RecordedGrain {
+                id: b as u64,
+                axis: f32x3(axis),
+                theta_x_rad: alignment_angle(axis).unwrap_or(f64::NAN) as f32,
+                sphere_count: members.len() as u32,
+            });
+            snapshot.spheres.extend(members.map(sphere));
+        }
+    }
+    snapshot
+}
+
+/// Grains of `sim` as a particles slice (x, y, z, qw, qx, qy, qz per grain), every `stride`-th
+/// grain so that at most `max_particles` are sent. Grains are the rigid bodies, or the mobile
+/// spheres (identity orientation) of a scene of spheres; `wall_spheres` are left out.
+pub fn particles_frame(
+    sim: &dyn Simulation,
+    wall_spheres: &std::ops::Range<usize>,
+    max_particles: usize,
+    header: FrameHeader,
+) -> (ParticlesHeader, Vec<f32>) {
+    let (total, stride, spheres) = grain_selection(sim, wall_spheres, max_particles);
+    let bodies = sim.bodies();
+    let st = sim.state();
     let mut data = Vec::with_capacity(FLOATS_PER_PARTICLE * total.div_ceil(stride));
     let mut push = |p: [f64; 3], q: [f64; 4]| {
         data.extend(p.iter().chain(q.iter()).map(|v| *v as f32));
@@ -156,5 +223,33 @@ mod tests {
         let b = sim.bodies();
         assert_eq!(pd[7], b.position[6][0] as f32, "every 6th grain");
         assert_eq!(pd[3], b.orientation[0][0] as f32);
+
+        let grains = grains_frame(
+            sim.as_ref(),
+            &built.wall_spheres,
+            100,
+            FrameHeader::new(1, 3, 0.1),
+        );
+        assert_eq!((grains.total, grains.stride), (600, 6));
+        assert_eq!(grains.grains.len(), 100, "the particles frame's grains");
+        let g = grains.grains[1];
+        assert_eq!(g.id, 6);
+        let members = b.first_sphere[6]..b.first_sphere[7];
+        assert_eq!(g.sphere_count as usize, members.len());
+        assert!(g.sphere_count > 1, "a rod of several subspheres");
+        let before: usize = grains.grains[..1]
+            .iter()
+            .map(|g| g.sphere_count as usize)
+            .sum();
+        let st = sim.state();
+        let first = grains.spheres[before];
+        assert_eq!(first.position[2], st.position[members.start][2] as f32);
+        assert_eq!(first.radius, st.radius[members.start] as f32);
+        assert_eq!(first.velocity[0], st.velocity[members.start][0] as f32);
+        let expected = alignment_angle(b.axis(6)).unwrap_or(f64::NAN) as f32;
+        assert_eq!(g.theta_x_rad, expected);
+        assert!((0.0..=std::f32::consts::FRAC_PI_2).contains(&g.theta_x_rad));
+        let spheres_total: usize = grains.grains.iter().map(|g| g.sphere_count as usize).sum();
+        assert_eq!(spheres_total, grains.spheres.len());
     }
 }

@@ -226,7 +226,7 @@ async fn control(daemon: String, inbox: std::sync::mpsc::Sender<Inbox>) {
     let (_node, server) = match serve() {
         Ok(s) => s,
         Err(e) => {
-            let _ = inbox.send(Inbox::Warning(format!(
+            let _ = inbox.send(Inbox::Failure(format!(
                 "{e}; control requests are not served"
             )));
             return;
@@ -263,7 +263,7 @@ fn failed(id: u64, message: &str) -> ControlReply {
 }
 
 /// The recorder task: write what arrives, flush every `flush_every`, finish when the queue
-/// closes. A write error is reported as a warning event and ends the recording (the complete
+/// closes. A write error is reported as a failure (a warning event at level ERROR) and ends the recording (the complete
 /// chunks stay readable); the run goes on.
 async fn record(
     mut rec: Recorder,
@@ -283,7 +283,7 @@ async fn record(
             _ = tick.tick() => rec.flush(),
         };
         if let Err(e) = result {
-            let _ = inbox.send(Inbox::Warning(format!("{e}; recording stopped")));
+            let _ = inbox.send(Inbox::Failure(format!("{e}; recording stopped")));
             return Err(e);
         }
     }

@@ -10,8 +10,9 @@ use lsc_shared::protocol::{
     EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader, StatusFrame,
 };
 use lsc_shared::record::{
-    CHANNELS, CLOCK_POLICY, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS,
-    TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields, encode_particles, encode_status,
+    CHANNELS, CLOCK_POLICY, GrainsSnapshot, LogLevel, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS,
+    TOPIC_FIELDS, TOPIC_GRAINS, TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields,
+    encode_grains, encode_particles, encode_status,
 };
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -31,10 +32,11 @@ pub enum Record {
     Status(Box<StatusFrame>),
     /// A fields frame.
     Fields(FieldsHeader, Vec<f32>),
-    /// A particle snapshot.
-    Particles(ParticlesHeader, Vec<f32>),
-    /// An event.
-    Event(Box<EventFrame>),
+    /// A particle snapshot (`/particles`) and the same grains with their subspheres (`/grains`),
+    /// written one after the other with one wall-clock stamp.
+    Particles(ParticlesHeader, Vec<f32>, Box<GrainsSnapshot>),
+    /// An event and the level it is recorded at (ERROR for a failure the wire calls a warning).
+    Event(Box<EventFrame>, LogLevel),
 }
 
 /// What the recording says about itself.
@@ -167,10 +169,11 @@ impl Recorder {
         match record {
             Record::Status(s) => self.put(TOPIC_STATUS, &encode_status(s), wall),
             Record::Fields(h, d) => self.put(TOPIC_FIELDS, &encode_fields(h, d, wall), wall),
-            Record::Particles(h, d) => {
-                self.put(TOPIC_PARTICLES, &encode_particles(h, d, wall), wall)
+            Record::Particles(h, d, grains) => {
+                self.put(TOPIC_PARTICLES, &encode_particles(h, d, wall), wall)?;
+                self.put(TOPIC_GRAINS, &encode_grains(grains, wall), wall)
             }
-            Record::Event(e) => self.put(TOPIC_EVENTS, &encode_event(e, wall), wall),
+            Record::Event(e, level) => self.put(TOPIC_EVENTS, &encode_event(e, *level, wall), wall),
         }
     }
 

@@ -13,7 +13,7 @@ mod requests;
 use super::checkpoint::{
     CHECKPOINT_FORMAT, CHECKPOINT_KIND, Checkpoint, Rates, ScheduleState, tripped_path,
 };
-use super::frames::{fields_frame, particles_frame};
+use super::frames::{fields_frame, grains_frame, particles_frame};
 use super::live::LivePorts;
 use super::recorder::Record;
 use super::state_files::{
@@ -27,6 +27,7 @@ use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, ErrorTarget, EventFrame, EventKind, FrameHeader,
     MAX_ERROR_TARGETS, ReplyCode, RunState, StatusFrame, Text,
 };
+use lsc_shared::record::LogLevel;
 use lsc_shared::scene::Scene;
 use progress::progress_line;
 use std::path::PathBuf;
@@ -79,8 +80,9 @@ pub enum Inbox {
     Control(ControlRequest, tokio::sync::oneshot::Sender<ControlReply>),
     /// SIGINT or SIGTERM (named): stop as `stop` does.
     Signal(&'static str),
-    /// A problem elsewhere in the daemon (e.g. the recording failed), to be published.
-    Warning(String),
+    /// A failure elsewhere in the daemon (the recording stopped, control requests cannot be
+    /// served), to be published as a warning event and recorded and logged at ERROR.
+    Failure(String),
 }
 
 /// Where the run writes its files.
@@ -525,7 +527,7 @@ impl Loop {
                 self.checkpoint_on_exit = true;
                 self.stopping = Some(format!("{name} received"));
             }
-            Inbox::Warning(text) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, text),
+            Inbox::Failure(text) => self.emit_failure(text),
         }
     }
 
@@ -549,7 +551,7 @@ impl Loop {
             match s.update(self.r.sim.as_mut()) {
                 Ok(true) => self.walls_started(),
                 Ok(false) => {}
-                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+                Err(e) => self.emit_failure(e),
             }
         }
         self.watch_normal_speed();
@@ -586,7 +588,7 @@ impl Loop {
             && self.r.averages.is_some()
             && let Err(e) = self.restart_averages(stats.time)
         {
-            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            self.emit_failure(e);
         }
         if let Some(path) = self.r.files.settled_state.clone() {
             let settled = SettledState {
@@ -597,7 +599,7 @@ impl Loop {
             };
             match write_json_atomically(&path, &settled, self.r.files.file_mode) {
                 Ok(()) => tracing::info!("settled state written to {}", path.display()),
-                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+                Err(e) => self.emit_failure(e),
             }
         }
         self.retime_for_shear();
@@ -638,7 +640,7 @@ impl Loop {
             return;
         }
         if let Err(e) = self.r.sim.set_dt(new.dt) {
-            self.emit(EventKind::Warning, f64::NAN, f64::NAN, e);
+            self.emit_failure(e);
             return;
         }
         // The engine's new step 0 (as `set_dt` computes it), so that a resumed run ends on the
@@ -689,7 +691,7 @@ impl Loop {
             );
             match self.restart_averages(t) {
                 Ok(()) => self.emit(EventKind::AveragingWindow, t, f64::NAN, text),
-                Err(e) => self.emit(EventKind::Warning, f64::NAN, f64::NAN, e),
+                Err(e) => self.emit_failure(e),
             }
             self.goal_batches = 0;
             return;
@@ -887,10 +889,11 @@ impl Loop {
         Ok(text)
     }
 
-    /// A file could not be written: warn (an event) and remember it until written again.
+    /// A file could not be written: a failure (a warning event, recorded and logged at ERROR),
+    /// remembered until written again.
     fn write_failed(&mut self, what: &'static str, error: String) {
         self.failed_writes.insert(what, error.clone());
-        self.emit(EventKind::Warning, f64::NAN, f64::NAN, error);
+        self.emit_failure(error);
     }
 
     /// Go back to the last good checkpoint: its engine state, time step, schedule start and
@@ -1002,7 +1005,32 @@ impl Loop {
         ))
     }
 
+    /// Publish, record and log an event at the level of its kind ([`LogLevel::of`]).
     fn emit(&mut self, kind: EventKind, value: f64, previous: f64, text: String) {
+        self.emit_at(LogLevel::of(kind), kind, value, previous, text);
+    }
+
+    /// Report a failure (a write, a service, a step of the run that could not be done): on the
+    /// wire a warning event (the wire has no failure kind), in the recording's `/events` and the
+    /// daemon's log at ERROR.
+    fn emit_failure(&mut self, text: String) {
+        self.emit_at(
+            LogLevel::Error,
+            EventKind::Warning,
+            f64::NAN,
+            f64::NAN,
+            text,
+        );
+    }
+
+    fn emit_at(
+        &mut self,
+        level: LogLevel,
+        kind: EventKind,
+        value: f64,
+        previous: f64,
+        text: String,
+    ) {
         self.seq[3] += 1;
         let s = self.r.sim.stats();
         let frame = EventFrame {
@@ -1014,29 +1042,30 @@ impl Loop {
             text: Text::new(&text),
         };
         // Structured: journald / log collectors can filter on the event kind and times.
-        if kind.is_warning() {
-            tracing::warn!(
-                event = kind.name(),
-                seq = self.seq[3],
-                step = s.steps,
-                sim_time_s = s.time,
-                "{text}"
-            );
-        } else {
-            tracing::info!(
-                event = kind.name(),
-                seq = self.seq[3],
-                step = s.steps,
-                sim_time_s = s.time,
-                "{text}"
-            );
+        macro_rules! log_event {
+            ($log:ident) => {
+                tracing::$log!(
+                    event = kind.name(),
+                    seq = self.seq[3],
+                    step = s.steps,
+                    sim_time_s = s.time,
+                    "{text}"
+                )
+            };
+        }
+        match level {
+            LogLevel::Error => log_event!(error),
+            LogLevel::Warning => log_event!(warn),
+            LogLevel::Info => log_event!(info),
         }
         if let Some(live) = self.live.as_mut() {
             live.event(&frame);
         }
         // Events are never dropped: wait for room in the recorder's queue.
         if let Some(rec) = &self.r.recorder
-            && rec.blocking_send(Record::Event(Box::new(frame))).is_err()
+            && rec
+                .blocking_send(Record::Event(Box::new(frame), level))
+                .is_err()
         {
             self.r.recorder = None;
         }
@@ -1256,9 +1285,10 @@ impl Loop {
             // A run that does not step records its grains once, not every period.
             self.recorded_particles_step = Some(steps);
             let (h, d) = self.particles();
+            let grains = Box::new(self.grains(h.header));
             // Snapshots may be thinned when the recorder lags; averages and events never are.
             if let Some(rec) = &self.r.recorder
-                && rec.try_send(Record::Particles(h, d)).is_err()
+                && rec.try_send(Record::Particles(h, d, grains)).is_err()
             {
                 self.dropped_particles += 1;
             }
@@ -1323,6 +1353,17 @@ impl Loop {
             &self.r.wall_spheres,
             MAX_PUBLISHED_PARTICLES,
             FrameHeader::new(self.seq[2], s.steps, s.time),
+        )
+    }
+
+    /// The grains of the particles snapshot with `header` (the same grains) with their
+    /// subspheres, for the recording's `/grains`; built only when a snapshot is recorded.
+    fn grains(&self, header: FrameHeader) -> lsc_shared::record::GrainsSnapshot {
+        grains_frame(
+            self.r.sim.as_ref(),
+            &self.r.wall_spheres,
+            MAX_PUBLISHED_PARTICLES,
+            header,
         )
     }
 
@@ -1463,6 +1504,85 @@ impl Loop {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A headless run of the demo scene for two steps whose checkpoint at the end time cannot
+    /// be written (its directory does not exist), recording into a queue the test reads.
+    #[test]
+    fn a_failed_checkpoint_is_recorded_at_error_and_the_end_at_info() {
+        let scene = crate::scene::presets::preset("demo")
+            .unwrap_or_else(|known| panic!("demo not in {known:?}"))
+            .scene;
+        let built = crate::scene::build(&scene, crate::scene::BuildOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let (_inbox_tx, inbox) = std::sync::mpsc::channel();
+        let (recorder, mut recorded) = tokio::sync::mpsc::channel(4096);
+        let checkpoint = std::env::temp_dir()
+            .join(format!("lsc-no-such-dir-{}", std::process::id()))
+            .join("run.checkpoint.json");
+        let runner = Runner {
+            scene: scene.clone(),
+            daemon: "failure-test".into(),
+            force_dt: false,
+            sim: built.simulation,
+            schedule: built.schedule,
+            wall_spheres: built.wall_spheres,
+            timestep: built.timestep,
+            timestep_model: None,
+            retime_at_start: false,
+            until_error: Default::default(),
+            average_auto: false,
+            end_step: 2,
+            averages: None,
+            average_from: None,
+            sample_every: None,
+            batch_duration: None,
+            recorder: Some(recorder),
+            inbox,
+            rates: Rates::default(),
+            checkpoint_every: 0.0,
+            files: RunFiles {
+                checkpoint: checkpoint.clone(),
+                checkpoint_at_end: true,
+                fields_out: None,
+                final_state: None,
+                settled_state: None,
+                recording: None,
+                file_mode: 0o644,
+            },
+            linger: false,
+            start_paused: false,
+            events_before: 0,
+            resumed_from_step: None,
+            last_good_checkpoint: None,
+        };
+        let outcome = runner.run(None);
+        assert_eq!(
+            outcome.failed_writes.len(),
+            1,
+            "{:?}",
+            outcome.failed_writes
+        );
+        let mut levels = Vec::new();
+        while let Ok(record) = recorded.try_recv() {
+            if let Record::Event(e, level) = record {
+                levels.push((e.event_kind(), level, e.text.as_str().to_string()));
+            }
+        }
+        let failure = levels
+            .iter()
+            .find(|(_, _, text)| text.contains(&checkpoint.display().to_string()))
+            .unwrap_or_else(|| panic!("no event names the checkpoint: {levels:?}"));
+        assert_eq!(
+            (failure.0, failure.1),
+            (EventKind::Warning, LogLevel::Error),
+            "a failed write is a warning on the wire, an error in the recording: {levels:?}"
+        );
+        let finished = levels
+            .iter()
+            .find(|(kind, _, _)| *kind == EventKind::Finished)
+            .unwrap_or_else(|| panic!("no finished event: {levels:?}"));
+        assert_eq!(finished.1, LogLevel::Info);
+    }
 
     #[test]
     fn rates_of_any_size_give_a_period_or_none_without_panicking() {
