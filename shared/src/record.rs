@@ -576,6 +576,13 @@ struct GrainsRecord {
     lsc: GrainsExtension,
 }
 
+/// `v` as the shortest decimal that reads back as the same float32: JSON numbers are f64, and
+/// an f32 widened to f64 prints with 17 digits (0.0012000000569… for 0.0012), which doubles the
+/// size of a `/grains` message.
+fn short(v: f32) -> f64 {
+    v.to_string().parse().unwrap_or(f64::from(v))
+}
+
 /// Encode grains as a `foxglove.SceneUpdate` stamped `wall_ns` ([`CLOCK_POLICY`]): a deletion
 /// of every entity before (so a change of thinning leaves none behind), then one entity per
 /// grain, id its index, with one `spheres` primitive per subsphere (size = diameter, colour
@@ -588,15 +595,18 @@ pub fn encode_grains(snapshot: &GrainsSnapshot, wall_ns: u64) -> Vec<u8> {
     let entities: Vec<Value> = snapshot
         .grains_with_spheres()
         .map(|(grain, spheres)| {
-            let [r, g, b, a] = theta_x_colour(grain.theta_x_rad);
+            // Three decimals: a colour step of 1/1000 is not seen, and every sphere repeats it.
+            let [r, g, b, a] =
+                theta_x_colour(grain.theta_x_rad).map(|c| (f64::from(c) * 1e3).round() / 1e3);
             let primitives: Vec<Value> = spheres
                 .iter()
                 .filter(|s| s.position.iter().all(|v| v.is_finite()) && s.radius.is_finite())
                 .map(|s| {
-                    let d = 2.0 * s.radius;
+                    let d = short(2.0 * s.radius);
+                    let [x, y, z] = s.position.map(short);
                     json!({
                         "pose": {
-                            "position": {"x": s.position[0], "y": s.position[1], "z": s.position[2]},
+                            "position": {"x": x, "y": y, "z": z},
                             "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
                         },
                         "size": {"x": d, "y": d, "z": d},
@@ -947,10 +957,7 @@ mod tests {
         assert_eq!(rod["spheres"].as_array().map(Vec::len), Some(2));
         let size = rod["spheres"][1]["size"]["x"].as_f64().unwrap_or(f64::NAN);
         assert!((size - 0.8e-3).abs() < 1e-9, "size is the diameter: {size}");
-        assert_eq!(
-            rod["spheres"][1]["pose"]["position"]["x"],
-            json!(1.8e-3_f32)
-        );
+        assert_eq!(rod["spheres"][1]["pose"]["position"]["x"], json!(1.8e-3));
         assert_eq!(
             rod["metadata"][0],
             json!({"key": "theta_x_deg", "value": "0.00"})
@@ -958,13 +965,17 @@ mod tests {
         let colour = &rod["spheres"][0]["color"];
         assert_eq!(
             colour["r"],
-            json!(0x44 as f32 / 255.0),
-            "θx 0: viridis' first stop"
+            json!(0.267),
+            "θx 0: viridis' first stop, #44 / 255"
         );
         assert_eq!(
             entities[1]["spheres"][0]["color"]["r"],
-            json!(0.7_f32),
+            json!(0.7),
             "grey sphere"
+        );
+        assert!(
+            !String::from_utf8_lossy(&encoded).contains("0.0018000000"),
+            "float32 written in its shortest form"
         );
         assert_eq!(
             entities[0]["timestamp"],

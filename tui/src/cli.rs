@@ -74,6 +74,17 @@ pub enum CliCommand {
     },
     /// Control daemon NAME: status, pause, resume, step K, set ..., checkpoint, stop.
     Ctl(CtlArgs),
+    /// Export a recording for other tools: `--vtk DIR` writes VTK XML files for ParaView (a
+    /// .vtp of the subspheres per particle snapshot, a .vtr of the y–z fields per field frame,
+    /// particles.pvd and fields.pvd with the simulated times).
+    Export {
+        /// The recording (`lscd run --record FILE.mcap`).
+        file: PathBuf,
+        /// Directory to write the VTK files into (created if missing; files in it of the same
+        /// names are replaced).
+        #[arg(long, value_name = "DIR")]
+        vtk: PathBuf,
+    },
 }
 
 /// `lsc ctl NAME COMMAND`.
@@ -255,6 +266,21 @@ mod tests {
         assert_eq!(e.exit_code(), 2);
         let cli = parse(&["ctl", "d", "rewind"]).unwrap_or_else(|e| panic!("{e}"));
         assert!(matches!(cli.command, Some(CliCommand::Ctl(c)) if c.command == CtlCommand::Rewind));
+    }
+
+    #[test]
+    fn export_takes_a_recording_and_a_vtk_directory() {
+        let cli = parse(&["export", "run.mcap", "--vtk", "out"]).unwrap_or_else(|e| panic!("{e}"));
+        let Some(CliCommand::Export { file, vtk }) = cli.command else {
+            panic!("export")
+        };
+        assert_eq!(
+            (file, vtk),
+            (PathBuf::from("run.mcap"), PathBuf::from("out"))
+        );
+        let e = parse(&["export", "run.mcap"]).expect_err("no --vtk");
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("--vtk"), "{e}");
     }
 
     #[test]

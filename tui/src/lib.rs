@@ -2,6 +2,7 @@
 //!
 //! - [`ctl`]: `lsc list` and `lsc ctl N ...`, scriptable (plain text or JSON on stdout, errors on
 //!   stderr, exit 0 ok / 2 rejected or bad input / 3 no such daemon or no answer);
+//! - [`export`]: `lsc export REC.mcap --vtk DIR`, a recording as VTK files for ParaView;
 //! - the interactive client: a [`source::Source`] (a live daemon over iceoryx2, or an MCAP
 //!   recording) feeds [`app::App`], keys become [`input::Action`]s, [`views`] draw the state.
 //!
@@ -14,6 +15,7 @@ pub mod app;
 pub mod cli;
 pub mod client;
 pub mod ctl;
+pub mod export;
 pub mod failure;
 pub mod format;
 pub mod input;

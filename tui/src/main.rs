@@ -7,7 +7,7 @@ use lsc_tui::client::{Client, LIST_STATUS_WAIT, nobody_running};
 use lsc_tui::failure::Failure;
 use lsc_tui::palette::Palette;
 use lsc_tui::source::{self, LiveSource, Recording, ReplaySource, SPEEDS};
-use lsc_tui::{ctl, launch, run};
+use lsc_tui::{ctl, export, launch, run};
 use std::io::{BufRead, IsTerminal, Write};
 use std::process::ExitCode;
 use std::time::Duration;
@@ -73,6 +73,21 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             run::interactive(app, handle, &view)
                 .map(|_| ())
                 .map_err(Failure::other)
+        }
+        Some(CliCommand::Export { file, vtk }) => {
+            let summary = export::export_vtk(&file, &vtk).map_err(Failure::rejected)?;
+            for note in &summary.notes {
+                eprintln!("lsc: {note}");
+            }
+            println!(
+                "{} particle files (.vtp) and {} field files (.vtr) written to {}: open {} and {} in ParaView",
+                summary.particles,
+                summary.fields,
+                vtk.display(),
+                export::PARTICLES_COLLECTION,
+                export::FIELDS_COLLECTION
+            );
+            Ok(())
         }
         None => {
             let name = choose_daemon()?;

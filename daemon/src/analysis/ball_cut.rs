@@ -41,7 +41,7 @@ pub struct HalfSpace {
 /// a degenerate one (a corner on a plane, two planes meeting on the sphere, three planes meeting
 /// on it), where the caller should integrate instead.
 pub fn cut_ball_volume(radius: f64, cuts: &[HalfSpace]) -> Option<f64> {
-    if cuts.len() > 3 || !(radius > 0.0) {
+    if cuts.len() > 3 || radius.is_nan() || radius <= 0.0 {
         return None;
     }
     // Unit ball; planes that miss it are all or nothing (a plane within 1e-9 of tangent cuts off
