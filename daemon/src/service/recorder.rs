@@ -10,8 +10,9 @@ use lsc_shared::protocol::{
     EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader, StatusFrame,
 };
 use lsc_shared::record::{
-    CHANNELS, CLOCK_POLICY, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS,
-    TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields, encode_particles, encode_status,
+    CHANNELS, CLOCK_POLICY, GrainsSnapshot, LogLevel, METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS,
+    TOPIC_FIELDS, TOPIC_GRAINS, TOPIC_PARTICLES, TOPIC_STATUS, encode_event, encode_fields,
+    encode_grains, encode_particles, encode_status,
 };
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -26,15 +27,22 @@ pub const DEFAULT_FLUSH_EVERY: Duration = Duration::from_secs(1);
 
 /// A message for the recorder.
 #[derive(Debug, Clone)]
+/// `/grains` goes with the first particle snapshot and every this many after it: a grain's
+/// subspheres as Foxglove spheres are about 1 MB of JSON for the demo's 600 rods (125 kB after
+/// zstd), so with every snapshot (5 s) they would take about 90 MB an hour; one a minute, 7.5 MB.
+pub const GRAINS_EVERY_SNAPSHOTS: u64 = 12;
+
 pub enum Record {
     /// A status frame (boxed: the variants differ much in size).
     Status(Box<StatusFrame>),
     /// A fields frame.
     Fields(FieldsHeader, Vec<f32>),
-    /// A particle snapshot.
-    Particles(ParticlesHeader, Vec<f32>),
-    /// An event.
-    Event(Box<EventFrame>),
+    /// A particle snapshot (`/particles`) and, for every [`GRAINS_EVERY_SNAPSHOTS`]th, the same
+    /// grains with their subspheres (`/grains`), written one after the other with one
+    /// wall-clock stamp.
+    Particles(ParticlesHeader, Vec<f32>, Option<Box<GrainsSnapshot>>),
+    /// An event and the level it is recorded at (ERROR for a failure the wire calls a warning).
+    Event(Box<EventFrame>, LogLevel),
 }
 
 /// What the recording says about itself.
@@ -167,10 +175,14 @@ impl Recorder {
         match record {
             Record::Status(s) => self.put(TOPIC_STATUS, &encode_status(s), wall),
             Record::Fields(h, d) => self.put(TOPIC_FIELDS, &encode_fields(h, d, wall), wall),
-            Record::Particles(h, d) => {
-                self.put(TOPIC_PARTICLES, &encode_particles(h, d, wall), wall)
+            Record::Particles(h, d, grains) => {
+                self.put(TOPIC_PARTICLES, &encode_particles(h, d, wall), wall)?;
+                match grains {
+                    Some(g) => self.put(TOPIC_GRAINS, &encode_grains(g, wall), wall),
+                    None => Ok(()),
+                }
             }
-            Record::Event(e) => self.put(TOPIC_EVENTS, &encode_event(e, wall), wall),
+            Record::Event(e, level) => self.put(TOPIC_EVENTS, &encode_event(e, *level, wall), wall),
         }
     }
 
