@@ -25,13 +25,13 @@ pub const CHUNK_BYTES: u64 = 4 << 20;
 /// Default flush interval (the most data a SIGKILL can lose).
 pub const DEFAULT_FLUSH_EVERY: Duration = Duration::from_secs(1);
 
-/// A message for the recorder.
-#[derive(Debug, Clone)]
 /// `/grains` goes with the first particle snapshot and every this many after it: a grain's
 /// subspheres as Foxglove spheres are about 1 MB of JSON for the demo's 600 rods (125 kB after
 /// zstd), so with every snapshot (5 s) they would take about 90 MB an hour; one a minute, 7.5 MB.
 pub const GRAINS_EVERY_SNAPSHOTS: u64 = 12;
 
+/// A message for the recorder.
+#[derive(Debug, Clone)]
 pub enum Record {
     /// A status frame (boxed: the variants differ much in size).
     Status(Box<StatusFrame>),
