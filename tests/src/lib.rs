@@ -82,6 +82,34 @@ pub struct Daemon {
 }
 
 impl Daemon {
+    /// The demo, 1 thread, averaging from the start and field averages recorded every 0.5 s,
+    /// recording to `recording`: a short live run with every channel in its file.
+    pub fn recording_demo(
+        dir: &std::path::Path,
+        name: &str,
+        recording: &std::path::Path,
+    ) -> Daemon {
+        let rec = recording.to_string_lossy().into_owned();
+        Self::start(
+            dir,
+            name,
+            &[
+                "--preset",
+                "demo",
+                "--until",
+                "100",
+                "--threads",
+                "1",
+                "--average-from",
+                "0",
+                "--record-fields-every",
+                "0.5",
+                "--record",
+                &rec,
+            ],
+        )
+    }
+
     /// Start `lscd run --name NAME ARGS` with its log in `dir/NAME.log`, and wait until its status
     /// service answers (panics after 60 s).
     pub fn start(dir: &std::path::Path, name: &str, args: &[&str]) -> Daemon {

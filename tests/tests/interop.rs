@@ -149,24 +149,7 @@ fn a_python_client_pauses_and_resumes_a_live_daemon_whose_recording_validates() 
     let name = unique_name("interop");
     let rec = dir.join("live.mcap");
     let rec_s = rec.to_string_lossy().into_owned();
-    let mut d = Daemon::start(
-        &dir,
-        &name,
-        &[
-            "--preset",
-            "demo",
-            "--until",
-            "100",
-            "--threads",
-            "1",
-            "--average-from",
-            "0",
-            "--record-fields-every",
-            "0.5",
-            "--record",
-            &rec_s,
-        ],
-    );
+    let mut d = Daemon::recording_demo(&dir, &name, &rec);
     client::wait_for(&name, 60, |s| s.averaging_samples >= 2);
     let out = run_python(PAUSE_AND_RESUME, &[&name]);
     assert_eq!(out["scene"], "demo", "{out}");

@@ -82,27 +82,18 @@ fn a_recording_exports_to_vtk_files_that_vtk_reads_back() {
     let name = unique_name("export");
     let rec = dir.join("run.mcap");
     let rec_s = rec.to_string_lossy().into_owned();
-    let mut d = Daemon::start(
-        &dir,
-        &name,
-        &[
-            "--preset",
-            "demo",
-            "--until",
-            "100",
-            "--threads",
-            "1",
-            "--average-from",
-            "0",
-            "--record-fields-every",
-            "0.5",
-            "--record",
-            &rec_s,
-        ],
-    );
+    let mut d = Daemon::recording_demo(&dir, &name, &rec);
     let started = std::time::Instant::now();
+    // Status is served first; control may take a moment longer to open.
     let faster = ControlRequest::new(1, Command::SetRecordParticlesRate).with_value(10.0);
-    assert!(client::request(&name, faster).is_some(), "rate set");
+    let set = (0..100).find_map(|_| {
+        let reply = client::request(&name, faster);
+        if reply.is_none() {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        reply
+    });
+    assert!(set.is_some(), "rate set: {}", d.log_text());
     client::wait_for(&name, 60, |s| s.averaging_samples >= 2);
     // The first snapshot is recorded at the start, the next when the default period (5 s) is
     // over; from then on at 10 Hz, and `/grains` with the first and every 12th after it.

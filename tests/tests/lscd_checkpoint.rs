@@ -222,7 +222,7 @@ fn a_full_disk_fails_the_run_and_leaves_the_last_checkpoint_and_no_partial_file(
     let o = std::process::Command::new("sh")
         .args([
             "-c",
-            "ulimit -f 20; trap '' XFSZ; exec \"$0\" \"$@\"",
+            "ulimit -f 60; trap '' XFSZ; exec \"$0\" \"$@\"",
             &lsc_tests::binary("lscd").to_string_lossy(),
             "run",
             "--resume",
