@@ -179,12 +179,28 @@ fn twice_the_stability_limit_is_refused_naming_time_dt() {
 }
 
 #[test]
-fn twice_the_limit_forced_runs_through_unnoticed_by_the_guard() {
-    // A known limit of the guard (see the case's note): this documents it, and fails once the
-    // guard learns to see it.
-    check(
-        time_step_case(2.0, true, Outcome::Unphysical),
-        Outcome::Unphysical,
+fn twice_the_limit_forced_is_caught_by_the_energy_balance() {
+    // The collision gains energy in one or two steps of contact (e ≈ 1.93): neither the
+    // kinetic-energy jump (10x) nor the overlap (below 10 % of R) sees it; the balance does.
+    let case = time_step_case(2.0, true, Outcome::Caught);
+    assert!(
+        case.detail.contains("energy created from nothing"),
+        "{}",
+        case.detail
+    );
+    check(case, Outcome::Caught);
+    // At the limit itself the balance finds about a tenth created, well below its limit of
+    // one half (so it does not trip on what runs today).
+    let at_limit = time_step_case(1.0, false, Outcome::Passed);
+    let created = at_limit
+        .figures
+        .iter()
+        .find(|f| f.name.starts_with("largest energy created"))
+        .map(|f| f.value);
+    assert!(
+        created.is_some_and(|c| (0.0..0.25).contains(&c)),
+        "{created:?}: {}",
+        at_limit.detail
     );
 }
 

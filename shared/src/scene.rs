@@ -242,8 +242,13 @@ pub struct GuardSettings {
     pub max_overlap_fraction: f64,
     /// Kinetic energy may not grow by more than this factor between two checks (default 10).
     pub kinetic_energy_jump: f64,
-    /// Steps between kinetic-energy jump checks (default 10).
+    /// Steps between kinetic-energy jump checks and energy balances (default 10).
     pub check_interval: u32,
+    /// Largest rise of the grains' kinetic + gravitational + elastic energy between two checks
+    /// beyond the work the moving walls did, as a fraction of the energy in motion and in the
+    /// contacts (default 0.5; damping and friction only take energy out, so a rise is energy
+    /// created by a step too large for its contacts); 0 turns the balance off.
+    pub energy_creation: f64,
 }
 
 impl Default for GuardSettings {
@@ -252,6 +257,7 @@ impl Default for GuardSettings {
             max_overlap_fraction: 0.1,
             kinetic_energy_jump: 10.0,
             check_interval: 10,
+            energy_creation: 0.5,
         }
     }
 }
@@ -736,6 +742,13 @@ impl Scene {
                 "guard.check_interval",
                 0,
                 "an integer >= 1",
+            ));
+        }
+        if !(g.energy_creation.is_finite() && g.energy_creation >= 0.0) {
+            return Err(SceneError::new(
+                "guard.energy_creation",
+                number(g.energy_creation),
+                "a finite number >= 0 (0: no energy balance)",
             ));
         }
         for (i, sp) in self.spheres.iter().enumerate() {

@@ -1,5 +1,6 @@
 //! The stability guard: stops a run at the first non-finite number, an overlap beyond the allowed
-//! fraction of the smaller radius, or a jump of the kinetic energy, and says where and what.
+//! fraction of the smaller radius, a jump of the kinetic energy, or energy created from nothing
+//! (the energy balance), and says where and what.
 
 use std::fmt;
 
@@ -51,6 +52,26 @@ pub enum GuardTrip {
         fastest_sphere: usize,
         /// Its speed, m/s.
         fastest_speed: f64,
+    },
+    /// The grains' kinetic + gravitational + elastic energy rose between two checks by more than
+    /// the moving walls put in, beyond the allowed fraction of the energy in motion and in the
+    /// contacts: energy created from nothing (damping and friction only take it out).
+    EnergyCreated {
+        /// Step number.
+        step: u64,
+        /// Simulated time, s.
+        time: f64,
+        /// Step of the previous check.
+        since_step: u64,
+        /// Energy created: the rise beyond the walls' work, J.
+        created: f64,
+        /// The energy in motion and in the contacts at the previous check plus the walls'
+        /// work, J.
+        scale: f64,
+        /// Work the walls did on the grains between the checks, J.
+        wall_work: f64,
+        /// Allowed fraction of `scale`.
+        limit: f64,
     },
     /// A mobile sphere left the domain across a non-periodic side by more than its diameter:
     /// it escaped through a gap in the walls (or was flung out), and the run no longer holds
@@ -115,6 +136,23 @@ impl fmt::Display for GuardTrip {
                 f,
                 "stability guard: kinetic energy jumped from {before:.4e} J to {after:.4e} J (more than {limit}x) \
                  at step {step}, t = {time:.6e} s; fastest sphere {fastest_sphere} at {fastest_speed:.4e} m/s"
+            ),
+            GuardTrip::EnergyCreated {
+                step,
+                time,
+                since_step,
+                created,
+                scale,
+                wall_work,
+                limit,
+            } => write!(
+                f,
+                "stability guard: {created:.4e} J of energy created from nothing between steps {since_step} and \
+                 {step} (t = {time:.6e} s): the kinetic, gravitational and elastic energy rose by that much \
+                 beyond the walls' work ({wall_work:.4e} J), {:.0} % of the energy in motion and in the contacts \
+                 ({scale:.4e} J; limit {:.0} %); the time step is too large for these contacts",
+                100.0 * created / scale.max(f64::MIN_POSITIVE),
+                100.0 * limit
             ),
             GuardTrip::LeftDomain {
                 step,

@@ -71,6 +71,9 @@ pub struct StepStats {
     pub time: f64,
     /// Translational + rotational kinetic energy of the mobile spheres, J.
     pub kinetic_energy: f64,
+    /// The guard's last energy balance: energy created beyond the walls' work as a fraction
+    /// of the energy in motion and in the contacts (negative: dissipated; NaN: no balance yet).
+    pub energy_created_fraction: f64,
     /// Touching pairs (sphere–sphere and sphere–plane).
     pub contacts: usize,
     /// Largest overlap of the last force pass.

@@ -204,6 +204,9 @@ pub struct PairRun {
     /// Largest |E(t)/E₀ − 1| with E the kinetic energy plus the elastic Hertz energy
     /// (2/5) ρ ξ^{5/2} (a conserved quantity only for an elastic, frictionless pair).
     pub max_energy_drift: f64,
+    /// Largest energy created between two of the guard's balances, as a fraction of the energy
+    /// in motion and in the contacts (NaN: no balance taken).
+    pub max_energy_created: f64,
     /// Kinetic plus Hertz elastic energy at the start, J.
     pub initial_energy: f64,
     /// Kinetic energy at the end, J.
@@ -253,13 +256,16 @@ fn pair_geometry(sim: &dyn Simulation) -> (f64, Vec3, f64) {
 }
 
 /// Step a two-sphere simulation until the pair has touched and come apart again, or `max_steps`
-/// (capped at [`MAX_CASE_STEPS`]) have been taken; `coef` and `effective_radius` (m) give the
+/// (capped at [`MAX_CASE_STEPS`]) have been taken, then on in free flight to the guard's next
+/// check (every `check_interval` steps: a run goes on after a collision, and the guard's energy
+/// balance sees what the collision gained there); `coef` and `effective_radius` (m) give the
 /// Hertz elastic energy. Returns the guard's diagnostic if it stops the run.
 pub fn run_pair(
     sim: &mut dyn Simulation,
     coef: &PairCoefficients,
     effective_radius: f64,
     max_steps: u64,
+    check_interval: u64,
 ) -> Result<PairRun, GuardTrip> {
     let rho = 4.0 / 3.0 * coef.effective_youngs_modulus * effective_radius.sqrt();
     let elastic_energy = |overlap: f64| 0.4 * rho * overlap.max(0.0).powf(2.5);
@@ -294,6 +300,7 @@ pub fn run_pair(
         touched: overlap0 > 0.0,
         max_overlap: overlap0.max(0.0),
         max_overlap_fraction: overlap0.max(0.0) / smaller_radius,
+        max_energy_created: f64::NAN,
         ..PairRun::default()
     };
     let mut prev_v_sep = v_sep0;
@@ -318,6 +325,10 @@ pub fn run_pair(
             run.largest_pull = run.largest_pull.max(prev_v_sep - v_sep);
         }
         let energy = sim.stats().kinetic_energy + elastic_energy(overlap);
+        let created = sim.stats().energy_created_fraction;
+        if created.is_finite() {
+            run.max_energy_created = run.max_energy_created.max(created);
+        }
         if initial_energy > 0.0 {
             run.max_energy_drift = run
                 .max_energy_drift
@@ -329,6 +340,15 @@ pub fn run_pair(
             run.separated = true;
             break;
         }
+    }
+    if run.separated {
+        // Not counted in `steps` (the steps to separation).
+        while !sim.stats().steps.is_multiple_of(check_interval.max(1)) {
+            sim.step()?;
+        }
+        run.max_energy_created = run
+            .max_energy_created
+            .max(sim.stats().energy_created_fraction);
     }
     run.wall_seconds = start.elapsed().as_secs_f64();
     let (overlap, _, v_sep) = pair_geometry(sim);
@@ -417,6 +437,7 @@ fn pair_case(
         &coef,
         effective_radius,
         max_steps,
+        u64::from(scene.guard.check_interval),
     );
     let case = match result {
         Err(trip) => {
@@ -441,6 +462,10 @@ fn pair_case(
                 .figure("steps", run.steps as f64)
                 .figure("max overlap / R", run.max_overlap_fraction)
                 .figure("restitution", run.restitution())
+                .figure(
+                    "largest energy created / active energy (guard balance)",
+                    run.max_energy_created,
+                )
                 .figure("steps per wall second", run.steps_per_second())
         }
     };
@@ -872,6 +897,7 @@ pub fn dense_packing_case(spheres: usize) -> StabilityCase {
     let dt = sim.dt();
     let steps = ((0.15 / dt).ceil() as u64).min(MAX_CASE_STEPS);
     let (mut peak_energy, mut worst_overlap): (f64, f64) = (0.0, 0.0);
+    let mut most_created = f64::NAN;
     let start = Instant::now();
     for _ in 0..steps {
         if let Err(trip) = sim.step() {
@@ -881,6 +907,7 @@ pub fn dense_packing_case(spheres: usize) -> StabilityCase {
         let stats = sim.stats();
         peak_energy = peak_energy.max(stats.kinetic_energy);
         worst_overlap = worst_overlap.max(stats.max_overlap.fraction);
+        most_created = most_created.max(stats.energy_created_fraction);
     }
     let wall = start.elapsed().as_secs_f64();
     let st = sim.state();
@@ -914,6 +941,10 @@ pub fn dense_packing_case(spheres: usize) -> StabilityCase {
         .figure("dt s", dt)
         .figure("largest overlap / R", worst_overlap)
         .figure("final / peak kinetic energy", final_energy / peak_energy)
+        .figure(
+            "largest energy created / active energy (guard balance)",
+            most_created,
+        )
 }
 
 /// The hard impact of the time-step cases: Chung & Ooi's glass spheres (test 1), elastic,
@@ -974,7 +1005,7 @@ pub fn time_step_case(factor: f64, force: bool, expected: Outcome) -> StabilityC
 }
 
 /// The time-step cases: 0.5× and 1× the limit run, 2× is refused unless forced; forced, 2× and
-/// 10× the limit are expected to be stopped by the guard.
+/// 10× the limit are expected to be stopped by the guard (2× by its energy balance).
 pub fn time_step_cases() -> Vec<StabilityCase> {
     let limit_note = "the limit of this scene is the Rayleigh time (t_c/3.1), not the contact's \
                       integrator limit (about t_c/2): stable, but only a few steps per contact; \
@@ -983,11 +1014,11 @@ pub fn time_step_cases() -> Vec<StabilityCase> {
         time_step_case(0.5, false, Outcome::Passed).with_note(limit_note),
         time_step_case(1.0, false, Outcome::Passed).with_note(limit_note),
         time_step_case(2.0, false, Outcome::Refused),
-        time_step_case(2.0, true, Outcome::Unphysical).with_note(
-            "forced, 2x runs through: the collision gains energy in its one or two steps of \
-             contact, but the guard's kinetic-energy test (10x, every 10 steps) does not see a \
-             single collision, and the overlap stays below 10 % of R; the 10x case shows the \
-             guard stopping a forced step",
+        time_step_case(2.0, true, Outcome::Caught).with_note(
+            "forced, 2x: the collision gains energy in its one or two steps of contact (e ≈ 1.93), \
+             which neither the kinetic-energy test (10x, every 10 steps) nor the overlap test \
+             (below 10 % of R) sees; the energy balance does (the energy rose by about 270 % of \
+             what was in motion, limit 50 %); at 1x the balance finds about 11 %",
         ),
         time_step_case(10.0, true, Outcome::Caught),
     ]
@@ -1018,6 +1049,7 @@ pub fn multisphere_case(bodies: usize) -> StabilityCase {
     let dt = sim.dt();
     let steps = ((0.3 / dt).ceil() as u64).min(MAX_CASE_STEPS);
     let (mut peak_energy, mut worst_overlap): (f64, f64) = (0.0, 0.0);
+    let mut most_created = f64::NAN;
     for _ in 0..steps {
         if let Err(trip) = sim.step() {
             return stopped_case(&name, expected, Outcome::Caught, trip.to_string())
@@ -1026,6 +1058,7 @@ pub fn multisphere_case(bodies: usize) -> StabilityCase {
         let stats = sim.stats();
         peak_energy = peak_energy.max(stats.kinetic_energy);
         worst_overlap = worst_overlap.max(stats.max_overlap.fraction);
+        most_created = most_created.max(stats.energy_created_fraction);
     }
     let st = sim.state();
     let members = sim.member_start()..st.len();
@@ -1078,6 +1111,10 @@ pub fn multisphere_case(bodies: usize) -> StabilityCase {
         .figure("dt s", dt)
         .figure("largest overlap / r_s", worst_overlap)
         .figure("final / peak kinetic energy", final_energy / peak_energy)
+        .figure(
+            "largest energy created / active energy (guard balance)",
+            most_created,
+        )
 }
 
 /// Run the whole matrix.

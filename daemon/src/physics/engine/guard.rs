@@ -1,7 +1,9 @@
 //! The stability guard's check after each step: non-finite values, overlaps beyond the limit,
-//! jumps of the kinetic energy and spheres that left the domain.
+//! jumps of the kinetic energy, energy created from nothing (the balance) and spheres that left
+//! the domain.
 
 use super::Engine;
+use super::energy::Energies;
 use crate::math::{is_finite, norm2};
 use crate::physics::contact::TangentialLaw;
 use crate::physics::guard::GuardTrip;
@@ -77,6 +79,40 @@ impl<T: TangentialLaw> Engine<T> {
                     fastest_speed,
                 });
             }
+            self.check_energy_balance(step, time)?;
+        }
+        Ok(())
+    }
+
+    /// The energy balance of a check step (when the passes took the energies): trips when the
+    /// energy rose beyond the walls' work by more than the allowed fraction of the energy in
+    /// motion and in the contacts, and by more than the rounding of the sums.
+    pub(super) fn check_energy_balance(&mut self, step: u64, time: f64) -> Result<(), GuardTrip> {
+        if !self.balance_due() {
+            return Ok(());
+        }
+        let now = Energies {
+            kinetic: self.kinetic_energy,
+            gravitational: self.gravitational_energy,
+            elastic: self.elastic_energy,
+        };
+        let Some(imbalance) = self.balance.check(now, step) else {
+            return Ok(());
+        };
+        self.energy_created_fraction = imbalance.created / imbalance.scale.max(f64::MIN_POSITIVE);
+        let limit = self.settings.guard.energy_creation;
+        // The gravitational energy is a sum of large terms: its rounding is no creation.
+        let rounding = 1e-9 * (now.gravitational.abs() + now.active());
+        if imbalance.created > limit * imbalance.scale && imbalance.created > rounding {
+            return Err(GuardTrip::EnergyCreated {
+                step,
+                time,
+                since_step: imbalance.since_step,
+                created: imbalance.created,
+                scale: imbalance.scale,
+                wall_work: imbalance.wall_work,
+                limit,
+            });
         }
         Ok(())
     }

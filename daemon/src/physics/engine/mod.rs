@@ -6,6 +6,7 @@
 //! `order` the memory order (spheres renumbered in cell order, invisible outside), `snapshot`
 //! the conversion to and from [`EngineSnapshot`].
 
+mod energy;
 mod guard;
 mod order;
 mod passes;
@@ -41,6 +42,19 @@ struct PairOutput {
     torque: Vec3,
 }
 
+/// One sphere chunk's part of the energy balance, J.
+#[derive(Debug, Clone, Copy, Default)]
+struct BalancePartial {
+    /// Elastic energy of the pairs in the chunk's rows (check steps).
+    pair_elastic: f64,
+    /// Gravitational energy of the chunk's grains and elastic energy of their plane contacts
+    /// (check steps).
+    potential: f64,
+    /// Work done on the grains by the chunk's moving wall spheres and by moving planes on its
+    /// spheres, this step.
+    wall_work: f64,
+}
+
 /// The engine for tangential law `T`.
 pub struct Engine<T: TangentialLaw> {
     state: SphereState,
@@ -61,6 +75,18 @@ pub struct Engine<T: TangentialLaw> {
     kinetic_partials: Vec<f64>,
     /// Per-chunk kinetic energies of the bodies (fixed summation order).
     body_partials: Vec<f64>,
+    /// Per sphere chunk, fixed summation order: the elastic energy of its rows' pairs (pair
+    /// pass, check steps), and its gravitational plus plane-contact energy and the work the
+    /// moving walls among its spheres did on the grains (sphere pass), J.
+    balance_partials: Vec<BalancePartial>,
+    /// The energy balance of the guard.
+    balance: energy::EnergyBalance,
+    /// Energies of the last check step (gravitational and elastic; the kinetic one is
+    /// `kinetic_energy`), J.
+    gravitational_energy: f64,
+    elastic_energy: f64,
+    /// Created / scale of the last balance (NaN: none yet).
+    energy_created_fraction: f64,
     steps: u64,
     start_time: f64,
     kinetic_energy: f64,
@@ -144,6 +170,11 @@ impl<T: TangentialLaw> Engine<T> {
             plane_touching: vec![0; if planes > 0 { n } else { 0 }],
             kinetic_partials: vec![0.0; n.div_ceil(CHUNK)],
             body_partials: Vec::new(),
+            balance_partials: vec![BalancePartial::default(); n.div_ceil(CHUNK)],
+            balance: Default::default(),
+            gravitational_energy: 0.0,
+            elastic_energy: 0.0,
+            energy_created_fraction: f64::NAN,
             steps: 0,
             start_time,
             kinetic_energy: 0.0,
@@ -158,7 +189,19 @@ impl<T: TangentialLaw> Engine<T> {
         engine.sphere_pass(0.0);
         engine.body_pass(0.0);
         engine.kinetic_energy_at_check = engine.kinetic_energy;
+        // The energies at the start are the balance's first record (it cannot trip on it).
+        let _ = engine.check_energy_balance(0, start_time);
         engine
+    }
+
+    /// Whether this step's passes take the energies of the balance: a check step of a guard
+    /// with the balance on, in a scene whose gravity has no part along a periodic axis (there
+    /// the gravitational energy has no level to measure from).
+    fn balance_due(&self) -> bool {
+        let s = &self.settings;
+        s.guard.energy_creation > 0.0
+            && self.steps.is_multiple_of(s.guard.check_interval as u64)
+            && (0..3).all(|a| !s.periodicity.periodic[a] || s.gravity[a] == 0.0)
     }
 
     /// Current simulated time, s.
@@ -257,6 +300,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             steps: self.steps,
             time: self.time(),
             kinetic_energy: self.kinetic_energy,
+            energy_created_fraction: self.energy_created_fraction,
             contacts: self.tally.contacts,
             max_overlap: OverlapRecord {
                 sphere: self.order.sphere(self.tally.worst.sphere),
@@ -337,8 +381,18 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
         if !axes.is_empty() {
             out.push(format!("periodic axes: {}", axes.join(", ")));
         }
+        let balance = if s.guard.energy_creation == 0.0 {
+            "no energy balance (guard.energy_creation = 0)".to_string()
+        } else if (0..3).any(|a| s.periodicity.periodic[a] && s.gravity[a] != 0.0) {
+            "no energy balance (gravity along a periodic axis)".to_string()
+        } else {
+            format!(
+                "energy created beyond the walls' work > {} of the energy in motion and in the contacts",
+                s.guard.energy_creation
+            )
+        };
         out.push(format!(
-            "stability guard: overlap > {} R, kinetic energy jump > {}x every {} steps, non-finite values",
+            "stability guard: overlap > {} R, kinetic energy jump > {}x and {balance} every {} steps, non-finite values",
             s.guard.max_overlap_fraction, s.guard.kinetic_energy_jump, s.guard.check_interval
         ));
         out

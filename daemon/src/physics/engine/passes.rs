@@ -1,7 +1,8 @@
 //! The passes of one step: the pair pass (forces per listed pair), the sphere pass (gather, plane
 //! walls, kick), the body pass (sum onto rigid bodies, kick) and the fused kick–drift.
 
-use super::{ContactTally, Engine, PairOutput};
+use super::energy::contact_elastic_energy;
+use super::{BalancePartial, ContactTally, Engine, PairOutput};
 use crate::math::Vec3;
 use crate::math::{ZERO, add, dot, norm2, scale, sub};
 use crate::physics::contact::{ContactKinematics, TangentialLaw, contact_force};
@@ -26,6 +27,13 @@ impl<T: TangentialLaw> Engine<T> {
             &st.torque,
             &mut self.body_partials,
         );
+        if self.balance_due() {
+            let g = self.settings.gravity;
+            let b = &self.bodies;
+            self.gravitational_energy -= (0..b.len())
+                .map(|k| b.mass[k] * dot(g, b.position[k]))
+                .sum::<f64>();
+        }
     }
 
     /// Pass 1 of the force evaluation: every listed pair once, row by row in parallel over fixed
@@ -33,6 +41,7 @@ impl<T: TangentialLaw> Engine<T> {
     /// `force`/`torque`; what the second sphere needs is left in `pair_output` for pass 2.
     pub(super) fn pair_pass(&mut self) {
         let dt = self.settings.dt;
+        let balance = self.balance_due();
         let per = self.settings.periodicity;
         let table = &self.settings.pairs;
         let list = &mut self.list;
@@ -57,11 +66,13 @@ impl<T: TangentialLaw> Engine<T> {
         let tally = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
+            .zip(self.balance_partials.par_iter_mut())
             .enumerate()
-            .map(|(c, (force, torque))| {
+            .map(|(c, ((force, torque), partial))| {
                 // SAFETY: chunk c takes its own piece once.
                 let hist = unsafe { history.piece(c) };
                 let mut tally = ContactTally::default();
+                let mut elastic = 0.0;
                 let base = row_start[c * CHUNK] as usize;
                 for o in 0..force.len() {
                     let i = c * CHUNK + o;
@@ -99,12 +110,16 @@ impl<T: TangentialLaw> Engine<T> {
                             omega_i: wi,
                             omega_j: omega[j],
                         };
-                        let cf = contact_force::<T>(
-                            &kin,
-                            table.get(mi, material[j]),
-                            &mut hist[local],
-                            dt,
-                        );
+                        let coef = table.get(mi, material[j]);
+                        let cf = contact_force::<T>(&kin, coef, &mut hist[local], dt);
+                        if balance {
+                            elastic += contact_elastic_energy::<T>(
+                                coef,
+                                kin.effective_radius,
+                                overlap,
+                                &hist[local],
+                            );
+                        }
                         fi = add(fi, cf.force_on_i);
                         if T::ACTIVE {
                             ti = sub(ti, scale(cf.normal_cross_tangential, ri - half));
@@ -130,6 +145,7 @@ impl<T: TangentialLaw> Engine<T> {
                     force[o] = fi;
                     torque[o] = ti;
                 }
+                partial.pair_elastic = elastic;
                 tally
             })
             .reduce(ContactTally::default, ContactTally::merge);
@@ -141,6 +157,7 @@ impl<T: TangentialLaw> Engine<T> {
     /// energy of the chunk. `h = 0` only evaluates.
     pub(super) fn sphere_pass(&mut self, h: f64) {
         let dt = self.settings.dt;
+        let balance = self.balance_due();
         let time = self.time();
         let g = self.settings.gravity;
         let planes = &self.settings.planes[..];
@@ -182,9 +199,12 @@ impl<T: TangentialLaw> Engine<T> {
                      omega: &mut [Vec3],
                      plane_history: &mut [T::History],
                      plane_force: &mut [Vec3],
-                     plane_touching: &mut [u64]|
+                     plane_touching: &mut [u64],
+                     partial: &mut BalancePartial|
          -> (f64, ContactTally) {
             let mut energy = 0.0;
+            let mut potential = 0.0;
+            let mut wall_work = 0.0;
             let mut tally = ContactTally::default();
             for o in 0..force.len() {
                 let i = c * CHUNK + o;
@@ -236,6 +256,11 @@ impl<T: TangentialLaw> Engine<T> {
                         };
                         let coef = table.get(material[i], plane.material);
                         let cf = contact_force::<T>(&kin, coef, &mut hist[p], dt);
+                        if balance {
+                            potential += contact_elastic_energy::<T>(coef, ri, overlap, &hist[p]);
+                        }
+                        // A moving plane's work on the sphere this step.
+                        wall_work += dot(cf.force_on_i, plane.velocity) * dt;
                         wall[p] = cf.force_on_i;
                         f = add(f, cf.force_on_i);
                         if T::ACTIVE {
@@ -253,15 +278,26 @@ impl<T: TangentialLaw> Engine<T> {
                 }
                 force[o] = f;
                 torque[o] = t;
-                if !kinematic[i] && i < member_start {
+                if kinematic[i] {
+                    // A wall sphere at its prescribed velocity: the grains push it with f, so it
+                    // does −f·v of work on them (h = 0 only evaluates: no step, no work).
+                    if h > 0.0 {
+                        wall_work -= dot(f, velocity[o]) * dt;
+                    }
+                } else if i < member_start {
                     velocity[o] = add(velocity[o], scale(add(scale(f, inv_mass[i]), g), h));
                     if T::ACTIVE {
                         omega[o] = add(omega[o], scale(t, h * inv_inertia[i]));
                     }
                     energy += 0.5 * mass[i] * norm2(velocity[o])
                         + 0.2 * mass[i] * ri * ri * norm2(omega[o]);
+                    if balance {
+                        potential -= mass[i] * dot(g, position[i]);
+                    }
                 }
             }
+            partial.potential = potential;
+            partial.wall_work = if h > 0.0 { wall_work } else { 0.0 };
             (energy, tally)
         };
 
@@ -271,6 +307,7 @@ impl<T: TangentialLaw> Engine<T> {
             velocity.par_chunks_mut(CHUNK),
             omega.par_chunks_mut(CHUNK),
             self.kinetic_partials.par_iter_mut(),
+            self.balance_partials.par_iter_mut(),
         )
             .into_par_iter()
             .enumerate();
@@ -279,16 +316,16 @@ impl<T: TangentialLaw> Engine<T> {
                 .zip(self.plane_history.par_chunks_mut(CHUNK * np))
                 .zip(self.plane_force.par_chunks_mut(CHUNK * np))
                 .zip(self.plane_touching.par_chunks_mut(CHUNK))
-                .map(|((((c, (f, t, v, w, e)), hist), wall), touching)| {
-                    let (energy, tally) = chunk(c, f, t, v, w, hist, wall, touching);
+                .map(|((((c, (f, t, v, w, e, b)), hist), wall), touching)| {
+                    let (energy, tally) = chunk(c, f, t, v, w, hist, wall, touching, b);
                     *e = energy;
                     tally
                 })
                 .reduce(ContactTally::default, ContactTally::merge)
         } else {
             spheres
-                .map(|(c, (f, t, v, w, e))| {
-                    let (energy, tally) = chunk(c, f, t, v, w, &mut [], &mut [], &mut []);
+                .map(|(c, (f, t, v, w, e, b))| {
+                    let (energy, tally) = chunk(c, f, t, v, w, &mut [], &mut [], &mut [], b);
                     *e = energy;
                     tally
                 })
@@ -296,8 +333,18 @@ impl<T: TangentialLaw> Engine<T> {
         };
         self.tally = self.tally.merge(planes_tally);
         self.peak_normal_speed = self.peak_normal_speed.max(self.tally.normal_speed);
-        // Fixed chunk order: the same sum for any thread count.
+        // Fixed chunk order: the same sums for any thread count.
         self.kinetic_energy = self.kinetic_partials.iter().sum();
+        self.balance
+            .add_wall_work(self.balance_partials.iter().map(|p| p.wall_work).sum());
+        if balance {
+            let (elastic, potential) =
+                self.balance_partials.iter().fold((0.0, 0.0), |(e, u), p| {
+                    (e + p.pair_elastic, u + p.potential)
+                });
+            self.elastic_energy = elastic;
+            self.gravitational_energy = potential;
+        }
     }
 
     /// First half kick and drift, fused: v += h (F/m + g), ω += h τ/I, x += dt v; returns the

@@ -162,6 +162,8 @@ impl<T: TangentialLaw> Engine<T> {
         self.start_time = s.start_time;
         self.kinetic_energy = s.kinetic_energy[0];
         self.kinetic_energy_at_check = s.kinetic_energy[1];
+        // The snapshot does not carry the energy balance: its next check only records.
+        self.balance.reset();
         Ok(())
     }
 }

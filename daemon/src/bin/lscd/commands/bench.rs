@@ -47,6 +47,10 @@ pub struct BenchArgs {
     /// not depend on the order in which a scene lists its spheres).
     #[arg(long, conflicts_with_all = ["rods", "preset", "daemon"])]
     shuffled: bool,
+    /// Turn the guard's energy balance off (guard.energy_creation = 0), to measure its cost
+    /// against the same benchmark with it.
+    #[arg(long, conflicts_with_all = ["daemon", "scaling"])]
+    no_energy_balance: bool,
     /// Cost per sphere-step and bytes per sphere on beds of 4318, 43 180 and 431 800 spheres
     /// (settled --settle s, default 0.1; timed --steps × 4318 / N steps each).
     #[arg(long, conflicts_with_all = ["rods", "preset", "daemon", "fields", "shuffled"])]
@@ -79,7 +83,7 @@ pub fn bench(args: BenchArgs) -> Result<(), CommandError> {
 /// The throughput benchmark, inside the worker pool.
 fn bench_in_pool(args: &BenchArgs) -> Result<(), CommandError> {
     let bad = |e: lsc_shared::scene::SceneError| CommandError::bad_input(e.to_string());
-    let (scene, settle, until) = match (&args.preset, args.rods) {
+    let (mut scene, settle, until) = match (&args.preset, args.rods) {
         (Some(name), _) => {
             let scene = bench::preset_bench_scene(name).map_err(bad)?;
             let until = scene.time.until;
@@ -100,6 +104,9 @@ fn bench_in_pool(args: &BenchArgs) -> Result<(), CommandError> {
             None,
         ),
     };
+    if args.no_energy_balance {
+        scene.guard.energy_creation = 0.0;
+    }
     eprintln!(
         "lscd bench: scene \"{}\": settling for {settle} s, then timing {} steps on {} threads",
         scene.name,
