@@ -31,6 +31,10 @@ TEXT_BYTES = 240
 MAX_ERROR_TARGETS = 4
 FLOATS_PER_PARTICLE = 7
 """x, y, z (m), then the orientation quaternion w, x, y, z, per particle."""
+FLOATS_PER_GRAIN = 4
+"""The long axis x, y, z and theta_x (rad), per grain of a grains frame (NaN for a sphere)."""
+FLOATS_PER_SPHERE = 7
+"""x, y, z (m), radius (m), vx, vy, vz (m/s), per subsphere of a grains frame."""
 
 RUN_STATES = ["filling", "running", "paused", "halted", "finished", "stopping"]
 """Names of the RunState codes 0, 1, 2, ..."""
@@ -48,7 +52,7 @@ COMMANDS = [
 """Names of the Command codes 0, 1, 2, ... (as `lsc ctl` spells them)."""
 REPLY_CODES = ["ok", "invalid value", "not allowed", "unknown command", "version mismatch", "failed"]
 """Names of the ReplyCode codes 0, 1, 2, ..."""
-STREAMS = {"status": 1, "fields": 2, "particles": 3, "events": 4}
+STREAMS = {"status": 1, "fields": 2, "particles": 3, "events": 4, "grains": 5}
 """Event ids on `lsc/N/notify`: which stream has a new sample."""
 
 # Service settings (docs/protocol.md, "Services"): a client opens with the daemon's own.
@@ -225,6 +229,23 @@ class ParticlesHeader(ctypes.Structure):
     ]
 
 
+@_named("lsc::GrainsHeader")
+class GrainsHeader(ctypes.Structure):
+    """User header of `lsc/N/grains`: the payload is `grain_count` x 4 f32 (axis, theta_x),
+    `grain_count` sphere counts (f32) and `sphere_count` x 7 f32 (x, y, z, r, vx, vy, vz)."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("total", ctypes.c_uint64),
+        ("grain_count", ctypes.c_uint32),
+        ("sphere_count", ctypes.c_uint32),
+        ("stride", ctypes.c_uint32),
+        ("floats_per_grain", ctypes.c_uint32),
+        ("floats_per_sphere", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+    ]
+
+
 @_named("lsc::ControlRequest")
 class ControlRequest(ctypes.Structure):
     """A control request: command code, value (SI) and count, with magic and version."""
@@ -263,7 +284,7 @@ class ControlReply(ctypes.Structure):
 
 TYPES = [
     FrameHeader, Text, ErrorTarget, StatusFrame, EventFrame, FieldsHeader, ParticlesHeader,
-    ControlRequest, ControlReply,
+    GrainsHeader, ControlRequest, ControlReply,
 ]
 
 
@@ -354,6 +375,9 @@ class Daemon:
         self._status = status.subscriber_builder().create()
         self._events = events.subscriber_builder().create()
         self._control = control.client_builder().create()
+        self._service = service
+        self._required = required
+        self._grains = None
         self._latest = None
         self._next_id = 1
 
@@ -365,8 +389,9 @@ class Daemon:
 
     def close(self):
         """Release the ports (the node goes with the last reference to it)."""
-        for port in (self._control, self._events, self._status):
-            port.delete()
+        for port in (self._control, self._events, self._status, self._grains):
+            if port is not None:
+                port.delete()
         self.node = None
 
     def status(self, timeout_s=5.0):
@@ -387,6 +412,64 @@ class Daemon:
         if self._latest is None:
             raise TimeoutError(f"no status from daemon {self.name} within {timeout_s} s")
         return self._latest
+
+    def grains(self, timeout_s=5.0):
+        """The next grains frame, as a dict: `header` (the GrainsHeader) and `grains`, a list of
+        {"id", "axis", "theta_x_rad", "spheres": [(x, y, z, r, vx, vy, vz), ...]}; grain k is
+        grain k * stride of the run. The daemon builds grains only while someone subscribes, so
+        the first call subscribes and waits (up to `timeout_s`) for the next particles period."""
+        iox2 = self._iox2
+        if self._grains is None:
+            self._grains = (
+                self._service("grains")
+                .publish_subscribe(iox2.Slice[ctypes.c_float])
+                .user_header(GrainsHeader)
+                .max_publishers(1)
+                .max_subscribers(MAX_VIEWS)
+                .max_nodes(MAX_NODES)
+                .history_size(1)
+                .subscriber_max_buffer_size(2)
+                .enable_safe_overflow(True)
+                .open_with_attributes(self._required)
+                .subscriber_builder()
+                .create()
+            )
+        deadline = time.monotonic() + timeout_s
+        while True:
+            sample = self._grains.receive()
+            if sample is not None:
+                break
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no grains from daemon {self.name} within {timeout_s} s")
+            time.sleep(0.02)
+        header = GrainsHeader.from_buffer_copy(sample.user_header().contents)
+        header.header.check()
+        n, m = header.grain_count, header.sphere_count
+        expected = n * (FLOATS_PER_GRAIN + 1) + m * FLOATS_PER_SPHERE
+        payload = sample.payload()
+        # Python iceoryx2 0.10 gives a slice's length in bytes, not in elements.
+        if payload.number_of_elements not in (expected, expected * ctypes.sizeof(ctypes.c_float)):
+            sample.delete()
+            raise ValueError(
+                f"grains frame of {payload.number_of_elements} (bytes or floats) for {n} grains "
+                f"and {m} spheres: allowed {expected} floats"
+            )
+        data = (ctypes.c_float * expected).from_address(payload.data_ptr)[:]
+        sample.delete()
+        counts = [int(c) for c in data[n * FLOATS_PER_GRAIN : n * (FLOATS_PER_GRAIN + 1)]]
+        spheres = data[n * (FLOATS_PER_GRAIN + 1) :]
+        grains, first = [], 0
+        for k in range(n):
+            g = data[k * FLOATS_PER_GRAIN : (k + 1) * FLOATS_PER_GRAIN]
+            own = [
+                tuple(spheres[j * FLOATS_PER_SPHERE : (j + 1) * FLOATS_PER_SPHERE])
+                for j in range(first, first + counts[k])
+            ]
+            first += counts[k]
+            grains.append(
+                {"id": k * header.stride, "axis": g[:3], "theta_x_rad": g[3], "spheres": own}
+            )
+        return {"header": header, "grains": grains}
 
     def events(self):
         """The events received since the last call (the service keeps the last 64)."""

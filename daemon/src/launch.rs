@@ -10,6 +10,7 @@ use crate::physics::end_step;
 use crate::scene::{BuildOptions, DEFAULT_MAX_MEMORY_GIB, GIB, build, presets};
 use crate::service::checkpoint::ScheduleState;
 use crate::service::state_files::{DEFAULT_FILE_MODE, SETTLED_STATE_KIND, SettledState};
+use crate::service::vtk_output::VtkOutput;
 use crate::service::{
     Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, RunOutcome, Runner,
     ServeOptions, segment_path, serve,
@@ -116,6 +117,12 @@ pub struct RunArgs {
     /// Sample the fields every this many steps (default 200).
     #[arg(long, value_parser = count_at_least_one::<u64>)]
     pub sample_every: Option<u64>,
+    /// Write VTK files for ParaView into DIR at the start and every SECONDS of simulated time:
+    /// every grain as particles_NNNNNN.vtp (a point per subsphere with radius, body_id,
+    /// velocity, theta_x, axis), the running averages as fields_NNNNNN.vtr, and the collections
+    /// particles.pvd and fields.pvd; a series already in DIR goes on (a resumed run).
+    #[arg(long, num_args = 2, value_names = ["SECONDS", "DIR"])]
+    pub vtk_every: Option<Vec<String>>,
     /// Shear cell: write the settled filling here when the walls start (JSON).
     #[arg(long)]
     pub settled_state: Option<PathBuf>,
@@ -361,8 +368,11 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         (None, Some(c)) => c.until_error.clone(),
         (None, None) => ErrorGoals::default(),
     };
-    let needs_averages =
-        services || record_path.is_some() || args.fields_out.is_some() || !until_error.0.is_empty();
+    let needs_averages = services
+        || record_path.is_some()
+        || args.fields_out.is_some()
+        || args.vtk_every.is_some()
+        || !until_error.0.is_empty();
     let averages = if needs_averages {
         let walls_pending = schedule.as_ref().is_some_and(|s| s.started_at.is_none());
         let start = match average_from {
@@ -422,6 +432,16 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         })?;
         rates.record_fields_hz = 1.0 / t;
     }
+    let vtk = match args.vtk_every.as_deref() {
+        None => None,
+        Some([seconds, dir]) => Some(vtk_output(seconds, dir, stats.time)?),
+        Some(other) => {
+            return Err(bad_input(format!(
+                "--vtk-every = {}: allowed SECONDS DIR",
+                other.join(" ")
+            )));
+        }
+    };
     let file_mode = args.file_mode.unwrap_or(DEFAULT_FILE_MODE);
     let (inbox_tx, inbox_rx) = std::sync::mpsc::channel::<Inbox>();
     let runner = Runner {
@@ -440,6 +460,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         average_from,
         sample_every,
         batch_duration,
+        vtk,
         recorder: None,
         inbox: inbox_rx,
         rates,
@@ -496,6 +517,15 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         ))),
         None => Ok(outcome),
     }
+}
+
+/// The output of `--vtk-every SECONDS DIR` from simulated time `start_s`: SECONDS a time above
+/// 0, DIR a directory that can be made and written in.
+fn vtk_output(seconds: &str, dir: &str, start_s: f64) -> Result<VtkOutput, CommandError> {
+    let every = seconds_above_zero(seconds)
+        .map_err(|allowed| bad_input(format!("--vtk-every SECONDS = {seconds}: {allowed}")))?;
+    VtkOutput::open(std::path::Path::new(dir), every, start_s)
+        .map_err(|e| bad_input(format!("--vtk-every DIR = {dir}: {e}")))
 }
 
 /// Read the checkpoint of `--resume` ([`Checkpoint::read`]): an edited or damaged one (or one

@@ -12,7 +12,9 @@
 //! - [`limits`]: the allowed range of every control value and its message; imports
 //!   [`protocol`] and [`format`];
 //! - [`bus`]: where one user's iceoryx2 shared memory lives and how every process makes its
-//!   node; imports nothing.
+//!   node; imports nothing;
+//! - `vtk` (feature `vtk`): grains and fields as VTK files for ParaView; imports [`fields`] and
+//!   [`record`].
 //!
 //! So `protocol ← fields ← record`, with `scene` beside them.
 
@@ -26,3 +28,5 @@ pub mod limits;
 pub mod protocol;
 pub mod record;
 pub mod scene;
+#[cfg(feature = "vtk")]
+pub mod vtk;

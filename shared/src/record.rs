@@ -31,8 +31,9 @@
 
 use crate::fields::{CATALOGUE, FieldsFrame, FieldsLayout, Shape};
 use crate::protocol::{
-    EventFrame, EventKind, FLOATS_PER_PARTICLE, FieldsHeader, FrameHeader, ParticlesHeader,
-    ProtocolError, RunState, StatusFrame, Text, nullable,
+    EventFrame, EventKind, FLOATS_PER_GRAIN, FLOATS_PER_PARTICLE, FLOATS_PER_SPHERE, FieldsHeader,
+    FrameHeader, GrainsHeader, ParticlesHeader, ProtocolError, RunState, StatusFrame, Text,
+    nullable,
 };
 use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD as BASE64;
@@ -112,6 +113,8 @@ pub enum DecodeError {
     Base64(String),
     /// A frame of another protocol version, or truncated.
     Protocol(ProtocolError),
+    /// A frame whose parts disagree with each other (what, and what is allowed).
+    Malformed(String),
 }
 
 impl std::fmt::Display for DecodeError {
@@ -120,6 +123,7 @@ impl std::fmt::Display for DecodeError {
             Self::Json(e) => write!(f, "not a recorded lsc message: {e}"),
             Self::Base64(e) => write!(f, "bad base64 data: {e}"),
             Self::Protocol(e) => write!(f, "{e}"),
+            Self::Malformed(e) => f.write_str(e),
         }
     }
 }
@@ -464,11 +468,6 @@ pub struct RecordedSphere {
     pub velocity: [f32; 3],
 }
 
-/// Floats per subsphere in the `/grains` `lsc.spheres` array: x, y, z, radius, vx, vy, vz.
-pub const FLOATS_PER_RECORDED_SPHERE: usize = 7;
-/// Floats per grain in the `/grains` `lsc.grains` array: the axis x, y, z and θx.
-pub const FLOATS_PER_RECORDED_GRAIN: usize = 4;
-
 /// One grain of a `/grains` message: a rigid body with its subspheres, or a plain sphere.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RecordedGrain {
@@ -501,6 +500,93 @@ pub struct GrainsSnapshot {
 }
 
 impl GrainsSnapshot {
+    /// The snapshot as a live grains frame (`lsc/N/grains`, laid out as [`GrainsHeader`] says;
+    /// the ids are implied by the order and the stride, as in the particles frame).
+    pub fn to_frame(&self) -> (GrainsHeader, Vec<f32>) {
+        let header = GrainsHeader {
+            header: self.header,
+            total: self.total,
+            grain_count: self.grains.len() as u32,
+            sphere_count: self.spheres.len() as u32,
+            stride: self.stride,
+            floats_per_grain: FLOATS_PER_GRAIN as u32,
+            floats_per_sphere: FLOATS_PER_SPHERE as u32,
+            reserved: 0,
+        };
+        let mut data = Vec::with_capacity(header.slice_len());
+        for g in &self.grains {
+            data.extend_from_slice(&g.axis);
+            data.push(g.theta_x_rad);
+        }
+        data.extend(self.grains.iter().map(|g| g.sphere_count as f32));
+        for s in &self.spheres {
+            data.extend_from_slice(&s.position);
+            data.push(s.radius);
+            data.extend_from_slice(&s.velocity);
+        }
+        (header, data)
+    }
+
+    /// The snapshot of a live grains frame, grain k with id k·stride; the error says how the
+    /// frame disagrees with its header.
+    pub fn from_frame(header: &GrainsHeader, data: &[f32]) -> Result<Self, DecodeError> {
+        header.header.check_recorded()?;
+        let bad = |what: String| Err(DecodeError::Malformed(format!("grains frame: {what}")));
+        if (
+            header.floats_per_grain as usize,
+            header.floats_per_sphere as usize,
+        ) != (FLOATS_PER_GRAIN, FLOATS_PER_SPHERE)
+        {
+            return bad(format!(
+                "{} floats per grain and {} per sphere: allowed {FLOATS_PER_GRAIN} and {FLOATS_PER_SPHERE}",
+                header.floats_per_grain, header.floats_per_sphere
+            ));
+        }
+        if data.len() != header.slice_len() {
+            return bad(format!(
+                "{} floats for {} grains of {} spheres: allowed {}",
+                data.len(),
+                header.grain_count,
+                header.sphere_count,
+                header.slice_len()
+            ));
+        }
+        let n = header.grain_count as usize;
+        let (grains, rest) = data.split_at(n * FLOATS_PER_GRAIN);
+        let (counts, spheres) = rest.split_at(n);
+        let counted: f64 = counts.iter().map(|&c| f64::from(c)).sum();
+        if counted != f64::from(header.sphere_count) || counts.iter().any(|c| c.fract() != 0.0) {
+            return bad(format!(
+                "sphere counts sum to {counted}: allowed whole numbers summing to {}",
+                header.sphere_count
+            ));
+        }
+        Ok(Self {
+            header: header.header,
+            total: header.total,
+            stride: header.stride,
+            grains: grains
+                .chunks_exact(FLOATS_PER_GRAIN)
+                .zip(counts)
+                .enumerate()
+                .map(|(k, (g, &count))| RecordedGrain {
+                    id: (k * header.stride as usize) as u64,
+                    axis: [g[0], g[1], g[2]],
+                    theta_x_rad: g[3],
+                    sphere_count: count as u32,
+                })
+                .collect(),
+            spheres: spheres
+                .chunks_exact(FLOATS_PER_SPHERE)
+                .map(|s| RecordedSphere {
+                    position: [s[0], s[1], s[2]],
+                    radius: s[3],
+                    velocity: [s[4], s[5], s[6]],
+                })
+                .collect(),
+        })
+    }
+
     /// Every grain with its subspheres.
     pub fn grains_with_spheres(&self) -> impl Iterator<Item = (&RecordedGrain, &[RecordedSphere])> {
         let mut from = 0;
@@ -682,8 +768,8 @@ pub fn decode_grains(bytes: &[u8]) -> Result<GrainsSnapshot, DecodeError> {
         ));
     }
     for (needed, present) in [
-        (FLOATS_PER_RECORDED_GRAIN * n, grains.len()),
-        (FLOATS_PER_RECORDED_SPHERE * sphere_total, spheres.len()),
+        (FLOATS_PER_GRAIN * n, grains.len()),
+        (FLOATS_PER_SPHERE * sphere_total, spheres.len()),
     ] {
         if present < needed {
             return Err(ProtocolError::Truncated { needed, present }.into());
@@ -695,7 +781,7 @@ pub fn decode_grains(bytes: &[u8]) -> Result<GrainsSnapshot, DecodeError> {
         stride: x.stride,
         grains: (0..n)
             .map(|k| {
-                let g = &grains[FLOATS_PER_RECORDED_GRAIN * k..];
+                let g = &grains[FLOATS_PER_GRAIN * k..];
                 RecordedGrain {
                     id: x.ids[k],
                     axis: [g[0], g[1], g[2]],
@@ -705,7 +791,7 @@ pub fn decode_grains(bytes: &[u8]) -> Result<GrainsSnapshot, DecodeError> {
             })
             .collect(),
         spheres: spheres
-            .chunks_exact(FLOATS_PER_RECORDED_SPHERE)
+            .chunks_exact(FLOATS_PER_SPHERE)
             .take(sphere_total)
             .map(|s| RecordedSphere {
                 position: [s[0], s[1], s[2]],
@@ -933,6 +1019,44 @@ mod tests {
                 sphere(5e-3, 0.6e-3),
             ],
         }
+    }
+
+    /// The live grains frame carries the snapshot bit for bit (ids from the stride), and a frame
+    /// whose parts disagree is refused naming what.
+    #[test]
+    fn grains_round_trip_through_the_live_frame() {
+        let snapshot = sample_grains();
+        let (header, data) = snapshot.to_frame();
+        assert_eq!((header.grain_count, header.sphere_count), (2, 3));
+        assert_eq!(data.len(), header.slice_len());
+        assert_eq!(
+            data.len(),
+            2 * (FLOATS_PER_GRAIN + 1) + 3 * FLOATS_PER_SPHERE
+        );
+        let back = GrainsSnapshot::from_frame(&header, &data).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.header, snapshot.header);
+        assert_eq!((back.total, back.stride), (6, 3));
+        assert_eq!(back.spheres, snapshot.spheres);
+        for (a, b) in back.grains.iter().zip(&snapshot.grains) {
+            assert_eq!((a.id, a.sphere_count), (b.id, b.sphere_count));
+            assert_eq!(a.theta_x_rad.to_bits(), b.theta_x_rad.to_bits());
+            assert_eq!(a.axis.map(f32::to_bits), b.axis.map(f32::to_bits));
+        }
+        let short = GrainsSnapshot::from_frame(&header, &data[1..]);
+        assert!(
+            short
+                .as_ref()
+                .is_err_and(|e| e.to_string().contains("allowed 31")),
+            "{short:?}"
+        );
+        let mut miscounted = data.clone();
+        miscounted[2 * FLOATS_PER_GRAIN] = 3.0;
+        let e = GrainsSnapshot::from_frame(&header, &miscounted).map(|_| ());
+        assert!(
+            e.as_ref()
+                .is_err_and(|e| e.to_string().contains("summing to 3")),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -8,7 +8,7 @@ use lsc_shared::protocol::layout::{TypeLayout, layouts};
 use lsc_shared::protocol::{
     Command, EventKind, PROTOCOL_ATTRIBUTE, PROTOCOL_VERSION, ReplyCode, RunState, ServiceNames,
     attribute, client_requirements, control_service, events_service, fields_service,
-    notify_service, particles_service, status_service,
+    grains_service, notify_service, particles_service, status_service,
 };
 use std::collections::BTreeMap;
 
@@ -231,6 +231,9 @@ fn every_service_row_is_what_the_daemon_creates() -> Result<(), Box<dyn std::err
         particles.static_config(),
         particles.attributes(),
     );
+    let grains = grains_service(node.service_builder(&service(&names.grains)?))
+        .open_or_create_with_attributes(&attrs)?;
+    pubsub("grains", grains.static_config(), grains.attributes());
     let events = events_service(node.service_builder(&service(&names.events)?))
         .open_or_create_with_attributes(&attrs)?;
     pubsub("events", events.static_config(), events.attributes());

@@ -114,6 +114,17 @@ with lsc_client.Daemon(sys.argv[1]) as d:
     r = d.control("set record-particles-rate", value=10.0)
     out["rate"] = [r.code_name(), r.value]
     time.sleep(1.0)
+    g = d.grains(timeout_s=10)
+    h = g["header"]
+    out["grains"] = {
+        "total": h.total, "stride": h.stride, "count": h.grain_count, "spheres": h.sphere_count,
+        "per_grain": sorted({len(x["spheres"]) for x in g["grains"]}),
+        "theta_x": [min(x["theta_x_rad"] for x in g["grains"]),
+                    max(x["theta_x_rad"] for x in g["grains"])],
+        "radius": [min(s[3] for x in g["grains"] for s in x["spheres"]),
+                   max(s[3] for x in g["grains"] for s in x["spheres"])],
+        "axis_norm": max(abs(sum(c * c for c in x["axis"]) - 1) for x in g["grains"]),
+    }
     r = d.control("pause")
     out["pause"] = [r.code_name(), r.message_text(), lsc_client.RUN_STATES[r.state]]
     deadline = time.time() + 20
@@ -155,6 +166,29 @@ fn a_python_client_pauses_and_resumes_a_live_daemon_whose_recording_validates() 
     assert_eq!(out["scene"], "demo", "{out}");
     assert_eq!(out["rate"][0], "ok", "{out}");
     assert_eq!(out["rate"][1], 10.0, "{out}");
+    // The live grains: the demo's 600 rods of 5 subspheres (radii under 1 cm), every one (the
+    // particles frame's thinning keeps all 600), with unit axes and θx in [0, π/2].
+    let grains = &out["grains"];
+    assert_eq!(grains["total"], 600, "{out}");
+    assert_eq!(grains["count"], 600, "{out}");
+    assert_eq!(grains["stride"], 1, "{out}");
+    assert_eq!(grains["spheres"], 3000, "{out}");
+    assert_eq!(grains["per_grain"], serde_json::json!([5]), "{out}");
+    let range = |key: &str| -> (f64, f64) {
+        let v = |i: usize| grains[key][i].as_f64().unwrap_or(f64::NAN);
+        (v(0), v(1))
+    };
+    let (lo, hi) = range("theta_x");
+    assert!(
+        lo >= 0.0 && hi <= std::f64::consts::FRAC_PI_2 + 1e-6,
+        "{out}"
+    );
+    let (lo, hi) = range("radius");
+    assert!(lo > 0.0 && hi < 0.01, "{out}");
+    assert!(
+        grains["axis_norm"].as_f64().is_some_and(|e| e < 1e-5),
+        "{out}"
+    );
     assert_eq!(out["pause"][0], "ok", "{out}");
     assert_eq!(out["pause"][2], "paused", "{out}");
     assert_eq!(out["paused_state"], "paused", "{out}");

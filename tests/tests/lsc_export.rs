@@ -2,7 +2,8 @@
 //! VTK library itself (Python `vtk` from PyPI, the readers ParaView uses): point counts, a
 //! radius, a θx and a body id against the recording's `/grains`, the field arrays and the grid
 //! dimensions against its `/fields`, the `.pvd` times against the simulated times; and bad
-//! input (not an MCAP file, a directory that cannot be made) refused with exit status 2.
+//! input (not an MCAP file, a directory that cannot be made) refused with exit status 2. And
+//! `lscd run --vtk-every`: the same files written as a run goes, continued by a resumed run.
 
 use lsc_shared::fields::{CATALOGUE, Shape};
 use lsc_shared::protocol::{Command, ControlRequest};
@@ -214,6 +215,196 @@ fn a_recording_exports_to_vtk_files_that_vtk_reads_back() {
     assert_eq!(times("particles_pvd"), grain_times);
     assert_eq!(times("fields_pvd"), field_times);
     assert_eq!(vtk["fields_pvd"][0][1], "fields_000001.vtr");
+}
+
+/// Every file of both collections in a directory, read with VTK's readers: per collection the
+/// (time, points or cells, and for fields the cells where φ is finite) of each entry; prints
+/// JSON.
+const READ_SERIES: &str = r#"
+import json, os, sys, xml.etree.ElementTree as ET
+import vtk
+from vtk.util.numpy_support import vtk_to_numpy
+out_dir = sys.argv[1]
+out = {}
+for name, reader in (("particles", vtk.vtkXMLPolyDataReader), ("fields", vtk.vtkXMLRectilinearGridReader)):
+    path = os.path.join(out_dir, name + ".pvd")
+    out[name] = []
+    if not os.path.exists(path):
+        continue
+    for d in ET.parse(path).getroot().iter("DataSet"):
+        r = reader()
+        r.SetFileName(os.path.join(out_dir, d.get("file")))
+        r.Update()
+        o = r.GetOutput()
+        if name == "particles":
+            size = o.GetNumberOfPoints()
+        else:
+            phi = vtk_to_numpy(o.GetCellData().GetArray("packing_fraction"))
+            size = int((phi == phi).sum())
+        out[name].append([float(d.get("timestep")), d.get("file"), size])
+print(json.dumps(out))
+"#;
+
+/// The collections of `dir` read back with Python `vtk`.
+fn read_series(dir: &Path) -> Value {
+    static VTK: OnceLock<Option<std::path::PathBuf>> = OnceLock::new();
+    let o = python_with(&VTK, "vtk", "python-vtk", &["vtk"])
+        .env("PYTHONDONTWRITEBYTECODE", "1")
+        .args(["-c", READ_SERIES, &dir.to_string_lossy()])
+        .output()
+        .expect("python3");
+    assert!(
+        o.status.success(),
+        "python vtk failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("JSON")
+}
+
+fn lscd(args: &[&str]) -> Output {
+    Process::new(binary("lscd"))
+        .args(args)
+        .output()
+        .expect("start lscd")
+}
+
+/// `lscd run --vtk-every`: the demo run headless to 0.02 s with files every 0.005 s and the
+/// averages from the start, then resumed from its checkpoint at the end to 0.03 s into the same
+/// directory. Every particle file holds every subsphere (600 rods of 5), the times are the
+/// multiples of the interval (to a step), the field files come once the averages have samples,
+/// and the resumed run continues the collections without a repeated or backward time.
+#[test]
+fn a_run_writes_vtk_files_as_it_goes_and_a_resumed_run_continues_the_series() {
+    let dir = scratch("vtk-every");
+    let out = dir.join("vtk");
+    let out_s = out.to_string_lossy().into_owned();
+    let checkpoint = dir.join("run.checkpoint.json");
+    let checkpoint_s = checkpoint.to_string_lossy().into_owned();
+    let name = unique_name("vtk-every");
+    let o = lscd(&[
+        "run",
+        "--preset",
+        "demo",
+        "--headless",
+        "--name",
+        &name,
+        "--until",
+        "0.02",
+        "--average-from",
+        "0",
+        "--checkpoint",
+        &checkpoint_s,
+        "--vtk-every",
+        "0.005",
+        &out_s,
+    ]);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{log}");
+    assert!(log.contains("VTK files: "), "{log}");
+    let first = read_series(&out);
+    let entries = |v: &Value, key: &str| -> Vec<(f64, String, u64)> {
+        v[key]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|e| {
+                        let t = e[0].as_f64().unwrap_or(f64::NAN);
+                        let file = e[1].as_str().unwrap_or_default().to_string();
+                        (t, file, e[2].as_u64().unwrap_or(0))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let particles = entries(&first, "particles");
+    let times: Vec<f64> = particles.iter().map(|p| p.0).collect();
+    assert!((4..=5).contains(&particles.len()), "{first}");
+    assert_eq!(times[0], 0.0, "{first}");
+    for (k, t) in times.iter().enumerate() {
+        let due = 0.005 * k as f64;
+        assert!(
+            *t >= due - 1e-12 && *t < due + 1e-4,
+            "file {k} at {t} s: {first}"
+        );
+    }
+    assert!(
+        particles.iter().all(|p| p.2 == 3000),
+        "every subsphere: {first}"
+    );
+    assert_eq!(particles[0].1, "particles_000001.vtp");
+    let fields = entries(&first, "fields");
+    assert_eq!(
+        fields.len(),
+        particles.len() - 1,
+        "not before a sample: {first}"
+    );
+    assert!(fields.iter().all(|f| f.2 > 0), "φ in some cells: {first}");
+
+    let o = lscd(&[
+        "run",
+        "--resume",
+        &checkpoint_s,
+        "--headless",
+        "--until",
+        "0.03",
+        "--vtk-every",
+        "0.005",
+        &out_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let resumed = read_series(&out);
+    let after = entries(&resumed, "particles");
+    assert_eq!(
+        after[..particles.len()],
+        particles[..],
+        "the files before the checkpoint kept: {resumed}"
+    );
+    let times: Vec<f64> = after.iter().map(|p| p.0).collect();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{resumed}");
+    assert!(*times.last().unwrap_or(&0.0) >= 0.025, "{resumed}");
+    assert!(after.iter().all(|p| p.2 == 3000), "{resumed}");
+    assert!(
+        entries(&resumed, "fields").len() > fields.len(),
+        "{resumed}"
+    );
+}
+
+#[test]
+fn bad_vtk_output_is_refused_with_status_2_naming_the_option() {
+    let dir = scratch("vtk-every-bad");
+    let a_file = dir.join("a-file");
+    std::fs::write(&a_file, "").expect("write");
+    let under_a_file = a_file.join("vtk").to_string_lossy().into_owned();
+    for (args, expected) in [
+        (
+            vec!["0", "out"],
+            "--vtk-every SECONDS = 0: allowed a finite number of seconds > 0".to_string(),
+        ),
+        (
+            vec!["never", "out"],
+            "--vtk-every SECONDS = never: allowed".to_string(),
+        ),
+        (
+            vec!["0.01", &under_a_file],
+            format!("--vtk-every DIR = {under_a_file}: cannot write in the directory"),
+        ),
+    ] {
+        let mut all = vec![
+            "run",
+            "--preset",
+            "demo",
+            "--headless",
+            "--until",
+            "0.001",
+            "--vtk-every",
+        ];
+        all.extend(args);
+        let o = lscd(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {err}");
+        assert!(err.contains(&expected), "{all:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
 }
 
 #[test]

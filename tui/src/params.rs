@@ -34,7 +34,8 @@ impl Parameter {
             Setting::CheckpointEvery => status.checkpoint_every_s,
             Setting::PublishRate(Stream::Status) => status.status_rate_hz,
             Setting::PublishRate(Stream::Fields) => status.fields_rate_hz,
-            Setting::PublishRate(Stream::Particles) => status.particles_rate_hz,
+            // The grains go with the particles.
+            Setting::PublishRate(Stream::Particles | Stream::Grains) => status.particles_rate_hz,
             Setting::PublishRate(Stream::Events) => f64::NAN,
             Setting::RecordParticlesRate => status.record_particles_rate_hz,
             Setting::RecordFieldsRate => status.record_fields_rate_hz,

@@ -1,4 +1,5 @@
-//! The daemon's side of the live services: publishers of status, fields, particles and events,
+//! The daemon's side of the live services: publishers of status, fields, particles, grains and
+//! events,
 //! and the notifier that wakes clients. Created on the simulation thread (iceoryx2 ports are not
 //! `Send`); publishing never blocks (latest wins, a full subscriber loses old samples).
 
@@ -6,13 +7,19 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use lsc_shared::bus::{self, BusError, DEFAULT_NODE_TIMEOUT};
 use lsc_shared::protocol::{
-    EventFrame, FieldsHeader, INITIAL_FIELDS_SLICE, ParticlesHeader, ServiceNames, StatusFrame,
-    Stream, client_requirements, events_service, fields_service, notify_service, particles_service,
-    status_service,
+    EventFrame, FieldsHeader, GrainsHeader, INITIAL_FIELDS_SLICE, ParticlesHeader, ServiceNames,
+    StatusFrame, Stream, client_requirements, events_service, fields_service, grains_service,
+    notify_service, particles_service, status_service,
 };
 
 type Slice = iceoryx2::port::publisher::Publisher<ipc::Service, [f32], FieldsHeader>;
 type ParticleSlice = iceoryx2::port::publisher::Publisher<ipc::Service, [f32], ParticlesHeader>;
+type GrainSlice = iceoryx2::port::publisher::Publisher<ipc::Service, [f32], GrainsHeader>;
+type GrainsService = iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+    ipc::Service,
+    [f32],
+    GrainsHeader,
+>;
 
 /// The open publishers of one daemon.
 pub struct LivePorts {
@@ -20,6 +27,8 @@ pub struct LivePorts {
     status: iceoryx2::port::publisher::Publisher<ipc::Service, StatusFrame, ()>,
     fields: Slice,
     particles: ParticleSlice,
+    /// The grains service (asked whether anyone subscribes) and its publisher.
+    grains: (GrainsService, GrainSlice),
     events: iceoryx2::port::publisher::Publisher<ipc::Service, EventFrame, ()>,
     notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
     failures: u64,
@@ -114,6 +123,15 @@ impl LivePorts {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| other("particles", &e))?;
+        let grains_service = grains_service(node.service_builder(&service_name(&names.grains)?))
+            .open_or_create_with_attributes(&attrs)
+            .map_err(|e| other("grains", &e))?;
+        let grains_publisher = grains_service
+            .publisher_builder()
+            .initial_max_slice_len(INITIAL_FIELDS_SLICE)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| other("grains", &e))?;
         let events = events_service(node.service_builder(&service_name(&names.events)?))
             .open_or_create_with_attributes(&attrs)
             .map_err(|e| other("events", &e))?
@@ -131,6 +149,7 @@ impl LivePorts {
             status,
             fields,
             particles,
+            grains: (grains_service, grains_publisher),
             events,
             notifier,
             failures: 0,
@@ -179,6 +198,23 @@ impl LivePorts {
         self.notify(Stream::Particles);
     }
 
+    /// Whether a client subscribes to the grains (they are built only then).
+    pub fn wants_grains(&self) -> bool {
+        self.grains.0.dynamic_config().number_of_subscribers() > 0
+    }
+
+    /// Publish a grains frame.
+    pub fn grains(&mut self, header: &GrainsHeader, data: &[f32]) {
+        let sent = self.grains.1.loan_slice_uninit(data.len()).map(|mut s| {
+            *s.user_header_mut() = *header;
+            s.write_from_slice(data).send()
+        });
+        if !matches!(sent, Ok(Ok(_))) {
+            self.failures += 1;
+        }
+        self.notify(Stream::Grains);
+    }
+
     /// Publish an event.
     pub fn event(&mut self, frame: &EventFrame) {
         if self.events.send_copy(*frame).is_err() {
@@ -193,6 +229,7 @@ impl LivePorts {
         let _ = self.status.update_connections();
         let _ = self.fields.update_connections();
         let _ = self.particles.update_connections();
+        let _ = self.grains.1.update_connections();
         let _ = self.events.update_connections();
     }
 

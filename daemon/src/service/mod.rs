@@ -8,6 +8,7 @@ pub mod live;
 pub mod recorder;
 pub mod runner;
 pub mod state_files;
+pub mod vtk_output;
 
 pub use checkpoint::{Checkpoint, Rates, segment_path};
 pub use recorder::{DEFAULT_FLUSH_EVERY, Record, Recorder, RecordingInfo};

@@ -7,7 +7,7 @@
 //! build of everybody.
 
 use super::{
-    ControlReply, ControlRequest, ErrorTarget, EventFrame, FieldsHeader, FrameHeader,
+    ControlReply, ControlRequest, ErrorTarget, EventFrame, FieldsHeader, FrameHeader, GrainsHeader,
     ParticlesHeader, StatusFrame, TEXT_FIELDS, Text,
 };
 use std::mem::{align_of, offset_of, size_of};
@@ -153,6 +153,16 @@ pub fn layouts() -> Vec<TypeLayout> {
             stride,
             floats_per_particle
         }),
+        layout!(GrainsHeader {
+            header,
+            total,
+            grain_count,
+            sphere_count,
+            stride,
+            floats_per_grain,
+            floats_per_sphere,
+            reserved
+        }),
         layout!(ControlRequest {
             magic,
             version,
@@ -184,6 +194,9 @@ const _: () = {
     assert!(offset_of!(FieldsHeader, ny) == 32 && offset_of!(FieldsHeader, x_length_m) == 72);
     assert!(size_of::<ParticlesHeader>() == 56 && align_of::<ParticlesHeader>() == 8);
     assert!(offset_of!(ParticlesHeader, stride) == 48);
+    assert!(size_of::<GrainsHeader>() == 64 && align_of::<GrainsHeader>() == 8);
+    assert!(offset_of!(GrainsHeader, grain_count) == 40);
+    assert!(offset_of!(GrainsHeader, floats_per_sphere) == 56);
     assert!(size_of::<ControlRequest>() == 40 && align_of::<ControlRequest>() == 8);
     assert!(offset_of!(ControlRequest, command) == 16 && offset_of!(ControlRequest, count) == 32);
     assert!(size_of::<ControlReply>() == 296 && align_of::<ControlReply>() == 8);

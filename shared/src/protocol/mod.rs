@@ -8,6 +8,8 @@
 //! - `lsc/N/fields` — `[f32]` with a [`FieldsHeader`], the running averages on the y–z grid laid
 //!   out by `fields::FieldsLayout` next to the catalogue of quantities;
 //! - `lsc/N/particles` — `[f32]` with a [`ParticlesHeader`], positions and orientations, thinned;
+//! - `lsc/N/grains` — `[f32]` with a [`GrainsHeader`], the same grains with their subspheres
+//!   (axes, θx, centres, radii, velocities), built only while someone subscribes;
 //! - `lsc/N/events` — [`EventFrame`], with a history so a late subscriber sees recent events;
 //! - `lsc/N/control` — request-response, [`ControlRequest`] → [`ControlReply`];
 //! - `lsc/N/notify` — an event service the daemon notifies after each publication (the id says
@@ -167,7 +169,7 @@ mod tests {
                 "failed",
             ]
         );
-        let streams = [1, 2, 3, 4, 5].map(|id| Stream::from_id(id).map(Stream::name));
+        let streams = [1, 2, 3, 4, 5, 6].map(|id| Stream::from_id(id).map(Stream::name));
         assert_eq!(
             streams,
             [
@@ -175,6 +177,7 @@ mod tests {
                 Some("fields"),
                 Some("particles"),
                 Some("events"),
+                Some("grains"),
                 None
             ]
         );

@@ -70,6 +70,8 @@ pub struct ServiceNames {
     pub fields: String,
     /// `lsc/N/particles`.
     pub particles: String,
+    /// `lsc/N/grains`.
+    pub grains: String,
     /// `lsc/N/events`.
     pub events: String,
     /// `lsc/N/control`.
@@ -87,6 +89,7 @@ impl ServiceNames {
             status: n("status"),
             fields: n("fields"),
             particles: n("particles"),
+            grains: n("grains"),
             events: n("events"),
             control: n("control"),
             notify: n("notify"),
@@ -114,6 +117,8 @@ pub enum Stream {
     Particles = 3,
     /// A new event.
     Events = 4,
+    /// New grains (published with the particles, at their rate).
+    Grains = 5,
 }
 
 impl Stream {

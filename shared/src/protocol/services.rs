@@ -2,8 +2,8 @@
 //! the daemon (which creates the services) and every client (which opens them) agree.
 
 use super::{
-    ControlReply, ControlRequest, EventFrame, FieldsHeader, PROTOCOL_VERSION, ParticlesHeader,
-    ProtocolError, StatusFrame,
+    ControlReply, ControlRequest, EventFrame, FieldsHeader, GrainsHeader, PROTOCOL_VERSION,
+    ParticlesHeader, ProtocolError, StatusFrame,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::{
@@ -76,6 +76,21 @@ pub fn particles_service<S: iceoryx2::service::Service>(
     builder
         .publish_subscribe::<[f32]>()
         .user_header::<ParticlesHeader>()
+        .max_publishers(1)
+        .max_subscribers(MAX_VIEWS)
+        .max_nodes(MAX_NODES)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+}
+
+/// Grains service: like the particles.
+pub fn grains_service<S: iceoryx2::service::Service>(
+    builder: iceoryx2::service::builder::Builder<S>,
+) -> pubsub_builder::Builder<[f32], GrainsHeader, S> {
+    builder
+        .publish_subscribe::<[f32]>()
+        .user_header::<GrainsHeader>()
         .max_publishers(1)
         .max_subscribers(MAX_VIEWS)
         .max_nodes(MAX_NODES)

@@ -142,6 +142,8 @@ pub struct Runner {
     pub sample_every: Option<u64>,
     /// Batch length of the standard errors, s (`None`: 1 s).
     pub batch_duration: Option<f64>,
+    /// VTK files every so many simulated seconds (`--vtk-every`; `None`: none).
+    pub vtk: Option<super::vtk_output::VtkOutput>,
     /// Queue to the recorder (`None`: not recording).
     pub recorder: Option<tokio::sync::mpsc::Sender<Record>>,
     /// Requests, signals and warnings.
@@ -402,6 +404,7 @@ impl Loop {
         }
         self.sample_process();
         self.publish_due(true);
+        self.write_vtk_if_due();
         loop {
             self.drain_inbox();
             if self.stopping.is_some() {
@@ -425,6 +428,7 @@ impl Loop {
                 if let Some(a) = self.r.averages.as_mut() {
                     a.observe(self.r.sim.as_ref());
                 }
+                self.write_vtk_if_due();
                 if self.stepping > 0 {
                     self.stepping -= 1;
                     if self.stepping == 0 {
@@ -895,6 +899,21 @@ impl Loop {
 
     /// A file could not be written: a failure (a warning event, recorded and logged at ERROR),
     /// remembered until written again.
+    /// The VTK files of `--vtk-every`, when due (one comparison per step otherwise).
+    fn write_vtk_if_due(&mut self) {
+        let Some(vtk) = self.r.vtk.as_mut() else {
+            return;
+        };
+        if !vtk.due(self.r.sim.stats().time) {
+            return;
+        }
+        let averages = self.r.averages.as_ref().map(|a| a.averages());
+        let written = vtk.write(self.r.sim.as_ref(), &self.r.wall_spheres, averages.as_ref());
+        if let Err(e) = written {
+            self.write_failed("VTK files", format!("--vtk-every: {e}"));
+        }
+    }
+
     fn write_failed(&mut self, what: &'static str, error: String) {
         self.failed_writes.insert(what, error.clone());
         self.emit_failure(error);
@@ -989,6 +1008,9 @@ impl Loop {
         } else {
             f64::INFINITY
         };
+        if let Some(vtk) = self.r.vtk.as_mut() {
+            vtk.rewound_to(stats.time);
+        }
         // Steps went back: the rate starts afresh.
         self.clock.rate_from = (Instant::now(), stats.steps);
         self.clock.steps_per_second = 0.0;
@@ -1276,8 +1298,18 @@ impl Loop {
             self.clock.particles = now + step;
             self.seq[2] += 1;
             let (h, d) = self.particles();
+            // The grains with their subspheres, in the particles frame's place, for the clients
+            // that subscribe to them (built only then).
+            let grains = self
+                .live
+                .as_ref()
+                .is_some_and(LivePorts::wants_grains)
+                .then(|| self.grains(h.header).to_frame());
             if let Some(live) = self.live.as_mut() {
                 live.particles(&h, &d);
+                if let Some((gh, gd)) = grains {
+                    live.grains(&gh, &gd);
+                }
             }
         }
         if let Some(step) = interval(self.r.rates.record_particles_hz)
@@ -1440,6 +1472,13 @@ impl Loop {
         let wall = self.started.elapsed().as_secs_f64();
         let stepping = (wall - self.idle.as_secs_f64()).max(0.0);
         let steps = stats.steps.saturating_sub(self.steps_at_start);
+        if let Some(vtk) = &self.r.vtk {
+            tracing::info!(
+                "VTK files: {} particle snapshots in {} (particles.pvd, fields.pvd)",
+                vtk.particle_files(),
+                vtk.dir().display()
+            );
+        }
         tracing::info!(
             "done: t = {:.6} s, {} steps in {} of stepping ({:.0} steps/s; {} in all, paused or finished the rest), {} neighbour builds",
             stats.time,
@@ -1544,6 +1583,7 @@ mod tests {
             average_from: None,
             sample_every: None,
             batch_duration: None,
+            vtk: None,
             recorder: Some(recorder),
             inbox,
             rates: Rates::default(),

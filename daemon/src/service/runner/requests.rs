@@ -300,14 +300,14 @@ impl Loop {
             }
             Command::SetPublishRate => {
                 let v = q.value;
-                let Some(stream) =
-                    Stream::from_id(q.count as usize).filter(|s| *s != Stream::Events)
+                let Some(stream) = Stream::from_id(q.count as usize)
+                    .filter(|s| !matches!(s, Stream::Events | Stream::Grains))
                 else {
                     return self.reply(
                         InvalidValue,
                         f64::NAN,
                         format!(
-                            "publish-rate stream = {}: allowed 1 (status), 2 (fields), 3 (particles); events are never rate-limited",
+                            "publish-rate stream = {}: allowed 1 (status), 2 (fields), 3 (particles); events are never rate-limited, grains go with the particles",
                             q.count
                         ),
                     );
