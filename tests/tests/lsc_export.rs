@@ -16,11 +16,16 @@ use std::path::Path;
 use std::process::{Command as Process, Output};
 use std::sync::OnceLock;
 
-fn lsc(args: &[&str]) -> Output {
-    Process::new(binary("lsc"))
+/// Run program `name` of the workspace with `args` to its end.
+fn run(name: &str, args: &[&str]) -> Output {
+    Process::new(binary(name))
         .args(args)
         .output()
-        .expect("start lsc")
+        .unwrap_or_else(|e| panic!("start {name}: {e}"))
+}
+
+fn lsc(args: &[&str]) -> Output {
+    run("lsc", args)
 }
 
 /// Reads what the export wrote with VTK's XML readers; prints JSON.
@@ -262,10 +267,7 @@ fn read_series(dir: &Path) -> Value {
 }
 
 fn lscd(args: &[&str]) -> Output {
-    Process::new(binary("lscd"))
-        .args(args)
-        .output()
-        .expect("start lscd")
+    run("lscd", args)
 }
 
 /// `lscd run --vtk-every`: the demo run headless to 0.02 s with files every 0.005 s and the
