@@ -68,10 +68,11 @@ fn rotate_back(q: &UnitQuaternion<f64>, v: Vec3) -> Vec3 {
 }
 
 /// Exact free rotation about body axis `axis` for time `h`: the body turns by φ = h π_a / I_a and
-/// the body-frame angular momentum turns by −φ about the same axis.
+/// the body-frame angular momentum turns by −φ about the same axis. `q` is left unnormalised
+/// (each factor is a unit quaternion to rounding): the caller normalises once per step.
 #[inline]
 fn rotate_about_principal_axis(
-    q: &mut UnitQuaternion<f64>,
+    q: &mut Quaternion<f64>,
     pi: &mut Vec3,
     inertia: Vec3,
     axis: usize,
@@ -82,7 +83,7 @@ fn rotate_about_principal_axis(
         return;
     }
     // One sincos of the half angle serves both the quaternion and the momentum rotation.
-    let (sh, ch) = (0.5 * phi).sin_cos();
+    let (sh, ch) = small_angle_sin_cos(0.5 * phi);
     let (s, c) = (2.0 * sh * ch, ch * ch - sh * sh);
     let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
     let (pa, pb) = (pi[a], pi[b]);
@@ -90,8 +91,22 @@ fn rotate_about_principal_axis(
     pi[b] = -s * pa + c * pb;
     let mut v = [0.0; 3];
     v[axis] = sh;
-    let step = Quaternion::new(ch, v[0], v[1], v[2]);
-    *q = UnitQuaternion::new_normalize(q.into_inner() * step);
+    *q *= Quaternion::new(ch, v[0], v[1], v[2]);
+}
+
+/// Sine and cosine of `x` (rad). A body turns by well under 0.01 rad in a step, where the
+/// Taylor series to x⁹ and x⁸ is exact to below 1e-27 relative (the next terms), under the
+/// rounding of the result, at a fraction of the library call's cost; larger angles take the
+/// library's.
+#[inline]
+fn small_angle_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() >= 1e-2 {
+        return x.sin_cos();
+    }
+    let x2 = x * x;
+    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
+    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+    (sin, cos)
 }
 
 impl BodySet {
@@ -304,9 +319,17 @@ impl BodySet {
                     pi[o] = add(pi[o], scale(rotate_back(&uq, t[o]), h));
                     // Drift.
                     x[o] = add(x[o], scale(v[o], dt));
+                    let mut turned = uq.into_inner();
                     for (axis, step) in [(0, half), (1, half), (2, dt), (1, half), (0, half)] {
-                        rotate_about_principal_axis(&mut uq, &mut pi[o], inertia[o], axis, step);
+                        rotate_about_principal_axis(
+                            &mut turned,
+                            &mut pi[o],
+                            inertia[o],
+                            axis,
+                            step,
+                        );
                     }
+                    uq = UnitQuaternion::new_normalize(turned);
                     q[o] = to_array(&uq);
                     // Subspheres.
                     let i = inertia[o];
@@ -386,6 +409,22 @@ fn body_kinetic_energy(mass: f64, velocity: Vec3, pi: Vec3, inertia: Vec3) -> f6
 mod tests {
     use super::*;
     use crate::math::norm;
+
+    #[test]
+    fn small_angle_sin_cos_matches_the_library_to_rounding() {
+        for k in -400..=400 {
+            // Angles from 1e-2 down to 1e-10 rad, both signs, and the switch-over itself.
+            let x = (k as f64).signum() * 10f64.powf(-2.0 - 8.0 * (k.abs() as f64) / 400.0);
+            let (s, c) = small_angle_sin_cos(x);
+            let (ls, lc) = x.sin_cos();
+            assert!(
+                (s - ls).abs() <= 2.0 * f64::EPSILON * ls.abs(),
+                "sin {x}: {s} {ls}"
+            );
+            assert!((c - lc).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} {lc}");
+        }
+        assert_eq!(small_angle_sin_cos(0.5), 0.5f64.sin_cos());
+    }
 
     fn rod() -> BodySet {
         let mut b = BodySet::default();
