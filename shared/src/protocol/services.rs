@@ -54,49 +54,41 @@ pub fn status_service<S: iceoryx2::service::Service>(
         .enable_safe_overflow(true)
 }
 
-/// Fields service: slices grown by powers of two, latest wins, last one kept.
+/// A service of `[f32]` slices with header `H` (fields, particles, grains): slices grown by
+/// powers of two, latest wins, the last one kept for late subscribers, one publisher.
+fn slice_service<H: std::fmt::Debug + ZeroCopySend, S: iceoryx2::service::Service>(
+    builder: iceoryx2::service::builder::Builder<S>,
+) -> pubsub_builder::Builder<[f32], H, S> {
+    builder
+        .publish_subscribe::<[f32]>()
+        .user_header::<H>()
+        .max_publishers(1)
+        .max_subscribers(MAX_VIEWS)
+        .max_nodes(MAX_NODES)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+}
+
+/// Fields service: a [`slice_service`] of [`FieldsHeader`].
 pub fn fields_service<S: iceoryx2::service::Service>(
     builder: iceoryx2::service::builder::Builder<S>,
 ) -> pubsub_builder::Builder<[f32], FieldsHeader, S> {
-    builder
-        .publish_subscribe::<[f32]>()
-        .user_header::<FieldsHeader>()
-        .max_publishers(1)
-        .max_subscribers(MAX_VIEWS)
-        .max_nodes(MAX_NODES)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
+    slice_service(builder)
 }
 
-/// Particles service: like the fields.
+/// Particles service: a [`slice_service`] of [`ParticlesHeader`].
 pub fn particles_service<S: iceoryx2::service::Service>(
     builder: iceoryx2::service::builder::Builder<S>,
 ) -> pubsub_builder::Builder<[f32], ParticlesHeader, S> {
-    builder
-        .publish_subscribe::<[f32]>()
-        .user_header::<ParticlesHeader>()
-        .max_publishers(1)
-        .max_subscribers(MAX_VIEWS)
-        .max_nodes(MAX_NODES)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
+    slice_service(builder)
 }
 
-/// Grains service: like the particles.
+/// Grains service: a [`slice_service`] of [`GrainsHeader`].
 pub fn grains_service<S: iceoryx2::service::Service>(
     builder: iceoryx2::service::builder::Builder<S>,
 ) -> pubsub_builder::Builder<[f32], GrainsHeader, S> {
-    builder
-        .publish_subscribe::<[f32]>()
-        .user_header::<GrainsHeader>()
-        .max_publishers(1)
-        .max_subscribers(MAX_VIEWS)
-        .max_nodes(MAX_NODES)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
+    slice_service(builder)
 }
 
 /// Events service: the last [`EVENT_HISTORY`] kept for late subscribers.
