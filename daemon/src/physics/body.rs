@@ -412,7 +412,7 @@ mod tests {
 
     #[test]
     fn small_angle_sin_cos_matches_the_library_to_rounding() {
-        for k in -400..=400 {
+        for k in -400i32..=400 {
             // Angles from 1e-2 down to 1e-10 rad, both signs, and the switch-over itself.
             let x = (k as f64).signum() * 10f64.powf(-2.0 - 8.0 * (k.abs() as f64) / 400.0);
             let (s, c) = small_angle_sin_cos(x);
