@@ -180,11 +180,34 @@ pub struct TimeSettings {
     /// height the particles start above the box floor.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub impact_speed: Option<f64>,
+    /// Steps per elastic Hertz contact time at `impact_speed` that `dt = "auto"` aims for
+    /// (default [`DEFAULT_STEPS_PER_CONTACT`]). The damping is first order in dt: the paper's
+    /// material rebounds up to 2.5 % low at 50; [`RESTITUTION_STEPS_PER_CONTACT`] keeps
+    /// restitution within 0.3 % at every impact speed up to `impact_speed`, for 10 times the
+    /// steps (`lscd verify` checks it).
+    #[serde(skip_serializing_if = "is_default_steps_per_contact")]
+    pub steps_per_contact: f64,
     /// The step of a shear cell once its walls move, with `dt = "auto"`: "filling" (default)
     /// keeps the filling's step; "auto" chooses it again for the settled bed and the shear
     /// speed (longer; `lscd verify time-step-policy` checks what it changes).
     #[serde(skip_serializing_if = "ShearStep::is_filling")]
     pub shear_step: ShearStep,
+}
+
+/// Steps per Hertz contact time of `dt = "auto"` unless a scene says otherwise.
+pub const DEFAULT_STEPS_PER_CONTACT: f64 = 50.0;
+
+/// Steps per Hertz contact time at which restitution of the paper's material is within 0.3 % of
+/// its converged value at every impact speed 0.01–2 m/s, free and fixed partners (the accuracy
+/// rule for restitution; `lscd verify` checks it). 10 times the default's cost.
+pub const RESTITUTION_STEPS_PER_CONTACT: f64 = 500.0;
+
+/// Allowed range of `time.steps_per_contact`: fewer than 10 steps do not resolve a contact;
+/// more than 1e5 only spend time.
+pub const STEPS_PER_CONTACT_RANGE: [f64; 2] = [10.0, 1e5];
+
+fn is_default_steps_per_contact(v: &f64) -> bool {
+    *v == DEFAULT_STEPS_PER_CONTACT
 }
 
 /// The time step of the shear phase (see [`TimeSettings::shear_step`]).
@@ -211,6 +234,7 @@ impl Default for TimeSettings {
             dt: TimeStep::Auto,
             until: 1.0,
             impact_speed: None,
+            steps_per_contact: DEFAULT_STEPS_PER_CONTACT,
             shear_step: ShearStep::Filling,
         }
     }
@@ -711,6 +735,15 @@ impl Scene {
         if let Some(v) = self.time.impact_speed {
             check_positive("time.impact_speed", v)?;
         }
+        let n = self.time.steps_per_contact;
+        let [lo, hi] = STEPS_PER_CONTACT_RANGE;
+        if !(n.is_finite() && (lo..=hi).contains(&n)) {
+            return Err(SceneError::new(
+                "time.steps_per_contact",
+                number(n),
+                format!("a number of steps per Hertz contact time from {lo} to {hi}"),
+            ));
+        }
         let s = self.neighbour.skin_fraction;
         if !(s.is_finite() && s > 0.0 && s <= 2.0) {
             return Err(SceneError::new(
@@ -954,6 +987,22 @@ mod tests {
         ))
         .unwrap_err();
         assert!(e.contains("sphere[0].diameter = -1"), "{e}");
+    }
+
+    #[test]
+    fn steps_per_contact_defaults_to_fifty_and_is_bounded() {
+        let s = Scene::from_toml(MINIMAL).unwrap();
+        assert_eq!(s.time.steps_per_contact, DEFAULT_STEPS_PER_CONTACT);
+        // The default is not written back, so dumped scenes stay as they were.
+        assert!(!s.to_toml().contains("steps_per_contact"));
+        let s = Scene::from_toml(&format!("{MINIMAL}[time]\nsteps_per_contact = 500\n")).unwrap();
+        assert_eq!(s.time.steps_per_contact, RESTITUTION_STEPS_PER_CONTACT);
+        for bad in ["5", "1e6", "nan"] {
+            let e = Scene::from_toml(&format!("{MINIMAL}[time]\nsteps_per_contact = {bad}\n"))
+                .unwrap_err();
+            assert!(e.contains("time.steps_per_contact"), "{bad}: {e}");
+            assert!(e.contains("from 10 to 100000"), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -3,10 +3,9 @@
 //! stiffest contact, and the automatic step chosen from them.
 
 use super::material::PairCoefficients;
+use lsc_shared::scene::DEFAULT_STEPS_PER_CONTACT;
 use std::f64::consts::PI;
 
-/// Steps per elastic Hertz contact time that `dt = "auto"` aims for.
-pub const STEPS_PER_CONTACT: f64 = 50.0;
 /// Fraction of the Rayleigh time that `dt = "auto"` never exceeds.
 pub const RAYLEIGH_FRACTION: f64 = 0.2;
 
@@ -135,12 +134,26 @@ pub struct TimeStepReport {
     pub safety_factor: f64,
     /// True when the step was chosen automatically.
     pub automatic: bool,
+    /// Steps per contact time the automatic step aims for (`time.steps_per_contact`).
+    #[serde(default = "default_steps_per_contact")]
+    pub steps_per_contact: f64,
+}
+
+/// What a report written before `time.steps_per_contact` existed used.
+fn default_steps_per_contact() -> f64 {
+    DEFAULT_STEPS_PER_CONTACT
 }
 
 impl TimeStepReport {
-    /// The automatic step for the given limits: `min(t_c / 50, 0.2 t_R)`, never above the limit.
-    pub fn automatic_dt(contact_time: f64, rayleigh_time: f64, stability_limit: f64) -> f64 {
-        (contact_time / STEPS_PER_CONTACT)
+    /// The automatic step for the given limits: `min(t_c / steps_per_contact, 0.2 t_R)`, never
+    /// above the limit.
+    pub fn automatic_dt(
+        contact_time: f64,
+        rayleigh_time: f64,
+        stability_limit: f64,
+        steps_per_contact: f64,
+    ) -> f64 {
+        (contact_time / steps_per_contact)
             .min(RAYLEIGH_FRACTION * rayleigh_time)
             .min(stability_limit)
     }
@@ -158,7 +171,10 @@ impl std::fmt::Display for TimeStepReport {
             self.stability_limit,
             self.dt,
             if self.automatic {
-                format!("auto: min(t_c/{STEPS_PER_CONTACT}, {RAYLEIGH_FRACTION} t_R)")
+                format!(
+                    "auto: min(t_c/{}, {RAYLEIGH_FRACTION} t_R)",
+                    self.steps_per_contact
+                )
             } else {
                 "user".to_string()
             },

@@ -273,13 +273,20 @@ pub struct TimeStepModel {
     planes: Vec<PlaneWall>,
     mats: Vec<Material>,
     table: PairTable,
+    /// `time.steps_per_contact` of the scene.
+    steps_per_contact: f64,
 }
 
 impl TimeStepModel {
     /// The automatic step and its limits for impacts at `speed` (m/s).
     pub fn automatic(&self, speed: f64) -> TimeStepReport {
         let (contact_time, rayleigh, stability_limit) = self.limits(speed);
-        let dt = TimeStepReport::automatic_dt(contact_time, rayleigh, stability_limit);
+        let dt = TimeStepReport::automatic_dt(
+            contact_time,
+            rayleigh,
+            stability_limit,
+            self.steps_per_contact,
+        );
         TimeStepReport {
             impact_speed: speed,
             contact_time,
@@ -288,6 +295,7 @@ impl TimeStepModel {
             dt,
             safety_factor: stability_limit / dt,
             automatic: true,
+            steps_per_contact: self.steps_per_contact,
         }
     }
 
@@ -600,6 +608,7 @@ fn build_with_impact_speed(
         planes: planes.clone(),
         mats: mats.clone(),
         table: table.clone(),
+        steps_per_contact: scene.time.steps_per_contact,
     };
     let auto = model.automatic(speed);
     let timestep = match scene.time.dt {

@@ -11,7 +11,9 @@ use crate::physics::TimeStepReport;
 use crate::physics::timestep::{hertz_max_overlap, rayleigh_time};
 use crate::scene::paper::{PAPER_DIAMETER, PAPER_SHEAR_VELOCITY};
 use crate::scene::{BuildOptions, build};
-use lsc_shared::scene::{Material, TimeStep};
+use lsc_shared::scene::{
+    DEFAULT_STEPS_PER_CONTACT, Material, RESTITUTION_STEPS_PER_CONTACT, TimeStep,
+};
 use serde::Serialize;
 
 /// One verification result.
@@ -211,7 +213,7 @@ fn viscoelastic_cases(report: &mut VerifyReport) {
             speed: v,
             angle: 0.0,
             fixed_target: false,
-            steps_per_contact: crate::physics::timestep::STEPS_PER_CONTACT,
+            steps_per_contact: DEFAULT_STEPS_PER_CONTACT,
         };
         let levels: Vec<f64> = (0..5)
             .map(|k| {
@@ -240,7 +242,7 @@ fn viscoelastic_cases(report: &mut VerifyReport) {
             &name,
             format!(
                 "restitution at dt = t_c/{} (dt = auto) vs extrapolated dt → 0",
-                crate::physics::timestep::STEPS_PER_CONTACT
+                DEFAULT_STEPS_PER_CONTACT
             ),
             converged,
             levels[0],
@@ -349,7 +351,7 @@ fn paper_material_cases(report: &mut VerifyReport) {
         speed: PAPER_SHEAR_VELOCITY,
         angle: 0.0,
         fixed_target: false,
-        steps_per_contact: crate::physics::timestep::STEPS_PER_CONTACT,
+        steps_per_contact: DEFAULT_STEPS_PER_CONTACT,
     };
     let name =
         format!("paper material (Table I), two free spheres at V_x = {PAPER_SHEAR_VELOCITY} m/s");
@@ -373,10 +375,8 @@ fn paper_material_cases(report: &mut VerifyReport) {
         coarse.restitution,
         1e-2,
     ));
-    // dt = auto of a scene of such spheres at this speed: the formula vs what the builder chose.
-    let mut scene = base.scene();
-    scene.time.dt = TimeStep::Auto;
-    let built = build(&scene, BuildOptions::default()).expect("valid scene");
+    // dt = auto of a scene of such spheres at this speed: the formula vs what the builder chose,
+    // at the default steps per contact and at the accuracy rule for restitution.
     let tc = base.hertz_contact_time();
     let tr = rayleigh_time(
         base.radius,
@@ -384,14 +384,99 @@ fn paper_material_cases(report: &mut VerifyReport) {
         material.shear_modulus(),
         material.poisson_ratio,
     );
-    let expected = TimeStepReport::automatic_dt(tc, tr, built.timestep.stability_limit);
-    report.cases.push(Case::new(
-        &name,
-        "dt = auto, s: min(t_c/50, 0.2 t_R)",
-        expected,
-        built.timestep.dt,
-        1e-12,
-    ));
+    for steps_per_contact in [DEFAULT_STEPS_PER_CONTACT, RESTITUTION_STEPS_PER_CONTACT] {
+        let mut scene = base.scene();
+        scene.time.dt = TimeStep::Auto;
+        scene.time.steps_per_contact = steps_per_contact;
+        let built = build(&scene, BuildOptions::default()).expect("valid scene");
+        let expected =
+            TimeStepReport::automatic_dt(tc, tr, built.timestep.stability_limit, steps_per_contact);
+        report.cases.push(Case::new(
+            &name,
+            format!(
+                "dt = auto with time.steps_per_contact = {steps_per_contact}, s: \
+                 min(t_c/{steps_per_contact}, 0.2 t_R)"
+            ),
+            expected,
+            built.timestep.dt,
+            1e-12,
+        ));
+    }
+}
+
+/// The accuracy rule for restitution (`time.steps_per_contact` =
+/// [`RESTITUTION_STEPS_PER_CONTACT`]): one step for every impact, t_c/N of the fastest (two free
+/// spheres at 2 m/s, the shortest contact); every slower or fixed-partner impact has a longer
+/// contact, so more steps. Each against the same collision extrapolated to dt → 0 from
+/// t_c/800, /3200, /12800 of its own contact time, within 0.3 %.
+fn restitution_rule_cases(report: &mut VerifyReport) {
+    let fastest = Collision {
+        material: Material::default(),
+        radius: PAPER_DIAMETER / 2.0,
+        speed: 2.0,
+        angle: 0.0,
+        fixed_target: false,
+        steps_per_contact: RESTITUTION_STEPS_PER_CONTACT,
+    };
+    let dt = fastest.hertz_contact_time() / RESTITUTION_STEPS_PER_CONTACT;
+    let default_dt = fastest.hertz_contact_time() / DEFAULT_STEPS_PER_CONTACT;
+    let mut rows = Vec::new();
+    for fixed_target in [false, true] {
+        for v in [0.01, 0.038, 0.1, 0.5, 1.0, 2.0] {
+            let base = Collision {
+                speed: v,
+                fixed_target,
+                ..fastest
+            };
+            let at = |steps_per_contact: f64| {
+                Collision {
+                    steps_per_contact,
+                    ..base
+                }
+                .run()
+                .restitution
+            };
+            let (a, b, c) = (at(800.0), at(3200.0), at(12800.0));
+            let order = ((a - b) / (b - c)).abs().ln() / 4f64.ln();
+            let converged = c + (c - b) / (4f64.powf(order) - 1.0);
+            let rule = at(base.hertz_contact_time() / dt);
+            let default = at(base.hertz_contact_time() / default_dt);
+            let partner = if fixed_target { "a fixed" } else { "a free" };
+            report.cases.push(Case::new(
+                format!("visco-elastic impact, paper material, on {partner} sphere at {v} m/s"),
+                format!(
+                    "restitution at dt = t_c(2 m/s)/{RESTITUTION_STEPS_PER_CONTACT} (the accuracy \
+                     rule) vs extrapolated dt → 0"
+                ),
+                converged,
+                rule,
+                3e-3,
+            ));
+            rows.push(vec![
+                if fixed_target { 1.0 } else { 0.0 },
+                v,
+                converged,
+                default / converged - 1.0,
+                rule / converged - 1.0,
+            ]);
+        }
+    }
+    report.curves.push(Curve {
+        title: format!(
+            "restitution error of the paper's material with one step for all impacts: \
+             t_c(2 m/s)/{} (dt = auto at impact_speed 2 m/s) and t_c(2 m/s)/{RESTITUTION_STEPS_PER_CONTACT} \
+             (steps_per_contact = {RESTITUTION_STEPS_PER_CONTACT})",
+            DEFAULT_STEPS_PER_CONTACT
+        ),
+        columns: vec![
+            "fixed".into(),
+            "v m/s".into(),
+            "e (dt → 0)".into(),
+            "error default".into(),
+            "error rule".into(),
+        ],
+        rows,
+    });
 }
 
 /// Run every verification case.
@@ -401,6 +486,7 @@ pub fn run_all() -> VerifyReport {
     viscoelastic_cases(&mut report);
     oblique_cases(&mut report);
     paper_material_cases(&mut report);
+    restitution_rule_cases(&mut report);
     report
 }
 

@@ -385,7 +385,7 @@ fn collision(material: Material, radius: f64, speed: f64, angle: f64, fixed: boo
         speed,
         angle,
         fixed_target: fixed,
-        steps_per_contact: crate::physics::timestep::STEPS_PER_CONTACT,
+        steps_per_contact: lsc_shared::scene::DEFAULT_STEPS_PER_CONTACT,
     }
 }
 
