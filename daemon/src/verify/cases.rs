@@ -226,9 +226,7 @@ fn viscoelastic_cases(report: &mut VerifyReport) {
             })
             .collect();
         // Observed order from the three finest levels, then Richardson extrapolation to dt → 0.
-        let (a, b, c) = (levels[2], levels[3], levels[4]);
-        let order = ((a - b) / (b - c)).abs().ln() / 4f64.ln();
-        let converged = c + (c - b) / (4f64.powf(order) - 1.0);
+        let (order, converged) = extrapolated(levels[2], levels[3], levels[4]);
         let vs = scaled_impact_speed(&base);
         let name = format!("visco-elastic impact, paper material, v = {v} m/s (v* = {vs:.3})");
         report.cases.push(Case::new(
@@ -436,9 +434,7 @@ fn restitution_rule_cases(report: &mut VerifyReport) {
                 .run()
                 .restitution
             };
-            let (a, b, c) = (at(800.0), at(3200.0), at(12800.0));
-            let order = ((a - b) / (b - c)).abs().ln() / 4f64.ln();
-            let converged = c + (c - b) / (4f64.powf(order) - 1.0);
+            let (_, converged) = extrapolated(at(800.0), at(3200.0), at(12800.0));
             let rule = at(base.hertz_contact_time() / dt);
             let default = at(base.hertz_contact_time() / default_dt);
             let partner = if fixed_target { "a fixed" } else { "a free" };
@@ -477,6 +473,13 @@ fn restitution_rule_cases(report: &mut VerifyReport) {
         ],
         rows,
     });
+}
+
+/// Observed order and Richardson extrapolation to dt → 0 from one value at three steps, each 4
+/// times shorter than the last: `(order, extrapolated value)`.
+fn extrapolated(coarse: f64, middle: f64, fine: f64) -> (f64, f64) {
+    let order = ((coarse - middle) / (middle - fine)).abs().ln() / 4f64.ln();
+    (order, fine + (fine - middle) / (4f64.powf(order) - 1.0))
 }
 
 /// Run every verification case.
