@@ -65,7 +65,13 @@ impl PlaneWall {
     /// Signed distance of `p` from the plane at time `t`, m (positive on the particles' side).
     #[inline(always)]
     pub fn distance(&self, p: Vec3, t: f64) -> f64 {
-        let q = add(self.point, scale(self.velocity, t));
-        dot(p, self.normal) - dot(q, self.normal)
+        dot(p, self.normal) - self.offset(t)
+    }
+
+    /// `n · q(t)` for a point `q(t)` of the plane at time `t`, m: the distance of `p` is
+    /// `n · p` minus this (the force pass computes it once per step, not once per sphere).
+    #[inline(always)]
+    pub fn offset(&self, t: f64) -> f64 {
+        dot(add(self.point, scale(self.velocity, t)), self.normal)
     }
 }

@@ -3,23 +3,29 @@
 //! ([`Frictionless`] stores no history, [`MindlinCoulomb`] keeps an incremental spring per
 //! contact). The force loop is generic over the tangential law, so a scene pays only for what it
 //! uses (static dispatch, chosen once by a `match` when the engine is built).
+//!
+//! The law is written once over [`Real`]: `f64` for one contact (plane walls, tests), [`Lanes`]
+//! for the pair kernel's several contacts at once. Branches are selects, so both give the same
+//! bits.
+//!
+//! [`Lanes`]: crate::math::Lanes
 
 use super::material::PairCoefficients;
-use crate::math::{Vec3, ZERO, add, cross, dot, norm2, scale, sub};
+use crate::math::{Real, Vec3, ZERO, add, cross, dot, norm2, scale, select3, sub};
 
 /// Visco-elastic Hertz normal force magnitude, N: `max(0, ρ ξ^{3/2} + (3/2) A_n ρ √ξ ξ̇)` with
 /// `ρ = (4/3) E* √R*`. Never attractive: the damping may cancel the elastic part, never exceed it.
 #[inline(always)]
-pub fn hertz_normal_force(
-    coef: &PairCoefficients,
-    effective_radius: f64,
-    overlap: f64,
-    overlap_rate: f64,
-) -> f64 {
-    let rho = (4.0 / 3.0) * coef.effective_youngs_modulus * effective_radius.sqrt();
+pub fn hertz_normal_force<R: Real>(
+    coef: &PairCoefficients<R>,
+    effective_radius: R,
+    overlap: R,
+    overlap_rate: R,
+) -> R {
+    let rho = R::splat(4.0 / 3.0) * coef.effective_youngs_modulus * effective_radius.sqrt();
     let sqrt_xi = overlap.sqrt();
-    let f = rho * sqrt_xi * (overlap + 1.5 * coef.normal_damping * overlap_rate);
-    f.max(0.0)
+    let f = rho * sqrt_xi * (overlap + R::splat(1.5) * coef.normal_damping * overlap_rate);
+    f.max(R::splat(0.0))
 }
 
 /// A tangential contact law: what it stores per contact and how it turns the tangential relative
@@ -32,26 +38,28 @@ pub trait TangentialLaw: Copy + Send + Sync + 'static {
     /// Short name for the start-up log.
     const NAME: &'static str;
 
-    /// Tangential force on sphere i, N. `normal` is the unit normal from j to i, `tangential_velocity`
-    /// the tangential part of the relative velocity of i's contact point to j's, m/s;
-    /// `normal_force` the magnitude of the normal force, N; `dt` the step, s.
+    /// Tangential force on sphere i, N, for a contact whose stored elastic force
+    /// ([`Self::stored_force`]) is `elastic`, N, which it updates. `normal` is the unit normal
+    /// from j to i, `tangential_velocity` the tangential part of the relative velocity of i's
+    /// contact point to j's, m/s; `normal_force` the magnitude of the normal force, N; `dt` the
+    /// step, s. Only called when [`Self::ACTIVE`].
     #[allow(clippy::too_many_arguments)]
-    fn force(
-        history: &mut Self::History,
-        coef: &PairCoefficients,
-        effective_radius: f64,
-        overlap: f64,
-        normal_force: f64,
-        normal: Vec3,
-        tangential_velocity: Vec3,
-        dt: f64,
-    ) -> Vec3;
+    fn force<R: Real>(
+        elastic: &mut [R; 3],
+        coef: &PairCoefficients<R>,
+        effective_radius: R,
+        overlap: R,
+        normal_force: R,
+        normal: [R; 3],
+        tangential_velocity: [R; 3],
+        dt: R,
+    ) -> [R; 3];
 
-    /// The elastic part of the stored history as a force (N), for diagnostics, tests and
-    /// snapshots.
+    /// The elastic part of the stored history as a force (N), for the force law, diagnostics,
+    /// tests and snapshots.
     fn stored_force(history: &Self::History) -> Vec3;
 
-    /// The history from a stored force (the inverse of `stored_force`), for restoring snapshots.
+    /// The history from a stored force (the inverse of `stored_force`).
     fn history_from_force(force: Vec3) -> Self::History;
 }
 
@@ -65,23 +73,25 @@ impl TangentialLaw for Frictionless {
     const NAME: &'static str = "frictionless";
 
     #[inline(always)]
-    fn force(
-        _: &mut (),
-        _: &PairCoefficients,
-        _: f64,
-        _: f64,
-        _: f64,
-        _: Vec3,
-        _: Vec3,
-        _: f64,
-    ) -> Vec3 {
-        ZERO
+    fn force<R: Real>(
+        _: &mut [R; 3],
+        _: &PairCoefficients<R>,
+        _: R,
+        _: R,
+        _: R,
+        _: [R; 3],
+        _: [R; 3],
+        _: R,
+    ) -> [R; 3] {
+        [R::splat(0.0); 3]
     }
 
+    #[inline(always)]
     fn stored_force(_: &()) -> Vec3 {
         ZERO
     }
 
+    #[inline(always)]
     fn history_from_force(_: Vec3) {}
 }
 
@@ -99,87 +109,84 @@ impl TangentialLaw for MindlinCoulomb {
     const NAME: &'static str = "Mindlin spring + Coulomb cap";
 
     #[inline(always)]
-    fn force(
-        history: &mut Vec3,
-        coef: &PairCoefficients,
-        effective_radius: f64,
-        overlap: f64,
-        normal_force: f64,
-        normal: Vec3,
-        tangential_velocity: Vec3,
-        dt: f64,
-    ) -> Vec3 {
-        // Keep the spring in the tangent plane as the contact rotates, its length preserved.
-        let mut elastic = *history;
-        let old2 = norm2(elastic);
-        if old2 > 0.0 {
-            elastic = sub(elastic, scale(normal, dot(elastic, normal)));
-            let new2 = norm2(elastic);
-            if new2 > 0.0 {
-                elastic = scale(elastic, (old2 / new2).sqrt());
-            }
-        }
+    fn force<R: Real>(
+        elastic: &mut [R; 3],
+        coef: &PairCoefficients<R>,
+        effective_radius: R,
+        overlap: R,
+        normal_force: R,
+        normal: [R; 3],
+        tangential_velocity: [R; 3],
+        dt: R,
+    ) -> [R; 3] {
+        let zero = R::splat(0.0);
+        // Keep the spring in the tangent plane as the contact rotates, its length preserved
+        // (a zero spring stays as it is; one along the normal is projected to zero).
+        let stored = *elastic;
+        let old2 = norm2(stored);
+        let projected = sub(stored, scale(normal, dot(stored, normal)));
+        let new2 = norm2(projected);
+        let rescaled = scale(projected, (old2 / new2).sqrt());
+        let rotated = select3(new2.gt(zero), rescaled, projected);
+        let mut spring = select3(old2.gt(zero), rotated, stored);
         let contact_radius = (effective_radius * overlap).sqrt();
-        let stiffness = 8.0 * coef.effective_shear_modulus * contact_radius;
+        let stiffness = R::splat(8.0) * coef.effective_shear_modulus * contact_radius;
         let damping = coef.tangential_damping * contact_radius;
-        elastic = sub(elastic, scale(tangential_velocity, stiffness * dt));
+        spring = sub(spring, scale(tangential_velocity, stiffness * dt));
         let damping_force = scale(tangential_velocity, -damping);
-        let mut total = add(elastic, damping_force);
+        let total = add(spring, damping_force);
         let cap = coef.friction * normal_force;
         let total2 = norm2(total);
-        if total2 > cap * cap {
-            total = if total2 > 0.0 {
-                scale(total, cap / total2.sqrt())
-            } else {
-                ZERO
-            };
-            elastic = sub(total, damping_force);
-        }
-        *history = elastic;
-        total
+        // Sliding (total² > cap² ≥ 0, so total² > 0): cap the force, reset the spring.
+        let sliding = total2.gt(cap * cap);
+        let capped = scale(total, cap / total2.sqrt());
+        *elastic = select3(sliding, sub(capped, damping_force), spring);
+        select3(sliding, capped, total)
     }
 
+    #[inline(always)]
     fn stored_force(history: &Vec3) -> Vec3 {
         *history
     }
 
+    #[inline(always)]
     fn history_from_force(force: Vec3) -> Vec3 {
         force
     }
 }
 
-/// Force on sphere i and the tangential part (for the torques) of one contact.
+/// Force on sphere i and the tangential part (for the torques) of one contact (or of each lane).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ContactForce {
+pub struct ContactForce<R = f64> {
     /// Total contact force on i, N (j receives the opposite).
-    pub force_on_i: Vec3,
+    pub force_on_i: [R; 3],
     /// `e_n × F_t`, N; the torque on a sphere is `−a · (e_n × F_t)` with `a` the distance from its
     /// centre to the contact point (the same sign for both partners).
-    pub normal_cross_tangential: Vec3,
+    pub normal_cross_tangential: [R; 3],
 }
 
-/// Geometry and kinematics of one contact as the force law needs them.
+/// Geometry and kinematics of one contact (or of each lane) as the force law needs them.
 #[derive(Debug, Clone, Copy)]
-pub struct ContactKinematics {
+pub struct ContactKinematics<R = f64> {
     /// Unit normal from j to i.
-    pub normal: Vec3,
+    pub normal: [R; 3],
     /// Overlap ξ > 0, m.
-    pub overlap: f64,
+    pub overlap: R,
     /// R* = R_i R_j / (R_i + R_j) (R_i for a plane), m.
-    pub effective_radius: f64,
+    pub effective_radius: R,
     /// Distance from i's centre to the contact point, m.
-    pub arm_i: f64,
+    pub arm_i: R,
     /// Distance from j's centre to the contact point (0 for a plane), m.
-    pub arm_j: f64,
+    pub arm_j: R,
     /// v_i − v_j of the centres, m/s.
-    pub relative_velocity: Vec3,
+    pub relative_velocity: [R; 3],
     /// Angular velocity of i, rad/s.
-    pub omega_i: Vec3,
+    pub omega_i: [R; 3],
     /// Angular velocity of j, rad/s (zero for a plane).
-    pub omega_j: Vec3,
+    pub omega_j: [R; 3],
 }
 
-/// Evaluate the full contact law for one touching pair.
+/// Evaluate the full contact law for one touching pair, updating its history.
 #[inline(always)]
 pub fn contact_force<T: TangentialLaw>(
     k: &ContactKinematics,
@@ -187,26 +194,43 @@ pub fn contact_force<T: TangentialLaw>(
     history: &mut T::History,
     dt: f64,
 ) -> ContactForce {
+    let mut elastic = T::stored_force(history);
+    let cf = contact_force_on::<T, f64>(k, coef, &mut elastic, dt);
+    if T::ACTIVE {
+        *history = T::history_from_force(elastic);
+    }
+    cf
+}
+
+/// The contact law over any [`Real`]: `elastic` is the stored tangential force
+/// ([`TangentialLaw::stored_force`]), N, updated in place.
+#[inline(always)]
+pub fn contact_force_on<T: TangentialLaw, R: Real>(
+    k: &ContactKinematics<R>,
+    coef: &PairCoefficients<R>,
+    elastic: &mut [R; 3],
+    dt: f64,
+) -> ContactForce<R> {
     let n = k.normal;
     let vn = dot(k.relative_velocity, n);
     // ξ = R_i + R_j − |r_i − r_j| ⇒ ξ̇ = −(v_i − v_j)·e_n.
     let normal_force = hertz_normal_force(coef, k.effective_radius, k.overlap, -vn);
     let mut force = scale(n, normal_force);
-    let mut nxt = ZERO;
+    let mut nxt = [R::splat(0.0); 3];
     if T::ACTIVE {
         // Velocity of i's material point at the contact relative to j's.
         let spin = add(scale(k.omega_i, k.arm_i), scale(k.omega_j, k.arm_j));
         let v_contact = sub(k.relative_velocity, cross(spin, n));
         let v_t = sub(v_contact, scale(n, dot(v_contact, n)));
         let ft = T::force(
-            history,
+            elastic,
             coef,
             k.effective_radius,
             k.overlap,
             normal_force,
             n,
             v_t,
-            dt,
+            R::splat(dt),
         );
         force = add(force, ft);
         nxt = cross(n, ft);

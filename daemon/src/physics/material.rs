@@ -1,21 +1,37 @@
 //! Derived contact constants of every pair of materials, computed once per scene so
 //! the force loop only looks them up.
 
+use crate::math::{LANES, Lanes};
 use lsc_shared::scene::Material;
 
-/// Constants of the visco-elastic Hertz–Mindlin law for one pair of materials.
+/// Constants of the visco-elastic Hertz–Mindlin law for one pair of materials (`R = f64`), or
+/// for the pairs of several contacts evaluated at once (`R =` [`Lanes`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PairCoefficients {
+pub struct PairCoefficients<R = f64> {
     /// Effective Young's modulus E* = ((1−ν_i²)/E_i + (1−ν_j²)/E_j)⁻¹, Pa.
-    pub effective_youngs_modulus: f64,
+    pub effective_youngs_modulus: R,
     /// Effective shear modulus G* = ((2−ν_i)/G_i + (2−ν_j)/G_j)⁻¹, Pa.
-    pub effective_shear_modulus: f64,
+    pub effective_shear_modulus: R,
     /// Sliding friction μ of the pair (mean of the two materials').
-    pub friction: f64,
+    pub friction: R,
     /// Normal dissipative constant A_n of the pair (mean of the two), s.
-    pub normal_damping: f64,
+    pub normal_damping: R,
     /// Tangential dissipative constant A_t = 2 A_n E* (Parteli & Pöschel), Pa·s.
-    pub tangential_damping: f64,
+    pub tangential_damping: R,
+}
+
+impl PairCoefficients<Lanes> {
+    /// The constants of [`LANES`] contacts, one per lane.
+    #[inline(always)]
+    pub fn gather(each: [&PairCoefficients; LANES]) -> Self {
+        Self {
+            effective_youngs_modulus: Lanes(each.map(|c| c.effective_youngs_modulus)),
+            effective_shear_modulus: Lanes(each.map(|c| c.effective_shear_modulus)),
+            friction: Lanes(each.map(|c| c.friction)),
+            normal_damping: Lanes(each.map(|c| c.normal_damping)),
+            tangential_damping: Lanes(each.map(|c| c.tangential_damping)),
+        }
+    }
 }
 
 impl PairCoefficients {

@@ -72,6 +72,10 @@ pub struct Engine<T: TangentialLaw> {
     /// sphere pass reads a sphere's plane entries only to clear a contact that just ended.
     /// All bits set means "check them all" (after a restore).
     plane_touching: Vec<u64>,
+    /// `n · q(t)` of each plane this step (see [`PlaneWall::offset`]), m.
+    ///
+    /// [`PlaneWall::offset`]: super::boundary::PlaneWall::offset
+    plane_offset: Vec<f64>,
     kinetic_partials: Vec<f64>,
     /// Per-chunk kinetic energies of the bodies (fixed summation order).
     body_partials: Vec<f64>,
@@ -168,6 +172,7 @@ impl<T: TangentialLaw> Engine<T> {
             plane_history: vec![T::History::default(); n * planes],
             plane_force: vec![ZERO; n * planes],
             plane_touching: vec![0; if planes > 0 { n } else { 0 }],
+            plane_offset: vec![0.0; planes],
             kinetic_partials: vec![0.0; n.div_ceil(CHUNK)],
             body_partials: Vec::new(),
             balance_partials: vec![BalancePartial::default(); n.div_ceil(CHUNK)],

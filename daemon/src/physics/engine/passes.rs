@@ -3,9 +3,12 @@
 
 use super::energy::contact_elastic_energy;
 use super::{BalancePartial, ContactTally, Engine, PairOutput};
-use crate::math::Vec3;
-use crate::math::{ZERO, add, dot, norm2, scale, sub};
-use crate::physics::contact::{ContactKinematics, TangentialLaw, contact_force};
+use crate::math::{LANES, Lanes, Real, Vec3, ZERO, add, dot, lane, norm2, scale, sub};
+use crate::physics::boundary::PlaneWall;
+use crate::physics::contact::{
+    ContactForce, ContactKinematics, TangentialLaw, contact_force, contact_force_on,
+};
+use crate::physics::material::{PairCoefficients, PairTable};
 use crate::physics::neighbour::CHUNK;
 use crate::physics::parallel::{DisjointPieces, DisjointWriter};
 use crate::physics::state::SphereState;
@@ -39,18 +42,16 @@ impl<T: TangentialLaw> Engine<T> {
     /// Pass 1 of the force evaluation: every listed pair once, row by row in parallel over fixed
     /// chunks of spheres. The first sphere of each pair sums its row's forces directly into
     /// `force`/`torque`; what the second sphere needs is left in `pair_output` for pass 2.
+    /// Touching pairs are evaluated [`LANES`] at a time ([`PairBatch`]), in list order, so every
+    /// sum is added in the order of the list.
     pub(super) fn pair_pass(&mut self) {
-        let dt = self.settings.dt;
         let balance = self.balance_due();
         let per = self.settings.periodicity;
-        let table = &self.settings.pairs;
         let list = &mut self.list;
         let row_start = &list.row_start[..];
         let second = &list.second[..];
         // Pair ranges of the sphere chunks (whole rows), as disjoint pieces of the history.
         let history = DisjointPieces::new(&mut list.history[..], &list.chunk_pair_bounds);
-        let incoming_slot = &list.incoming_slot[..];
-        let outputs = DisjointWriter::new(&mut self.pair_output[..]);
         let SphereState {
             position,
             velocity,
@@ -61,92 +62,64 @@ impl<T: TangentialLaw> Engine<T> {
             material,
             ..
         } = &mut self.state;
-        let (position, velocity, omega, radius, material) =
-            (&*position, &*velocity, &*omega, &*radius, &*material);
+        let spheres = BatchInputs {
+            velocity,
+            omega,
+            radius,
+            material,
+            table: &self.settings.pairs,
+            incoming_slot: &list.incoming_slot[..],
+            outputs: DisjointWriter::new(&mut self.pair_output[..]),
+            dt: self.settings.dt,
+            balance,
+        };
         let tally = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.balance_partials.par_iter_mut())
             .enumerate()
             .map(|(c, ((force, torque), partial))| {
-                // SAFETY: chunk c takes its own piece once.
-                let hist = unsafe { history.piece(c) };
-                let mut tally = ContactTally::default();
-                let mut elastic = 0.0;
-                let base = row_start[c * CHUNK] as usize;
-                for o in 0..force.len() {
-                    let i = c * CHUNK + o;
-                    let (pi, ri, vi, wi, mi) =
-                        (position[i], radius[i], velocity[i], omega[i], material[i]);
-                    let mut fi = ZERO;
-                    let mut ti = ZERO;
+                let mut rows = ChunkRows {
+                    first: c * CHUNK,
+                    pair_base: row_start[c * CHUNK] as usize,
+                    force,
+                    torque,
+                    // SAFETY: chunk c takes its own piece once.
+                    history: unsafe { history.piece(c) },
+                    tally: ContactTally::default(),
+                    elastic: 0.0,
+                };
+                rows.force.fill(ZERO);
+                rows.torque.fill(ZERO);
+                let mut batch = PairBatch::default();
+                for o in 0..rows.force.len() {
+                    let i = rows.first + o;
+                    let (pi, ri) = (position[i], radius[i]);
                     for k in row_start[i] as usize..row_start[i + 1] as usize {
-                        let local = k - base;
                         let j = second[k] as usize;
                         let d = per.min_image(sub(pi, position[j]));
                         let r2 = norm2(d);
-                        let rj = radius[j];
-                        let rsum = ri + rj;
+                        let rsum = ri + radius[j];
                         if r2 >= rsum * rsum {
                             // SAFETY: each pair writes its own slot once (a permutation).
                             unsafe {
-                                outputs.write(incoming_slot[k] as usize, PairOutput::default())
+                                spheres
+                                    .outputs
+                                    .write(spheres.incoming_slot[k] as usize, PairOutput::default())
                             };
-                            hist[local] = T::History::default();
+                            rows.history[k - rows.pair_base] = T::History::default();
                             continue;
                         }
-                        let r = r2.sqrt();
-                        let overlap = rsum - r;
-                        let half = 0.5 * overlap;
-                        let normal = scale(d, 1.0 / r);
-                        let relative_velocity = sub(vi, velocity[j]);
-                        let kin = ContactKinematics {
-                            normal,
-                            overlap,
-                            effective_radius: ri * rj / rsum,
-                            arm_i: ri - half,
-                            arm_j: rj - half,
-                            relative_velocity,
-                            omega_i: wi,
-                            omega_j: omega[j],
-                        };
-                        let coef = table.get(mi, material[j]);
-                        let cf = contact_force::<T>(&kin, coef, &mut hist[local], dt);
-                        if balance {
-                            elastic += contact_elastic_energy::<T>(
-                                coef,
-                                kin.effective_radius,
-                                overlap,
-                                &hist[local],
-                            );
+                        if batch.push(k, i, j, d, r2) {
+                            spheres.evaluate::<T>(&mut batch, &mut rows);
                         }
-                        fi = add(fi, cf.force_on_i);
-                        if T::ACTIVE {
-                            ti = sub(ti, scale(cf.normal_cross_tangential, ri - half));
-                        }
-                        let output = PairOutput {
-                            force: cf.force_on_i,
-                            torque: if T::ACTIVE {
-                                scale(cf.normal_cross_tangential, -(rj - half))
-                            } else {
-                                ZERO
-                            },
-                        };
-                        // SAFETY: each pair writes its own slot once (a permutation).
-                        unsafe { outputs.write(incoming_slot[k] as usize, output) };
-                        tally.count(
-                            overlap / ri.min(rj),
-                            overlap,
-                            i,
-                            Some(j),
-                            dot(relative_velocity, normal),
-                        );
                     }
-                    force[o] = fi;
-                    torque[o] = ti;
                 }
-                partial.pair_elastic = elastic;
-                tally
+                if batch.len > 0 {
+                    spheres.evaluate::<T>(&mut batch, &mut rows);
+                }
+                partial.pair_elastic = rows.elastic;
+                rows.tally
             })
             .reduce(ContactTally::default, ContactTally::merge);
         self.tally = tally;
@@ -162,6 +135,11 @@ impl<T: TangentialLaw> Engine<T> {
         let g = self.settings.gravity;
         let planes = &self.settings.planes[..];
         let np = planes.len();
+        self.plane_offset.resize(np, 0.0);
+        for (offset, plane) in self.plane_offset.iter_mut().zip(planes) {
+            *offset = plane.offset(time);
+        }
+        let plane_offset = &self.plane_offset[..];
         let table = &self.settings.pairs;
         let member_start = self.member_start;
         let pair_output = &self.pair_output[..];
@@ -225,7 +203,7 @@ impl<T: TangentialLaw> Engine<T> {
                     let touched = plane_touching[o];
                     let mut touching = 0u64;
                     for (p, plane) in planes.iter().enumerate() {
-                        let overlap = ri - plane.distance(position[i], time);
+                        let overlap = ri - (dot(position[i], plane.normal) - plane_offset[p]);
                         if overlap <= 0.0 {
                             // Most spheres touch no wall: only clear a contact that just ended
                             // (planes beyond the mask's 64 are checked by their entries).
@@ -243,19 +221,17 @@ impl<T: TangentialLaw> Engine<T> {
                         if p < 64 {
                             touching |= 1 << p;
                         }
-                        let relative_velocity = sub(velocity[o], plane.velocity);
-                        let kin = ContactKinematics {
-                            normal: plane.normal,
-                            overlap,
-                            effective_radius: ri,
-                            arm_i: ri - 0.5 * overlap,
-                            arm_j: 0.0,
-                            relative_velocity,
-                            omega_i: omega[o],
-                            omega_j: ZERO,
-                        };
                         let coef = table.get(material[i], plane.material);
-                        let cf = contact_force::<T>(&kin, coef, &mut hist[p], dt);
+                        let cf = plane_contact::<T>(
+                            plane,
+                            coef,
+                            ri,
+                            overlap,
+                            velocity[o],
+                            omega[o],
+                            &mut hist[p],
+                            dt,
+                        );
                         if balance {
                             potential += contact_elastic_energy::<T>(coef, ri, overlap, &hist[p]);
                         }
@@ -271,7 +247,7 @@ impl<T: TangentialLaw> Engine<T> {
                             overlap,
                             i,
                             None,
-                            dot(relative_velocity, plane.normal),
+                            dot(sub(velocity[o], plane.velocity), plane.normal),
                         );
                     }
                     plane_touching[o] = touching;
@@ -386,4 +362,197 @@ impl<T: TangentialLaw> Engine<T> {
             })
             .reduce(|| 0.0, f64::max)
     }
+}
+
+/// Touching pairs of one chunk waiting to be evaluated together, at most [`LANES`].
+#[derive(Debug, Default)]
+struct PairBatch {
+    /// Pairs in the batch.
+    len: usize,
+    /// List index of each pair.
+    pair: [usize; LANES],
+    /// First and second sphere of each pair.
+    first: [usize; LANES],
+    second: [usize; LANES],
+    /// Minimum-image separation r_i − r_j, per component, m.
+    separation: [[f64; LANES]; 3],
+    /// Its square, m².
+    distance2: [f64; LANES],
+}
+
+impl PairBatch {
+    /// Add a touching pair; true when the batch is full.
+    #[inline(always)]
+    fn push(&mut self, pair: usize, first: usize, second: usize, d: Vec3, r2: f64) -> bool {
+        let l = self.len;
+        self.pair[l] = pair;
+        self.first[l] = first;
+        self.second[l] = second;
+        for a in 0..3 {
+            self.separation[a][l] = d[a];
+        }
+        self.distance2[l] = r2;
+        self.len += 1;
+        self.len == LANES
+    }
+}
+
+/// What the pair kernel reads of every sphere, and where it leaves the second spheres' parts.
+struct BatchInputs<'a> {
+    velocity: &'a [Vec3],
+    omega: &'a [Vec3],
+    radius: &'a [f64],
+    material: &'a [u16],
+    table: &'a PairTable,
+    incoming_slot: &'a [u32],
+    outputs: DisjointWriter<'a, PairOutput>,
+    /// Time step, s.
+    dt: f64,
+    /// Whether this step sums the elastic energy (an energy-balance check).
+    balance: bool,
+}
+
+/// One chunk's rows as the pair kernel fills them.
+struct ChunkRows<'a, H> {
+    /// Index of the chunk's first sphere.
+    first: usize,
+    /// List index of the chunk's first pair.
+    pair_base: usize,
+    /// Row sums of the force (N) and torque (N m) on the chunk's spheres.
+    force: &'a mut [Vec3],
+    torque: &'a mut [Vec3],
+    /// The chunk's pairs' contact history.
+    history: &'a mut [H],
+    tally: ContactTally,
+    /// Elastic energy of the chunk's touching pairs, J (check steps).
+    elastic: f64,
+}
+
+impl BatchInputs<'_> {
+    /// Evaluate the batch's pairs at once (lanes beyond its length repeat its first pair and are
+    /// discarded), then add each pair's part to its row in list order and empty the batch.
+    #[inline(always)]
+    fn evaluate<T: TangentialLaw>(&self, b: &mut PairBatch, rows: &mut ChunkRows<T::History>) {
+        let n = b.len;
+        for l in n..LANES {
+            b.pair[l] = b.pair[0];
+            b.first[l] = b.first[0];
+            b.second[l] = b.second[0];
+            for a in 0..3 {
+                b.separation[a][l] = b.separation[a][0];
+            }
+            b.distance2[l] = b.distance2[0];
+        }
+        b.len = 0;
+        let (i, j) = (b.first, b.second);
+        let per_lane = |f: &dyn Fn(usize) -> f64| Lanes(std::array::from_fn(f));
+        let vector = |v: &[Vec3], at: [usize; LANES]| -> [Lanes; 3] {
+            std::array::from_fn(|a| Lanes(std::array::from_fn(|l| v[at[l]][a])))
+        };
+        let ri = per_lane(&|l| self.radius[i[l]]);
+        let rj = per_lane(&|l| self.radius[j[l]]);
+        let d = b.separation.map(Lanes);
+        let rsum = ri + rj;
+        let r = Lanes(b.distance2).sqrt();
+        let overlap = rsum - r;
+        let half = Lanes::splat(0.5) * overlap;
+        let normal = scale(d, Lanes::splat(1.0) / r);
+        let relative_velocity = sub(vector(self.velocity, i), vector(self.velocity, j));
+        let (omega_i, omega_j) = if T::ACTIVE {
+            (vector(self.omega, i), vector(self.omega, j))
+        } else {
+            ([Lanes::splat(0.0); 3], [Lanes::splat(0.0); 3])
+        };
+        let kin = ContactKinematics {
+            normal,
+            overlap,
+            effective_radius: ri * rj / rsum,
+            arm_i: ri - half,
+            arm_j: rj - half,
+            relative_velocity,
+            omega_i,
+            omega_j,
+        };
+        let coefs: [&PairCoefficients; LANES] =
+            std::array::from_fn(|l| self.table.get(self.material[i[l]], self.material[j[l]]));
+        let local = b.pair.map(|k| k - rows.pair_base);
+        let mut elastic = if T::ACTIVE {
+            let stored: [Vec3; LANES] =
+                std::array::from_fn(|l| T::stored_force(&rows.history[local[l]]));
+            std::array::from_fn(|a| Lanes(std::array::from_fn(|l| stored[l][a])))
+        } else {
+            [Lanes::splat(0.0); 3]
+        };
+        let cf = contact_force_on::<T, Lanes>(
+            &kin,
+            &PairCoefficients::gather(coefs),
+            &mut elastic,
+            self.dt,
+        );
+        let fraction = overlap / ri.min(rj);
+        let normal_speed = dot(relative_velocity, normal);
+        for l in 0..n {
+            let o = i[l] - rows.first;
+            let force = lane(cf.force_on_i, l);
+            rows.force[o] = add(rows.force[o], force);
+            let mut output = PairOutput {
+                force,
+                torque: ZERO,
+            };
+            if T::ACTIVE {
+                let nxt = lane(cf.normal_cross_tangential, l);
+                rows.torque[o] = sub(rows.torque[o], scale(nxt, kin.arm_i.0[l]));
+                output.torque = scale(nxt, -kin.arm_j.0[l]);
+                rows.history[local[l]] = T::history_from_force(lane(elastic, l));
+            }
+            if self.balance {
+                rows.elastic += contact_elastic_energy::<T>(
+                    coefs[l],
+                    kin.effective_radius.0[l],
+                    overlap.0[l],
+                    &rows.history[local[l]],
+                );
+            }
+            // SAFETY: each pair writes its own slot once (a permutation).
+            unsafe {
+                self.outputs
+                    .write(self.incoming_slot[b.pair[l]] as usize, output)
+            };
+            rows.tally.count(
+                fraction.0[l],
+                overlap.0[l],
+                i[l],
+                Some(j[l]),
+                normal_speed.0[l],
+            );
+        }
+    }
+}
+
+/// The contact of a sphere of radius `ri` (m) with a plane it overlaps by `overlap` (m), at its
+/// velocity (m/s) and spin (rad/s). Kept out of line: few spheres touch a wall, and inlined, its
+/// √R* was computed for every sphere.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn plane_contact<T: TangentialLaw>(
+    plane: &PlaneWall,
+    coef: &PairCoefficients,
+    ri: f64,
+    overlap: f64,
+    velocity: Vec3,
+    omega: Vec3,
+    history: &mut T::History,
+    dt: f64,
+) -> ContactForce {
+    let kin = ContactKinematics {
+        normal: plane.normal,
+        overlap,
+        effective_radius: ri,
+        arm_i: ri - 0.5 * overlap,
+        arm_j: 0.0,
+        relative_velocity: sub(velocity, plane.velocity),
+        omega_i: omega,
+        omega_j: ZERO,
+    };
+    contact_force::<T>(&kin, coef, history, dt)
 }
