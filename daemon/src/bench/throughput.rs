@@ -46,6 +46,10 @@ pub struct BenchReport {
     pub analysis_fraction: Option<f64>,
     /// Touching pairs per mobile sphere at the end (each pair counted once).
     pub contacts_per_particle: f64,
+    /// Pairs in the neighbour list per mobile sphere at the end (each pair once): the pair
+    /// pass checks them all, so their ratio to the contacts is its wasted work.
+    #[serde(default)]
+    pub listed_pairs_per_particle: f64,
     /// Neighbour-list builds during the measured loop.
     pub neighbour_rebuilds: u64,
     /// Bytes held per sphere: state arrays, neighbour list and contact history.
@@ -204,6 +208,7 @@ pub fn run_scene_bench(
         body_steps_per_second: (bodies > 0).then(|| median * bodies as f64 / mobile as f64),
         projected_until: until,
         contacts_per_particle: stats.contacts as f64 / mobile as f64,
+        listed_pairs_per_particle: stats.listed_pairs as f64 / mobile as f64,
         neighbour_rebuilds: stats.neighbour_builds - builds_before,
         bytes_per_sphere: bytes_per_sphere(sim.as_ref()),
         settle_wall_seconds,
@@ -253,8 +258,9 @@ impl std::fmt::Display for BenchReport {
         }
         writeln!(
             f,
-            "contacts/sphere {:.3}  neighbour rebuilds {}  bytes/sphere {:.0}  (settling took {:.1} s)",
+            "contacts/sphere {:.3}  listed pairs/sphere {:.3}  neighbour rebuilds {}  bytes/sphere {:.0}  (settling took {:.1} s)",
             self.contacts_per_particle,
+            self.listed_pairs_per_particle,
             self.neighbour_rebuilds,
             self.bytes_per_sphere,
             self.settle_wall_seconds
