@@ -64,6 +64,10 @@ pub struct Engine<T: TangentialLaw> {
     settings: EngineSettings,
     list: VerletList<T::History>,
     pair_output: Vec<PairOutput>,
+    /// 1 where the pair of an incoming slot touched in the last pair pass, else 0 (its
+    /// `pair_output` entry is then stale and read as zero): a pair that stays apart writes one
+    /// byte, not 48.
+    pair_touching: Vec<u8>,
     /// Springs of the sphere–plane contacts, `planes` per sphere (zero-sized without friction).
     plane_history: Vec<T::History>,
     /// Force on each sphere from each plane in the last evaluation, `planes` per sphere, N.
@@ -150,6 +154,16 @@ impl ContactTally {
 }
 
 impl<T: TangentialLaw> Engine<T> {
+    /// The force on the first sphere of the pair in incoming slot `slot` in the last pair pass,
+    /// N (zero when it did not touch).
+    fn pair_force(&self, slot: usize) -> Vec3 {
+        if self.pair_touching[slot] != 0 {
+            self.pair_output[slot].force
+        } else {
+            ZERO
+        }
+    }
+
     /// Build the engine, list the neighbours and evaluate the initial forces. The subspheres of
     /// `bodies` must be the last spheres of `state`, body by body.
     pub fn new(
@@ -169,6 +183,7 @@ impl<T: TangentialLaw> Engine<T> {
             settings,
             list: VerletList::new(skin),
             pair_output: Vec::new(),
+            pair_touching: Vec::new(),
             plane_history: vec![T::History::default(); n * planes],
             plane_force: vec![ZERO; n * planes],
             plane_touching: vec![0; if planes > 0 { n } else { 0 }],
@@ -231,6 +246,7 @@ impl<T: TangentialLaw> Engine<T> {
         self.list.rebuild(&self.state, &per, renumbered.as_deref());
         self.pair_output
             .resize(self.list.len(), PairOutput::default());
+        self.pair_touching.resize(self.list.len(), 0);
     }
 
     /// Put the subspheres where their bodies are.
@@ -432,6 +448,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             + bytes(&l.incoming_slot)
             + bytes(&l.position_at_build)
             + bytes(&self.pair_output)
+            + bytes(&self.pair_touching)
             + bytes(&self.plane_force)
             + bytes(&self.plane_touching)
             + self.history_bytes()
@@ -453,7 +470,7 @@ impl<T: TangentialLaw> Simulation for Engine<T> {
             out.push(ContactView {
                 sphere: self.order.sphere(i),
                 partner: Some(self.order.sphere(j)),
-                force: self.pair_output[self.list.incoming_slot[k] as usize].force,
+                force: self.pair_force(self.list.incoming_slot[k] as usize),
                 branch,
                 point: sub(
                     st.position[i],

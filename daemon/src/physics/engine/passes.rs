@@ -70,6 +70,7 @@ impl<T: TangentialLaw> Engine<T> {
             table: &self.settings.pairs,
             incoming_slot: &list.incoming_slot[..],
             outputs: DisjointWriter::new(&mut self.pair_output[..]),
+            touching: DisjointWriter::new(&mut self.pair_touching[..]),
             dt: self.settings.dt,
             balance,
         };
@@ -102,12 +103,12 @@ impl<T: TangentialLaw> Engine<T> {
                         let rsum = ri + radius[j];
                         if r2 >= rsum * rsum {
                             // SAFETY: each pair writes its own slot once (a permutation).
-                            unsafe {
-                                spheres
-                                    .outputs
-                                    .write(spheres.incoming_slot[k] as usize, PairOutput::default())
-                            };
-                            rows.history[k - rows.pair_base] = T::History::default();
+                            unsafe { spheres.touching.write(spheres.incoming_slot[k] as usize, 0) };
+                            // Most pairs apart stayed apart: read, and write only to end a contact.
+                            let h = &mut rows.history[k - rows.pair_base];
+                            if *h != T::History::default() {
+                                *h = T::History::default();
+                            }
                             continue;
                         }
                         if batch.push(k, i, j, d, r2) {
@@ -143,6 +144,7 @@ impl<T: TangentialLaw> Engine<T> {
         let table = &self.settings.pairs;
         let member_start = self.member_start;
         let pair_output = &self.pair_output[..];
+        let pair_touching = &self.pair_touching[..];
         let list = &self.list;
         let SphereState {
             position,
@@ -191,10 +193,13 @@ impl<T: TangentialLaw> Engine<T> {
                 let mut f = force[o];
                 let mut t = torque[o];
                 let slots = list.incoming_start[i] as usize..list.incoming_start[i + 1] as usize;
-                for p in &pair_output[slots] {
-                    f = sub(f, p.force);
+                for (p, &touched) in pair_output[slots.clone()].iter().zip(&pair_touching[slots]) {
+                    // A pair apart adds +0 (its entry is stale), as its zero output did; by
+                    // masking bits, not by a branch, whose outcome is a coin toss here.
+                    let keep = (touched as u64).wrapping_neg();
+                    f = sub(f, masked(p.force, keep));
                     if T::ACTIVE {
-                        t = add(t, p.torque);
+                        t = add(t, masked(p.torque, keep));
                     }
                 }
                 if np > 0 && !kinematic[i] {
@@ -406,6 +411,8 @@ struct BatchInputs<'a> {
     table: &'a PairTable,
     incoming_slot: &'a [u32],
     outputs: DisjointWriter<'a, PairOutput>,
+    /// The touching flags of the incoming slots (see `Engine::pair_touching`).
+    touching: DisjointWriter<'a, u8>,
     /// Time step, s.
     dt: f64,
     /// Whether this step sums the elastic energy (an energy-balance check).
@@ -513,11 +520,12 @@ impl BatchInputs<'_> {
                     &rows.history[local[l]],
                 );
             }
+            let slot = self.incoming_slot[b.pair[l]] as usize;
             // SAFETY: each pair writes its own slot once (a permutation).
             unsafe {
-                self.outputs
-                    .write(self.incoming_slot[b.pair[l]] as usize, output)
-            };
+                self.outputs.write(slot, output);
+                self.touching.write(slot, 1);
+            }
             rows.tally.count(
                 fraction.0[l],
                 overlap.0[l],
@@ -555,4 +563,10 @@ fn plane_contact<T: TangentialLaw>(
         omega_j: ZERO,
     };
     contact_force::<T>(&kin, coef, history, dt)
+}
+
+/// `v` where `keep` is all ones, +0 where it is zero (bit masks, no branch).
+#[inline(always)]
+fn masked(v: Vec3, keep: u64) -> Vec3 {
+    v.map(|x| f64::from_bits(x.to_bits() & keep))
 }

@@ -149,6 +149,7 @@ impl<T: TangentialLaw> Engine<T> {
             s.list_builds,
         );
         self.pair_output = vec![PairOutput::default(); pairs];
+        self.pair_touching = vec![0; pairs];
         if T::ACTIVE {
             let springs = self.plane_entries_to_slots(&s.plane_spring);
             for (h, f) in self.plane_history.iter_mut().zip(&springs) {
