@@ -244,7 +244,7 @@ pub fn contact_force_on<T: TangentialLaw, R: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::norm;
+    use crate::math::{LANES, Lanes, lane, norm};
     use lsc_shared::scene::Material;
 
     fn coef() -> PairCoefficients {
@@ -307,5 +307,98 @@ mod tests {
         let f = contact_force::<Frictionless>(&kin([1.0, 0.0, 0.0]), &c, &mut (), 1e-5);
         assert_eq!(f.force_on_i[0], 0.0);
         assert_eq!(f.normal_cross_tangential, ZERO);
+    }
+
+    /// The pair kernel's four lanes give, lane by lane, the very bits of the scalar law: sticking
+    /// and sliding springs, a fresh contact, a spring along the normal, separating and
+    /// approaching pairs, two materials.
+    #[test]
+    fn four_lanes_give_the_bits_of_four_scalar_contacts() {
+        let soft = Material {
+            youngs_modulus: 1e6,
+            friction: 0.1,
+            ..Material::default()
+        };
+        let coefs = [coef(), PairCoefficients::new(&soft, &Material::default())];
+        let mut seed = 12345u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let (mut sliding, mut sticking) = (0, 0);
+        for round in 0..500 {
+            let mut kins = [kin(ZERO); LANES];
+            let mut springs = [ZERO; LANES];
+            let mut pair = [&coefs[0]; LANES];
+            for l in 0..LANES {
+                let n = [uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)];
+                let n = scale(n, 1.0 / norm(n));
+                let k = &mut kins[l];
+                k.normal = n;
+                k.overlap = uniform(1e-8, 1e-4);
+                k.effective_radius = uniform(1e-3, 5e-3);
+                k.arm_i = uniform(1e-3, 5e-3);
+                k.arm_j = uniform(1e-3, 5e-3);
+                k.relative_velocity = [0; 3].map(|_| uniform(-2.0, 2.0));
+                k.omega_i = [0; 3].map(|_| uniform(-50.0, 50.0));
+                k.omega_j = [0; 3].map(|_| uniform(-50.0, 50.0));
+                let magnitude = [0.0, 1e-6, 1e-3, 1.0][(round + l) % 4];
+                springs[l] = match (round + l) % 5 {
+                    0 => ZERO,
+                    1 => scale(n, magnitude),
+                    _ => [0; 3].map(|_| uniform(-magnitude, magnitude)),
+                };
+                pair[l] = &coefs[(round + l) % 2];
+            }
+            let vector = |f: &dyn Fn(usize) -> Vec3| -> [Lanes; 3] {
+                std::array::from_fn(|a| Lanes(std::array::from_fn(|l| f(l)[a])))
+            };
+            let scalar = |f: &dyn Fn(usize) -> f64| Lanes(std::array::from_fn(f));
+            let lanes = ContactKinematics {
+                normal: vector(&|l| kins[l].normal),
+                overlap: scalar(&|l| kins[l].overlap),
+                effective_radius: scalar(&|l| kins[l].effective_radius),
+                arm_i: scalar(&|l| kins[l].arm_i),
+                arm_j: scalar(&|l| kins[l].arm_j),
+                relative_velocity: vector(&|l| kins[l].relative_velocity),
+                omega_i: vector(&|l| kins[l].omega_i),
+                omega_j: vector(&|l| kins[l].omega_j),
+            };
+            let mut lane_springs = vector(&|l| springs[l]);
+            let together = contact_force_on::<MindlinCoulomb, Lanes>(
+                &lanes,
+                &PairCoefficients::gather(pair),
+                &mut lane_springs,
+                1e-5,
+            );
+            for l in 0..LANES {
+                let mut spring = springs[l];
+                let alone = contact_force::<MindlinCoulomb>(&kins[l], pair[l], &mut spring, 1e-5);
+                let bits = |v: Vec3| v.map(f64::to_bits);
+                assert_eq!(bits(lane(together.force_on_i, l)), bits(alone.force_on_i));
+                assert_eq!(
+                    bits(lane(together.normal_cross_tangential, l)),
+                    bits(alone.normal_cross_tangential)
+                );
+                assert_eq!(
+                    bits(lane(lane_springs, l)),
+                    bits(spring),
+                    "round {round} lane {l}"
+                );
+                let normal_force = dot(alone.force_on_i, kins[l].normal);
+                let tangential = sub(alone.force_on_i, scale(kins[l].normal, normal_force));
+                if norm(tangential) > (1.0 - 1e-9) * pair[l].friction * normal_force {
+                    sliding += 1;
+                } else {
+                    sticking += 1;
+                }
+            }
+        }
+        assert!(
+            sliding > 100 && sticking > 100,
+            "{sliding} sliding, {sticking} sticking"
+        );
     }
 }
