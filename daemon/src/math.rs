@@ -142,6 +142,12 @@ pub fn lane(v: [Lanes; 3], l: usize) -> Vec3 {
     [v[0].0[l], v[1].0[l], v[2].0[l]]
 }
 
+/// The vectors of [`LANES`] contacts as lanes (the inverse of [`lane`]).
+#[inline(always)]
+pub fn lanes_of(each: [Vec3; LANES]) -> [Lanes; 3] {
+    std::array::from_fn(|a| Lanes(each.map(|v| v[a])))
+}
+
 /// `yes` where `mask` holds, else `no`, per component.
 #[inline(always)]
 pub fn select3<R: Real>(mask: R::Mask, yes: [R; 3], no: [R; 3]) -> [R; 3] {

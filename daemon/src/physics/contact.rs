@@ -244,7 +244,7 @@ pub fn contact_force_on<T: TangentialLaw, R: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{LANES, Lanes, lane, norm};
+    use crate::math::{LANES, Lanes, lane, lanes_of, norm};
     use lsc_shared::scene::Material;
 
     fn coef() -> PairCoefficients {
@@ -352,9 +352,7 @@ mod tests {
                 };
                 pair[l] = &coefs[(round + l) % 2];
             }
-            let vector = |f: &dyn Fn(usize) -> Vec3| -> [Lanes; 3] {
-                std::array::from_fn(|a| Lanes(std::array::from_fn(|l| f(l)[a])))
-            };
+            let vector = |f: &dyn Fn(usize) -> Vec3| lanes_of(std::array::from_fn(f));
             let scalar = |f: &dyn Fn(usize) -> f64| Lanes(std::array::from_fn(f));
             let lanes = ContactKinematics {
                 normal: vector(&|l| kins[l].normal),

@@ -3,7 +3,7 @@
 
 use super::energy::contact_elastic_energy;
 use super::{BalancePartial, ContactTally, Engine, PairOutput};
-use crate::math::{LANES, Lanes, Real, Vec3, ZERO, add, dot, lane, norm2, scale, sub};
+use crate::math::{LANES, Lanes, Real, Vec3, ZERO, add, dot, lane, lanes_of, norm2, scale, sub};
 use crate::physics::boundary::PlaneWall;
 use crate::physics::contact::{
     ContactForce, ContactKinematics, TangentialLaw, contact_force, contact_force_on,
@@ -452,12 +452,9 @@ impl BatchInputs<'_> {
         }
         b.len = 0;
         let (i, j) = (b.first, b.second);
-        let per_lane = |f: &dyn Fn(usize) -> f64| Lanes(std::array::from_fn(f));
-        let vector = |v: &[Vec3], at: [usize; LANES]| -> [Lanes; 3] {
-            std::array::from_fn(|a| Lanes(std::array::from_fn(|l| v[at[l]][a])))
-        };
-        let ri = per_lane(&|l| self.radius[i[l]]);
-        let rj = per_lane(&|l| self.radius[j[l]]);
+        let vector = |v: &[Vec3], at: [usize; LANES]| lanes_of(at.map(|k| v[k]));
+        let ri = Lanes(i.map(|k| self.radius[k]));
+        let rj = Lanes(j.map(|k| self.radius[k]));
         let d = b.separation.map(Lanes);
         let rsum = ri + rj;
         let r = Lanes(b.distance2).sqrt();
@@ -484,9 +481,7 @@ impl BatchInputs<'_> {
             std::array::from_fn(|l| self.table.get(self.material[i[l]], self.material[j[l]]));
         let local = b.pair.map(|k| k - rows.pair_base);
         let mut elastic = if T::ACTIVE {
-            let stored: [Vec3; LANES] =
-                std::array::from_fn(|l| T::stored_force(&rows.history[local[l]]));
-            std::array::from_fn(|a| Lanes(std::array::from_fn(|l| stored[l][a])))
+            lanes_of(local.map(|h| T::stored_force(&rows.history[h])))
         } else {
             [Lanes::splat(0.0); 3]
         };
