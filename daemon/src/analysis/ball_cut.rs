@@ -2,7 +2,7 @@
 //!
 //! The cut ball `K = B ∩ H₁ ∩ H₂ ∩ H₃` (`Hⱼ = {nⱼ·x ≥ dⱼ}`, x from the centre) is convex; by the
 //! divergence theorem `3V = ∮ x·n dS = R·A_S − Σⱼ dⱼ Aⱼ`, with `Aⱼ` the area of its flat face on
-//! plane j (a disc cut by at most two lines: [`super::piece::two_line_area`]) and `A_S` the area
+//! plane j (a disc cut by at most two lines: [`two_line_face`]) and `A_S` the area
 //! of its spherical part Ω. Ω is bounded by arcs of the small circles where the planes meet the
 //! sphere, so Gauss–Bonnet gives (unit sphere)
 //! `A_S = 2π χ(Ω) − Σ_vertices θ − Σⱼ dⱼ Δφⱼ`:
@@ -18,7 +18,6 @@
 //! so, and the caller integrates numerically instead. Used for the node values of multisphere
 //! pieces ([`super::piece`]), where it replaces a quadrature of a few hundred slice areas.
 
-use super::piece::{segment_area, two_line_area};
 use crate::math::{Vec3, add, cross, dot, norm, scale};
 use std::f64::consts::PI;
 
@@ -73,6 +72,8 @@ struct Pair {
     cos: f64,
     /// `1 − cos²`; 0 for parallel planes.
     sin2: f64,
+    /// `√sin2`, the sine of that angle.
+    sin: f64,
     /// Unit direction of the common line (zero for parallel planes).
     direction: Vec3,
 }
@@ -117,6 +118,7 @@ impl CutBall {
             pairs[k] = Pair {
                 cos,
                 sin2,
+                sin: sin2.max(0.0).sqrt(),
                 direction,
             };
         }
@@ -217,9 +219,13 @@ impl CutBall {
                     }
                 }
                 kept_ends += 1;
-                let project = |v: Vec3| add(v, scale(corner, -dot(v, corner)));
-                let (mi, mj) = (project(n[i]), project(n[j]));
-                turning += norm(cross(mi, mj)).atan2(dot(mi, mj));
+            }
+            if kept_ends > 0 {
+                // The turning angle at a corner c is the angle between the normals projected on
+                // the tangent plane, mᵢ = nᵢ − dᵢ c: mᵢ·mⱼ = cos − dᵢ dⱼ and |mᵢ × mⱼ| =
+                // sin · half, the same at both ends of the line.
+                let angle = (pair.sin * half).atan2(pair.cos - d[i] * d[j]);
+                turning += kept_ends as f64 * angle;
             }
             // The segment inside the ball lies partly in the remaining half-space iff an end
             // does (a half-space meets a segment in a segment).
@@ -261,7 +267,6 @@ impl CutBall {
                 continue;
             }
             let rho2 = 1.0 - d[j] * d[j];
-            let rho = rho2.sqrt();
             let face = &self.faces[j];
             // The lines that cut the disc: their distance δ from its centre.
             let mut cutting = [None; 2];
@@ -282,12 +287,13 @@ impl CutBall {
             }
             let (angle, area) = match cutting {
                 [None, None] => (2.0 * PI, PI * rho2),
-                [Some(delta), None] | [None, Some(delta)] => {
-                    (kept_arc(delta / rho), segment_area(rho2, delta))
-                }
-                [Some(d1), Some(d2)] => (
-                    two_arcs(d1 / rho, d2 / rho, face.gap),
-                    two_line_area(rho2, d1, face.relative, d2),
+                [Some(delta), None] | [None, Some(delta)] => Chord::new(rho2, delta).face(rho2),
+                [Some(d1), Some(d2)] => two_line_face(
+                    rho2,
+                    Chord::new(rho2, d1),
+                    Chord::new(rho2, d2),
+                    face.relative,
+                    face.gap,
                 ),
             };
             if angle <= 0.0 {
@@ -319,37 +325,130 @@ fn others(j: usize) -> [usize; 2] {
     }
 }
 
-/// Angle (rad) of a circle kept by one line at `g` radii from its centre (kept side beyond).
-fn kept_arc(g: f64) -> f64 {
-    if g >= 1.0 {
-        0.0
-    } else if g <= -1.0 {
-        2.0 * PI
-    } else {
-        2.0 * g.acos()
+/// A line at signed distance `delta` from the centre of a disc of radius² `rho2`, kept side
+/// beyond: the half-width of the arc it keeps and of its chord.
+#[derive(Debug, Clone, Copy)]
+struct Chord {
+    delta: f64,
+    /// Half the chord's length, `√(ρ² − δ²)`, m (0 for a line that misses the disc).
+    half: f64,
+    /// Half-angle of the kept arc, `acos(δ / ρ)` ∈ [0, π], rad.
+    angle: f64,
+}
+
+impl Chord {
+    fn new(rho2: f64, delta: f64) -> Self {
+        let q = rho2 - delta * delta;
+        if q <= 0.0 {
+            let angle = if delta < 0.0 { PI } else { 0.0 };
+            return Self {
+                delta,
+                half: 0.0,
+                angle,
+            };
+        }
+        let half = q.sqrt();
+        Self {
+            delta,
+            half,
+            angle: half.atan2(delta),
+        }
+    }
+
+    /// Whether the line misses the disc (all of it kept for δ < 0, none for δ > 0).
+    fn misses(&self) -> bool {
+        self.half == 0.0
+    }
+
+    /// Angle of the kept arc (rad) and area of the kept segment of the disc of radius² `rho2`
+    /// (the one it was made for): `ρ² w − δ √(ρ² − δ²)` with w the half-angle.
+    fn face(&self, rho2: f64) -> (f64, f64) {
+        match (self.misses(), self.delta < 0.0) {
+            (true, true) => (2.0 * PI, PI * rho2),
+            (true, false) => (0.0, 0.0),
+            _ => (2.0 * self.angle, rho2 * self.angle - self.delta * self.half),
+        }
     }
 }
 
-/// Angle (rad) of a circle kept by two lines at `g1` and `g2` radii from its centre whose
-/// normals are `gap` rad apart: each keeps an arc centred on its normal of half-width acos(g).
-fn two_arcs(g1: f64, g2: f64, gap: f64) -> f64 {
-    if g1 >= 1.0 || g2 >= 1.0 {
-        return 0.0;
+/// Angle of the circle (rad) and area of the disc of radius² `rho2` kept by two lines: the
+/// first with normal (1, 0), the second with unit normal `n2` at `gap` rad from it
+/// (`n2 = (cos gap, sin gap)`). Each line keeps an arc centred on its normal of half-width
+/// `acos(δ / ρ)`; where the lines cross inside the disc the region is bounded by one arc and
+/// the two chords from their crossing point, so Green's theorem gives its area from the arc's
+/// ends (no further angles), else it is the smaller segment, their overlap or nothing.
+fn two_line_face(rho2: f64, first: Chord, second: Chord, n2: [f64; 2], gap: f64) -> (f64, f64) {
+    if first.misses() {
+        return if first.delta < 0.0 {
+            second.face(rho2)
+        } else {
+            (0.0, 0.0)
+        };
     }
-    if g1 <= -1.0 {
-        return kept_arc(g2);
+    if second.misses() {
+        return if second.delta < 0.0 {
+            first.face(rho2)
+        } else {
+            (0.0, 0.0)
+        };
     }
-    if g2 <= -1.0 {
-        return kept_arc(g1);
+    let (d1, d2) = (first.delta, second.delta);
+    let (w1, w2) = (first.angle, second.angle);
+    let mut angle = 0.0;
+    // The kept arc that matters for a crossing inside the disc: the widest overlap of
+    // [−w1, w1] with [gap − w2, gap + w2] over the turns, and which line each end is on.
+    let mut widest = (0.0, false, false);
+    for turn in [-2.0 * PI, 0.0, 2.0 * PI] {
+        let (lo, hi) = (gap + turn - w2, gap + turn + w2);
+        let length = (hi.min(w1) - lo.max(-w1)).max(0.0);
+        angle += length;
+        if length > widest.0 {
+            widest = (length, -w1 >= lo, w1 <= hi);
+        }
     }
-    let (w1, w2) = (g1.acos(), g2.acos());
-    [-2.0 * PI, 0.0, 2.0 * PI]
-        .iter()
-        .map(|s| {
-            let (lo, hi) = (gap + s - w2, gap + s + w2);
-            (hi.min(w1) - lo.max(-w1)).max(0.0)
-        })
-        .sum()
+    // Crossing point P: p·(1, 0) = d1, p·n2 = d2.
+    let corner = (n2[1] != 0.0).then(|| [d1, (d2 - n2[0] * d1) / n2[1]]);
+    let area = match corner {
+        Some(p) if p[0] * p[0] + p[1] * p[1] < rho2 => {
+            let (length, lo_on_first, hi_on_first) = widest;
+            // Ends of the arc: on line 1 at (d1, ∓h1), on line 2 at d2 n2 ∓ h2 t2 with t2 the
+            // normal turned by +π/2.
+            let t2 = [-n2[1], n2[0]];
+            let on_second = |sign: f64| {
+                [
+                    d2 * n2[0] + sign * second.half * t2[0],
+                    d2 * n2[1] + sign * second.half * t2[1],
+                ]
+            };
+            let start = if lo_on_first {
+                [d1, -first.half]
+            } else {
+                on_second(-1.0)
+            };
+            let end = if hi_on_first {
+                [d1, first.half]
+            } else {
+                on_second(1.0)
+            };
+            let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+            // Counter-clockwise: the arc from start to end, then end → P → start.
+            (0.5 * (rho2 * length + cross(end, p) + cross(p, start))).clamp(0.0, PI * rho2)
+        }
+        _ => {
+            // The chords do not cross inside the disc: each lies wholly on one side of the
+            // other line (tested at its midpoint, the foot of the perpendicular δ n).
+            let first_kept_by_second = d1 * n2[0] > d2;
+            let second_kept_by_first = d2 * n2[0] > d1;
+            let (s1, s2) = (first.face(rho2).1, second.face(rho2).1);
+            match (first_kept_by_second, second_kept_by_first) {
+                (true, true) => (s1 + s2 - PI * rho2).max(0.0),
+                (true, false) => s1,
+                (false, true) => s2,
+                (false, false) => 0.0,
+            }
+        }
+    };
+    (angle, area)
 }
 
 /// Two unit vectors completing `n` (unit) to an orthonormal basis.

@@ -110,3 +110,41 @@ fn random_cuts_match_monte_carlo() {
     }
     assert!(closed > 290, "{closed} of 300 in closed form");
 }
+
+#[test]
+fn faces_cut_by_two_lines_match_the_disc_areas_and_arcs() {
+    // Area against the disc-area routine of the quadrature (`two_line_area`), arc against the
+    // fraction of 2e5 points on the circle kept by both lines.
+    let mut rng = Rng(11);
+    let mut crossing = 0;
+    for case in 0..2000 {
+        let rho2 = rng.range(0.05, 1.0);
+        let rho = rho2.sqrt();
+        let gap = rng.range(-PI, PI);
+        let n2 = [gap.cos(), gap.sin()];
+        let (d1, d2) = (rng.range(-1.2, 1.2) * rho, rng.range(-1.2, 1.2) * rho);
+        let (angle, area) =
+            two_line_face(rho2, Chord::new(rho2, d1), Chord::new(rho2, d2), n2, gap);
+        let want = crate::analysis::piece::two_line_area(rho2, d1, n2, d2);
+        assert!(
+            (area - want).abs() < 1e-14 * PI,
+            "case {case}: area {area} vs {want}"
+        );
+        let p = [d1, (d2 - n2[0] * d1) / n2[1]];
+        crossing += usize::from(p[0] * p[0] + p[1] * p[1] < rho2);
+        let points = 200_000;
+        let kept = (0..points)
+            .filter(|&k| {
+                let phi = 2.0 * PI * (k as f64 + 0.5) / points as f64;
+                let u = [rho * phi.cos(), rho * phi.sin()];
+                u[0] > d1 && u[0] * n2[0] + u[1] * n2[1] > d2
+            })
+            .count();
+        let sampled = 2.0 * PI * kept as f64 / points as f64;
+        assert!(
+            (angle - sampled).abs() < 4.0 * PI / points as f64,
+            "case {case}: arc {angle} vs {sampled}"
+        );
+    }
+    assert!(crossing > 300, "{crossing} of 2000 cross inside the disc");
+}

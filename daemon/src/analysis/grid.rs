@@ -8,7 +8,7 @@
 //! sphere or segment that sticks out of one side is wrapped onto the other side.
 
 use super::overlap::{segment_rectangle_overlap_fraction, sphere_block_overlap_volumes};
-use super::piece::{SpherePiece, piece_block_overlap_volumes};
+use super::piece::{AxisCuts, SpherePiece, prepared_piece_block_overlap_volumes};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 use std::fmt;
@@ -309,9 +309,11 @@ impl Grid {
     /// As [`Grid::sphere_shares`] for a piece of a sphere cut to a slab (a subsphere's part of a
     /// multisphere union, or a cap it gives up): the shares are its volume inside the cells to
     /// 1e-12 of the sphere's volume and sum to its volume inside the grid to round-off.
+    /// `cuts`, when given, is the closed form prepared for the piece's axis (a cap of a body).
     pub fn piece_shares(
         &self,
         piece: &SpherePiece,
+        cuts: Option<&AxisCuts>,
         scratch: &mut GridScratch,
         share: impl FnMut(usize, f64),
     ) -> f64 {
@@ -319,7 +321,8 @@ impl Grid {
         self.block_shares(y, z, scratch, share, |shift, ys, zs, nodes, volumes| {
             let mut moved = *piece;
             moved.centre[1] += shift;
-            piece_block_overlap_volumes(&moved, ys, zs, nodes, volumes)
+            let extents = [[y[0] + shift, y[1] + shift], z];
+            prepared_piece_block_overlap_volumes(&moved, cuts, extents, ys, zs, nodes, volumes)
         })
     }
 

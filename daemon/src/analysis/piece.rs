@@ -73,6 +73,18 @@ impl SpherePiece {
         full_slices(self.radius, self.slab[0], self.slab[1])
     }
 
+    /// The piece's one plane of its own when it is a cap (a single cut): its unit normal into
+    /// the kept side and its offset from the centre along it, m. `None` for a whole sphere or a
+    /// slab cut on both sides.
+    pub fn own_plane(&self) -> Option<([f64; 3], f64)> {
+        let r = self.radius;
+        match (self.slab[0] > -r, self.slab[1] < r) {
+            (true, false) => Some((self.axis, self.slab[0])),
+            (false, true) => Some((self.axis.map(|x| -x), -self.slab[1])),
+            _ => None,
+        }
+    }
+
     /// Range of y (axis 1) or z (axis 2) the piece occupies, m.
     pub fn extent(&self, axis: usize) -> [f64; 2] {
         let (r, v) = (self.radius, self.axis[axis]);
@@ -86,6 +98,51 @@ impl SpherePiece {
         };
         let c = self.centre[axis];
         [c - reach(-v), c + reach(v)]
+    }
+}
+
+/// How far (per component) a cap's axis may be from the axis of an [`AxisCuts`] that serves it.
+const AXIS_TOLERANCE: f64 = 1e-12;
+
+/// The closed form's preparation ([`CutBall`]: the directions of a cap's own plane and of the
+/// grid's y and z planes) for the caps along one unit axis, facing either way: every cap of a
+/// multisphere body lies along its axis, so one of these serves them all and a cap costs only
+/// what depends on where it is.
+#[derive(Debug, Clone)]
+pub struct AxisCuts {
+    axis: [f64; 3],
+    /// For caps kept on the +axis side of their plane, and on the −axis side.
+    facing: [CutBall; 2],
+}
+
+impl AxisCuts {
+    /// The preparation for caps along the unit `axis`.
+    pub fn new(axis: [f64; 3]) -> Self {
+        let cut = |normal: [f64; 3]| CutBall::new(&[normal, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        Self {
+            axis,
+            facing: [cut(axis), cut(axis.map(|x| -x))],
+        }
+    }
+
+    /// The prepared cut for `piece`: `Some` when it is a cap along this axis to 1e-12 (a rigid
+    /// body's subsphere centres are collinear to round-off, and a normal off by 1e-12 moves a
+    /// node value by about 1e-12 of the ball's volume).
+    fn for_piece(&self, piece: &SpherePiece) -> Option<&CutBall> {
+        let aligned = piece
+            .axis
+            .iter()
+            .zip(&self.axis)
+            .all(|(a, b)| (a - b).abs() <= AXIS_TOLERANCE);
+        if !aligned {
+            return None;
+        }
+        let r = piece.radius;
+        match (piece.slab[0] > -r, piece.slab[1] < r) {
+            (true, false) => Some(&self.facing[0]),
+            (false, true) => Some(&self.facing[1]),
+            _ => None,
+        }
     }
 }
 
@@ -110,6 +167,35 @@ pub fn piece_block_overlap_volumes(
     nodes: &mut Vec<f64>,
     volumes: &mut Vec<f64>,
 ) {
+    let quadrant = Quadrants::new(piece, None, [piece.extent(1), piece.extent(2)]);
+    block_overlap_volumes(&quadrant, y_edges, z_edges, nodes, volumes);
+}
+
+/// [`piece_block_overlap_volumes`] with the piece's y and z `extents` (m, from
+/// [`SpherePiece::extent`]) known and, for a cap, the closed form prepared for its axis.
+pub fn prepared_piece_block_overlap_volumes(
+    piece: &SpherePiece,
+    cuts: Option<&AxisCuts>,
+    extents: [[f64; 2]; 2],
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+    volumes: &mut Vec<f64>,
+) {
+    let prepared = cuts.and_then(|c| c.for_piece(piece));
+    let quadrant = Quadrants::new(piece, prepared, extents);
+    block_overlap_volumes(&quadrant, y_edges, z_edges, nodes, volumes);
+}
+
+/// The cell volumes of one piece's block from its node values (see
+/// [`piece_block_overlap_volumes`]).
+fn block_overlap_volumes(
+    quadrant: &Quadrants,
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+    volumes: &mut Vec<f64>,
+) {
     let cells_y = y_edges.len().saturating_sub(1);
     let cells_z = z_edges.len().saturating_sub(1);
     volumes.clear();
@@ -118,7 +204,6 @@ pub fn piece_block_overlap_volumes(
     if volumes.is_empty() || !ordered(y_edges) || !ordered(z_edges) {
         return;
     }
-    let quadrant = Quadrants::new(piece);
     let nodes_y = y_edges.len();
     nodes.clear();
     nodes.reserve(nodes_y * z_edges.len());
@@ -187,22 +272,44 @@ struct Quadrants<'a> {
     volume: f64,
     y_range: [f64; 2],
     z_range: [f64; 2],
-    /// In the slice basis (e1 along the y line's normal, e2 = v × e1): the z line's normal.
-    z_normal: [f64; 2],
     /// For a piece with one plane of its own (a cap): the directions of that plane, y and z,
     /// and the plane's offset from the centre, m.
-    closed_form: Option<(CutBall, f64)>,
+    closed_form: Option<(std::borrow::Cow<'a, CutBall>, f64)>,
 }
 
 impl<'a> Quadrants<'a> {
-    fn new(piece: &'a SpherePiece) -> Self {
-        let v = piece.axis;
+    /// The node values of `piece` with its y and z `extents` (m); `prepared`, when given, must
+    /// be the cut of the piece's own plane (see [`AxisCuts`]), else it is made here.
+    fn new(piece: &'a SpherePiece, prepared: Option<&'a CutBall>, extents: [[f64; 2]; 2]) -> Self {
+        let closed_form = piece.own_plane().map(|(normal, offset)| {
+            let cut = match prepared {
+                Some(c) => std::borrow::Cow::Borrowed(c),
+                None => std::borrow::Cow::Owned(CutBall::new(&[
+                    normal,
+                    [0.0, 1.0, 0.0],
+                    [0.0, 0.0, 1.0],
+                ])),
+            };
+            (cut, offset)
+        });
+        Self {
+            piece,
+            volume: piece.volume(),
+            y_range: extents[0],
+            z_range: extents[1],
+            closed_form,
+        }
+    }
+
+    /// In the slice basis (e1 along the y line's normal, e2 = v × e1): the z line's normal.
+    fn z_normal(&self) -> [f64; 2] {
+        let v = self.piece.axis;
         // Normals in the slice plane of the lines y = a and z = b: the projections of ŷ and ẑ.
         let gy = [-v[1] * v[0], 1.0 - v[1] * v[1], -v[1] * v[2]];
         let gz = [-v[2] * v[0], -v[2] * v[1], 1.0 - v[2] * v[2]];
         let norm = |g: [f64; 3]| g.iter().map(|x| x * x).sum::<f64>().sqrt();
         let (ny, nz) = (norm(gy), norm(gz));
-        let z_normal = if ny > 0.0 && nz > 0.0 {
+        if ny > 0.0 && nz > 0.0 {
             let e1 = gy.map(|x| x / ny);
             let e2 = [
                 v[1] * e1[2] - v[2] * e1[1],
@@ -213,26 +320,6 @@ impl<'a> Quadrants<'a> {
             [dot(gz, e1) / nz, dot(gz, e2) / nz]
         } else {
             [0.0, 1.0]
-        };
-        let r = piece.radius;
-        let own = match (piece.slab[0] > -r, piece.slab[1] < r) {
-            (true, false) => Some((v, piece.slab[0])),
-            (false, true) => Some((v.map(|x| -x), -piece.slab[1])),
-            _ => None,
-        };
-        let closed_form = own.map(|(normal, offset)| {
-            (
-                CutBall::new(&[normal, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
-                offset,
-            )
-        });
-        Self {
-            piece,
-            volume: piece.volume(),
-            y_range: piece.extent(1),
-            z_range: piece.extent(2),
-            z_normal,
-            closed_form,
         }
     }
 
@@ -286,6 +373,7 @@ impl<'a> Quadrants<'a> {
         }
         let r = self.piece.radius;
         let [lo, hi] = self.piece.slab;
+        let z_normal = self.z_normal();
         // Where the integrand has square-root kinks: two tangencies per line, two corner
         // events and the poles ±R (where the slice radius √(R² − t²) branches), at most 8, in
         // the slab or not (those outside still slow the quadrature down near the ends of the
@@ -348,7 +436,7 @@ impl<'a> Quadrants<'a> {
                         .iter()
                         .find(|&&t| t > q)
                         .map_or(f64::INFINITY, |t| t - q);
-                    let area = |t: f64| self.slice_area(t, y_cut, z_cut);
+                    let area = |t: f64| self.slice_area(t, y_cut, z_cut, z_normal);
                     total += integrate(&area, p, q, before, after, rule, 0);
                 }
             }
@@ -357,7 +445,13 @@ impl<'a> Quadrants<'a> {
     }
 
     /// Area of the slice disc at `t` on the kept side of both lines, m².
-    fn slice_area(&self, t: f64, y_cut: Option<Cut>, z_cut: Option<Cut>) -> f64 {
+    fn slice_area(
+        &self,
+        t: f64,
+        y_cut: Option<Cut>,
+        z_cut: Option<Cut>,
+        z_normal: [f64; 2],
+    ) -> f64 {
         let r = self.piece.radius;
         let rho2 = (r * r - t * t).max(0.0);
         // A line parallel to the slices keeps all or nothing; a missing line keeps all.
@@ -373,7 +467,7 @@ impl<'a> Quadrants<'a> {
             (Err(()), _) | (_, Err(())) => 0.0,
             (Ok(None), Ok(None)) => PI * rho2,
             (Ok(Some(d)), Ok(None)) | (Ok(None), Ok(Some(d))) => segment_area(rho2, d),
-            (Ok(Some(d1)), Ok(Some(d2))) => two_line_area(rho2, d1, self.z_normal, d2),
+            (Ok(Some(d1)), Ok(Some(d2))) => two_line_area(rho2, d1, z_normal, d2),
         }
     }
 }
@@ -460,7 +554,7 @@ pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 
 /// Area of the disc of radius² `rho2` centred at the origin on the side `n·p > d` of a line
 /// at distance `d` (|n| = 1), m².
-pub(crate) fn segment_area(rho2: f64, d: f64) -> f64 {
+fn segment_area(rho2: f64, d: f64) -> f64 {
     let q = rho2 - d * d;
     if q <= 0.0 {
         return if d < 0.0 { PI * rho2 } else { 0.0 };
@@ -559,7 +653,7 @@ pub(crate) fn rectangle_volume(
     points: usize,
 ) -> f64 {
     let rule = substituted_rule(points);
-    let q = Quadrants::new(piece);
+    let q = Quadrants::new(piece, None, [piece.extent(1), piece.extent(2)]);
     (q.integrated(y[0], z[0], &rule) - q.integrated(y[1], z[0], &rule))
         - (q.integrated(y[0], z[1], &rule) - q.integrated(y[1], z[1], &rule))
 }

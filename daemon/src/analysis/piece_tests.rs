@@ -155,7 +155,7 @@ fn piece_node_values_converge() {
         let r = 1.0;
         let lo = rng.range(-0.2, 0.95);
         let piece = SpherePiece::new([0.0; 3], r, rng.axis(), [lo, r]).expect("piece");
-        let q = Quadrants::new(&piece);
+        let q = Quadrants::new(&piece, None, [piece.extent(1), piece.extent(2)]);
         let (a, b) = (rng.range(-1.1, 1.1), rng.range(-1.1, 1.1));
         let reference = q.integrated(a, b, &fine);
         let whole = 4.0 / 3.0 * PI;

@@ -44,6 +44,10 @@ pub struct BenchReport {
     /// With `--fields`: time spent coarse-graining every field at the default sampling interval
     /// (200 steps) over the time spent stepping.
     pub analysis_fraction: Option<f64>,
+    /// With `--fields`: wall time of one coarse-grained sample, s (median over the samples),
+    /// the figure to compare between builds, since the fraction also moves with the step's cost.
+    #[serde(default)]
+    pub analysis_seconds_per_sample: Option<f64>,
     /// Touching pairs per mobile sphere at the end (each pair counted once).
     pub contacts_per_particle: f64,
     /// Pairs in the neighbour list per mobile sphere at the end (each pair once): the pair
@@ -162,6 +166,7 @@ pub fn run_scene_bench(
         None
     };
     let mut analysis_seconds = 0.0;
+    let mut sample_seconds = Vec::new();
     let segment_steps = steps.div_ceil(SEGMENTS).max(1);
     let mut rates = Vec::new();
     let mut done = 0;
@@ -180,8 +185,12 @@ pub fn run_scene_bench(
             }
             if let Some(a) = averages.as_mut() {
                 let ta = Instant::now();
-                a.observe(sim.as_ref());
-                in_analysis += ta.elapsed().as_secs_f64();
+                let sampled = a.observe(sim.as_ref());
+                let took = ta.elapsed().as_secs_f64();
+                in_analysis += took;
+                if sampled {
+                    sample_seconds.push(took);
+                }
             }
         }
         // The rate counts the steps' own time; the analysis is reported apart.
@@ -193,6 +202,8 @@ pub fn run_scene_bench(
     let analysis_fraction =
         with_fields.then(|| analysis_seconds / (wall_seconds - analysis_seconds));
     rates.sort_by(f64::total_cmp);
+    sample_seconds.sort_by(f64::total_cmp);
+    let analysis_seconds_per_sample = sample_seconds.get(sample_seconds.len() / 2).copied();
     let stats = sim.stats();
     let median = rates[rates.len() / 2];
     let dt = sim.dt();
@@ -214,6 +225,7 @@ pub fn run_scene_bench(
         settle_wall_seconds,
         projected_wall_seconds: until.map(|t| t / dt * mobile as f64 / median),
         analysis_fraction,
+        analysis_seconds_per_sample,
     })
 }
 
@@ -242,9 +254,13 @@ impl std::fmt::Display for BenchReport {
             writeln!(f, "body-steps/s {b:.4e}")?;
         }
         if let Some(a) = self.analysis_fraction {
+            let per_sample = self
+                .analysis_seconds_per_sample
+                .map(|s| format!(" ({:.2} ms per sample, median)", 1e3 * s))
+                .unwrap_or_default();
             writeln!(
                 f,
-                "coarse-graining every field every 200 steps: {:.1} % of the step time",
+                "coarse-graining every field every 200 steps: {:.1} % of the step time{per_sample}",
                 100.0 * a
             )?;
         }

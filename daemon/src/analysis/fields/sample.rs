@@ -5,7 +5,7 @@
 use super::{CoarseGrainer, SYMMETRIC};
 use crate::analysis::grid::GridScratch;
 use crate::analysis::orientation::alignment_angle;
-use crate::analysis::piece::SpherePiece;
+use crate::analysis::piece::{AxisCuts, SpherePiece};
 use crate::math::{Vec3, add, sub};
 use crate::physics::{BodySet, ContactView, SphereState};
 use rayon::prelude::*;
@@ -143,26 +143,48 @@ enum Grain {
     Body(usize),
 }
 
+/// Reusable buffers of [`union_shares`].
+#[derive(Debug, Default)]
+pub(super) struct UnionScratch {
+    grid: GridScratch,
+    /// Per grid cell: where the body being shared keeps its entry for the cell (`u32::MAX`
+    /// for none yet); reset after each body.
+    slot: Vec<u32>,
+}
+
 /// Appends to `shares` the exact volumes (m³) of the union of the subspheres `members` inside
 /// the grid's cells, one entry per cell, and returns the union's volume (m³). The subspheres of
 /// a body lie on a line in order; the union is each sphere minus the caps beyond the radical
 /// planes with its neighbours (the midplanes for equal radii), so it is `Σ spheres − Σ caps`:
 /// spheres in closed form, caps by [`Grid::piece_shares`]. Touching or separate neighbours
-/// give no caps.
+/// give no caps. A cell's entry adds the pieces' shares there in the order they are made.
 fn union_shares(
     grid: &crate::analysis::grid::Grid,
     state: &SphereState,
     members: std::ops::Range<usize>,
-    scratch: &mut GridScratch,
+    scratch: &mut UnionScratch,
     shares: &mut Vec<(u32, f64)>,
 ) -> f64 {
     let from = shares.len();
+    let UnionScratch { grid: cells, slot } = scratch;
+    if slot.len() < grid.len() {
+        slot.resize(grid.len(), u32::MAX);
+    }
+    let mut add = |c: usize, v: f64| match slot[c] {
+        u32::MAX => {
+            slot[c] = shares.len() as u32;
+            shares.push((c as u32, v));
+        }
+        k => shares[k as usize].1 += v,
+    };
     let mut volume = 0.0;
     for i in members.clone() {
         let (p, r) = (state.position[i], state.radius[i]);
         volume += sphere_volume(r);
-        grid.sphere_shares(r, p[1], p[2], scratch, |c, v| shares.push((c as u32, v)));
+        grid.sphere_shares(r, p[1], p[2], cells, &mut add);
     }
+    // The closed form's preparation for the caps, made once per body (all lie along its axis).
+    let mut cuts: Option<AxisCuts> = None;
     for k in members.start..members.end.saturating_sub(1) {
         let (ci, cj) = (state.position[k], state.position[k + 1]);
         let (ri, rj) = (state.radius[k], state.radius[k + 1]);
@@ -179,29 +201,22 @@ fn union_shares(
             SpherePiece::new(ci, ri, axis, [plane, ri]),
             SpherePiece::new(cj, rj, axis, [-rj, plane - d]),
         ];
+        let cuts = &*cuts.get_or_insert_with(|| AxisCuts::new(axis));
         for cap in caps.into_iter().flatten() {
             volume -= cap.volume();
-            grid.piece_shares(&cap, scratch, |c, v| shares.push((c as u32, -v)));
+            grid.piece_shares(&cap, Some(cuts), cells, |c, v| add(c, -v));
         }
     }
     // One entry per cell: the union's volume there, ≥ 0 (a cap lies inside its sphere, so
     // a negative sum is round-off).
-    shares[from..].sort_by_key(|s| s.0);
     let mut kept = from;
     for k in from..shares.len() {
-        let (c, v) = shares[k];
-        if kept > from && shares[kept - 1].0 == c {
-            shares[kept - 1].1 += v;
-        } else {
-            if kept > from && shares[kept - 1].1 <= 0.0 {
-                kept -= 1;
-            }
-            shares[kept] = (c, v);
+        let entry = shares[k];
+        slot[entry.0 as usize] = u32::MAX;
+        if entry.1 > 0.0 {
+            shares[kept] = entry;
             kept += 1;
         }
-    }
-    if kept > from && shares[kept - 1].1 <= 0.0 {
-        kept -= 1;
     }
     shares.truncate(kept);
     volume
@@ -324,7 +339,7 @@ impl CoarseGrainer {
         let runs: Vec<(Vec<(f64, Vec3)>, ShareRun)> = grains
             .par_chunks(GRAINS_PER_TASK)
             .map(|chunk| {
-                let mut scratch = GridScratch::new();
+                let mut scratch = UnionScratch::default();
                 let mut carried = Vec::with_capacity(chunk.len());
                 let mut run = ShareRun::default();
                 for &grain in chunk {
@@ -341,7 +356,7 @@ impl CoarseGrainer {
                         (Grain::Sphere(i), _) => {
                             let (p, r) = (state.position[i], state.radius[i]);
                             let shares = &mut run.shares;
-                            grid.sphere_shares(r, p[1], p[2], &mut scratch, |c, v| {
+                            grid.sphere_shares(r, p[1], p[2], &mut scratch.grid, |c, v| {
                                 shares.push((c as u32, v));
                             });
                             (sphere_volume(r), state.mass[i], state.velocity[i])

@@ -106,7 +106,7 @@ fn union_per_cell(grid: &Grid, state: &SphereState) -> (Vec<f64>, f64) {
         grid,
         state,
         0..state.radius.len(),
-        &mut GridScratch::new(),
+        &mut UnionScratch::default(),
         &mut shares,
     );
     let mut cells = vec![0.0; grid.len()];
