@@ -209,3 +209,96 @@ pub fn norm(a: Vec3) -> f64 {
 pub fn is_finite(a: Vec3) -> bool {
     a[0].is_finite() && a[1].is_finite() && a[2].is_finite()
 }
+
+/// `atan2(y, x)` (rad, in [−π, π]) within 2 ulp of the library's, at about half its cost: the
+/// closed-form volumes of the coarse-graining take several angles per grid node, and the
+/// library's atan2 was most of their time. Cephes' reduction (to |t| ≤ 0.66 by
+/// `t − π/2 ↦ −1/t` and `(t − 1)/(t + 1)`, done on y and x with one division) and its
+/// rational approximation of atan on that range (relative error 2e-16). Zeros, infinities and
+/// NaN go to the library for its exact conventions.
+pub fn atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    if y == 0.0 || x == 0.0 || !(y.is_finite() && x.is_finite()) {
+        return y.atan2(x);
+    }
+    /// tan(3π/8).
+    const T3P8: f64 = 2.414_213_562_373_095;
+    /// π/2 − FRAC_PI_2 in double: the bits the constant lacks.
+    const MOREBITS: f64 = 6.123_233_995_736_766e-17;
+    const P: [f64; 5] = [
+        -8.750_608_600_031_904e-1,
+        -1.615_753_718_733_365e1,
+        -7.500_855_792_314_705e1,
+        -1.228_866_684_490_136_2e2,
+        -6.485_021_904_942_025e1,
+    ];
+    const Q: [f64; 5] = [
+        2.485_846_490_142_306_4e1,
+        1.650_270_098_316_988_6e2,
+        4.328_810_604_912_903e2,
+        4.853_903_996_359_137e2,
+        1.945_506_571_482_614e2,
+    ];
+    let (ay, ax) = (y.abs(), x.abs());
+    // atan(ay / ax) = base + atan(t), |t| ≤ 0.66.
+    let (base, extra, t) = if ay > T3P8 * ax {
+        (FRAC_PI_2, MOREBITS, -ax / ay)
+    } else if ay <= 0.66 * ax {
+        (0.0, 0.0, ay / ax)
+    } else {
+        (FRAC_PI_4, 0.5 * MOREBITS, (ay - ax) / (ay + ax))
+    };
+    let z = t * t;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    let first = base + (t * (z * p / q) + t + extra);
+    // Into the quadrant of (x, y).
+    let angle = if x < 0.0 { PI - first } else { first };
+    if y < 0.0 { -angle } else { angle }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atan2_is_within_two_ulp_of_the_library() {
+        // Log-uniform magnitudes over 1e-30..1e30 in all four quadrants, and the edges of the
+        // reduction's ranges.
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst: f64 = 0.0;
+        let mut check = |y: f64, x: f64| {
+            let (got, want) = (atan2(y, x), y.atan2(x));
+            let ulp = f64::EPSILON * want.abs().max(f64::MIN_POSITIVE);
+            worst = worst.max((got - want).abs() / ulp);
+        };
+        for _ in 0..2_000_000 {
+            let magnitude = |u: f64| 10f64.powf(60.0 * u - 30.0);
+            let (y, x) = (magnitude(unit()), magnitude(unit()));
+            let (sy, sx) = (unit() < 0.5, unit() < 0.5);
+            check(if sy { -y } else { y }, if sx { -x } else { x });
+            // Ratios near the ends of the three ranges, and near 1.
+            let r = [0.66, 2.414_213_562_373_095, 1.0][(unit() * 3.0) as usize % 3];
+            let ratio = r * (1.0 + 1e-6 * (2.0 * unit() - 1.0));
+            check(ratio * x, if sx { -x } else { x });
+        }
+        for (y, x) in [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+        ] {
+            assert_eq!(atan2(y, x).to_bits(), y.atan2(x).to_bits(), "({y}, {x})");
+        }
+        assert!(atan2(f64::NAN, 1.0).is_nan());
+        assert!(worst <= 2.0, "worst {worst} ulp");
+        eprintln!("atan2: worst {worst:.2} ulp of the library's");
+    }
+}

@@ -18,7 +18,7 @@
 //! so, and the caller integrates numerically instead. Used for the node values of multisphere
 //! pieces ([`super::piece`]), where it replaces a quadrature of a few hundred slice areas.
 
-use crate::math::{Vec3, add, cross, dot, norm, scale};
+use crate::math::{Vec3, add, atan2, cross, dot, norm, scale};
 use std::f64::consts::PI;
 
 /// Least distance (in units of the radius) from a degenerate configuration at which the closed
@@ -140,7 +140,7 @@ impl CutBall {
             }
             let [m1, m2] = [face.lines[0].normal, face.lines[1].normal];
             face.relative = [m1[0] * m2[0] + m1[1] * m2[1], m1[0] * m2[1] - m1[1] * m2[0]];
-            face.gap = face.relative[1].atan2(face.relative[0]);
+            face.gap = atan2(face.relative[1], face.relative[0]);
         }
         Self {
             normals: n,
@@ -224,7 +224,7 @@ impl CutBall {
                 // The turning angle at a corner c is the angle between the normals projected on
                 // the tangent plane, mᵢ = nᵢ − dᵢ c: mᵢ·mⱼ = cos − dᵢ dⱼ and |mᵢ × mⱼ| =
                 // sin · half, the same at both ends of the line.
-                let angle = (pair.sin * half).atan2(pair.cos - d[i] * d[j]);
+                let angle = atan2(pair.sin * half, pair.cos - d[i] * d[j]);
                 turning += kept_ends as f64 * angle;
             }
             // The segment inside the ball lies partly in the remaining half-space iff an end
@@ -351,7 +351,7 @@ impl Chord {
         Self {
             delta,
             half,
-            angle: half.atan2(delta),
+            angle: atan2(half, delta),
         }
     }
 

@@ -36,6 +36,7 @@
 //! the quadrant is either empty, a spherical cap `C(t) = π(1 − t)²(2 + t)/3`
 //! (volume with `y > t`), or the sphere minus two disjoint caps.
 
+use crate::math::atan2;
 use std::f64::consts::PI;
 
 /// Volume of the unit sphere, `4π/3`.
@@ -315,9 +316,10 @@ fn quadrant(a: f64, b: f64) -> f64 {
     let s2 = (1.0 - a * a) - b * b;
     if s2 > 0.0 {
         let s = s2.sqrt();
-        let t =
-            2.0 * s.atan2(a * b) - a * (3.0 - a * a) * s.atan2(b) - b * (3.0 - b * b) * s.atan2(a)
-                + 2.0 * a * b * s;
+        let t = 2.0 * atan2(s, a * b)
+            - a * (3.0 - a * a) * atan2(s, b)
+            - b * (3.0 - b * b) * atan2(s, a)
+            + 2.0 * a * b * s;
         (t / 3.0).clamp(0.0, UNIT_SPHERE_VOLUME)
     } else if a >= 0.0 {
         // Corner outside the disc: the footprint part with y > a has |z| < |b|.
