@@ -246,17 +246,17 @@ impl Default for TimeSettings {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct NeighbourSettings {
-    /// Verlet skin as a fraction of the largest sphere diameter (default 0.25): pairs closer than
+    /// Verlet skin as a fraction of the largest sphere diameter (default 0.1): pairs closer than
     /// the sum of radii plus the skin are listed; the list is rebuilt once any sphere has moved
-    /// half the skin.
+    /// half the skin. 0.1 lists 2.3 pairs per sphere of the AR-5 cell for 0.43 contacts (0.25:
+    /// 6.1) at 382 bytes per sphere (686); its rebuilds are cheap against the pair checks saved
+    /// (0.05 and 0.15 were slower).
     pub skin_fraction: f64,
 }
 
 impl Default for NeighbourSettings {
     fn default() -> Self {
-        Self {
-            skin_fraction: 0.25,
-        }
+        Self { skin_fraction: 0.1 }
     }
 }
 
