@@ -29,10 +29,12 @@ pub fn lscd(args: &[&str]) -> Output {
         .expect("start lscd")
 }
 
-/// Run `lscd` with `args` with its address space limited to `max_bytes` (`ulimit -v`), so an
-/// allocation beyond the bound fails (abort, exit 134) instead of passing unnoticed.
-pub fn lscd_within_memory(max_bytes: u64, args: &[&str]) -> Output {
+/// Run `lscd` with `args` in the directory `dir` with its address space limited to `max_bytes`
+/// (`ulimit -v`), so an allocation beyond the bound fails (abort, exit 134) instead of passing
+/// unnoticed. The directory keeps what an edited relative path writes out of the source tree.
+pub fn lscd_within_memory(dir: &std::path::Path, max_bytes: u64, args: &[&str]) -> Output {
     Command::new("sh")
+        .current_dir(dir)
         .arg("-c")
         .arg(format!(
             "ulimit -v {} && exec \"$0\" \"$@\"",

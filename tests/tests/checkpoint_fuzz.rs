@@ -155,7 +155,7 @@ fn mutated_checkpoints_are_resumed_or_refused_never_a_panic() {
         if case % 3 != 0 {
             args.push("--accept-edited");
         }
-        let o = lscd_within_memory(1 << 30, &args);
+        let o = lscd_within_memory(&dir, 1 << 30, &args);
         let err = stderr(&o);
         let code = o.status.code();
         assert!(

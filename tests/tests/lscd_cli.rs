@@ -368,7 +368,7 @@ fn small_scene_files_never_allocate_gigabytes() {
     ];
     for (k, (scene, status, needle)) in cases.iter().enumerate() {
         let path = write_file(&dir, &format!("s{k}.toml"), scene);
-        let o = lscd_within_memory(1 << 30, &["run", "--headless", "--scene", &path]);
+        let o = lscd_within_memory(&dir, 1 << 30, &["run", "--headless", "--scene", &path]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(*status), "case {k}: {err}");
         assert!(err.contains(needle), "case {k}: {needle:?} not in {err}");

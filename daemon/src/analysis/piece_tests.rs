@@ -205,3 +205,45 @@ fn degenerate_pieces_are_none_or_empty_and_never_nan() {
         volumes[1]
     );
 }
+
+#[test]
+fn node_values_on_shared_grid_lines_are_the_bits_of_node_by_node_values() {
+    // Caps facing either way in random poses, with blocks of random cells around them: the
+    // cached grid lines must give exactly the node-by-node closed form (and its fallbacks).
+    let mut rng = Rng(31);
+    let mut closed = 0;
+    for case in 0..3000 {
+        let r = rng.range(0.5, 2.0);
+        let plane = rng.range(-0.9, 0.95) * r;
+        let slab = if case % 2 == 0 {
+            [plane, r]
+        } else {
+            [-r, plane]
+        };
+        let centre = [0.0, rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)];
+        let piece = SpherePiece::new(centre, r, rng.axis(), slab).expect("piece");
+        let h = rng.range(0.2, 1.5) * r;
+        let (y, z) = (
+            edges(-r - rng.range(0.0, h), h, 1 + (2.0 * r / h) as usize + 1),
+            edges(-r - rng.range(0.0, h), h, 1 + (2.0 * r / h) as usize + 1),
+        );
+        let quadrant = Quadrants::new(&piece, None, [piece.extent(1), piece.extent(2)]);
+        closed += usize::from(quadrant.closed_form.is_some());
+        let (mut nodes, mut volumes) = (Vec::new(), Vec::new());
+        block_overlap_volumes(&quadrant, &y, &z, &mut nodes, &mut volumes);
+        let mut k = 0;
+        for &b in &z {
+            for &a in &y {
+                let want = quadrant.value(a, b);
+                assert_eq!(
+                    nodes[k].to_bits(),
+                    want.to_bits(),
+                    "case {case}: node ({a}, {b}): {} vs {want}",
+                    nodes[k]
+                );
+                k += 1;
+            }
+        }
+    }
+    assert!(closed == 3000, "{closed} of 3000 caps in closed form");
+}
