@@ -176,152 +176,8 @@ impl CutBall {
         Some(unit * radius * radius * radius)
     }
 
-    /// For a cut prepared as `[own normal, ŷ, ẑ]` (a cap against the grid's planes): the part of
-    /// [`Self::volume`] that depends only on the own plane's offset `own` and on one grid
-    /// plane's `offset` (`axis` 1: y, 2: z; offsets in m from the centre of the ball of
-    /// `radius`), shared by every node on that grid line.
-    pub fn grid_line(&self, radius: f64, own: f64, axis: usize, offset: f64) -> GridLine {
-        let (d0, d) = (own / radius, offset / radius);
-        let mut line = GridLine {
-            d,
-            present: d > -1.0 + 1e-9,
-            pair: PairLine::Absent,
-            own_face: FaceCut::Absent,
-            its_face: FaceCut::Absent,
-        };
-        let own_present = d0 > -1.0 + 1e-9;
-        let usable = self.count == 3 && radius > 0.0 && d0.is_finite() && d.is_finite();
-        if usable && own_present && line.present && d0 < 1.0 - 1e-9 && d < 1.0 - 1e-9 {
-            let mut offsets = [d0, 0.0, 0.0];
-            offsets[axis] = d;
-            // Pair (0, axis), face 0's line of the grid plane, the grid face's line of plane 0.
-            line.pair = self.pair_line(axis - 1, offsets);
-            line.own_face = self.face_cut(0, axis - 1, offsets);
-            line.its_face = self.face_cut(axis, 0, offsets);
-        }
-        line
-    }
-
-    /// [`Self::volume`] (m³) with the offsets `[own, column's, row's]` for lines made by
-    /// [`Self::grid_line`] of the same `radius` and `own` (axis 1 and 2): bit for bit the same
-    /// value, with only what depends on both grid planes computed here.
-    pub fn grid_node_volume(
-        &self,
-        radius: f64,
-        own: f64,
-        column: &GridLine,
-        row: &GridLine,
-    ) -> Option<f64> {
-        if self.count != 3 || radius.is_nan() || radius <= 0.0 {
-            return None;
-        }
-        let d = [own / radius, column.d, row.d];
-        if d.iter().any(|v| !v.is_finite()) || self.normals.iter().flatten().any(|v| !v.is_finite())
-        {
-            return None;
-        }
-        if d.iter().any(|&v| v >= 1.0 - 1e-9) {
-            return Some(0.0);
-        }
-        let present = d.map(|v| v > -1.0 + 1e-9);
-        let both = present[1] && present[2];
-        let mut lines = [column.pair, row.pair, PairLine::Absent];
-        let mut cuts = [
-            [column.own_face, row.own_face],
-            [column.its_face, FaceCut::Absent],
-            [row.its_face, FaceCut::Absent],
-        ];
-        if !present[0] {
-            lines = [PairLine::Absent; 3];
-            cuts = [[FaceCut::Absent; 2]; 3];
-        }
-        if both {
-            lines[2] = self.pair_line(2, d);
-            cuts[1][1] = self.face_cut(1, 1, d);
-            cuts[2][1] = self.face_cut(2, 1, d);
-        }
-        let unit = self.combine(present, d, lines, cuts)?;
-        Some(unit * radius * radius * radius)
-    }
-
     /// [`Self::volume`] for the unit ball and the `present` planes, which all cut it.
     fn unit_volume(&self, present: [bool; 3], d: [f64; 3]) -> Option<f64> {
-        let mut lines = [PairLine::Absent; 3];
-        for (k, (i, j)) in PAIRS.into_iter().enumerate() {
-            if present[i] && present[j] {
-                lines[k] = self.pair_line(k, d);
-            }
-        }
-        let mut cuts = [[FaceCut::Absent; 2]; 3];
-        for (j, face) in cuts.iter_mut().enumerate() {
-            for (slot, i) in others(j).into_iter().enumerate() {
-                if present[j] && present[i] {
-                    face[slot] = self.face_cut(j, slot, d);
-                }
-            }
-        }
-        self.combine(present, d, lines, cuts)
-    }
-
-    /// The line where the planes of pair `k` (see [`PAIRS`]) meet, for the unit offsets `d`
-    /// (both planes present).
-    fn pair_line(&self, k: usize, d: [f64; 3]) -> PairLine {
-        let (i, j) = PAIRS[k];
-        let pair = &self.pairs[k];
-        if pair.sin2 <= 0.0 {
-            return PairLine::Absent; // Parallel: no common line.
-        }
-        let n = &self.normals;
-        // The line: p0 + t u, p0 in the span of the normals.
-        let a = (d[i] - pair.cos * d[j]) / pair.sin2;
-        let b = (d[j] - pair.cos * d[i]) / pair.sin2;
-        let p0 = add(scale(n[i], a), scale(n[j], b));
-        let disc = 1.0 - dot(p0, p0);
-        if disc.abs() < MARGIN {
-            return PairLine::Degenerate;
-        }
-        if disc < 0.0 {
-            return PairLine::Absent;
-        }
-        let half = disc.sqrt();
-        // The turning angle at a corner c is the angle between the normals projected on the
-        // tangent plane, mᵢ = nᵢ − dᵢ c: mᵢ·mⱼ = cos − dᵢ dⱼ and |mᵢ × mⱼ| = sin · half, the
-        // same at both ends of the line.
-        PairLine::Meets {
-            corners: [
-                add(p0, scale(pair.direction, -half)),
-                add(p0, scale(pair.direction, half)),
-            ],
-            angle: atan2(pair.sin * half, pair.cos - d[i] * d[j]),
-        }
-    }
-
-    /// The line of plane `others(j)[slot]` on the face of plane `j`, for the unit offsets `d`
-    /// (both planes present).
-    fn face_cut(&self, j: usize, slot: usize, d: [f64; 3]) -> FaceCut {
-        let i = others(j)[slot];
-        let line = &self.faces[j].lines[slot];
-        if line.amplitude == 0.0 {
-            // A parallel plane keeps all of the face or none of it.
-            return if line.cos * d[j] < d[i] {
-                FaceCut::Empties
-            } else {
-                FaceCut::Absent
-            };
-        }
-        let rho2 = 1.0 - d[j] * d[j];
-        FaceCut::Cuts(Chord::new(rho2, (d[i] - line.cos * d[j]) / line.amplitude))
-    }
-
-    /// The unit volume from the planes' `lines` (by pair, [`PAIRS`]) and their `cuts` on each
-    /// face (by face and slot, [`others`]), made for the offsets `d` of the `present` planes.
-    fn combine(
-        &self,
-        present: [bool; 3],
-        d: [f64; 3],
-        lines: [PairLine; 3],
-        cuts: [[FaceCut; 2]; 3],
-    ) -> Option<f64> {
         let n = &self.normals;
         if !present.iter().any(|&p| p) {
             return Some(4.0 * PI / 3.0);
@@ -331,14 +187,28 @@ impl CutBall {
         let mut turning = 0.0;
         let mut edges = 0;
         for (k, (i, j)) in PAIRS.into_iter().enumerate() {
-            let (corners, angle) = match lines[k] {
-                PairLine::Absent => continue,
-                PairLine::Degenerate => return None,
-                PairLine::Meets { corners, angle } => (corners, angle),
-            };
+            let pair = &self.pairs[k];
+            if !(present[i] && present[j]) || pair.sin2 <= 0.0 {
+                continue; // Absent or parallel: no common line.
+            }
+            // The line: p0 + t u, p0 in the span of the normals.
+            let a = (d[i] - pair.cos * d[j]) / pair.sin2;
+            let b = (d[j] - pair.cos * d[i]) / pair.sin2;
+            let p0 = add(scale(n[i], a), scale(n[j], b));
+            let disc = 1.0 - dot(p0, p0);
+            if disc.abs() < MARGIN {
+                return None;
+            }
+            if disc < 0.0 {
+                continue;
+            }
             let third = 3 - i - j;
+            let half = disc.sqrt();
             let mut kept_ends = 0;
-            for corner in corners {
+            for corner in [
+                add(p0, scale(pair.direction, -half)),
+                add(p0, scale(pair.direction, half)),
+            ] {
                 if present[third] {
                     let margin = dot(n[third], corner) - d[third];
                     if margin.abs() < MARGIN {
@@ -350,10 +220,16 @@ impl CutBall {
                 }
                 kept_ends += 1;
             }
+            if kept_ends > 0 {
+                // The turning angle at a corner c is the angle between the normals projected on
+                // the tangent plane, mᵢ = nᵢ − dᵢ c: mᵢ·mⱼ = cos − dᵢ dⱼ and |mᵢ × mⱼ| =
+                // sin · half, the same at both ends of the line.
+                let angle = atan2(pair.sin * half, pair.cos - d[i] * d[j]);
+                turning += kept_ends as f64 * angle;
+            }
             // The segment inside the ball lies partly in the remaining half-space iff an end
             // does (a half-space meets a segment in a segment).
             if kept_ends > 0 {
-                turning += kept_ends as f64 * angle;
                 edges += 1;
             }
         }
@@ -392,15 +268,33 @@ impl CutBall {
             }
             let rho2 = 1.0 - d[j] * d[j];
             let face = &self.faces[j];
-            let (angle, area) = match cuts[j] {
-                [FaceCut::Empties, _] | [_, FaceCut::Empties] => continue,
-                [FaceCut::Absent, FaceCut::Absent] => (2.0 * PI, PI * rho2),
-                [FaceCut::Cuts(c), FaceCut::Absent] | [FaceCut::Absent, FaceCut::Cuts(c)] => {
-                    c.face(rho2)
+            // The lines that cut the disc: their distance δ from its centre.
+            let mut cutting = [None; 2];
+            let mut empty = false;
+            for (slot, i) in others(j).into_iter().enumerate() {
+                if !present[i] {
+                    continue;
                 }
-                [FaceCut::Cuts(c1), FaceCut::Cuts(c2)] => {
-                    two_line_face(rho2, c1, c2, face.relative, face.gap)
+                let line = &face.lines[slot];
+                if line.amplitude == 0.0 {
+                    empty |= line.cos * d[j] < d[i];
+                    continue;
                 }
+                cutting[slot] = Some((d[i] - line.cos * d[j]) / line.amplitude);
+            }
+            if empty {
+                continue;
+            }
+            let (angle, area) = match cutting {
+                [None, None] => (2.0 * PI, PI * rho2),
+                [Some(delta), None] | [None, Some(delta)] => Chord::new(rho2, delta).face(rho2),
+                [Some(d1), Some(d2)] => two_line_face(
+                    rho2,
+                    Chord::new(rho2, d1),
+                    Chord::new(rho2, d2),
+                    face.relative,
+                    face.gap,
+                ),
             };
             if angle <= 0.0 {
                 continue;
@@ -417,43 +311,6 @@ impl CutBall {
         let sphere_area = 2.0 * PI * chi - turning - arcs;
         Some(((sphere_area - flat) / 3.0).clamp(0.0, 4.0 * PI / 3.0))
     }
-}
-
-/// What a cap's node volumes need of one grid line (see [`CutBall::grid_line`]).
-#[derive(Debug, Clone, Copy)]
-pub struct GridLine {
-    /// Offset of the grid plane in radii.
-    d: f64,
-    /// Whether the grid plane cuts the ball.
-    present: bool,
-    /// The line where it meets the own plane.
-    pair: PairLine,
-    /// Its line on the own plane's face.
-    own_face: FaceCut,
-    /// The own plane's line on its face.
-    its_face: FaceCut,
-}
-
-/// The line where two planes meet, as the closed form needs it.
-#[derive(Debug, Clone, Copy)]
-enum PairLine {
-    /// A plane absent, the planes parallel, or their line missing the ball.
-    Absent,
-    /// The line within [`MARGIN`] of tangent to the sphere: the closed form declines.
-    Degenerate,
-    /// The line pierces the sphere at `corners`, where Ω turns by `angle` (rad).
-    Meets { corners: [Vec3; 2], angle: f64 },
-}
-
-/// Another plane as seen on the face of a plane.
-#[derive(Debug, Clone, Copy)]
-enum FaceCut {
-    /// Absent, or parallel and keeping the whole face.
-    Absent,
-    /// Parallel and cutting the whole face away.
-    Empties,
-    /// Its line on the face.
-    Cuts(Chord),
 }
 
 /// The pairs of three planes, in the order of [`CutBall::pairs`].

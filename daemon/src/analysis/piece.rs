@@ -22,13 +22,9 @@
 //! inclusion–exclusion, as for whole spheres, so the shares of one piece over the cells of a
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
-use super::ball_cut::{CutBall, GridLine};
+use super::ball_cut::CutBall;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
-
-/// Most columns of nodes of a cap's block whose grid lines are made once (caps of a body span a
-/// few cells; a wider block evaluates each node on its own, to the same values).
-const CACHED_LINES: usize = 16;
 
 /// Gauss–Legendre points per part of the slab (after the substitution `t = m − h cos θ`).
 /// 12 gives node values within 2.4e-13 of the sphere's volume of those with 64 points (10:
@@ -211,28 +207,9 @@ fn block_overlap_volumes(
     let nodes_y = y_edges.len();
     nodes.clear();
     nodes.reserve(nodes_y * z_edges.len());
-    match &quadrant.closed_form {
-        // A cap in a block of at most CACHED_LINES columns: what depends on one grid line only
-        // is made once per line (the same values, fewer angles).
-        Some((cut, own)) if nodes_y <= CACHED_LINES => {
-            let line = |axis: usize, at: f64| quadrant.grid_line(cut, *own, axis, at);
-            let mut columns = [None; CACHED_LINES];
-            for (column, &a) in columns.iter_mut().zip(y_edges) {
-                *column = line(1, a);
-            }
-            for &b in z_edges {
-                let row = line(2, b);
-                for (column, &a) in columns.iter().zip(y_edges) {
-                    nodes.push(quadrant.value_on_lines(a, b, cut, *own, column, &row));
-                }
-            }
-        }
-        _ => {
-            for &b in z_edges {
-                for &a in y_edges {
-                    nodes.push(quadrant.value(a, b));
-                }
-            }
+    for &b in z_edges {
+        for &a in y_edges {
+            nodes.push(quadrant.value(a, b));
         }
     }
     let whole = quadrant.volume;
@@ -381,51 +358,6 @@ impl<'a> Quadrants<'a> {
             }
         }
         self.integrated(a, b, rule())
-    }
-
-    /// The grid line at `at` (m) along `axis` (1: y, 2: z) for the closed form `cut` of a cap
-    /// with its own plane at `own` (m); `None` where the piece's value does not need it (the
-    /// line misses the piece).
-    fn grid_line(&self, cut: &CutBall, own: f64, axis: usize, at: f64) -> Option<GridLine> {
-        let range = if axis == 1 {
-            self.y_range
-        } else {
-            self.z_range
-        };
-        if at >= range[1] || at <= range[0] {
-            return None;
-        }
-        let p = self.piece;
-        Some(cut.grid_line(p.radius, own, axis, at - p.centre[axis]))
-    }
-
-    /// [`Self::value`] at the node (a, b) for a cap with the closed form `cut` (own plane at
-    /// `own`, m) from its grid lines there ([`Self::grid_line`]): the same value.
-    fn value_on_lines(
-        &self,
-        a: f64,
-        b: f64,
-        cut: &CutBall,
-        own: f64,
-        column: &Option<GridLine>,
-        row: &Option<GridLine>,
-    ) -> f64 {
-        if a >= self.y_range[1] || b >= self.z_range[1] {
-            return 0.0;
-        }
-        let p = self.piece;
-        // A plane that misses the ball stands for a missing cut.
-        let missing = |axis| cut.grid_line(p.radius, own, axis, -2.0 * p.radius);
-        let (column, row) = match (column, row) {
-            (None, None) => return self.volume,
-            (Some(c), Some(r)) => (*c, *r),
-            (Some(c), None) => (*c, missing(2)),
-            (None, Some(r)) => (missing(1), *r),
-        };
-        match cut.grid_node_volume(p.radius, own, &column, &row) {
-            Some(volume) => volume.clamp(0.0, self.volume),
-            None => self.integrated(a, b, rule()),
-        }
     }
 
     /// [`Self::value`] by quadrature: each part of the slab between the integrand's kinks with
