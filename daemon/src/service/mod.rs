@@ -22,8 +22,12 @@ use lsc_shared::protocol::{
 };
 use std::time::Duration;
 
-/// How often the control server looks for requests.
-const CONTROL_POLL: Duration = Duration::from_millis(5);
+/// How often the control server looks for requests: a request waits at most this long (nothing
+/// a person at `lsc` notices). Each look wakes a thread that, on a machine with as many cores as
+/// simulation threads, takes a core from a worker the others then wait for at their join: at
+/// 5 ms the daemon ran the demo at 0.87–0.94 of the headless rate on 2 cores, at 20 ms at
+/// 0.98–1.14 (`lscd bench --daemon`, three runs each).
+const CONTROL_POLL: Duration = Duration::from_millis(20);
 /// How long a request may wait for the simulation thread.
 const CONTROL_TIMEOUT: Duration = Duration::from_secs(30);
 /// Messages queued for the recorder before the simulation thread waits (snapshots are dropped
