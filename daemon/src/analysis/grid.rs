@@ -8,7 +8,7 @@
 //! sphere or segment that sticks out of one side is wrapped onto the other side.
 
 use super::overlap::{segment_rectangle_overlap_fraction, sphere_block_overlap_volumes};
-use super::piece::{AxisCuts, SpherePiece, prepared_piece_block_overlap_volumes};
+use super::piece::{AxisCuts, SpherePiece, piece_block_overlap_volumes};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 use std::fmt;
@@ -322,7 +322,7 @@ impl Grid {
             let mut moved = *piece;
             moved.centre[1] += shift;
             let extents = [[y[0] + shift, y[1] + shift], z];
-            prepared_piece_block_overlap_volumes(&moved, cuts, extents, ys, zs, nodes, volumes)
+            piece_block_overlap_volumes(&moved, cuts, extents, ys, zs, nodes, volumes)
         })
     }
 

@@ -115,13 +115,18 @@ pub struct AxisCuts {
     facing: [CutBall; 2],
 }
 
+/// The closed form of a cap whose own plane has the unit `normal`, against the grid's y and z
+/// planes.
+fn cap_cut(normal: [f64; 3]) -> CutBall {
+    CutBall::new(&[normal, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+}
+
 impl AxisCuts {
     /// The preparation for caps along the unit `axis`.
     pub fn new(axis: [f64; 3]) -> Self {
-        let cut = |normal: [f64; 3]| CutBall::new(&[normal, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
         Self {
             axis,
-            facing: [cut(axis), cut(axis.map(|x| -x))],
+            facing: [cap_cut(axis), cap_cut(axis.map(|x| -x))],
         }
     }
 
@@ -129,19 +134,19 @@ impl AxisCuts {
     /// body's subsphere centres are collinear to round-off, and a normal off by 1e-12 moves a
     /// node value by about 1e-12 of the ball's volume).
     fn for_piece(&self, piece: &SpherePiece) -> Option<&CutBall> {
-        let aligned = piece
-            .axis
-            .iter()
-            .zip(&self.axis)
-            .all(|(a, b)| (a - b).abs() <= AXIS_TOLERANCE);
-        if !aligned {
-            return None;
-        }
-        let r = piece.radius;
-        match (piece.slab[0] > -r, piece.slab[1] < r) {
-            (true, false) => Some(&self.facing[0]),
-            (false, true) => Some(&self.facing[1]),
-            _ => None,
+        let (normal, _) = piece.own_plane()?;
+        let along = |axis: [f64; 3]| {
+            normal
+                .iter()
+                .zip(&axis)
+                .all(|(a, b)| (a - b).abs() <= AXIS_TOLERANCE)
+        };
+        if along(self.axis) {
+            Some(&self.facing[0])
+        } else if along(self.axis.map(|x| -x)) {
+            Some(&self.facing[1])
+        } else {
+            None
         }
     }
 }
@@ -159,21 +164,9 @@ fn full_slices(r: f64, lo: f64, hi: f64) -> f64 {
 /// `nodes` is scratch. As for [`super::overlap::sphere_block_overlap_volumes`], node values are
 /// shared by the four cells meeting there, so the block's volumes sum to the piece's volume
 /// inside the block to round-off. Edges must be finite and non-decreasing, else every volume
-/// is 0.
+/// is 0. `extents` are the piece's y and z ranges ([`SpherePiece::extent`], m); `cuts`, for a
+/// cap of a body, the closed form prepared for its axis (else it is made here).
 pub fn piece_block_overlap_volumes(
-    piece: &SpherePiece,
-    y_edges: &[f64],
-    z_edges: &[f64],
-    nodes: &mut Vec<f64>,
-    volumes: &mut Vec<f64>,
-) {
-    let quadrant = Quadrants::new(piece, None, [piece.extent(1), piece.extent(2)]);
-    block_overlap_volumes(&quadrant, y_edges, z_edges, nodes, volumes);
-}
-
-/// [`piece_block_overlap_volumes`] with the piece's y and z `extents` (m, from
-/// [`SpherePiece::extent`]) known and, for a cap, the closed form prepared for its axis.
-pub fn prepared_piece_block_overlap_volumes(
     piece: &SpherePiece,
     cuts: Option<&AxisCuts>,
     extents: [[f64; 2]; 2],
@@ -182,20 +175,7 @@ pub fn prepared_piece_block_overlap_volumes(
     nodes: &mut Vec<f64>,
     volumes: &mut Vec<f64>,
 ) {
-    let prepared = cuts.and_then(|c| c.for_piece(piece));
-    let quadrant = Quadrants::new(piece, prepared, extents);
-    block_overlap_volumes(&quadrant, y_edges, z_edges, nodes, volumes);
-}
-
-/// The cell volumes of one piece's block from its node values (see
-/// [`piece_block_overlap_volumes`]).
-fn block_overlap_volumes(
-    quadrant: &Quadrants,
-    y_edges: &[f64],
-    z_edges: &[f64],
-    nodes: &mut Vec<f64>,
-    volumes: &mut Vec<f64>,
-) {
+    let quadrant = Quadrants::new(piece, cuts.and_then(|c| c.for_piece(piece)), extents);
     let cells_y = y_edges.len().saturating_sub(1);
     let cells_z = z_edges.len().saturating_sub(1);
     volumes.clear();
@@ -284,11 +264,7 @@ impl<'a> Quadrants<'a> {
         let closed_form = piece.own_plane().map(|(normal, offset)| {
             let cut = match prepared {
                 Some(c) => std::borrow::Cow::Borrowed(c),
-                None => std::borrow::Cow::Owned(CutBall::new(&[
-                    normal,
-                    [0.0, 1.0, 0.0],
-                    [0.0, 0.0, 1.0],
-                ])),
+                None => std::borrow::Cow::Owned(cap_cut(normal)),
             };
             (cut, offset)
         });

@@ -43,6 +43,18 @@ impl Rng {
     }
 }
 
+/// [`piece_block_overlap_volumes`] of a piece on its own (no prepared cut).
+fn block_volumes(
+    piece: &SpherePiece,
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+    volumes: &mut Vec<f64>,
+) {
+    let extents = [piece.extent(1), piece.extent(2)];
+    piece_block_overlap_volumes(piece, None, extents, y_edges, z_edges, nodes, volumes);
+}
+
 /// Edges of `n` cells of size `h` starting at `start`.
 fn edges(start: f64, h: f64, n: usize) -> Vec<f64> {
     (0..=n).map(|i| start + i as f64 * h).collect()
@@ -84,7 +96,7 @@ fn a_whole_sphere_as_a_piece_matches_the_closed_form_in_every_cell() {
         let n = (2.0 * r / h).ceil() as usize + 2;
         let y = edges(c[1] - r - rng.range(0.0, h), h, n);
         let z = edges(c[2] - r - rng.range(0.0, h), h, n);
-        piece_block_overlap_volumes(&piece, &y, &z, &mut nodes, &mut volumes);
+        block_volumes(&piece, &y, &z, &mut nodes, &mut volumes);
         let whole = piece.volume();
         for j in 0..n {
             for i in 0..n {
@@ -123,7 +135,7 @@ fn pieces_of_a_sphere_cut_by_parallel_planes_add_up_to_it_in_every_cell() {
                 continue;
             };
             total += piece.volume();
-            piece_block_overlap_volumes(&piece, &y, &z, &mut nodes, &mut volumes);
+            block_volumes(&piece, &y, &z, &mut nodes, &mut volumes);
             sum.iter_mut().zip(&volumes).for_each(|(s, v)| *s += v);
         }
         let whole = 4.0 / 3.0 * PI * r * r * r;
@@ -180,9 +192,9 @@ fn degenerate_pieces_are_none_or_empty_and_never_nan() {
     assert!(SpherePiece::new([f64::NAN, 0.0, 0.0], 1.0, [1.0, 0.0, 0.0], [-1.0, 1.0]).is_none());
     let piece = SpherePiece::new([0.0; 3], 1.0, [0.0, 1.0, 0.0], [0.0, 1.0]).expect("piece");
     let (mut nodes, mut volumes) = (Vec::new(), Vec::new());
-    piece_block_overlap_volumes(&piece, &[1.0, 0.0], &[0.0, 1.0], &mut nodes, &mut volumes);
+    block_volumes(&piece, &[1.0, 0.0], &[0.0, 1.0], &mut nodes, &mut volumes);
     assert_eq!(volumes, vec![0.0]);
-    piece_block_overlap_volumes(
+    block_volumes(
         &piece,
         &[f64::NAN, 0.0],
         &[0.0, 1.0],
@@ -191,7 +203,7 @@ fn degenerate_pieces_are_none_or_empty_and_never_nan() {
     );
     assert_eq!(volumes, vec![0.0]);
     // Axis along y: the half sphere with y > 0 lies in the cells with y > 0 only.
-    piece_block_overlap_volumes(
+    block_volumes(
         &piece,
         &[-1.0, 0.0, 1.0],
         &[-1.0, 1.0],
