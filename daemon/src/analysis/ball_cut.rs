@@ -63,6 +63,8 @@ pub struct CutBall {
     pairs: [Pair; 3],
     /// Per plane: the other planes' lines in its own coordinates.
     faces: [Face; 3],
+    /// Whether [`Self::grid_line`] and [`Self::grid_node_volume`] serve it.
+    grid_lines: bool,
 }
 
 /// Two planes' normals and their common line's direction.
@@ -142,12 +144,48 @@ impl CutBall {
             face.relative = [m1[0] * m2[0] + m1[1] * m2[1], m1[0] * m2[1] - m1[1] * m2[0]];
             face.gap = atan2(face.relative[1], face.relative[0]);
         }
-        Self {
+        let mut ball = Self {
             normals: n,
             count,
             pairs,
             faces,
+            grid_lines: false,
+        };
+        ball.grid_lines = ball.grid_lines_serve();
+        ball
+    }
+
+    /// The preparation for the same planes with the first normal reversed (a cap kept on the
+    /// other side of its plane), made from this one: at a third of the cost of [`Self::new`]
+    /// (one angle per face instead of a basis and an angle), the same values to round-off.
+    pub fn with_first_reversed(&self) -> Self {
+        let mut reversed = self.clone();
+        reversed.normals[0] = self.normals[0].map(|x| -x);
+        // Pairs (0, 1) and (0, 2): the angle between the normals becomes its supplement, the
+        // common line turns around.
+        for pair in &mut reversed.pairs[..2] {
+            pair.cos = -pair.cos;
+            pair.direction = pair.direction.map(|x| -x);
         }
+        // The first plane's own face, seen from its other side: the same lines in a basis of the
+        // other handedness (e2 = −n × e1 turns around), so only the turn from one line's normal
+        // to the other's changes sign.
+        let own = &mut reversed.faces[0];
+        for line in &mut own.lines {
+            line.cos = -line.cos;
+            line.normal[1] = -line.normal[1];
+        }
+        own.relative[1] = -own.relative[1];
+        own.gap = atan2(own.relative[1], own.relative[0]);
+        // The other planes' faces: the first plane's line (slot 0) keeps the other side.
+        for face in &mut reversed.faces[1..] {
+            let line = &mut face.lines[0];
+            line.cos = -line.cos;
+            line.normal = line.normal.map(|x| -x);
+            face.relative = face.relative.map(|x| -x);
+            face.gap = atan2(face.relative[1], face.relative[0]);
+        }
+        reversed
     }
 
     /// Volume (m³) of the ball of radius `radius` at the origin inside `normal·x ≥ offset` for
@@ -178,138 +216,403 @@ impl CutBall {
 
     /// [`Self::volume`] for the unit ball and the `present` planes, which all cut it.
     fn unit_volume(&self, present: [bool; 3], d: [f64; 3]) -> Option<f64> {
-        let n = &self.normals;
         if !present.iter().any(|&p| p) {
             return Some(4.0 * PI / 3.0);
         }
-        // Corners: the points where the lines of two planes pierce the sphere, kept when they
-        // lie in the remaining half-space.
-        let mut turning = 0.0;
-        let mut edges = 0;
+        let mut boundary = Boundary::default();
         for (k, (i, j)) in PAIRS.into_iter().enumerate() {
-            let pair = &self.pairs[k];
-            if !(present[i] && present[j]) || pair.sin2 <= 0.0 {
-                continue; // Absent or parallel: no common line.
-            }
-            // The line: p0 + t u, p0 in the span of the normals.
-            let a = (d[i] - pair.cos * d[j]) / pair.sin2;
-            let b = (d[j] - pair.cos * d[i]) / pair.sin2;
-            let p0 = add(scale(n[i], a), scale(n[j], b));
-            let disc = 1.0 - dot(p0, p0);
-            if disc.abs() < MARGIN {
-                return None;
-            }
-            if disc < 0.0 {
+            if !(present[i] && present[j]) {
                 continue;
             }
-            let third = 3 - i - j;
-            let half = disc.sqrt();
-            let mut kept_ends = 0;
-            for corner in [
-                add(p0, scale(pair.direction, -half)),
-                add(p0, scale(pair.direction, half)),
-            ] {
-                if present[third] {
-                    let margin = dot(n[third], corner) - d[third];
-                    if margin.abs() < MARGIN {
-                        return None;
-                    }
-                    if margin < 0.0 {
-                        continue;
-                    }
-                }
-                kept_ends += 1;
-            }
-            if kept_ends > 0 {
-                // The turning angle at a corner c is the angle between the normals projected on
-                // the tangent plane, mᵢ = nᵢ − dᵢ c: mᵢ·mⱼ = cos − dᵢ dⱼ and |mᵢ × mⱼ| =
-                // sin · half, the same at both ends of the line.
-                let angle = atan2(pair.sin * half, pair.cos - d[i] * d[j]);
-                turning += kept_ends as f64 * angle;
-            }
-            // The segment inside the ball lies partly in the remaining half-space iff an end
-            // does (a half-space meets a segment in a segment).
-            if kept_ends > 0 {
-                edges += 1;
+            if let Some(line) = self.pair_line(k, d).ok()? {
+                let kept = self.kept_ends(&line, 3 - i - j, present, d)?;
+                boundary.corners(kept, || line.angle());
             }
         }
-        let triple = if present == [true; 3] {
-            let det = dot(n[0], cross(n[1], n[2]));
-            if det == 0.0 {
-                0
-            } else {
-                let p = scale(
-                    add(
-                        add(
-                            scale(cross(n[1], n[2]), d[0]),
-                            scale(cross(n[2], n[0]), d[1]),
-                        ),
-                        scale(cross(n[0], n[1]), d[2]),
-                    ),
-                    1.0 / det,
-                );
-                let inside = 1.0 - dot(p, p);
-                if inside.abs() < MARGIN {
-                    return None;
-                }
-                usize::from(inside > 0.0)
-            }
-        } else {
-            0
-        };
-        // Faces: each plane's disc cut by the other planes' lines; a face is there iff an arc of
-        // its circle bounds Ω (two lines cannot close a region inside a disc).
-        let mut faces = 0;
-        let mut arcs = 0.0;
-        let mut flat = 0.0;
+        let triple = self.triple(present, d)?;
         for j in 0..3 {
             if !present[j] {
                 continue;
             }
             let rho2 = 1.0 - d[j] * d[j];
-            let face = &self.faces[j];
-            // The lines that cut the disc: their distance δ from its centre.
-            let mut cutting = [None; 2];
-            let mut empty = false;
-            for (slot, i) in others(j).into_iter().enumerate() {
-                if !present[i] {
-                    continue;
-                }
-                let line = &face.lines[slot];
-                if line.amplitude == 0.0 {
-                    empty |= line.cos * d[j] < d[i];
-                    continue;
-                }
-                cutting[slot] = Some((d[i] - line.cos * d[j]) / line.amplitude);
+            if let Some(cutting) = self.face_lines(j, present, d) {
+                let chords = cutting.map(|delta| delta.map(|delta| Chord::new(rho2, delta)));
+                boundary.face(d[j], self.faces[j].shape(rho2, chords));
             }
-            if empty {
-                continue;
-            }
-            let (angle, area) = match cutting {
-                [None, None] => (2.0 * PI, PI * rho2),
-                [Some(delta), None] | [None, Some(delta)] => Chord::new(rho2, delta).face(rho2),
-                [Some(d1), Some(d2)] => two_line_face(
-                    rho2,
-                    Chord::new(rho2, d1),
-                    Chord::new(rho2, d2),
-                    face.relative,
-                    face.gap,
-                ),
-            };
-            if angle <= 0.0 {
-                continue;
-            }
-            faces += 1;
-            arcs += d[j] * angle;
-            flat += d[j] * area;
         }
-        if faces == 0 {
-            // No flat face although a plane cuts the ball: nothing is left.
+        Some(boundary.volume(triple))
+    }
+
+    /// The line where the planes of pair `k` meet, for the unit ball and unit offsets `d`:
+    /// `Ok(None)` when the planes are parallel or the line misses the sphere, `Err` within
+    /// [`MARGIN`] of tangent.
+    fn pair_line(&self, k: usize, d: [f64; 3]) -> Result<Option<PairLine>, Degenerate> {
+        let (i, j) = PAIRS[k];
+        let n = &self.normals;
+        let pair = &self.pairs[k];
+        if pair.sin2 <= 0.0 {
+            return Ok(None);
+        }
+        // The line: p0 + t u, p0 in the span of the normals.
+        let a = (d[i] - pair.cos * d[j]) / pair.sin2;
+        let b = (d[j] - pair.cos * d[i]) / pair.sin2;
+        let p0 = add(scale(n[i], a), scale(n[j], b));
+        let disc = 1.0 - dot(p0, p0);
+        if disc.abs() < MARGIN {
+            return Err(Degenerate);
+        }
+        if disc < 0.0 {
+            return Ok(None);
+        }
+        let half = disc.sqrt();
+        Ok(Some(PairLine {
+            corners: [
+                add(p0, scale(pair.direction, -half)),
+                add(p0, scale(pair.direction, half)),
+            ],
+            // The turning angle at a corner c is the angle between the normals projected on
+            // the tangent plane, mᵢ = nᵢ − dᵢ c: mᵢ·mⱼ = cos − dᵢ dⱼ and |mᵢ × mⱼ| = sin · half,
+            // the same at both ends of the line.
+            turning: [pair.sin * half, pair.cos - d[i] * d[j]],
+        }))
+    }
+
+    /// How many ends of `line` lie in the half-space of plane `third` (both when it is not
+    /// present), or `None` within [`MARGIN`] of its plane.
+    fn kept_ends(
+        &self,
+        line: &PairLine,
+        third: usize,
+        present: [bool; 3],
+        d: [f64; 3],
+    ) -> Option<usize> {
+        if !present[third] {
+            return Some(2);
+        }
+        let mut kept = 0;
+        for corner in line.corners {
+            let margin = dot(self.normals[third], corner) - d[third];
+            if margin.abs() < MARGIN {
+                return None;
+            }
+            kept += usize::from(margin >= 0.0);
+        }
+        Some(kept)
+    }
+
+    /// 1 when all three planes are present and meet inside the ball, else 0; `None` within
+    /// [`MARGIN`] of the sphere.
+    fn triple(&self, present: [bool; 3], d: [f64; 3]) -> Option<usize> {
+        let n = &self.normals;
+        if present != [true; 3] {
+            return Some(0);
+        }
+        let det = dot(n[0], cross(n[1], n[2]));
+        if det == 0.0 {
+            return Some(0);
+        }
+        let p = scale(
+            add(
+                add(
+                    scale(cross(n[1], n[2]), d[0]),
+                    scale(cross(n[2], n[0]), d[1]),
+                ),
+                scale(cross(n[0], n[1]), d[2]),
+            ),
+            1.0 / det,
+        );
+        let inside = 1.0 - dot(p, p);
+        if inside.abs() < MARGIN {
+            return None;
+        }
+        Some(usize::from(inside > 0.0))
+    }
+
+    /// The distances δ from the centre of plane `j`'s disc of the lines of the other present
+    /// planes that are not parallel to it (in the order of [`others`]), or `None` when a
+    /// parallel plane leaves none of the disc.
+    fn face_lines(&self, j: usize, present: [bool; 3], d: [f64; 3]) -> Option<[Option<f64>; 2]> {
+        let mut cutting = [None; 2];
+        let mut empty = false;
+        for (slot, i) in others(j).into_iter().enumerate() {
+            if !present[i] {
+                continue;
+            }
+            let line = &self.faces[j].lines[slot];
+            if line.amplitude == 0.0 {
+                empty |= line.cos * d[j] < d[i];
+                continue;
+            }
+            cutting[slot] = Some(self.faces[j].delta(slot, d[i], d[j]));
+        }
+        (!empty).then_some(cutting)
+    }
+
+    /// Whether the grid-line path ([`Self::grid_line`], [`Self::grid_node_volume`]) serves this
+    /// preparation: three normals, the second and third the grid's y and z, none parallel to
+    /// another.
+    pub fn serves_grid_lines(&self) -> bool {
+        self.grid_lines
+    }
+
+    /// See [`Self::serves_grid_lines`] (made once, in [`Self::new`]).
+    fn grid_lines_serve(&self) -> bool {
+        self.count == 3
+            && self.normals[1] == [0.0, 1.0, 0.0]
+            && self.normals[2] == [0.0, 0.0, 1.0]
+            && self.pairs.iter().all(|p| p.sin2 > 0.0)
+            && self
+                .faces
+                .iter()
+                .all(|f| f.lines.iter().all(|l| l.amplitude > 0.0))
+            && self.normals[0].iter().all(|v| v.is_finite())
+    }
+
+    /// What the grid plane `axis` (1: y, 2: z) at `offset` from the centre (m) contributes to
+    /// every node value of a ball of `radius` (m) whose own plane (the first) is at `own` (m),
+    /// made once for all the nodes on that grid line: for a preparation that
+    /// [`Self::serves_grid_lines`].
+    pub fn grid_line(&self, radius: f64, own: f64, axis: usize, offset: f64) -> GridLine {
+        let d_own = own / radius;
+        let d_line = offset / radius;
+        let mut d = [d_own, 0.0, 0.0];
+        d[axis] = d_line;
+        let rho2 = 1.0 - d_line * d_line;
+        let own_rho2 = 1.0 - d_own * d_own;
+        let (corners, turning) = match self.pair_line(axis - 1, d) {
+            Ok(Some(line)) => (Ok(Some(line)), line.angle()),
+            other => (other, 0.0),
+        };
+        let on_own_face = Chord::new(own_rho2, self.faces[0].delta(axis - 1, d_line, d_own));
+        let own_on_face = Chord::new(rho2, self.faces[axis].delta(0, d_own, d_line));
+        // The node where this is the only grid plane that cuts: both ends of the line bound Ω
+        // and each face is cut by one line (the general formula's steps, in its order).
+        let cuts = |dk: f64| dk > -1.0 + 1e-9 && dk < 1.0 - 1e-9;
+        let alone = match corners {
+            Ok(line) if cuts(d_own) && cuts(d_line) && radius > 0.0 => {
+                let mut boundary = Boundary::default();
+                if line.is_some() {
+                    boundary.corners(2, || turning);
+                }
+                boundary.face(d_own, on_own_face.face(own_rho2));
+                boundary.face(d_line, own_on_face.face(rho2));
+                Some(boundary.volume(0) * radius * radius * radius)
+            }
+            _ => None,
+        };
+        GridLine {
+            offset,
+            d: d_line,
+            corners,
+            turning,
+            on_own_face,
+            own_on_face,
+            rho2,
+            alone,
+        }
+    }
+
+    /// [`Self::volume`] (m³) of the ball of `radius` (m) at the node where its own plane at `own`
+    /// (m) meets the grid lines `y` and `z` (from [`Self::grid_line`] with this radius and
+    /// plane; `None` for a grid plane that does not cut), bit for bit: only the angle where the
+    /// two grid planes meet and the chords they make on each other's discs are new at a node.
+    pub fn grid_node_volume(
+        &self,
+        radius: f64,
+        own: f64,
+        y: Option<&GridLine>,
+        z: Option<&GridLine>,
+    ) -> Option<f64> {
+        if let (Some(line), None) | (None, Some(line)) = (y, z)
+            && let Some(volume) = line.alone
+        {
+            return Some(volume);
+        }
+        let mut offsets = [own, -2.0 * radius, -2.0 * radius];
+        for (k, line) in [(1, y), (2, z)] {
+            if let Some(l) = line {
+                offsets[k] = l.offset;
+            }
+        }
+        let miss = GridLine::MISSING;
+        let (yl, zl) = (y.unwrap_or(&miss), z.unwrap_or(&miss));
+        let d_own = own / radius;
+        if !d_own.is_finite() || radius.is_nan() || radius <= 0.0 {
+            return None;
+        }
+        let d = [d_own, yl.d, zl.d];
+        if d.iter().any(|&dk| dk >= 1.0 - 1e-9) {
             return Some(0.0);
         }
-        let chi = 2.0 - (faces as f64 - edges as f64 + triple as f64);
-        let sphere_area = 2.0 * PI * chi - turning - arcs;
-        Some(((sphere_area - flat) / 3.0).clamp(0.0, 4.0 * PI / 3.0))
+        let present = d.map(|dk| dk > -1.0 + 1e-9);
+        if !present[0] {
+            return self.volume(radius, &offsets);
+        }
+        let mut boundary = Boundary::default();
+        for (k, line) in [(0, yl), (1, zl)] {
+            if !present[k + 1] {
+                continue;
+            }
+            if let Some(corners) = line.corners.ok()? {
+                let kept = self.kept_ends(&corners, 2 - k, present, d)?;
+                boundary.corners(kept, || line.turning);
+            }
+        }
+        if present[1]
+            && present[2]
+            && let Some(line) = self.pair_line(2, d).ok()?
+        {
+            let kept = self.kept_ends(&line, 0, present, d)?;
+            boundary.corners(kept, || line.angle());
+        }
+        let triple = self.triple(present, d)?;
+        let own_rho2 = 1.0 - d_own * d_own;
+        let on_own = [
+            present[1].then_some(yl.on_own_face),
+            present[2].then_some(zl.on_own_face),
+        ];
+        boundary.face(d_own, self.faces[0].shape(own_rho2, on_own));
+        for (j, line, other) in [(1, yl, 2), (2, zl, 1)] {
+            if !present[j] {
+                continue;
+            }
+            let across = present[other]
+                .then(|| Chord::new(line.rho2, self.faces[j].delta(1, d[other], d[j])));
+            boundary.face(
+                d[j],
+                self.faces[j].shape(line.rho2, [Some(line.own_on_face), across]),
+            );
+        }
+        Some(boundary.volume(triple) * radius * radius * radius)
+    }
+}
+
+/// A configuration within [`MARGIN`] of a degenerate one: the caller integrates instead.
+#[derive(Debug, Clone, Copy)]
+struct Degenerate;
+
+/// Where the line of two planes pierces the unit sphere, and the turning angle there as
+/// `atan2` arguments.
+#[derive(Debug, Clone, Copy)]
+struct PairLine {
+    corners: [Vec3; 2],
+    turning: [f64; 2],
+}
+
+impl PairLine {
+    /// The turning angle at either corner, rad.
+    fn angle(&self) -> f64 {
+        atan2(self.turning[0], self.turning[1])
+    }
+}
+
+/// What one grid plane contributes to the node values of a cap ([`CutBall::grid_line`]): its
+/// line with the cap's own plane and the chords the two make on each other's discs.
+#[derive(Debug, Clone, Copy)]
+pub struct GridLine {
+    /// Offset of the grid plane from the centre, m.
+    offset: f64,
+    /// The same in radii.
+    d: f64,
+    /// Where its line with the own plane pierces the sphere (`Err` near tangent).
+    corners: Result<Option<PairLine>, Degenerate>,
+    /// The turning angle at those corners, rad (0 when there are none).
+    turning: f64,
+    /// Its line on the own plane's disc.
+    on_own_face: Chord,
+    /// The own plane's line on its disc.
+    own_on_face: Chord,
+    /// Radius² of its disc, in radii².
+    rho2: f64,
+    /// The volume (m³) at a node where this is the only grid plane that cuts, when it and the
+    /// own plane both cut the ball and nothing is near degenerate (else the node is made in
+    /// full).
+    alone: Option<f64>,
+}
+
+impl GridLine {
+    /// A grid plane that does not cut.
+    const MISSING: GridLine = GridLine {
+        offset: f64::NEG_INFINITY,
+        d: -2.0,
+        corners: Ok(None),
+        turning: 0.0,
+        on_own_face: Chord {
+            delta: -2.0,
+            half: 0.0,
+            angle: PI,
+        },
+        own_on_face: Chord {
+            delta: -2.0,
+            half: 0.0,
+            angle: PI,
+        },
+        rho2: 0.0,
+        alone: None,
+    };
+}
+
+/// The boundary of the cut ball as it is gathered: corners, edges and flat faces, and the
+/// volume they give by the divergence and Gauss–Bonnet theorems (module documentation).
+#[derive(Debug, Default)]
+struct Boundary {
+    turning: f64,
+    edges: usize,
+    faces: usize,
+    arcs: f64,
+    flat: f64,
+}
+
+impl Boundary {
+    /// A line of two planes with `kept` of its ends on Ω, turning by `angle()` there; its
+    /// segment inside the ball is an edge iff an end is kept (a half-space meets a segment in a
+    /// segment).
+    fn corners(&mut self, kept: usize, angle: impl FnOnce() -> f64) {
+        if kept > 0 {
+            self.turning += kept as f64 * angle();
+            self.edges += 1;
+        }
+    }
+
+    /// The face on a plane at unit offset `d` with the (angle, area) of its disc that is kept;
+    /// a face is there iff an arc of its circle bounds Ω (two lines cannot close a region
+    /// inside a disc).
+    fn face(&mut self, d: f64, (angle, area): (f64, f64)) {
+        if angle > 0.0 {
+            self.faces += 1;
+            self.arcs += d * angle;
+            self.flat += d * area;
+        }
+    }
+
+    /// Volume of the unit ball's part, with `triple` = 1 when the three planes meet inside.
+    fn volume(&self, triple: usize) -> f64 {
+        if self.faces == 0 {
+            // No flat face although a plane cuts the ball: nothing is left.
+            return 0.0;
+        }
+        let chi = 2.0 - (self.faces as f64 - self.edges as f64 + triple as f64);
+        let sphere_area = 2.0 * PI * chi - self.turning - self.arcs;
+        ((sphere_area - self.flat) / 3.0).clamp(0.0, 4.0 * PI / 3.0)
+    }
+}
+
+impl Face {
+    /// Distance from the disc's centre of the line of the plane in `slot` (unit offset
+    /// `d_other`) on this face's plane (unit offset `d_own`).
+    fn delta(&self, slot: usize, d_other: f64, d_own: f64) -> f64 {
+        let line = &self.lines[slot];
+        (d_other - line.cos * d_own) / line.amplitude
+    }
+
+    /// Angle of the circle (rad) and area of the disc of radius² `rho2` kept by the lines of
+    /// `chords` (by slot, `None` for an absent one).
+    fn shape(&self, rho2: f64, chords: [Option<Chord>; 2]) -> (f64, f64) {
+        match chords {
+            [None, None] => (2.0 * PI, PI * rho2),
+            [Some(c), None] | [None, Some(c)] => c.face(rho2),
+            [Some(c1), Some(c2)] => two_line_face(rho2, c1, c2, self.relative, self.gap),
+        }
     }
 }
 

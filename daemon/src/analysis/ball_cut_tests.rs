@@ -148,3 +148,83 @@ fn faces_cut_by_two_lines_match_the_disc_areas_and_arcs() {
     }
     assert!(crossing > 300, "{crossing} of 2000 cross inside the disc");
 }
+
+/// The preparation of a cap against the grid planes y and z, as [`crate::analysis::piece`]
+/// makes it.
+fn grid_cut(normal: [f64; 3]) -> CutBall {
+    CutBall::new(&[normal, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+}
+
+#[test]
+fn grid_lines_give_the_node_values_bit_for_bit() {
+    // Every node of a cap from its grid lines against the plain closed form with the three
+    // offsets: the same bits (or both `None`), with either grid plane missing too.
+    let mut rng = Rng(31);
+    let (mut served, mut compared, mut closed) = (0, 0, 0);
+    for _ in 0..3000 {
+        let normal = rng.axis();
+        let cut = grid_cut(normal);
+        if !cut.serves_grid_lines() {
+            continue;
+        }
+        served += 1;
+        let radius = rng.range(0.5, 2.0);
+        let own = rng.range(-0.95, 0.95) * radius;
+        let (a, b) = (rng.range(-1.1, 1.1) * radius, rng.range(-1.1, 1.1) * radius);
+        let y = cut.grid_line(radius, own, 1, a);
+        let z = cut.grid_line(radius, own, 2, b);
+        let miss = -2.0 * radius;
+        for (yl, zl, offsets) in [
+            (Some(&y), Some(&z), [own, a, b]),
+            (Some(&y), None, [own, a, miss]),
+            (None, Some(&z), [own, miss, b]),
+        ] {
+            let got = cut.grid_node_volume(radius, own, yl, zl);
+            let want = cut.volume(radius, &offsets);
+            assert_eq!(
+                got.map(f64::to_bits),
+                want.map(f64::to_bits),
+                "normal {normal:?}, radius {radius}, offsets {offsets:?}: {got:?} vs {want:?}"
+            );
+            compared += 1;
+            closed += usize::from(want.is_some());
+        }
+    }
+    assert!(served > 2000, "{served} of 3000 normals served");
+    assert!(
+        closed > compared * 99 / 100,
+        "{closed} of {compared} in closed form"
+    );
+    // A normal along a grid axis makes parallel planes: the plain closed form serves it.
+    assert!(!grid_cut([0.0, 1.0, 0.0]).serves_grid_lines());
+    assert!(!grid_cut([0.0, 0.0, -1.0]).serves_grid_lines());
+}
+
+#[test]
+fn a_reversed_first_plane_matches_a_fresh_preparation() {
+    let mut rng = Rng(37);
+    let mut compared = 0;
+    for _ in 0..2000 {
+        let normal = rng.axis();
+        let reversed = grid_cut(normal).with_first_reversed();
+        let fresh = grid_cut(normal.map(|x| -x));
+        assert_eq!(reversed.serves_grid_lines(), fresh.serves_grid_lines());
+        for _ in 0..4 {
+            let offsets = [
+                rng.range(-0.95, 0.95),
+                rng.range(-1.1, 1.1),
+                rng.range(-1.1, 1.1),
+            ];
+            if let (Some(got), Some(want)) =
+                (reversed.volume(1.0, &offsets), fresh.volume(1.0, &offsets))
+            {
+                assert!(
+                    (got - want).abs() < 1e-14 * BALL,
+                    "normal {normal:?}, offsets {offsets:?}: {got} vs {want}"
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 7800, "{compared} of 8000 compared");
+}

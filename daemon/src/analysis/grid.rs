@@ -186,6 +186,10 @@ pub struct Grid {
     pub y_periodic: bool,
 }
 
+/// Most sphere pieces that [`Grid::piece_shares`] shares out in one block of cells: the two
+/// caps of a lens.
+pub const PIECES_PER_BLOCK: usize = 2;
+
 /// Largest number of cells along one axis that one sphere or one segment is expected to touch
 /// in the scratch buffers; more is handled, only with a reallocation.
 const TYPICAL_SPAN: usize = 8;
@@ -306,24 +310,58 @@ impl Grid {
         })
     }
 
-    /// As [`Grid::sphere_shares`] for a piece of a sphere cut to a slab (a subsphere's part of a
-    /// multisphere union, or a cap it gives up): the shares are its volume inside the cells to
-    /// 1e-12 of the sphere's volume and sum to its volume inside the grid to round-off.
-    /// `cuts`, when given, is the closed form prepared for the piece's axis (a cap of a body).
+    /// As [`Grid::sphere_shares`] for pieces of spheres cut to slabs, taken together (a
+    /// subsphere's part of a multisphere union, a cap it gives up, or the two caps of a lens,
+    /// which share one block of cells): the shares are their volume inside the cells to 1e-12
+    /// of the spheres' volume and sum to their volume inside the grid to round-off. `cuts`,
+    /// when given, is the closed form prepared for the pieces' axis (caps of a body). At most
+    /// [`PIECES_PER_BLOCK`] pieces share a block; more are shared out in turn.
     pub fn piece_shares(
         &self,
-        piece: &SpherePiece,
+        pieces: &[SpherePiece],
         cuts: Option<&AxisCuts>,
         scratch: &mut GridScratch,
-        share: impl FnMut(usize, f64),
+        mut share: impl FnMut(usize, f64),
     ) -> f64 {
-        let (y, z) = (piece.extent(1), piece.extent(2));
-        self.block_shares(y, z, scratch, share, |shift, ys, zs, nodes, volumes| {
-            let mut moved = *piece;
-            moved.centre[1] += shift;
-            let extents = [[y[0] + shift, y[1] + shift], z];
-            piece_block_overlap_volumes(&moved, cuts, extents, ys, zs, nodes, volumes)
-        })
+        let mut inside = 0.0;
+        for group in pieces.chunks(PIECES_PER_BLOCK) {
+            let mut extents = [[[0.0; 2]; 2]; PIECES_PER_BLOCK];
+            let (mut y, mut z) = (
+                [f64::INFINITY, f64::NEG_INFINITY],
+                [f64::INFINITY, f64::NEG_INFINITY],
+            );
+            for (piece, e) in group.iter().zip(&mut extents) {
+                *e = [piece.extent(1), piece.extent(2)];
+                y = [y[0].min(e[0][0]), y[1].max(e[0][1])];
+                z = [z[0].min(e[1][0]), z[1].max(e[1][1])];
+            }
+            let count = group.len();
+            inside += self.block_shares(
+                y,
+                z,
+                scratch,
+                &mut share,
+                |shift, ys, zs, nodes, volumes| {
+                    let mut moved = [group[0]; PIECES_PER_BLOCK];
+                    let mut moved_extents = extents;
+                    for ((m, piece), e) in moved.iter_mut().zip(group).zip(&mut moved_extents) {
+                        *m = *piece;
+                        m.centre[1] += shift;
+                        e[0] = [e[0][0] + shift, e[0][1] + shift];
+                    }
+                    piece_block_overlap_volumes(
+                        &moved[..count],
+                        cuts,
+                        &moved_extents[..count],
+                        ys,
+                        zs,
+                        nodes,
+                        volumes,
+                    )
+                },
+            );
+        }
+        inside
     }
 
     /// Shares of a solid occupying `y_extent` × `z_extent` (m): `block(y shift, y edges, z
@@ -355,10 +393,12 @@ impl Grid {
                 volumes,
             );
             let width = iy1 + 1 - iy0;
-            for (k, &v) in volumes.iter().enumerate() {
-                if v > 0.0 {
-                    inside += v;
-                    share(self.index(iy0 + k % width, iz0 + k / width), v);
+            for (row, iz) in volumes.chunks_exact(width).zip(iz0..) {
+                for (&v, iy) in row.iter().zip(iy0..) {
+                    if v > 0.0 {
+                        inside += v;
+                        share(self.index(iy, iz), v);
+                    }
                 }
             }
         }
@@ -425,11 +465,22 @@ impl GridScratch {
 
 /// Index of the half-open cell `[e[k], e[k + 1])` containing `v`, or `None` outside.
 fn slot(e: &[f64], v: f64) -> Option<usize> {
+    slot_scaled(e, v, cells_per_length(e))
+}
+
+/// Cells per unit length of edges `e` on average (for the uniform first guess of [`slot`]).
+fn cells_per_length(e: &[f64]) -> f64 {
+    let n = e.len() - 1;
+    n as f64 / (e[n] - e[0])
+}
+
+/// [`slot`] with the edges' [`cells_per_length`] made by the caller.
+fn slot_scaled(e: &[f64], v: f64, per_length: f64) -> Option<usize> {
     let n = e.len() - 1;
     if !(v >= e[0] && v < e[n]) {
         return None;
     }
-    let mut k = (((v - e[0]) / (e[n] - e[0])) * n as f64) as usize;
+    let mut k = ((v - e[0]) * per_length) as usize;
     k = k.min(n - 1);
     // The uniform guess can be off by one at an edge; settle it against the stored edges.
     while k > 0 && e[k] > v {
@@ -450,8 +501,9 @@ fn span(e: &[f64], lo: f64, hi: f64) -> Option<(usize, usize)> {
     if !meets {
         return None;
     }
-    let first = slot(e, lo.max(e[0])).unwrap_or(0);
-    let last = slot(e, hi).unwrap_or(n - 1);
+    let per_length = cells_per_length(e);
+    let first = slot_scaled(e, lo.max(e[0]), per_length).unwrap_or(0);
+    let last = slot_scaled(e, hi, per_length).unwrap_or(n - 1);
     Some((first, last.max(first)))
 }
 

@@ -22,9 +22,14 @@
 //! inclusion–exclusion, as for whole spheres, so the shares of one piece over the cells of a
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
-use super::ball_cut::CutBall;
+use super::ball_cut::{CutBall, GridLine};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
+
+/// Most columns of nodes of a cap's block whose grid lines are made once (the caps of a body
+/// span a few cells; a wider block, on a grid much finer than its grains, evaluates each node
+/// on its own, to the same values).
+const CACHED_LINES: usize = 5;
 
 /// Gauss–Legendre points per part of the slab (after the substitution `t = m − h cos θ`).
 /// 12 gives node values within 2.4e-13 of the sphere's volume of those with 64 points (10:
@@ -124,9 +129,11 @@ fn cap_cut(normal: [f64; 3]) -> CutBall {
 impl AxisCuts {
     /// The preparation for caps along the unit `axis`.
     pub fn new(axis: [f64; 3]) -> Self {
+        let forward = cap_cut(axis);
+        let backward = forward.with_first_reversed();
         Self {
             axis,
-            facing: [cap_cut(axis), cap_cut(axis.map(|x| -x))],
+            facing: [forward, backward],
         }
     }
 
@@ -157,25 +164,25 @@ fn full_slices(r: f64, lo: f64, hi: f64) -> f64 {
     PI * (f(hi) - f(lo))
 }
 
-/// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of `piece` inside every
-/// cell of a rectilinear block: cell `(i, j)` is `y ∈ [y_edges[i], y_edges[i + 1]]`,
+/// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of `pieces` together (the
+/// sum of their volumes: disjoint pieces, such as the two caps of a lens) inside every cell of a
+/// rectilinear block: cell `(i, j)` is `y ∈ [y_edges[i], y_edges[i + 1]]`,
 /// `z ∈ [z_edges[j], z_edges[j + 1]]` (x unbounded), written to
 /// `volumes[j * (y_edges.len() − 1) + i]`; `volumes` is resized to the number of cells and
 /// `nodes` is scratch. As for [`super::overlap::sphere_block_overlap_volumes`], node values are
-/// shared by the four cells meeting there, so the block's volumes sum to the piece's volume
+/// shared by the four cells meeting there, so the block's volumes sum to the pieces' volume
 /// inside the block to round-off. Edges must be finite and non-decreasing, else every volume
-/// is 0. `extents` are the piece's y and z ranges ([`SpherePiece::extent`], m); `cuts`, for a
-/// cap of a body, the closed form prepared for its axis (else it is made here).
+/// is 0. `extents` are the y and z ranges of each piece ([`SpherePiece::extent`], m); `cuts`,
+/// for caps of a body, the closed form prepared for its axis (else it is made here).
 pub fn piece_block_overlap_volumes(
-    piece: &SpherePiece,
+    pieces: &[SpherePiece],
     cuts: Option<&AxisCuts>,
-    extents: [[f64; 2]; 2],
+    extents: &[[[f64; 2]; 2]],
     y_edges: &[f64],
     z_edges: &[f64],
     nodes: &mut Vec<f64>,
     volumes: &mut Vec<f64>,
 ) {
-    let quadrant = Quadrants::new(piece, cuts.and_then(|c| c.for_piece(piece)), extents);
     let cells_y = y_edges.len().saturating_sub(1);
     let cells_z = z_edges.len().saturating_sub(1);
     volumes.clear();
@@ -186,13 +193,13 @@ pub fn piece_block_overlap_volumes(
     }
     let nodes_y = y_edges.len();
     nodes.clear();
-    nodes.reserve(nodes_y * z_edges.len());
-    for &b in z_edges {
-        for &a in y_edges {
-            nodes.push(quadrant.value(a, b));
-        }
+    nodes.resize(nodes_y * z_edges.len(), 0.0);
+    let mut whole = 0.0;
+    for (piece, &extents) in pieces.iter().zip(extents) {
+        let quadrant = Quadrants::new(piece, cuts.and_then(|c| c.for_piece(piece)), extents);
+        whole += quadrant.volume;
+        quadrant.add_node_values(y_edges, z_edges, nodes);
     }
-    let whole = quadrant.volume;
     for j in 0..cells_z {
         for i in 0..cells_y {
             let k = j * nodes_y + i;
@@ -334,6 +341,78 @@ impl<'a> Quadrants<'a> {
             }
         }
         self.integrated(a, b, rule())
+    }
+
+    /// Adds the node values at every crossing of `y_edges` and `z_edges` to `nodes` (row by
+    /// row in z, as many as there are crossings).
+    fn add_node_values(&self, y_edges: &[f64], z_edges: &[f64], nodes: &mut [f64]) {
+        let nodes_y = y_edges.len();
+        let rows = nodes.chunks_exact_mut(nodes_y).zip(z_edges);
+        match &self.closed_form {
+            // A cap in a block of at most CACHED_LINES columns: what depends on one grid line
+            // only is made once per line (the same values, a third of the angles at a corner
+            // node).
+            Some((cut, own)) if nodes_y <= CACHED_LINES && cut.serves_grid_lines() => {
+                let mut columns = [None; CACHED_LINES];
+                for (column, &a) in columns.iter_mut().zip(y_edges) {
+                    *column = self.grid_line(cut, *own, 1, a);
+                }
+                for (row_nodes, &b) in rows {
+                    // Beyond the piece's z range every node is 0.
+                    if b >= self.z_range[1] {
+                        break;
+                    }
+                    let row = self.grid_line(cut, *own, 2, b);
+                    for ((node, column), &a) in row_nodes.iter_mut().zip(&columns).zip(y_edges) {
+                        *node += self.value_on_lines(a, b, cut, *own, column, &row);
+                    }
+                }
+            }
+            _ => {
+                for (row_nodes, &b) in rows {
+                    for (node, &a) in row_nodes.iter_mut().zip(y_edges) {
+                        *node += self.value(a, b);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The grid line at `at` (m) along `axis` (1: y, 2: z) for the closed form `cut` of a cap
+    /// whose own plane is at `own` (m), or `None` where no node value needs it (the line does
+    /// not cross the piece's range).
+    fn grid_line(&self, cut: &CutBall, own: f64, axis: usize, at: f64) -> Option<GridLine> {
+        let range = if axis == 1 {
+            self.y_range
+        } else {
+            self.z_range
+        };
+        let p = self.piece;
+        (at > range[0] && at < range[1])
+            .then(|| cut.grid_line(p.radius, own, axis, at - p.centre[axis]))
+    }
+
+    /// [`Self::value`] at the node (a, b) of a cap with the closed form `cut` (own plane at `own`,
+    /// m) from the grid lines through it ([`Self::grid_line`]): the same value.
+    fn value_on_lines(
+        &self,
+        a: f64,
+        b: f64,
+        cut: &CutBall,
+        own: f64,
+        column: &Option<GridLine>,
+        row: &Option<GridLine>,
+    ) -> f64 {
+        if a >= self.y_range[1] || b >= self.z_range[1] {
+            return 0.0;
+        }
+        if column.is_none() && row.is_none() {
+            return self.volume;
+        }
+        match cut.grid_node_volume(self.piece.radius, own, column.as_ref(), row.as_ref()) {
+            Some(volume) => volume.clamp(0.0, self.volume),
+            None => self.integrated(a, b, rule()),
+        }
     }
 
     /// [`Self::value`] by quadrature: each part of the slab between the integrand's kinks with

@@ -56,7 +56,15 @@ fn block_volumes(
     volumes: &mut Vec<f64>,
 ) {
     let extents = [piece.extent(1), piece.extent(2)];
-    piece_block_overlap_volumes(piece, None, extents, y_edges, z_edges, nodes, volumes);
+    piece_block_overlap_volumes(
+        std::slice::from_ref(piece),
+        None,
+        &[extents],
+        y_edges,
+        z_edges,
+        nodes,
+        volumes,
+    );
 }
 
 /// Edges of `n` cells of size `h` starting at `start`.

@@ -202,10 +202,17 @@ fn union_shares(
             SpherePiece::new(cj, rj, axis, [-rj, plane - d]),
         ];
         let cuts = &*cuts.get_or_insert_with(|| AxisCuts::new(axis));
-        for cap in caps.into_iter().flatten() {
+        // The lens of the two: its caps on either side of the plane share one block of cells.
+        let lens = match caps {
+            [Some(a), Some(b)] => [a, b],
+            [Some(a), None] | [None, Some(a)] => [a, a],
+            [None, None] => continue,
+        };
+        let lens = &lens[..caps.iter().flatten().count()];
+        for cap in lens {
             volume -= cap.volume();
-            grid.piece_shares(&cap, Some(cuts), cells, |c, v| add(c, -v));
         }
+        grid.piece_shares(lens, Some(cuts), cells, |c, v| add(c, -v));
     }
     // One entry per cell: the union's volume there, ≥ 0 (a cap lies inside its sphere, so
     // a negative sum is round-off).
