@@ -63,6 +63,9 @@ pub struct CutBall {
     pairs: [Pair; 3],
     /// Per plane: the other planes' lines in its own coordinates.
     faces: [Face; 3],
+    /// The point where the three planes meet is `Σᵢ dᵢ crossesᵢ / det` (crosses: n₁ × n₂,
+    /// n₂ × n₀, n₀ × n₁; det = n₀·(n₁ × n₂)): the crosses and 1 / det, `None` when det = 0.
+    common_point: Option<([Vec3; 3], f64)>,
     /// Whether [`Self::grid_line`] and [`Self::grid_node_volume`] serve it.
     grid_lines: bool,
 }
@@ -144,11 +147,14 @@ impl CutBall {
             face.relative = [m1[0] * m2[0] + m1[1] * m2[1], m1[0] * m2[1] - m1[1] * m2[0]];
             face.gap = atan2(face.relative[1], face.relative[0]);
         }
+        let crosses = [cross(n[1], n[2]), cross(n[2], n[0]), cross(n[0], n[1])];
+        let det = dot(n[0], crosses[0]);
         let mut ball = Self {
             normals: n,
             count,
             pairs,
             faces,
+            common_point: (det != 0.0).then(|| (crosses, 1.0 / det)),
             grid_lines: false,
         };
         ball.grid_lines = ball.grid_lines_serve();
@@ -161,6 +167,13 @@ impl CutBall {
     pub fn with_first_reversed(&self) -> Self {
         let mut reversed = self.clone();
         reversed.normals[0] = self.normals[0].map(|x| -x);
+        // n₂ × n₀ and n₀ × n₁ turn around, and so does det = n₀·(n₁ × n₂).
+        if let Some((crosses, inverse_det)) = &mut reversed.common_point {
+            for c in &mut crosses[1..] {
+                *c = c.map(|x| -x);
+            }
+            *inverse_det = -*inverse_det;
+        }
         // Pairs (0, 1) and (0, 2): the angle between the normals becomes its supplement, the
         // common line turns around.
         for pair in &mut reversed.pairs[..2] {
@@ -303,23 +316,18 @@ impl CutBall {
     /// 1 when all three planes are present and meet inside the ball, else 0; `None` within
     /// [`MARGIN`] of the sphere.
     fn triple(&self, present: [bool; 3], d: [f64; 3]) -> Option<usize> {
-        let n = &self.normals;
         if present != [true; 3] {
             return Some(0);
         }
-        let det = dot(n[0], cross(n[1], n[2]));
-        if det == 0.0 {
+        let Some((crosses, inverse_det)) = &self.common_point else {
             return Some(0);
-        }
+        };
         let p = scale(
             add(
-                add(
-                    scale(cross(n[1], n[2]), d[0]),
-                    scale(cross(n[2], n[0]), d[1]),
-                ),
-                scale(cross(n[0], n[1]), d[2]),
+                add(scale(crosses[0], d[0]), scale(crosses[1], d[1])),
+                scale(crosses[2], d[2]),
             ),
-            1.0 / det,
+            *inverse_det,
         );
         let inside = 1.0 - dot(p, p);
         if inside.abs() < MARGIN {
@@ -423,11 +431,103 @@ impl CutBall {
         y: Option<&GridLine>,
         z: Option<&GridLine>,
     ) -> Option<f64> {
-        if let (Some(line), None) | (None, Some(line)) = (y, z)
-            && let Some(volume) = line.alone
-        {
-            return Some(volume);
+        match (y, z) {
+            (Some(line), None) | (None, Some(line)) => {
+                if let Some(volume) = line.alone {
+                    return Some(volume);
+                }
+            }
+            (Some(yl), Some(zl)) => {
+                if let Some(volume) = self.corner_node_volume(radius, own, yl, zl) {
+                    return volume;
+                }
+            }
+            (None, None) => {}
         }
+        self.grid_node_in_general(radius, own, y, z)
+    }
+
+    /// [`Self::grid_node_volume`] at a node where both grid planes, and the own plane, cut the
+    /// ball (`None` otherwise): the general formula's steps in its order, with the grid planes'
+    /// directions put in (the kept tests of the lines' corners are their coordinates).
+    fn corner_node_volume(
+        &self,
+        radius: f64,
+        own: f64,
+        yl: &GridLine,
+        zl: &GridLine,
+    ) -> Option<Option<f64>> {
+        let d_own = own / radius;
+        let cuts = |dk: f64| dk > -1.0 + 1e-9 && dk < 1.0 - 1e-9;
+        if !(cuts(d_own) && cuts(yl.d) && cuts(zl.d) && radius > 0.0) {
+            return None;
+        }
+        let (d1, d2) = (yl.d, zl.d);
+        // Ends of a line kept by the grid plane through `at` along `axis`: its coordinate.
+        let kept = |line: &PairLine, axis: usize, at: f64| {
+            let mut kept = 0;
+            for corner in line.corners {
+                let margin = corner[axis] - at;
+                if margin.abs() < MARGIN {
+                    return None;
+                }
+                kept += usize::from(margin >= 0.0);
+            }
+            Some(kept)
+        };
+        let mut boundary = Boundary::default();
+        for (line, axis, at) in [(yl, 2, d2), (zl, 1, d1)] {
+            match line.corners {
+                Err(Degenerate) => return Some(None),
+                Ok(Some(corners)) => match kept(&corners, axis, at) {
+                    Some(k) => boundary.corners(k, || line.turning),
+                    None => return Some(None),
+                },
+                Ok(None) => {}
+            }
+        }
+        // The line of the grid planes: along x through (d1, d2).
+        let disc = 1.0 - (d1 * d1 + d2 * d2);
+        if disc.abs() < MARGIN {
+            return Some(None);
+        }
+        if disc > 0.0 {
+            let half = disc.sqrt();
+            let n = self.normals[0];
+            let mut ends = 0;
+            for x in [-half, half] {
+                let margin = n[0] * x + n[1] * d1 + n[2] * d2 - d_own;
+                if margin.abs() < MARGIN {
+                    return Some(None);
+                }
+                ends += usize::from(margin >= 0.0);
+            }
+            boundary.corners(ends, || atan2(half, 0.0 - d1 * d2));
+        }
+        let Some(triple) = self.triple([true; 3], [d_own, d1, d2]) else {
+            return Some(None);
+        };
+        let own_rho2 = 1.0 - d_own * d_own;
+        let on_own = [Some(yl.on_own_face), Some(zl.on_own_face)];
+        boundary.face(d_own, self.faces[0].shape(own_rho2, on_own));
+        for (j, line, d_line, d_other) in [(1, yl, d1, d2), (2, zl, d2, d1)] {
+            let across = Chord::new(line.rho2, self.faces[j].delta(1, d_other, d_line));
+            boundary.face(
+                d_line,
+                self.faces[j].shape(line.rho2, [Some(line.own_on_face), Some(across)]),
+            );
+        }
+        Some(Some(boundary.volume(triple) * radius * radius * radius))
+    }
+
+    /// [`Self::grid_node_volume`] by the general formula, for any grid planes present.
+    fn grid_node_in_general(
+        &self,
+        radius: f64,
+        own: f64,
+        y: Option<&GridLine>,
+        z: Option<&GridLine>,
+    ) -> Option<f64> {
         let mut offsets = [own, -2.0 * radius, -2.0 * radius];
         for (k, line) in [(1, y), (2, z)] {
             if let Some(l) = line {
