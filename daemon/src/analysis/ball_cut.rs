@@ -189,7 +189,8 @@ impl CutBall {
             line.normal[1] = -line.normal[1];
         }
         own.relative[1] = -own.relative[1];
-        own.gap = atan2(own.relative[1], own.relative[0]);
+        // atan2 is odd in its first argument.
+        own.gap = -own.gap;
         // The other planes' faces: the first plane's line (slot 0) keeps the other side.
         for face in &mut reversed.faces[1..] {
             let line = &mut face.lines[0];

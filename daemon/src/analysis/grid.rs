@@ -425,6 +425,28 @@ impl Grid {
                 continue;
             };
             let (ps, qs) = ([p[0] + shift, p[1]], [q[0] + shift, q[1]]);
+            let along_y = Crossings::new(ps[0], qs[0], &self.y_edges[iy0..=iy1 + 1]);
+            let along_z = Crossings::new(ps[1], qs[1], &self.z_edges[iz0..=iz1 + 1]);
+            if let (Some(cy), Some(cz)) = (along_y, along_z) {
+                // Each grid line's crossing made once: the same fractions as clipping the
+                // segment to every cell.
+                for (kz, iz) in (iz0..=iz1).enumerate() {
+                    let Some(range_z) = cz.range(kz) else {
+                        continue;
+                    };
+                    for (ky, iy) in (iy0..=iy1).enumerate() {
+                        let Some(range_y) = cy.range(ky) else {
+                            continue;
+                        };
+                        let f = clipped_fraction(range_y, range_z);
+                        if f > 0.0 {
+                            inside += f;
+                            share(self.index(iy, iz), f);
+                        }
+                    }
+                }
+                continue;
+            }
             for iz in iz0..=iz1 {
                 for iy in iy0..=iy1 {
                     let f = segment_rectangle_overlap_fraction(
@@ -444,6 +466,95 @@ impl Grid {
         }
         inside
     }
+}
+
+/// Most edges along one axis whose crossings [`Crossings`] keeps (a segment spanning more
+/// cells is clipped cell by cell, to the same fractions).
+const CROSSED_EDGES: usize = 8;
+
+/// Where a segment meets the edges of a run of cells along one axis, as Liang–Barsky clipping
+/// finds it: the parameter `(edge − start) / (end − start)` of each edge, or, for a segment
+/// parallel to the edges, where it runs.
+#[derive(Debug, Clone, Copy)]
+struct Crossings {
+    /// Parameters at the edges (forward), or the segment's constant coordinate (parallel).
+    at: [f64; CROSSED_EDGES],
+    edges: [f64; CROSSED_EDGES],
+    count: usize,
+    /// Sign of `end − start`: 1, −1 or 0 (parallel).
+    direction: i8,
+}
+
+impl Crossings {
+    /// The crossings of the segment `start → end` with `edges`, or `None` when they are more
+    /// than [`CROSSED_EDGES`] or a coordinate is beyond ±4e307 (where the clipping rescales).
+    fn new(start: f64, end: f64, edges: &[f64]) -> Option<Self> {
+        const HUGE: f64 = 4.0e307;
+        let fits = edges.len() <= CROSSED_EDGES
+            && [start, end]
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= HUGE)
+            && edges.iter().all(|v| v.is_finite() && v.abs() <= HUGE);
+        if !fits {
+            return None;
+        }
+        let d = end - start;
+        let mut crossings = Self {
+            at: [start; CROSSED_EDGES],
+            edges: [0.0; CROSSED_EDGES],
+            count: edges.len(),
+            direction: if d > 0.0 {
+                1
+            } else if d < 0.0 {
+                -1
+            } else {
+                0
+            },
+        };
+        for (k, &e) in edges.iter().enumerate() {
+            crossings.edges[k] = e;
+            if d != 0.0 {
+                crossings.at[k] = (e - start) / d;
+            }
+        }
+        Some(crossings)
+    }
+
+    /// For the cell between edges `k` and `k + 1`: the parameters where the segment enters and
+    /// leaves its slab (unbounded for a parallel segment inside it), or `None` when the cell
+    /// is empty or a parallel segment runs outside it (half-open: `lo ≤ coordinate < hi`).
+    fn range(&self, k: usize) -> Option<(f64, f64)> {
+        if k + 1 >= self.count {
+            return None;
+        }
+        let (lo, hi) = (self.edges[k], self.edges[k + 1]);
+        if hi <= lo {
+            return None;
+        }
+        match self.direction {
+            0 => {
+                let start = self.at[0];
+                (lo <= start && start < hi).then_some((f64::NEG_INFINITY, f64::INFINITY))
+            }
+            1 => Some((self.at[k], self.at[k + 1])),
+            _ => Some((self.at[k + 1], self.at[k])),
+        }
+    }
+}
+
+/// Fraction of a segment (parameter 0 → 1) inside the cell where its y and z slabs are entered
+/// and left at `(enter, exit)` each: the Liang–Barsky result.
+fn clipped_fraction(y: (f64, f64), z: (f64, f64)) -> f64 {
+    let mut t_in = 0.0_f64;
+    let mut t_out = 1.0_f64;
+    for (enter, exit) in [y, z] {
+        t_in = t_in.max(enter);
+        t_out = t_out.min(exit);
+        if t_out <= t_in {
+            return 0.0;
+        }
+    }
+    (t_out - t_in).clamp(0.0, 1.0)
 }
 
 /// Reusable buffers for [`Grid::sphere_shares`].
@@ -620,5 +731,63 @@ mod tests {
         // A segment leaving the top of the grid keeps only its inside part.
         let kept = g.segment_shares([0.05, 0.04], [0.05, 0.06], |_, _| {});
         assert!((kept - 0.5).abs() <= 1e-12);
+    }
+
+    #[test]
+    fn segment_shares_are_the_clipped_fractions_bit_for_bit() {
+        // Crossings made once per grid line against Liang–Barsky clipping cell by cell, for
+        // segments of every direction (axis-parallel and points too), periodic or not.
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut unit = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut compared = 0;
+        for periodic in [false, true] {
+            let g = spec(periodic).build().unwrap_or_else(|e| panic!("{e}"));
+            for case in 0..4000 {
+                let p = [unit() * 0.12 - 0.01, unit() * 0.07 - 0.015];
+                let mut q = [p[0] + (unit() - 0.5) * 0.05, p[1] + (unit() - 0.5) * 0.05];
+                match case % 8 {
+                    0 => q[0] = p[0],
+                    1 => q[1] = p[1],
+                    2 => q = p,
+                    // On a grid line.
+                    3 => q[0] = g.y_edges[3],
+                    _ => {}
+                }
+                let mut got = vec![0.0; g.len()];
+                g.segment_shares(p, q, |c, f| got[c] += f);
+                let mut want = vec![0.0; g.len()];
+                for shift in g.y_images(p[0].min(q[0]), p[0].max(q[0])) {
+                    for iz in 0..g.nz() {
+                        for iy in 0..g.ny() {
+                            let f = segment_rectangle_overlap_fraction(
+                                [p[0] + shift, p[1]],
+                                [q[0] + shift, q[1]],
+                                g.y_edges[iy],
+                                g.y_edges[iy + 1],
+                                g.z_edges[iz],
+                                g.z_edges[iz + 1],
+                            );
+                            if f > 0.0 {
+                                want[g.index(iy, iz)] += f;
+                            }
+                        }
+                    }
+                }
+                for (c, (a, b)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "case {case}, cell {c}: {a} vs {b}"
+                    );
+                }
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 8000);
     }
 }

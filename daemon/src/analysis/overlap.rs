@@ -151,10 +151,23 @@ pub fn sphere_block_overlap_volumes(
     let nodes_y = y_edges.len();
     nodes.clear();
     nodes.reserve(nodes_y * z_edges.len());
+    // The offsets of the y edges, made once for all the rows (as the rows' are).
+    let mut offsets = [0.0; HOISTED_EDGES];
+    let hoisted = nodes_y <= HOISTED_EDGES;
+    if hoisted {
+        for (a, &y) in offsets.iter_mut().zip(y_edges) {
+            *a = clamp_unit((y - centre_y) / radius);
+        }
+    }
     for &z in z_edges {
         let b = clamp_unit((z - centre_z) / radius);
-        for &y in y_edges {
-            nodes.push(quadrant(clamp_unit((y - centre_y) / radius), b));
+        for (k, &y) in y_edges.iter().enumerate() {
+            let a = if hoisted {
+                offsets[k]
+            } else {
+                clamp_unit((y - centre_y) / radius)
+            };
+            nodes.push(quadrant(a, b));
         }
     }
     let r3 = radius * radius * radius;
@@ -169,6 +182,10 @@ pub fn sphere_block_overlap_volumes(
         }
     }
 }
+
+/// Most y edges of a sphere's block whose offsets [`sphere_block_overlap_volumes`] makes once
+/// (a sphere spans a few cells; a wider block makes them node by node, to the same values).
+const HOISTED_EDGES: usize = 16;
 
 /// Fraction (dimensionless, in `[0, 1]`) of the segment from `p` to `q` that lies
 /// inside the rectangle `y ∈ [y0, y1)`, `z ∈ [z0, z1)`; points are `[y, z]` in

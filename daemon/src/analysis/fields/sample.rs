@@ -525,7 +525,12 @@ impl CoarseGrainer {
                         let inside = grid.segment_shares(leg.from, leg.to, |cell, f| {
                             shares.push((cell as u32, f));
                         });
-                        let l = (leg.to[0] - leg.from[0]).hypot(leg.to[1] - leg.from[1]);
+                        // Grain-sized legs cannot overflow the squares; hypot only if they do.
+                        let (dy, dz) = (leg.to[0] - leg.from[0], leg.to[1] - leg.from[1]);
+                        let l = match (dy * dy + dz * dz).sqrt() {
+                            l if l.is_finite() => l,
+                            _ => dy.hypot(dz),
+                        };
                         length += l;
                         length_in_grid += inside * l;
                         run.ends.push((tensors.len(), run.shares.len()));
