@@ -115,15 +115,16 @@ impl CutBall {
         for (k, (i, j)) in PAIRS.into_iter().enumerate() {
             let cos = dot(n[i], n[j]);
             let sin2 = 1.0 - cos * cos;
+            let sin = sin2.max(0.0).sqrt();
             let direction = if sin2 > 0.0 {
-                scale(cross(n[i], n[j]), 1.0 / sin2.sqrt())
+                scale(cross(n[i], n[j]), 1.0 / sin)
             } else {
                 [0.0; 3]
             };
             pairs[k] = Pair {
                 cos,
                 sin2,
-                sin: sin2.max(0.0).sqrt(),
+                sin,
                 direction,
             };
         }

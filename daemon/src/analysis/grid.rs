@@ -130,11 +130,13 @@ impl GridSpec {
                 format!("a size giving at most {MAX_CELLS} cells (this gives {cells})"),
             ));
         }
+        let cells_per_length = [cells_per_length(&y_edges), cells_per_length(&z_edges)];
         Ok(Grid {
             x_length: self.x_length,
             y_edges,
             z_edges,
             y_periodic: self.y_periodic,
+            cells_per_length,
         })
     }
 }
@@ -184,6 +186,11 @@ pub struct Grid {
     pub z_edges: Vec<f64>,
     /// Whether y wraps around (period `y_edges[ny] − y_edges[0]`).
     pub y_periodic: bool,
+    /// Cells per metre along y and z on average, made with the edges: the first guess of
+    /// which cell holds a coordinate (settled against the edges themselves, so edges changed
+    /// later cost only time).
+    #[serde(skip)]
+    cells_per_length: [f64; 2],
 }
 
 /// Most sphere pieces that [`Grid::piece_shares`] shares out in one block of cells: the two
@@ -376,12 +383,21 @@ impl Grid {
         mut block: impl FnMut(f64, &[f64], &[f64], &mut Vec<f64>, &mut Vec<f64>),
     ) -> f64 {
         let mut inside = 0.0;
-        let Some((iz0, iz1)) = span(&self.z_edges, z_extent[0], z_extent[1]) else {
+        let Some((iz0, iz1)) = span(
+            &self.z_edges,
+            self.cells_per_length[1],
+            z_extent[0],
+            z_extent[1],
+        ) else {
             return inside;
         };
         for shift in self.y_images(y_extent[0], y_extent[1]) {
-            let Some((iy0, iy1)) = span(&self.y_edges, y_extent[0] + shift, y_extent[1] + shift)
-            else {
+            let Some((iy0, iy1)) = span(
+                &self.y_edges,
+                self.cells_per_length[0],
+                y_extent[0] + shift,
+                y_extent[1] + shift,
+            ) else {
                 continue;
             };
             let GridScratch { nodes, volumes } = scratch;
@@ -416,12 +432,17 @@ impl Grid {
     ) -> f64 {
         let mut inside = 0.0;
         let (zlo, zhi) = (p[1].min(q[1]), p[1].max(q[1]));
-        let Some((iz0, iz1)) = span(&self.z_edges, zlo, zhi) else {
+        let Some((iz0, iz1)) = span(&self.z_edges, self.cells_per_length[1], zlo, zhi) else {
             return inside;
         };
         let (ylo, yhi) = (p[0].min(q[0]), p[0].max(q[0]));
         for shift in self.y_images(ylo, yhi) {
-            let Some((iy0, iy1)) = span(&self.y_edges, ylo + shift, yhi + shift) else {
+            let Some((iy0, iy1)) = span(
+                &self.y_edges,
+                self.cells_per_length[0],
+                ylo + shift,
+                yhi + shift,
+            ) else {
                 continue;
             };
             let (ps, qs) = ([p[0] + shift, p[1]], [q[0] + shift, q[1]]);
@@ -603,16 +624,15 @@ fn slot_scaled(e: &[f64], v: f64, per_length: f64) -> Option<usize> {
     Some(k)
 }
 
-/// First and last cell (inclusive) of edges `e` meeting the closed interval `[lo, hi]`, or
-/// `None` when it misses the grid. Cells touching the interval only at an edge may be included;
-/// they receive zero shares.
-fn span(e: &[f64], lo: f64, hi: f64) -> Option<(usize, usize)> {
+/// First and last cell (inclusive) of edges `e` (with their [`cells_per_length`]) meeting the
+/// closed interval `[lo, hi]`, or `None` when it misses the grid. Cells touching the interval
+/// only at an edge may be included; they receive zero shares.
+fn span(e: &[f64], per_length: f64, lo: f64, hi: f64) -> Option<(usize, usize)> {
     let n = e.len() - 1;
     let meets = hi >= e[0] && lo <= e[n] && lo <= hi;
     if !meets {
         return None;
     }
-    let per_length = cells_per_length(e);
     let first = slot_scaled(e, lo.max(e[0]), per_length).unwrap_or(0);
     let last = slot_scaled(e, hi, per_length).unwrap_or(n - 1);
     Some((first, last.max(first)))
