@@ -8,7 +8,7 @@
 //! sphere or segment that sticks out of one side is wrapped onto the other side.
 
 use super::overlap::{segment_rectangle_overlap_fraction, sphere_block_overlap_volumes};
-use super::piece::{AxisCuts, SpherePiece, piece_block_overlap_volumes};
+use super::piece::{AxisCuts, SpherePiece, subsphere_block_overlap_volumes};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 use std::fmt;
@@ -193,9 +193,9 @@ pub struct Grid {
     cells_per_length: [f64; 2],
 }
 
-/// Most sphere pieces that [`Grid::piece_shares`] shares out in one block of cells: the two
-/// caps of a lens.
-pub const PIECES_PER_BLOCK: usize = 2;
+/// Most caps a subsphere of a multisphere union gives up ([`Grid::subsphere_shares`]): one to
+/// each neighbour along the body's axis.
+pub const CAPS_PER_SUBSPHERE: usize = 2;
 
 /// Largest number of cells along one axis that one sphere or one segment is expected to touch
 /// in the scratch buffers; more is handled, only with a reallocation.
@@ -317,58 +317,50 @@ impl Grid {
         })
     }
 
-    /// As [`Grid::sphere_shares`] for pieces of spheres cut to slabs, taken together (a
-    /// subsphere's part of a multisphere union, a cap it gives up, or the two caps of a lens,
-    /// which share one block of cells): the shares are their volume inside the cells to 1e-12
-    /// of the spheres' volume and sum to their volume inside the grid to round-off. `cuts`,
-    /// when given, is the closed form prepared for the pieces' axis (caps of a body). At most
-    /// [`PIECES_PER_BLOCK`] pieces share a block; more are shared out in turn.
-    pub fn piece_shares(
+    /// As [`Grid::sphere_shares`] for a subsphere's part of a multisphere union: the sphere of
+    /// `radius` m at (y, z) less `caps`, the caps beyond its radical planes (at most
+    /// [`CAPS_PER_SUBSPHERE`]; more are ignored), in one block of cells. The shares are the
+    /// part's volume inside the cells to 1e-12 of the sphere's volume and sum to its volume
+    /// inside the grid to round-off. `cuts`, when given, is the closed form prepared for the
+    /// caps' axis (see [`AxisCuts`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn subsphere_shares(
         &self,
-        pieces: &[SpherePiece],
+        radius: f64,
+        centre_y: f64,
+        centre_z: f64,
+        caps: &[SpherePiece],
         cuts: Option<&AxisCuts>,
         scratch: &mut GridScratch,
-        mut share: impl FnMut(usize, f64),
+        share: impl FnMut(usize, f64),
     ) -> f64 {
-        let mut inside = 0.0;
-        for group in pieces.chunks(PIECES_PER_BLOCK) {
-            let mut extents = [[[0.0; 2]; 2]; PIECES_PER_BLOCK];
-            let (mut y, mut z) = (
-                [f64::INFINITY, f64::NEG_INFINITY],
-                [f64::INFINITY, f64::NEG_INFINITY],
-            );
-            for (piece, e) in group.iter().zip(&mut extents) {
-                *e = [piece.extent(1), piece.extent(2)];
-                y = [y[0].min(e[0][0]), y[1].max(e[0][1])];
-                z = [z[0].min(e[1][0]), z[1].max(e[1][1])];
-            }
-            let count = group.len();
-            inside += self.block_shares(
-                y,
-                z,
-                scratch,
-                &mut share,
-                |shift, ys, zs, nodes, volumes| {
-                    let mut moved = [group[0]; PIECES_PER_BLOCK];
-                    let mut moved_extents = extents;
-                    for ((m, piece), e) in moved.iter_mut().zip(group).zip(&mut moved_extents) {
-                        *m = *piece;
-                        m.centre[1] += shift;
-                        e[0] = [e[0][0] + shift, e[0][1] + shift];
-                    }
-                    piece_block_overlap_volumes(
-                        &moved[..count],
-                        cuts,
-                        &moved_extents[..count],
-                        ys,
-                        zs,
-                        nodes,
-                        volumes,
-                    )
-                },
-            );
+        if !(radius > 0.0 && centre_y.is_finite() && centre_z.is_finite()) {
+            return 0.0;
         }
-        inside
+        let caps = &caps[..caps.len().min(CAPS_PER_SUBSPHERE)];
+        let mut placed = [(SpherePiece::default(), [[0.0; 2]; 2]); CAPS_PER_SUBSPHERE];
+        for (slot, cap) in placed.iter_mut().zip(caps) {
+            *slot = (*cap, [cap.extent(1), cap.extent(2)]);
+        }
+        let y = [centre_y - radius, centre_y + radius];
+        let z = [centre_z - radius, centre_z + radius];
+        self.block_shares(y, z, scratch, share, |shift, ys, zs, nodes, volumes| {
+            let mut moved = placed;
+            for (cap, extents) in &mut moved {
+                cap.centre[1] += shift;
+                extents[0] = [extents[0][0] + shift, extents[0][1] + shift];
+            }
+            subsphere_block_overlap_volumes(
+                radius,
+                [centre_y + shift, centre_z],
+                &moved[..caps.len()],
+                cuts,
+                ys,
+                zs,
+                nodes,
+                volumes,
+            )
+        })
     }
 
     /// Shares of a solid occupying `y_extent` × `z_extent` (m): `block(y shift, y edges, z

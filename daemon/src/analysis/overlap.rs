@@ -138,6 +138,37 @@ pub fn sphere_block_overlap_volumes(
     let cells_z = z_edges.len().saturating_sub(1);
     volumes.clear();
     volumes.resize(cells_y * cells_z, 0.0);
+    if volumes.is_empty()
+        || !unit_sphere_node_values(radius, centre_y, centre_z, y_edges, z_edges, nodes)
+    {
+        return;
+    }
+    let nodes_y = y_edges.len();
+    let r3 = radius * radius * radius;
+    for j in 0..cells_z {
+        for i in 0..cells_y {
+            let k = j * nodes_y + i;
+            let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
+            let v = v.clamp(0.0, UNIT_SPHERE_VOLUME);
+            if v > 0.0 {
+                volumes[j * cells_y + i] = v * r3;
+            }
+        }
+    }
+}
+
+/// The node values of [`sphere_block_overlap_volumes`] for the unit sphere (volumes in radii³,
+/// the quadrant volumes `Q` of the module documentation) at every crossing of `y_edges` and
+/// `z_edges` (row by row in z), written to `nodes`; false (and `nodes` untouched) for input
+/// that function gives zeros for.
+pub(crate) fn unit_sphere_node_values(
+    radius: f64,
+    centre_y: f64,
+    centre_z: f64,
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+) -> bool {
     let ordered = |e: &[f64]| e.iter().all(|v| v.is_finite()) && e.windows(2).all(|w| w[0] <= w[1]);
     let valid = radius.is_finite()
         && radius > 0.0
@@ -145,8 +176,8 @@ pub fn sphere_block_overlap_volumes(
         && centre_z.is_finite()
         && ordered(y_edges)
         && ordered(z_edges);
-    if !valid || volumes.is_empty() {
-        return;
+    if !valid {
+        return false;
     }
     let nodes_y = y_edges.len();
     nodes.clear();
@@ -170,17 +201,7 @@ pub fn sphere_block_overlap_volumes(
             nodes.push(quadrant(a, b));
         }
     }
-    let r3 = radius * radius * radius;
-    for j in 0..cells_z {
-        for i in 0..cells_y {
-            let k = j * nodes_y + i;
-            let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
-            let v = v.clamp(0.0, UNIT_SPHERE_VOLUME);
-            if v > 0.0 {
-                volumes[j * cells_y + i] = v * r3;
-            }
-        }
-    }
+    true
 }
 
 /// Most y edges of a sphere's block whose offsets [`sphere_block_overlap_volumes`] makes once

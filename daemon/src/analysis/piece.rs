@@ -23,6 +23,7 @@
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
 use super::ball_cut::{CutBall, GridLine};
+use super::overlap::unit_sphere_node_values;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -38,7 +39,7 @@ const POINTS: usize = 12;
 
 /// A sphere cut to a slab along an axis: what one subsphere contributes to a union, or a cap
 /// it has to give up.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SpherePiece {
     /// Centre of the sphere, m.
     pub centre: [f64; 3],
@@ -198,15 +199,61 @@ pub fn piece_block_overlap_volumes(
     for (piece, &extents) in pieces.iter().zip(extents) {
         let quadrant = Quadrants::new(piece, cuts.and_then(|c| c.for_piece(piece)), extents);
         whole += quadrant.volume;
-        quadrant.add_node_values(y_edges, z_edges, nodes);
+        quadrant.add_node_values(y_edges, z_edges, 1.0, nodes);
     }
-    for j in 0..cells_z {
-        for i in 0..cells_y {
+    cell_volumes(nodes, nodes_y, whole, volumes);
+}
+
+/// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of a subsphere's part of a
+/// multisphere union inside every cell of a block, laid out as for
+/// [`piece_block_overlap_volumes`]: its sphere of `radius` (m) centred at `centre` (y, z; m)
+/// less the `caps` it gives up beyond its radical planes (each with its y and z extents,
+/// [`SpherePiece::extent`], m). The sphere's node values are closed form
+/// ([`unit_sphere_node_values`]) and the caps' are taken off them node by node, so the sphere
+/// and its caps cost one block of cells; the block's volumes sum to the part's volume inside
+/// it to round-off. `cuts` is the closed form prepared for the caps' axis (else it is made
+/// here); edges must be finite and non-decreasing, else every volume is 0.
+#[allow(clippy::too_many_arguments)]
+pub fn subsphere_block_overlap_volumes(
+    radius: f64,
+    centre: [f64; 2],
+    caps: &[(SpherePiece, [[f64; 2]; 2])],
+    cuts: Option<&AxisCuts>,
+    y_edges: &[f64],
+    z_edges: &[f64],
+    nodes: &mut Vec<f64>,
+    volumes: &mut Vec<f64>,
+) {
+    let cells = y_edges.len().saturating_sub(1) * z_edges.len().saturating_sub(1);
+    volumes.clear();
+    volumes.resize(cells, 0.0);
+    if cells == 0 || !unit_sphere_node_values(radius, centre[0], centre[1], y_edges, z_edges, nodes)
+    {
+        return;
+    }
+    let r3 = radius * radius * radius;
+    nodes.iter_mut().for_each(|v| *v *= r3);
+    let mut whole = full_slices(radius, -radius, radius);
+    for (cap, extents) in caps {
+        let quadrant = Quadrants::new(cap, cuts.and_then(|c| c.for_piece(cap)), *extents);
+        whole -= quadrant.volume;
+        quadrant.add_node_values(y_edges, z_edges, -1.0, nodes);
+    }
+    cell_volumes(nodes, y_edges.len(), whole.max(0.0), volumes);
+}
+
+/// Cell volumes (m³) of a block from its node values (m³, `nodes_y` to a row) by
+/// inclusion–exclusion, each clamped to `[0, whole]`, written to `volumes` (sized to the
+/// cells, zeros left where nothing is).
+fn cell_volumes(nodes: &[f64], nodes_y: usize, whole: f64, volumes: &mut [f64]) {
+    let cells_y = nodes_y - 1;
+    for (j, row) in volumes.chunks_exact_mut(cells_y).enumerate() {
+        for (i, volume) in row.iter_mut().enumerate() {
             let k = j * nodes_y + i;
             let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
             let v = v.clamp(0.0, whole);
             if v > 0.0 {
-                volumes[j * cells_y + i] = v;
+                *volume = v;
             }
         }
     }
@@ -343,9 +390,9 @@ impl<'a> Quadrants<'a> {
         self.integrated(a, b, rule())
     }
 
-    /// Adds the node values at every crossing of `y_edges` and `z_edges` to `nodes` (row by
-    /// row in z, as many as there are crossings).
-    fn add_node_values(&self, y_edges: &[f64], z_edges: &[f64], nodes: &mut [f64]) {
+    /// Adds `sign` (±1) times the node values at every crossing of `y_edges` and `z_edges` to
+    /// `nodes` (row by row in z, as many as there are crossings).
+    fn add_node_values(&self, y_edges: &[f64], z_edges: &[f64], sign: f64, nodes: &mut [f64]) {
         let nodes_y = y_edges.len();
         let rows = nodes.chunks_exact_mut(nodes_y).zip(z_edges);
         match &self.closed_form {
@@ -364,14 +411,14 @@ impl<'a> Quadrants<'a> {
                     }
                     let row = self.grid_line(cut, *own, 2, b);
                     for ((node, column), &a) in row_nodes.iter_mut().zip(&columns).zip(y_edges) {
-                        *node += self.value_on_lines(a, b, cut, *own, column, &row);
+                        *node += sign * self.value_on_lines(a, b, cut, *own, column, &row);
                     }
                 }
             }
             _ => {
                 for (row_nodes, &b) in rows {
                     for (node, &a) in row_nodes.iter_mut().zip(y_edges) {
-                        *node += self.value(a, b);
+                        *node += sign * self.value(a, b);
                     }
                 }
             }

@@ -3,7 +3,7 @@
 //! whose results are added in a fixed order.
 
 use super::{CoarseGrainer, SYMMETRIC};
-use crate::analysis::grid::GridScratch;
+use crate::analysis::grid::{CAPS_PER_SUBSPHERE, GridScratch};
 use crate::analysis::orientation::alignment_angle;
 use crate::analysis::piece::{AxisCuts, SpherePiece};
 use crate::math::{Vec3, add, sub};
@@ -155,9 +155,10 @@ pub(super) struct UnionScratch {
 /// Appends to `shares` the exact volumes (m³) of the union of the subspheres `members` inside
 /// the grid's cells, one entry per cell, and returns the union's volume (m³). The subspheres of
 /// a body lie on a line in order; the union is each sphere minus the caps beyond the radical
-/// planes with its neighbours (the midplanes for equal radii), so it is `Σ spheres − Σ caps`:
-/// spheres in closed form, caps by [`Grid::piece_shares`]. Touching or separate neighbours
-/// give no caps. A cell's entry adds the pieces' shares there in the order they are made.
+/// planes with its neighbours (the midplanes for equal radii), so it is the sum of each
+/// sphere's part, the sphere in closed form less its caps ([`Grid::subsphere_shares`]).
+/// Touching or separate neighbours give no caps. A cell's entry adds the parts' shares there in
+/// the order of the subspheres.
 fn union_shares(
     grid: &crate::analysis::grid::Grid,
     state: &SphereState,
@@ -178,41 +179,40 @@ fn union_shares(
         k => shares[k as usize].1 += v,
     };
     let mut volume = 0.0;
-    for i in members.clone() {
-        let (p, r) = (state.position[i], state.radius[i]);
-        volume += sphere_volume(r);
-        grid.sphere_shares(r, p[1], p[2], cells, &mut add);
-    }
     // The closed form's preparation for the caps, made once per body (all lie along its axis).
     let mut cuts: Option<AxisCuts> = None;
-    for k in members.start..members.end.saturating_sub(1) {
-        let (ci, cj) = (state.position[k], state.position[k + 1]);
-        let (ri, rj) = (state.radius[k], state.radius[k + 1]);
-        let gap = sub(cj, ci);
-        let d = (gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]).sqrt();
-        // Touching neighbours (to round-off of their distance) share no volume.
-        if !(d > 0.0 && d < (ri + rj) * (1.0 - 1e-12)) {
-            continue;
+    // The cap the next sphere gives up to this one (from their radical plane).
+    let mut from_previous: Option<SpherePiece> = None;
+    for i in members.clone() {
+        let (p, r) = (state.position[i], state.radius[i]);
+        let mut caps = [SpherePiece::default(); CAPS_PER_SUBSPHERE];
+        let mut count = 0;
+        if let Some(cap) = from_previous.take() {
+            caps[0] = cap;
+            count = 1;
         }
-        let axis = gap.map(|g| g / d);
-        // Radical plane, measured from sphere k along the axis.
-        let plane = (d * d + ri * ri - rj * rj) / (2.0 * d);
-        let caps = [
-            SpherePiece::new(ci, ri, axis, [plane, ri]),
-            SpherePiece::new(cj, rj, axis, [-rj, plane - d]),
-        ];
-        let cuts = &*cuts.get_or_insert_with(|| AxisCuts::new(axis));
-        // The lens of the two: its caps on either side of the plane share one block of cells.
-        let lens = match caps {
-            [Some(a), Some(b)] => [a, b],
-            [Some(a), None] | [None, Some(a)] => [a, a],
-            [None, None] => continue,
-        };
-        let lens = &lens[..caps.iter().flatten().count()];
-        for cap in lens {
-            volume -= cap.volume();
+        if i + 1 < members.end
+            && let Some((axis, plane)) = radical_plane(state, i)
+        {
+            let (cj, rj) = (state.position[i + 1], state.radius[i + 1]);
+            let d = distance(p, cj);
+            from_previous = SpherePiece::new(cj, rj, axis, [-rj, plane - d]);
+            if let Some(cap) = SpherePiece::new(p, r, axis, [plane, r]) {
+                caps[count] = cap;
+                count += 1;
+            }
+            cuts.get_or_insert_with(|| AxisCuts::new(axis));
         }
-        grid.piece_shares(lens, Some(cuts), cells, |c, v| add(c, -v));
+        volume += sphere_volume(r) - caps[..count].iter().map(|c| c.volume()).sum::<f64>();
+        grid.subsphere_shares(
+            r,
+            p[1],
+            p[2],
+            &caps[..count],
+            cuts.as_ref(),
+            cells,
+            &mut add,
+        );
     }
     // One entry per cell: the union's volume there, ≥ 0 (a cap lies inside its sphere, so
     // a negative sum is round-off).
@@ -227,6 +227,26 @@ fn union_shares(
     }
     shares.truncate(kept);
     volume
+}
+
+/// Distance between two points, m.
+fn distance(a: Vec3, b: Vec3) -> f64 {
+    let gap = sub(b, a);
+    (gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]).sqrt()
+}
+
+/// The radical plane of subspheres `k` and `k + 1` when they overlap: the unit axis from `k`
+/// to `k + 1` and the plane's offset from `k` along it, m (the midplane for equal radii).
+/// Touching neighbours (to round-off of their distance) share no volume: `None`.
+fn radical_plane(state: &SphereState, k: usize) -> Option<(Vec3, f64)> {
+    let (ci, cj) = (state.position[k], state.position[k + 1]);
+    let (ri, rj) = (state.radius[k], state.radius[k + 1]);
+    let d = distance(ci, cj);
+    if !(d > 0.0 && d < (ri + rj) * (1.0 - 1e-12)) {
+        return None;
+    }
+    let gap = sub(cj, ci);
+    Some((gap.map(|g| g / d), (d * d + ri * ri - rj * rj) / (2.0 * d)))
 }
 
 impl ShareRun {
