@@ -77,6 +77,8 @@ struct Pair {
     cos: f64,
     /// `1 − cos²`; 0 for parallel planes.
     sin2: f64,
+    /// `1 / sin2` (0 for parallel planes): the line's offsets take a product, not a division.
+    inverse_sin2: f64,
     /// `√sin2`, the sine of that angle.
     sin: f64,
     /// Unit direction of the common line (zero for parallel planes).
@@ -91,6 +93,8 @@ struct Line {
     cos: f64,
     /// Length of the other normal's projection on the plane (0: parallel planes).
     amplitude: f64,
+    /// `1 / amplitude` (0 for parallel planes).
+    inverse_amplitude: f64,
     /// Unit in-plane normal of the line.
     normal: [f64; 2],
 }
@@ -124,6 +128,7 @@ impl CutBall {
             pairs[k] = Pair {
                 cos,
                 sin2,
+                inverse_sin2: if sin2 > 0.0 { 1.0 / sin2 } else { 0.0 },
                 sin,
                 direction,
             };
@@ -137,6 +142,11 @@ impl CutBall {
                 face.lines[slot] = Line {
                     cos: dot(n[i], n[j]),
                     amplitude,
+                    inverse_amplitude: if amplitude > 0.0 {
+                        1.0 / amplitude
+                    } else {
+                        0.0
+                    },
                     normal: if amplitude > 0.0 {
                         [along[0] / amplitude, along[1] / amplitude]
                     } else {
@@ -235,11 +245,18 @@ impl CutBall {
             return Some(4.0 * PI / 3.0);
         }
         let mut boundary = Boundary::default();
+        // Half the length of each pair's line inside the ball, which is also half the chord it
+        // makes on both planes' discs (0 where it misses; `None` for parallel planes).
+        let mut halves = [None; 3];
         for (k, (i, j)) in PAIRS.into_iter().enumerate() {
             if !(present[i] && present[j]) {
                 continue;
             }
-            if let Some(line) = self.pair_line(k, d).ok()? {
+            let line = self.pair_line(k, d).ok()?;
+            if self.pairs[k].sin2 > 0.0 {
+                halves[k] = Some(line.map_or(0.0, |l| l.half));
+            }
+            if let Some(line) = line {
                 let kept = self.kept_ends(&line, 3 - i - j, present, d)?;
                 boundary.corners(kept, || line.angle());
             }
@@ -251,7 +268,13 @@ impl CutBall {
             }
             let rho2 = 1.0 - d[j] * d[j];
             if let Some(cutting) = self.face_lines(j, present, d) {
-                let chords = cutting.map(|delta| delta.map(|delta| Chord::new(rho2, delta)));
+                let mut chords = [None; 2];
+                for ((chord, delta), i) in chords.iter_mut().zip(cutting).zip(others(j)) {
+                    *chord = delta.map(|delta| match halves[pair_index(i, j)] {
+                        Some(half) => Chord::on_line(delta, half),
+                        None => Chord::new(rho2, delta),
+                    });
+                }
                 boundary.face(d[j], self.faces[j].shape(rho2, chords));
             }
         }
@@ -269,8 +292,8 @@ impl CutBall {
             return Ok(None);
         }
         // The line: p0 + t u, p0 in the span of the normals.
-        let a = (d[i] - pair.cos * d[j]) / pair.sin2;
-        let b = (d[j] - pair.cos * d[i]) / pair.sin2;
+        let a = (d[i] - pair.cos * d[j]) * pair.inverse_sin2;
+        let b = (d[j] - pair.cos * d[i]) * pair.inverse_sin2;
         let p0 = add(scale(n[i], a), scale(n[j], b));
         let disc = 1.0 - dot(p0, p0);
         if disc.abs() < MARGIN {
@@ -281,6 +304,7 @@ impl CutBall {
         }
         let half = disc.sqrt();
         Ok(Some(PairLine {
+            half,
             corners: [
                 add(p0, scale(pair.direction, -half)),
                 add(p0, scale(pair.direction, half)),
@@ -367,6 +391,8 @@ struct Degenerate;
 /// `atan2` arguments.
 #[derive(Debug, Clone, Copy)]
 struct PairLine {
+    /// Half its length inside the unit ball.
+    half: f64,
     corners: [Vec3; 2],
     turning: [f64; 2],
 }
@@ -428,7 +454,7 @@ impl Face {
     /// `d_other`) on this face's plane (unit offset `d_own`).
     fn delta(&self, slot: usize, d_other: f64, d_own: f64) -> f64 {
         let line = &self.lines[slot];
-        (d_other - line.cos * d_own) / line.amplitude
+        (d_other - line.cos * d_own) * line.inverse_amplitude
     }
 
     /// Angle of the circle (rad) and area of the disc of radius² `rho2` kept by the lines of
@@ -444,6 +470,11 @@ impl Face {
 
 /// The pairs of three planes, in the order of [`CutBall::pairs`].
 const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+
+/// The index in [`PAIRS`] of the pair of planes `i` and `j` (different).
+fn pair_index(i: usize, j: usize) -> usize {
+    i + j - 1
+}
 
 /// The two planes other than `j`, in index order.
 fn others(j: usize) -> [usize; 2] {
@@ -468,7 +499,14 @@ struct Chord {
 impl Chord {
     fn new(rho2: f64, delta: f64) -> Self {
         let q = rho2 - delta * delta;
-        if q <= 0.0 {
+        Self::on_line(delta, if q > 0.0 { q.sqrt() } else { 0.0 })
+    }
+
+    /// The chord at `delta` whose half-length `half` is already known (from the line where the
+    /// two planes meet, [`PairLine`]; 0 when the line misses the disc): the same as
+    /// [`Self::new`] without its square root.
+    fn on_line(delta: f64, half: f64) -> Self {
+        if half <= 0.0 {
             let angle = if delta < 0.0 { PI } else { 0.0 };
             return Self {
                 delta,
@@ -476,7 +514,6 @@ impl Chord {
                 angle,
             };
         }
-        let half = q.sqrt();
         Self {
             delta,
             half,

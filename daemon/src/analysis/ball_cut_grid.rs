@@ -45,8 +45,13 @@ impl CutBall {
             Ok(Some(line)) => (Ok(Some(line)), line.angle()),
             other => (other, 0.0),
         };
-        let on_own_face = Chord::new(own_rho2, self.faces[0].delta(axis - 1, d_line, d_own));
-        let own_on_face = Chord::new(rho2, self.faces[axis].delta(0, d_own, d_line));
+        // The line's half-length inside the ball is half the chord on either disc.
+        let chord = |rho2: f64, delta: f64| match corners {
+            Ok(line) => Chord::on_line(delta, line.map_or(0.0, |l| l.half)),
+            Err(Degenerate) => Chord::new(rho2, delta),
+        };
+        let on_own_face = chord(own_rho2, self.faces[0].delta(axis - 1, d_line, d_own));
+        let own_on_face = chord(rho2, self.faces[axis].delta(0, d_own, d_line));
         // The node where this is the only grid plane that cuts: both ends of the line bound Ω
         // and each face is cut by one line (the general formula's steps, in its order).
         let cuts = |dk: f64| dk > -1.0 + 1e-9 && dk < 1.0 - 1e-9;
@@ -145,8 +150,9 @@ impl CutBall {
         if disc.abs() < MARGIN {
             return Some(None);
         }
+        // Half the line's length inside the ball, and of the chord it makes on both grid discs.
+        let half = if disc > 0.0 { disc.sqrt() } else { 0.0 };
         if disc > 0.0 {
-            let half = disc.sqrt();
             let n = self.normals[0];
             let mut ends = 0;
             for x in [-half, half] {
@@ -165,7 +171,7 @@ impl CutBall {
         let on_own = [Some(yl.on_own_face), Some(zl.on_own_face)];
         boundary.face(d_own, self.faces[0].shape(own_rho2, on_own));
         for (j, line, d_line, d_other) in [(1, yl, d1, d2), (2, zl, d2, d1)] {
-            let across = Chord::new(line.rho2, self.faces[j].delta(1, d_other, d_line));
+            let across = Chord::on_line(self.faces[j].delta(1, d_other, d_line), half);
             boundary.face(
                 d_line,
                 self.faces[j].shape(line.rho2, [Some(line.own_on_face), Some(across)]),
@@ -212,10 +218,13 @@ impl CutBall {
                 boundary.corners(kept, || line.turning);
             }
         }
+        // Half the grid planes' line inside the ball (and of its chords on their discs).
+        let mut across_half = 0.0;
         if present[1]
             && present[2]
             && let Some(line) = self.pair_line(2, d).ok()?
         {
+            across_half = line.half;
             let kept = self.kept_ends(&line, 0, present, d)?;
             boundary.corners(kept, || line.angle());
         }
@@ -231,7 +240,7 @@ impl CutBall {
                 continue;
             }
             let across = present[other]
-                .then(|| Chord::new(line.rho2, self.faces[j].delta(1, d[other], d[j])));
+                .then(|| Chord::on_line(self.faces[j].delta(1, d[other], d[j]), across_half));
             boundary.face(
                 d[j],
                 self.faces[j].shape(line.rho2, [Some(line.own_on_face), across]),
