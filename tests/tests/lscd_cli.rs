@@ -151,6 +151,17 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
         (&["bench", "--settle", "-1"][..], "--settle = -1"),
         (&["bench", "--particles", "0"][..], "--particles = 0"),
         (&["bench", "--preset", "nope"][..], "--preset = nope"),
+        (
+            &[
+                "verify",
+                "time-step-policy",
+                "--averaging",
+                "1",
+                "--batch-duration",
+                "0.8",
+            ][..],
+            "--batch-duration = 0.8",
+        ),
     ] {
         let o = lscd(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));

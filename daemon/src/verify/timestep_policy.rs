@@ -1,7 +1,9 @@
 //! Is the shear phase's time step safe? (`lscd verify time-step-policy`): the same settled bed
 //! of a sheared cell run on with the filling's step and with the step `dt = "auto"` chooses when
 //! the walls start; the band averages of φ, μ and θx of the two runs are compared with their
-//! batch-means standard errors.
+//! batch-means standard errors. A control run with the filling's step made longer by one part
+//! in 1e9 (the same physics to 1e-9, a different trajectory) shows how far the chaos of the
+//! trajectory alone moves the averages in those units.
 
 use super::statistics::{HEADLINES, shear_and_average};
 use crate::scene::{BuildOptions, build};
@@ -15,6 +17,10 @@ pub const COMPARED: [&str; 3] = [
     "friction_coefficient_band",
     "theta_x_band",
 ];
+
+/// How much longer the control run's step is than the filling's (relative): far too little to
+/// change the physics, enough to give another trajectory of the chaotic flow.
+pub const CONTROL_STRETCH: f64 = 1e-9;
 
 /// How the comparison is made.
 #[derive(Debug, Clone)]
@@ -41,10 +47,15 @@ pub struct PolicyRow {
     pub filling_step: [f64; 2],
     /// Value and standard error with the shear phase's step.
     pub shear_step: [f64; 2],
+    /// Value and standard error of the control (the filling's step × (1 + 1e-9)).
+    pub control: [f64; 2],
     /// |difference| / standard error of the difference (√(SE₁² + SE₂²)).
     pub change_in_standard_errors: f64,
     /// |difference| / standard error of the run with the filling's step.
     pub change_in_filling_standard_errors: f64,
+    /// The control's |difference| from the filling's step / its standard error of the
+    /// difference: how far chaos alone moves the average.
+    pub control_change_in_standard_errors: f64,
 }
 
 /// The report.
@@ -58,10 +69,10 @@ pub struct PolicyReport {
     pub shear_dt: f64,
     /// Impact speed the shear step was chosen for, m/s.
     pub shear_impact_speed: f64,
-    /// Wall seconds of the shear with each step (filling's, shear phase's).
-    pub wall_seconds: [f64; 2],
+    /// Wall seconds of the shear with each step (filling's, shear phase's, control).
+    pub wall_seconds: [f64; 3],
     /// Complete batches of each run.
-    pub batches: [u64; 2],
+    pub batches: [u64; 3],
     /// The compared averages.
     pub rows: Vec<PolicyRow>,
 }
@@ -95,7 +106,7 @@ pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, Strin
         &filling,
     );
     let mut results = Vec::new();
-    for dt in [filling.dt, shear.dt] {
+    for dt in [filling.dt, shear.dt, filling.dt * (1.0 + CONTROL_STRETCH)] {
         let mut run = build(&settings.scene, BuildOptions::default())
             .map_err(|e| e.to_string())?
             .simulation;
@@ -124,14 +135,16 @@ pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, Strin
     let rows = COMPARED
         .iter()
         .map(|name| {
-            let (a, b) = (value(0, name), value(1, name));
+            let (a, b, c) = (value(0, name), value(1, name), value(2, name));
             let change = (a[0] - b[0]).abs();
             PolicyRow {
                 name: name.to_string(),
                 filling_step: a,
                 shear_step: b,
+                control: c,
                 change_in_standard_errors: change / a[1].hypot(b[1]),
                 change_in_filling_standard_errors: change / a[1],
+                control_change_in_standard_errors: (a[0] - c[0]).abs() / a[1].hypot(c[1]),
             }
         })
         .collect();
@@ -141,8 +154,12 @@ pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, Strin
         filling_dt: filling.dt,
         shear_dt: shear.dt,
         shear_impact_speed: shear.impact_speed,
-        wall_seconds: [results[0].1, results[1].1],
-        batches: [results[0].0.complete_batches, results[1].0.complete_batches],
+        wall_seconds: [results[0].1, results[1].1, results[2].1],
+        batches: [
+            results[0].0.complete_batches,
+            results[1].0.complete_batches,
+            results[2].0.complete_batches,
+        ],
         rows,
     })
 }
@@ -152,7 +169,7 @@ impl std::fmt::Display for PolicyReport {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "time-step policy, scene \"{}\": filling dt {:.4e} s, shear-phase dt {:.4e} s (impacts at {:.4} m/s), {:.2}x longer; shear wall time {:.1} s vs {:.1} s; {} / {} batches",
+            "time-step policy, scene \"{}\": filling dt {:.4e} s, shear-phase dt {:.4e} s (impacts at {:.4} m/s), {:.2}x longer; shear wall time {:.1} s vs {:.1} s (control {:.1} s); {} / {} / {} batches",
             self.scene,
             self.filling_dt,
             self.shear_dt,
@@ -160,40 +177,51 @@ impl std::fmt::Display for PolicyReport {
             self.shear_dt / self.filling_dt,
             self.wall_seconds[0],
             self.wall_seconds[1],
+            self.wall_seconds[2],
             self.batches[0],
             self.batches[1],
+            self.batches[2],
         );
         let _ = writeln!(
             out,
-            "{:<28} {:>22} {:>22} {:>10} {:>12}",
-            "average", "filling dt (± SE)", "shear dt (± SE)", "|Δ|/SE_Δ", "|Δ|/SE_fill"
+            "{:<28} {:>22} {:>22} {:>10} {:>12} {:>22} {:>10}",
+            "average",
+            "filling dt (± SE)",
+            "shear dt (± SE)",
+            "|Δ|/SE_Δ",
+            "|Δ|/SE_fill",
+            "control (± SE)",
+            "control |Δ|/SE_Δ"
         );
         for r in &self.rows {
             let _ = writeln!(
                 out,
-                "{:<28} {:>11.5} ± {:<8.2e} {:>11.5} ± {:<8.2e} {:>10.2} {:>12.2}",
+                "{:<28} {:>11.5} ± {:<8.2e} {:>11.5} ± {:<8.2e} {:>10.2} {:>12.2} {:>11.5} ± {:<8.2e} {:>10.2}",
                 r.name,
                 r.filling_step[0],
                 r.filling_step[1],
                 r.shear_step[0],
                 r.shear_step[1],
                 r.change_in_standard_errors,
-                r.change_in_filling_standard_errors
+                r.change_in_filling_standard_errors,
+                r.control[0],
+                r.control[1],
+                r.control_change_in_standard_errors
             );
         }
         let _ = writeln!(
             out,
-            "{}: every average moved by {} one standard error of the difference (SE_Δ = √(SE₁² + SE₂²))",
+            "{} (SE_Δ = √(SE₁² + SE₂²)); the control, the same physics on another trajectory, moved them by {} SE_Δ",
             if self.passed() {
-                "safe"
+                "safe: every average moved by less than one standard error of the difference"
             } else {
-                "NOT SHOWN SAFE"
+                "NOT SHOWN SAFE: an average moved by one standard error of the difference or more"
             },
-            if self.passed() {
-                "less than"
-            } else {
-                "more than"
-            }
+            self.rows
+                .iter()
+                .map(|r| format!("{:.2}", r.control_change_in_standard_errors))
+                .collect::<Vec<_>>()
+                .join(" / ")
         );
         f.write_str(&out)
     }

@@ -80,6 +80,9 @@ enum Mode {
         /// Seconds of averaging of each run.
         #[arg(long, default_value_t = 3.0, value_parser = seconds_above_zero)]
         averaging: f64,
+        /// Batch length of the standard errors, s (at least two batches in the averaging).
+        #[arg(long, default_value_t = 0.25, value_parser = seconds_above_zero)]
+        batch_duration: f64,
     },
 }
 
@@ -150,12 +153,18 @@ pub fn verify(args: VerifyArgs) -> Result<(), CommandError> {
             preset,
             warm_up,
             averaging,
+            batch_duration,
         } => {
+            if batch_duration > 0.5 * averaging {
+                return Err(CommandError::BadInput(format!(
+                    "--batch-duration = {batch_duration}: at most half of --averaging ({averaging} s), so that two batches give a standard error"
+                )));
+            }
             let settings = timestep_policy::PolicySettings {
                 scene: cell_preset(&preset)?,
                 warm_up,
                 averaging,
-                batch_duration: 0.25,
+                batch_duration,
                 sample_every_steps: 100,
             };
             let report = with_threads(None, || timestep_policy::run_policy_check(&settings))?
