@@ -319,7 +319,7 @@ impl Grid {
 
     /// As [`Grid::sphere_shares`] for a subsphere's part of a multisphere union: the sphere of
     /// `radius` m at (y, z) less `caps`, the caps beyond its radical planes (at most
-    /// [`CAPS_PER_SUBSPHERE`]; more are ignored), in one block of cells. The shares are the
+    /// [`CAPS_PER_SUBSPHERE`]), in one block of cells. The shares are the
     /// part's volume inside the cells to 1e-12 of the sphere's volume and sum to its volume
     /// inside the grid to round-off. `cuts`, when given, is the closed form prepared for the
     /// caps' axis (see [`AxisCuts`]).
@@ -337,6 +337,10 @@ impl Grid {
         if !(radius > 0.0 && centre_y.is_finite() && centre_z.is_finite()) {
             return 0.0;
         }
+        debug_assert!(
+            caps.len() <= CAPS_PER_SUBSPHERE,
+            "a subsphere gives up two caps"
+        );
         let caps = &caps[..caps.len().min(CAPS_PER_SUBSPHERE)];
         let mut placed = [(SpherePiece::default(), [[0.0; 2]; 2]); CAPS_PER_SUBSPHERE];
         for (slot, cap) in placed.iter_mut().zip(caps) {

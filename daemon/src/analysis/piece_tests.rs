@@ -229,3 +229,60 @@ fn degenerate_pieces_are_none_or_empty_and_never_nan() {
         volumes[1]
     );
 }
+
+#[test]
+fn a_subsphere_part_matches_its_slab_by_quadrature_in_every_cell() {
+    // The sphere in closed form less its caps (closed form, with the axis prepared once, as a
+    // body's subspheres are shared out) against the same slab as one piece cut on both sides,
+    // which only the quadrature evaluates: two independent routes to the same cell volumes.
+    let mut rng = Rng(29);
+    let (mut nodes, mut volumes, mut reference) = (Vec::new(), Vec::new(), Vec::new());
+    let mut worst: f64 = 0.0;
+    for case in 0..400 {
+        let r = rng.range(0.5, 2.0);
+        let c = [0.0, rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+        let axis = rng.axis();
+        let mut cuts = [rng.range(-r, r), rng.range(-r, r)];
+        cuts.sort_by(f64::total_cmp);
+        // One case in three keeps only the upper cap (an end sphere of a body).
+        let slab = if case % 3 == 0 { [-r, cuts[1]] } else { cuts };
+        let caps: Vec<_> = [[-r, slab[0]], [slab[1], r]]
+            .into_iter()
+            .filter_map(|s| SpherePiece::new(c, r, axis, s))
+            .map(|p| (p, [p.extent(1), p.extent(2)]))
+            .collect();
+        let h = rng.range(0.2, 1.5) * r;
+        let n = (2.0 * r / h).ceil() as usize + 2;
+        let y = edges(c[1] - r - rng.range(0.0, h), h, n);
+        let z = edges(c[2] - r - rng.range(0.0, h), h, n);
+        let prepared = AxisCuts::new(axis);
+        subsphere_block_overlap_volumes(
+            r,
+            [c[1], c[2]],
+            &caps,
+            Some(&prepared),
+            &y,
+            &z,
+            &mut nodes,
+            &mut volumes,
+        );
+        let piece = SpherePiece::new(c, r, axis, slab).expect("a slab of the sphere");
+        block_volumes(&piece, &y, &z, &mut nodes, &mut reference);
+        let whole = 4.0 / 3.0 * PI * r * r * r;
+        let total: f64 = volumes.iter().sum();
+        assert!(
+            (total - piece.volume()).abs() < 1e-13 * whole,
+            "case {case}: {total} against {}",
+            piece.volume()
+        );
+        for (k, (v, want)) in volumes.iter().zip(&reference).enumerate() {
+            let e = (v - want).abs() / whole;
+            worst = worst.max(e);
+            assert!(
+                e < 1e-11,
+                "case {case}, axis {axis:?}, slab {slab:?}, cell {k}: {e:e}"
+            );
+        }
+    }
+    eprintln!("subsphere parts: worst cell error {worst:e} of the sphere's volume");
+}

@@ -192,10 +192,9 @@ fn union_shares(
             count = 1;
         }
         if i + 1 < members.end
-            && let Some((axis, plane)) = radical_plane(state, i)
+            && let Some((axis, plane, d)) = radical_plane(state, i)
         {
             let (cj, rj) = (state.position[i + 1], state.radius[i + 1]);
-            let d = distance(p, cj);
             from_previous = SpherePiece::new(cj, rj, axis, [-rj, plane - d]);
             if let Some(cap) = SpherePiece::new(p, r, axis, [plane, r]) {
                 caps[count] = cap;
@@ -214,8 +213,7 @@ fn union_shares(
             &mut add,
         );
     }
-    // One entry per cell: the union's volume there, ≥ 0 (a cap lies inside its sphere, so
-    // a negative sum is round-off).
+    // One entry per cell: the union's volume there (each part's share is at least 0).
     let mut kept = from;
     for k in from..shares.len() {
         let entry = shares[k];
@@ -229,24 +227,20 @@ fn union_shares(
     volume
 }
 
-/// Distance between two points, m.
-fn distance(a: Vec3, b: Vec3) -> f64 {
-    let gap = sub(b, a);
-    (gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]).sqrt()
-}
-
 /// The radical plane of subspheres `k` and `k + 1` when they overlap: the unit axis from `k`
-/// to `k + 1` and the plane's offset from `k` along it, m (the midplane for equal radii).
-/// Touching neighbours (to round-off of their distance) share no volume: `None`.
-fn radical_plane(state: &SphereState, k: usize) -> Option<(Vec3, f64)> {
+/// to `k + 1`, the plane's offset from `k` along it (the midplane for equal radii) and the
+/// centres' distance, m. Touching neighbours (to round-off of their distance) share no volume:
+/// `None`.
+fn radical_plane(state: &SphereState, k: usize) -> Option<(Vec3, f64, f64)> {
     let (ci, cj) = (state.position[k], state.position[k + 1]);
     let (ri, rj) = (state.radius[k], state.radius[k + 1]);
-    let d = distance(ci, cj);
+    let gap = sub(cj, ci);
+    let d = (gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]).sqrt();
     if !(d > 0.0 && d < (ri + rj) * (1.0 - 1e-12)) {
         return None;
     }
-    let gap = sub(cj, ci);
-    Some((gap.map(|g| g / d), (d * d + ri * ri - rj * rj) / (2.0 * d)))
+    let plane = (d * d + ri * ri - rj * rj) / (2.0 * d);
+    Some((gap.map(|g| g / d), plane, d))
 }
 
 impl ShareRun {
