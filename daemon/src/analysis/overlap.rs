@@ -134,27 +134,44 @@ pub fn sphere_block_overlap_volumes(
     nodes: &mut Vec<f64>,
     volumes: &mut Vec<f64>,
 ) {
-    let cells_y = y_edges.len().saturating_sub(1);
-    let cells_z = z_edges.len().saturating_sub(1);
+    let cells = y_edges.len().saturating_sub(1) * z_edges.len().saturating_sub(1);
     volumes.clear();
-    volumes.resize(cells_y * cells_z, 0.0);
+    volumes.resize(cells, 0.0);
     if volumes.is_empty()
         || !unit_sphere_node_values(radius, centre_y, centre_z, y_edges, z_edges, nodes)
     {
         return;
     }
-    let nodes_y = y_edges.len();
     let r3 = radius * radius * radius;
-    for j in 0..cells_z {
-        for i in 0..cells_y {
+    cell_volumes(nodes, y_edges.len(), UNIT_SPHERE_VOLUME, r3, volumes);
+}
+
+/// Cell volumes of a block from its node values (`nodes_y` to a row) by inclusion–exclusion,
+/// each clamped to `[0, whole]` (in the nodes' unit) and then multiplied by `scale`, written to
+/// `volumes` (sized to the cells; zeros are left where nothing is).
+pub(crate) fn cell_volumes(
+    nodes: &[f64],
+    nodes_y: usize,
+    whole: f64,
+    scale: f64,
+    volumes: &mut [f64],
+) {
+    let cells_y = nodes_y - 1;
+    for (j, row) in volumes.chunks_exact_mut(cells_y).enumerate() {
+        for (i, volume) in row.iter_mut().enumerate() {
             let k = j * nodes_y + i;
             let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
-            let v = v.clamp(0.0, UNIT_SPHERE_VOLUME);
+            let v = v.clamp(0.0, whole);
             if v > 0.0 {
-                volumes[j * cells_y + i] = v * r3;
+                *volume = v * scale;
             }
         }
     }
+}
+
+/// Whether block edges are finite and non-decreasing (what the block functions need).
+pub(crate) fn edges_ordered(e: &[f64]) -> bool {
+    e.iter().all(|v| v.is_finite()) && e.windows(2).all(|w| w[0] <= w[1])
 }
 
 /// The node values of [`sphere_block_overlap_volumes`] for the unit sphere (volumes in radii³,
@@ -169,13 +186,12 @@ pub(crate) fn unit_sphere_node_values(
     z_edges: &[f64],
     nodes: &mut Vec<f64>,
 ) -> bool {
-    let ordered = |e: &[f64]| e.iter().all(|v| v.is_finite()) && e.windows(2).all(|w| w[0] <= w[1]);
     let valid = radius.is_finite()
         && radius > 0.0
         && centre_y.is_finite()
         && centre_z.is_finite()
-        && ordered(y_edges)
-        && ordered(z_edges);
+        && edges_ordered(y_edges)
+        && edges_ordered(z_edges);
     if !valid {
         return false;
     }

@@ -23,7 +23,7 @@
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
 use super::ball_cut::{CutBall, GridLine};
-use super::overlap::unit_sphere_node_values;
+use super::overlap::{cell_volumes, edges_ordered, unit_sphere_node_values};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -184,12 +184,10 @@ pub fn piece_block_overlap_volumes(
     nodes: &mut Vec<f64>,
     volumes: &mut Vec<f64>,
 ) {
-    let cells_y = y_edges.len().saturating_sub(1);
-    let cells_z = z_edges.len().saturating_sub(1);
+    let cells = y_edges.len().saturating_sub(1) * z_edges.len().saturating_sub(1);
     volumes.clear();
-    volumes.resize(cells_y * cells_z, 0.0);
-    let ordered = |e: &[f64]| e.iter().all(|v| v.is_finite()) && e.windows(2).all(|w| w[0] <= w[1]);
-    if volumes.is_empty() || !ordered(y_edges) || !ordered(z_edges) {
+    volumes.resize(cells, 0.0);
+    if volumes.is_empty() || !edges_ordered(y_edges) || !edges_ordered(z_edges) {
         return;
     }
     let nodes_y = y_edges.len();
@@ -201,7 +199,7 @@ pub fn piece_block_overlap_volumes(
         whole += quadrant.volume;
         quadrant.add_node_values(y_edges, z_edges, 1.0, nodes);
     }
-    cell_volumes(nodes, nodes_y, whole, volumes);
+    cell_volumes(nodes, nodes_y, whole, 1.0, volumes);
 }
 
 /// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of a subsphere's part of a
@@ -239,24 +237,7 @@ pub fn subsphere_block_overlap_volumes(
         whole -= quadrant.volume;
         quadrant.add_node_values(y_edges, z_edges, -1.0, nodes);
     }
-    cell_volumes(nodes, y_edges.len(), whole.max(0.0), volumes);
-}
-
-/// Cell volumes (m³) of a block from its node values (m³, `nodes_y` to a row) by
-/// inclusion–exclusion, each clamped to `[0, whole]`, written to `volumes` (sized to the
-/// cells, zeros left where nothing is).
-fn cell_volumes(nodes: &[f64], nodes_y: usize, whole: f64, volumes: &mut [f64]) {
-    let cells_y = nodes_y - 1;
-    for (j, row) in volumes.chunks_exact_mut(cells_y).enumerate() {
-        for (i, volume) in row.iter_mut().enumerate() {
-            let k = j * nodes_y + i;
-            let v = (nodes[k] - nodes[k + 1]) - (nodes[k + nodes_y] - nodes[k + nodes_y + 1]);
-            let v = v.clamp(0.0, whole);
-            if v > 0.0 {
-                *volume = v;
-            }
-        }
-    }
+    cell_volumes(nodes, y_edges.len(), whole.max(0.0), 1.0, volumes);
 }
 
 /// One coordinate plane (y = a or z = b) as seen in the slices of a piece.
