@@ -6,8 +6,6 @@ use crate::args::{
     flush_interval, gib_above_zero, seconds_above_zero, seconds_at_least_zero,
 };
 use crate::error::CommandError;
-use crate::physics::end_step;
-use crate::scene::{BuildOptions, DEFAULT_MAX_MEMORY_GIB, GIB, build, presets};
 use crate::service::checkpoint::ScheduleState;
 use crate::service::state_files::{DEFAULT_FILE_MODE, SETTLED_STATE_KIND, SettledState};
 use crate::service::vtk_output::VtkOutput;
@@ -15,6 +13,8 @@ use crate::service::{
     Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RecordingInfo, RunFiles, RunOutcome, Runner,
     ServeOptions, segment_path, serve,
 };
+use lsc_engine::physics::end_step;
+use lsc_engine::scene::{BuildOptions, DEFAULT_MAX_MEMORY_GIB, GIB, build, presets};
 use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
 use lsc_shared::scene::Scene;
 use std::path::PathBuf;
@@ -381,7 +381,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
             None if walls_pending => f64::MAX,
             None => stats.time,
         };
-        let mut a = crate::analysis::all_fields_average(
+        let mut a = lsc_engine::analysis::all_fields_average(
             &scene,
             sim.as_ref(),
             start,
@@ -584,9 +584,9 @@ fn check_checkpoint_against_scene(c: &Checkpoint, scene: &Scene) -> Result<(), S
 /// phase's); `None` to keep the scene's own. Errors say why the checkpoint's step is refused.
 fn resumed_timestep(
     checkpoint: &Checkpoint,
-    model: Option<&crate::scene::TimeStepModel>,
-    built: &crate::physics::TimeStepReport,
-) -> Result<Option<crate::physics::TimeStepReport>, String> {
+    model: Option<&lsc_engine::scene::TimeStepModel>,
+    built: &lsc_engine::physics::TimeStepReport,
+) -> Result<Option<lsc_engine::physics::TimeStepReport>, String> {
     let (Some(ts), Some(model)) = (checkpoint.timestep, model) else {
         return Ok(None);
     };

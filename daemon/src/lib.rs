@@ -1,20 +1,15 @@
-//! lsc-daemon: the LSC simulation engine (DEM of spheres and multisphere grains with the paper's
-//! visco-elastic Hertz–Mindlin contacts), its scenes, verification cases and benchmarks, used by
-//! the `lscd` binary.
+//! lsc-daemon: `lscd`, the engine ([`lsc_engine`]) served as a daemon (the live services over
+//! iceoryx2, control, MCAP recording, checkpoints) and the laboratory around it (verification
+//! cases, benchmarks, sweeps, the study's report).
 
 // Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
 #![allow(clippy::needless_range_loop)]
 
-pub mod analysis;
 pub mod args;
 pub mod bench;
 pub mod error;
 pub mod launch;
-pub mod math;
-pub mod physics;
 pub mod report;
-pub mod scene;
 pub mod service;
-pub mod shape;
 pub mod sweep;
 pub mod verify;

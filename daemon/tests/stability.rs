@@ -219,19 +219,19 @@ fn pile_of_aspect_ratio_five_grains_settles() {
 #[test]
 fn tangential_limit_is_shorter_than_the_normal_one_for_the_paper_material() {
     let m = Material::default();
-    let c = lsc_daemon::physics::PairCoefficients::new(&m, &m);
+    let c = lsc_engine::physics::PairCoefficients::new(&m, &m);
     let r: f64 = 8.55e-3 / 2.0;
     let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let (m_eff, r_eff) = (mass / 2.0, r / 2.0);
     let tangential =
-        lsc_daemon::physics::timestep::tangential_stability_limit(m_eff, r_eff, &c, 0.5);
-    let normal = lsc_daemon::physics::timestep::contact_stability_limit(m_eff, r_eff, &c, 0.5);
+        lsc_engine::physics::timestep::tangential_stability_limit(m_eff, r_eff, &c, 0.5);
+    let normal = lsc_engine::physics::timestep::contact_stability_limit(m_eff, r_eff, &c, 0.5);
     assert!(
         tangential > 0.0 && tangential < normal / 2.0,
         "{tangential} vs {normal}"
     );
     // The builder checks the smaller of the two for a frictional pair.
-    let pair = lsc_daemon::physics::timestep::pair_stability_limit(m_eff, r_eff, &c, 0.5);
+    let pair = lsc_engine::physics::timestep::pair_stability_limit(m_eff, r_eff, &c, 0.5);
     assert_eq!(pair, tangential);
 }
 

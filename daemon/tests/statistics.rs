@@ -1,9 +1,9 @@
 //! The statistical-error report on a tiny sheared cell: read-outs grow in averaging time and
 //! batches, and the standard errors become finite once there are batches to compare.
 
-use lsc_daemon::scene::paper::PAPER_DIAMETER;
-use lsc_daemon::scene::presets::cell_scene;
 use lsc_daemon::verify::statistics::{HEADLINES, StatisticsSettings, run_statistics};
+use lsc_engine::scene::paper::PAPER_DIAMETER;
+use lsc_engine::scene::presets::cell_scene;
 use lsc_shared::scene::{Layout, Material, ShapeSpec};
 
 #[test]

@@ -3,6 +3,7 @@
 //! client shows, and where each sits in a fields slice ([`FieldsLayout`]). Names are those of
 //! `lscd run --fields-out`.
 
+#[cfg(feature = "wire")]
 use crate::protocol::{FieldsHeader, ProtocolError};
 
 /// What an entry is laid over.
@@ -85,6 +86,7 @@ pub fn index_of(name: &str) -> Option<usize> {
     CATALOGUE.iter().position(|e| e.name == name)
 }
 
+#[cfg(feature = "wire")]
 /// Where each quantity sits in a fields slice of a grid of `ny` × `nz` cells: the y edges
 /// (ny + 1), the z edges (nz + 1), then for each catalogue entry in order its values followed by
 /// their standard errors (a cell field has ny·nz values, index `iz * ny + iy`; a y profile ny; a
@@ -97,6 +99,7 @@ pub struct FieldsLayout {
     pub nz: usize,
 }
 
+#[cfg(feature = "wire")]
 impl FieldsLayout {
     /// The layout of the grid in `header`.
     pub fn of(header: &FieldsHeader) -> Self {
@@ -168,6 +171,7 @@ impl FieldsLayout {
     }
 }
 
+#[cfg(feature = "wire")]
 /// Values and standard errors of one entry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Values<'a> {
@@ -179,6 +183,7 @@ pub struct Values<'a> {
     pub error: &'a [f32],
 }
 
+#[cfg(feature = "wire")]
 /// A fields frame held by a client, live or replayed: the header and the slice.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FieldsFrame {
@@ -188,6 +193,7 @@ pub struct FieldsFrame {
     pub data: Vec<f32>,
 }
 
+#[cfg(feature = "wire")]
 impl FieldsFrame {
     /// A frame of a live header (exact protocol version), its slice checked against the layout.
     pub fn new(header: FieldsHeader, data: Vec<f32>) -> Result<Self, ProtocolError> {
@@ -234,6 +240,7 @@ impl FieldsFrame {
     }
 }
 
+#[cfg(feature = "wire")]
 #[cfg(test)]
 mod tests {
     use super::*;

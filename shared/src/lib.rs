@@ -14,18 +14,26 @@
 //! - [`bus`]: where one user's iceoryx2 shared memory lives and how every process makes its
 //!   node; imports nothing;
 //! - `vtk` (feature `vtk`): grains and fields as VTK files for ParaView; imports [`fields`] and
-//!   [`record`].
+//!   [`record`];
+//! - [`nullable`]: the serde helper writing non-finite numbers as `null`; imports nothing.
 //!
-//! So `protocol ← fields ← record`, with `scene` beside them.
+//! So `protocol ← fields ← record`, with `scene` beside them. Feature `wire` (on by default)
+//! brings the wire: `protocol`, `record`, `limits`, `bus` and the fields frame; the engine
+//! (`lsc-engine`) takes this crate without it, so no iceoryx2 reaches the physics.
 
 // Axis loops (`for a in 0..3`) index several 3-vectors at once; iterator forms read worse.
 #![allow(clippy::needless_range_loop)]
 
+#[cfg(feature = "wire")]
 pub mod bus;
 pub mod fields;
 pub mod format;
+#[cfg(feature = "wire")]
 pub mod limits;
+pub mod nullable;
+#[cfg(feature = "wire")]
 pub mod protocol;
+#[cfg(feature = "wire")]
 pub mod record;
 pub mod scene;
 #[cfg(feature = "vtk")]

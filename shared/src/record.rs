@@ -30,10 +30,10 @@
 //! infinite numbers) decode the same: replay orders by log time, which was always wall clock.
 
 use crate::fields::{CATALOGUE, FieldsFrame, FieldsLayout, Shape};
+use crate::nullable;
 use crate::protocol::{
     EventFrame, EventKind, FLOATS_PER_GRAIN, FLOATS_PER_PARTICLE, FLOATS_PER_SPHERE, FieldsHeader,
     FrameHeader, GrainsHeader, ParticlesHeader, ProtocolError, RunState, StatusFrame, Text,
-    nullable,
 };
 use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD as BASE64;

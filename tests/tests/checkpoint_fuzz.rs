@@ -10,7 +10,7 @@
 //! The mutations come from a seeded generator (`LSC_FUZZ_SEED`, default 0; `LSC_FUZZ_CASES`,
 //! default 600 resumes, about 5 s), so a failure names the mutation and replays exactly.
 
-use lsc_daemon::scene::Rng;
+use lsc_engine::scene::Rng;
 use lsc_tests::{lscd, lscd_within_memory, scratch, stderr, write_file};
 use serde_json::Value;
 

@@ -7,7 +7,7 @@
 //! The requests come from a seeded generator (`LSC_FUZZ_SEED`, default 0; `LSC_FUZZ_REQUESTS`,
 //! default 400), so a failure names the request that caused it and replays exactly.
 
-use lsc_daemon::scene::Rng;
+use lsc_engine::scene::Rng;
 use lsc_shared::protocol::{Command, ControlRequest, PROTOCOL_VERSION, RunState};
 use lsc_tests::{Daemon, client, lscd, python_mcap_report, scratch, unique_name, write_file};
 

@@ -97,7 +97,7 @@ fn a_sweep_runs_its_runs_resumes_when_interrupted_and_never_reruns_a_done_one() 
     let fin = json(&first.join("final.json"));
     let steps = fin["steps"].as_u64().unwrap();
     let dt = fin["dt"].as_f64().unwrap();
-    assert_eq!(steps, lsc_daemon::physics::end_step(0.06, 0.0, dt));
+    assert_eq!(steps, lsc_engine::physics::end_step(0.06, 0.0, dt));
 
     // Again: nothing is rerun, nothing overwritten.
     let before = std::fs::metadata(first.join("fields.json"))

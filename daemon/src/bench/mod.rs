@@ -5,6 +5,5 @@ pub mod overhead;
 pub mod throughput;
 
 pub use throughput::{
-    BenchReport, SEGMENTS, SETTLE_TIME, ScalingReport, preset_bench_scene, run_scaling,
-    run_scene_bench,
+    BenchReport, SEGMENTS, ScalingReport, preset_bench_scene, run_scaling, run_scene_bench,
 };

@@ -5,8 +5,8 @@
 
 use crate::error::CommandError;
 use crate::launch::{RunArgs, load_scene};
-use crate::scene::{BuildOptions, build};
 use crate::service::state_files::{SETTLED_STATE_KIND, SettledState, write_json_atomically};
+use lsc_engine::scene::{BuildOptions, build};
 use serde::Serialize;
 use std::path::PathBuf;
 

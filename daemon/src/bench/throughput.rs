@@ -1,17 +1,15 @@
 //! `lscd bench`: throughput of the engine on the scene of the LIGGGHTS anchor
-//! (`crate::scene::anchors`): mobile spheres of the paper's material settled under gravity
+//! (`lsc_engine::scene::anchors`): mobile spheres of the paper's material settled under gravity
 //! in a 25 d_p × 25 d_p cell, periodic in x, with a floor and two side walls, dt = 2e-5 s.
 
-use crate::physics::Simulation;
-use crate::scene::anchors::{REFERENCE_SPHERES, bench_scene};
-use crate::scene::paper::PAPER_DIAMETER;
-use crate::scene::{BuildOptions, build, listed_spheres, shuffled_order};
+use lsc_engine::physics::Simulation;
+use lsc_engine::scene::anchors::{REFERENCE_SPHERES, bench_scene};
+use lsc_engine::scene::paper::PAPER_DIAMETER;
+use lsc_engine::scene::{BuildOptions, build, listed_spheres, shuffled_order};
 use lsc_shared::scene::{Scene, SceneError};
 use serde::Serialize;
 use std::time::Instant;
 
-/// Simulated settling time before measuring, s.
-pub const SETTLE_TIME: f64 = 0.5;
 /// The measured loop is timed in this many equal segments; the median segment gives the figure.
 pub const SEGMENTS: u64 = 5;
 
@@ -65,7 +63,7 @@ pub struct BenchReport {
 /// A preset made ready for benchmarking: its filling inserted into a region 4 times the height
 /// of the settled bed (instead of the preset's tall one), so that it settles in a short time.
 pub fn preset_bench_scene(name: &str) -> Result<Scene, SceneError> {
-    let preset = crate::scene::presets::preset(name).map_err(|known| {
+    let preset = lsc_engine::scene::presets::preset(name).map_err(|known| {
         SceneError::new("--preset", name, format!("one of {}", known.join(", ")))
     })?;
     let mut scene = preset.scene;
@@ -157,7 +155,7 @@ pub fn run_scene_bench(
     let mut averages = if with_fields {
         let start_time = sim.stats().time;
         Some(
-            crate::analysis::all_fields_average(scene, sim.as_ref(), start_time, None, None)
+            lsc_engine::analysis::all_fields_average(scene, sim.as_ref(), start_time, None, None)
                 .map_err(|e| {
                     SceneError::new("bench --fields", e, "an analysis grid for this scene")
                 })?,

@@ -8,8 +8,8 @@
 //! means over the band cells with the *mean* of the cells' standard errors as their error (an
 //! upper bound, whatever the correlation between cells).
 
-use crate::analysis::average::{FIELDS_FORMAT_VERSION, RunInfo};
 use crate::error::CommandError;
+use lsc_engine::analysis::average::{FIELDS_FORMAT_VERSION, RunInfo};
 use lsc_shared::fields::{CATALOGUE, Shape};
 use lsc_shared::record::{METADATA_SCENE, TOPIC_FIELDS, decode_fields};
 use lsc_shared::scene::{Layout, Scene};
@@ -168,12 +168,12 @@ impl RunResult {
 
     /// Centres of the y cells, m.
     pub fn y_centres(&self) -> Vec<f64> {
-        crate::analysis::grid::cell_centres(&self.y_edges)
+        lsc_engine::analysis::grid::cell_centres(&self.y_edges)
     }
 
     /// Centres of the z cells, m.
     pub fn z_centres(&self) -> Vec<f64> {
-        crate::analysis::grid::cell_centres(&self.z_edges)
+        lsc_engine::analysis::grid::cell_centres(&self.z_edges)
     }
 
     /// The cell field `name`.
@@ -588,7 +588,7 @@ fn read_fields_json(
         shapes: run
             .shapes
             .into_iter()
-            .map(|s| crate::analysis::average::ShapeCount {
+            .map(|s| lsc_engine::analysis::average::ShapeCount {
                 aspect_ratio: s.aspect_ratio.unwrap_or(f64::NAN),
                 layout: s.layout.unwrap_or_default(),
                 subspheres: s.subspheres.unwrap_or(1),

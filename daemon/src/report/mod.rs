@@ -252,7 +252,7 @@ pub fn markdown(findings: &Findings) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::average::FIELDS_FORMAT_VERSION;
+    use lsc_engine::analysis::average::FIELDS_FORMAT_VERSION;
     use serde_json::json;
 
     /// A fields JSON of a 4 × 3 grid whose middle columns are the band, for AR `ar` with

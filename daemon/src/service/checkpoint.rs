@@ -8,7 +8,7 @@
 //! the range the run itself allows ([`Checkpoint::validate`]) before anything is resumed.
 
 use super::state_files::write_atomically;
-use crate::physics::EngineSnapshot;
+use lsc_engine::physics::EngineSnapshot;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -103,7 +103,7 @@ pub struct Checkpoint {
     #[serde(default)]
     pub batch_duration: Option<f64>,
     /// The running averages so far (`null`: none), so they continue across the resume.
-    pub averages: Option<crate::analysis::AveragingState>,
+    pub averages: Option<lsc_engine::analysis::AveragingState>,
     /// Simulated seconds between periodic checkpoints (0: none).
     pub checkpoint_every: f64,
     /// Publish and record rates.
@@ -119,7 +119,7 @@ pub struct Checkpoint {
     /// How the time step in force was chosen (`null` in checkpoints of older versions); a
     /// resumed `dt = "auto"` run takes the step of the shear phase from here after checking it.
     #[serde(default)]
-    pub timestep: Option<crate::physics::TimeStepReport>,
+    pub timestep: Option<lsc_engine::physics::TimeStepReport>,
     /// `--average-from auto`: the window restarts while it is not in steady state.
     #[serde(default)]
     pub average_auto: bool,
@@ -262,13 +262,13 @@ impl Checkpoint {
             )
         })?;
         let s = &self.snapshot;
-        if !(s.dt.is_finite() && s.dt >= crate::scene::MIN_TIME_STEP) {
+        if !(s.dt.is_finite() && s.dt >= lsc_engine::scene::MIN_TIME_STEP) {
             return fail(
                 "snapshot.dt",
                 format!("{:?} s", s.dt),
                 format!(
                     "a finite step of at least {:e} s",
-                    crate::scene::MIN_TIME_STEP
+                    lsc_engine::scene::MIN_TIME_STEP
                 ),
             );
         }
@@ -286,7 +286,7 @@ impl Checkpoint {
                 format!("a finite time within ±{MAX_END_TIME:e} s"),
             );
         }
-        let expected_end = crate::physics::end_step(self.until, s.start_time, s.dt);
+        let expected_end = lsc_engine::physics::end_step(self.until, s.start_time, s.dt);
         if self.end_step.abs_diff(expected_end) > 1 {
             return fail(
                 "end_step",
@@ -428,7 +428,7 @@ impl Checkpoint {
 
 /// Every number of the engine state finite, orientations unit quaternions, the energies >= 0.
 fn check_snapshot_values(s: &EngineSnapshot) -> Result<(), String> {
-    let vectors: [(&str, &[crate::math::Vec3]); 12] = [
+    let vectors: [(&str, &[lsc_engine::math::Vec3]); 12] = [
         ("snapshot.position", &s.position),
         ("snapshot.velocity", &s.velocity),
         ("snapshot.omega", &s.omega),
@@ -446,7 +446,7 @@ fn check_snapshot_values(s: &EngineSnapshot) -> Result<(), String> {
         .into_iter()
         .chain([("snapshot.plane_spring", &s.plane_spring[..])])
     {
-        if let Some(k) = values.iter().position(|v| !crate::math::is_finite(*v)) {
+        if let Some(k) = values.iter().position(|v| !lsc_engine::math::is_finite(*v)) {
             return Err(format!(
                 "{field}[{k}] = {:?}: allowed finite numbers",
                 values[k]
@@ -598,7 +598,7 @@ mod tests {
 
     /// A checkpoint of the demo cell after 3 steps, as the runner writes it.
     fn demo_checkpoint() -> Checkpoint {
-        use crate::scene::{BuildOptions, build, presets};
+        use lsc_engine::scene::{BuildOptions, build, presets};
         let scene = presets::preset("demo")
             .unwrap_or_else(|known| panic!("demo not in {known:?}"))
             .scene;
@@ -618,7 +618,7 @@ mod tests {
             scene_toml,
             force_dt: false,
             until: scene.time.until,
-            end_step: crate::physics::end_step(scene.time.until, 0.0, snapshot.dt),
+            end_step: lsc_engine::physics::end_step(scene.time.until, 0.0, snapshot.dt),
             paused: false,
             schedule: Some(ScheduleState {
                 shear_velocity: 0.1,
@@ -733,7 +733,7 @@ mod tests {
             }),
             ("snapshot.start_time = -5.0 s", |c| {
                 c.snapshot.start_time = -5.0;
-                c.end_step = crate::physics::end_step(c.until, -5.0, c.snapshot.dt);
+                c.end_step = lsc_engine::physics::end_step(c.until, -5.0, c.snapshot.dt);
             }),
             ("schedule.started_at = 50.0 s", |c| {
                 c.schedule = Some(ScheduleState {

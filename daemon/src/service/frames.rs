@@ -1,9 +1,9 @@
 //! The daemon's state as protocol frames: the running averages packed into the fields slice of
 //! the shared catalogue, and the grains as a thinned particles slice.
 
-use crate::analysis::FieldAverages;
-use crate::analysis::orientation::alignment_angle;
-use crate::physics::Simulation;
+use lsc_engine::analysis::FieldAverages;
+use lsc_engine::analysis::orientation::alignment_angle;
+use lsc_engine::physics::Simulation;
 use lsc_shared::fields::{CATALOGUE, FieldsLayout, Shape};
 use lsc_shared::protocol::{FLOATS_PER_PARTICLE, FieldsHeader, FrameHeader, ParticlesHeader};
 use lsc_shared::record::{GrainsSnapshot, RecordedGrain, RecordedSphere};
@@ -177,7 +177,7 @@ pub fn particles_frame(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{BuildOptions, build, presets};
+    use lsc_engine::scene::{BuildOptions, build, presets};
     use lsc_shared::fields::FieldsFrame;
 
     #[test]
@@ -187,8 +187,9 @@ mod tests {
             .scene;
         let built = build(&scene, BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         let mut sim = built.simulation;
-        let mut avg = crate::analysis::all_fields_average(&scene, sim.as_ref(), 0.0, Some(1), None)
-            .unwrap_or_else(|e| panic!("{e}"));
+        let mut avg =
+            lsc_engine::analysis::all_fields_average(&scene, sim.as_ref(), 0.0, Some(1), None)
+                .unwrap_or_else(|e| panic!("{e}"));
         for _ in 0..3 {
             sim.step().unwrap_or_else(|e| panic!("{e}"));
             assert!(avg.observe(sim.as_ref()));

@@ -56,8 +56,8 @@ pub fn serve(
 ) -> Result<RunOutcome, CommandError> {
     ServiceNames::new(&runner.daemon).map_err(|e| CommandError::BadInput(e.to_string()))?;
     let daemon = runner.daemon.clone();
-    let pool =
-        crate::physics::parallel::thread_pool(options.threads).map_err(CommandError::Failed)?;
+    let pool = lsc_engine::physics::parallel::thread_pool(options.threads)
+        .map_err(CommandError::Failed)?;
     // The simulation thread opens the live ports (they are not Send), reports, then waits for
     // its recorder queue and runs.
     let (opened_tx, opened_rx) = std::sync::mpsc::sync_channel::<Result<(), OpenError>>(1);

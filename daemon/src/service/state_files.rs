@@ -2,8 +2,8 @@
 //! settled state (`--settled-state`, read back by `--start-from`), and the atomic JSON writer
 //! they and the checkpoints share.
 
-use crate::math::is_finite;
-use crate::physics::{GuardTrip, Simulation, StepStats, TimeStepReport};
+use lsc_engine::math::is_finite;
+use lsc_engine::physics::{GuardTrip, Simulation, StepStats, TimeStepReport};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -136,7 +136,7 @@ pub struct SettledState {
     /// Simulated time at which the filling counted as settled, s.
     pub time: f64,
     /// The engine state.
-    pub snapshot: crate::physics::EngineSnapshot,
+    pub snapshot: lsc_engine::physics::EngineSnapshot,
 }
 
 /// The `kind` of a settled-state file.

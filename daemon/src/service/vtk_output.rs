@@ -10,8 +10,8 @@
 //! the run goes on.
 
 use super::frames::{fields_frame, grains_frame};
-use crate::analysis::FieldAverages;
-use crate::physics::Simulation;
+use lsc_engine::analysis::FieldAverages;
+use lsc_engine::physics::Simulation;
 use lsc_shared::fields::FieldsFrame;
 use lsc_shared::protocol::FrameHeader;
 use lsc_shared::vtk::VtkSeries;

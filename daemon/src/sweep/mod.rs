@@ -24,7 +24,7 @@ pub mod slurm;
 mod watch;
 
 use crate::error::CommandError;
-use crate::scene::presets;
+use lsc_engine::scene::presets;
 use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
 use lsc_shared::scene::Scene;
 use serde::{Deserialize, Serialize};

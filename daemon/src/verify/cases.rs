@@ -7,10 +7,10 @@
 use super::collision::{
     Collision, glass, restitution_pade, restitution_series, scaled_impact_speed,
 };
-use crate::physics::TimeStepReport;
-use crate::physics::timestep::{hertz_max_overlap, rayleigh_time};
-use crate::scene::paper::{PAPER_DIAMETER, PAPER_SHEAR_VELOCITY};
-use crate::scene::{BuildOptions, build};
+use lsc_engine::physics::TimeStepReport;
+use lsc_engine::physics::timestep::{hertz_max_overlap, rayleigh_time};
+use lsc_engine::scene::paper::{PAPER_DIAMETER, PAPER_SHEAR_VELOCITY};
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::{
     DEFAULT_STEPS_PER_CONTACT, Material, RESTITUTION_STEPS_PER_CONTACT, TimeStep,
 };

@@ -1,10 +1,10 @@
 //! Two-sphere collisions integrated by the real engine, and the analytic results they are checked
 //! against: Hertz contact time, visco-elastic restitution (series and Padé forms), Γ.
 
-use crate::math::{dot, norm, sub};
-use crate::physics::PairCoefficients;
-use crate::physics::timestep::hertz_contact_time;
-use crate::scene::{BuildOptions, build};
+use lsc_engine::math::{dot, norm, sub};
+use lsc_engine::physics::PairCoefficients;
+use lsc_engine::physics::timestep::hertz_contact_time;
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::{Domain, Material, Scene, SphereSpec, TimeStep};
 use std::f64::consts::PI;
 

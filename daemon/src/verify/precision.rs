@@ -27,11 +27,13 @@
 use super::collision::{Collision, CollisionResult, gamma, glass};
 use super::plot::{PlotLine, log_log_svg};
 use super::scenes::{lattice_bed_scene, multisphere_pile_scene};
-use crate::analysis::overlap::{segment_rectangle_overlap_fraction, sphere_prism_overlap_volume};
-use crate::physics::Simulation;
-use crate::physics::timestep::hertz_max_overlap;
-use crate::scene::paper::PAPER_DIAMETER;
-use crate::scene::{BuildOptions, build};
+use lsc_engine::analysis::overlap::{
+    segment_rectangle_overlap_fraction, sphere_prism_overlap_volume,
+};
+use lsc_engine::physics::Simulation;
+use lsc_engine::physics::timestep::hertz_max_overlap;
+use lsc_engine::scene::paper::PAPER_DIAMETER;
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::{Material, Scene, SphereSpec, TimeStep};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -508,7 +510,7 @@ impl ControlSlab {
         for c in sim.contacts() {
             let centre = st.position[c.sphere];
             let start = match c.partner {
-                Some(_) => crate::math::sub(centre, c.branch),
+                Some(_) => lsc_engine::math::sub(centre, c.branch),
                 None => c.point,
             };
             let share = segment_rectangle_overlap_fraction(
@@ -784,8 +786,8 @@ fn tangential_limit_note(contact_time: f64, impact_speed: f64) -> String {
     };
     let (m, r, coef) = (c.effective_mass(), c.effective_radius(), c.coefficients());
     let tangential =
-        crate::physics::timestep::tangential_stability_limit(m, r, &coef, impact_speed);
-    let normal = crate::physics::timestep::contact_stability_limit(m, r, &coef, impact_speed);
+        lsc_engine::physics::timestep::tangential_stability_limit(m, r, &coef, impact_speed);
+    let normal = lsc_engine::physics::timestep::contact_stability_limit(m, r, &coef, impact_speed);
     format!(
         "stability limits at {impact_speed} m/s: normal contact t_c/{:.1}, sticking tangential contact t_c/{:.1} \
          (Mindlin spring + A_t damping on 2/7 m*, linear estimate; the builder checks the smaller): levels \
@@ -824,7 +826,7 @@ pub fn grain_pile_sweep(
     levels: &[f64],
     reference_steps_per_contact: f64,
 ) -> Result<Sweep, String> {
-    use crate::analysis::orientation::alignment_angle;
+    use lsc_engine::analysis::orientation::alignment_angle;
     let scene = multisphere_pile_scene(settings.bodies);
     let contact_time = build(&scene, BuildOptions::default())
         .map_err(|e| format!("grain scene refused: {e}"))?

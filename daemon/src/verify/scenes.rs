@@ -1,8 +1,8 @@
 //! Scenes shared by the work–precision sweeps and the stability matrix: a lattice bed of the
 //! paper's spheres and a pile of AR-5 grains.
 
-use crate::scene::anchors::bench_scene;
-use crate::scene::paper::{PAPER_DIAMETER, aspect_ratio_five};
+use lsc_engine::scene::anchors::bench_scene;
+use lsc_engine::scene::paper::{PAPER_DIAMETER, aspect_ratio_five};
 use lsc_shared::scene::{
     Arrangement, Domain, FillSpec, GenerateSpec, Material, PlaneSpec, Scene, TimeSettings, TimeStep,
 };

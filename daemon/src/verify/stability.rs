@@ -15,11 +15,11 @@
 
 use super::collision::{Collision, glass};
 use super::scenes::{lattice_bed_scene, multisphere_pile_scene};
-use crate::math::{Vec3, dot, is_finite, norm, sub};
-use crate::physics::timestep::hertz_max_overlap;
-use crate::physics::{GuardTrip, PairCoefficients, Simulation};
-use crate::scene::paper::PAPER_DIAMETER;
-use crate::scene::{BuildOptions, BuiltScene, build};
+use lsc_engine::math::{Vec3, dot, is_finite, norm, sub};
+use lsc_engine::physics::timestep::hertz_max_overlap;
+use lsc_engine::physics::{GuardTrip, PairCoefficients, Simulation};
+use lsc_engine::scene::paper::PAPER_DIAMETER;
+use lsc_engine::scene::{BuildOptions, BuiltScene, build};
 use lsc_shared::scene::{Material, Scene, SceneError, SphereSpec, TimeSettings, TimeStep};
 use serde::Serialize;
 use std::fmt::Write as _;

@@ -2,12 +2,12 @@
 //! error of the headline averages (θx and φ in and out of the band, μ in the band) falls with the
 //! averaging time in a sheared cell, compared with the 1/√t of independent batches.
 
-use crate::analysis::{
+use lsc_engine::analysis::{
     AveragingSettings, CoarseGrainer, DeriveSettings, FieldAverages, FieldSelection, GridSpec,
     RunningAverage, SamplingOptions,
 };
-use crate::physics::Simulation;
-use crate::scene::{BuildOptions, build};
+use lsc_engine::physics::Simulation;
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 

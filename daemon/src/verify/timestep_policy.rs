@@ -6,7 +6,7 @@
 //! trajectory alone moves the averages in those units.
 
 use super::statistics::{HEADLINES, shear_and_average};
-use crate::scene::{BuildOptions, build};
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -99,7 +99,7 @@ pub fn run_policy_check(settings: &PolicySettings) -> Result<PolicyReport, Strin
         .ok_or("the time-step check needs a shear cell ([cell])")?;
     schedule.settle(sim.as_mut())?;
     let settled = sim.snapshot();
-    let (contact_speed, fastest_sphere) = crate::physics::bed_speeds(sim.as_ref());
+    let (contact_speed, fastest_sphere) = lsc_engine::physics::bed_speeds(sim.as_ref());
     let shear = model.shear_phase(
         contact_speed.max(fastest_sphere),
         schedule.shear_velocity,

@@ -104,7 +104,7 @@ pub struct ControlRequest {
     /// Padding, zero.
     pub reserved: u32,
     /// The value (SI) where the command has one.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub value: f64,
     /// The count where the command has one.
     pub count: u64,

@@ -62,7 +62,7 @@ pub struct FrameHeader {
     /// Simulation step the frame describes.
     pub step: u64,
     /// Simulated time, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub sim_time_s: f64,
 }
 

@@ -23,7 +23,7 @@
 //! The items live in modules by topic and are all re-exported here: `names` (daemon and service
 //! names, stream ids), `header` (frame header, version, errors), `text` (fixed-size text),
 //! `status`, `events`, `slices` (fields and particles headers), `control` (requests, replies,
-//! limits) and `services` (the iceoryx2 settings); [`nullable`] is the serde helper for NaN;
+//! limits) and `services` (the iceoryx2 settings); [`crate::nullable`] is the serde helper for NaN;
 //! [`layout`] pins the byte layout that `docs/protocol.md` writes down for other clients. The
 //! protocol depends on no other module of this crate.
 
@@ -69,7 +69,6 @@ mod events;
 mod header;
 pub mod layout;
 mod names;
-pub mod nullable;
 mod services;
 mod slices;
 mod status;

@@ -25,13 +25,13 @@ pub struct FieldsHeader {
     /// Complete batches behind the standard errors.
     pub complete_batches: u64,
     /// Start of the averaging window, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub window_from_s: f64,
     /// Simulated time spanned by the samples, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub averaged_time_s: f64,
     /// Length of the periodic x extent averaged over, m.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub x_length_m: f64,
 }
 

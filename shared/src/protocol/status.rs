@@ -60,22 +60,22 @@ pub struct StatusFrame {
     /// 1 while a recording is being written.
     pub recording: u32,
     /// Time step, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub dt_s: f64,
     /// End time of the run, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub end_time_s: f64,
     /// Steps per wall-clock second over the last status interval.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub steps_per_second: f64,
     /// Estimated wall-clock seconds to the end time (infinite when paused).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub eta_s: f64,
     /// Kinetic energy of the grains, J.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub kinetic_energy_j: f64,
     /// Largest overlap as a fraction of the smaller radius of the pair.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub max_overlap_fraction: f64,
     /// Contacts in the last step.
     pub contacts: u64,
@@ -84,55 +84,55 @@ pub struct StatusFrame {
     /// Grains (rigid bodies, or mobile spheres in a scene of spheres).
     pub grains: u64,
     /// Shear velocity V of the cell (walls at ∓V/2 along x), m/s; NaN when the scene has none.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub wall_velocity_m_s: f64,
     /// Set shear velocity that applies once the filling has settled, m/s (NaN without a cell).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub target_wall_velocity_m_s: f64,
     /// Start of the averaging window, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub averaging_from_s: f64,
     /// Simulated time averaged so far, s.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub averaged_time_s: f64,
     /// Samples in the running averages.
     pub averaging_samples: u64,
     /// Headline average θx in the shear band, rad (NaN until defined).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub theta_x_band_rad: f64,
     /// Its batch-means standard error, rad (NaN until two batches).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub theta_x_band_error_rad: f64,
     /// Headline average packing fraction in the shear band.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub packing_fraction_band: f64,
     /// Its standard error.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub packing_fraction_band_error: f64,
     /// Headline average effective friction coefficient in the band.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub friction_coefficient_band: f64,
     /// Its standard error.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub friction_coefficient_band_error: f64,
     /// Status publications per second (wall clock).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub status_rate_hz: f64,
     /// Field publications per second (wall clock).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub fields_rate_hz: f64,
     /// Particle publications per second (wall clock).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub particles_rate_hz: f64,
     /// Particle snapshots recorded per second (wall clock; status and events are recorded as
     /// published).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub record_particles_rate_hz: f64,
     /// Field frames recorded per second (wall clock; 0 in recordings made before it existed).
-    #[serde(with = "crate::protocol::nullable", default)]
+    #[serde(with = "crate::nullable", default)]
     pub record_fields_rate_hz: f64,
     /// Simulated seconds between periodic checkpoints (0: none).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub checkpoint_every_s: f64,
     /// Step of the last checkpoint written (0: none yet).
     pub last_checkpoint_step: u64,
@@ -151,17 +151,17 @@ pub struct StatusFrame {
     #[serde(default)]
     pub steady_state: u32,
     /// Largest drift of a headline average between the halves of the window, standard errors.
-    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    #[serde(with = "crate::nullable", default = "nan")]
     pub steady_state_drift: f64,
     /// Wall-clock time this run of the daemon started, s since the Unix epoch (NaN: unknown).
-    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    #[serde(with = "crate::nullable", default = "nan")]
     pub started_unix_s: f64,
     /// Wall-clock window of `steps_per_second` and `eta_s`, s (they are averages over it).
-    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    #[serde(with = "crate::nullable", default = "nan")]
     pub rate_window_s: f64,
     /// CPU the daemon process used over the last few seconds, in cores (1 = one core busy;
     /// NaN: not known on this system).
-    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    #[serde(with = "crate::nullable", default = "nan")]
     pub cpu_cores: f64,
     /// Resident memory of the daemon process, bytes (0: not known).
     #[serde(default)]
@@ -181,7 +181,7 @@ pub struct StatusFrame {
     pub free_disk_bytes: u64,
     /// Wall-clock time the last good checkpoint was written, s since the Unix epoch (NaN: none
     /// written by this run yet).
-    #[serde(with = "crate::protocol::nullable", default = "nan")]
+    #[serde(with = "crate::nullable", default = "nan")]
     pub last_checkpoint_unix_s: f64,
     /// Path of the recording (its first segment; empty: not recording).
     #[serde(default)]
@@ -212,14 +212,14 @@ pub struct ErrorTarget {
     /// Padding, zero.
     pub reserved: u32,
     /// The standard error to reach, in the average's unit.
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub target: f64,
     /// The current batch-means standard error (NaN before two batches).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub current: f64,
     /// Projected wall seconds until it is reached, from SE ∝ 1/√t fitted to the run so far (0
     /// when reached, NaN while unknown).
-    #[serde(with = "crate::protocol::nullable")]
+    #[serde(with = "crate::nullable")]
     pub projected_wall_s: f64,
 }
 

@@ -20,9 +20,9 @@ use super::state_files::{
     FinalState, RunReport, SETTLED_STATE_KIND, SettledState, write_atomically,
     write_json_atomically,
 };
-use crate::analysis::RunningAverage;
-use crate::physics::{GuardTrip, Simulation, TimeStepReport};
-use crate::scene::ShearSchedule;
+use lsc_engine::analysis::RunningAverage;
+use lsc_engine::physics::{GuardTrip, Simulation, TimeStepReport};
+use lsc_engine::scene::ShearSchedule;
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, ErrorTarget, EventFrame, EventKind, FrameHeader,
     MAX_ERROR_TARGETS, ReplyCode, RunState, StatusFrame, Text,
@@ -123,7 +123,7 @@ pub struct Runner {
     pub timestep: TimeStepReport,
     /// What the automatic step depends on, to choose it again when the walls start (`None`: the
     /// scene fixes dt, which then stays).
-    pub timestep_model: Option<crate::scene::TimeStepModel>,
+    pub timestep_model: Option<lsc_engine::scene::TimeStepModel>,
     /// Choose the step of the shear phase before the first step (a run started from a settled
     /// state, whose walls move from the start).
     pub retime_at_start: bool,
@@ -279,8 +279,8 @@ fn interval(hz: f64) -> Option<Duration> {
 
 /// The steady-state verdict as the status frame carries it: (0 unknown, 1 steady, 2 drifting;
 /// largest drift in standard errors).
-fn steady_state_code(st: &crate::analysis::SteadyState) -> (u32, f64) {
-    use crate::analysis::SteadyVerdict;
+fn steady_state_code(st: &lsc_engine::analysis::SteadyState) -> (u32, f64) {
+    use lsc_engine::analysis::SteadyVerdict;
     let code = match st.verdict {
         SteadyVerdict::Unknown => 0,
         SteadyVerdict::Steady => 1,
@@ -540,7 +540,7 @@ impl Loop {
     }
 
     fn restart_averages(&mut self, from: f64) -> Result<(), String> {
-        let a = crate::analysis::all_fields_average(
+        let a = lsc_engine::analysis::all_fields_average(
             &self.r.scene,
             self.r.sim.as_ref(),
             from,
@@ -615,7 +615,7 @@ impl Loop {
 
     /// With `dt = "auto"`: choose the step again when the walls start, for the largest normal
     /// contact speed of the settled bed and the shear velocity (see
-    /// [`crate::scene::TimeStepModel::shear_phase`]); the end step follows so the end time stays.
+    /// [`lsc_engine::scene::TimeStepModel::shear_phase`]); the end step follows so the end time stays.
     fn retime_for_shear(&mut self) {
         let Some(model) = self.r.timestep_model.as_ref() else {
             return;
@@ -623,7 +623,7 @@ impl Loop {
         let stats = self.r.sim.stats();
         let shear_velocity = self.r.schedule.as_ref().map_or(0.0, |s| s.shear_velocity);
         let old = self.r.timestep;
-        let (contact_speed, fastest_sphere) = crate::physics::bed_speeds(self.r.sim.as_ref());
+        let (contact_speed, fastest_sphere) = lsc_engine::physics::bed_speeds(self.r.sim.as_ref());
         let measured = contact_speed.max(fastest_sphere);
         let new = model.shear_phase(measured, shear_velocity, &old);
         if new.dt <= old.dt {
@@ -654,7 +654,8 @@ impl Loop {
         // The engine's new step 0 (as `set_dt` computes it), so that a resumed run ends on the
         // same step.
         let start_time = stats.time - stats.steps as f64 * new.dt;
-        self.r.end_step = crate::physics::end_step(self.r.scene.time.until, start_time, new.dt);
+        self.r.end_step =
+            lsc_engine::physics::end_step(self.r.scene.time.until, start_time, new.dt);
         self.r.timestep = new;
         self.warned_normal_speed = 0.0;
         let text = format!(
@@ -662,7 +663,7 @@ impl Loop {
             num(old.dt),
             num(new.dt),
             new.impact_speed,
-            crate::physics::timestep::SHEAR_PHASE_SPEED_MARGIN,
+            lsc_engine::physics::timestep::SHEAR_PHASE_SPEED_MARGIN,
             contact_speed,
             fastest_sphere,
             shear_velocity,
@@ -689,13 +690,13 @@ impl Loop {
         let averages = a.averages();
         self.steady_state = steady_state_code(&averages.steady_state);
         if self.r.average_auto
-            && averages.steady_state.verdict == crate::analysis::SteadyVerdict::Drifting
+            && averages.steady_state.verdict == lsc_engine::analysis::SteadyVerdict::Drifting
         {
             let t = self.r.sim.stats().time;
             let text = format!(
                 "averaging window restarted at t = {t:.4} s: its halves drifted {:.2} standard errors apart (limit {}), so it started before steady state",
                 averages.steady_state.largest_drift,
-                crate::analysis::average::STEADY_STATE_LIMIT
+                lsc_engine::analysis::average::STEADY_STATE_LIMIT
             );
             match self.restart_averages(t) {
                 Ok(()) => self.emit(EventKind::AveragingWindow, t, f64::NAN, text),
@@ -988,7 +989,7 @@ impl Loop {
         self.r.end_step = if self.r.scene.time.until == c.until {
             c.end_step
         } else {
-            crate::physics::end_step(self.r.scene.time.until, c.snapshot.start_time, dt)
+            lsc_engine::physics::end_step(self.r.scene.time.until, c.snapshot.start_time, dt)
         };
         self.r.average_from = c.average_from;
         self.r.averages = averages;
@@ -1490,7 +1491,9 @@ impl Loop {
         );
         if let (Some(path), Some(a)) = (self.r.files.fields_out.clone(), &self.r.averages) {
             let mut fields = a.averages();
-            fields.run = Some(crate::analysis::average::RunInfo::of_scene(&self.r.scene));
+            fields.run = Some(lsc_engine::analysis::average::RunInfo::of_scene(
+                &self.r.scene,
+            ));
             let written = fields
                 .to_json()
                 .map_err(|e| format!("cannot encode {}: {e}", path.display()))
@@ -1556,10 +1559,10 @@ mod tests {
     /// be written (its directory does not exist), recording into a queue the test reads.
     #[test]
     fn a_failed_checkpoint_is_recorded_at_error_and_the_end_at_info() {
-        let scene = crate::scene::presets::preset("demo")
+        let scene = lsc_engine::scene::presets::preset("demo")
             .unwrap_or_else(|known| panic!("demo not in {known:?}"))
             .scene;
-        let built = crate::scene::build(&scene, crate::scene::BuildOptions::default())
+        let built = lsc_engine::scene::build(&scene, lsc_engine::scene::BuildOptions::default())
             .unwrap_or_else(|e| panic!("{e}"));
         let (_inbox_tx, inbox) = std::sync::mpsc::channel();
         let (recorder, mut recorded) = tokio::sync::mpsc::channel(4096);

@@ -1,6 +1,6 @@
 //! The daemon's progress line in the log.
 
-use crate::physics::StepStats;
+use lsc_engine::physics::StepStats;
 
 /// One progress line: simulated time, steps per second and the estimated time to `until`.
 pub fn progress_line(

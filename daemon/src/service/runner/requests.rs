@@ -2,8 +2,8 @@
 //! every path answers, with the reason when it refuses.
 
 use super::Loop;
-use crate::physics::GuardTrip;
 use crate::service::checkpoint::tripped_path;
+use lsc_engine::physics::GuardTrip;
 use lsc_shared::format::number;
 use lsc_shared::limits::{RunNow, Setting, check_step_count};
 use lsc_shared::protocol::{
@@ -375,7 +375,8 @@ impl Loop {
                 }
                 self.r.scene.time.until = v;
                 let dt = self.r.sim.dt();
-                self.r.end_step = crate::physics::end_step(v, s.time - s.steps as f64 * dt, dt);
+                self.r.end_step =
+                    lsc_engine::physics::end_step(v, s.time - s.steps as f64 * dt, dt);
                 if self.finished {
                     self.finished = false;
                     self.paused = true;

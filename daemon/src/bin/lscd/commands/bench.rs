@@ -5,7 +5,7 @@ use super::{print_report, with_threads};
 use lsc_daemon::args::{count_at_least_one, seconds_at_least_zero};
 use lsc_daemon::bench::{self, overhead};
 use lsc_daemon::error::CommandError;
-use lsc_daemon::scene::anchors;
+use lsc_engine::scene::anchors;
 
 /// Settling time of the scaling beds, s (short: the largest bed has 431 800 spheres).
 const SCALING_SETTLE_TIME: f64 = 0.1;
@@ -95,12 +95,14 @@ fn bench_in_pool(args: &BenchArgs) -> Result<(), CommandError> {
         }
         (None, true) => (
             anchors::rods_scene().map_err(bad)?,
-            args.settle.unwrap_or(bench::SETTLE_TIME),
+            args.settle
+                .unwrap_or(lsc_engine::scene::anchors::BENCH_SETTLE_TIME),
             None,
         ),
         (None, false) => (
             anchors::bench_scene(args.particles),
-            args.settle.unwrap_or(bench::SETTLE_TIME),
+            args.settle
+                .unwrap_or(lsc_engine::scene::anchors::BENCH_SETTLE_TIME),
             None,
         ),
     };

@@ -46,7 +46,7 @@ pub fn with_threads<R: Send>(
     threads: Option<u32>,
     f: impl FnOnce() -> R + Send,
 ) -> Result<R, CommandError> {
-    let pool = lsc_daemon::physics::parallel::thread_pool(threads.map(|t| t as usize))
+    let pool = lsc_engine::physics::parallel::thread_pool(threads.map(|t| t as usize))
         .map_err(CommandError::Failed)?;
     Ok(pool.install(f))
 }

@@ -3,7 +3,7 @@
 
 use super::print_json;
 use lsc_daemon::error::CommandError;
-use lsc_daemon::scene::presets;
+use lsc_engine::scene::presets;
 use std::fmt;
 
 /// One preset in the listing.

@@ -2,8 +2,8 @@
 
 use super::print_report;
 use lsc_daemon::error::CommandError;
-use lsc_daemon::scene::paper::{PAPER_DIAMETER, paper_shapes};
-use lsc_daemon::shape::ShapeTemplate;
+use lsc_engine::scene::paper::{PAPER_DIAMETER, paper_shapes};
+use lsc_engine::shape::ShapeTemplate;
 use lsc_shared::scene::{Layout, Material};
 use std::fmt;
 

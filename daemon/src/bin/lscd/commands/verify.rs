@@ -6,8 +6,8 @@
 use super::{print_report, with_threads};
 use lsc_daemon::args::{seconds_above_zero, seconds_at_least_zero};
 use lsc_daemon::error::CommandError;
-use lsc_daemon::scene::presets;
 use lsc_daemon::verify::{cases, precision, stability, statistics, timestep_policy};
+use lsc_engine::scene::presets;
 use std::path::{Path, PathBuf};
 
 /// Options of `lscd verify`.

@@ -13,8 +13,8 @@
 //! reproducible; vary it for longer runs). Every allocation of the process is counted, so the
 //! targets run one at a time.
 
-use lsc_daemon::scene::presets::presets;
-use lsc_daemon::scene::{BuildOptions, build, estimated_memory_bytes};
+use lsc_engine::scene::presets::presets;
+use lsc_engine::scene::{BuildOptions, build, estimated_memory_bytes};
 use lsc_shared::scene::Scene;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
@@ -271,7 +271,7 @@ fn apply(seed: &str, mutations: &[Mutation]) -> String {
 /// The seed scenes: the corpus files, the example scenes and every preset.
 fn scene_seeds() -> Vec<String> {
     let mut seeds = Vec::new();
-    for dir in ["tests/fuzz_corpus/scenes", "scenes"] {
+    for dir in ["tests/fuzz_corpus/scenes", "../daemon/scenes"] {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
         let mut files: Vec<_> = std::fs::read_dir(&dir)
             .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))

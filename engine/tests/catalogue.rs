@@ -4,10 +4,10 @@
 //! must hold finite values, except the alignment angle θx and its averages in a cell of spheres,
 //! which are undefined there (no body axis; documented in `analysis::fields`).
 
-use lsc_daemon::analysis::{FieldAverages, all_fields_average};
-use lsc_daemon::scene::paper::PAPER_DIAMETER;
-use lsc_daemon::scene::presets::cell_scene;
-use lsc_daemon::scene::{BuildOptions, build};
+use lsc_engine::analysis::{FieldAverages, all_fields_average};
+use lsc_engine::scene::paper::PAPER_DIAMETER;
+use lsc_engine::scene::presets::cell_scene;
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::fields::{CATALOGUE, Shape};
 use lsc_shared::scene::{Layout, Material, ShapeSpec};
 

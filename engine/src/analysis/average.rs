@@ -582,7 +582,7 @@ mod nullable_rows {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     #[derive(Serialize, Deserialize)]
-    struct Value(#[serde(with = "lsc_shared::protocol::nullable")] f64);
+    struct Value(#[serde(with = "lsc_shared::nullable")] f64);
 
     pub fn serialize<S: Serializer>(rows: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
         let rows: Vec<Vec<Value>> = rows

@@ -7,13 +7,13 @@
 //! (`-- --ignored --nocapture`): the analysis cost on the bench bed and the hydrostatic stress
 //! of a bed of rigid rods.
 
-use lsc_daemon::analysis::overlap::sphere_prism_overlap_volume;
-use lsc_daemon::analysis::{
+use lsc_engine::analysis::overlap::sphere_prism_overlap_volume;
+use lsc_engine::analysis::{
     AveragingSettings, CoarseGrainer, DeriveSettings, Field, FieldSelection, Grid, GridSpec,
     RunningAverage, Sample, SamplingOptions,
 };
-use lsc_daemon::physics::{BodySet, ContactView, Simulation, SphereInit, SphereState};
-use lsc_daemon::scene::{BuildOptions, build};
+use lsc_engine::physics::{BodySet, ContactView, Simulation, SphereInit, SphereState};
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::Scene;
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -59,7 +59,7 @@ fn derive_one(
     fields: &[Field],
     state: &SphereState,
     contacts: &[ContactView],
-) -> lsc_daemon::analysis::Derived {
+) -> lsc_engine::analysis::Derived {
     let g = CoarseGrainer::new(
         grid,
         fields.iter().copied().collect(),
@@ -72,7 +72,7 @@ fn derive_one(
     )
 }
 
-fn field<'a>(d: &'a lsc_daemon::analysis::Derived, name: &str) -> &'a [f64] {
+fn field<'a>(d: &'a lsc_engine::analysis::Derived, name: &str) -> &'a [f64] {
     d.cell_field(name)
         .unwrap_or_else(|| panic!("field {name} missing"))
 }
@@ -375,7 +375,7 @@ fn contact_stress_of_a_pressed_pair_matches_f_times_r_over_v() {
         let mut cells_hit = 0;
         for cell_index in 0..g.len() {
             let (iy, iz) = g.cell(cell_index);
-            let fraction = lsc_daemon::analysis::overlap::segment_rectangle_overlap_fraction(
+            let fraction = lsc_engine::analysis::overlap::segment_rectangle_overlap_fraction(
                 p,
                 q,
                 g.y_edges[iy],
@@ -581,7 +581,7 @@ fn band_and_surface_of_a_synthetic_shear_profile() {
             let y = (j as f64 + 0.5) * D;
             let layers = if (y - yc).abs() < 2.0 * D { nz - 1 } else { nz };
             for l in 0..layers {
-                let v = amplitude * lsc_daemon::analysis::band::erf((y - yc) / w);
+                let v = amplitude * lsc_engine::analysis::band::erf((y - yc) / w);
                 spheres.push((
                     [(k as f64 + 0.5) * D, y, (l as f64 + 0.5) * D],
                     [v, 0.0, 0.0],
@@ -997,9 +997,9 @@ fn print_analysis_cost(label: &str, sim: &mut dyn Simulation, grid_spec: GridSpe
 #[ignore = "timing on the 4318-grain bench bed and paper AR = 5 cell (minutes); run with --ignored --nocapture"]
 fn analysis_cost_on_the_bench_bed_and_the_paper_cell() {
     let scene =
-        lsc_daemon::scene::anchors::bench_scene(lsc_daemon::scene::anchors::REFERENCE_SPHERES);
+        lsc_engine::scene::anchors::bench_scene(lsc_engine::scene::anchors::REFERENCE_SPHERES);
     let mut sim = simulation(&scene);
-    let settle = (lsc_daemon::bench::SETTLE_TIME / sim.dt()).round() as u64;
+    let settle = (lsc_engine::scene::anchors::BENCH_SETTLE_TIME / sim.dt()).round() as u64;
     for _ in 0..settle {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
     }
@@ -1011,7 +1011,7 @@ fn analysis_cost_on_the_bench_bed_and_the_paper_cell() {
     );
     // The paper's AR = 5 cell right after filling (few contacts yet: the contact part is a lower
     // bound there).
-    let preset = lsc_daemon::scene::presets::preset("paper-ar5-overlap")
+    let preset = lsc_engine::scene::presets::preset("paper-ar5-overlap")
         .unwrap_or_else(|names| panic!("no preset paper-ar5-overlap among {names:?}"));
     let mut sim = simulation(&preset.scene);
     print_analysis_cost(

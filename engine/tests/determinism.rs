@@ -2,9 +2,9 @@
 //! bits (fixed work chunks, fixed summation order), also for beds the engine renumbers into
 //! cell order (at least `RENUMBER_MIN_SPHERES`), whose order must not show outside.
 
-use lsc_daemon::physics::{RENUMBER_MIN_SPHERES, Simulation, SphereState};
-use lsc_daemon::scene::anchors::{bench_scene, rods_scene};
-use lsc_daemon::scene::{BuildOptions, build, listed_spheres, shuffled_order};
+use lsc_engine::physics::{RENUMBER_MIN_SPHERES, Simulation, SphereState};
+use lsc_engine::scene::anchors::{bench_scene, rods_scene};
+use lsc_engine::scene::{BuildOptions, build, listed_spheres, shuffled_order};
 
 /// A bed small enough to stay in scene order.
 const SMALL: usize = 600;

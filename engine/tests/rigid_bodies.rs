@@ -2,9 +2,9 @@
 //! rods dropped flat and on their end onto a floor of spheres come to rest without creeping or
 //! exploding, and a rod spinning about its long axis keeps its axis.
 
-use lsc_daemon::math::{Vec3, cross, norm, sub};
-use lsc_daemon::physics::Simulation;
-use lsc_daemon::scene::{BuildOptions, build};
+use lsc_engine::math::{Vec3, cross, norm, sub};
+use lsc_engine::physics::Simulation;
+use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::{BodySpec, Domain, Layout, Scene, ShapeSpec, SphereSpec, TimeStep};
 
 const D: f64 = 8.55e-3;
@@ -208,7 +208,7 @@ fn rod_dropped_on_its_end_topples_and_comes_to_rest() {
 /// quaternion update without bodies, and the start-up stages say so.
 #[test]
 fn stages_leave_out_what_the_scene_does_not_need() {
-    let mut spheres = lsc_daemon::scene::anchors::bench_scene(300);
+    let mut spheres = lsc_engine::scene::anchors::bench_scene(300);
     spheres.material.friction = 0.0;
     let sim = build(&spheres, BuildOptions::default()).unwrap().simulation;
     assert_eq!(sim.history_bytes(), 0, "μ = 0 stores no tangential history");

@@ -12,6 +12,9 @@ use lsc_shared::scene::{
 pub const REFERENCE_SPHERES: usize = super::paper::PAPER_BODIES;
 /// Time step of the anchor, s.
 pub const BENCH_DT: f64 = 2.0e-5;
+
+/// Simulated time the anchors' beds settle before `lscd bench` measures, s.
+pub const BENCH_SETTLE_TIME: f64 = 0.5;
 /// The bench scene for `particles` mobile spheres: the 25 d × 25 d footprint of the anchor for
 /// 4318 spheres, widened in x and y (as the anchor replicates it) for more.
 pub fn bench_scene(particles: usize) -> Scene {
