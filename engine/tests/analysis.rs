@@ -895,7 +895,7 @@ fn settled_bed_of_spheres_has_hydrostatic_vertical_stress() {
 #[test]
 fn settled_bed_of_rods_has_hydrostatic_vertical_stress() {
     // AR = 3 rods of 5 overlapping subspheres: the stress of rigid bodies (contact legs to the
-    // centres of mass) must balance their weight as for spheres, within 1 % (issue 11).
+    // centres of mass) must balance their weight as for spheres, within 1 %.
     let start = Instant::now();
     let sim = settled_bed(
         &format!(

@@ -1,4 +1,4 @@
-//! The fuzz suite (issue 13): mutated inputs of everything a careless or hostile user hands the
+//! The fuzz suite: mutated inputs of everything a careless or hostile user hands the
 //! daemon, asserting that nothing panics and nothing allocates beyond a bound.
 //!
 //! - scene files: parse, validate, estimate and (when small) build the engine (here);

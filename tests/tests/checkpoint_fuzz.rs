@@ -1,4 +1,4 @@
-//! The checkpoint loader under fuzzing (issue 13): real checkpoints (a shear cell of rods with
+//! The checkpoint loader under fuzzing: real checkpoints (a shear cell of rods with
 //! running averages, and a box of spheres) with one of their JSON values (anywhere in the tree)
 //! replaced by an extreme one — zero, negative, huge, `null`, the integer limits, strings, arrays cut short or
 //! emptied — are resumed headless, with and without `--accept-edited`. Every resume either runs

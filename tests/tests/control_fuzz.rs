@@ -1,4 +1,4 @@
-//! The control request decoder under fuzzing (issue 13): a running daemon is sent raw
+//! The control request decoder under fuzzing: a running daemon is sent raw
 //! `ControlRequest` payloads — any magic, version, command code, value and count, with the
 //! extreme values that once crashed it (`set publish-rate fields 1e-30` panicked the simulation
 //! thread) — and must answer every one, keep running and, when stopped, write its checkpoint

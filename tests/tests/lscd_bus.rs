@@ -1,4 +1,4 @@
-//! The bus from the daemon's side and from another local user's (issue 13, items 4, 11 and 12):
+//! The bus from the daemon's side and from another local user's:
 //! a damaged bus ends `lscd` at once with exit 3; another user neither sees nor touches a user's
 //! bus and is told why, with exit 3.
 

@@ -326,7 +326,7 @@ fn zero_tiny_and_endless_time_steps_are_refused_naming_time_dt() {
     }
 }
 
-/// Scene files whose few lines imply gigabytes (issue 13, item 4): each either runs or is refused
+/// Scene files whose few lines imply gigabytes: each either runs or is refused
 /// (exit 2, naming the field and the estimate) within 1 GiB of address space. Before, the 1 m box
 /// used 3.9 GB (a 1024³ neighbour grid), the 100 m box and ±1e308 aborted, `count = 1e12` tried
 /// 24 TB, 70 000 materials 196 GB and a scene with only a domain took 389 MB to refuse.
@@ -391,7 +391,7 @@ fn small_scene_files_never_allocate_gigabytes() {
     assert!(stderr(&o).contains("--max-memory"), "{}", stderr(&o));
 }
 
-/// Error messages echo what they were given in short (issue 13, item 12): `friction = 1e300` was
+/// Error messages echo what they were given in short: `friction = 1e300` was
 /// echoed as 301 digits, `--until 1e300` too, and a long `--name` whole.
 #[test]
 fn huge_values_and_names_are_echoed_short() {

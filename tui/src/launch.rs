@@ -189,7 +189,7 @@ mod tests {
 
     #[test]
     fn a_demo_s_files_share_its_time_stamp() {
-        // The issue: demo.checkpoint.json had none, so the next demo overwrote it.
+        // Before: demo.checkpoint.json had none, so the next demo overwrote it.
         let t = UNIX_EPOCH + Duration::from_secs(1_765_600_000);
         let (log, rec, ckpt) = demo_files(Path::new("/s"), "demo", t);
         assert_eq!(log, PathBuf::from("/s/demo-20251213-042640.log"));

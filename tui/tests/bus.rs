@@ -1,4 +1,4 @@
-//! The bus from the client's side (issue 13, items 4, 9 and 11): many clients at once, the
+//! The bus from the client's side: many clients at once, the
 //! "too many clients" reply when the slots of a port are all taken, a `config/iceoryx2.toml` in
 //! the working directory ignored, and a damaged bus reported at once with exit 3.
 

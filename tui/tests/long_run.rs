@@ -1,4 +1,4 @@
-//! The client over a long run (issue 14): each defect found watching a 19-hour run over SSH,
+//! The client over a long run: each defect found watching a 19-hour run over SSH,
 //! drawn at 80×24 (and 160×48) into ratatui's TestBackend from synthetic frames, with the new
 //! views (history sparklines, process line, wrapped events, the scrolled log) in snapshots.
 

@@ -233,10 +233,7 @@ pub fn preset(name: &str) -> Result<Preset, Vec<String>> {
 
 /// Mobile-sphere steps per second assumed by the wall-time estimate of `lscd presets`: the median
 /// of `lscd bench --preset paper-ar5-overlap --steps 2000 --settle 0.4` on this kind of machine
-/// (2 threads; 2026-12-13: 8.67e6; 2026-12-19, after the four-lane pair kernel and the touching
-/// flags: 1.17e6 × 10, its settling 131 s against 183 s before the flags; 2026-12-20, with the
-/// Verlet skin at 0.1 diameters: 2.18e7 and 2.32e7, settling 86 s and 82 s, against 2.01e7 and
-/// 99 s for the skin of 0.25 in the same sitting).
+/// (2 threads; the sittings are in `docs/benchmarks.md`).
 pub const ESTIMATED_SPHERE_STEPS_PER_SECOND: f64 = 2.2e7;
 
 /// What `lscd presets` shows of a preset.

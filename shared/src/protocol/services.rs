@@ -164,7 +164,7 @@ mod tests {
     use super::*;
     use crate::protocol::{Command, FrameHeader, ServiceNames, Stream, Text};
 
-    /// What the limits of issue 13 (64 status readers, 16 views and controllers, 82 nodes) do to
+    /// What the limits (64 status readers, 16 views and controllers, 82 nodes) do to
     /// a client that still asks for the settings before them (32 ports of each kind, iceoryx2's
     /// default of 20 nodes). Such a client cannot meet these services anyway (it looks on
     /// iceoryx2's default bus, not on the user's), so the payloads being unchanged the protocol

@@ -273,7 +273,7 @@ fn bodies_across_a_periodic_y_edge_keep_their_union_volume() {
 }
 
 /// Σ φ V of the demo against the rods' true solid volume inside the grid, old scaled shares
-/// and union shares (issue 11's measurement): the demo cell filled and settled for
+/// and union shares (the measurement of the coarse-graining's cost): the demo cell filled and settled for
 /// `LSC_DEMO_SETTLE` s (default 0.2).
 /// `cargo test --release -p lsc-daemon --lib demo_solid_volume -- --ignored --nocapture`
 #[test]
