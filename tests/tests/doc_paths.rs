@@ -11,7 +11,16 @@ use std::path::{Path, PathBuf};
 /// Top-level directories whose paths the documents name; a token starting with one of these
 /// (followed by `/`) is taken as a repository path.
 const TOP_LEVEL_DIRECTORIES: &[&str] = &[
-    "shared", "engine", "daemon", "tui", "tests", "clients", "recordings", "docs", ".ci", ".cargo",
+    "shared",
+    "engine",
+    "daemon",
+    "tui",
+    "tests",
+    "clients",
+    "recordings",
+    "docs",
+    ".ci",
+    ".cargo",
 ];
 
 /// Top-level files named without a directory (`Cargo.toml` alone means the workspace's).
@@ -84,7 +93,10 @@ fn as_repository_path(word: &str) -> Option<String> {
     let top_level_file = TOP_LEVEL_FILES.contains(&word)
         || (!word.contains('/')
             && word.ends_with(".md")
-            && word.chars().take_while(|c| *c != '.').all(|c| c.is_ascii_uppercase()));
+            && word
+                .chars()
+                .take_while(|c| *c != '.')
+                .all(|c| c.is_ascii_uppercase()));
     (under_top_level || top_level_file).then(|| word.to_string())
 }
 
@@ -170,7 +182,10 @@ fn mentions(root: &Path, document: &Path) -> Vec<Mention> {
             }
             continue;
         }
-        for path in code_span_words(line).into_iter().filter_map(as_repository_path) {
+        for path in code_span_words(line)
+            .into_iter()
+            .filter_map(as_repository_path)
+        {
             add(path, None);
         }
         for (target, anchor) in link_targets(line) {
