@@ -581,7 +581,7 @@ fn band_and_surface_of_a_synthetic_shear_profile() {
             let y = (j as f64 + 0.5) * D;
             let layers = if (y - yc).abs() < 2.0 * D { nz - 1 } else { nz };
             for l in 0..layers {
-                let v = amplitude * lsc_engine::analysis::band::erf((y - yc) / w);
+                let v = amplitude * statrs::function::erf::erf((y - yc) / w);
                 spheres.push((
                     [(k as f64 + 0.5) * D, y, (l as f64 + 0.5) * D],
                     [v, 0.0, 0.0],

@@ -2,25 +2,8 @@
 //! height from an error-function fit of the flow profile `v_x(y)`, and the surface height h(y).
 
 use nalgebra::{Matrix4, Vector4};
+use statrs::function::erf::erf;
 use std::f64::consts::PI;
-
-/// Error function with an error below 1.2e-7 everywhere (the Chebyshev-type fit `erfcc` of
-/// Numerical Recipes, 2nd ed. §6.2): enough for fitting profiles whose noise is orders of
-/// magnitude larger (std has no `erf`).
-pub fn erf(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -z * z - 1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let erfc = t * poly.exp();
-    if x >= 0.0 { 1.0 - erfc } else { erfc - 1.0 }
-}
 
 /// Result of fitting `v(y) = amplitude · erf((y − centre)/width) + offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -629,10 +629,8 @@ fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (e1, cross(n, e1))
 }
 
-#[path = "ball_cut_grid.rs"]
 mod grid;
 pub use grid::GridLine;
 
 #[cfg(test)]
-#[path = "ball_cut_tests.rs"]
 mod tests;
