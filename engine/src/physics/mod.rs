@@ -5,24 +5,20 @@ pub mod body;
 pub mod boundary;
 pub mod contact;
 pub mod engine;
-pub mod guard;
 pub mod material;
 pub mod neighbour;
 pub mod parallel;
 pub mod simulation;
-pub mod snapshot;
 pub mod state;
 pub mod timestep;
 
 pub use body::BodySet;
 pub use boundary::{Periodicity, PlaneWall};
 pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
-pub use engine::{Engine, RENUMBER_MIN_SPHERES};
-pub use guard::GuardTrip;
+pub use engine::{Engine, EngineSnapshot, GuardTrip, RENUMBER_MIN_SPHERES, SNAPSHOT_FORMAT};
 pub use material::{PairCoefficients, PairTable};
 pub use simulation::{
     ContactView, EngineSettings, OverlapRecord, Simulation, StepStats, bed_speeds, end_step,
 };
-pub use snapshot::{EngineSnapshot, SNAPSHOT_FORMAT};
 pub use state::{SphereInit, SphereState};
 pub use timestep::TimeStepReport;

@@ -3,9 +3,8 @@
 
 use super::body::BodySet;
 use super::boundary::{Periodicity, PlaneWall};
-use super::guard::GuardTrip;
+use super::engine::{EngineSnapshot, GuardTrip};
 use super::material::PairTable;
-use super::snapshot::EngineSnapshot;
 use super::state::SphereState;
 use crate::math::Vec3;
 use lsc_shared::scene::GuardSettings;

@@ -2,9 +2,9 @@
 //! (computed per pair in parallel, then gathered per sphere in a fixed order, so 1 and N threads
 //! give the same bits), plane walls, gravity, and the stability guard.
 //!
-//! `passes` holds the force and integration passes of a step, `guard` the stability check,
-//! `order` the memory order (spheres renumbered in cell order, invisible outside), `snapshot`
-//! the conversion to and from [`EngineSnapshot`].
+//! `passes` holds the force and integration passes of a step, `guard` the stability guard (its
+//! [`GuardTrip`] and the check), `order` the memory order (spheres renumbered in cell order,
+//! invisible outside), `snapshot` the [`EngineSnapshot`] and the conversion to and from it.
 
 mod energy;
 mod guard;
@@ -12,14 +12,14 @@ mod order;
 mod passes;
 mod snapshot;
 
+pub use guard::GuardTrip;
 pub use order::RENUMBER_MIN_SPHERES;
+pub use snapshot::{EngineSnapshot, SNAPSHOT_FORMAT};
 
 use super::body::BodySet;
 use super::contact::TangentialLaw;
-use super::guard::GuardTrip;
 use super::neighbour::{CHUNK, VerletList};
 use super::simulation::{ContactView, EngineSettings, OverlapRecord, Simulation, StepStats};
-use super::snapshot::EngineSnapshot;
 use super::state::SphereState;
 use crate::math::{Vec3, ZERO, is_finite, norm2, scale, sub};
 use order::MemoryOrder;
