@@ -1,9 +1,12 @@
 //! Time-step selection: the Hertz contact time at the largest expected impact speed,
 //! the Rayleigh time of the smallest sphere, the linear stability limit of the integrator on the
-//! stiffest contact, and the automatic step chosen from them.
+//! stiffest contact, the automatic step chosen from them over a scene's kinds of contact
+//! ([`TimeStepModel`], again for the shear phase), a user's fixed step checked against the limit,
+//! and the refusal of steps that make a run too short or too long.
 
-use super::material::PairCoefficients;
-use lsc_shared::scene::DEFAULT_STEPS_PER_CONTACT;
+use super::boundary::PlaneWall;
+use super::material::{PairCoefficients, PairTable};
+use lsc_shared::scene::{DEFAULT_STEPS_PER_CONTACT, Material, SceneError, TimeStep};
 use std::f64::consts::PI;
 
 /// Fraction of the Rayleigh time that `dt = "auto"` never exceeds.
@@ -181,6 +184,232 @@ impl std::fmt::Display for TimeStepReport {
             self.safety_factor
         )
     }
+}
+
+/// A kind of contact partner for the time-step estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ContactKind {
+    /// Sphere radius, m.
+    pub(crate) radius: f64,
+    /// Material id.
+    pub(crate) material: u16,
+    /// Prescribed motion (infinite mass).
+    pub(crate) kinematic: bool,
+    /// Mass the contact moves, kg: the sphere's, or a body's effective mass at its tip.
+    pub(crate) mass: f64,
+}
+
+/// What the time step of a scene depends on: its kinds of contact, planes and materials. Kept
+/// by a run whose `dt = "auto"`, to choose the step again for the shear phase.
+#[derive(Debug, Clone)]
+pub struct TimeStepModel {
+    kinds: Vec<ContactKind>,
+    planes: Vec<PlaneWall>,
+    mats: Vec<Material>,
+    table: PairTable,
+    /// `time.steps_per_contact` of the scene.
+    steps_per_contact: f64,
+}
+
+impl TimeStepModel {
+    /// The model of a scene with these distinct contact `kinds`, `planes` and materials (`mats`
+    /// by id, `table` their pair coefficients), aiming at `steps_per_contact` steps per contact.
+    pub(crate) fn new(
+        kinds: Vec<ContactKind>,
+        planes: Vec<PlaneWall>,
+        mats: Vec<Material>,
+        table: PairTable,
+        steps_per_contact: f64,
+    ) -> Self {
+        Self {
+            kinds,
+            planes,
+            mats,
+            table,
+            steps_per_contact,
+        }
+    }
+
+    /// The automatic step and its limits for impacts at `speed` (m/s).
+    pub fn automatic(&self, speed: f64) -> TimeStepReport {
+        let (contact_time, rayleigh, stability_limit) = self.limits(speed);
+        let dt = TimeStepReport::automatic_dt(
+            contact_time,
+            rayleigh,
+            stability_limit,
+            self.steps_per_contact,
+        );
+        TimeStepReport {
+            impact_speed: speed,
+            contact_time,
+            rayleigh_time: rayleigh,
+            stability_limit,
+            dt,
+            safety_factor: stability_limit / dt,
+            automatic: true,
+            steps_per_contact: self.steps_per_contact,
+        }
+    }
+
+    /// The step a scene's `time.dt` asks for at impacts at `speed` (m/s): the automatic one, or
+    /// the fixed one with the limits, refused above the stability limit unless `force_dt`.
+    pub(crate) fn choose(
+        &self,
+        dt: TimeStep,
+        speed: f64,
+        force_dt: bool,
+    ) -> Result<TimeStepReport, SceneError> {
+        let auto = self.automatic(speed);
+        let TimeStep::Fixed(dt) = dt else {
+            return Ok(auto);
+        };
+        let TimeStepReport {
+            contact_time,
+            rayleigh_time: rayleigh,
+            stability_limit,
+            ..
+        } = auto;
+        if dt > stability_limit && !force_dt {
+            return Err(SceneError::new(
+                "time.dt",
+                format!("{dt:e} s"),
+                format!(
+                    "at most the stability limit {stability_limit:.4e} s (contact time {contact_time:.4e} s at \
+                     {speed:.3} m/s, Rayleigh time {rayleigh:.4e} s); use --force-dt to run anyway"
+                ),
+            ));
+        }
+        Ok(TimeStepReport {
+            dt,
+            safety_factor: stability_limit / dt,
+            automatic: false,
+            ..auto
+        })
+    }
+
+    /// The step for the shear phase of a run whose filling used `filling`: chosen again for
+    /// [`shear_phase_impact_speed`] of the largest normal contact speed `measured` in the
+    /// settled bed (m/s) and the shear velocity (m/s); never shorter than the filling's.
+    pub fn shear_phase(
+        &self,
+        measured: f64,
+        shear_velocity: f64,
+        filling: &TimeStepReport,
+    ) -> TimeStepReport {
+        let speed = shear_phase_impact_speed(measured, shear_velocity, filling.impact_speed);
+        let report = self.automatic(speed);
+        if report.dt > filling.dt {
+            report
+        } else {
+            *filling
+        }
+    }
+
+    /// Contact time, Rayleigh time and stability limit over every kind of contact, s.
+    fn limits(&self, speed: f64) -> (f64, f64, f64) {
+        let (kinds, mats, table) = (&self.kinds, &self.mats, &self.table);
+        let mut contact_time = f64::INFINITY;
+        let mut limit = f64::INFINITY;
+        let mut rayleigh = f64::INFINITY;
+        let mut consider = |m_eff: f64, r_eff: f64, mi: u16, mj: u16| {
+            let c = table.get(mi, mj);
+            contact_time = contact_time.min(hertz_contact_time(
+                m_eff,
+                r_eff,
+                c.effective_youngs_modulus,
+                speed,
+            ));
+            limit = limit.min(pair_stability_limit(m_eff, r_eff, c, speed));
+        };
+        for (a, ka) in kinds.iter().enumerate() {
+            if ka.kinematic {
+                continue;
+            }
+            let m = &mats[ka.material as usize];
+            rayleigh = rayleigh.min(rayleigh_time(
+                ka.radius,
+                m.density,
+                m.shear_modulus(),
+                m.poisson_ratio,
+            ));
+            for kb in kinds[a..]
+                .iter()
+                .chain(kinds[..a].iter().filter(|k| k.kinematic))
+            {
+                let m_eff = if kb.kinematic {
+                    ka.mass
+                } else {
+                    ka.mass * kb.mass / (ka.mass + kb.mass)
+                };
+                consider(
+                    m_eff,
+                    ka.radius * kb.radius / (ka.radius + kb.radius),
+                    ka.material,
+                    kb.material,
+                );
+            }
+            for p in &self.planes {
+                consider(ka.mass, ka.radius, ka.material, p.material);
+            }
+        }
+        (contact_time, rayleigh, limit.min(rayleigh))
+    }
+}
+
+/// Shortest time step a run accepts, s: below it the steps of any run are beyond counting (and
+/// an automatic step this short says the materials are not physical).
+pub const MIN_TIME_STEP: f64 = 1e-12;
+/// Most steps a run may take unless `--force-dt`: about 70 times the paper's 100 s at its step
+/// (1.5e7), weeks of wall time for a small scene.
+pub const MAX_STEPS: f64 = 1e9;
+
+/// Refuse a time step that is not finite, below [`MIN_TIME_STEP`], longer than the run (`until`,
+/// s: the scene's `time.until`), or that makes the run longer than [`MAX_STEPS`] steps (the last
+/// unless `force_dt`).
+pub(crate) fn check_step_count(
+    until: f64,
+    timestep: &TimeStepReport,
+    force_dt: bool,
+) -> Result<(), SceneError> {
+    let dt = timestep.dt;
+    let value = if timestep.automatic {
+        format!("auto = {dt:e} s")
+    } else {
+        format!("{dt:e} s")
+    };
+    let hint = if timestep.automatic {
+        " (the automatic step of these materials and time.impact_speed: check youngs_modulus, \
+         normal_damping, density)"
+    } else {
+        ""
+    };
+    if !(dt.is_finite() && dt >= MIN_TIME_STEP) {
+        return Err(SceneError::new(
+            "time.dt",
+            value,
+            format!("a finite step of at least {MIN_TIME_STEP:e} s{hint}"),
+        ));
+    }
+    let until_text = lsc_shared::format::number(until);
+    if until > 0.0 && dt >= until {
+        return Err(SceneError::new(
+            "time.dt",
+            value,
+            format!("a step shorter than the run (time.until = {until_text} s){hint}"),
+        ));
+    }
+    let steps = until / dt;
+    if steps > MAX_STEPS && !force_dt {
+        return Err(SceneError::new(
+            "time.dt",
+            value,
+            format!(
+                "a step that keeps the run to at most {MAX_STEPS:e} steps (time.until = {until_text} s needs \
+                 {steps:.3e}){hint}; use --force-dt to run anyway"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
