@@ -3,7 +3,7 @@
 
 use lsc_daemon::verify::statistics::{HEADLINES, StatisticsSettings, run_statistics};
 use lsc_engine::scene::paper::PAPER_DIAMETER;
-use lsc_engine::scene::presets::cell_scene;
+use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
 use lsc_shared::scene::{Layout, Material, ShapeSpec};
 
 #[test]
@@ -13,17 +13,17 @@ fn errors_are_read_out_as_the_averaging_grows() {
         layout: Layout::Overlapping,
         subspheres: 3,
     };
-    let mut scene = cell_scene(
-        "tiny",
+    let mut scene = cell_scene(CellSceneSpec {
+        name: "tiny",
         shape,
-        60,
-        6,
-        6,
-        7.0 * PAPER_DIAMETER,
-        0.1,
-        1.0,
-        Material::default(),
-    );
+        count: 60,
+        cells_x: 6,
+        cells_y: 6,
+        fill_height: 7.0 * PAPER_DIAMETER,
+        shear_velocity: 0.1,
+        until: 1.0,
+        material: Material::default(),
+    });
     if let Some(c) = scene.cell.as_mut() {
         c.settle_max_time = 0.05;
     }

@@ -6,7 +6,7 @@
 
 use lsc_engine::analysis::{FieldAverages, all_fields_average};
 use lsc_engine::scene::paper::PAPER_DIAMETER;
-use lsc_engine::scene::presets::cell_scene;
+use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
 use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::fields::{CATALOGUE, Shape};
 use lsc_shared::scene::{Layout, Material, ShapeSpec};
@@ -24,17 +24,17 @@ const UNDEFINED_FOR_SPHERES: [&str; 5] = [
 /// field over `seconds` of shear.
 fn sheared_averages(shape: ShapeSpec, count: usize, seconds: f64) -> FieldAverages {
     let d = PAPER_DIAMETER;
-    let scene = cell_scene(
-        "catalogue",
+    let scene = cell_scene(CellSceneSpec {
+        name: "catalogue",
         shape,
         count,
-        6,
-        10,
-        6.0 * d,
-        0.2,
-        seconds,
-        Material::default(),
-    );
+        cells_x: 6,
+        cells_y: 10,
+        fill_height: 6.0 * d,
+        shear_velocity: 0.2,
+        until: seconds,
+        material: Material::default(),
+    });
     let built = build(&scene, BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     let mut sim = built.simulation;
     let mut schedule = built.schedule.expect("a cell scene has a wall schedule");

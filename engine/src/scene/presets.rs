@@ -51,20 +51,43 @@ fn shape_text(shape: ShapeSpec) -> String {
     )
 }
 
+/// What a shear-cell scene is made of ([`cell_scene`]): the grains, the cell's size, the shear.
+#[derive(Debug, Clone, Copy)]
+pub struct CellSceneSpec<'a> {
+    /// Name of the scene.
+    pub name: &'a str,
+    /// Shape of the grains.
+    pub shape: ShapeSpec,
+    /// Number of grains.
+    pub count: usize,
+    /// Cell length along the periodic x, wall-sphere diameters.
+    pub cells_x: usize,
+    /// Cell width along y between the side walls, wall-sphere diameters.
+    pub cells_y: usize,
+    /// Top of the filling region above the floor, m.
+    pub fill_height: f64,
+    /// Speed difference of the two walls once shear starts, m/s.
+    pub shear_velocity: f64,
+    /// Simulated end time, s.
+    pub until: f64,
+    /// Material of the grains and the walls.
+    pub material: Material,
+}
+
 /// A shear cell of `cells_x` × `cells_y` wall-sphere diameters filled with `count` grains of
 /// `shape`, sheared at `shear_velocity` until `until`.
-#[allow(clippy::too_many_arguments)]
-pub fn cell_scene(
-    name: &str,
-    shape: ShapeSpec,
-    count: usize,
-    cells_x: usize,
-    cells_y: usize,
-    fill_height: f64,
-    shear_velocity: f64,
-    until: f64,
-    material: Material,
-) -> Scene {
+pub fn cell_scene(spec: CellSceneSpec) -> Scene {
+    let CellSceneSpec {
+        name,
+        shape,
+        count,
+        cells_x,
+        cells_y,
+        fill_height,
+        shear_velocity,
+        until,
+        material,
+    } = spec;
     let d = PAPER_DIAMETER;
     let length = cells_x as f64 * d;
     let width = cells_y as f64 * d;
@@ -156,21 +179,21 @@ pub fn presets() -> Vec<Preset> {
             "AR 3 rods (5 overlapping subspheres), 600 bodies in a 10 d x 14 d cell, the paper's \
                       material, V = 0.1 m/s, 10 s: the band forms within minutes"
                 .into(),
-        scene: cell_scene(
-            "demo",
-            ShapeSpec {
+        scene: cell_scene(CellSceneSpec {
+            name: "demo",
+            shape: ShapeSpec {
                 aspect_ratio: 3.0,
                 layout: Layout::Overlapping,
                 subspheres: 5,
             },
-            600,
-            10,
-            14,
-            14.0 * PAPER_DIAMETER,
-            0.1,
-            10.0,
-            Material::default(),
-        ),
+            count: 600,
+            cells_x: 10,
+            cells_y: 14,
+            fill_height: 14.0 * PAPER_DIAMETER,
+            shear_velocity: 0.1,
+            until: 10.0,
+            material: Material::default(),
+        }),
     }];
     for (suffix, shape) in paper_shapes() {
         let name = format!("paper-{suffix}");
@@ -180,17 +203,17 @@ pub fn presets() -> Vec<Preset> {
                  {PAPER_DURATION} s (averages 80-100 s)",
                 shape_text(shape)
             ),
-            scene: cell_scene(
-                &name,
-                shape,
-                PAPER_BODIES,
-                25,
-                25,
-                30.0 * PAPER_DIAMETER,
-                PAPER_SHEAR_VELOCITY,
-                PAPER_DURATION,
-                Material::default(),
-            ),
+            scene: cell_scene(CellSceneSpec {
+name: &name,
+shape,
+count: PAPER_BODIES,
+cells_x: 25,
+cells_y: 25,
+fill_height: 30.0 * PAPER_DIAMETER,
+shear_velocity: PAPER_SHEAR_VELOCITY,
+until: PAPER_DURATION,
+material: Material::default(),
+}),
             name,
         });
     }
@@ -205,17 +228,17 @@ pub fn presets() -> Vec<Preset> {
                  V = {STUDY_SHEAR_VELOCITY} m/s, {STUDY_DURATION} s",
                 shape_text(shape)
             ),
-            scene: cell_scene(
-                &name,
-                shape,
-                STUDY_BODIES,
-                STUDY_CELLS_X,
-                STUDY_CELLS_Y,
-                STUDY_FILL_HEIGHT * PAPER_DIAMETER,
-                STUDY_SHEAR_VELOCITY,
-                STUDY_DURATION,
-                Material::default(),
-            ),
+            scene: cell_scene(CellSceneSpec {
+name: &name,
+shape,
+count: STUDY_BODIES,
+cells_x: STUDY_CELLS_X,
+cells_y: STUDY_CELLS_Y,
+fill_height: STUDY_FILL_HEIGHT * PAPER_DIAMETER,
+shear_velocity: STUDY_SHEAR_VELOCITY,
+until: STUDY_DURATION,
+material: Material::default(),
+}),
             name,
         });
     }
