@@ -8,7 +8,7 @@
 //! sphere or segment that sticks out of one side is wrapped onto the other side.
 
 use super::overlap::{segment_rectangle_overlap_fraction, sphere_block_overlap_volumes};
-use super::piece::{AxisCuts, SpherePiece, subsphere_block_overlap_volumes};
+use super::piece::{SpherePiece, SubspherePart, subsphere_block_overlap_volumes};
 use lsc_shared::scene::Scene;
 use serde::Serialize;
 use std::fmt;
@@ -317,48 +317,47 @@ impl Grid {
         })
     }
 
-    /// As [`Grid::sphere_shares`] for a subsphere's part of a multisphere union: the sphere of
-    /// `radius` m at (y, z) less `caps`, the caps beyond its radical planes (at most
-    /// [`CAPS_PER_SUBSPHERE`]), in one block of cells. The shares are the
+    /// As [`Grid::sphere_shares`] for a subsphere's `part` of a multisphere union: its sphere
+    /// less its caps (at most [`CAPS_PER_SUBSPHERE`]), in one block of cells. The shares are the
     /// part's volume inside the cells to 1e-12 of the sphere's volume and sum to its volume
-    /// inside the grid to round-off. `cuts`, when given, is the closed form prepared for the
-    /// caps' axis (see [`AxisCuts`]).
-    #[allow(clippy::too_many_arguments)]
+    /// inside the grid to round-off.
     pub fn subsphere_shares(
         &self,
-        radius: f64,
-        centre_y: f64,
-        centre_z: f64,
-        caps: &[SpherePiece],
-        cuts: Option<&AxisCuts>,
+        part: &SubspherePart,
         scratch: &mut GridScratch,
         share: impl FnMut(usize, f64),
     ) -> f64 {
+        let (radius, [centre_y, centre_z]) = (part.radius, part.centre);
         if !(radius > 0.0 && centre_y.is_finite() && centre_z.is_finite()) {
             return 0.0;
         }
         debug_assert!(
-            caps.len() <= CAPS_PER_SUBSPHERE,
+            part.caps.len() <= CAPS_PER_SUBSPHERE,
             "a subsphere gives up two caps"
         );
-        let caps = &caps[..caps.len().min(CAPS_PER_SUBSPHERE)];
-        let mut placed = [(SpherePiece::default(), [[0.0; 2]; 2]); CAPS_PER_SUBSPHERE];
-        for (slot, cap) in placed.iter_mut().zip(caps) {
-            *slot = (*cap, [cap.extent(1), cap.extent(2)]);
+        let caps = &part.caps[..part.caps.len().min(CAPS_PER_SUBSPHERE)];
+        let mut placed = [SpherePiece::default(); CAPS_PER_SUBSPHERE];
+        let mut placed_extents = [[[0.0; 2]; 2]; CAPS_PER_SUBSPHERE];
+        for ((slot, extents), cap) in placed.iter_mut().zip(&mut placed_extents).zip(caps) {
+            *slot = *cap;
+            *extents = [cap.extent(1), cap.extent(2)];
         }
         let y = [centre_y - radius, centre_y + radius];
         let z = [centre_z - radius, centre_z + radius];
         self.block_shares(y, z, scratch, share, |shift, ys, zs, nodes, volumes| {
-            let mut moved = placed;
-            for (cap, extents) in &mut moved {
+            let (mut moved, mut moved_extents) = (placed, placed_extents);
+            for (cap, extents) in moved.iter_mut().zip(&mut moved_extents) {
                 cap.centre[1] += shift;
                 extents[0] = [extents[0][0] + shift, extents[0][1] + shift];
             }
+            let image = SubspherePart {
+                centre: [centre_y + shift, centre_z],
+                caps: &moved[..caps.len()],
+                ..*part
+            };
             subsphere_block_overlap_volumes(
-                radius,
-                [centre_y + shift, centre_z],
-                &moved[..caps.len()],
-                cuts,
+                &image,
+                &moved_extents[..caps.len()],
                 ys,
                 zs,
                 nodes,

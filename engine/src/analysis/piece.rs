@@ -202,26 +202,42 @@ pub fn piece_block_overlap_volumes(
     cell_volumes(nodes, nodes_y, whole, 1.0, volumes);
 }
 
-/// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of a subsphere's part of a
+/// A subsphere's part of a multisphere union: its sphere of `radius` (m) centred at `centre`
+/// (y, z; m) less the `caps` it gives up beyond its radical planes; `cuts`, when given, is the
+/// closed form prepared for the caps' axis (see [`AxisCuts`]; else it is made where needed).
+#[derive(Debug, Clone, Copy)]
+pub struct SubspherePart<'a> {
+    /// Radius of the subsphere, m.
+    pub radius: f64,
+    /// Its centre's y and z, m.
+    pub centre: [f64; 2],
+    /// The caps it gives up (at most two).
+    pub caps: &'a [SpherePiece],
+    /// The closed form prepared for the caps' axis.
+    pub cuts: Option<&'a AxisCuts>,
+}
+
+/// Exact volumes (to the quadrature's 1e-12 of the sphere's volume) of a subsphere's `part` of a
 /// multisphere union inside every cell of a block, laid out as for
-/// [`piece_block_overlap_volumes`]: its sphere of `radius` (m) centred at `centre` (y, z; m)
-/// less the `caps` it gives up beyond its radical planes (each with its y and z extents,
-/// [`SpherePiece::extent`], m). The sphere's node values are closed form
+/// [`piece_block_overlap_volumes`]; `cap_extents` are the y and z extents of its caps, cap by
+/// cap ([`SpherePiece::extent`], m). The sphere's node values are closed form
 /// ([`unit_sphere_node_values`]) and the caps' are taken off them node by node, so the sphere
 /// and its caps cost one block of cells; the block's volumes sum to the part's volume inside
-/// it to round-off. `cuts` is the closed form prepared for the caps' axis (else it is made
-/// here); edges must be finite and non-decreasing, else every volume is 0.
-#[allow(clippy::too_many_arguments)]
+/// it to round-off. Edges must be finite and non-decreasing, else every volume is 0.
 pub fn subsphere_block_overlap_volumes(
-    radius: f64,
-    centre: [f64; 2],
-    caps: &[(SpherePiece, [[f64; 2]; 2])],
-    cuts: Option<&AxisCuts>,
+    part: &SubspherePart,
+    cap_extents: &[[[f64; 2]; 2]],
     y_edges: &[f64],
     z_edges: &[f64],
     nodes: &mut Vec<f64>,
     volumes: &mut Vec<f64>,
 ) {
+    let SubspherePart {
+        radius,
+        centre,
+        caps,
+        cuts,
+    } = *part;
     let cells = y_edges.len().saturating_sub(1) * z_edges.len().saturating_sub(1);
     volumes.clear();
     volumes.resize(cells, 0.0);
@@ -232,7 +248,7 @@ pub fn subsphere_block_overlap_volumes(
     let r3 = radius * radius * radius;
     nodes.iter_mut().for_each(|v| *v *= r3);
     let mut whole = full_slices(radius, -radius, radius);
-    for (cap, extents) in caps {
+    for (cap, extents) in caps.iter().zip(cap_extents) {
         let quadrant = Quadrants::new(cap, cuts.and_then(|c| c.for_piece(cap)), *extents);
         whole -= quadrant.volume;
         quadrant.add_node_values(y_edges, z_edges, -1.0, nodes);

@@ -249,23 +249,20 @@ fn a_subsphere_part_matches_its_slab_by_quadrature_in_every_cell() {
         let caps: Vec<_> = [[-r, slab[0]], [slab[1], r]]
             .into_iter()
             .filter_map(|s| SpherePiece::new(c, r, axis, s))
-            .map(|p| (p, [p.extent(1), p.extent(2)]))
             .collect();
+        let extents: Vec<_> = caps.iter().map(|p| [p.extent(1), p.extent(2)]).collect();
         let h = rng.range(0.2, 1.5) * r;
         let n = (2.0 * r / h).ceil() as usize + 2;
         let y = edges(c[1] - r - rng.range(0.0, h), h, n);
         let z = edges(c[2] - r - rng.range(0.0, h), h, n);
         let prepared = AxisCuts::new(axis);
-        subsphere_block_overlap_volumes(
-            r,
-            [c[1], c[2]],
-            &caps,
-            Some(&prepared),
-            &y,
-            &z,
-            &mut nodes,
-            &mut volumes,
-        );
+        let part = SubspherePart {
+            radius: r,
+            centre: [c[1], c[2]],
+            caps: &caps,
+            cuts: Some(&prepared),
+        };
+        subsphere_block_overlap_volumes(&part, &extents, &y, &z, &mut nodes, &mut volumes);
         let piece = SpherePiece::new(c, r, axis, slab).expect("a slab of the sphere");
         block_volumes(&piece, &y, &z, &mut nodes, &mut reference);
         let whole = 4.0 / 3.0 * PI * r * r * r;

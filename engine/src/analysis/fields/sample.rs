@@ -5,7 +5,7 @@
 use super::{CoarseGrainer, SYMMETRIC};
 use crate::analysis::grid::{CAPS_PER_SUBSPHERE, GridScratch};
 use crate::analysis::orientation::alignment_angle;
-use crate::analysis::piece::{AxisCuts, SpherePiece};
+use crate::analysis::piece::{AxisCuts, SpherePiece, SubspherePart};
 use crate::math::{Vec3, add, sub};
 use crate::physics::{BodySet, ContactView, SphereState};
 use rayon::prelude::*;
@@ -203,15 +203,13 @@ fn union_shares(
             cuts.get_or_insert_with(|| AxisCuts::new(axis));
         }
         volume += sphere_volume(r) - caps[..count].iter().map(|c| c.volume()).sum::<f64>();
-        grid.subsphere_shares(
-            r,
-            p[1],
-            p[2],
-            &caps[..count],
-            cuts.as_ref(),
-            cells,
-            &mut add,
-        );
+        let part = SubspherePart {
+            radius: r,
+            centre: [p[1], p[2]],
+            caps: &caps[..count],
+            cuts: cuts.as_ref(),
+        };
+        grid.subsphere_shares(&part, cells, &mut add);
     }
     // One entry per cell: the union's volume there (each part's share is at least 0).
     let mut kept = from;
