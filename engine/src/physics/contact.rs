@@ -38,19 +38,16 @@ pub trait TangentialLaw: Copy + Send + Sync + 'static {
     /// Short name for the start-up log.
     const NAME: &'static str;
 
-    /// Tangential force on sphere i, N, for a contact whose stored elastic force
-    /// ([`Self::stored_force`]) is `elastic`, N, which it updates. `normal` is the unit normal
-    /// from j to i, `tangential_velocity` the tangential part of the relative velocity of i's
-    /// contact point to j's, m/s; `normal_force` the magnitude of the normal force, N; `dt` the
-    /// step, s. Only called when [`Self::ACTIVE`].
-    #[allow(clippy::too_many_arguments)]
+    /// Tangential force on sphere i, N, for contact `k` (its unit normal from j to i, overlap and
+    /// R*) whose stored elastic force ([`Self::stored_force`]) is `elastic`, N, which it updates.
+    /// `tangential_velocity` is the tangential part of the relative velocity of i's contact point
+    /// to j's, m/s; `normal_force` the magnitude of the normal force, N; `dt` the step, s. Only
+    /// called when [`Self::ACTIVE`].
     fn force<R: Real>(
         elastic: &mut [R; 3],
         coef: &PairCoefficients<R>,
-        effective_radius: R,
-        overlap: R,
+        k: &ContactKinematics<R>,
         normal_force: R,
-        normal: [R; 3],
         tangential_velocity: [R; 3],
         dt: R,
     ) -> [R; 3];
@@ -76,10 +73,8 @@ impl TangentialLaw for Frictionless {
     fn force<R: Real>(
         _: &mut [R; 3],
         _: &PairCoefficients<R>,
+        _: &ContactKinematics<R>,
         _: R,
-        _: R,
-        _: R,
-        _: [R; 3],
         _: [R; 3],
         _: R,
     ) -> [R; 3] {
@@ -112,13 +107,12 @@ impl TangentialLaw for MindlinCoulomb {
     fn force<R: Real>(
         elastic: &mut [R; 3],
         coef: &PairCoefficients<R>,
-        effective_radius: R,
-        overlap: R,
+        k: &ContactKinematics<R>,
         normal_force: R,
-        normal: [R; 3],
         tangential_velocity: [R; 3],
         dt: R,
     ) -> [R; 3] {
+        let (normal, overlap, effective_radius) = (k.normal, k.overlap, k.effective_radius);
         let zero = R::splat(0.0);
         // Keep the spring in the tangent plane as the contact rotates, its length preserved
         // (a zero spring stays as it is; one along the normal is projected to zero).
@@ -222,16 +216,7 @@ pub fn contact_force_on<T: TangentialLaw, R: Real>(
         let spin = add(scale(k.omega_i, k.arm_i), scale(k.omega_j, k.arm_j));
         let v_contact = sub(k.relative_velocity, cross(spin, n));
         let v_t = sub(v_contact, scale(n, dot(v_contact, n)));
-        let ft = T::force(
-            elastic,
-            coef,
-            k.effective_radius,
-            k.overlap,
-            normal_force,
-            n,
-            v_t,
-            R::splat(dt),
-        );
+        let ft = T::force(elastic, coef, k, normal_force, v_t, R::splat(dt));
         force = add(force, ft);
         nxt = cross(n, ft);
     }

@@ -170,18 +170,23 @@ impl<T: TangentialLaw> Engine<T> {
             &*kinematic,
         );
 
-        // One chunk of spheres; `plane_history` holds their plane springs (empty without friction).
-        #[allow(clippy::too_many_arguments)]
+        // One chunk of spheres with their plane contacts and their part of the balance.
         let chunk = |c: usize,
-                     force: &mut [Vec3],
-                     torque: &mut [Vec3],
-                     velocity: &mut [Vec3],
-                     omega: &mut [Vec3],
-                     plane_history: &mut [T::History],
-                     plane_force: &mut [Vec3],
-                     plane_touching: &mut [u64],
+                     spheres: ChunkSpheres,
+                     chunk_planes: ChunkPlanes<T::History>,
                      partial: &mut BalancePartial|
          -> (f64, ContactTally) {
+            let ChunkSpheres {
+                force,
+                torque,
+                velocity,
+                omega,
+            } = spheres;
+            let ChunkPlanes {
+                history: plane_history,
+                force: plane_force,
+                touching: plane_touching,
+            } = chunk_planes;
             let mut energy = 0.0;
             let mut potential = 0.0;
             let mut wall_work = 0.0;
@@ -227,16 +232,8 @@ impl<T: TangentialLaw> Engine<T> {
                             touching |= 1 << p;
                         }
                         let coef = table.get(material[i], plane.material);
-                        let cf = plane_contact::<T>(
-                            plane,
-                            coef,
-                            ri,
-                            overlap,
-                            velocity[o],
-                            omega[o],
-                            &mut hist[p],
-                            dt,
-                        );
+                        let kin = plane_kinematics(plane, ri, overlap, velocity[o], omega[o]);
+                        let cf = plane_contact::<T>(&kin, coef, &mut hist[p], dt);
                         if balance {
                             potential += contact_elastic_energy::<T>(coef, ri, overlap, &hist[p]);
                         }
@@ -297,16 +294,35 @@ impl<T: TangentialLaw> Engine<T> {
                 .zip(self.plane_history.par_chunks_mut(CHUNK * np))
                 .zip(self.plane_force.par_chunks_mut(CHUNK * np))
                 .zip(self.plane_touching.par_chunks_mut(CHUNK))
-                .map(|((((c, (f, t, v, w, e, b)), hist), wall), touching)| {
-                    let (energy, tally) = chunk(c, f, t, v, w, hist, wall, touching, b);
-                    *e = energy;
-                    tally
-                })
+                .map(
+                    |((((c, (force, torque, velocity, omega, e, b)), history), wall), touching)| {
+                        let spheres = ChunkSpheres {
+                            force,
+                            torque,
+                            velocity,
+                            omega,
+                        };
+                        let planes = ChunkPlanes {
+                            history,
+                            force: wall,
+                            touching,
+                        };
+                        let (energy, tally) = chunk(c, spheres, planes, b);
+                        *e = energy;
+                        tally
+                    },
+                )
                 .reduce(ContactTally::default, ContactTally::merge)
         } else {
             spheres
-                .map(|(c, (f, t, v, w, e, b))| {
-                    let (energy, tally) = chunk(c, f, t, v, w, &mut [], &mut [], &mut [], b);
+                .map(|(c, (force, torque, velocity, omega, e, b))| {
+                    let spheres = ChunkSpheres {
+                        force,
+                        torque,
+                        velocity,
+                        omega,
+                    };
+                    let (energy, tally) = chunk(c, spheres, ChunkPlanes::none(), b);
                     *e = energy;
                     tally
                 })
@@ -532,22 +548,45 @@ impl BatchInputs<'_> {
     }
 }
 
+/// One chunk's slices of the sphere state the force pass updates: force (N), torque (N m),
+/// velocity (m/s) and angular velocity (rad/s).
+struct ChunkSpheres<'a> {
+    force: &'a mut [Vec3],
+    torque: &'a mut [Vec3],
+    velocity: &'a mut [Vec3],
+    omega: &'a mut [Vec3],
+}
+
+/// One chunk's plane contacts, plane by plane for each sphere: the springs `H` (empty without
+/// friction), the forces on the walls (N) and a mask per sphere of the planes it touched.
+struct ChunkPlanes<'a, H> {
+    history: &'a mut [H],
+    force: &'a mut [Vec3],
+    touching: &'a mut [u64],
+}
+
+impl<H> ChunkPlanes<'_, H> {
+    /// No planes.
+    fn none() -> Self {
+        Self {
+            history: &mut [],
+            force: &mut [],
+            touching: &mut [],
+        }
+    }
+}
+
 /// The contact of a sphere of radius `ri` (m) with a plane it overlaps by `overlap` (m), at its
-/// velocity (m/s) and spin (rad/s). Kept out of line: few spheres touch a wall, and inlined, its
-/// √R* was computed for every sphere.
-#[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn plane_contact<T: TangentialLaw>(
+/// velocity (m/s) and spin (rad/s), as the force law takes it.
+#[inline(always)]
+fn plane_kinematics(
     plane: &PlaneWall,
-    coef: &PairCoefficients,
     ri: f64,
     overlap: f64,
     velocity: Vec3,
     omega: Vec3,
-    history: &mut T::History,
-    dt: f64,
-) -> ContactForce {
-    let kin = ContactKinematics {
+) -> ContactKinematics {
+    ContactKinematics {
         normal: plane.normal,
         overlap,
         effective_radius: ri,
@@ -556,8 +595,19 @@ fn plane_contact<T: TangentialLaw>(
         relative_velocity: sub(velocity, plane.velocity),
         omega_i: omega,
         omega_j: ZERO,
-    };
-    contact_force::<T>(&kin, coef, history, dt)
+    }
+}
+
+/// The force of a sphere's contact `kin` with a plane ([`plane_kinematics`]). Kept out of line:
+/// few spheres touch a wall, and inlined, its √R* was computed for every sphere.
+#[inline(never)]
+fn plane_contact<T: TangentialLaw>(
+    kin: &ContactKinematics,
+    coef: &PairCoefficients,
+    history: &mut T::History,
+    dt: f64,
+) -> ContactForce {
+    contact_force::<T>(kin, coef, history, dt)
 }
 
 /// `v` where `keep` is all ones, +0 where it is zero (bit masks, no branch).
