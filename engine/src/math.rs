@@ -15,7 +15,7 @@ pub type Vec3 = [f64; 3];
 pub const ZERO: Vec3 = [0.0; 3];
 
 /// Number of contacts the pair kernel evaluates at once (four `f64` fill one AVX2 register).
-pub const LANES: usize = 4;
+pub(crate) const LANES: usize = 4;
 
 /// A number type of the contact law: `f64`, or [`Lanes`] of several contacts.
 pub trait Real:
@@ -73,7 +73,7 @@ impl Real for f64 {
 /// [`LANES`] independent `f64` values, operated on lane by lane (the compiler keeps them in one
 /// vector register).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Lanes(pub [f64; LANES]);
+pub(crate) struct Lanes(pub [f64; LANES]);
 
 impl Lanes {
     #[inline(always)]
@@ -138,19 +138,19 @@ impl Real for Lanes {
 
 /// The vector of every lane: `lane(v, l)` is lane `l` of each component.
 #[inline(always)]
-pub fn lane(v: [Lanes; 3], l: usize) -> Vec3 {
+pub(crate) fn lane(v: [Lanes; 3], l: usize) -> Vec3 {
     [v[0].0[l], v[1].0[l], v[2].0[l]]
 }
 
 /// The vectors of [`LANES`] contacts as lanes (the inverse of [`lane`]).
 #[inline(always)]
-pub fn lanes_of(each: [Vec3; LANES]) -> [Lanes; 3] {
+pub(crate) fn lanes_of(each: [Vec3; LANES]) -> [Lanes; 3] {
     std::array::from_fn(|a| Lanes(each.map(|v| v[a])))
 }
 
 /// `yes` where `mask` holds, else `no`, per component.
 #[inline(always)]
-pub fn select3<R: Real>(mask: R::Mask, yes: [R; 3], no: [R; 3]) -> [R; 3] {
+pub(crate) fn select3<R: Real>(mask: R::Mask, yes: [R; 3], no: [R; 3]) -> [R; 3] {
     [
         R::select(mask, yes[0], no[0]),
         R::select(mask, yes[1], no[1]),
@@ -194,7 +194,7 @@ pub fn cross<R: Real>(a: [R; 3], b: [R; 3]) -> [R; 3] {
 
 /// |a|²
 #[inline(always)]
-pub fn norm2<R: Real>(a: [R; 3]) -> R {
+pub(crate) fn norm2<R: Real>(a: [R; 3]) -> R {
     dot(a, a)
 }
 
@@ -216,7 +216,7 @@ pub fn is_finite(a: Vec3) -> bool {
 /// `t − π/2 ↦ −1/t` and `(t − 1)/(t + 1)`, done on y and x with one division) and its
 /// rational approximation of atan on that range (relative error 2e-16). Zeros, infinities and
 /// NaN go to the library for its exact conventions.
-pub fn atan2(y: f64, x: f64) -> f64 {
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
     if y == 0.0 || x == 0.0 || !(y.is_finite() && x.is_finite()) {
         return y.atan2(x);

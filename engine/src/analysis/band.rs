@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 /// Result of fitting `v(y) = amplitude · erf((y − centre)/width) + offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ErfFit {
+pub(crate) struct ErfFit {
     /// Half the velocity jump across the band, m/s.
     pub amplitude: f64,
     /// Velocity at the band centre, m/s.
@@ -23,7 +23,7 @@ pub struct ErfFit {
 /// Least-squares fit (Levenberg–Marquardt) of `v = A erf((y − y_c)/W) + B` to the points
 /// `(y, v)` (non-finite points are skipped). `None` with fewer than 5 points, a flat profile, or
 /// when the fit does not settle on a finite width inside a few times the y span.
-pub fn fit_erf(points: &[(f64, f64)]) -> Option<ErfFit> {
+pub(crate) fn fit_erf(points: &[(f64, f64)]) -> Option<ErfFit> {
     let pts: Vec<(f64, f64)> = points
         .iter()
         .copied()

@@ -14,10 +14,10 @@ use serde::Serialize;
 use std::fmt;
 
 /// Default cell edge as a fraction of the particle diameter d_p.
-pub const DEFAULT_CELL_SIZE_IN_DIAMETERS: f64 = 0.5;
+pub(crate) const DEFAULT_CELL_SIZE_IN_DIAMETERS: f64 = 0.5;
 
 /// Largest number of cells a grid may have (a guard against a mistyped cell size).
-pub const MAX_CELLS: usize = 4_000_000;
+pub(crate) const MAX_CELLS: usize = 4_000_000;
 
 /// Why a grid or an analysis could not be set up.
 #[derive(Debug, Clone, PartialEq)]
@@ -195,11 +195,7 @@ pub struct Grid {
 
 /// Most caps a subsphere of a multisphere union gives up ([`Grid::subsphere_shares`]): one to
 /// each neighbour along the body's axis.
-pub const CAPS_PER_SUBSPHERE: usize = 2;
-
-/// Largest number of cells along one axis that one sphere or one segment is expected to touch
-/// in the scratch buffers; more is handled, only with a reallocation.
-const TYPICAL_SPAN: usize = 8;
+pub(crate) const CAPS_PER_SUBSPHERE: usize = 2;
 
 impl Grid {
     /// Cells along y.
@@ -254,7 +250,7 @@ impl Grid {
     }
 
     /// Period in y, m.
-    pub fn y_period(&self) -> f64 {
+    pub(crate) fn y_period(&self) -> f64 {
         self.y_edges[self.ny()] - self.y_edges[0]
     }
 
@@ -265,7 +261,7 @@ impl Grid {
 
     /// The cell containing the point (y, z) (half-open cells), after wrapping y if periodic;
     /// `None` outside the grid.
-    pub fn locate(&self, y: f64, z: f64) -> Option<usize> {
+    pub(crate) fn locate(&self, y: f64, z: f64) -> Option<usize> {
         let y = if self.y_periodic {
             let lo = self.y_edges[0];
             let period = self.y_period();
@@ -299,7 +295,7 @@ impl Grid {
     /// Calls `share(cell, volume_m3)` for every cell the sphere of `radius` m at (y, z) overlaps,
     /// with the exact overlap volume; the shares of a sphere inside the grid sum to its volume to
     /// round-off. Returns the volume inside the grid, m³. `scratch` holds reusable buffers.
-    pub fn sphere_shares(
+    pub(crate) fn sphere_shares(
         &self,
         radius: f64,
         centre_y: f64,
@@ -321,7 +317,7 @@ impl Grid {
     /// less its caps (at most [`CAPS_PER_SUBSPHERE`]), in one block of cells. The shares are the
     /// part's volume inside the cells to 1e-12 of the sphere's volume and sum to its volume
     /// inside the grid to round-off.
-    pub fn subsphere_shares(
+    pub(crate) fn subsphere_shares(
         &self,
         part: &SubspherePart,
         scratch: &mut GridScratch,
@@ -419,7 +415,7 @@ impl Grid {
     /// Calls `share(cell, fraction)` for every cell crossed by the segment from `p` to `q`
     /// (points `[y, z]`, m), with the fraction of the segment inside it; the fractions of a
     /// segment inside the grid sum to 1 to round-off. Returns the fraction inside the grid.
-    pub fn segment_shares(
+    pub(crate) fn segment_shares(
         &self,
         p: [f64; 2],
         q: [f64; 2],
@@ -575,19 +571,9 @@ fn clipped_fraction(y: (f64, f64), z: (f64, f64)) -> f64 {
 
 /// Reusable buffers for [`Grid::sphere_shares`].
 #[derive(Debug, Clone, Default)]
-pub struct GridScratch {
+pub(crate) struct GridScratch {
     nodes: Vec<f64>,
     volumes: Vec<f64>,
-}
-
-impl GridScratch {
-    /// Buffers sized for the usual spans.
-    pub fn new() -> Self {
-        Self {
-            nodes: Vec::with_capacity((TYPICAL_SPAN + 1) * (TYPICAL_SPAN + 1)),
-            volumes: Vec::with_capacity(TYPICAL_SPAN * TYPICAL_SPAN),
-        }
-    }
 }
 
 /// Cells per unit length of edges `e` on average (for the uniform first guess of [`slot`]).

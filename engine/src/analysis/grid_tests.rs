@@ -63,7 +63,7 @@ fn locate_uses_half_open_cells_and_wraps_periodic_y() {
 fn spheres_across_a_periodic_edge_keep_their_whole_volume() {
     let r = 0.004;
     let vol = 4.0 / 3.0 * PI * r * r * r;
-    let mut scratch = GridScratch::new();
+    let mut scratch = GridScratch::default();
     for y in [-0.003, 0.0, 0.001, 0.0995, 0.1, 0.1021] {
         let g = spec(true).build().unwrap_or_else(|e| panic!("{e}"));
         let mut per_cell = vec![0.0; g.len()];

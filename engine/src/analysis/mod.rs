@@ -14,24 +14,24 @@
 //! [`RunningAverage::averages`] whenever the current values ± errors are wanted.
 
 pub mod average;
-pub mod ball_cut;
+pub(crate) mod ball_cut;
 pub mod band;
 pub mod fields;
 pub mod grid;
 pub mod orientation;
 pub mod overlap;
-pub mod piece;
+pub(crate) mod piece;
 
 pub use average::{
     AveragedScalar, AveragedValues, AveragingSettings, AveragingState, FieldAverages,
-    RunningAverage, STEADY_STATE_AVERAGES, SteadyState, SteadyVerdict,
+    RunningAverage, SteadyState, SteadyVerdict,
 };
 pub use fields::{
     CoarseGrainer, DeriveSettings, Derived, Field, FieldSelection, NamedScalar, NamedValues,
     Sample, SamplingOptions,
 };
-pub use grid::{AnalysisError, DEFAULT_CELL_SIZE_IN_DIAMETERS, Grid, GridScratch, GridSpec};
-pub use orientation::{FLOW_DIRECTION, alignment_angle};
+pub use grid::{AnalysisError, Grid, GridSpec};
+pub use orientation::alignment_angle;
 
 /// The running averages of every field on the scene's default grid, sampled every
 /// `sample_every_steps` steps from `start_time` (s) on, in batches of `batch_duration` s (default

@@ -8,7 +8,7 @@ use crate::math::{Vec3, norm};
 use std::f64::consts::FRAC_PI_2;
 
 /// The flow direction X of the shear cell.
-pub const FLOW_DIRECTION: Vec3 = [1.0, 0.0, 0.0];
+pub(crate) const FLOW_DIRECTION: Vec3 = [1.0, 0.0, 0.0];
 
 /// θx of a body with principal axis `axis`, rad, in `[0, π/2]`: the paper's
 /// `θx = π/2 − |π/2 − arccos(P_v·X / (|P_v| |X|))|` with X the flow direction x. 0 means aligned

@@ -125,7 +125,7 @@ pub fn sphere_prism_overlap_volume(
 ///
 /// Edges must be finite and non-decreasing; otherwise, or for a non-finite or
 /// non-positive radius or centre, every volume is `0.0`. Never panics or returns NaN.
-pub fn sphere_block_overlap_volumes(
+pub(crate) fn sphere_block_overlap_volumes(
     radius: f64,
     centre_y: f64,
     centre_z: f64,

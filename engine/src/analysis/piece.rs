@@ -23,7 +23,7 @@
 //! block sum to its volume inside the block to round-off whatever the quadrature error.
 
 use super::ball_cut::{CutBall, GridLine};
-use super::overlap::{cell_volumes, edges_ordered, unit_sphere_node_values};
+use super::overlap::{cell_volumes, unit_sphere_node_values};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -40,7 +40,7 @@ const POINTS: usize = 12;
 /// A sphere cut to a slab along an axis: what one subsphere contributes to a union, or a cap
 /// it has to give up.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SpherePiece {
+pub(crate) struct SpherePiece {
     /// Centre of the sphere, m.
     pub centre: [f64; 3],
     /// Radius, m.
@@ -82,7 +82,7 @@ impl SpherePiece {
     /// The piece's one plane of its own when it is a cap (a single cut): its unit normal into
     /// the kept side and its offset from the centre along it, m. `None` for a whole sphere or a
     /// slab cut on both sides.
-    pub fn own_plane(&self) -> Option<([f64; 3], f64)> {
+    pub(crate) fn own_plane(&self) -> Option<([f64; 3], f64)> {
         let r = self.radius;
         match (self.slab[0] > -r, self.slab[1] < r) {
             (true, false) => Some((self.axis, self.slab[0])),
@@ -115,7 +115,7 @@ const AXIS_TOLERANCE: f64 = 1e-12;
 /// multisphere body lies along its axis, so one of these serves them all and a cap costs only
 /// what depends on where it is.
 #[derive(Debug, Clone)]
-pub struct AxisCuts {
+pub(crate) struct AxisCuts {
     axis: [f64; 3],
     /// For caps kept on the +axis side of their plane, and on the −axis side.
     facing: [CutBall; 2],
@@ -174,8 +174,10 @@ fn full_slices(r: f64, lo: f64, hi: f64) -> f64 {
 /// shared by the four cells meeting there, so the block's volumes sum to the pieces' volume
 /// inside the block to round-off. Edges must be finite and non-decreasing, else every volume
 /// is 0. `extents` are the y and z ranges of each piece ([`SpherePiece::extent`], m); `cuts`,
-/// for caps of a body, the closed form prepared for its axis (else it is made here).
-pub fn piece_block_overlap_volumes(
+/// for caps of a body, the closed form prepared for its axis (else it is made here). The
+/// reference of the tests only.
+#[cfg(test)]
+pub(crate) fn piece_block_overlap_volumes(
     pieces: &[SpherePiece],
     cuts: Option<&AxisCuts>,
     extents: &[[[f64; 2]; 2]],
@@ -187,7 +189,10 @@ pub fn piece_block_overlap_volumes(
     let cells = y_edges.len().saturating_sub(1) * z_edges.len().saturating_sub(1);
     volumes.clear();
     volumes.resize(cells, 0.0);
-    if volumes.is_empty() || !edges_ordered(y_edges) || !edges_ordered(z_edges) {
+    if volumes.is_empty()
+        || !super::overlap::edges_ordered(y_edges)
+        || !super::overlap::edges_ordered(z_edges)
+    {
         return;
     }
     let nodes_y = y_edges.len();
@@ -206,7 +211,7 @@ pub fn piece_block_overlap_volumes(
 /// (y, z; m) less the `caps` it gives up beyond its radical planes; `cuts`, when given, is the
 /// closed form prepared for the caps' axis (see [`AxisCuts`]; else it is made where needed).
 #[derive(Debug, Clone, Copy)]
-pub struct SubspherePart<'a> {
+pub(crate) struct SubspherePart<'a> {
     /// Radius of the subsphere, m.
     pub radius: f64,
     /// Its centre's y and z, m.
@@ -224,7 +229,7 @@ pub struct SubspherePart<'a> {
 /// ([`unit_sphere_node_values`]) and the caps' are taken off them node by node, so the sphere
 /// and its caps cost one block of cells; the block's volumes sum to the part's volume inside
 /// it to round-off. Edges must be finite and non-decreasing, else every volume is 0.
-pub fn subsphere_block_overlap_volumes(
+pub(crate) fn subsphere_block_overlap_volumes(
     part: &SubspherePart,
     cap_extents: &[[[f64; 2]; 2]],
     y_edges: &[f64],

@@ -13,7 +13,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
 /// Bodies per parallel work item (fixed, independent of the thread count).
-pub const BODY_CHUNK: usize = 16;
+pub(crate) const BODY_CHUNK: usize = 16;
 
 /// State of all rigid bodies (structure of arrays, one entry per body).
 #[derive(Debug, Clone, Default)]
@@ -46,7 +46,7 @@ pub struct BodySet {
 
 /// The rotation of a [w, x, y, z] quaternion as nalgebra's unit quaternion.
 #[inline]
-pub fn unit_quaternion(q: [f64; 4]) -> UnitQuaternion<f64> {
+pub(crate) fn unit_quaternion(q: [f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
@@ -174,7 +174,7 @@ impl BodySet {
     /// The same bodies in another order: body `k` of the result is body `order[k]` of this set,
     /// its subspheres moved with it (still contiguous, from the same first sphere on). The
     /// engine keeps bodies in memory order with this; `order` must be a permutation.
-    pub fn permuted(&self, order: &[u32]) -> BodySet {
+    pub(crate) fn permuted(&self, order: &[u32]) -> BodySet {
         debug_assert_eq!(order.len(), self.len());
         if self.is_empty() {
             return self.clone();
@@ -241,7 +241,12 @@ impl BodySet {
 
     /// Put every subsphere where its body is: r_s = x + R offset, v_s = v + ω × (r_s − x), ω_s = ω.
     /// `position`, `velocity`, `omega` are the sphere arrays from `first_sphere[0]` on.
-    pub fn place_spheres(&self, position: &mut [Vec3], velocity: &mut [Vec3], omega: &mut [Vec3]) {
+    pub(crate) fn place_spheres(
+        &self,
+        position: &mut [Vec3],
+        velocity: &mut [Vec3],
+        omega: &mut [Vec3],
+    ) {
         let base = self.first_sphere.first().copied().unwrap_or(0);
         let bounds = &self.chunk_bounds;
         let (position, velocity, omega) = (
@@ -278,7 +283,7 @@ impl BodySet {
     /// First half of a step in one parallel pass: half kick by `h` (s), drift by `dt` (s) with the
     /// free-rotor splitting, and the subspheres placed where their bodies now are. `position`,
     /// `velocity`, `omega` are the sphere arrays from the first subsphere on.
-    pub fn kick_drift_place(
+    pub(crate) fn kick_drift_place(
         &mut self,
         h: f64,
         dt: f64,
@@ -350,7 +355,7 @@ impl BodySet {
 
     /// Second half of a step in one parallel pass: sum the subsphere forces and torques, half
     /// kick by `h` (s); returns the bodies' kinetic energy, J, summed chunk by chunk in order.
-    pub fn gather_kick(
+    pub(crate) fn gather_kick(
         &mut self,
         h: f64,
         gravity: Vec3,

@@ -4,7 +4,7 @@ use crate::math::{Vec3, add, dot, scale};
 
 /// The box and its periodic axes.
 #[derive(Debug, Clone, Copy)]
-pub struct Periodicity {
+pub(crate) struct Periodicity {
     /// Lower corner, m.
     pub lo: Vec3,
     /// Edge lengths, m.
@@ -19,7 +19,7 @@ impl Periodicity {
     /// half the skin between builds). Branches instead of `round`, which is a libm call on the
     /// baseline x86-64 target.
     #[inline(always)]
-    pub fn min_image(&self, mut d: Vec3) -> Vec3 {
+    pub(crate) fn min_image(&self, mut d: Vec3) -> Vec3 {
         for a in 0..3 {
             if self.periodic[a] {
                 let l = self.length[a];
@@ -50,7 +50,7 @@ impl Periodicity {
 /// An infinite flat wall moving with a constant velocity; particles live on the side its normal
 /// points to.
 #[derive(Debug, Clone, Copy)]
-pub struct PlaneWall {
+pub(crate) struct PlaneWall {
     /// A point of the plane at time 0, m.
     pub point: Vec3,
     /// Unit normal into the domain.
@@ -64,7 +64,7 @@ pub struct PlaneWall {
 impl PlaneWall {
     /// Signed distance of `p` from the plane at time `t`, m (positive on the particles' side).
     #[inline(always)]
-    pub fn distance(&self, p: Vec3, t: f64) -> f64 {
+    pub(crate) fn distance(&self, p: Vec3, t: f64) -> f64 {
         dot(p, self.normal) - self.offset(t)
     }
 

@@ -16,7 +16,7 @@ use crate::math::{Real, Vec3, ZERO, add, cross, dot, norm2, scale, select3, sub}
 /// Visco-elastic Hertz normal force magnitude, N: `max(0, ρ ξ^{3/2} + (3/2) A_n ρ √ξ ξ̇)` with
 /// `ρ = (4/3) E* √R*`. Never attractive: the damping may cancel the elastic part, never exceed it.
 #[inline(always)]
-pub fn hertz_normal_force<R: Real>(
+pub(crate) fn hertz_normal_force<R: Real>(
     coef: &PairCoefficients<R>,
     effective_radius: R,
     overlap: R,
@@ -30,7 +30,7 @@ pub fn hertz_normal_force<R: Real>(
 
 /// A tangential contact law: what it stores per contact and how it turns the tangential relative
 /// velocity into a force.
-pub trait TangentialLaw: Copy + Send + Sync + 'static {
+pub(crate) trait TangentialLaw: Copy + Send + Sync + 'static {
     /// Per-contact state carried from step to step (and through neighbour-list rebuilds).
     type History: Copy + Default + Send + Sync + PartialEq + std::fmt::Debug;
     /// False when the law never produces a tangential force (no torques, no spin integration).
@@ -62,7 +62,7 @@ pub trait TangentialLaw: Copy + Send + Sync + 'static {
 
 /// No tangential force (μ = 0): nothing stored, nothing computed.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Frictionless;
+pub(crate) struct Frictionless;
 
 impl TangentialLaw for Frictionless {
     type History = ();
@@ -95,7 +95,7 @@ impl TangentialLaw for Frictionless {
 /// damping equals the capped force (the LAMMPS / LIGGGHTS / MercuryDPM convention). The stored
 /// force is rotated into the current tangent plane each step with its length preserved.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct MindlinCoulomb;
+pub(crate) struct MindlinCoulomb;
 
 impl TangentialLaw for MindlinCoulomb {
     /// The elastic tangential force on sphere i, N (it lies in the tangent plane).
@@ -151,7 +151,7 @@ impl TangentialLaw for MindlinCoulomb {
 
 /// Force on sphere i and the tangential part (for the torques) of one contact (or of each lane).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ContactForce<R = f64> {
+pub(crate) struct ContactForce<R = f64> {
     /// Total contact force on i, N (j receives the opposite).
     pub force_on_i: [R; 3],
     /// `e_n × F_t`, N; the torque on a sphere is `−a · (e_n × F_t)` with `a` the distance from its
@@ -161,7 +161,7 @@ pub struct ContactForce<R = f64> {
 
 /// Geometry and kinematics of one contact (or of each lane) as the force law needs them.
 #[derive(Debug, Clone, Copy)]
-pub struct ContactKinematics<R = f64> {
+pub(crate) struct ContactKinematics<R = f64> {
     /// Unit normal from j to i.
     pub normal: [R; 3],
     /// Overlap ξ > 0, m.
@@ -182,7 +182,7 @@ pub struct ContactKinematics<R = f64> {
 
 /// Evaluate the full contact law for one touching pair, updating its history.
 #[inline(always)]
-pub fn contact_force<T: TangentialLaw>(
+pub(crate) fn contact_force<T: TangentialLaw>(
     k: &ContactKinematics,
     coef: &PairCoefficients,
     history: &mut T::History,
@@ -199,7 +199,7 @@ pub fn contact_force<T: TangentialLaw>(
 /// The contact law over any [`Real`]: `elastic` is the stored tangential force
 /// ([`TangentialLaw::stored_force`]), N, updated in place.
 #[inline(always)]
-pub fn contact_force_on<T: TangentialLaw, R: Real>(
+pub(crate) fn contact_force_on<T: TangentialLaw, R: Real>(
     k: &ContactKinematics<R>,
     coef: &PairCoefficients<R>,
     elastic: &mut [R; 3],

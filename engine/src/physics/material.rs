@@ -23,7 +23,7 @@ pub struct PairCoefficients<R = f64> {
 impl PairCoefficients<Lanes> {
     /// The constants of [`LANES`] contacts, one per lane.
     #[inline(always)]
-    pub fn gather(each: [&PairCoefficients; LANES]) -> Self {
+    pub(crate) fn gather(each: [&PairCoefficients; LANES]) -> Self {
         Self {
             effective_youngs_modulus: Lanes(each.map(|c| c.effective_youngs_modulus)),
             effective_shear_modulus: Lanes(each.map(|c| c.effective_shear_modulus)),
@@ -56,7 +56,7 @@ impl PairCoefficients {
 
 /// Symmetric table of [`PairCoefficients`] indexed by material ids.
 #[derive(Debug, Clone)]
-pub struct PairTable {
+pub(crate) struct PairTable {
     count: usize,
     table: Vec<PairCoefficients>,
 }
@@ -81,7 +81,7 @@ impl PairTable {
     }
 
     /// Whether any pair has friction (else no tangential stage is needed).
-    pub fn any_friction(&self) -> bool {
+    pub(crate) fn any_friction(&self) -> bool {
         self.table.iter().any(|c| c.friction > 0.0)
     }
 }

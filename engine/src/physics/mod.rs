@@ -13,12 +13,13 @@ pub mod state;
 pub mod timestep;
 
 pub use body::BodySet;
-pub use boundary::{Periodicity, PlaneWall};
-pub use contact::{Frictionless, MindlinCoulomb, TangentialLaw};
-pub use engine::{Engine, EngineSnapshot, GuardTrip, RENUMBER_MIN_SPHERES, SNAPSHOT_FORMAT};
-pub use material::{PairCoefficients, PairTable};
-pub use simulation::{
-    ContactView, EngineSettings, OverlapRecord, Simulation, StepStats, bed_speeds, end_step,
-};
+pub(crate) use boundary::{Periodicity, PlaneWall};
+pub(crate) use contact::{Frictionless, MindlinCoulomb};
+pub(crate) use engine::Engine;
+pub use engine::{EngineSnapshot, GuardTrip, RENUMBER_MIN_SPHERES};
+pub use material::PairCoefficients;
+pub(crate) use material::PairTable;
+pub(crate) use simulation::EngineSettings;
+pub use simulation::{ContactView, OverlapRecord, Simulation, StepStats, bed_speeds, end_step};
 pub use state::{SphereInit, SphereState};
 pub use timestep::TimeStepReport;

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 /// Spheres per parallel work item. Fixed (not derived from the thread count) so that every
 /// reduction is summed in the same order whatever the pool size.
-pub const CHUNK: usize = 32;
+pub(crate) const CHUNK: usize = 32;
 
 /// Most cells a search grid over `items` points gets: a few per point (a dense bed has about one
 /// point in two or three cells), so the grid's memory is bounded by the point count.
@@ -69,7 +69,7 @@ fn grid_span(state: &SphereState, periodicity: &Periodicity) -> (Vec3, Vec3) {
 /// The linked-cell grid of a neighbour search: cells of at least the largest pair's reach
 /// (2 R_max + skin), so every partner lies in the 27 cells around a sphere's own.
 #[derive(Debug, Clone, Copy)]
-pub struct SearchGrid {
+pub(crate) struct SearchGrid {
     /// Lower corner, m.
     pub lo: Vec3,
     /// Cell edges, m.
@@ -123,7 +123,7 @@ impl SearchGrid {
 
 /// Half Verlet list with per-pair history `H`.
 #[derive(Debug, Clone)]
-pub struct VerletList<H> {
+pub(crate) struct VerletList<H> {
     /// Verlet skin, m.
     pub skin: f64,
     /// Pairs of sphere i are `row_start[i]..row_start[i+1]`.
@@ -177,16 +177,11 @@ impl<H: Copy + Default + Send + Sync> VerletList<H> {
         self.first.len()
     }
 
-    /// True when no pair is listed.
-    pub fn is_empty(&self) -> bool {
-        self.first.is_empty()
-    }
-
     /// Rebuild the list from scratch for the current positions (which must already be wrapped
     /// into the box along periodic axes), carrying the history of pairs listed before.
     /// `renumbered`, when the spheres were put in a new order since the last build, gives the
     /// old index of each sphere, so each pair finds its old history.
-    pub fn rebuild(
+    pub(crate) fn rebuild(
         &mut self,
         state: &SphereState,
         periodicity: &Periodicity,

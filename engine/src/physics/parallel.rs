@@ -2,7 +2,7 @@
 //! the worker pool, a writer to disjoint slots of one slice, and one slice in disjoint pieces.
 
 /// Writes to distinct elements of one slice from several threads at once.
-pub struct DisjointWriter<'a, T> {
+pub(crate) struct DisjointWriter<'a, T> {
     ptr: *mut T,
     len: usize,
     _slice: std::marker::PhantomData<&'a mut [T]>,
@@ -39,7 +39,7 @@ impl<'a, T> DisjointWriter<'a, T> {
 /// One slice handed to parallel work items in the consecutive pieces `bounds[k]..bounds[k + 1]`
 /// (variable-size groups: a chunk's pairs, a body chunk's subspheres), without building a list of
 /// sub-slices each step.
-pub struct DisjointPieces<'a, T> {
+pub(crate) struct DisjointPieces<'a, T> {
     ptr: *mut T,
     bounds: &'a [usize],
     _slice: std::marker::PhantomData<&'a mut [T]>,

@@ -39,7 +39,7 @@ impl OverlapRecord {
 
 /// Settings of an engine that do not change during a run.
 #[derive(Debug, Clone)]
-pub struct EngineSettings {
+pub(crate) struct EngineSettings {
     /// Time step, s.
     pub dt: f64,
     /// Box and periodic axes.

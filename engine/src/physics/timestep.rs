@@ -10,7 +10,7 @@ use lsc_shared::scene::{DEFAULT_STEPS_PER_CONTACT, Material, SceneError, TimeSte
 use std::f64::consts::PI;
 
 /// Fraction of the Rayleigh time that `dt = "auto"` never exceeds.
-pub const RAYLEIGH_FRACTION: f64 = 0.2;
+pub(crate) const RAYLEIGH_FRACTION: f64 = 0.2;
 
 /// Elastic Hertz contact time, s: `2.868 (m*² / (R* E*² v))^{1/5}` for an impact at `speed` (m/s).
 pub fn hertz_contact_time(
@@ -115,7 +115,7 @@ pub const SHEAR_PHASE_SPEED_MARGIN: f64 = 3.0;
 /// (its fastest contact or grain, [`super::bed_speeds`]) and the shear velocity V (the walls' speed
 /// difference, the largest relative speed steady shear imposes on neighbours), and never more
 /// than the `filling` phase's speed (the step never shrinks when the walls start).
-pub fn shear_phase_impact_speed(measured: f64, shear_velocity: f64, filling: f64) -> f64 {
+pub(crate) fn shear_phase_impact_speed(measured: f64, shear_velocity: f64, filling: f64) -> f64 {
     (SHEAR_PHASE_SPEED_MARGIN * measured.max(shear_velocity.abs())).min(filling)
 }
 
@@ -361,7 +361,7 @@ impl TimeStepModel {
 pub const MIN_TIME_STEP: f64 = 1e-12;
 /// Most steps a run may take unless `--force-dt`: about 70 times the paper's 100 s at its step
 /// (1.5e7), weeks of wall time for a small scene.
-pub const MAX_STEPS: f64 = 1e9;
+pub(crate) const MAX_STEPS: f64 = 1e9;
 
 /// Refuse a time step that is not finite, below [`MIN_TIME_STEP`], longer than the run (`until`,
 /// s: the scene's `time.until`), or that makes the run longer than [`MAX_STEPS`] steps (the last

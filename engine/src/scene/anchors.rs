@@ -11,7 +11,7 @@ use lsc_shared::scene::{
 /// Spheres of the reference bed (the LIGGGHTS anchor's count).
 pub const REFERENCE_SPHERES: usize = super::paper::PAPER_BODIES;
 /// Time step of the anchor, s.
-pub const BENCH_DT: f64 = 2.0e-5;
+pub(crate) const BENCH_DT: f64 = 2.0e-5;
 
 /// Simulated time the anchors' beds settle before `lscd bench` measures, s.
 pub const BENCH_SETTLE_TIME: f64 = 0.5;

@@ -11,7 +11,7 @@ use lsc_shared::scene::{CellSpec, Scene, SceneError};
 use std::ops::Range;
 
 /// Default settling threshold: mean kinetic energy per grain below this fraction of m g d_p.
-pub const DEFAULT_SETTLE_FRACTION: f64 = 1e-4;
+pub(crate) const DEFAULT_SETTLE_FRACTION: f64 = 1e-4;
 
 /// The cell's wall spheres, added to `state`: all of them, and the two kinematic groups (left and
 /// right L) the engine moves. Nothing without a cell.

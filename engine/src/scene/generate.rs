@@ -62,7 +62,7 @@ pub(super) const MAX_FAILED_TRIALS: usize = 20_000;
 
 /// Centres for one generated block that overlap neither each other nor the spheres already in
 /// `existing`. On failure returns how many could be placed.
-pub fn place_spheres(
+pub(crate) fn place_spheres(
     spec: &GenerateSpec,
     existing: &SphereState,
     scene: &Scene,

@@ -11,11 +11,11 @@ pub const DEFAULT_MAX_MEMORY_GIB: f64 = 8.0;
 /// Bytes per sphere the memory estimate assumes: the engine's state, contacts, neighbour list
 /// and grid. Measured 570 B at the peak of building paper-ar5-overlap (41 000 spheres, max RSS)
 /// and 708 B in `lscd bench` (`bytes/sphere`); the rest is margin for list growth and copies.
-pub const ESTIMATED_BYTES_PER_SPHERE: f64 = 1024.0;
+pub(crate) const ESTIMATED_BYTES_PER_SPHERE: f64 = 1024.0;
 
 /// Spheres a scene will have once built (explicit, generated, the bodies' and fills'
 /// subspheres, the cell's wall spheres), counted in f64 so that no count overflows.
-pub fn estimated_sphere_count(scene: &Scene) -> f64 {
+pub(crate) fn estimated_sphere_count(scene: &Scene) -> f64 {
     let subspheres = |shape: &lsc_shared::scene::ShapeSpec| shape.subspheres.max(1) as f64;
     let walls = scene.cell.as_ref().map_or(0.0, |cell| {
         // The counts saturate at usize::MAX for absurd cells; their product is taken in f64.
@@ -47,7 +47,7 @@ pub fn estimated_memory_bytes(scene: &Scene) -> f64 {
 
 /// Refuse a scene whose estimated memory is above `max_bytes`, before anything is allocated
 /// (`count = 1e12` tried to allocate 24 TB; `cell.width = 1e12` billions of wall spheres).
-pub fn check_memory(scene: &Scene, max_bytes: f64) -> Result<(), SceneError> {
+pub(crate) fn check_memory(scene: &Scene, max_bytes: f64) -> Result<(), SceneError> {
     let bytes = estimated_memory_bytes(scene);
     if bytes <= max_bytes {
         return Ok(());

@@ -17,16 +17,12 @@ mod schedule;
 mod spheres;
 mod time_step_inputs;
 
-pub use bodies::template;
-pub use cell::DEFAULT_SETTLE_FRACTION;
-pub use generate::{Rng, place_spheres};
-pub use memory::{
-    DEFAULT_MAX_MEMORY_GIB, ESTIMATED_BYTES_PER_SPHERE, GIB, check_memory, estimated_memory_bytes,
-    estimated_sphere_count,
-};
+pub(crate) use bodies::template;
+pub use generate::Rng;
+pub use memory::{DEFAULT_MAX_MEMORY_GIB, GIB, estimated_memory_bytes};
 // The step's model and bound live with the rest of the time-step choice; a built scene hands
 // them out, so they are named here too.
-pub use crate::physics::timestep::{MAX_STEPS, MIN_TIME_STEP, TimeStepModel};
+pub use crate::physics::timestep::{MIN_TIME_STEP, TimeStepModel};
 pub use schedule::ShearSchedule;
 pub use spheres::{listed_spheres, shuffled_order};
 
@@ -34,6 +30,7 @@ use crate::physics::timestep::check_step_count;
 use crate::physics::{PairTable, Simulation, TimeStepReport};
 use engine_setup::{EngineInputs, check_initial_overlaps, engine_settings, start_engine};
 use lsc_shared::scene::{Scene, SceneError};
+use memory::check_memory;
 use spheres::{collect_spheres, material_id, material_table, plane_walls, require_mobile};
 use time_step_inputs::{default_impact_speed, initial_release_speed, time_step_model};
 

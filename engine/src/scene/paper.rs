@@ -6,11 +6,11 @@ use lsc_shared::scene::{Layout, ShapeSpec};
 /// Volume-equivalent diameter d_p of the paper's grains (and of its wall spheres), m.
 pub const PAPER_DIAMETER: f64 = 8.55e-3;
 /// Grains per paper run.
-pub const PAPER_BODIES: usize = 4318;
+pub(crate) const PAPER_BODIES: usize = 4318;
 /// Shear velocity V of the paper (the walls move at ∓V/2), m/s.
 pub const PAPER_SHEAR_VELOCITY: f64 = 0.038;
 /// Simulated length of a paper run, s.
-pub const PAPER_DURATION: f64 = 100.0;
+pub(crate) const PAPER_DURATION: f64 = 100.0;
 
 /// All 13 shapes of the paper: touching AR = 1…5 (n = AR; AR = 1 is the single sphere),
 /// overlapping AR = 1.2, 1.4, 1.6, 1.8 with n = 2 and AR = 2, 3, 4, 5 with n = 3, 5, 7, 9.
@@ -45,7 +45,7 @@ pub fn paper_shapes() -> Vec<ShapeSpec> {
 
 /// The paper's AR series of one subsphere layout, by rising AR: the single sphere (AR 1, in
 /// both series) and then that layout's shapes.
-pub fn paper_series(layout: Layout) -> Vec<ShapeSpec> {
+pub(crate) fn paper_series(layout: Layout) -> Vec<ShapeSpec> {
     paper_shapes()
         .into_iter()
         .filter(|s| s.subspheres == 1 || s.layout == layout)
@@ -53,7 +53,7 @@ pub fn paper_series(layout: Layout) -> Vec<ShapeSpec> {
 }
 
 /// The short name of a layout in preset names: `overlap` or `touching`.
-pub fn layout_suffix(layout: Layout) -> &'static str {
+pub(crate) fn layout_suffix(layout: Layout) -> &'static str {
     match layout {
         Layout::Overlapping => "overlap",
         Layout::Touching => "touching",

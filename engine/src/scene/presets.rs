@@ -146,30 +146,28 @@ pub fn cell_scene(spec: CellSceneSpec) -> Scene {
 
 /// Study cell length in x, wall-sphere diameters: a third of the paper's 25 (x is periodic and
 /// averaged over, so it sets the statistics per snapshot, not the band).
-pub const STUDY_CELLS_X: usize = 8;
+pub(crate) const STUDY_CELLS_X: usize = 8;
 /// Study cell width in y, wall-sphere diameters: the paper's, which shapes the band.
-pub const STUDY_CELLS_Y: usize = 25;
+pub(crate) const STUDY_CELLS_Y: usize = 25;
 /// Grains of a study run: the paper's grains per unit floor area, so its bed depth (≈ 6–7 d).
-pub const STUDY_BODIES: usize = PAPER_BODIES * STUDY_CELLS_X / STUDY_CELLS_Y;
+pub(crate) const STUDY_BODIES: usize = PAPER_BODIES * STUDY_CELLS_X / STUDY_CELLS_Y;
 /// Shear velocity of the study, m/s: 2.6 × the paper's 0.038 m/s, so a steady band in a few
 /// seconds of shear; the inertial number in the band stays below about 0.1, the dense regime
 /// of the paper's Fig. 7 (the report shows the measured range).
-pub const STUDY_SHEAR_VELOCITY: f64 = 0.1;
+pub(crate) const STUDY_SHEAR_VELOCITY: f64 = 0.1;
 /// Simulated end time of a study run, s: filling and settling (≈ 0.3 s for AR 5) and then
-/// shear; at V = 0.1 m/s the band has sheared by a strain of about 5 after 2 s (see
-/// [`STUDY_AVERAGE_FROM`]).
-pub const STUDY_DURATION: f64 = 6.0;
-/// Start of the study's averaging window, s (`lscd sweep … -- --average-from 2.5`): over two
-/// seconds of shear after the walls start, so the window holds the last 3.5 s.
-pub const STUDY_AVERAGE_FROM: f64 = 2.5;
+/// shear; at V = 0.1 m/s the band has sheared by a strain of about 5 after 2 s, so the study
+/// averages from 2.5 s on (`lscd sweep … -- --average-from 2.5`: over two seconds of shear after
+/// the walls start, the window holds the last 3.5 s).
+pub(crate) const STUDY_DURATION: f64 = 6.0;
 /// Height of the study's filling region, paper diameters: the paper fills 30 d over its floor
 /// (loose enough for random insertion of every shape); 26 d over the study's floor holds the
 /// same grains per floor area at 1.15 × the paper's density per volume (20 d was too dense to
 /// insert 1381 AR-5 touching grains).
-pub const STUDY_FILL_HEIGHT: f64 = 26.0;
+pub(crate) const STUDY_FILL_HEIGHT: f64 = 26.0;
 
 /// The study presets: one per paper shape of the AR series 1, 2, 3, 5 (both layouts).
-pub const STUDY_ASPECT_RATIOS: [f64; 4] = [1.0, 2.0, 3.0, 5.0];
+pub(crate) const STUDY_ASPECT_RATIOS: [f64; 4] = [1.0, 2.0, 3.0, 5.0];
 
 /// Every preset, the demo first.
 pub fn presets() -> Vec<Preset> {

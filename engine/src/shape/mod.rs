@@ -21,7 +21,7 @@ use std::fmt;
 use serde::Serialize;
 
 /// Largest accepted subsphere count; guards against absurd allocations from bad input.
-pub const MAX_SUBSPHERES: usize = 1000;
+pub(crate) const MAX_SUBSPHERES: usize = 1000;
 
 /// Smallest and largest accepted aspect ratio (the range studied in the paper).
 const ASPECT_RATIO_RANGE: (f64, f64) = (1.0, 5.0);

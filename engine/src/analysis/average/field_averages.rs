@@ -215,12 +215,6 @@ impl FieldAverages {
         serde_json::to_string_pretty(self)
     }
 
-    /// Write [`FieldAverages::to_json`] to `path`.
-    pub fn write_json(&self, path: &std::path::Path) -> std::io::Result<()> {
-        let text = self.to_json().map_err(std::io::Error::other)?;
-        std::fs::write(path, text)
-    }
-
     /// One line per headline scalar, `name = value ± error unit`, then how much was averaged:
     /// what a user reads to judge convergence.
     pub fn summary(&self) -> String {

@@ -33,10 +33,7 @@ pub use field_averages::{
     ShapeCount,
 };
 pub use settings::AveragingSettings;
-pub use steady_state::{
-    HalfComparison, STEADY_STATE_AVERAGES, STEADY_STATE_LIMIT, STEADY_STATE_MIN_BATCHES,
-    SteadyState, SteadyVerdict,
-};
+pub use steady_state::{HalfComparison, STEADY_STATE_LIMIT, SteadyState, SteadyVerdict};
 
 use super::fields::{CoarseGrainer, DeriveSettings, Derived, Sample};
 use super::grid::AnalysisError;
@@ -100,7 +97,7 @@ impl RunningAverage {
     }
 
     /// Whether a state after `step` steps at `time` s is due for a sample.
-    pub fn is_due(&self, step: u64, time: f64) -> bool {
+    pub(crate) fn is_due(&self, step: u64, time: f64) -> bool {
         step.is_multiple_of(self.settings.sample_every_steps)
             && time >= self.settings.start_time
             && time <= self.settings.end_time

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 /// Headline averages whose drift the steady-state check looks for.
-pub const STEADY_STATE_AVERAGES: [&str; 5] = [
+pub(crate) const STEADY_STATE_AVERAGES: [&str; 5] = [
     "theta_x_band",
     "theta_x_outside_band",
     "packing_fraction_band",
@@ -17,7 +17,7 @@ pub const STEADY_STATE_AVERAGES: [&str; 5] = [
 pub const STEADY_STATE_LIMIT: f64 = 3.0;
 
 /// Fewest complete batches for a verdict (two per half).
-pub const STEADY_STATE_MIN_BATCHES: usize = 4;
+pub(crate) const STEADY_STATE_MIN_BATCHES: usize = 4;
 
 /// The verdict of the steady-state check.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -13,7 +13,7 @@ impl CutBall {
     /// Whether the grid-line path ([`Self::grid_line`], [`Self::grid_node_volume`]) serves this
     /// preparation: three normals, the second and third the grid's y and z, none parallel to
     /// another.
-    pub fn serves_grid_lines(&self) -> bool {
+    pub(crate) fn serves_grid_lines(&self) -> bool {
         self.grid_lines
     }
 
@@ -34,7 +34,7 @@ impl CutBall {
     /// every node value of a ball of `radius` (m) whose own plane (the first) is at `own` (m),
     /// made once for all the nodes on that grid line: for a preparation that
     /// [`Self::serves_grid_lines`].
-    pub fn grid_line(&self, radius: f64, own: f64, axis: usize, offset: f64) -> GridLine {
+    pub(crate) fn grid_line(&self, radius: f64, own: f64, axis: usize, offset: f64) -> GridLine {
         let d_own = own / radius;
         let d_line = offset / radius;
         let mut d = [d_own, 0.0, 0.0];
@@ -83,7 +83,7 @@ impl CutBall {
     /// (m) meets the grid lines `y` and `z` (from [`Self::grid_line`] with this radius and
     /// plane; `None` for a grid plane that does not cut), bit for bit: only the angle where the
     /// two grid planes meet and the chords they make on each other's discs are new at a node.
-    pub fn grid_node_volume(
+    pub(crate) fn grid_node_volume(
         &self,
         radius: f64,
         own: f64,
@@ -253,7 +253,7 @@ impl CutBall {
 /// What one grid plane contributes to the node values of a cap ([`CutBall::grid_line`]): its
 /// line with the cap's own plane and the chords the two make on each other's discs.
 #[derive(Debug, Clone, Copy)]
-pub struct GridLine {
+pub(crate) struct GridLine {
     /// Offset of the grid plane from the centre, m.
     offset: f64,
     /// The same in radii.

@@ -27,8 +27,10 @@ use std::f64::consts::PI;
 const MARGIN: f64 = 1e-8;
 
 /// A half-space `normal·x ≥ offset`, x measured from the ball's centre in m (|normal| = 1).
+/// The reference of the tests only.
+#[cfg(test)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HalfSpace {
+pub(crate) struct HalfSpace {
     /// Unit normal pointing into the kept side.
     pub normal: [f64; 3],
     /// Offset of the plane from the centre along the normal, m.
@@ -38,8 +40,9 @@ pub struct HalfSpace {
 /// Volume (m³) of the ball of radius `radius` (centred at the origin) inside every half-space of
 /// `cuts`, or `None` when there are more than three or the configuration is within [`MARGIN`] of
 /// a degenerate one (a corner on a plane, two planes meeting on the sphere, three planes meeting
-/// on it), where the caller should integrate instead.
-pub fn cut_ball_volume(radius: f64, cuts: &[HalfSpace]) -> Option<f64> {
+/// on it), where the caller should integrate instead. The reference of the tests only.
+#[cfg(test)]
+pub(crate) fn cut_ball_volume(radius: f64, cuts: &[HalfSpace]) -> Option<f64> {
     if cuts.len() > 3 {
         return None;
     }
@@ -56,7 +59,7 @@ pub fn cut_ball_volume(radius: f64, cuts: &[HalfSpace]) -> Option<f64> {
 /// depend on where the planes are, so that many offsets (the nodes of a grid) cost only the
 /// part of [`cut_ball_volume`] that does.
 #[derive(Debug, Clone)]
-pub struct CutBall {
+pub(crate) struct CutBall {
     normals: [Vec3; 3],
     count: usize,
     /// Pairs (0, 1), (0, 2), (1, 2): how their planes meet.
@@ -175,7 +178,7 @@ impl CutBall {
     /// The preparation for the same planes with the first normal reversed (a cap kept on the
     /// other side of its plane), made from this one: at a third of the cost of [`Self::new`]
     /// (one angle per face instead of a basis and an angle), the same values to round-off.
-    pub fn with_first_reversed(&self) -> Self {
+    pub(crate) fn with_first_reversed(&self) -> Self {
         let mut reversed = self.clone();
         reversed.normals[0] = self.normals[0].map(|x| -x);
         // n₂ × n₀ and n₀ × n₁ turn around, and so does det = n₀·(n₁ × n₂).
@@ -630,7 +633,7 @@ fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 }
 
 mod grid;
-pub use grid::GridLine;
+pub(crate) use grid::GridLine;
 
 #[cfg(test)]
 mod tests;

@@ -176,17 +176,17 @@ impl CoarseGrainer {
     }
 
     /// Whether samples need the contact list (so a caller can skip building it).
-    pub fn needs_contacts(&self) -> bool {
+    pub(crate) fn needs_contacts(&self) -> bool {
         self.layout.contact.is_some()
     }
 
     /// Whether samples use the bodies' axes (θx).
-    pub fn needs_bodies(&self) -> bool {
+    pub(crate) fn needs_bodies(&self) -> bool {
         self.layout.orientation.is_some()
     }
 
     /// Length of a sample's flat value vector.
-    pub fn sample_len(&self) -> usize {
+    pub(crate) fn sample_len(&self) -> usize {
         self.layout.len
     }
 }

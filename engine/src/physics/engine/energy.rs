@@ -81,7 +81,7 @@ pub(super) struct EnergyBalance {
 
 impl EnergyBalance {
     /// Add the walls' work of one step, J.
-    pub fn add_wall_work(&mut self, work: f64) {
+    pub(crate) fn add_wall_work(&mut self, work: f64) {
         self.wall_work += work;
     }
 

@@ -14,7 +14,7 @@ mod snapshot;
 
 pub use guard::GuardTrip;
 pub use order::RENUMBER_MIN_SPHERES;
-pub use snapshot::{EngineSnapshot, SNAPSHOT_FORMAT};
+pub use snapshot::EngineSnapshot;
 
 use super::body::BodySet;
 use super::contact::TangentialLaw;
@@ -56,7 +56,7 @@ struct BalancePartial {
 }
 
 /// The engine for tangential law `T`.
-pub struct Engine<T: TangentialLaw> {
+pub(crate) struct Engine<T: TangentialLaw> {
     state: SphereState,
     /// Rigid bodies; their subspheres are the spheres from `member_start` on.
     bodies: BodySet,

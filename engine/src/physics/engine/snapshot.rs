@@ -65,7 +65,7 @@ pub struct EngineSnapshot {
 
 /// Current layout version of [`EngineSnapshot`]: 2 added the memory order (format 1 is read as
 /// scene order).
-pub const SNAPSHOT_FORMAT: u32 = 2;
+pub(crate) const SNAPSHOT_FORMAT: u32 = 2;
 
 impl<T: TangentialLaw> Engine<T> {
     /// The dynamic state, for checkpoints and settled states.
