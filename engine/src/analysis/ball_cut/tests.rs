@@ -125,7 +125,7 @@ fn faces_cut_by_two_lines_match_the_disc_areas_and_arcs() {
         let (d1, d2) = (rng.range(-1.2, 1.2) * rho, rng.range(-1.2, 1.2) * rho);
         let (angle, area) =
             two_line_face(rho2, Chord::new(rho2, d1), Chord::new(rho2, d2), n2, gap);
-        let want = crate::analysis::piece::two_line_area(rho2, d1, n2, d2);
+        let want = crate::analysis::piece::quadrature::two_line_area(rho2, d1, n2, d2);
         assert!(
             (area - want).abs() < 1e-14 * PI,
             "case {case}: area {area} vs {want}"

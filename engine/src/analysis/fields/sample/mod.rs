@@ -601,5 +601,4 @@ impl CoarseGrainer {
 }
 
 #[cfg(test)]
-#[path = "union_tests.rs"]
 mod union_tests;

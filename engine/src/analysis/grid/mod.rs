@@ -621,5 +621,4 @@ pub fn cell_centres(edges: &[f64]) -> Vec<f64> {
 }
 
 #[cfg(test)]
-#[path = "grid_tests.rs"]
 mod tests;

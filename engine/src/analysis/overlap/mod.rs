@@ -388,5 +388,4 @@ fn quadrant(a: f64, b: f64) -> f64 {
 }
 
 #[cfg(test)]
-#[path = "overlap_tests.rs"]
 mod tests;

@@ -1,3 +1,4 @@
+use super::quadrature::{gauss_legendre, substituted_rule};
 use super::*;
 use crate::analysis::overlap::sphere_prism_overlap_volume;
 
