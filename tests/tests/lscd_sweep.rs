@@ -1,8 +1,12 @@
 //! End-to-end tests of `lscd sweep`: runs K at a time into one directory, an interrupted sweep
-//! carried on from its checkpoints, bad input, and a job array on a real one-node Slurm cluster
+//! carried on from its checkpoints, runs that die with a killed sweep, a killed run resumed, bad
+//! run arguments refused up front, a full disk, and a job array on a real one-node Slurm cluster
 //! (`tests/slurm/cluster.sh`; skipped with a message where Slurm is not installed).
+//!
+//! The full-disk test mounts a small tmpfs, so it needs root (or CAP_SYS_ADMIN) and a system
+//! that lets it mount; where it cannot, it fails saying so rather than passing unrun.
 
-use lsc_tests::{binary, lscd, scratch, stderr};
+use lsc_tests::{SmallDisk, binary, children_of, lscd, process_alive, scratch, stderr};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -346,4 +350,226 @@ fn a_sweep_runs_as_a_job_array_on_a_real_slurm_cluster() {
         "{script}"
     );
     drop(cluster);
+}
+
+/// A sweep of one run `name` (the demo scene renamed) into `out`, checkpointing every 0.01 s
+/// of simulated time until `until`, its stderr in `log`.
+fn start_sweep(scene: &str, out: &Path, until: &str, log: &Path) -> std::process::Child {
+    Command::new(binary("lscd"))
+        .args(["sweep", scene, "--out", out.to_str().unwrap()])
+        .args(["--threads", "1", "--checkpoint-every", "0.01"])
+        .args(["--progress-every", "1", "--", "--until", until])
+        .stderr(std::fs::File::create(log).unwrap())
+        .spawn()
+        .unwrap()
+}
+
+/// Wait (up to 120 s) until `path` exists.
+fn wait_for_file(path: &Path) {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !path.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "{} not written within 120 s",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The one `lscd run` child of the sweep `sweep`.
+fn the_run_of(sweep: u32) -> u32 {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let [child] = children_of(sweep)[..] {
+            return child;
+        }
+        assert!(Instant::now() < deadline, "the sweep started no run");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn status_table(out: &Path) -> String {
+    let listed = lscd(&["sweep", "--out", out.to_str().unwrap(), "--status"]);
+    assert!(listed.status.success(), "{}", stderr(&listed));
+    String::from_utf8_lossy(&listed.stdout).into_owned()
+}
+
+/// Carry the sweep in `out` on to its end (extra `args`), asserting it resumed the run.
+fn carry_on(out: &Path, args: &[&str]) -> String {
+    let mut all = vec!["sweep", "--out", out.to_str().unwrap(), "--threads", "1"];
+    all.extend(args);
+    let o = lscd(&all);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("resuming from t ="), "{err}");
+    assert!(err.contains("1 done, 0 failed, 0 interrupted"), "{err}");
+    err
+}
+
+fn assert_done(run: &Path, until: f64) {
+    let fin = json(&run.join("final.json"));
+    assert_eq!(fin["complete"], true, "{fin}");
+    assert!(fin["time"].as_f64().unwrap() >= until - 1e-9, "{fin}");
+    let fields = json(&run.join("fields.json"));
+    assert_eq!(fields["format_version"], 2);
+    assert!(!run.join("failed.json").exists());
+}
+
+#[test]
+fn killing_the_sweep_kills_its_run_and_a_rerun_completes_it() {
+    let dir = scratch("sweep-kill9");
+    let out = dir.join("out");
+    let name = format!("k{}", std::process::id());
+    let scene = scene_file(&dir, "demo", &name);
+    let mut sweep = start_sweep(&scene, &out, "0.15", &dir.join("first.log"));
+    let run = out.join(&name);
+    wait_for_file(&run.join("checkpoint.json"));
+    let child = the_run_of(sweep.id());
+    sweep.kill().unwrap(); // SIGKILL: the sweep has no chance to stop its run itself
+    sweep.wait().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while process_alive(child) {
+        assert!(
+            Instant::now() < deadline,
+            "the run (pid {child}) outlived its killed sweep by 5 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let table = status_table(&out);
+    assert!(table.contains("interrupted at t ="), "{table}");
+    // The rerun finds the name free and the run interrupted, not failed: it resumes it.
+    carry_on(&out, &[]);
+    assert_done(&run, 0.15);
+    assert!(status_table(&out).contains(" done ("));
+}
+
+#[test]
+fn a_run_killed_under_a_live_sweep_is_interrupted_and_resumes_without_retry_failed() {
+    let dir = scratch("sweep-killrun");
+    let out = dir.join("out");
+    let name = format!("r{}", std::process::id());
+    let scene = scene_file(&dir, "demo", &name);
+    let log = dir.join("first.log");
+    let mut sweep = start_sweep(&scene, &out, "0.15", &log);
+    let run = out.join(&name);
+    wait_for_file(&run.join("checkpoint.json"));
+    let child = the_run_of(sweep.id());
+    Command::new("kill")
+        .args(["-KILL", &child.to_string()])
+        .status()
+        .unwrap();
+    let status = sweep.wait().unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(status.code(), Some(1), "{text}");
+    assert!(text.contains("interrupted (killed by signal 9)"), "{text}");
+    assert!(text.contains("0 done, 0 failed, 1 interrupted"), "{text}");
+    assert!(!run.join("failed.json").exists(), "{text}");
+    let table = status_table(&out);
+    assert!(table.contains("interrupted at t ="), "{table}");
+    carry_on(&out, &[]);
+    assert_done(&run, 0.15);
+}
+
+#[test]
+fn bad_run_arguments_are_refused_before_any_run_starts() {
+    let dir = scratch("sweep-runargs");
+    let scene = scene_file(&dir, "demo", &format!("a{}", std::process::id()));
+    let out = dir.join("out");
+    let out_s = out.to_str().unwrap();
+    let cases: [(&[&str], &[&str]); 5] = [
+        (
+            &["--until", "nan"],
+            &["--until = nan", "allowed a finite number of seconds >= 0"],
+        ),
+        (
+            &["--resume", "/etc/passwd"],
+            &["--resume = /etc/passwd", "the sweep sets it itself"],
+        ),
+        (
+            &["--name", "../../x"],
+            &["--name = ../../x", "the sweep sets it itself"],
+        ),
+        (
+            &["--record", "elsewhere.mcap"],
+            &["--record = elsewhere.mcap", "the sweep sets it itself"],
+        ),
+        (&["--no-such-option"], &["--no-such-option"]),
+    ];
+    for (run_args, needles) in cases {
+        let mut args = vec!["sweep", scene.as_str(), "--out", out_s, "--"];
+        args.extend(run_args);
+        let o = lscd(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{run_args:?}: {err}");
+        for needle in needles {
+            assert!(err.contains(needle), "{run_args:?}: {err}");
+        }
+        assert!(!err.contains("lscd sweep: "), "a run started: {err}");
+        assert!(!out.join("sweep.json").exists(), "{run_args:?}");
+    }
+    // What only the run can find out is kept in failed.json: the reason and the log's end.
+    let o = lscd(&[
+        "sweep",
+        scene.as_str(),
+        "--out",
+        out_s,
+        "--",
+        "--vtk-every",
+        "0",
+        "vtk",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let failed = json(
+        &out.join(format!("a{}", std::process::id()))
+            .join("failed.json"),
+    );
+    let reason = failed["reason"].as_str().unwrap();
+    assert!(reason.contains("--vtk-every SECONDS = 0"), "{failed}");
+    assert!(
+        !failed["log_tail"].as_array().unwrap().is_empty(),
+        "{failed}"
+    );
+}
+
+/// The disk fills while the run goes on: its errors are named, it is never called done (not
+/// even with a `final.json` that says it ended), its last good checkpoint is kept, and once
+/// there is room again the sweep resumes it from that checkpoint to the end. Needs to mount a
+/// small tmpfs (root); fails saying why where it cannot.
+#[test]
+fn a_full_disk_never_makes_a_run_done_and_the_rerun_completes_it() {
+    let dir = scratch("sweep-diskfull");
+    let disk = SmallDisk::mount(&dir.join("disk"), 64 << 20).unwrap_or_else(|why| {
+        panic!(
+            "NOT RUN: this test needs a small tmpfs (run it as root where mount is allowed): {why}"
+        )
+    });
+    let out = disk.dir.join("out");
+    let name = format!("d{}", std::process::id());
+    let scene = scene_file(&dir, "demo", &name);
+    let log = dir.join("first.log");
+    let mut sweep = start_sweep(&scene, &out, "0.15", &log);
+    let run = out.join(&name);
+    wait_for_file(&run.join("checkpoint.json"));
+    let filler = disk.fill("filler");
+    let status = sweep.wait().unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(status.code(), Some(1), "{text}");
+    assert!(text.contains(&format!("{name}: failed")), "{text}");
+    assert!(text.contains("No space left on device"), "{text}");
+    let table = status_table(&out);
+    assert!(!table.contains(" done ("), "{table}");
+    assert!(
+        table.contains("failed:") || table.contains("incomplete:"),
+        "{table}"
+    );
+    assert!(
+        json(&run.join("checkpoint.json"))["snapshot"].is_object(),
+        "the last good checkpoint"
+    );
+    // Room again: the run resumes from its checkpoint and ends.
+    std::fs::remove_file(filler).unwrap();
+    carry_on(&out, &["--retry-failed"]);
+    assert_done(&run, 0.15);
+    assert!(status_table(&out).contains(" done ("));
 }

@@ -3,9 +3,12 @@
 //!
 //! SIGINT or SIGTERM to the sweep is passed on to its runs, which finish the step, close the
 //! recording and write a checkpoint; running the same `lscd sweep` again carries on from there.
-//! A run whose daemon halts on a guard trip (it would wait for an operator) is stopped and
-//! marked failed.
+//! The runs die with the sweep however it ends (SIGKILL included: they are sent SIGTERM), so a
+//! later sweep finds their names free and their checkpoints written. A run killed under a live
+//! sweep is interrupted, not failed: the next sweep resumes it. A run whose daemon halts on a
+//! guard trip (it would wait for an operator) is stopped and marked failed.
 
+use super::attempt::{self, Unfinished};
 use super::watch::StatusWatch;
 use super::{RunFailure, RunProgress, Sweep};
 use crate::error::CommandError;
@@ -51,6 +54,8 @@ struct Running {
     from_time: f64,
     /// Set once the daemon was told to stop because it halted.
     halted: Option<String>,
+    /// Where this attempt's output starts in `run.log`, bytes.
+    log_start: u64,
 }
 
 /// Set by SIGINT/SIGTERM.
@@ -203,9 +208,13 @@ impl Sweep {
         let files = self.files(k);
         let from_time = match files.progress() {
             RunProgress::Resumable { time } => time,
+            RunProgress::Incomplete {
+                checkpoint_time, ..
+            } => checkpoint_time.unwrap_or(0.0),
             _ => 0.0,
         };
         let args = self.run_arguments(k, options.threads);
+        let log_start = attempt::log_length(&files.log());
         let log = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -216,15 +225,15 @@ impl Sweep {
         let err = log
             .try_clone()
             .map_err(|e| CommandError::failed(e.to_string()))?;
-        let child = Command::new(&options.lscd)
+        let mut command = Command::new(&options.lscd);
+        command
             .args(&args)
             .stdin(Stdio::null())
             .stdout(log)
-            .stderr(err)
-            .spawn()
-            .map_err(|e| {
-                CommandError::failed(format!("cannot start {}: {e}", options.lscd.display()))
-            })?;
+            .stderr(err);
+        let child = attempt::spawn_owned(&mut command).map_err(|e| {
+            CommandError::failed(format!("cannot start {}: {e}", options.lscd.display()))
+        })?;
         eprintln!(
             "lscd sweep: {}: {} ({} threads; `lsc attach {}` to watch; log {})",
             self.name(k),
@@ -243,6 +252,7 @@ impl Sweep {
             started: Instant::now(),
             from_time,
             halted: None,
+            log_start,
         })
     }
 
@@ -256,40 +266,74 @@ impl Sweep {
     ) {
         let files = self.files(r.run);
         let wall = r.started.elapsed().as_secs_f64();
-        match (files.progress(), r.halted) {
-            (RunProgress::Done { .. }, None) => {
-                outcome.done += 1;
-                let end = self.scenes[r.run].time.until;
-                let fraction = ((end - r.from_time) / end).clamp(0.0, 1.0);
-                speed.add(wall, self.estimated_wall_seconds(r.run) * fraction);
+        let lines = attempt::attempt_lines(&files.log(), r.log_start);
+        let done = matches!(files.progress(), RunProgress::Done { .. });
+        if done && status.success() && r.halted.is_none() {
+            outcome.done += 1;
+            let end = self.scenes[r.run].time.until;
+            let fraction = ((end - r.from_time) / end).clamp(0.0, 1.0);
+            speed.add(wall, self.estimated_wall_seconds(r.run) * fraction);
+            eprintln!(
+                "lscd sweep: {}: done in {} (fields {})",
+                self.name(r.run),
+                duration(wall),
+                files.fields().display()
+            );
+            return;
+        }
+        let ending = match r.halted {
+            Some(halted) => Unfinished::Failed(halted),
+            None if stopping => {
                 eprintln!(
-                    "lscd sweep: {}: done in {} (fields {})",
+                    "lscd sweep: {}: stopped ({status}); resumes from its checkpoint next time",
+                    self.name(r.run)
+                );
+                return;
+            }
+            None => attempt::unfinished(&lines, status),
+        };
+        match ending {
+            Unfinished::Interrupted(how) => {
+                outcome.interrupted += 1;
+                eprintln!(
+                    "lscd sweep: {}: interrupted ({how}); {}",
                     self.name(r.run),
-                    duration(wall),
-                    files.fields().display()
+                    match files.checkpoint_time() {
+                        Some(t) =>
+                            format!("the next sweep resumes it from its checkpoint at t = {t:.3} s"),
+                        None => "the next sweep starts it afresh (no checkpoint yet)".into(),
+                    }
                 );
             }
-            (_, halted) if halted.is_some() || !stopping => {
-                let reason = halted.unwrap_or_else(|| {
-                    last_error_line(&files.log()).unwrap_or_else(|| format!("lscd run {status}"))
-                });
+            Unfinished::NameTaken(reason) => {
+                outcome.interrupted += 1;
+                eprintln!(
+                    "lscd sweep: {}: not started: {reason}; left as it was for a later sweep",
+                    self.name(r.run)
+                );
+            }
+            Unfinished::Failed(reason) => {
+                outcome.failed += 1;
                 let failure = RunFailure {
                     exit_status: status.code(),
                     reason: reason.clone(),
+                    log_tail: attempt::tail(&lines),
                 };
-                let _ = crate::service::state_files::write_json_atomically(
+                eprintln!("lscd sweep: {}: failed: {reason}", self.name(r.run));
+                if let Err(e) = crate::service::state_files::write_json_atomically(
                     &files.failed(),
                     &failure,
                     crate::service::state_files::DEFAULT_FILE_MODE,
-                );
-                outcome.failed += 1;
-                eprintln!("lscd sweep: {}: failed: {reason}", self.name(r.run));
+                ) {
+                    eprintln!(
+                        "lscd sweep: {}: {e}: the failure is recorded only here; the run is not done, and the next sweep resumes it from its checkpoint",
+                        self.name(r.run)
+                    );
+                    for line in &failure.log_tail {
+                        eprintln!("  {line}");
+                    }
+                }
             }
-            _ => eprintln!(
-                "lscd sweep: {}: stopped ({}); resumes from its checkpoint next time",
-                self.name(r.run),
-                status
-            ),
         }
     }
 
@@ -398,15 +442,6 @@ impl EstimateCalibration {
             1.0
         }
     }
-}
-
-/// The last line of `log` that reports an error (`lscd: error: …` or an ERROR or WARN line).
-fn last_error_line(log: &std::path::Path) -> Option<String> {
-    let text = std::fs::read_to_string(log).ok()?;
-    text.lines()
-        .rev()
-        .find(|l| l.starts_with("lscd: error:") || l.contains(" ERROR ") || l.contains(" WARN "))
-        .map(|l| l.trim().chars().take(300).collect())
 }
 
 #[cfg(test)]

@@ -14,16 +14,27 @@
 //!   `<run>/checkpoint.json`, `<run>/run.log` (the daemon's output, appended per attempt),
 //!   `<run>/failed.json` when a run failed.
 //!
-//! A run is **done** when its `final.json` says it reached its end and its `fields.json` exists;
-//! done runs are never started again, so their results are never overwritten. A run with a
-//! checkpoint and no end resumes from it (bit for bit the uninterrupted trajectory at the same
-//! thread count); one without starts afresh, its earlier recording kept beside the new one.
+//! A run is **done** when its `final.json` says it reached its end and its `fields.json` is a
+//! fields document of that run (and no `failed.json` came after them); done runs are never
+//! started again, so their results are never overwritten. A run with a checkpoint and no end
+//! (stopped, killed, or its sweep killed) resumes from it (bit for bit the uninterrupted
+//! trajectory at the same thread count) without being asked; one without starts afresh, its
+//! earlier recording kept beside the new one. A run whose `final.json` says it ended but whose
+//! `fields.json` is missing (the disk was full) is *incomplete*, never done: it resumes from its
+//! checkpoint too. Only a run with a `failed.json` (guard trip, bad input, a write that failed)
+//! waits for `--retry-failed`.
 
+mod attempt;
 pub mod local;
+mod run_args;
+mod run_files;
 pub mod slurm;
 mod watch;
 
+pub use run_files::{RunFailure, RunFiles, RunProgress};
+
 use crate::error::CommandError;
+use crate::service::state_files::{DEFAULT_FILE_MODE, write_atomically, write_json_atomically};
 use lsc_engine::scene::presets;
 use lsc_shared::protocol::{daemon_name_for_scene, validate_daemon_name};
 use lsc_shared::scene::Scene;
@@ -37,6 +48,9 @@ pub const MANIFEST_FILE: &str = "sweep.json";
 /// Simulated seconds between checkpoints of a sweep's runs unless told otherwise: what an
 /// interruption can cost.
 pub const DEFAULT_CHECKPOINT_EVERY: f64 = 0.5;
+/// Permission bits of the scenes a sweep writes (plain inputs anyone may read; the umask
+/// applies).
+const SCENE_FILE_MODE: u32 = 0o644;
 
 /// One run of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,128 +101,6 @@ pub struct Sweep {
     pub manifest: Manifest,
     /// The scenes, in manifest order.
     pub scenes: Vec<Scene>,
-}
-
-/// Files of one run in the sweep directory.
-#[derive(Debug, Clone)]
-pub struct RunFiles {
-    /// `<dir>/<run>`.
-    pub dir: PathBuf,
-}
-
-impl RunFiles {
-    /// The files of run `name` in sweep directory `sweep_dir`.
-    pub fn new(sweep_dir: &Path, name: &str) -> Self {
-        Self {
-            dir: sweep_dir.join(name),
-        }
-    }
-    /// The scene the run was planned with.
-    pub fn scene(&self) -> PathBuf {
-        self.dir.join("scene.toml")
-    }
-    /// The first recording; resumed attempts add segments beside it.
-    pub fn recording(&self) -> PathBuf {
-        self.dir.join("recording.mcap")
-    }
-    /// The field averages at the end.
-    pub fn fields(&self) -> PathBuf {
-        self.dir.join("fields.json")
-    }
-    /// The final state and run report.
-    pub fn final_state(&self) -> PathBuf {
-        self.dir.join("final.json")
-    }
-    /// The checkpoint.
-    pub fn checkpoint(&self) -> PathBuf {
-        self.dir.join("checkpoint.json")
-    }
-    /// The daemon's output, all attempts.
-    pub fn log(&self) -> PathBuf {
-        self.dir.join("run.log")
-    }
-    /// Written when the run failed: why.
-    pub fn failed(&self) -> PathBuf {
-        self.dir.join("failed.json")
-    }
-}
-
-/// Where a run stands, from its files.
-#[derive(Debug, Clone, PartialEq)]
-pub enum RunProgress {
-    /// Reached its end; results complete.
-    Done {
-        /// Wall seconds of the last attempt's stepping.
-        wall_seconds: f64,
-    },
-    /// Failed (guard trip, bad input): not retried unless asked.
-    Failed {
-        /// Why.
-        reason: String,
-    },
-    /// Interrupted with a checkpoint: resumes from it.
-    Resumable {
-        /// Simulated time of the checkpoint, s.
-        time: f64,
-    },
-    /// Not started, or interrupted before its first checkpoint: starts afresh.
-    Fresh,
-}
-
-/// Why a run failed, as written to `failed.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct RunFailure {
-    /// Exit status of `lscd run` (None when it was killed by a signal).
-    pub exit_status: Option<i32>,
-    /// What went wrong: the daemon's last error line or the guard trip.
-    pub reason: String,
-}
-
-impl RunFiles {
-    /// Where the run stands.
-    pub fn progress(&self) -> RunProgress {
-        if let Ok(text) = std::fs::read_to_string(self.failed())
-            && let Ok(f) = serde_json::from_str::<RunFailure>(&text)
-        {
-            return RunProgress::Failed { reason: f.reason };
-        }
-        if let Some(report) = read_json(&self.final_state())
-            && report["complete"].as_bool() == Some(true)
-            && self.fields().exists()
-        {
-            return RunProgress::Done {
-                wall_seconds: report["wall_seconds"].as_f64().unwrap_or(f64::NAN),
-            };
-        }
-        match read_json(&self.checkpoint()) {
-            Some(c) => {
-                // The engine's clock: start time plus whole steps (see `Simulation::set_dt`).
-                let s = &c["snapshot"];
-                let number = |key: &str| s[key].as_f64().unwrap_or(f64::NAN);
-                RunProgress::Resumable {
-                    time: number("start_time") + number("steps") * number("dt"),
-                }
-            }
-            None => RunProgress::Fresh,
-        }
-    }
-
-    /// A recording path that does not exist yet: the first recording, or (for a fresh start
-    /// after an attempt that left no checkpoint) `recording-<k>.mcap`, keeping the old one.
-    pub fn free_recording(&self) -> PathBuf {
-        let first = self.recording();
-        if !first.exists() {
-            return first;
-        }
-        (2..)
-            .map(|k| self.dir.join(format!("recording-{k}.mcap")))
-            .find(|p| !p.exists())
-            .expect("an unused file name")
-    }
-}
-
-fn read_json(path: &Path) -> Option<serde_json::Value> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
 }
 
 fn bad_input(message: impl Into<String>) -> CommandError {
@@ -328,12 +220,14 @@ impl Sweep {
         }
         let existing = Self::open(dir).ok();
         if request.runs.is_empty() {
-            return existing.ok_or_else(|| {
+            let sweep = existing.ok_or_else(|| {
                 bad_input(format!(
                     "sweep runs = (none): {} holds no {MANIFEST_FILE}; allowed one or more presets, scene files, or a family with --ar and --layout",
                     dir.display()
                 ))
-            });
+            })?;
+            sweep.check_run_args()?;
+            return Ok(sweep);
         }
         let planned = request.plan()?;
         let manifest = Manifest {
@@ -349,6 +243,15 @@ impl Sweep {
             checkpoint_every: request.checkpoint_every,
         };
         let scenes: Vec<Scene> = planned.into_iter().map(|(_, _, s)| s).collect();
+        let planned = Self {
+            dir: dir.to_path_buf(),
+            manifest,
+            scenes,
+        };
+        planned.check_run_args()?;
+        let Self {
+            manifest, scenes, ..
+        } = planned;
         if let Some(old) = existing {
             let names = |m: &Manifest| m.runs.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
             if names(&old.manifest) != names(&manifest)
@@ -391,16 +294,16 @@ impl Sweep {
             scene.name = run.name.clone();
             let path = files.scene();
             if !path.exists() {
-                std::fs::write(&path, scene.to_toml()).map_err(|e| unwritable(e, &path))?;
+                let text = scene.to_toml();
+                write_atomically(&path, SCENE_FILE_MODE, |file| {
+                    std::io::Write::write_all(file, text.as_bytes())
+                })
+                .map_err(|e| unwritable(std::io::Error::other(e), &path))?;
             }
         }
         let path = dir.join(MANIFEST_FILE);
-        crate::service::state_files::write_json_atomically(
-            &path,
-            &manifest,
-            crate::service::state_files::DEFAULT_FILE_MODE,
-        )
-        .map_err(|e| unwritable(std::io::Error::other(e), &path))?;
+        write_json_atomically(&path, &manifest, DEFAULT_FILE_MODE)
+            .map_err(|e| unwritable(std::io::Error::other(e), &path))?;
         Self::open(dir)
     }
 
@@ -438,11 +341,25 @@ impl Sweep {
     /// `lscd run` arguments of run `k`'s next attempt with `threads` worker threads: a resume
     /// from its checkpoint, or a fresh start with the sweep's run arguments.
     pub fn run_arguments(&self, k: usize, threads: usize) -> Vec<String> {
+        let resumes = match self.files(k).progress() {
+            RunProgress::Resumable { .. } => true,
+            RunProgress::Incomplete {
+                checkpoint_time, ..
+            } => checkpoint_time.is_some(),
+            _ => false,
+        };
+        let mut args: Vec<String> = vec!["run".into()];
+        args.extend(self.attempt_arguments(k, threads, resumes));
+        args
+    }
+
+    /// The `lscd run` options (after `run`) of an attempt at run `k`: resuming from its
+    /// checkpoint, or a fresh start with the sweep's run arguments.
+    fn attempt_arguments(&self, k: usize, threads: usize, resumes: bool) -> Vec<String> {
         let files = self.files(k);
         let name = &self.manifest.runs[k].name;
         let path = |p: PathBuf| p.display().to_string();
-        let mut args: Vec<String> = vec!["run".into()];
-        let resumes = matches!(files.progress(), RunProgress::Resumable { .. });
+        let mut args: Vec<String> = Vec::new();
         if resumes {
             args.extend(["--resume".into(), path(files.checkpoint())]);
         } else {
@@ -462,6 +379,18 @@ impl Sweep {
             args.extend(self.manifest.run_args.iter().cloned());
         }
         args
+    }
+
+    /// Check the sweep's run arguments once, before any run starts, with the parser of
+    /// `lscd run` (exit status 2 naming the argument, the value and what is allowed).
+    fn check_run_args(&self) -> Result<(), CommandError> {
+        if self.manifest.runs.is_empty() {
+            return Ok(());
+        }
+        run_args::check_run_args(
+            &self.manifest.run_args,
+            &self.attempt_arguments(0, 1, false),
+        )
     }
 
     /// Projected wall seconds of run `k` from scratch (the `lscd presets` estimate).
@@ -486,6 +415,17 @@ impl Sweep {
                     lsc_shared::format::duration(wall_seconds)
                 ),
                 RunProgress::Failed { reason } => format!("failed: {reason}"),
+                RunProgress::Incomplete {
+                    missing,
+                    checkpoint_time,
+                } => format!(
+                    "incomplete: final.json says it ended, but {} is missing or unreadable (a write failed: see run.log); {}",
+                    missing.join(", "),
+                    match checkpoint_time {
+                        Some(t) => format!("resumes from its checkpoint at t = {t:.3} s"),
+                        None => "starts afresh".into(),
+                    }
+                ),
                 RunProgress::Resumable { time } => {
                     format!("interrupted at t = {time:.3} s (resumes from its checkpoint)")
                 }

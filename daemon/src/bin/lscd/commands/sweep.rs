@@ -62,7 +62,10 @@ pub struct SweepArgs {
     /// Carry out only run K of the sweep (0-based; what a Slurm array task does).
     #[arg(long, conflicts_with = "slurm")]
     task: Option<usize>,
-    /// Extra arguments of every run's first attempt, after `--` (e.g. `-- --average-from auto`).
+    /// Extra arguments of every run's first attempt, after `--` (e.g. `-- --average-from auto`);
+    /// checked with `lscd run`'s parser before any run starts. What the sweep sets itself
+    /// (--scene, --name, --resume, --record, --checkpoint, --fields-out, --final-state,
+    /// --threads, --checkpoint-every; --linger, --paused, --dump-scene) is refused.
     #[arg(last = true)]
     run_args: Vec<String>,
 }
