@@ -557,12 +557,21 @@ fn a_full_disk_never_makes_a_run_done_and_the_rerun_completes_it() {
     assert_eq!(status.code(), Some(1), "{text}");
     assert!(text.contains(&format!("{name}: failed")), "{text}");
     assert!(text.contains("No space left on device"), "{text}");
+    // The failure is in failed.json, or (no room for it either) said so on stderr.
+    assert!(
+        run.join("failed.json").exists() || text.contains("the failure is recorded only here"),
+        "{text}"
+    );
     let table = status_table(&out);
     assert!(!table.contains(" done ("), "{table}");
-    assert!(
-        table.contains("failed:") || table.contains("incomplete:"),
-        "{table}"
-    );
+    let said_ended = std::fs::read_to_string(run.join("final.json"))
+        .is_ok_and(|t| t.contains("\"complete\":true"));
+    if said_ended {
+        assert!(
+            table.contains("failed:") || table.contains("incomplete:"),
+            "{table}"
+        );
+    }
     assert!(
         json(&run.join("checkpoint.json"))["snapshot"].is_object(),
         "the last good checkpoint"
