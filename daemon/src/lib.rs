@@ -7,6 +7,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod crosscheck;
 pub mod error;
 pub mod launch;
 pub mod report;

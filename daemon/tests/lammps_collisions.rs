@@ -1,0 +1,153 @@
+//! Two-sphere collisions of the paper's grains in the engine and in LAMMPS (`pair_style
+//! granular` with our law mapped onto it, see docs/lammps.md): restitution and contact durations
+//! agree within 0.5 % in every case; the oblique tangential results differ only by LAMMPS's
+//! contact-point velocity arm. Runs only where `lmp` is installed (else reported ignored).
+
+use lsc_daemon::crosscheck::arm::{VelocityArm, run_with_arm};
+use lsc_daemon::crosscheck::collision::{Comparison, CrossCase, cases, relative_difference};
+
+/// Steps per elastic Hertz contact time of the comparison.
+const STEPS_PER_CONTACT: f64 = 2000.0;
+
+/// Largest relative differences (normal: restitution and both durations; tangential: tangential
+/// restitution and rebound spin) over `cases` at `steps_per_contact`, the table printed.
+fn compare(cases: &[CrossCase], steps_per_contact: f64) -> (f64, f64) {
+    let (mut normal, mut tangential): (f64, f64) = (0.0, 0.0);
+    for &case in cases {
+        let c = Comparison::run(case, steps_per_contact).expect("both codes run the collision");
+        println!("{c}");
+        normal = normal.max(c.worst_normal());
+        if case.angle_degrees > 0.0 {
+            let (e, l) = (&c.engine, &c.lammps);
+            for (a, b) in [
+                (e.tangential_ratio, l.tangential_ratio),
+                (e.spin_times_radius, l.spin_times_radius),
+            ] {
+                tangential = tangential.max(relative_difference(a, b).abs());
+            }
+        }
+    }
+    (normal, tangential)
+}
+
+#[test]
+#[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
+fn engine_and_lammps_agree_on_two_sphere_collisions() {
+    let (normal, tangential) = compare(&cases(), STEPS_PER_CONTACT);
+    assert!(normal < 5e-3, "restitution/duration differ by {normal:.2e}");
+    // The contact-point arm (next test) moves the 30° results at 1 m/s by up to 0.9 %.
+    assert!(
+        tangential < 1.5e-2,
+        "tangential results differ by {tangential:.2e}"
+    );
+}
+
+/// Our law integrated with LAMMPS's full-radius contact-point velocity lands on LAMMPS's
+/// tangential restitution and spin; with ours, on the engine's.
+#[test]
+#[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
+fn the_oblique_difference_is_lammpss_contact_point_velocity() {
+    for wall_target in [false, true] {
+        let case = CrossCase {
+            speed: 1.0,
+            angle_degrees: 30.0,
+            wall_target,
+        };
+        let cmp = Comparison::run(case, STEPS_PER_CONTACT).expect("both codes run");
+        let c = case.collision(STEPS_PER_CONTACT);
+        let ours = run_with_arm(&c, VelocityArm::ContactPoint).expect("integrates");
+        let full = run_with_arm(&c, VelocityArm::FullRadius).expect("integrates");
+        let spin = |a: f64, b: f64| relative_difference(a, b).abs();
+        println!(
+            "{case}: spin engine {:.6e} ours-arm {:.6e} | LAMMPS {:.6e} full-radius {:.6e}; \
+             e_t engine {:.6} ours-arm {:.6} | LAMMPS {:.6} full-radius {:.6}",
+            cmp.engine.spin_times_radius,
+            ours.spin_times_radius,
+            cmp.lammps.spin_times_radius,
+            full.spin_times_radius,
+            cmp.engine.tangential_ratio,
+            ours.tangential_ratio,
+            cmp.lammps.tangential_ratio,
+            full.tangential_ratio,
+        );
+        let gap = spin(cmp.engine.spin_times_radius, cmp.lammps.spin_times_radius);
+        assert!(spin(ours.spin_times_radius, cmp.engine.spin_times_radius) < 0.05 * gap);
+        assert!(spin(full.spin_times_radius, cmp.lammps.spin_times_radius) < 0.05 * gap);
+        let gap = spin(cmp.engine.tangential_ratio, cmp.lammps.tangential_ratio);
+        assert!(spin(ours.tangential_ratio, cmp.engine.tangential_ratio) < 0.05 * gap);
+        assert!(spin(full.tangential_ratio, cmp.lammps.tangential_ratio) < 0.05 * gap);
+    }
+}
+
+/// The comparison at half the step (4000 steps per contact time): the same agreement, so the
+/// numbers above are converged. Slow (about a minute): run with `-- --ignored`.
+#[test]
+#[ignore = "convergence check at half the step, about a minute: run with -- --ignored"]
+fn the_comparison_holds_at_half_the_step() {
+    let (normal, tangential) = compare(&cases(), 2.0 * STEPS_PER_CONTACT);
+    assert!(normal < 5e-3, "restitution/duration differ by {normal:.2e}");
+    assert!(
+        tangential < 1.5e-2,
+        "tangential results differ by {tangential:.2e}"
+    );
+}
+
+/// `lscd export --lammps` of two tiny cells (spheres; AR-3 touching rods as rigid/small
+/// molecules), fresh and from a later engine state, runs in LAMMPS through the settling and the
+/// moving walls and loses no atom.
+#[test]
+#[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
+fn an_exported_tiny_cell_runs_in_lammps_without_losing_atoms() {
+    use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
+    use lsc_daemon::crosscheck::lammps::{ScratchDir, last_thermo_value, run_lmp};
+    use lsc_engine::scene::paper::PAPER_DIAMETER;
+    use lsc_engine::scene::presets::cell_scene;
+    use lsc_engine::scene::{BuildOptions, build};
+    use lsc_shared::scene::{Layout, Material, ShapeSpec};
+    for subspheres in [1, 3] {
+        let shape = ShapeSpec {
+            aspect_ratio: subspheres as f64,
+            layout: Layout::Touching,
+            subspheres,
+        };
+        let scene = cell_scene(
+            "tiny",
+            shape,
+            24,
+            6,
+            6,
+            4.0 * PAPER_DIAMETER,
+            0.1,
+            1.0,
+            Material::default(),
+        );
+        let fresh = export(&scene, None).expect("the tiny cell exports");
+        assert_eq!(fresh.grains, 24);
+        let mut sim = build(&scene, BuildOptions::default())
+            .expect("the tiny cell builds")
+            .simulation;
+        for _ in 0..200 {
+            sim.step().expect("the engine steps");
+        }
+        let later = export(&scene, Some(&sim.snapshot())).expect("a later state exports");
+        assert!(later.input.contains("variable settle_steps index 0\n"));
+        assert_ne!(later.data, fresh.data);
+        for files in [fresh, later] {
+            let dir = ScratchDir::new("lammps-export").expect("scratch directory");
+            std::fs::write(dir.path().join(DATA_FILE), &files.data).expect("data file");
+            std::fs::write(dir.path().join(INPUT_FILE), &files.input).expect("input");
+            run_lmp(
+                dir.path(),
+                INPUT_FILE,
+                &[("settle_steps", "200"), ("shear_steps", "200")],
+            )
+            .expect("LAMMPS runs the exported cell");
+            let log = std::fs::read_to_string(dir.path().join("log.lammps")).expect("log");
+            assert_eq!(
+                last_thermo_value(&log, "Atoms"),
+                Some(files.atoms as f64),
+                "atoms lost ({subspheres} subspheres)"
+            );
+        }
+    }
+}
