@@ -42,6 +42,8 @@ enum Command {
     Sweep(Box<commands::sweep::SweepArgs>),
     /// Figures 3–7 of the paper and its claims tested against runs (fields JSON or MCAP).
     Report(commands::report::ReportArgs),
+    /// Write a shear-cell scene as a LAMMPS data file and input script (--lammps).
+    Export(commands::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::Shapes(args) => commands::shapes::shapes(args.json),
         Command::Sweep(args) => commands::sweep::sweep(*args),
         Command::Report(args) => commands::report::report(args),
+        Command::Export(args) => commands::export::export_scene(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

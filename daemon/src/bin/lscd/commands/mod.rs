@@ -2,6 +2,7 @@
 //! pool.
 
 pub mod bench;
+pub mod export;
 pub mod presets;
 pub mod report;
 pub mod run;
