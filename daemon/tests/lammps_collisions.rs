@@ -101,7 +101,7 @@ fn an_exported_tiny_cell_runs_in_lammps_without_losing_atoms() {
     use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
     use lsc_daemon::crosscheck::lammps::{ScratchDir, last_thermo_value, run_lmp};
     use lsc_engine::scene::paper::PAPER_DIAMETER;
-    use lsc_engine::scene::presets::cell_scene;
+    use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
     use lsc_engine::scene::{BuildOptions, build};
     use lsc_shared::scene::{Layout, Material, ShapeSpec};
     for subspheres in [1, 3] {
@@ -110,17 +110,17 @@ fn an_exported_tiny_cell_runs_in_lammps_without_losing_atoms() {
             layout: Layout::Touching,
             subspheres,
         };
-        let scene = cell_scene(
-            "tiny",
+        let scene = cell_scene(CellSceneSpec {
+            name: "tiny",
             shape,
-            24,
-            6,
-            6,
-            4.0 * PAPER_DIAMETER,
-            0.1,
-            1.0,
-            Material::default(),
-        );
+            count: 24,
+            cells_x: 6,
+            cells_y: 6,
+            fill_height: 4.0 * PAPER_DIAMETER,
+            shear_velocity: 0.1,
+            until: 1.0,
+            material: Material::default(),
+        });
         let fresh = export(&scene, None).expect("the tiny cell exports");
         assert_eq!(fresh.grains, 24);
         let mut sim = build(&scene, BuildOptions::default())
