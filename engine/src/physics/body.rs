@@ -111,6 +111,27 @@ fn small_angle_sin_cos(x: f64) -> (f64, f64) {
     (sin, cos)
 }
 
+/// A body to append to a [`BodySet`]: its pose, motion, mass properties and subspheres.
+#[derive(Debug, Clone, Copy)]
+pub struct NewBody<'a> {
+    /// Centre of mass, m.
+    pub position: Vec3,
+    /// Velocity of the centre of mass, m/s.
+    pub velocity: Vec3,
+    /// Orientation quaternion (w, x, y, z), body frame to space; normalised on push.
+    pub orientation: [f64; 4],
+    /// Angular velocity in the space frame, rad/s.
+    pub angular_velocity_space: Vec3,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal moments of inertia, kg m².
+    pub inertia: Vec3,
+    /// Index of its first subsphere in the sphere state.
+    pub first_sphere: usize,
+    /// Subsphere centres in the body frame, m.
+    pub offsets: &'a [Vec3],
+}
+
 impl BodySet {
     /// Number of bodies.
     pub fn len(&self) -> usize {
@@ -122,20 +143,19 @@ impl BodySet {
         self.position.is_empty()
     }
 
-    /// Append a body whose subspheres are the next `offsets.len()` spheres starting at
-    /// `first_sphere` (the caller adds them to the sphere state).
-    #[allow(clippy::too_many_arguments)]
-    pub fn push(
-        &mut self,
-        position: Vec3,
-        velocity: Vec3,
-        orientation: [f64; 4],
-        angular_velocity_space: Vec3,
-        mass: f64,
-        inertia: Vec3,
-        first_sphere: usize,
-        offsets: &[Vec3],
-    ) {
+    /// Append a body whose subspheres are the next `body.offsets.len()` spheres starting at
+    /// `body.first_sphere` (the caller adds them to the sphere state).
+    pub fn push(&mut self, body: NewBody<'_>) {
+        let NewBody {
+            position,
+            velocity,
+            orientation,
+            angular_velocity_space,
+            mass,
+            inertia,
+            first_sphere,
+            offsets,
+        } = body;
         let q = UnitQuaternion::new_normalize(Quaternion::new(
             orientation[0],
             orientation[1],
@@ -436,16 +456,16 @@ mod tests {
     fn rod() -> BodySet {
         let mut b = BodySet::default();
         let offsets = [[-0.01, 0.0, 0.0], [0.0, 0.0, 0.0], [0.01, 0.0, 0.0]];
-        b.push(
-            [0.0; 3],
-            [0.0; 3],
-            [1.0, 0.0, 0.0, 0.0],
-            [3.0, 20.0, -7.0],
-            1.0,
-            [1e-5, 4e-5, 4.5e-5],
-            0,
-            &offsets,
-        );
+        b.push(NewBody {
+            position: [0.0; 3],
+            velocity: [0.0; 3],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+            angular_velocity_space: [3.0, 20.0, -7.0],
+            mass: 1.0,
+            inertia: [1e-5, 4e-5, 4.5e-5],
+            first_sphere: 0,
+            offsets: &offsets,
+        });
         b
     }
 
@@ -484,16 +504,16 @@ mod tests {
     #[test]
     fn spin_about_the_long_axis_keeps_the_axis_fixed() {
         let mut b = BodySet::default();
-        b.push(
-            [0.0; 3],
-            [0.0; 3],
-            [1.0, 0.0, 0.0, 0.0],
-            [50.0, 0.0, 0.0],
-            1.0,
-            [1e-5, 4e-5, 4e-5],
-            0,
-            &[[0.0; 3]],
-        );
+        b.push(NewBody {
+            position: [0.0; 3],
+            velocity: [0.0; 3],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+            angular_velocity_space: [50.0, 0.0, 0.0],
+            mass: 1.0,
+            inertia: [1e-5, 4e-5, 4e-5],
+            first_sphere: 0,
+            offsets: &[[0.0; 3]],
+        });
         for _ in 0..10_000 {
             free_step(&mut b, 1e-4);
         }

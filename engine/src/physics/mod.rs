@@ -12,7 +12,7 @@ pub mod simulation;
 pub mod state;
 pub mod timestep;
 
-pub use body::BodySet;
+pub use body::{BodySet, NewBody};
 pub(crate) use boundary::{Periodicity, PlaneWall};
 pub(crate) use contact::{Frictionless, MindlinCoulomb};
 pub(crate) use engine::Engine;

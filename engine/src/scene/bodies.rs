@@ -3,9 +3,9 @@
 
 use super::generate::{InsertionGrid, MAX_FAILED_TRIALS, Rng};
 use crate::math::{Vec3, add, norm2};
-use crate::physics::{BodySet, SphereInit, SphereState};
+use crate::physics::{BodySet, NewBody, SphereInit, SphereState};
 use crate::shape::ShapeTemplate;
-use lsc_shared::scene::{CellSpec, Material, Scene, SceneError, ShapeSpec};
+use lsc_shared::scene::{CellSpec, Floor, Material, Scene, SceneError, ShapeSpec};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// A body to add: its template, pose and motion.
@@ -88,11 +88,38 @@ impl CellWallCounts {
     }
 }
 
+/// Deepest a sphere of a [`Floor::Jittered`] floor is lowered, in wall-sphere diameters. Half a
+/// diameter keeps the floor closed to the paper's smallest subsphere (0.54 d): see the test
+/// `a_jittered_floor_lets_no_small_subsphere_through`.
+pub const JITTERED_FLOOR_MAX_DEPTH: f64 = 0.5;
+
+/// The floor's own stream of random numbers (its seed is the scene's seed mixed with this), so
+/// that the floor leaves the filling's positions as they were.
+const FLOOR_STREAM: u64 = 0x666c_6f6f_7200_0000;
+
 /// Wall spheres of the cell (kinematic, at rest until the walls start), as two groups: the left
-/// L (y < 0: half the floor and the side wall at y = −W/2) and the right L.
+/// L (y < 0: half the floor and the side wall at y = −W/2) and the right L. A jittered floor
+/// takes its depths from `seed` (the scene's).
 pub fn add_cell_walls(
     cell: &CellSpec,
     material: u16,
+    seed: u64,
+    state: &mut SphereState,
+) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+    let max_depth = match cell.floor {
+        Floor::Square => 0.0,
+        Floor::Jittered => JITTERED_FLOOR_MAX_DEPTH,
+    };
+    add_walls_with_floor_depth(cell, material, max_depth, seed, state)
+}
+
+/// [`add_cell_walls`] with the floor's spheres lowered by up to `max_depth` diameters (0: the
+/// square lattice), but for the outermost row of each half.
+fn add_walls_with_floor_depth(
+    cell: &CellSpec,
+    material: u16,
+    max_depth: f64,
+    seed: u64,
     state: &mut SphereState,
 ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
     let d = cell.wall_sphere_diameter;
@@ -101,7 +128,8 @@ pub fn add_cell_walls(
         floor_rows: half_rows,
         wall_rows: nz,
     } = CellWallCounts::of(cell);
-    let add_side = |state: &mut SphereState, sign: f64| {
+    let mut rng = Rng::new(seed ^ FLOOR_STREAM);
+    let mut add_side = |state: &mut SphereState, sign: f64| {
         for i in 0..nx {
             let x = (i as f64 + 0.5) * d;
             // Floor: rows of this half, centres half a diameter below z = 0, one diameter apart
@@ -109,7 +137,12 @@ pub fn add_cell_walls(
             // the outermost row moves in to touch the side wall, so no gap opens in the corner.
             for k in 0..half_rows {
                 let y = sign * ((k as f64 + 0.5) * d).min(0.5 * cell.width - 0.5 * d);
-                state.push(wall_sphere([x, y, -0.5 * d], d, material));
+                let depth = if max_depth > 0.0 && k + 1 < half_rows {
+                    rng.range(0.0, max_depth) * d
+                } else {
+                    0.0
+                };
+                state.push(wall_sphere([x, y, -0.5 * d - depth], d, material));
             }
             // Side wall: centres half a diameter outside y = ±W/2, from the floor up.
             for k in 0..nz {
@@ -271,16 +304,16 @@ pub fn add_bodies(
             state.body[s] = (member_start + b) as u32;
         }
         let moments = t.principal_moments(init.density);
-        bodies.push(
-            init.position,
-            init.velocity,
-            init.orientation,
-            init.angular_velocity,
-            t.mass(init.density),
-            moments,
-            first,
-            &t.offsets,
-        );
+        bodies.push(NewBody {
+            position: init.position,
+            velocity: init.velocity,
+            orientation: init.orientation,
+            angular_velocity_space: init.angular_velocity,
+            mass: t.mass(init.density),
+            inertia: moments,
+            first_sphere: first,
+            offsets: &t.offsets,
+        });
     }
     Ok(bodies)
 }
@@ -301,11 +334,10 @@ pub fn tip_effective_mass(bodies: &BodySet, b: usize) -> f64 {
 mod tests {
     use super::*;
 
-    /// The widest gap, in wall-sphere diameters, between neighbouring wall spheres of one half
-    /// in the y–z section: along the floor and from the outermost floor row to the side wall.
-    fn widest_gap(width_in_diameters: f64) -> f64 {
+    /// A cell of `width_in_diameters` × 4 d with walls 10 d high and the given floor.
+    fn cell(width_in_diameters: f64, floor: Floor) -> CellSpec {
         let d = 8.55e-3;
-        let cell = CellSpec {
+        CellSpec {
             length: 4.0 * d,
             width: width_in_diameters * d,
             wall_height: 10.0 * d,
@@ -314,9 +346,17 @@ mod tests {
             settle_kinetic_energy: None,
             settle_max_time: 1.0,
             material: "default".into(),
-        };
+            floor,
+        }
+    }
+
+    /// The widest gap, in wall-sphere diameters, between neighbouring wall spheres of one half
+    /// in the y–z section: along the floor and from the outermost floor row to the side wall.
+    fn widest_gap(width_in_diameters: f64) -> f64 {
+        let cell = cell(width_in_diameters, Floor::Square);
+        let d = cell.wall_sphere_diameter;
         let mut state = SphereState::default();
-        let (left, _) = add_cell_walls(&cell, 0, &mut state);
+        let (left, _) = add_cell_walls(&cell, 0, 0, &mut state);
         // The first slice in x of the left half: its floor rows, then the lowest wall sphere.
         let counts = CellWallCounts::of(&cell);
         let section: Vec<Vec3> = state.position[left]
@@ -331,6 +371,98 @@ mod tests {
                 ((dy * dy + dz * dz).sqrt() - d) / d
             })
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The paper's smallest subsphere (AR 5 from 9 overlapping spheres), in diameters d_p.
+    const SMALLEST_SUBSPHERE: f64 = 0.54;
+
+    /// Points of the horizontal plane through the middle of the floor's depth range (z* = −d/2 −
+    /// max_depth d/2), on a grid of pitch d/20 over the floor (|y| ≤ W/2, one period in x), that
+    /// the centre of a sphere of `probe` diameters could occupy without touching a wall sphere.
+    /// None of them: that plane is closed to the sphere, so it cannot pass the floor (a
+    /// sufficient condition: a free point need not open a way through).
+    fn free_points_of_the_floor_plane(cell: &CellSpec, max_depth: f64, seed: u64, probe: f64) -> usize {
+        let d = cell.wall_sphere_diameter;
+        let mut state = SphereState::default();
+        add_walls_with_floor_depth(cell, 0, max_depth, seed, &mut state);
+        let z_star = -0.5 * d - 0.5 * max_depth * d;
+        let reach = 0.5 * d + 0.5 * probe * d;
+        // Each wall sphere's disc in that plane, with its images one period along x.
+        let discs: Vec<(f64, f64, f64)> = state
+            .position
+            .iter()
+            .filter_map(|p| {
+                let r2 = reach * reach - (p[2] - z_star).powi(2);
+                (r2 > 0.0).then_some((p[0], p[1], r2))
+            })
+            .flat_map(|(x, y, r2)| [-1.0, 0.0, 1.0].map(|k| (x + k * cell.length, y, r2)))
+            .collect();
+        let step = d / 20.0;
+        let (nx, ny) = ((cell.length / step) as usize, (cell.width / step) as usize);
+        let mut free = 0;
+        for i in 0..nx {
+            for j in 0..=ny {
+                let (x, y) = (i as f64 * step, -0.5 * cell.width + j as f64 * step);
+                let covered = discs
+                    .iter()
+                    .any(|&(cx, cy, r2)| (x - cx).powi(2) + (y - cy).powi(2) <= r2);
+                free += usize::from(!covered);
+            }
+        }
+        free
+    }
+
+    #[test]
+    fn a_jittered_floor_lets_no_small_subsphere_through() {
+        for (width, seed) in [(14.0, 1), (25.0, 2024), (25.3, 7), (7.0, 11)] {
+            let free = free_points_of_the_floor_plane(
+                &cell(width, Floor::Jittered),
+                JITTERED_FLOOR_MAX_DEPTH,
+                seed,
+                SMALLEST_SUBSPHERE,
+            );
+            assert_eq!(free, 0, "width {width} d, seed {seed}: {free} free points");
+        }
+    }
+
+    #[test]
+    fn the_floor_check_finds_the_holes_of_a_floor_lowered_a_whole_diameter() {
+        // Lowered by up to 1.2 d, neighbours' discs in the middle plane no longer meet.
+        let free = free_points_of_the_floor_plane(
+            &cell(14.0, Floor::Jittered),
+            1.2,
+            1,
+            SMALLEST_SUBSPHERE,
+        );
+        assert!(free > 0, "a floor lowered up to 1.2 d should show free points");
+    }
+
+    #[test]
+    fn a_jittered_floor_is_rough_and_follows_the_scene_seed() {
+        let d = 8.55e-3;
+        // The heights of the lowered spheres (the outermost rows and the side walls stay).
+        let heights = |seed: u64| {
+            let mut state = SphereState::default();
+            let (left, right) = add_cell_walls(&cell(14.0, Floor::Jittered), 0, seed, &mut state);
+            state.position[left.start..right.end]
+                .iter()
+                .map(|p| p[2])
+                .filter(|z| *z < -0.5 * d)
+                .collect::<Vec<_>>()
+        };
+        let a = heights(1);
+        let mean = a.iter().sum::<f64>() / a.len() as f64;
+        let spread = (a.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+        // Uniform depths in 0 … d/2: a spread of d/(4√3) = 0.144 d.
+        assert!(spread > 0.12 * d && spread < 0.17 * d, "spread {:.3} d", spread / d);
+        assert_eq!(a, heights(1), "the same seed builds the same floor");
+        assert_ne!(a, heights(2), "another seed builds another floor");
+        let mut square = SphereState::default();
+        add_cell_walls(&cell(14.0, Floor::Square), 0, 1, &mut square);
+        assert!(
+            square.position.iter().all(|p| p[2] >= -0.5 * d - 1e-15),
+            "the square floor is level"
+        );
     }
 
     #[test]

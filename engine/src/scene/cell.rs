@@ -37,7 +37,8 @@ pub(crate) fn add_cell_walls(
             ),
         ));
     }
-    let (left, right) = bodies::add_cell_walls(cell, material_id(names, &cell.material), state);
+    let material = material_id(names, &cell.material);
+    let (left, right) = bodies::add_cell_walls(cell, material, scene.seed, state);
     Ok((left.start..right.end, vec![left, right]))
 }
 

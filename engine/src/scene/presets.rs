@@ -3,7 +3,7 @@
 //! Every preset is an ordinary [`Scene`]; `lscd run --preset P --dump-scene` prints it as TOML.
 
 use lsc_shared::scene::{
-    Arrangement, CellSpec, Domain, FillSpec, GenerateSpec, Layout, Material, Scene, ShapeSpec,
+    Arrangement, CellSpec, Domain, FillSpec, Floor, GenerateSpec, Layout, Material, Scene, ShapeSpec,
     TimeSettings,
 };
 
@@ -117,6 +117,7 @@ pub fn cell_scene(spec: CellSceneSpec) -> Scene {
         settle_kinetic_energy: None,
         settle_max_time: 5.0,
         material: "default".into(),
+        floor: Floor::Square,
     });
     let region_min = [0.0, -0.5 * width, 0.02 * d];
     let region_max = [length, 0.5 * width, fill_height];

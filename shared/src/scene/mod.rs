@@ -470,7 +470,7 @@ pub struct FillSpec {
 }
 
 /// The linear split-bottom shear cell: two L-shaped walls of kinematic spheres on a
-/// square lattice, split at y = 0, the left one (y < 0) moving at −V/2 along x, the right one at
+/// square lattice (the floor's arranged by [`Floor`]), split at y = 0, the left one (y < 0) moving at −V/2 along x, the right one at
 /// +V/2; periodic along x; open top. The domain is derived from it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -495,6 +495,32 @@ pub struct CellSpec {
     /// Material of the wall spheres (default "default").
     #[serde(default = "default_material_name")]
     pub material: String,
+    /// How the floor's wall spheres are arranged (default `square`, the lattice of before).
+    #[serde(default, skip_serializing_if = "Floor::is_square")]
+    pub floor: Floor,
+}
+
+/// How the floor of the cell is built from its wall spheres (diameter and pitch d, the paper's
+/// d_p). The paper says only that the walls are made of spheres of d_p.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Floor {
+    /// A square lattice of pitch d, centres at z = −d/2: every hollow is alike, so a
+    /// monodisperse first layer of spheres can settle into it as a crystal.
+    #[default]
+    Square,
+    /// The square lattice with each sphere lowered by a random depth, uniform in 0 … d/2 and
+    /// drawn from the scene's seed, but for the outermost row of each half, which stays level
+    /// with the side wall: no two hollows alike, so the floor cannot template a crystal, and no
+    /// gap lets a sphere of 0.54 d (the paper's smallest subsphere) through.
+    Jittered,
+}
+
+impl Floor {
+    /// Whether this is the square lattice (the default, left out of a written scene).
+    pub fn is_square(&self) -> bool {
+        *self == Floor::Square
+    }
 }
 
 fn default_settle_max_time() -> f64 {
