@@ -4,13 +4,13 @@
 //!
 //! Channels (all JSON, schemas `jsonschema`, embedded from `shared/schemas/recorded/`: the
 //! official Foxglove schemas of `shared/schemas/foxglove/` with one added property `lsc`):
-//! - [`TOPIC_STATUS`] `lsc.Status`: a [`StatusFrame`], `state` and `steady_state` by name;
+//! - [`TOPIC_STATUS`] `lsc.Status`: a [`StatusFrame`](crate::protocol::StatusFrame), `state` and `steady_state` by name;
 //! - [`TOPIC_FIELDS`] `foxglove.Grid`: the cell fields and their errors as float32 grid fields
-//!   (columns along y, rows along z), and under the extra key `lsc` the [`FieldsHeader`] and the
+//!   (columns along y, rows along z), and under the extra key `lsc` the [`FieldsHeader`](crate::protocol::FieldsHeader) and the
 //!   rest of the live slice (edges, profiles, scalars) as base64 float32: together exactly the
 //!   live frame (lossless; what replay reads), and it opens in Foxglove;
 //! - [`TOPIC_PARTICLES`] `foxglove.PointCloud`: x, y, z, qw, qx, qy, qz as float32, with our
-//!   [`ParticlesHeader`] under the extra key `lsc`;
+//!   [`ParticlesHeader`](crate::protocol::ParticlesHeader) under the extra key `lsc`;
 //! - [`TOPIC_EVENTS`] `foxglove.Log`: the event text (guard trips and failures at level ERROR,
 //!   other warnings at WARNING, the rest INFO: [`LogLevel`]), with kind, header, value and
 //!   previous under `lsc`;
