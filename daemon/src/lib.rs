@@ -12,5 +12,6 @@ pub mod error;
 pub mod launch;
 pub mod report;
 pub mod service;
+pub mod stats;
 pub mod sweep;
 pub mod verify;

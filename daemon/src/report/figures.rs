@@ -7,7 +7,7 @@
 
 use super::findings::{LAYOUTS, band_viscosity_points, series};
 use super::input::RunResult;
-use super::stats::{Estimate, weighted_line_fit};
+use crate::stats::{Estimate, weighted_line_fit};
 use crate::verify::plot::LINE_COLOURS;
 use lsc_shared::scene::Layout;
 use plotters::prelude::*;

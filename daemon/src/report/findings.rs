@@ -9,10 +9,10 @@
 //! two SEs as if independent. Differences and trends across runs use Welch–Satterthwaite ν.
 
 use super::input::{RunResult, SkippedRun, band_mean};
-use super::stats::{
-    Estimate, Sign, Verdict, all_of, autocorrelation_inflation, batch_mean_estimate, difference,
-    lag1_autocorrelation, linear_combination, near_zero_verdict, ordinary_line_fit, sign_verdict,
-    value_verdict, weighted_line_fit,
+use super::verdicts::{Sign, Verdict, all_of, near_zero_verdict, sign_verdict, value_verdict};
+use crate::stats::{
+    Estimate, autocorrelation_inflation, batch_mean_estimate, difference, lag1_autocorrelation,
+    linear_combination, ordinary_line_fit, weighted_line_fit,
 };
 use lsc_shared::scene::Layout;
 use serde::Serialize;

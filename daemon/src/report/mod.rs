@@ -2,8 +2,8 @@
 //! runs given (fields JSON of `lscd run --fields-out` or MCAP recordings).
 //!
 //! * [`input`]: finding and reading the inputs into one [`RunResult`] each;
-//! * [`stats`]: t intervals with the batches' degrees of freedom, Welch–Satterthwaite, fits,
-//!   autocorrelation of batch means, verdict rules;
+//! * [`verdicts`]: the verdict rules, on the 95 % intervals of [`crate::stats`] (t intervals with
+//!   the batches' degrees of freedom, Welch–Satterthwaite, fits, autocorrelation of batch means);
 //! * [`findings`]: the claims and their verdicts, the per-run list, the batch checks;
 //! * [`figures`]: the SVG figures.
 //!
@@ -14,7 +14,7 @@
 pub mod figures;
 pub mod findings;
 pub mod input;
-pub mod stats;
+pub mod verdicts;
 
 pub use findings::{Findings, evaluate};
 pub use input::RunResult;
@@ -426,7 +426,7 @@ mod tests {
             .iter()
             .find(|f| f.claim == "n1_negative" && f.subject == "AR 3 touching")
             .unwrap_or_else(|| panic!("n1 finding"));
-        assert_eq!(n1.verdict, stats::Verdict::Agrees);
+        assert_eq!(n1.verdict, verdicts::Verdict::Agrees);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
@@ -497,7 +497,7 @@ mod tests {
             .iter()
             .find(|f| f.claim == "theta_band_value")
             .unwrap_or_else(|| panic!("theta finding"));
-        assert_eq!(theta.verdict, stats::Verdict::Inconclusive);
+        assert_eq!(theta.verdict, verdicts::Verdict::Inconclusive);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -6,6 +6,7 @@ use lsc_engine::physics::PairCoefficients;
 use lsc_engine::physics::timestep::hertz_contact_time;
 use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::{Domain, Material, Scene, SphereSpec, TimeStep};
+use statrs::function::gamma::gamma;
 use std::f64::consts::PI;
 
 /// A two-sphere collision to integrate.
@@ -260,32 +261,6 @@ pub fn restitution_pade(v_star: f64) -> f64 {
             + restitution_series_c1() * v * v
             + 0.577977 * v.powi(3)
             + 0.532178 * v.powi(4))
-}
-
-/// Γ(x) for x > 0 by the Lanczos approximation (g = 7, 9 terms; relative error ~1e-15).
-pub fn gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        return PI / ((PI * x).sin() * gamma(1.0 - x));
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    (2.0 * PI).sqrt() * t.powf(x + 0.5) * (-t).exp() * a
 }
 
 /// Chung & Ooi (2011) test 1: glass spheres (E 48 GPa, ν 0.2, ρ 2800 kg/m³, R 10 mm).

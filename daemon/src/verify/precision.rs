@@ -24,9 +24,10 @@
 //! The statistical error of averages against averaging time is a report of its own
 //! (`lscd verify statistics`, [`super::statistics`]).
 
-use super::collision::{Collision, CollisionResult, gamma, glass};
+use super::collision::{Collision, CollisionResult, glass};
 use super::plot::{PlotLine, log_log_svg};
 use super::scenes::{lattice_bed_scene, multisphere_pile_scene};
+use crate::stats::log_log_slope;
 use lsc_engine::analysis::overlap::{
     segment_rectangle_overlap_fraction, sphere_prism_overlap_volume,
 };
@@ -36,6 +37,7 @@ use lsc_engine::scene::paper::PAPER_DIAMETER;
 use lsc_engine::scene::{BuildOptions, build};
 use lsc_shared::scene::{Material, Scene, SphereSpec, TimeStep};
 use serde::Serialize;
+use statrs::function::gamma::gamma;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -79,18 +81,10 @@ pub fn observed_order(dts: &[f64], errors: &[f64]) -> Option<(f64, usize)> {
     let points: Vec<(f64, f64)> = dts
         .iter()
         .zip(errors)
-        .filter(|(dt, e)| dt.is_finite() && **dt > 0.0 && e.is_finite() && **e > ROUNDOFF_FLOOR)
-        .map(|(dt, e)| (dt.ln(), e.ln()))
+        .filter(|(_, e)| **e > ROUNDOFF_FLOOR)
+        .map(|(&dt, &e)| (dt, e))
         .collect();
-    if points.len() < 3 {
-        return None;
-    }
-    let n = points.len() as f64;
-    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 0.0).then(|| (sxy / sxx, points.len()))
+    log_log_slope(&points, 3)
 }
 
 /// One time-step level of a sweep.

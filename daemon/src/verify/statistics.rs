@@ -2,6 +2,7 @@
 //! error of the headline averages (θx and φ in and out of the band, μ in the band) falls with the
 //! averaging time in a sheared cell, compared with the 1/√t of independent batches.
 
+use crate::stats::log_log_slope;
 use lsc_engine::analysis::{
     AveragingSettings, CoarseGrainer, DeriveSettings, FieldAverages, FieldSelection, GridSpec,
     RunningAverage, SamplingOptions,
@@ -64,26 +65,6 @@ pub struct StatisticsReport {
     pub wall_seconds: f64,
 }
 
-/// Slope of log y against log x by least squares (NaN with fewer than 2 usable points).
-fn log_log_slope(points: &[(f64, f64)]) -> f64 {
-    let p: Vec<(f64, f64)> = points
-        .iter()
-        .filter(|(x, y)| x.is_finite() && y.is_finite() && *x > 0.0 && *y > 0.0)
-        .map(|(x, y)| (x.ln(), y.ln()))
-        .collect();
-    if p.len() < 2 {
-        return f64::NAN;
-    }
-    let n = p.len() as f64;
-    let (mx, my) = (
-        p.iter().map(|q| q.0).sum::<f64>() / n,
-        p.iter().map(|q| q.1).sum::<f64>() / n,
-    );
-    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-    let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
-    sxy / sxx
-}
-
 /// Run the scene: settle, shear, then average and read the errors out as the averaging grows.
 pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport, String> {
     let start = std::time::Instant::now();
@@ -131,7 +112,7 @@ pub fn run_statistics(settings: &StatisticsSettings) -> Result<StatisticsReport,
                 .filter(|r| r.batches >= 3)
                 .map(|r| (r.averaged_time, r.values[k][1]))
                 .collect();
-            log_log_slope(&points)
+            log_log_slope(&points, 2).map_or(f64::NAN, |(slope, _)| slope)
         })
         .collect();
     Ok(StatisticsReport {
@@ -244,19 +225,5 @@ pub fn format_statistics(r: &StatisticsReport) -> String {
 impl std::fmt::Display for StatisticsReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&format_statistics(self))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn log_log_slope_recovers_a_power_law() {
-        let p: Vec<(f64, f64)> = (1..10)
-            .map(|k| (k as f64, 3.0 / (k as f64).sqrt()))
-            .collect();
-        assert!((log_log_slope(&p) + 0.5).abs() < 1e-12);
-        assert!(log_log_slope(&p[..1]).is_nan());
     }
 }

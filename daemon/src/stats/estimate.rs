@@ -1,0 +1,223 @@
+//! Estimates with their standard errors and degrees of freedom: Student-t 95 % intervals,
+//! Welch–Satterthwaite combinations of independent estimates, batch means and their lag-1
+//! autocorrelation.
+//!
+//! Plain arithmetic on `f64` that never panics: undefined inputs (NaN, too few points) give
+//! `None` or NaN.
+
+use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// The standard normal 0.975 quantile (the limit of t_{0.975, ν} for ν → ∞).
+const NORMAL_975: f64 = 1.959_963_984_540_054;
+
+/// Degrees of freedom up to which t_{0.975, ν} is statrs's inverse of Student's t; beyond, the
+/// Cornish–Fisher expansion in 1/ν (error below 1e-5 from ν = 30 on, and exact in the limit),
+/// since statrs's inversion loses digits for large ν (1e-4 at ν = 1e6) and does not return for
+/// ν ≥ 1e9 or ∞.
+const STATRS_DOF_LIMIT: f64 = 30.0;
+
+/// The two-sided 95 % quantile t_{0.975, ν} of Student's t with `dof` degrees of freedom, for
+/// fractional ν too (Welch–Satterthwaite): statrs's inverse CDF up to ν = 30, the
+/// Cornish–Fisher expansion beyond, the normal quantile 1.96 for ν = ∞. ν below 1 is taken as 1
+/// (the widest interval used); NaN as ∞ is *not* assumed: NaN gives NaN.
+pub fn student_t_975(dof: f64) -> f64 {
+    if dof.is_nan() {
+        return f64::NAN;
+    }
+    if dof.is_infinite() {
+        return NORMAL_975;
+    }
+    let nu = dof.max(1.0);
+    if nu <= STATRS_DOF_LIMIT {
+        return StudentsT::new(0.0, 1.0, nu).map_or(f64::NAN, |t| t.inverse_cdf(0.975));
+    }
+    let z = NORMAL_975;
+    let (z3, z5, z7, z9) = (z.powi(3), z.powi(5), z.powi(7), z.powi(9));
+    z + (z3 + z) / (4.0 * nu)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu.powi(2))
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * nu.powi(3))
+        + (79.0 * z9 + 776.0 * z7 + 1482.0 * z5 - 1920.0 * z3 - 945.0 * z) / (92160.0 * nu.powi(4))
+}
+
+/// A measured value with its standard error and the degrees of freedom of that error (B − 1 for
+/// B batch means; ∞ for an error taken as exact).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Estimate {
+    /// The value, in the unit of the quantity.
+    pub value: f64,
+    /// Its standard error, same unit (NaN when unknown).
+    pub standard_error: f64,
+    /// Degrees of freedom of the standard error.
+    pub dof: f64,
+}
+
+impl Estimate {
+    /// An estimate of `value` ± `standard_error` with `dof` degrees of freedom.
+    pub fn new(value: f64, standard_error: f64, dof: f64) -> Self {
+        Self {
+            value,
+            standard_error,
+            dof,
+        }
+    }
+
+    /// Half-width of the 95 % interval, t_{0.975, ν} × SE (NaN when the SE is unknown).
+    pub fn half_width_95(&self) -> f64 {
+        student_t_975(self.dof) * self.standard_error
+    }
+
+    /// The 95 % interval [value − h, value + h] (NaN ends when unknown).
+    pub fn interval_95(&self) -> [f64; 2] {
+        let h = self.half_width_95();
+        [self.value - h, self.value + h]
+    }
+
+    /// True when the value and a finite, non-negative error are known.
+    pub fn is_usable(&self) -> bool {
+        self.value.is_finite() && self.standard_error.is_finite() && self.standard_error >= 0.0
+    }
+
+    /// The same estimate with the error multiplied by `factor` (e.g. for autocorrelation).
+    pub fn with_error_scaled(self, factor: f64) -> Self {
+        Self {
+            standard_error: self.standard_error * factor,
+            ..self
+        }
+    }
+}
+
+/// The estimate of Σ cᵢ xᵢ for independent estimates xᵢ: SE² = Σ cᵢ² SEᵢ² and the
+/// Welch–Satterthwaite degrees of freedom ν = (Σ cᵢ² SEᵢ²)² / Σ (cᵢ² SEᵢ²)² / νᵢ. With one term
+/// (or all others exact) ν is that term's ν. An empty sum is 0 ± 0 with ν = ∞.
+pub fn linear_combination(terms: &[(f64, Estimate)]) -> Estimate {
+    let value = terms.iter().map(|(c, e)| c * e.value).sum();
+    let variance: f64 = terms
+        .iter()
+        .map(|(c, e)| (c * e.standard_error).powi(2))
+        .sum();
+    let denominator: f64 = terms
+        .iter()
+        .map(|(c, e)| {
+            let v = (c * e.standard_error).powi(2);
+            if v == 0.0 { 0.0 } else { v * v / e.dof }
+        })
+        .sum();
+    let dof = if denominator > 0.0 {
+        variance * variance / denominator
+    } else if variance == 0.0 {
+        terms
+            .iter()
+            .map(|(_, e)| e.dof)
+            .fold(f64::INFINITY, f64::min)
+    } else {
+        f64::NAN
+    };
+    Estimate::new(value, variance.sqrt(), dof)
+}
+
+/// The difference `a − b` of two independent estimates (Welch).
+pub fn difference(a: Estimate, b: Estimate) -> Estimate {
+    linear_combination(&[(1.0, a), (-1.0, b)])
+}
+
+/// Mean, standard error s/√B and ν = B − 1 of batch means (non-finite values skipped); `None`
+/// with fewer than two finite values.
+pub fn batch_mean_estimate(batch_means: &[f64]) -> Option<Estimate> {
+    let x: Vec<f64> = batch_means
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if x.len() < 2 {
+        return None;
+    }
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let variance = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    Some(Estimate::new(mean, (variance / n).sqrt(), n - 1.0))
+}
+
+/// Lag-1 autocorrelation r₁ = Σ (xₖ − x̄)(xₖ₊₁ − x̄) / Σ (xₖ − x̄)² of a series in time order
+/// (non-finite values skipped); `None` with fewer than three values or no spread.
+pub fn lag1_autocorrelation(series: &[f64]) -> Option<f64> {
+    let x: Vec<f64> = series.iter().copied().filter(|v| v.is_finite()).collect();
+    if x.len() < 3 {
+        return None;
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let denominator: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
+    if denominator <= 0.0 {
+        return None;
+    }
+    let numerator: f64 = x.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum();
+    Some(numerator / denominator)
+}
+
+/// The factor √((1 + r₁)/(1 − r₁)) by which positively correlated batch means understate the
+/// standard error (AR(1) model); 1 for r₁ ≤ 0, capped at 10 for r₁ near 1.
+pub fn autocorrelation_inflation(r1: f64) -> f64 {
+    if r1.is_nan() || r1 <= 0.0 {
+        return 1.0;
+    }
+    ((1.0 + r1) / (1.0 - r1).max(1e-9)).sqrt().min(10.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_t_quantiles_match_tables() {
+        for (dof, expected) in [
+            (1.0, 12.71),
+            (2.0, 4.303),
+            (4.0, 2.776),
+            (9.0, 2.262),
+            (30.0, 2.042),
+            (f64::INFINITY, 1.96),
+        ] {
+            let t = student_t_975(dof);
+            assert!(
+                (t - expected).abs() < 5e-3,
+                "t(0.975, {dof}) = {t}, expected {expected}"
+            );
+        }
+        // Beyond the table: Cornish–Fisher against the tabulated t(0.975, 60) = 2.000298 and
+        // t(0.975, 120) = 1.979930.
+        assert!((student_t_975(60.0) - 2.000298).abs() < 1e-4);
+        assert!((student_t_975(120.0) - 1.979930).abs() < 1e-4);
+        // Continuous across the table's end, monotone in between.
+        assert!((student_t_975(30.0) - student_t_975(30.000001)).abs() < 1e-4);
+        let t = student_t_975(2.5);
+        assert!(t < student_t_975(2.0) && t > student_t_975(3.0));
+        assert!(student_t_975(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn report_welch_dof_of_two_equal_runs() {
+        // Two estimates with equal errors and ν = 4 each: ν = (2s²)² / (2 s⁴/4) = 8.
+        let a = Estimate::new(1.0, 0.1, 4.0);
+        let d = difference(a, Estimate::new(0.5, 0.1, 4.0));
+        assert!((d.value - 0.5).abs() < 1e-12);
+        assert!((d.standard_error - 0.1 * 2f64.sqrt()).abs() < 1e-12);
+        assert!((d.dof - 8.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn report_autocorrelation_of_batch_means() {
+        // Alternating series: r1 < 0, no inflation; a trend: r1 > 0, inflation > 1.
+        let alternating = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
+        let r = lag1_autocorrelation(&alternating).unwrap_or(0.0);
+        assert!(r < -0.5, "{r}");
+        assert_eq!(autocorrelation_inflation(r), 1.0);
+        let trend = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let r = lag1_autocorrelation(&trend).unwrap_or(0.0);
+        assert!(r > 0.4, "{r}");
+        assert!(autocorrelation_inflation(r) > 1.5);
+        assert!(lag1_autocorrelation(&[1.0, 2.0]).is_none());
+        let b = batch_mean_estimate(&[1.0, 2.0, 3.0]).unwrap_or_else(|| panic!("mean"));
+        assert!((b.value - 2.0).abs() < 1e-12 && (b.dof - 2.0).abs() < 1e-12);
+        assert!((b.standard_error - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
+}
