@@ -10,6 +10,7 @@ pub mod bench;
 pub mod crosscheck;
 pub mod error;
 pub mod launch;
+pub mod plot;
 pub mod report;
 pub mod service;
 pub mod stats;

@@ -2,14 +2,13 @@
 //! (`cases`), error against run time over time-step sweeps (`precision`), stiff and extreme
 //! cases (`stability`), the statistical error of a sheared cell's averages (`statistics`) and
 //! the safety of the shear phase's time step (`timestep_policy`).
-//! `collision` and `scenes` are the setups they share, `plot` draws their SVGs.
+//! `collision` and `scenes` are the setups they share; [`crate::plot`] draws their SVGs.
 //!
-//! Dependencies run one way: cases, precision, stability and statistics use collision, scenes
-//! and plot; none of those uses them back.
+//! Dependencies run one way: cases, precision, stability and statistics use collision and
+//! scenes; none of those uses them back.
 
 pub mod cases;
 pub mod collision;
-pub mod plot;
 pub mod precision;
 pub mod scenes;
 pub mod stability;

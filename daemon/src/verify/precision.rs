@@ -25,8 +25,8 @@
 //! (`lscd verify statistics`, [`super::statistics`]).
 
 use super::collision::{Collision, CollisionResult, glass};
-use super::plot::{PlotLine, log_log_svg};
 use super::scenes::{lattice_bed_scene, multisphere_pile_scene};
+use crate::plot::{LogLogLine, log_log_svg};
 use crate::stats::log_log_slope;
 use lsc_engine::analysis::overlap::{
     segment_rectangle_overlap_fraction, sphere_prism_overlap_volume,
@@ -1011,7 +1011,7 @@ pub fn format_work_precision(report: &WorkPrecisionReport) -> String {
 /// SVG document.
 pub fn plot_svg(report: &WorkPrecisionReport) -> Result<String, String> {
     // The marker tells the sweep, the colour the line.
-    let mut lines: Vec<PlotLine> = Vec::new();
+    let mut lines: Vec<LogLogLine> = Vec::new();
     for (sweep_index, s) in report.sweeps.iter().enumerate() {
         let short = s.name.split(':').next().unwrap_or(&s.name);
         for o in &s.observables {

@@ -169,7 +169,7 @@ pub fn shear_and_average(
 /// Relative standard error (SE / |value|) against averaging time for every headline, with the
 /// 1/√t line through the first point of the first headline for reference, as an SVG document.
 pub fn plot_statistics_svg(r: &StatisticsReport) -> Result<String, String> {
-    let mut lines: Vec<super::plot::PlotLine> = Vec::new();
+    let mut lines: Vec<crate::plot::LogLogLine> = Vec::new();
     for (k, name) in r.headlines.iter().enumerate() {
         let points: Vec<(f64, f64)> = r
             .rows
@@ -186,7 +186,7 @@ pub fn plot_statistics_svg(r: &StatisticsReport) -> Result<String, String> {
         let reference = vec![(t0, e0), (t1, e0 * (t0 / t1).sqrt())];
         lines.push(("1/√t".to_string(), 2, reference));
     }
-    super::plot::log_log_svg(
+    crate::plot::log_log_svg(
         &format!(
             "standard error of the headline averages against averaging time ({})",
             r.scene

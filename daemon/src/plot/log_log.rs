@@ -1,34 +1,17 @@
-//! Log–log SVG plots of the verification reports (work–precision, statistics).
+//! Log–log line plots with a legend panel (the verification suite's work–precision and
+//! statistics plots).
+
+use super::LINE_COLOURS;
 
 /// One line of a log–log plot: its legend, its marker kind (0, 1, 2, cycling) and its points.
-pub type PlotLine = (String, usize, Vec<(f64, f64)>);
-
-/// Line colours of the plot: strong, distinct hues readable on white.
-pub const LINE_COLOURS: [(u8, u8, u8); 16] = [
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (90, 90, 90),
-    (170, 170, 0),
-    (23, 190, 207),
-    (0, 0, 128),
-    (128, 0, 0),
-    (0, 128, 128),
-    (200, 0, 200),
-    (85, 107, 47),
-    (0, 0, 0),
-];
+pub type LogLogLine = (String, usize, Vec<(f64, f64)>);
 
 /// A log–log plot of `lines` as an SVG document, the legend in a panel of its own on the right.
 pub fn log_log_svg(
     caption: &str,
     x_desc: &str,
     y_desc: &str,
-    lines: &[PlotLine],
+    lines: &[LogLogLine],
 ) -> Result<String, String> {
     use plotters::prelude::*;
     let all = lines.iter().flat_map(|l| l.2.iter());
