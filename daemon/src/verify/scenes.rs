@@ -1,11 +1,9 @@
 //! Scenes shared by the work–precision sweeps and the stability matrix: a lattice bed of the
 //! paper's spheres and a pile of AR-5 grains.
 
-use lsc_engine::scene::anchors::bench_scene;
+use lsc_engine::scene::anchors::{bench_scene, lattice_bed};
 use lsc_engine::scene::paper::{PAPER_DIAMETER, aspect_ratio_five};
-use lsc_shared::scene::{
-    Arrangement, Domain, FillSpec, GenerateSpec, Material, PlaneSpec, Scene, TimeSettings, TimeStep,
-};
+use lsc_shared::scene::{Domain, FillSpec, Material, PlaneSpec, Scene, TimeSettings, TimeStep};
 
 /// Spheres of the paper's material (d = 8.55 mm) in a lattice filling a cell `footprint`
 /// diameters wide (periodic in x and y) from a floor plane at z = 0 upwards, just tall enough
@@ -41,21 +39,9 @@ pub fn lattice_bed_scene(
         impact_speed,
         ..TimeSettings::default()
     };
-    scene.generated = vec![GenerateSpec {
-        count: spheres,
-        diameter: d,
-        region_min: [0.0; 3],
-        region_max: [width, width, height],
-        arrangement: Arrangement::Lattice,
-        velocity: [0.0; 3],
-        material: "default".into(),
-    }];
-    scene.planes = vec![PlaneSpec {
-        point: [0.0; 3],
-        normal: [0.0, 0.0, 1.0],
-        velocity: [0.0; 3],
-        material: "default".into(),
-    }];
+    let (lattice, floor) = lattice_bed(spheres, d, [width, width, height]);
+    scene.generated = vec![lattice];
+    scene.planes = vec![floor];
     scene
 }
 

@@ -25,6 +25,7 @@ pub fn bench_scene(particles: usize) -> Scene {
     let lx = (25.0 * scale).ceil() * d;
     let ly = (25.0 * scale).ceil() * d;
     let lz = 60.0 * d;
+    let (lattice, floor) = lattice_bed(particles, d, [lx, ly, lz]);
     Scene {
         name: "bench".into(),
         seed: 12345,
@@ -45,22 +46,9 @@ pub fn bench_scene(particles: usize) -> Scene {
         neighbour: Default::default(),
         guard: Default::default(),
         spheres: Vec::new(),
-        generated: vec![GenerateSpec {
-            count: particles,
-            diameter: d,
-            region_min: [0.0; 3],
-            region_max: [lx, ly, lz],
-            arrangement: Arrangement::Lattice,
-            velocity: [0.0; 3],
-            material: "default".into(),
-        }],
+        generated: vec![lattice],
         planes: vec![
-            PlaneSpec {
-                point: [0.0; 3],
-                normal: [0.0, 0.0, 1.0],
-                velocity: [0.0; 3],
-                material: "default".into(),
-            },
+            floor,
             PlaneSpec {
                 point: [0.0; 3],
                 normal: [0.0, 1.0, 0.0],
@@ -78,6 +66,28 @@ pub fn bench_scene(particles: usize) -> Scene {
         fills: Vec::new(),
         cell: None,
     }
+}
+
+/// `count` spheres of `diameter` (m) of the default material at rest on a lattice filling the
+/// box from the origin to `box_max` (m), and the floor plane z = 0 under them: the bed of
+/// [`bench_scene`], which the verification suite's lattice beds reuse.
+pub fn lattice_bed(count: usize, diameter: f64, box_max: [f64; 3]) -> (GenerateSpec, PlaneSpec) {
+    let lattice = GenerateSpec {
+        count,
+        diameter,
+        region_min: [0.0; 3],
+        region_max: box_max,
+        arrangement: Arrangement::Lattice,
+        velocity: [0.0; 3],
+        material: "default".into(),
+    };
+    let floor = PlaneSpec {
+        point: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+        velocity: [0.0; 3],
+        material: "default".into(),
+    };
+    (lattice, floor)
 }
 
 /// The LAMMPS anchor's rod bed (the LAMMPS side of `daemon/benches/anchors_side_by_side.sh`): 4318 rigid rods of 5
