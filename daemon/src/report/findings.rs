@@ -358,6 +358,23 @@ fn available(runs: &[RunResult]) -> String {
     format!("inputs: {}", labels.join(", "))
 }
 
+/// A claim of the paper: its short identifier (e.g. `n1_negative`) and its statement.
+#[derive(Debug, Clone, Copy)]
+struct Claim {
+    id: &'static str,
+    statement: &'static str,
+}
+
+/// What one test of a claim found on one subject: the [`Finding`] but its claim.
+struct Measurement {
+    subject: String,
+    method: String,
+    measured: String,
+    estimate: Option<Estimate>,
+    verdict: Verdict,
+    note: String,
+}
+
 /// Builder of the findings list.
 struct Claims<'a> {
     runs: &'a [RunResult],
@@ -365,23 +382,20 @@ struct Claims<'a> {
 }
 
 impl<'a> Claims<'a> {
-    #[allow(clippy::too_many_arguments)]
-    fn push(
-        &mut self,
-        claim: &'static str,
-        statement: &'static str,
-        subject: String,
-        method: &str,
-        measured: String,
-        estimate: Option<Estimate>,
-        verdict: Verdict,
-        note: String,
-    ) {
-        self.out.push(Finding {
-            claim,
-            statement,
+    fn push(&mut self, claim: Claim, measurement: Measurement) {
+        let Measurement {
             subject,
-            method: method.to_string(),
+            method,
+            measured,
+            estimate,
+            verdict,
+            note,
+        } = measurement;
+        self.out.push(Finding {
+            claim: claim.id,
+            statement: claim.statement,
+            subject,
+            method,
             measured,
             estimate,
             verdict,
@@ -389,28 +403,23 @@ impl<'a> Claims<'a> {
         });
     }
 
-    fn not_measured(&mut self, claim: &'static str, statement: &'static str, needs: &str) {
+    fn not_measured(&mut self, claim: Claim, needs: &str) {
         let note = format!("needs {needs} ({})", available(self.runs));
-        self.not_measured_in(claim, statement, "—".to_string(), note);
+        self.not_measured_in(claim, "—".to_string(), note);
     }
 
     /// A claim that could not be measured for `subject` (a series or a run), and why.
-    fn not_measured_in(
-        &mut self,
-        claim: &'static str,
-        statement: &'static str,
-        subject: String,
-        note: String,
-    ) {
+    fn not_measured_in(&mut self, claim: Claim, subject: String, note: String) {
         self.push(
             claim,
-            statement,
-            subject,
-            "—",
-            "—".to_string(),
-            None,
-            Verdict::NotMeasured,
-            note,
+            Measurement {
+                subject,
+                method: "—".to_string(),
+                measured: "—".to_string(),
+                estimate: None,
+                verdict: Verdict::NotMeasured,
+                note,
+            },
         );
     }
 
@@ -424,11 +433,9 @@ impl<'a> Claims<'a> {
 
     /// A sign claim on a within-run estimate for every run of aspect ratio `ar` (or every run
     /// when `ar` is None).
-    #[allow(clippy::too_many_arguments)]
     fn sign_per_run(
         &mut self,
-        claim: &'static str,
-        statement: &'static str,
+        claim: Claim,
         ar: Option<f64>,
         unit: &str,
         method: &str,
@@ -448,13 +455,14 @@ impl<'a> Claims<'a> {
             any = true;
             self.push(
                 claim,
-                statement,
-                run.grain.label(),
-                method,
-                describe(&e, unit),
-                Some(e),
-                sign_verdict(&e, sign),
-                note,
+                Measurement {
+                    subject: run.grain.label(),
+                    method: method.to_string(),
+                    measured: describe(&e, unit),
+                    estimate: Some(e),
+                    verdict: sign_verdict(&e, sign),
+                    note,
+                },
             );
         }
         if !any {
@@ -462,17 +470,15 @@ impl<'a> Claims<'a> {
                 Some(a) => format!("a run of AR {a} with this quantity"),
                 None => "a run with this quantity".to_string(),
             };
-            self.not_measured(claim, statement, &needs);
+            self.not_measured(claim, &needs);
         }
     }
 
     /// A trend claim: the sign of the weighted least-squares slope of scalar estimates against
     /// AR, per layout series.
-    #[allow(clippy::too_many_arguments)]
     fn trend(
         &mut self,
-        claim: &'static str,
-        statement: &'static str,
+        claim: Claim,
         unit: &str,
         sign: Sign,
         estimate_of: &dyn Fn(&RunResult) -> Option<Estimate>,
@@ -496,7 +502,7 @@ impl<'a> Claims<'a> {
                     layout.as_str(),
                     available(self.runs)
                 );
-                self.not_measured_in(claim, statement, subject, note);
+                self.not_measured_in(claim, subject, note);
                 continue;
             }
             let ars: Vec<String> = points.iter().map(|p| p.0.to_string()).collect();
@@ -522,24 +528,26 @@ impl<'a> Claims<'a> {
                     };
                     self.push(
                         claim,
-                        statement,
-                        subject,
-                        &method,
-                        format!("slope {}", describe(&fit.slope, &slope_unit)),
-                        Some(fit.slope),
-                        sign_verdict(&fit.slope, sign),
-                        note,
+                        Measurement {
+                            subject,
+                            method: method.to_string(),
+                            measured: format!("slope {}", describe(&fit.slope, &slope_unit)),
+                            estimate: Some(fit.slope),
+                            verdict: sign_verdict(&fit.slope, sign),
+                            note,
+                        },
                     );
                 }
                 None => self.push(
                     claim,
-                    statement,
-                    subject,
-                    &method,
-                    "—".to_string(),
-                    None,
-                    Verdict::Inconclusive,
-                    "no usable standard errors for a weighted fit".to_string(),
+                    Measurement {
+                        subject,
+                        method: method.to_string(),
+                        measured: "—".to_string(),
+                        estimate: None,
+                        verdict: Verdict::Inconclusive,
+                        note: "no usable standard errors for a weighted fit".to_string(),
+                    },
                 ),
             }
         }
@@ -656,15 +664,17 @@ pub fn evaluate(runs: &[RunResult], skipped: Vec<SkippedRun>) -> Findings {
 fn orientation_claims(c: &mut Claims) {
     const BELOW: &str = "AR 5: θx inside the band is lower than outside (≈ 0.15π vs ≈ 0.27π)";
     c.sign_per_run(
-        "theta_band_below_outside",
-        BELOW,
+        Claim {
+            id: "theta_band_below_outside",
+            statement: BELOW,
+        },
         Some(PAPER_LARGE_ASPECT_RATIO),
         "rad",
         "θx_band − θx_outside (batch-wise difference); agrees if the 95 % interval is < 0",
         Sign::Negative,
         |r| paired_difference(r, "theta_x_band", "theta_x_outside_band"),
     );
-    for (claim, statement, name, paper) in [
+    for (id, statement, name, paper) in [
         (
             "theta_band_value",
             "AR 5: θx inside the band ≈ 0.15π",
@@ -678,6 +688,7 @@ fn orientation_claims(c: &mut Claims) {
             PAPER_THETA_OUTSIDE_AR5,
         ),
     ] {
+        let claim = Claim { id, statement };
         let runs = c.at_aspect_ratio(PAPER_LARGE_ASPECT_RATIO);
         let mut any = false;
         for run in runs {
@@ -692,22 +703,25 @@ fn orientation_claims(c: &mut Claims) {
             );
             c.push(
                 claim,
-                statement,
-                run.grain.label(),
-                &method,
-                format!("{} = {:.3}π", describe(&e, "rad"), e.value / PI),
-                Some(e),
-                value_verdict(&e, paper, PAPER_VALUE_TOLERANCE),
-                note,
+                Measurement {
+                    subject: run.grain.label(),
+                    method: method.to_string(),
+                    measured: format!("{} = {:.3}π", describe(&e, "rad"), e.value / PI),
+                    estimate: Some(e),
+                    verdict: value_verdict(&e, paper, PAPER_VALUE_TOLERANCE),
+                    note,
+                },
             );
         }
         if !any {
-            c.not_measured(claim, statement, "a run of AR 5");
+            c.not_measured(claim, "a run of AR 5");
         }
     }
     c.trend(
-        "theta_mean_falls_with_ar",
-        "⟨θx⟩ decreases with AR for both layouts",
+        Claim {
+            id: "theta_mean_falls_with_ar",
+            statement: "⟨θx⟩ decreases with AR for both layouts",
+        },
         "rad",
         Sign::Negative,
         &|r| scalar_only(r, "theta_x_mean"),
@@ -717,32 +731,18 @@ fn orientation_claims(c: &mut Claims) {
 
 fn packing_claims(c: &mut Claims) {
     c.sign_per_run(
-        "phi_band_below_outside_spheres",
-        "AR 1: packing fraction in the band lower than outside (Reynolds dilatancy)",
+        Claim {
+            id: "phi_band_below_outside_spheres",
+            statement: "AR 1: packing fraction in the band lower than outside (Reynolds dilatancy)",
+        },
         Some(1.0),
         "",
         "φ_band − φ_outside (batch-wise difference); agrees if the 95 % interval is < 0",
         Sign::Negative,
         |r| paired_difference(r, "packing_fraction_band", "packing_fraction_outside_band"),
     );
-    c.sign_per_run(
-        "phi_band_above_outside_ar5",
-        "AR 5: packing fraction in the band higher than outside (compaction by alignment)",
-        Some(PAPER_LARGE_ASPECT_RATIO),
-        "",
-        "φ_band − φ_outside (batch-wise difference); agrees if the 95 % interval is > 0",
-        Sign::Positive,
-        |r| paired_difference(r, "packing_fraction_band", "packing_fraction_outside_band"),
-    );
-    c.sign_per_run(
-        "surface_depression_ar5",
-        "AR 5: the surface is depressed at the shear band",
-        Some(PAPER_LARGE_ASPECT_RATIO),
-        "m",
-        "surface_depression_band (outside height − height at the band); agrees if the 95 % interval is > 0",
-        Sign::Positive,
-        |r| scalar_estimate(r, "surface_depression_band"),
-    );
+    c.sign_per_run(Claim { id: "phi_band_above_outside_ar5", statement: "AR 5: packing fraction in the band higher than outside (compaction by alignment)" }, Some(PAPER_LARGE_ASPECT_RATIO), "", "φ_band − φ_outside (batch-wise difference); agrees if the 95 % interval is > 0", Sign::Positive, |r| paired_difference(r, "packing_fraction_band", "packing_fraction_outside_band"));
+    c.sign_per_run(Claim { id: "surface_depression_ar5", statement: "AR 5: the surface is depressed at the shear band" }, Some(PAPER_LARGE_ASPECT_RATIO), "m", "surface_depression_band (outside height − height at the band); agrees if the 95 % interval is > 0", Sign::Positive, |r| scalar_estimate(r, "surface_depression_band"));
     const FLAT: &str = "AR 1: the surface of spheres stays flat (no depression at the band)";
     let spheres: Vec<&RunResult> = c.runs.iter().filter(|r| r.grain.is_sphere()).collect();
     let mut any = false;
@@ -760,23 +760,20 @@ fn packing_claims(c: &mut Claims) {
                 ),
             };
         let (verdict, why) = near_zero_verdict(&e, reference);
-        c.push(
-            "surface_flat_spheres",
-            FLAT,
-            run.grain.label(),
-            "surface_depression_band ≈ 0: agrees if the 95 % interval contains 0 with a half-width ≤ 25 % of the reference (or lies within ±10 % of it)",
-            describe(&e, "m"),
-            Some(e),
-            verdict,
-            [reference_note, why, inflation]
+        c.push(Claim { id: "surface_flat_spheres", statement: FLAT }, Measurement { subject: run.grain.label(), method: "surface_depression_band ≈ 0: agrees if the 95 % interval contains 0 with a half-width ≤ 25 % of the reference (or lies within ±10 % of it)".to_string(), measured: describe(&e, "m"), estimate: Some(e), verdict, note: [reference_note, why, inflation]
                 .into_iter()
                 .filter(|s| !s.is_empty())
                 .collect::<Vec<_>>()
-                .join("; "),
-        );
+                .join("; ") });
     }
     if !any {
-        c.not_measured("surface_flat_spheres", FLAT, "a run of spheres (AR 1)");
+        c.not_measured(
+            Claim {
+                id: "surface_flat_spheres",
+                statement: FLAT,
+            },
+            "a run of spheres (AR 1)",
+        );
     }
 }
 
@@ -796,8 +793,10 @@ fn largest_ar_reference(runs: &[RunResult], name: &str) -> Option<(f64, String)>
 
 fn normal_stress_claims(c: &mut Claims) {
     c.sign_per_run(
-        "n1_negative",
-        "N1 = σxx − σyy < 0 for all AR",
+        Claim {
+            id: "n1_negative",
+            statement: "N1 = σxx − σyy < 0 for all AR",
+        },
         None,
         "Pa",
         "n1_band; agrees if the 95 % interval is < 0",
@@ -805,16 +804,20 @@ fn normal_stress_claims(c: &mut Claims) {
         |r| scalar_estimate(r, "n1_band"),
     );
     c.trend(
-        "n1_magnitude_grows_with_ar",
-        "|N1| increases with AR",
+        Claim {
+            id: "n1_magnitude_grows_with_ar",
+            statement: "|N1| increases with AR",
+        },
         "Pa",
         Sign::Negative,
         &|r| scalar_only(r, "n1_band"),
         "n1_band (N1 < 0, so a growing |N1| is a negative slope)",
     );
     c.sign_per_run(
-        "n2_positive",
-        "N2 = σyy − σzz > 0 for all AR",
+        Claim {
+            id: "n2_positive",
+            statement: "N2 = σyy − σzz > 0 for all AR",
+        },
         None,
         "Pa",
         "n2_band; agrees if the 95 % interval is > 0",
@@ -840,7 +843,14 @@ fn normal_stress_claims(c: &mut Claims) {
                 layout.as_str(),
                 available(c.runs)
             );
-            c.not_measured_in("n3_changes_sign", N3, subject, note);
+            c.not_measured_in(
+                Claim {
+                    id: "n3_changes_sign",
+                    statement: N3,
+                },
+                subject,
+                note,
+            );
             continue;
         }
         let (first, last) = (&points[0], &points[points.len() - 1]);
@@ -849,26 +859,38 @@ fn normal_stress_claims(c: &mut Claims) {
             sign_verdict(&last.1, Sign::Positive),
         ]);
         c.push(
-            "n3_changes_sign",
-            N3,
-            subject,
-            "n3_band at the smallest AR < 0 and at the largest AR > 0 (both 95 % intervals)",
-            format!(
-                "{}: {}; {}: {}",
-                first.2,
-                describe(&first.1, "Pa"),
-                last.2,
-                describe(&last.1, "Pa")
-            ),
-            None,
-            verdict,
-            String::new(),
+            Claim {
+                id: "n3_changes_sign",
+                statement: N3,
+            },
+            Measurement {
+                subject,
+                method:
+                    "n3_band at the smallest AR < 0 and at the largest AR > 0 (both 95 % intervals)"
+                        .to_string(),
+                measured: format!(
+                    "{}: {}; {}: {}",
+                    first.2,
+                    describe(&first.1, "Pa"),
+                    last.2,
+                    describe(&last.1, "Pa")
+                ),
+                estimate: None,
+                verdict,
+                note: String::new(),
+            },
         );
     }
     const ZERO: &str = "AR 1: N1, N2, N3 all nearly zero for spheres";
     let spheres: Vec<&RunResult> = c.runs.iter().filter(|r| r.grain.is_sphere()).collect();
     if spheres.is_empty() {
-        c.not_measured("n_zero_for_spheres", ZERO, "a run of spheres (AR 1)");
+        c.not_measured(
+            Claim {
+                id: "n_zero_for_spheres",
+                statement: ZERO,
+            },
+            "a run of spheres (AR 1)",
+        );
     }
     for run in spheres {
         for name in ["n1_band", "n2_band", "n3_band"] {
@@ -894,21 +916,14 @@ fn normal_stress_claims(c: &mut Claims) {
                 .filter(|s| !s.is_empty())
                 .collect::<Vec<_>>()
                 .join("; ");
-            c.push(
-                "n_zero_for_spheres",
-                ZERO,
-                format!("{} {name}", run.grain.label()),
-                "≈ 0: agrees if the 95 % interval contains 0 with a half-width ≤ 25 % of the reference (or lies within ±10 % of it)",
-                describe(&e, "Pa"),
-                Some(e),
-                verdict,
-                note,
-            );
+            c.push(Claim { id: "n_zero_for_spheres", statement: ZERO }, Measurement { subject: format!("{} {name}", run.grain.label()), method: "≈ 0: agrees if the 95 % interval contains 0 with a half-width ≤ 25 % of the reference (or lies within ±10 % of it)".to_string(), measured: describe(&e, "Pa"), estimate: Some(e), verdict, note });
         }
     }
     c.trend(
-        "sigma_xx_falls_with_ar",
-        "σxx at a given shear stress decreases with AR (alignment eases the flow)",
+        Claim {
+            id: "sigma_xx_falls_with_ar",
+            statement: "σxx at a given shear stress decreases with AR (alignment eases the flow)",
+        },
         "1",
         Sign::Negative,
         &band_stress_ratio,
@@ -918,8 +933,10 @@ fn normal_stress_claims(c: &mut Claims) {
 
 fn friction_claims(c: &mut Claims) {
     c.trend(
-        "mu_rises_with_ar",
-        "μ increases with AR",
+        Claim {
+            id: "mu_rises_with_ar",
+            statement: "μ increases with AR",
+        },
         "1",
         Sign::Positive,
         &|r| scalar_only(r, "friction_coefficient_band"),
@@ -944,7 +961,14 @@ fn friction_claims(c: &mut Claims) {
                 layout.as_str(),
                 available(c.runs)
             );
-            c.not_measured_in("mu_saturates", SATURATES, subject, note);
+            c.not_measured_in(
+                Claim {
+                    id: "mu_saturates",
+                    statement: SATURATES,
+                },
+                subject,
+                note,
+            );
             continue;
         }
         let n = points.len();
@@ -962,16 +986,7 @@ fn friction_claims(c: &mut Claims) {
             .map(|(k, p)| (*k, p.1))
             .collect();
         let contrast = linear_combination(&terms);
-        c.push(
-            "mu_saturates",
-            SATURATES,
-            subject,
-            "pairwise: slope between the two largest AR minus slope between the two smallest (Welch ν); agrees if the 95 % interval is < 0",
-            format!("slope change {}", describe(&contrast, "per unit AR")),
-            Some(contrast),
-            sign_verdict(&contrast, Sign::Negative),
-            String::new(),
-        );
+        c.push(Claim { id: "mu_saturates", statement: SATURATES }, Measurement { subject, method: "pairwise: slope between the two largest AR minus slope between the two smallest (Welch ν); agrees if the 95 % interval is < 0".to_string(), measured: format!("slope change {}", describe(&contrast, "per unit AR")), estimate: Some(contrast), verdict: sign_verdict(&contrast, Sign::Negative), note: String::new() });
     }
     const OVERLAP: &str = "μ of overlapping subspheres > μ of touching ones at the same AR";
     let mut any = false;
@@ -994,21 +1009,14 @@ fn friction_claims(c: &mut Claims) {
         };
         any = true;
         let d = difference(a.0, b.0);
-        c.push(
-            "mu_overlapping_above_touching",
-            OVERLAP,
-            format!("AR {}", run.grain.aspect_ratio),
-            "μ_band(overlapping) − μ_band(touching), independent runs, Welch ν; agrees if the 95 % interval is > 0",
-            describe(&d, ""),
-            Some(d),
-            sign_verdict(&d, Sign::Positive),
-            join_notes(&[a.1, b.1, comparability_note(&[run, other])]),
-        );
+        c.push(Claim { id: "mu_overlapping_above_touching", statement: OVERLAP }, Measurement { subject: format!("AR {}", run.grain.aspect_ratio), method: "μ_band(overlapping) − μ_band(touching), independent runs, Welch ν; agrees if the 95 % interval is > 0".to_string(), measured: describe(&d, ""), estimate: Some(d), verdict: sign_verdict(&d, Sign::Positive), note: join_notes(&[a.1, b.1, comparability_note(&[run, other])]) });
     }
     if !any {
         c.not_measured(
-            "mu_overlapping_above_touching",
-            OVERLAP,
+            Claim {
+                id: "mu_overlapping_above_touching",
+                statement: OVERLAP,
+            },
             "an overlapping and a touching run of the same AR > 1",
         );
     }
@@ -1026,21 +1034,14 @@ fn viscosity_claims(c: &mut Claims) {
             continue;
         };
         any = true;
-        c.push(
-            "eta_falls_with_i",
-            FALLS,
-            run.grain.label(),
-            "ordinary least-squares slope of ln η against ln I over the band cells (ν = cells − 2, cells taken as independent); agrees if the 95 % interval is < 0",
-            format!("d ln η / d ln I = {}", describe(&fit.slope, "")),
-            Some(fit.slope),
-            sign_verdict(&fit.slope, Sign::Negative),
-            format!("{} band cells", fit.points),
-        );
+        c.push(Claim { id: "eta_falls_with_i", statement: FALLS }, Measurement { subject: run.grain.label(), method: "ordinary least-squares slope of ln η against ln I over the band cells (ν = cells − 2, cells taken as independent); agrees if the 95 % interval is < 0".to_string(), measured: format!("d ln η / d ln I = {}", describe(&fit.slope, "")), estimate: Some(fit.slope), verdict: sign_verdict(&fit.slope, Sign::Negative), note: format!("{} band cells", fit.points) });
     }
     if !any {
         c.not_measured(
-            "eta_falls_with_i",
-            FALLS,
+            Claim {
+                id: "eta_falls_with_i",
+                statement: FALLS,
+            },
             "a run with ≥ 3 band cells of positive η and I",
         );
     }
@@ -1064,7 +1065,14 @@ fn viscosity_claims(c: &mut Claims) {
                 layout.as_str(),
                 available(c.runs)
             );
-            c.not_measured_in("eta_rises_with_ar", RISES, subject, note);
+            c.not_measured_in(
+                Claim {
+                    id: "eta_rises_with_ar",
+                    statement: RISES,
+                },
+                subject,
+                note,
+            );
             continue;
         }
         let low = fits
@@ -1095,32 +1103,27 @@ fn viscosity_claims(c: &mut Claims) {
             .collect();
         let Some(fit) = weighted_line_fit(&points) else {
             c.push(
-                "eta_rises_with_ar",
-                RISES,
-                subject,
-                "—",
-                "—".into(),
-                None,
-                Verdict::Inconclusive,
-                "no usable errors".into(),
+                Claim {
+                    id: "eta_rises_with_ar",
+                    statement: RISES,
+                },
+                Measurement {
+                    subject,
+                    method: "—".to_string(),
+                    measured: "—".into(),
+                    estimate: None,
+                    verdict: Verdict::Inconclusive,
+                    note: "no usable errors".into(),
+                },
             );
             continue;
         };
-        c.push(
-            "eta_rises_with_ar",
-            RISES,
-            subject,
-            &format!(
+        c.push(Claim { id: "eta_rises_with_ar", statement: RISES }, Measurement { subject, method: format!(
                 "ln η at I_ref = {} from each run's ln η–ln I fit, weighted least-squares slope against AR (Welch ν); agrees if the 95 % interval is > 0",
                 sig(reference.exp())
-            ),
-            format!("d ln η / d AR = {}", describe(&fit.slope, "")),
-            Some(fit.slope),
-            sign_verdict(&fit.slope, Sign::Positive),
-            join_notes(&[
+            ), measured: format!("d ln η / d AR = {}", describe(&fit.slope, "")), estimate: Some(fit.slope), verdict: sign_verdict(&fit.slope, Sign::Positive), note: join_notes(&[
                 note,
                 comparability_note(&fits.iter().map(|f| f.0).collect::<Vec<_>>()),
-            ]),
-        );
+            ]) });
     }
 }
