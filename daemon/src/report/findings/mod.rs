@@ -1,0 +1,187 @@
+//! The paper's claims (§ "Results and discussions", figures 3–7) tested against the runs: each
+//! with the measured value ± error, its 95 % interval and a [`Verdict`], plus the per-run list
+//! and the batch-independence check behind the errors.
+//!
+//! Errors: a scalar of a fields file has the batch-means SE with ν = B − 1; where the lag-1
+//! autocorrelation r₁ of its batch means is positive the SE is first multiplied by
+//! √((1 + r₁)/(1 − r₁)). A difference within one run (band − outside) is formed batch by batch
+//! when the batch means are there (so the correlation of the two is accounted for), else from the
+//! two SEs as if independent. Differences and trends across runs use Welch–Satterthwaite ν.
+
+mod claims;
+mod estimates;
+mod rheology;
+mod structure;
+
+pub use claims::{comparability_note, series};
+pub use estimates::{
+    CHECKED_QUANTITIES, band_stress_ratio, band_viscosity_points, batch_check, describe,
+    paired_difference, scalar_estimate, sig,
+};
+
+use super::verdicts::Verdict;
+use crate::report::input::{RunResult, SkippedRun};
+use crate::stats::Estimate;
+use claims::Claims;
+use lsc_shared::scene::Layout;
+use rheology::{friction_claims, normal_stress_claims, viscosity_claims};
+use serde::Serialize;
+use std::f64::consts::PI;
+use structure::{orientation_claims, packing_claims};
+
+/// The aspect ratio of the paper's quantitative statements (θx in and outside the band, φ and
+/// the surface depression).
+pub const PAPER_LARGE_ASPECT_RATIO: f64 = 5.0;
+
+/// θx inside the band for AR 5 in the paper, rad (≈ 0.15π).
+pub const PAPER_THETA_BAND_AR5: f64 = 0.15 * PI;
+
+/// θx outside the band for AR 5 in the paper, rad (≈ 0.27π).
+pub const PAPER_THETA_OUTSIDE_AR5: f64 = 0.27 * PI;
+
+/// Relative tolerance of a number read off the paper ("≈").
+pub const PAPER_VALUE_TOLERANCE: f64 = 0.1;
+
+/// Both layout series, in report order.
+pub const LAYOUTS: [Layout; 2] = [Layout::Overlapping, Layout::Touching];
+
+/// One claim tested on one subject (a run, a layout series or a pair of runs).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Finding {
+    /// Short identifier of the claim, e.g. `n1_negative`.
+    pub claim: &'static str,
+    /// The paper's statement.
+    pub statement: &'static str,
+    /// What it is tested on, e.g. `AR 3 touching` or `touching series`.
+    pub subject: String,
+    /// How the number was formed and which rule gives the verdict.
+    pub method: String,
+    /// The measured value ± SE with its 95 % interval, as text.
+    pub measured: String,
+    /// The estimate behind the verdict (None when not measured or several are combined).
+    pub estimate: Option<Estimate>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Anything the reader needs to weigh the verdict (error inflation, fallbacks).
+    pub note: String,
+}
+
+/// The batch-independence check of one quantity of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchCheck {
+    /// Run name.
+    pub run: String,
+    /// Scalar name.
+    pub quantity: String,
+    /// Batch length, s.
+    pub batch_duration: Option<f64>,
+    /// Complete batches B.
+    pub batches: u64,
+    /// Lag-1 autocorrelation of the batch means.
+    pub r1: Option<f64>,
+    /// |r₁| < 2/√B.
+    pub independent: Option<bool>,
+    /// Autocorrelation time, as text: `≈ x s` (−T_batch / ln r₁) or `< T_batch`.
+    pub autocorrelation_time: String,
+    /// Factor applied to the SE before the verdicts (1 when r₁ ≤ 0).
+    pub error_inflation: f64,
+    /// `ok`, `correlated`, `too few batches`, `not available (recording)`.
+    pub status: String,
+}
+
+/// One run in the report's list.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunRow {
+    /// Run name.
+    pub name: String,
+    /// File read.
+    pub source: String,
+    /// Fields JSON or recording.
+    pub origin: crate::report::input::Origin,
+    /// Scene name.
+    pub scene: String,
+    /// Aspect ratio.
+    pub aspect_ratio: f64,
+    /// `overlapping`, `touching` or `spheres` (both series).
+    pub layout: String,
+    /// Subspheres per grain.
+    pub subspheres: usize,
+    /// Shear velocity V, m/s.
+    pub shear_velocity: Option<f64>,
+    /// Complete batches B.
+    pub complete_batches: u64,
+    /// Batch length, s.
+    pub batch_duration: Option<f64>,
+    /// Steady-state verdict of the run.
+    pub steady_state: String,
+    /// Largest drift between the window's halves, standard errors.
+    pub largest_drift: Option<f64>,
+    /// [min, max] of the inertial number over the band cells.
+    pub band_inertial_number: Option<[f64; 2]>,
+    /// Band cells used for the local plots.
+    pub band_cells: usize,
+}
+
+/// Everything `findings.md` and `findings.json` hold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Findings {
+    /// The runs compared.
+    pub runs: Vec<RunRow>,
+    /// Runs read but left out, and why.
+    pub skipped: Vec<SkippedRun>,
+    /// Batch independence of the quantities the claims use.
+    pub batch_checks: Vec<BatchCheck>,
+    /// The claims, subject by subject.
+    pub findings: Vec<Finding>,
+    /// File names of the figures written next to the findings.
+    pub figures: Vec<String>,
+}
+
+/// The claims of the paper tested on `runs`.
+pub fn evaluate(runs: &[RunResult], skipped: Vec<SkippedRun>) -> Findings {
+    let mut c = Claims {
+        runs,
+        out: Vec::new(),
+    };
+    orientation_claims(&mut c);
+    packing_claims(&mut c);
+    normal_stress_claims(&mut c);
+    friction_claims(&mut c);
+    viscosity_claims(&mut c);
+    let mut batch_checks = Vec::new();
+    for run in runs {
+        for q in CHECKED_QUANTITIES {
+            if run.scalar(q).is_some() {
+                batch_checks.push(batch_check(run, q));
+            }
+        }
+    }
+    Findings {
+        runs: runs
+            .iter()
+            .map(|r| RunRow {
+                name: r.name.clone(),
+                source: r.source.display().to_string(),
+                origin: r.origin,
+                scene: r.scene.clone(),
+                aspect_ratio: r.grain.aspect_ratio,
+                layout: r
+                    .grain
+                    .layout
+                    .map_or("spheres".to_string(), |l| l.as_str().to_string()),
+                subspheres: r.grain.subspheres,
+                shear_velocity: r.shear_velocity,
+                complete_batches: r.complete_batches,
+                batch_duration: r.batch_duration,
+                steady_state: r.steady_state.clone(),
+                largest_drift: r.largest_drift,
+                band_inertial_number: r.band_inertial_number_range(),
+                band_cells: r.band_cells().len(),
+            })
+            .collect(),
+        skipped,
+        batch_checks,
+        findings: c.out,
+        figures: Vec::new(),
+    }
+}
