@@ -1,0 +1,217 @@
+//! Reading a fields JSON file (`lscd run --fields-out`) into a [`RunResult`].
+
+use super::{
+    BatchMeans, FieldValues, Origin, RunResult, ScalarValue, SkippedRun, grain_of, run_name,
+};
+use crate::error::CommandError;
+use lsc_engine::analysis::average::{FIELDS_FORMAT_VERSION, RunInfo};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The fields JSON as written by `FieldAverages::to_json` (only what the report reads).
+#[derive(Deserialize)]
+pub(super) struct FieldsJson {
+    run: Option<RunJson>,
+    grid: GridJson,
+    #[serde(default)]
+    cell_fields: Vec<ValuesJson>,
+    #[serde(default)]
+    y_profiles: Vec<ValuesJson>,
+    #[serde(default)]
+    z_profiles: Vec<ValuesJson>,
+    #[serde(default)]
+    scalars: Vec<ScalarJson>,
+    settings: Option<SettingsJson>,
+    #[serde(default)]
+    complete_batches: u64,
+    steady_state: Option<SteadyJson>,
+    batches: Option<BatchesJson>,
+}
+
+#[derive(Deserialize)]
+struct RunJson {
+    scene: Option<String>,
+    #[serde(default)]
+    shapes: Vec<ShapeJson>,
+    shear_velocity: Option<f64>,
+    end_time: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct ShapeJson {
+    aspect_ratio: Option<f64>,
+    layout: Option<String>,
+    subspheres: Option<usize>,
+    count: Option<usize>,
+}
+
+#[derive(Deserialize)]
+struct GridJson {
+    #[serde(default)]
+    y_edges: Vec<Option<f64>>,
+    #[serde(default)]
+    z_edges: Vec<Option<f64>>,
+}
+
+#[derive(Deserialize)]
+struct ValuesJson {
+    name: String,
+    #[serde(default)]
+    unit: String,
+    #[serde(default)]
+    value: Vec<Option<f64>>,
+    #[serde(default)]
+    standard_error: Vec<Option<f64>>,
+}
+
+#[derive(Deserialize)]
+struct ScalarJson {
+    name: String,
+    value: Option<f64>,
+    standard_error: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct SettingsJson {
+    batch_duration: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct SteadyJson {
+    verdict: Option<String>,
+    largest_drift: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct BatchesJson {
+    #[serde(default)]
+    names: Vec<String>,
+    #[serde(default)]
+    values: Vec<Vec<Option<f64>>>,
+}
+
+pub(super) fn numbers(values: &[Option<f64>]) -> Vec<f64> {
+    values.iter().map(|v| v.unwrap_or(f64::NAN)).collect()
+}
+
+fn named_values(list: Vec<ValuesJson>) -> BTreeMap<String, FieldValues> {
+    list.into_iter()
+        .map(|v| {
+            (
+                v.name,
+                FieldValues {
+                    unit: v.unit,
+                    value: numbers(&v.value),
+                    standard_error: numbers(&v.standard_error),
+                },
+            )
+        })
+        .collect()
+}
+
+/// Read a fields JSON file (format version [`FIELDS_FORMAT_VERSION`] only).
+pub(super) fn read_fields_json(
+    path: &Path,
+    explicit: bool,
+) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
+    let document: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: not a fields JSON file: {e}")))?;
+    if !explicit && document.get("format_version").is_none() && document.get("grid").is_none() {
+        return Ok(Err(SkippedRun {
+            source: path.to_path_buf(),
+            reason: "not a fields file (no format_version, no grid)".to_string(),
+        }));
+    }
+    match document.get("format_version") {
+        Some(serde_json::Value::Number(n))
+            if n.as_u64() == Some(u64::from(FIELDS_FORMAT_VERSION)) => {}
+        Some(other) => {
+            return Err(CommandError::bad_input(format!(
+                "{shown}: format_version = {other} (allowed: {FIELDS_FORMAT_VERSION}, the fields JSON of this lscd)"
+            )));
+        }
+        None => {
+            return Err(CommandError::bad_input(format!(
+                "{shown}: format_version missing (a version-1 file; allowed: {FIELDS_FORMAT_VERSION}, re-run with this lscd)"
+            )));
+        }
+    }
+    let file: FieldsJson = serde_json::from_value(document).map_err(|e| {
+        CommandError::bad_input(format!(
+            "{shown}: not a fields JSON file of version {FIELDS_FORMAT_VERSION}: {e}"
+        ))
+    })?;
+    let skip = |reason: String| {
+        Ok(Err(SkippedRun {
+            source: path.to_path_buf(),
+            reason,
+        }))
+    };
+    let Some(run) = file.run else {
+        return skip("no `run` description (scene, shapes): cannot tell its aspect ratio".into());
+    };
+    let info = RunInfo {
+        scene: run.scene.unwrap_or_else(|| "?".to_string()),
+        shapes: run
+            .shapes
+            .into_iter()
+            .map(|s| lsc_engine::analysis::average::ShapeCount {
+                aspect_ratio: s.aspect_ratio.unwrap_or(f64::NAN),
+                layout: s.layout.unwrap_or_default(),
+                subspheres: s.subspheres.unwrap_or(1),
+                count: s.count.unwrap_or(0),
+            })
+            .collect(),
+        shear_velocity: run.shear_velocity,
+        end_time: run.end_time.unwrap_or(f64::NAN),
+    };
+    let grain = match grain_of(&info) {
+        Ok(g) => g,
+        Err(reason) => return skip(reason),
+    };
+    let scalars = file
+        .scalars
+        .into_iter()
+        .map(|s| {
+            (
+                s.name,
+                ScalarValue {
+                    value: s.value.unwrap_or(f64::NAN),
+                    standard_error: s.standard_error.unwrap_or(f64::NAN),
+                },
+            )
+        })
+        .collect();
+    let steady = file.steady_state;
+    let mut result = RunResult {
+        name: run_name(path),
+        source: path.to_path_buf(),
+        origin: Origin::FieldsJson,
+        scene: info.scene,
+        grain,
+        shear_velocity: info.shear_velocity,
+        y_edges: numbers(&file.grid.y_edges),
+        z_edges: numbers(&file.grid.z_edges),
+        cells: named_values(file.cell_fields),
+        y_profiles: named_values(file.y_profiles),
+        z_profiles: named_values(file.z_profiles),
+        scalars,
+        complete_batches: file.complete_batches,
+        batch_duration: file.settings.and_then(|s| s.batch_duration),
+        steady_state: steady
+            .as_ref()
+            .and_then(|s| s.verdict.clone())
+            .unwrap_or_else(|| "not recorded".to_string()),
+        largest_drift: steady.and_then(|s| s.largest_drift),
+        batch_means: file.batches.map(|b| BatchMeans {
+            names: b.names,
+            rows: b.values.iter().map(|r| numbers(r)).collect(),
+        }),
+    };
+    result.complete_derived();
+    Ok(Ok(result))
+}

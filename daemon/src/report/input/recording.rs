@@ -1,0 +1,141 @@
+//! Reading an MCAP recording (its last fields frame and its scene) into a [`RunResult`].
+
+use super::{FieldValues, Origin, RunResult, ScalarValue, SkippedRun, grain_of, run_name};
+use crate::error::CommandError;
+use lsc_engine::analysis::average::RunInfo;
+use lsc_shared::fields::{CATALOGUE, Shape};
+use lsc_shared::record::{METADATA_SCENE, TOPIC_FIELDS, decode_fields};
+use lsc_shared::scene::Scene;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Read the last fields frame of an MCAP recording and its scene.
+pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
+    let shown = path.display();
+    let bytes = std::fs::read(path)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
+    let stream = mcap::MessageStream::new(&bytes)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: not an MCAP recording: {e}")))?;
+    let mut last = None;
+    let mut undecodable = None;
+    for message in stream {
+        // A damaged end loses only what follows it: keep the frames read so far.
+        let Ok(message) = message else { break };
+        if message.channel.topic != TOPIC_FIELDS {
+            continue;
+        }
+        match decode_fields(&message.data) {
+            Ok(frame) => last = Some(frame),
+            Err(e) => {
+                undecodable.get_or_insert(e.to_string());
+            }
+        }
+    }
+    let Some(frame) = last else {
+        return Err(CommandError::bad_input(format!(
+            "{shown}: no fields frames on {TOPIC_FIELDS}{} (allowed: a recording of a run with field averages)",
+            undecodable
+                .map(|e| format!(" that could be decoded (first error: {e})"))
+                .unwrap_or_default()
+        )));
+    };
+    let scene = scene_of_recording(&bytes);
+    let skip = |reason: String| {
+        Ok(Err(SkippedRun {
+            source: path.to_path_buf(),
+            reason,
+        }))
+    };
+    let scene = match scene {
+        Ok(s) => s,
+        Err(reason) => return skip(reason),
+    };
+    let info = RunInfo::of_scene(&scene);
+    let grain = match grain_of(&info) {
+        Ok(g) => g,
+        Err(reason) => return skip(reason),
+    };
+    let to_f64 = |s: &[f32]| s.iter().map(|&v| f64::from(v)).collect::<Vec<f64>>();
+    let (mut cells, mut y_profiles, mut z_profiles, mut scalars) = (
+        BTreeMap::new(),
+        BTreeMap::new(),
+        BTreeMap::new(),
+        BTreeMap::new(),
+    );
+    for entry in CATALOGUE {
+        let Some(v) = frame.get(entry.name) else {
+            continue;
+        };
+        let values = FieldValues {
+            unit: entry.unit.to_string(),
+            value: to_f64(v.value),
+            standard_error: to_f64(v.error),
+        };
+        let name = entry.name.to_string();
+        match entry.shape {
+            Shape::Cells => {
+                cells.insert(name, values);
+            }
+            Shape::AlongY => {
+                y_profiles.insert(name, values);
+            }
+            Shape::AlongZ => {
+                z_profiles.insert(name, values);
+            }
+            Shape::Scalar => {
+                scalars.insert(
+                    name,
+                    ScalarValue {
+                        value: values.at(0),
+                        standard_error: values.error_at(0),
+                    },
+                );
+            }
+        }
+    }
+    let batches = frame.header.complete_batches;
+    let averaged = frame.header.averaged_time_s;
+    let mut result = RunResult {
+        name: run_name(path),
+        source: path.to_path_buf(),
+        origin: Origin::Recording,
+        scene: info.scene,
+        grain,
+        shear_velocity: info.shear_velocity,
+        y_edges: to_f64(frame.y_edges()),
+        z_edges: to_f64(frame.z_edges()),
+        cells,
+        y_profiles,
+        z_profiles,
+        scalars,
+        complete_batches: batches,
+        batch_duration: (batches > 0 && averaged.is_finite()).then(|| averaged / batches as f64),
+        steady_state: "not recorded".to_string(),
+        largest_drift: None,
+        batch_means: None,
+    };
+    result.complete_derived();
+    Ok(Ok(result))
+}
+
+/// The scene of a recording from its [`METADATA_SCENE`] record.
+fn scene_of_recording(bytes: &[u8]) -> Result<Scene, String> {
+    let reader = mcap::read::LinearReader::new(bytes)
+        .map_err(|e| format!("cannot read the metadata: {e}"))?;
+    for record in reader {
+        let Ok(record) = record else { break };
+        if let mcap::records::Record::Metadata(m) = record
+            && m.name == METADATA_SCENE
+        {
+            let toml = m
+                .metadata
+                .get("toml")
+                .ok_or_else(|| format!("metadata {METADATA_SCENE} has no `toml`"))?;
+            return Scene::from_toml(toml)
+                .map_err(|e| format!("the recorded scene does not parse: {e}"));
+        }
+    }
+    Err(format!(
+        "no {METADATA_SCENE} metadata: cannot tell the grain shape"
+    ))
+}
