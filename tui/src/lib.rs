@@ -18,6 +18,7 @@ pub mod ctl;
 pub mod export;
 pub mod failure;
 pub mod format;
+pub mod history;
 pub mod input;
 pub mod launch;
 pub mod palette;

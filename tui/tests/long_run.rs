@@ -446,7 +446,7 @@ fn history_sparklines_cover_the_whole_run() {
             i + 1,
         ))));
     }
-    assert!(app.history.len() <= lsc_tui::app::HISTORY_POINTS);
-    let ke = app.history.series(lsc_tui::app::Series::KineticEnergy);
+    assert!(app.history.len() <= lsc_tui::history::HISTORY_POINTS);
+    let ke = app.history.series(lsc_tui::history::Series::KineticEnergy);
     assert!((ke[0] - synthetic::status(0.0, 1).kinetic_energy_j).abs() < 1e-12);
 }

@@ -500,7 +500,7 @@ fn a_seek_in_replay_keeps_the_history_up_to_there() {
     assert!((played_source.at_s() - 6.0).abs() < 1e-6);
     // The statuses at 0, 0.1, …, 6 s; playing in steps of 0.1 s passes on only the latest
     // status of each step, so it may miss one or two.
-    use lsc_tui::app::Series;
+    use lsc_tui::history::Series;
     let (sought, seen) = (
         app.history.series(Series::KineticEnergy),
         played.history.series(Series::KineticEnergy),

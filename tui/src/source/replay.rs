@@ -6,7 +6,7 @@
 //! (the daemon was killed: no footer) is read up to its last complete chunk.
 
 use super::{Position, Source, SourceCommand, Timeline, Update};
-use crate::app::HISTORY_POINTS;
+use crate::history::HISTORY_POINTS;
 use lsc_shared::fields::FieldsFrame;
 use lsc_shared::protocol::{EventFrame, ParticlesHeader, StatusFrame};
 use lsc_shared::record::{

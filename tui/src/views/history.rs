@@ -2,8 +2,9 @@
 //! the band's θx, φ and μ over the whole run, each with its value now; the band's sparklines
 //! have their standard error's beneath when there is room, so convergence is visible.
 
-use crate::app::{App, Series};
+use crate::app::App;
 use crate::format;
+use crate::history::Series;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
