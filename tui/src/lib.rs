@@ -1,10 +1,11 @@
-//! lsc: the terminal client of the LSC daemon `lscd`.
+//! lsc: the terminal client of the LSC daemon `lscd`. The commands of the `lsc` binary
+//! (`src/bin/lsc/commands/`: attach, demo, replay, list, ctl, export) are built on this library:
 //!
-//! - [`ctl`]: `lsc list` and `lsc ctl N ...`, scriptable (plain text or JSON on stdout, errors on
-//!   stderr, exit 0 ok / 2 rejected or bad input / 3 no such daemon or no answer);
-//! - [`export`]: `lsc export REC.mcap --vtk DIR`, a recording as VTK files for ParaView;
+//! - [`bus_client`]: the client end of a daemon's iceoryx2 services (find the daemons, read a
+//!   status, a control round trip), with [`failure`] for how a command fails;
 //! - the interactive client: a [`source::Source`] (a live daemon over iceoryx2, or an MCAP
-//!   recording) feeds [`app::App`], keys become [`input::Action`]s, [`views`] draw the state.
+//!   recording) feeds [`app::App`], keys become [`input::Action`]s, [`views`] draw the state,
+//!   [`event_loop`] ties them together.
 //!
 //! Everything the client and the daemon must agree on (service names and settings, frames,
 //! catalogue of fields, recording topics and decoders) comes from `lsc-shared`.
@@ -12,18 +13,15 @@
 #![warn(missing_docs)]
 
 pub mod app;
-pub mod cli;
-pub mod client;
-pub mod ctl;
-pub mod export;
+pub mod bus_client;
+pub mod event_loop;
 pub mod failure;
 pub mod format;
 pub mod history;
 pub mod input;
-pub mod launch;
 pub mod palette;
 pub mod params;
-pub mod run;
 pub mod source;
 pub mod synthetic;
+pub mod view_options;
 pub mod views;

@@ -6,7 +6,7 @@ mod common;
 
 use common::{FakeDaemon, unique_name};
 use lsc_shared::protocol::{Command, ControlRequest, ReplyCode, RunState};
-use lsc_tui::client::Client;
+use lsc_tui::bus_client::Client;
 use lsc_tui::source::{LiveSource, Source, SourceCommand, Update};
 use std::process::Command as Process;
 use std::time::{Duration, Instant};

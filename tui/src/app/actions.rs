@@ -2,7 +2,7 @@
 //! and returns the commands for the source (control requests, the replay's player).
 
 use super::{App, HEATMAP_FIELDS, Profile, STEP_KEY_COUNT, WALL_VELOCITY_STEP_M_S};
-use crate::client::next_request_id;
+use crate::bus_client::next_request_id;
 use crate::input::{Action, Mode};
 use crate::params::{PARAMETERS, WALL_VELOCITY, run_now};
 use crate::source::SourceCommand;

@@ -6,7 +6,7 @@
 //! (it exited, or it died and its node was cleaned up) or its process no longer exists.
 
 use super::{Source, SourceCommand, Update};
-use crate::client::{Client, Connection};
+use crate::bus_client::{Client, Connection};
 use lsc_shared::fields::FieldsFrame;
 use std::time::{Duration, Instant};
 

@@ -16,9 +16,6 @@ use lsc_shared::record::{
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-/// The first bytes of every MCAP file.
-const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
-
 /// Playback speeds, slowest first.
 pub const SPEEDS: [f64; 7] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
 
@@ -133,7 +130,7 @@ impl Recording {
 
     /// Decode a recording held in memory (`file` names it in messages).
     pub fn from_bytes(file: &str, bytes: &[u8]) -> Result<Self, String> {
-        if !bytes.starts_with(MCAP_MAGIC) {
+        if !bytes.starts_with(mcap::MAGIC) {
             return Err(format!(
                 "{file}: not an MCAP file (it does not start with the MCAP magic bytes); give a recording of `lscd run --record FILE.mcap`"
             ));

@@ -1,142 +1,30 @@
-//! `lsc list` and `lsc ctl N ...`: one-shot commands for scripts and SSH sessions. Plain text (or
+//! `lsc ctl N ...`: a one-shot control request for scripts and SSH sessions. Plain text (or
 //! JSON with `--json`) on stdout, errors on stderr; exit 0 ok, 2 when the daemon refused the
 //! request or the input is bad, 3 when there is no such daemon or it did not answer in time.
 
-use crate::cli::{CtlArgs, CtlCommand, SetCommand};
-use crate::client::{Client, DaemonInfo, LIST_STATUS_WAIT, next_request_id};
-use crate::failure::Failure;
-use crate::format;
-use crate::params;
+use super::{finite, progress};
+use crate::args::{CtlArgs, CtlCommand, SetCommand};
 use lsc_shared::limits::{RunNow, Setting};
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, ReplyCode, RunState, StatusFrame,
 };
+use lsc_tui::bus_client::{Client, next_request_id};
+use lsc_tui::failure::Failure;
+use lsc_tui::format;
+use lsc_tui::params;
 use serde_json::{Value, json};
 use std::time::Duration;
 
-/// `lsc list [--json]`: the running daemons; returns the text for stdout.
-pub fn list(json: bool) -> Result<String, Failure> {
-    let client = Client::new()?;
-    let daemons = client.list(LIST_STATUS_WAIT)?;
-    Ok(if json {
-        let rows: Vec<Value> = daemons.iter().map(daemon_json).collect();
-        format!("{}\n", Value::Array(rows))
-    } else {
-        list_text(&daemons)
-    })
+/// `lsc ctl N COMMAND`: print the reply (or the status); a refused request is a [`Failure`]
+/// with exit 2 whose message carries the daemon's reason.
+pub fn ctl(args: &CtlArgs) -> Result<(), Failure> {
+    let text = ctl_output(args)?;
+    print!("{text}");
+    Ok(())
 }
 
-fn daemon_json(d: &DaemonInfo) -> Value {
-    match &d.status {
-        Some(s) => {
-            let p = progress(s);
-            json!({
-                "name": d.name,
-                "scene": s.scene.as_str(),
-                "state": s.run_state().name(),
-                "sim_time_s": finite(s.header.sim_time_s),
-                "end_time_s": finite(s.end_time_s),
-                "percent_done": finite(p.percent_done),
-                "steps_per_second": finite(s.steps_per_second),
-                "eta_s": finite(s.eta_s),
-                "uptime_s": finite(p.uptime_s),
-                "pid": s.pid,
-            })
-        }
-        None => json!({"name": d.name, "state": null, "problem": d.problem}),
-    }
-}
-
-fn finite(v: f64) -> Value {
-    if v.is_finite() { json!(v) } else { Value::Null }
-}
-
-/// What `lsc list` and `status` derive from a status: how far the run is and how long the
-/// daemon has been up.
-struct Progress {
-    /// Simulated time over end time, %.
-    percent_done: f64,
-    /// Wall seconds since the daemon started this run.
-    uptime_s: f64,
-    /// Wall seconds since the last good checkpoint (NaN: none yet).
-    checkpoint_age_s: f64,
-    /// When the run will reach its end time at the current pace, s since the epoch.
-    done_at_unix_s: f64,
-}
-
-fn progress(s: &StatusFrame) -> Progress {
-    let now = format::unix_now();
-    Progress {
-        percent_done: if s.end_time_s > 0.0 {
-            (100.0 * s.header.sim_time_s / s.end_time_s).clamp(0.0, 100.0)
-        } else {
-            f64::NAN
-        },
-        uptime_s: now - s.started_unix_s,
-        checkpoint_age_s: (now - s.last_checkpoint_unix_s).max(0.0),
-        done_at_unix_s: if matches!(s.run_state(), RunState::Running | RunState::Filling) {
-            now + s.eta_s
-        } else {
-            f64::NAN
-        },
-    }
-}
-
-/// The table of `lsc list`: name, state, simulated time of the end, percent done, steps per
-/// second, ETA, uptime, scene.
-pub fn list_text(daemons: &[DaemonInfo]) -> String {
-    let mut out = String::new();
-    if daemons.is_empty() {
-        return out;
-    }
-    let w = daemons
-        .iter()
-        .map(|d| d.name.len())
-        .max()
-        .unwrap_or(4)
-        .max(4);
-    out.push_str(&format!(
-        "{:w$}  {:9}  {:>19}  {:>5}  {:>8}  {:>8}  {:>8}  SCENE\n",
-        "NAME", "STATE", "SIM TIME", "DONE", "STEPS/S", "ETA", "UP"
-    ));
-    for d in daemons {
-        match &d.status {
-            Some(s) => {
-                let p = progress(s);
-                out.push_str(&format!(
-                    "{:w$}  {:9}  {:>19}  {:>5}  {:>8}  {:>8}  {:>8}  {}\n",
-                    d.name,
-                    s.run_state().name(),
-                    format!(
-                        "{} / {} s",
-                        format::number(s.header.sim_time_s, 4),
-                        format::number(s.end_time_s, 4)
-                    ),
-                    if p.percent_done.is_finite() {
-                        format!("{:.0} %", p.percent_done.floor())
-                    } else {
-                        "—".into()
-                    },
-                    format::rate(s.steps_per_second),
-                    format::duration(s.eta_s),
-                    format::duration(p.uptime_s),
-                    s.scene.as_str()
-                ));
-            }
-            None => out.push_str(&format!(
-                "{:w$}  {:9}  {}\n",
-                d.name,
-                "?",
-                d.problem.as_deref().unwrap_or("?")
-            )),
-        }
-    }
-    out
-}
-
-/// `lsc ctl N COMMAND`: returns the text for stdout on success; a refused request is a
-/// [`Failure`] with exit 2 whose message carries the daemon's reason.
-pub fn ctl(args: &CtlArgs) -> Result<String, Failure> {
+/// What `lsc ctl` prints on stdout on success.
+fn ctl_output(args: &CtlArgs) -> Result<String, Failure> {
     if !(args.timeout.is_finite() && (0.1..=600.0).contains(&args.timeout)) {
         return Err(Failure::rejected(format!(
             "--timeout = {}: allowed a number of seconds from 0.1 to 600",
@@ -471,7 +359,7 @@ mod tests {
             },
         })
         .expect_err("not a number");
-        assert_eq!(e.exit, crate::failure::EXIT_REJECTED);
+        assert_eq!(e.exit, lsc_tui::failure::EXIT_REJECTED);
         assert!(e.message.contains("wall-velocity = \"fast\""), "{e}");
         let r = request_of(&CtlCommand::Step { count: "20".into() }).expect("step");
         assert_eq!((r.command, r.count), (Command::Step.code(), 20));
@@ -486,9 +374,9 @@ mod tests {
                 },
             })
         };
-        let r = rate(crate::cli::RateStream::Fields, "0").expect("fields off");
+        let r = rate(crate::args::RateStream::Fields, "0").expect("fields off");
         assert_eq!((r.value, r.count), (0.0, 2));
-        let e = rate(crate::cli::RateStream::Status, "0.1").expect_err("status 0.1");
+        let e = rate(crate::args::RateStream::Status, "0.1").expect_err("status 0.1");
         assert_eq!(
             e.message,
             "publish-rate status = 0.1 Hz: allowed 0.2 to 100 Hz (never off)"

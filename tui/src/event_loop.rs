@@ -4,9 +4,9 @@
 //! stays responsive over a slow SSH link. Generic over the ratatui backend.
 
 use crate::app::App;
-use crate::cli::ViewOptions;
 use crate::input::action_for;
 use crate::source::{SourceHandle, Update};
+use crate::view_options::ViewOptions;
 use crate::views;
 use crossterm::event::Event as TermEvent;
 use futures_core::Stream;

@@ -4,12 +4,27 @@
 //! `lsc_shared::vtk`, which `lscd run --vtk-every` writes with too).
 
 use lsc_shared::record::{TOPIC_FIELDS, TOPIC_GRAINS, decode_fields, decode_grains};
-use lsc_shared::vtk::VtkSeries;
-pub use lsc_shared::vtk::{FIELDS_COLLECTION, PARTICLES_COLLECTION};
+use lsc_shared::vtk::{FIELDS_COLLECTION, PARTICLES_COLLECTION, VtkSeries};
+use lsc_tui::failure::Failure;
 use std::path::Path;
 
-/// The first bytes of every MCAP file.
-const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+/// `lsc export REC.mcap --vtk DIR`: export, say on stderr what the user should know, and on
+/// stdout what was written and what to open in ParaView.
+pub fn export(file: &Path, vtk: &Path) -> Result<(), Failure> {
+    let summary = export_vtk(file, vtk).map_err(Failure::rejected)?;
+    for note in &summary.notes {
+        eprintln!("lsc: {note}");
+    }
+    println!(
+        "{} particle files (.vtp) and {} field files (.vtr) written to {}: open {} and {} in ParaView",
+        summary.particles,
+        summary.fields,
+        vtk.display(),
+        PARTICLES_COLLECTION,
+        FIELDS_COLLECTION
+    );
+    Ok(())
+}
 
 /// What an export wrote.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -30,7 +45,7 @@ pub fn export_vtk(recording: &Path, dir: &Path) -> Result<ExportSummary, String>
     let shown = recording.display();
     let bytes =
         std::fs::read(recording).map_err(|e| format!("REC = {shown}: cannot read it: {e}"))?;
-    if !bytes.starts_with(MCAP_MAGIC) {
+    if !bytes.starts_with(mcap::MAGIC) {
         return Err(format!(
             "REC = {shown}: not an MCAP file (it does not start with the MCAP magic bytes); give a recording of `lscd run --record FILE.mcap`"
         ));

@@ -1,8 +1,9 @@
-//! The command line of `lsc` (clap). Values of control commands are taken as text and checked by
+//! The command line of `lsc` (clap): its subcommands and their arguments. Values of control commands are taken as text and checked by
 //! [`crate::params`], so every bad value gets the same message: the argument, the value, what is
 //! allowed.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use lsc_tui::view_options::ViewOptions;
 use std::path::PathBuf;
 
 /// lsc — terminal client of the LSC simulation daemon (lscd).
@@ -16,23 +17,6 @@ pub struct Cli {
     #[command(flatten)]
     pub view: ViewOptions,
 }
-
-/// Options of the interactive client (attach, demo, replay; not of `ctl` and `list`).
-#[derive(Debug, Clone, Default, Args)]
-pub struct ViewOptions {
-    /// Most screen redraws per second (0.5 to 10, default 10; lower it on a slow link).
-    #[arg(long, value_name = "FPS")]
-    pub fps: Option<f64>,
-    /// Monochrome glyph ramps even when the terminal has colour (also: NO_COLOR, TERM=dumb).
-    #[arg(long)]
-    pub mono: bool,
-    /// No terminal bell when a run finishes, halts on the guard or loses its recording.
-    #[arg(long)]
-    pub quiet: bool,
-}
-
-/// Redraws per second without `--fps`.
-pub const DEFAULT_FPS: f64 = 10.0;
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
@@ -59,7 +43,7 @@ pub enum CliCommand {
     /// Start the demo daemon in the background unless it runs, then attach to it.
     Demo {
         /// Daemon name (another one keeps two users' demos apart).
-        #[arg(long, default_value = crate::launch::DEMO_NAME)]
+        #[arg(long, default_value = crate::commands::demo::DEMO_NAME)]
         name: String,
         /// Options of the views.
         #[command(flatten)]
@@ -205,36 +189,10 @@ impl RateStream {
     }
 }
 
-impl ViewOptions {
-    /// Check the options: the error names the option, the value and what is allowed.
-    pub fn check(&self) -> Result<(), String> {
-        let fps = self.fps();
-        if !(fps.is_finite() && (0.5..=10.0).contains(&fps)) {
-            return Err(format!(
-                "--fps = {fps}: allowed a number of frames per second from 0.5 to 10"
-            ));
-        }
-        Ok(())
-    }
-
-    /// Redraws per second.
-    pub fn fps(&self) -> f64 {
-        self.fps.unwrap_or(DEFAULT_FPS)
-    }
-
-    /// These options where given, else those given before the subcommand (`lsc --mono demo`).
-    pub fn or(&self, before: &ViewOptions) -> ViewOptions {
-        ViewOptions {
-            fps: self.fps.or(before.fps),
-            mono: self.mono || before.mono,
-            quiet: self.quiet || before.quiet,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lsc_tui::view_options::DEFAULT_FPS;
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("lsc").chain(args.iter().copied()))
