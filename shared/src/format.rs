@@ -1,4 +1,5 @@
-//! Text forms of quantities shared by the daemon's log and the client's views.
+//! Text forms of quantities: the daemon's log and error messages, `lsc ctl` and the client's
+//! views (SI values in, short text out).
 
 /// A duration in seconds as `1 h 52 m`, `3 m 05 s`, `12.4 s`; `—` when not finite.
 pub fn duration(seconds: f64) -> String {
@@ -50,6 +51,95 @@ pub fn clipped(text: &str) -> String {
     }
 }
 
+/// A clock position `m:ss` (replay).
+pub fn clock(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "-:--".to_string();
+    }
+    let s = seconds.max(0.0).floor() as u64;
+    format!("{}:{:02}", s / 60, s % 60)
+}
+
+/// A value with about `digits` significant digits, plain or in e-notation; `—` for NaN (what the
+/// client shows; [`number`] is what an error message echoes).
+pub fn significant(v: f64, digits: usize) -> String {
+    // NaN, and the largest floats that stand for "not yet" (a window that has not opened).
+    if v.is_nan() || (v.is_finite() && v.abs() >= 1e300) {
+        return "—".to_string();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "∞" } else { "-∞" }.to_string();
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        return format!("{:.*e}", digits.saturating_sub(1), v);
+    }
+    let int_digits = if a >= 1.0 {
+        a.log10().floor() as usize + 1
+    } else {
+        0
+    };
+    let lead_zeros = if a > 0.0 && a < 1.0 {
+        (-a.log10()).floor() as usize
+    } else {
+        0
+    };
+    let decimals = digits.saturating_sub(int_digits) + lead_zeros;
+    format!("{v:.decimals$}")
+}
+
+/// A value with `decimals` fixed decimals (wall velocities: 0.050, 0.105); `—` when undefined.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() < 1e300 {
+        format!("{v:.decimals$}")
+    } else {
+        "—".to_string()
+    }
+}
+
+/// `value ± error` with the same number of decimals; the error left out when it is NaN.
+pub fn with_error(value: f64, error: f64, digits: usize) -> String {
+    if error.is_finite() && value.is_finite() {
+        format!("{} ± {}", significant(value, digits), significant(error, 2))
+    } else {
+        significant(value, digits)
+    }
+}
+
+/// A value as an editor shows it: six significant digits, the shortest text of those
+/// (`0.05`, `16.6667`, `1e-5`), not the sixteen of a float's full form.
+pub fn short(v: f64) -> String {
+    let rounded: f64 = format!("{v:.5e}").parse().unwrap_or(v);
+    number(rounded)
+}
+
+/// A size in bytes: `812 B`, `4.1 MB`, `212 MB`, `2.3 GB` (decimal units, about three digits).
+pub fn bytes(n: u64) -> String {
+    let v = n as f64;
+    let (scaled, unit) = [(1e12, "TB"), (1e9, "GB"), (1e6, "MB"), (1e3, "kB")]
+        .into_iter()
+        .find(|(u, _)| v >= *u)
+        .map_or((v, "B"), |(u, name)| (v / u, name));
+    if unit == "B" || scaled >= 100.0 {
+        format!("{scaled:.0} {unit}")
+    } else {
+        format!("{scaled:.1} {unit}")
+    }
+}
+
+/// A rate in steps per second: `8.1 k`, `950`.
+pub fn rate(v: f64) -> String {
+    if !v.is_finite() {
+        "—".to_string()
+    } else if v >= 1e6 {
+        format!("{:.1} M", v / 1e6)
+    } else if v >= 1e3 {
+        format!("{:.1} k", v / 1e3)
+    } else {
+        format!("{v:.0}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,5 +169,22 @@ mod tests {
         assert_eq!(duration(12.44), "12.4 s");
         assert_eq!(duration(f64::INFINITY), "—");
         assert_eq!(duration(-1.0), "—");
+    }
+
+    #[test]
+    fn client_numbers_read_well() {
+        assert_eq!(clock(133.9), "2:13");
+        assert_eq!(significant(0.0192, 2), "0.019");
+        assert_eq!(significant(12.43, 3), "12.4");
+        assert_eq!(significant(3.1e-6, 2), "3.1e-6");
+        assert_eq!(significant(f64::NAN, 2), "—");
+        assert_eq!(with_error(0.503, 0.031, 3), "0.503 ± 0.031");
+        assert_eq!(rate(8123.0), "8.1 k");
+        assert_eq!(short(0.1 + 0.2), "0.3");
+        assert_eq!(short(16.666_666_666), "16.6667");
+        assert_eq!(short(1e-5), "1e-5");
+        assert_eq!(bytes(4_123_456), "4.1 MB");
+        assert_eq!(bytes(212_000_000), "212 MB");
+        assert_eq!(bytes(812), "812 B");
     }
 }

@@ -204,7 +204,7 @@ impl App {
     fn fill_editor(&mut self) {
         let p = PARAMETERS[self.editor.selected];
         self.editor.input = match self.status.map(|s| p.current(&s)) {
-            Some(v) if v.is_finite() && v.abs() < 1e300 => crate::format::short(v),
+            Some(v) if v.is_finite() && v.abs() < 1e300 => lsc_shared::format::short(v),
             _ => String::new(),
         };
         self.check_editor();

@@ -193,7 +193,7 @@ impl App {
             history: History::default(),
             events_seen_at_start: None,
             bell: false,
-            now_unix_s: crate::format::unix_now(),
+            now_unix_s: crate::wall_clock::unix_now(),
             mode: Mode::Normal,
             editor: Editor::default(),
             palette,
@@ -206,7 +206,7 @@ impl App {
     /// Once a second: age the status and the reply in the key line.
     pub fn tick(&mut self) {
         self.status_age_s = self.status_age_s.saturating_add(1);
-        self.now_unix_s = crate::format::unix_now();
+        self.now_unix_s = crate::wall_clock::unix_now();
         if let Some((_, _, age)) = &mut self.flash {
             *age += 1;
             if *age >= FLASH_TICKS {

@@ -3,8 +3,8 @@
 //! refused), what is allowed now, and the outcome (refused input, or the daemon's reply).
 
 use crate::app::App;
-use crate::format;
 use crate::params::{PARAMETERS, run_now};
+use lsc_shared::format;
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};

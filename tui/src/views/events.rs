@@ -3,7 +3,7 @@
 //! full, scrolled with PgUp/PgDn.
 
 use crate::app::{App, LogLine};
-use crate::format;
+use lsc_shared::format;
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -51,7 +51,10 @@ fn rows_of(l: &LogLine, width: usize) -> Vec<Line<'static>> {
     let when = if l.sim_time_s.is_nan() {
         "      ·".to_string()
     } else {
-        format!("{:>7}", format!("{} s", format::number(l.sim_time_s, 3)))
+        format!(
+            "{:>7}",
+            format!("{} s", format::significant(l.sim_time_s, 3))
+        )
     };
     let style = if l.warning {
         Style::default()

@@ -6,9 +6,9 @@
 //! are coloured and set the scale: the near-empty cells at the surface would swamp it (an
 //! inertial number of 1e18 there, 1e-3 in the bed); `b` shows every cell.
 
-use crate::format;
 use crate::palette::{Palette, RAMP};
 use lsc_shared::fields::{BULK_MIN_PACKING_FRACTION, FieldsFrame};
+use lsc_shared::format;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -144,8 +144,8 @@ impl Widget for HeatMap<'_> {
         };
         let window = format!(
             "window {}–{} s",
-            format::number(frame.header.window_from_s, 3),
-            format::number(frame.header.header.sim_time_s, 3)
+            format::significant(frame.header.window_from_s, 3),
+            format::significant(frame.header.header.sim_time_s, 3)
         );
         let title = Line::from(vec![
             Span::styled(
@@ -168,7 +168,7 @@ impl Widget for HeatMap<'_> {
             Some((lo, hi)) => {
                 let mut spans = vec![Span::raw(format!(
                     " {which}{} ",
-                    format::number(lo * scale, 3)
+                    format::significant(lo * scale, 3)
                 ))];
                 for k in 0..6 {
                     let x = k as f64 / 5.0;
@@ -180,7 +180,7 @@ impl Widget for HeatMap<'_> {
                 }
                 spans.push(Span::raw(format!(
                     " {} {unit} ",
-                    format::number(hi * scale, 3)
+                    format::significant(hi * scale, 3)
                 )));
                 Line::from(spans).right_aligned()
             }
@@ -276,7 +276,7 @@ impl Widget for HeatMap<'_> {
             }
         }
         // Axes: z (mm) at the top and bottom of the gutter, y (mm) under the plot.
-        let mm = |v: f64| format::number(v * 1e3, 3);
+        let mm = |v: f64| format::significant(v * 1e3, 3);
         buf.set_stringn(
             inner.x,
             plot.y,

@@ -3,8 +3,8 @@
 //! have their standard error's beneath when there is room, so convergence is visible.
 
 use crate::app::App;
-use crate::format;
 use crate::history::Series;
+use lsc_shared::format;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
@@ -110,7 +110,10 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     column(
         f,
         columns[0],
-        format!(" KE {} J", format::number(now(Series::KineticEnergy), 2)),
+        format!(
+            " KE {} J",
+            format::significant(now(Series::KineticEnergy), 2)
+        ),
         &ke,
         None,
     );

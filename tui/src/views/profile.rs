@@ -3,8 +3,8 @@
 
 use super::heatmap::{display_unit, range};
 use crate::app::Profile;
-use crate::format;
 use lsc_shared::fields::FieldsFrame;
+use lsc_shared::format;
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Style};
@@ -49,7 +49,7 @@ pub fn points(
                 .get("surface_depression_band")
                 .and_then(|v| v.value.first().copied())
                 .map_or(f64::NAN, |v| f64::from(v) * 1e3);
-            format!("surface h(y) · depression {} mm", format::number(d, 2))
+            format!("surface h(y) · depression {} mm", format::significant(d, 2))
         }
         p => {
             let z = frame.z_edges();
@@ -61,7 +61,7 @@ pub fn points(
             } else {
                 "v_x(y)"
             };
-            format!("{name} at z = {} mm (↑/↓)", format::number(zc, 3))
+            format!("{name} at z = {} mm (↑/↓)", format::significant(zc, 3))
         }
     };
     (pts, label, unit.to_string())
@@ -106,13 +106,13 @@ pub fn draw(f: &mut Frame, area: Rect, frame: Option<&FieldsFrame>, profile: Pro
     let chart = Chart::new(vec![data])
         .block(block)
         .x_axis(Axis::default().bounds([ya, yb]).labels([
-            format::number(ya, 3),
+            format::significant(ya, 3),
             "y mm".into(),
-            format::number(yb, 3),
+            format::significant(yb, 3),
         ]))
         .y_axis(Axis::default().bounds([lo, hi]).labels([
-            format::number(lo, 3),
-            format!("{} {unit}", format::number(hi, 3)),
+            format::significant(lo, 3),
+            format!("{} {unit}", format::significant(hi, 3)),
         ]));
     f.render_widget(chart, area);
 }

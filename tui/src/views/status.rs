@@ -3,7 +3,8 @@
 //! process: start, CPU, memory, threads, recording size, free disk, checkpoint age).
 
 use crate::app::{App, SourceKind};
-use crate::format;
+use crate::wall_clock;
+use lsc_shared::format;
 use lsc_shared::protocol::{RunState, StatusFrame};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -91,9 +92,9 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
     let w = digits + 1;
     spans.push(Span::raw(format!(
         "t {:>w$}{}{:<w$} s",
-        format::number(s.header.sim_time_s, digits),
+        format::significant(s.header.sim_time_s, digits),
         if short { "/" } else { " / " },
-        format::number(s.end_time_s, digits)
+        format::significant(s.end_time_s, digits)
     )));
     spans.push(dot());
     let steps = if short { "st/s" } else { "steps/s" };
@@ -107,7 +108,7 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
         let running = matches!(state, RunState::Running | RunState::Filling);
         if level < 2 && !app.is_replay() {
             let done = if running && s.eta_s.is_finite() {
-                format::clock_time(app.now_unix_s + s.eta_s, app.now_unix_s)
+                wall_clock::clock_time(app.now_unix_s + s.eta_s, app.now_unix_s)
             } else {
                 "--:--".to_string()
             };
@@ -177,19 +178,19 @@ pub fn targets_line(s: &StatusFrame) -> Option<String> {
             };
             format!(
                 "SE {label} {} → {} ({eta})",
-                format::number(t.current, 2),
-                format::number(t.target, 2)
+                format::significant(t.current, 2),
+                format::significant(t.target, 2)
             )
         })
         .collect();
     match s.steady_state {
         1 => parts.push(format!(
             "window steady (drift {} SE)",
-            format::number(s.steady_state_drift, 2)
+            format::significant(s.steady_state_drift, 2)
         )),
         2 => parts.push(format!(
             "window NOT steady (drift {} SE): starts too early",
-            format::number(s.steady_state_drift, 2)
+            format::significant(s.steady_state_drift, 2)
         )),
         _ => {}
     }
@@ -205,7 +206,7 @@ pub fn process_line(s: &StatusFrame, now: f64, short: bool) -> String {
     if s.started_unix_s.is_finite() && !short {
         parts.push(format!(
             "started {} (up {})",
-            format::clock_time(s.started_unix_s, now),
+            wall_clock::clock_time(s.started_unix_s, now),
             format::duration(now - s.started_unix_s)
         ));
     }
@@ -259,22 +260,22 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
     let first = if short {
         format!(
             " overlap {} % R · {} contacts · {} grains · avg {}–{} s{}",
-            format::number(100.0 * s.max_overlap_fraction, 2),
+            format::significant(100.0 * s.max_overlap_fraction, 2),
             s.contacts,
             s.grains,
-            format::number(s.averaging_from_s, 3),
-            format::number(s.averaging_from_s + s.averaged_time_s, 3),
+            format::significant(s.averaging_from_s, 3),
+            format::significant(s.averaging_from_s + s.averaged_time_s, 3),
             recording(app, &s)
         )
     } else {
         format!(
             " KE {} J · overlap max {} % R · {} contacts · {} grains{particles} · avg {}–{} s ({} samples){}",
-            format::number(s.kinetic_energy_j, 2),
-            format::number(100.0 * s.max_overlap_fraction, 2),
+            format::significant(s.kinetic_energy_j, 2),
+            format::significant(100.0 * s.max_overlap_fraction, 2),
             s.contacts,
             s.grains,
-            format::number(s.averaging_from_s, 3),
-            format::number(s.averaging_from_s + s.averaged_time_s, 3),
+            format::significant(s.averaging_from_s, 3),
+            format::significant(s.averaging_from_s + s.averaged_time_s, 3),
             s.averaging_samples,
             recording(app, &s)
         )
@@ -285,7 +286,7 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
             " scene {} · {} spheres · dt {} s · {} threads",
             s.scene.as_str(),
             s.spheres,
-            format::number(s.dt_s, 3),
+            format::significant(s.dt_s, 3),
             s.threads
         )
     } else {

@@ -1,7 +1,7 @@
 //! The replay timeline: play state, speed, position and a bar with the events marked.
 
 use crate::app::App;
-use crate::format;
+use lsc_shared::format;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -18,7 +18,7 @@ pub fn draw(app: &App, area: Rect, buf: &mut Buffer) {
     let head = format!(
         " {} ×{} {} / {} ",
         if p.playing { "▶" } else { "⏸" },
-        format::number(p.speed, 2),
+        format::significant(p.speed, 2),
         format::clock(p.at_s),
         format::clock(t.duration_s)
     );

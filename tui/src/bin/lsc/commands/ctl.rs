@@ -4,14 +4,15 @@
 
 use super::{finite, progress};
 use crate::args::{CtlArgs, CtlCommand, SetCommand};
+use lsc_shared::format;
 use lsc_shared::limits::{RunNow, Setting};
 use lsc_shared::protocol::{
     Command, ControlReply, ControlRequest, ReplyCode, RunState, StatusFrame,
 };
 use lsc_tui::bus_client::{Client, next_request_id};
 use lsc_tui::failure::Failure;
-use lsc_tui::format;
 use lsc_tui::params;
+use lsc_tui::wall_clock;
 use serde_json::{Value, json};
 use std::time::Duration;
 
@@ -173,7 +174,7 @@ pub fn status_json(name: &str, s: &StatusFrame) -> Value {
 
 /// A status in human lines.
 pub fn status_text(name: &str, s: &StatusFrame) -> String {
-    let n = format::number;
+    let n = format::significant;
     let mut lines = vec![
         format!(
             "daemon      {name} (pid {}, scene {})",
@@ -193,12 +194,12 @@ pub fn status_text(name: &str, s: &StatusFrame) -> String {
             format::rate(s.steps_per_second),
             n(s.rate_window_s, 2),
             format::duration(s.eta_s),
-            format::clock_time(progress(s).done_at_unix_s, format::unix_now()),
+            wall_clock::clock_time(progress(s).done_at_unix_s, wall_clock::unix_now()),
             s.threads
         ),
         format!(
             "process     started {} (up {}), CPU {} cores, memory {}, {} threads",
-            format::clock_time(s.started_unix_s, format::unix_now()),
+            wall_clock::clock_time(s.started_unix_s, wall_clock::unix_now()),
             format::duration(progress(s).uptime_s),
             n(s.cpu_cores, 2),
             format::bytes(s.memory_bytes),

@@ -2,9 +2,9 @@
 //! simulated time of the end, percent done, steps per second, ETA, uptime, scene.
 
 use super::{finite, progress};
+use lsc_shared::format;
 use lsc_tui::bus_client::{Client, DaemonInfo, LIST_STATUS_WAIT, nobody_running};
 use lsc_tui::failure::Failure;
-use lsc_tui::format;
 use serde_json::{Value, json};
 
 /// `lsc list [--json]`: print the running daemons (with none, plain text says so on stderr).
@@ -77,8 +77,8 @@ pub fn list_text(daemons: &[DaemonInfo]) -> String {
                     s.run_state().name(),
                     format!(
                         "{} / {} s",
-                        format::number(s.header.sim_time_s, 4),
-                        format::number(s.end_time_s, 4)
+                        format::significant(s.header.sim_time_s, 4),
+                        format::significant(s.end_time_s, 4)
                     ),
                     if p.percent_done.is_finite() {
                         format!("{:.0} %", p.percent_done.floor())

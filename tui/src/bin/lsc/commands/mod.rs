@@ -9,7 +9,7 @@ pub mod list;
 pub mod replay;
 
 use lsc_shared::protocol::{RunState, StatusFrame};
-use lsc_tui::format::unix_now;
+use lsc_tui::wall_clock::unix_now;
 use serde_json::{Value, json};
 
 /// A number as JSON: `null` when it is not finite (NaN means "not known yet").
