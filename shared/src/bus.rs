@@ -259,7 +259,9 @@ impl Bus {
 
     /// A bus of domain `domain` whose management segment has been truncated, as a crashed or
     /// hostile process might leave it: for tests of the damaged-bus path (use a domain of the
-    /// test's own, so that no other test meets it). Panics when the bus cannot be set up.
+    /// test's own, so that no other test meets it). Panics when the bus cannot be set up. Only
+    /// with the dev-only feature `test-support`.
+    #[cfg(any(test, feature = "test-support"))]
     pub fn damaged_for_tests(domain: &str) -> Bus {
         let bus = Bus::open(Some(domain)).expect("bus");
         drop(bus.node(None, DEFAULT_NODE_TIMEOUT).expect("node"));
@@ -274,7 +276,8 @@ impl Bus {
     }
 
     /// Remove this bus's management segments and root directory (the clean-up of a test's own
-    /// bus domain).
+    /// bus domain). Only with the dev-only feature `test-support`.
+    #[cfg(any(test, feature = "test-support"))]
     pub fn remove_for_tests(&self) {
         for s in self.management_segments() {
             let _ = std::fs::remove_file(s);

@@ -21,6 +21,7 @@ pub mod input;
 pub mod palette;
 pub mod params;
 pub mod source;
+#[cfg(feature = "test-support")]
 pub mod synthetic;
 pub mod view_options;
 pub mod views;

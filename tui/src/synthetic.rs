@@ -1,7 +1,8 @@
 //! A synthetic shear cell: status, field and event frames shaped like the daemon's (a shear band
 //! that narrows and aligns as time goes on, a surface depression over it), for the render tests,
 //! the replay tests' fixture recording and trying the views without a daemon. Not physics: only
-//! plausible numbers in the daemon's layout (the shared [`FieldsLayout`] and catalogue).
+//! plausible numbers in the daemon's layout (the shared [`FieldsLayout`] and catalogue). Only with
+//! the dev-only feature `test-support`.
 
 use lsc_shared::fields::{CATALOGUE, FieldsFrame, FieldsLayout, index_of};
 use lsc_shared::protocol::{
@@ -11,6 +12,7 @@ use lsc_shared::record::{
     CHANNELS, LogLevel, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_STATUS, encode_event, encode_fields,
     encode_status,
 };
+use statrs::function::erf::erf;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -33,17 +35,6 @@ pub const CHECKPOINT_PATH: &str =
     "/home/researcher/.local/state/lsc/demo-20251206-054640.checkpoint.json";
 /// Its log.
 pub const LOG_PATH: &str = "/home/researcher/.local/state/lsc/demo-20251206-054640.log";
-
-fn erf(x: f64) -> f64 {
-    // Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7): plenty for a picture.
-    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
-    let y = 1.0
-        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
-            + 0.254_829_592)
-            * t
-            * (-x * x).exp();
-    if x >= 0.0 { y } else { -y }
-}
 
 /// Band width at simulated time `t`, m (wide at first, narrowing to 8 mm).
 pub fn band_width_m(t: f64) -> f64 {
