@@ -34,19 +34,19 @@ use std::time::Duration;
 /// Environment variable naming a separate bus of the same user (see the module docs).
 pub const DOMAIN_VARIABLE: &str = "LSC_BUS_DOMAIN";
 /// Longest domain tag allowed in [`DOMAIN_VARIABLE`].
-pub const MAX_DOMAIN_LEN: usize = 32;
+pub(crate) const MAX_DOMAIN_LEN: usize = 32;
 /// The directory under which each user's bus root `lsc-<uid>` is made (fixed, not `$TMPDIR`, so
 /// that every session of a user finds the same bus).
-pub const BASE_DIRECTORY: &str = "/tmp";
+pub(crate) const BASE_DIRECTORY: &str = "/tmp";
 /// Where POSIX shared memory appears as files (Linux).
 pub const SHM_DIRECTORY: &str = "/dev/shm";
 /// How long node creation may take when the command line sets no timeout.
 pub const DEFAULT_NODE_TIMEOUT: Duration = Duration::from_secs(5);
 /// Size in bytes iceoryx2 0.10 gives its management segment (a version word and a node
 /// counter); a shorter one was truncated and would make node creation spin or crash.
-pub const MANAGEMENT_SEGMENT_BYTES: u64 = 16;
+pub(crate) const MANAGEMENT_SEGMENT_BYTES: u64 = 16;
 /// File permissions of the bus directories and of the management segment: the user only.
-pub const PRIVATE_MODE: u32 = 0o700;
+pub(crate) const PRIVATE_MODE: u32 = 0o700;
 
 /// Why the bus cannot be used. [`BusError::is_unreachable`] tells the "cannot reach" kinds
 /// (exit 3 in `lsc`) from a bad domain tag (exit 2) and anything else (exit 1).
@@ -367,7 +367,7 @@ fn check_domain(domain: &str) -> Result<(), BusError> {
 
 /// Make directory `path` mode 0700 if it does not exist (whoever comes first), then check that it
 /// is a real directory owned by `uid` with no access for group and others.
-pub fn prepare_directory(path: &StdPath, uid: u32) -> Result<(), BusError> {
+pub(crate) fn prepare_directory(path: &StdPath, uid: u32) -> Result<(), BusError> {
     match std::fs::DirBuilder::new().mode(PRIVATE_MODE).create(path) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
@@ -383,7 +383,7 @@ pub fn prepare_directory(path: &StdPath, uid: u32) -> Result<(), BusError> {
 
 /// Check that `path` is a directory (not a link) owned by `uid`, with no access for group and
 /// others: else another user could list, hide or redirect the bus.
-pub fn check_directory(path: &StdPath, uid: u32) -> Result<(), BusError> {
+pub(crate) fn check_directory(path: &StdPath, uid: u32) -> Result<(), BusError> {
     let meta = path.symlink_metadata().map_err(|e| {
         BusError::PermissionDenied(format!("bus directory {}: {e}", path.display()))
     })?;

@@ -31,7 +31,7 @@ pub fn number(v: f64) -> String {
 }
 
 /// Longest text an error message echoes of what it was given, characters.
-pub const MAX_ECHOED_CHARS: usize = 80;
+pub(crate) const MAX_ECHOED_CHARS: usize = 80;
 
 /// Given text as an error message echoes it: quoted, cut after [`MAX_ECHOED_CHARS`] characters
 /// with its full length said (a 10 MB name is not echoed whole).

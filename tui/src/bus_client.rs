@@ -111,7 +111,7 @@ fn requirements() -> Result<AttributeVerifier, Failure> {
 
 /// The failure of `lsc` for a bus that cannot be used: exit 3 when it cannot be reached
 /// (permission, damage, timeout), 2 for a bad `LSC_BUS_DOMAIN`, else 1.
-pub fn bus_failure(e: BusError) -> Failure {
+pub(crate) fn bus_failure(e: BusError) -> Failure {
     match e {
         BusError::BadDomain(m) => Failure::rejected(m),
         e if e.is_unreachable() => Failure::no_daemon(e.to_string()),
@@ -136,12 +136,12 @@ impl Client {
     }
 
     /// Remove what daemons that died without cleaning up left in shared memory.
-    pub fn clean_up_dead(&self) {
+    pub(crate) fn clean_up_dead(&self) {
         let _ = self.node.try_cleanup_dead_nodes();
     }
 
     /// Names of the daemons whose status service exists, sorted.
-    pub fn daemon_names(&self) -> Result<Vec<String>, Failure> {
+    pub(crate) fn daemon_names(&self) -> Result<Vec<String>, Failure> {
         self.clean_up_dead();
         let mut names = Vec::new();
         ipc::Service::list(self.bus.config(), |details| {
@@ -401,17 +401,17 @@ fn latest_status(sub: &Subscriber<ipc::Service, StatusFrame, ()>) -> Option<Stat
 impl Connection {
     /// True while the daemon's status publisher exists (false once it exited or, after dead
     /// nodes are cleaned up, died).
-    pub fn has_publisher(&self) -> bool {
+    pub(crate) fn has_publisher(&self) -> bool {
         self.status_service.dynamic_config().number_of_publishers() > 0
     }
 
     /// True when the control service was found.
-    pub fn has_control(&self) -> bool {
+    pub(crate) fn has_control(&self) -> bool {
         self.control.is_some()
     }
 
     /// The newest status received since the last call.
-    pub fn latest_status(&self) -> Option<StatusFrame> {
+    pub(crate) fn latest_status(&self) -> Option<StatusFrame> {
         latest_status(&self.status)
     }
 

@@ -72,9 +72,9 @@ pub enum Mode {
 }
 
 /// Seconds a seek key jumps in a replay.
-pub const SEEK_STEP_S: f64 = 10.0;
+pub(crate) const SEEK_STEP_S: f64 = 10.0;
 /// Rows PgUp/PgDn scroll the log overlay.
-pub const LOG_PAGE_ROWS: isize = 10;
+pub(crate) const LOG_PAGE_ROWS: isize = 10;
 
 /// The action of `key` in `mode`, if any.
 pub fn action_for(key: KeyEvent, mode: Mode) -> Option<Action> {

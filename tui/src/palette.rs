@@ -4,7 +4,7 @@
 use ratatui::style::Color;
 
 /// Glyphs of the monochrome ramp, lightest first.
-pub const RAMP: [char; 10] = [' ', '.', ':', '-', '=', '+', '*', '#', '%', '@'];
+pub(crate) const RAMP: [char; 10] = [' ', '.', ':', '-', '=', '+', '*', '#', '%', '@'];
 
 /// Viridis at five stops (sRGB).
 const VIRIDIS: [(f64, f64, f64); 5] = [
@@ -40,7 +40,7 @@ impl Palette {
     }
 
     /// [`Palette::detect`] on given values (testable).
-    pub fn from_env(
+    pub(crate) fn from_env(
         force_mono: bool,
         no_color: bool,
         term: Option<&str>,
@@ -56,7 +56,7 @@ impl Palette {
     }
 
     /// True without colour.
-    pub fn is_mono(self) -> bool {
+    pub(crate) fn is_mono(self) -> bool {
         self == Self::Mono
     }
 

@@ -17,7 +17,7 @@ pub struct Parameter {
 }
 
 /// What the limits may depend on, from the last `status` (unknown without one).
-pub fn run_now(status: Option<&StatusFrame>) -> RunNow {
+pub(crate) fn run_now(status: Option<&StatusFrame>) -> RunNow {
     status.map_or(RunNow::UNKNOWN, |s| RunNow {
         sim_time_s: s.header.sim_time_s,
         dt_s: s.dt_s,
@@ -43,7 +43,7 @@ impl Parameter {
     }
 
     /// Name as `lsc ctl N set` spells it (`publish-rate fields`).
-    pub fn full_name(&self) -> String {
+    pub(crate) fn full_name(&self) -> String {
         self.setting.name()
     }
 
@@ -73,7 +73,7 @@ const fn p(label: &'static str, setting: Setting) -> Parameter {
 }
 
 /// Every settable parameter, in editor order.
-pub const PARAMETERS: [Parameter; 9] = [
+pub(crate) const PARAMETERS: [Parameter; 9] = [
     p("wall velocity V", Setting::WallVelocity),
     p("end time", Setting::EndTime),
     p("averaging from", Setting::AveragingFrom),
@@ -92,7 +92,7 @@ pub const PARAMETERS: [Parameter; 9] = [
 ];
 
 /// The wall-velocity parameter (what `+`/`-` and `lsc ctl N set wall-velocity` change).
-pub const WALL_VELOCITY: Parameter = PARAMETERS[0];
+pub(crate) const WALL_VELOCITY: Parameter = PARAMETERS[0];
 
 /// Parse a step count for `step K` (the daemon's rule, `lsc_shared::limits`).
 pub fn parse_step_count(text: &str) -> Result<u64, String> {

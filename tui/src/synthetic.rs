@@ -17,15 +17,15 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Width of the synthetic cell along y, m.
-pub const WIDTH_M: f64 = 0.05;
+pub(crate) const WIDTH_M: f64 = 0.05;
 /// Fill height, m.
-pub const HEIGHT_M: f64 = 0.03;
+pub(crate) const HEIGHT_M: f64 = 0.03;
 /// Shear velocity, m/s.
 pub const WALL_VELOCITY_M_S: f64 = 0.05;
 /// Simulated end time, s.
-pub const END_TIME_S: f64 = 10.0;
+pub(crate) const END_TIME_S: f64 = 10.0;
 /// Simulated time at which the walls start (the filling has settled), s.
-pub const WALLS_START_S: f64 = 1.0;
+pub(crate) const WALLS_START_S: f64 = 1.0;
 /// Wall clock at which the synthetic daemon started, s since the epoch (2025-12-06 05:46:40 UTC).
 pub const STARTED_UNIX_S: f64 = 1_765_000_000.0;
 /// Where the synthetic daemon records and checkpoints (long, as under a home directory).
@@ -37,7 +37,7 @@ pub const CHECKPOINT_PATH: &str =
 pub const LOG_PATH: &str = "/home/researcher/.local/state/lsc/demo-20251206-054640.log";
 
 /// Band width at simulated time `t`, m (wide at first, narrowing to 8 mm).
-pub fn band_width_m(t: f64) -> f64 {
+pub(crate) fn band_width_m(t: f64) -> f64 {
     let s = ((t - WALLS_START_S) / (END_TIME_S - WALLS_START_S)).clamp(0.0, 1.0);
     0.02 - 0.012 * s
 }

@@ -30,11 +30,11 @@ pub const HEATMAP_FIELDS: [&str; 12] = [
 ];
 
 /// Step of `+`/`-` on the wall velocity, m/s.
-pub const WALL_VELOCITY_STEP_M_S: f64 = 0.005;
+pub(crate) const WALL_VELOCITY_STEP_M_S: f64 = 0.005;
 /// Steps taken by `s` while paused.
-pub const STEP_KEY_COUNT: u64 = 100;
+pub(crate) const STEP_KEY_COUNT: u64 = 100;
 /// Lines of the event log kept.
-pub const LOG_LINES: usize = 200;
+pub(crate) const LOG_LINES: usize = 200;
 /// Seconds (ticks) a reply stays in the key line.
 pub const FLASH_TICKS: u32 = 8;
 
@@ -66,7 +66,7 @@ impl Profile {
     }
 
     /// True for profiles taken at a chosen height.
-    pub fn at_height(self) -> bool {
+    pub(crate) fn at_height(self) -> bool {
         matches!(self, Self::PackingFraction | Self::VelocityX)
     }
 }
@@ -216,7 +216,7 @@ impl App {
     }
 
     /// Show `text` in the key line for a few seconds.
-    pub fn flash(&mut self, text: impl Into<String>, bad: bool) {
+    pub(crate) fn flash(&mut self, text: impl Into<String>, bad: bool) {
         self.flash = Some((text.into(), bad, 0));
     }
 
@@ -226,7 +226,7 @@ impl App {
     }
 
     /// True when replaying.
-    pub fn is_replay(&self) -> bool {
+    pub(crate) fn is_replay(&self) -> bool {
         matches!(self.kind, SourceKind::Replay { .. })
     }
 

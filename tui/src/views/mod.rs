@@ -26,17 +26,17 @@ use ratatui::text::Line;
 use ratatui::widgets::{Block, Borders, Paragraph};
 
 /// Shown where fields would be before the first fields frame.
-pub const NO_FIELDS: &str =
+pub(crate) const NO_FIELDS: &str =
     "no field averages yet: they come once the averaging window opens (when the walls move)";
 
 /// The key line of live use.
-pub const LIVE_KEYS: &str =
+pub(crate) const LIVE_KEYS: &str =
     " space pause · +/- wall · e edit · c checkpoint · f field · ? help · q detach";
 /// The key line of a replay.
-pub const REPLAY_KEYS: &str =
+pub(crate) const REPLAY_KEYS: &str =
     " space play · ←/→ 10 s · n/p event · +/- speed · f field · ? help · q quit";
 /// The key line once the daemon has stopped.
-pub const STOPPED_KEYS: &str =
+pub(crate) const STOPPED_KEYS: &str =
     " the daemon stopped · L the whole log · f field · v profile · ? help · q quit";
 
 /// Draw the screen.
