@@ -38,7 +38,10 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Some(CliCommand::List { json }) => commands::list::list(json),
         Some(CliCommand::Ctl(args)) => commands::ctl::ctl(&args),
         Some(CliCommand::Attach { name, .. }) => commands::attach::attach(&name, &view, None),
-        Some(CliCommand::Demo { name, .. }) => commands::demo::demo(&name, &view),
+        Some(CliCommand::Demo { name, .. }) => {
+            let launched = commands::demo::start(&name)?;
+            commands::attach::attach(&name, &view, launched)
+        }
         Some(CliCommand::Replay { file, speed, .. }) => {
             commands::replay::replay(&file, speed, &view)
         }

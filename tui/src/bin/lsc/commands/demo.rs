@@ -1,23 +1,22 @@
-//! `lsc demo`: start the demo daemon in the background unless it runs, then attach to it. `lscd` is looked for beside this executable first, then on `PATH`; it runs in
+//! `lsc demo`: start the demo daemon in the background unless it runs (`main` then attaches to
+//! it with `attach`). `lscd` is looked for beside this executable first, then on `PATH`; it runs in
 //! its own process group (a Ctrl-C in this terminal does not reach it) with its output in a log
 //! file, recording to an MCAP file and checkpointing to a file next to the log, all three named
 //! with the start's time stamp (the next demo does not overwrite this one's checkpoint).
 
 use lsc_tui::bus_client::Client;
 use lsc_tui::failure::Failure;
-use lsc_tui::view_options::ViewOptions;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// `lsc demo [--name NAME]`: make sure the demo daemon `name` runs, then attach to it.
-pub fn demo(name: &str, view: &ViewOptions) -> Result<(), Failure> {
+/// `lsc demo [--name NAME]`: make sure the demo daemon `name` runs (then `main` attaches to it);
+/// returns `Some` when this call started it.
+pub fn start(name: &str) -> Result<Option<Launched>, Failure> {
     let client = Client::new()?;
-    let launched = ensure_demo(&client, name)?;
-    drop(client);
-    super::attach::attach(name, view, launched)
+    ensure_demo(&client, name)
 }
 
 /// Default name of the demo daemon.
