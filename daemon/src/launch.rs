@@ -80,7 +80,7 @@ pub struct RunArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
     pub until: Option<f64>,
     /// Worker threads of the force computation (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=crate::service::checkpoint::MAX_THREADS as i64))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=lsc_shared::limits::MAX_THREADS as i64))]
     pub threads: Option<u32>,
     /// Write positions, velocities and run statistics here when the run ends (JSON).
     #[arg(long)]
@@ -416,14 +416,14 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let checkpoint_every = checkpoint_every
         .or(resume.as_ref().map(|c| c.checkpoint_every))
         .unwrap_or(0.0);
-    crate::service::runner::check_checkpoint_every(checkpoint_every, dt).map_err(|allowed| {
+    lsc_shared::limits::check_checkpoint_every(checkpoint_every, dt).map_err(|allowed| {
         bad_input(format!(
             "--checkpoint-every = {checkpoint_every}: {allowed}"
         ))
     })?;
     let mut rates = resume.as_ref().map(|c| c.rates).unwrap_or_default();
     if let Some(t) = args.record_fields_every {
-        crate::service::runner::check_stream_rate(1.0 / t, false).map_err(|_| {
+        lsc_shared::limits::check_stream_rate(1.0 / t, false).map_err(|_| {
             bad_input(format!(
                 "--record-fields-every = {t:?}: allowed {} to {} s",
                 1.0 / lsc_shared::protocol::MAX_RATE_HZ,

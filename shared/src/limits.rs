@@ -19,6 +19,8 @@ pub const MAX_END_TIME_S: f64 = 1.0e6;
 pub const MIN_STATUS_RATE_HZ: f64 = 0.2;
 /// Shortest periodic checkpoint interval, in time steps.
 pub const MIN_CHECKPOINT_STEPS: f64 = 1000.0;
+/// Most worker threads a run may use (`lscd run --threads`, a checkpoint's `threads`).
+pub const MAX_THREADS: usize = 1024;
 
 /// What a range may depend on: the run's simulated time and time step now (NaN: unknown, the
 /// part of the range that needs it is left to the daemon).
@@ -187,6 +189,42 @@ impl Setting {
                 self.allowed(now)
             )),
         }
+    }
+}
+
+/// Check a publish or record rate of `hz` by the rule of [`Setting::contains`]: the status rate
+/// (`status`) within [`MIN_STATUS_RATE_HZ`] to the maximum (never off), every other rate 0 (off)
+/// or within the lowest to the highest. The error is `allowed …`: the caller (a checkpoint's
+/// field, a command-line flag) names the field and the value.
+pub fn check_stream_rate(hz: f64, status: bool) -> Result<(), String> {
+    let setting = if status {
+        Setting::PublishRate(Stream::Status)
+    } else {
+        Setting::RecordFieldsRate
+    };
+    allowed_or(setting, hz, RunNow::UNKNOWN)
+}
+
+/// Check a periodic checkpoint interval of `seconds` (simulated) for time step `dt` (s): 0
+/// (off) or [`MIN_CHECKPOINT_STEPS`] steps to [`MAX_END_TIME_S`]. The error is `allowed …`: the
+/// caller names the field and the value.
+pub fn check_checkpoint_every(seconds: f64, dt: f64) -> Result<(), String> {
+    allowed_or(
+        Setting::CheckpointEvery,
+        seconds,
+        RunNow {
+            sim_time_s: f64::NAN,
+            dt_s: dt,
+        },
+    )
+}
+
+/// `Ok` when `v` lies in the range of `setting`, else `allowed …` in its words.
+fn allowed_or(setting: Setting, v: f64, now: RunNow) -> Result<(), String> {
+    if setting.contains(v, now) {
+        Ok(())
+    } else {
+        Err(format!("allowed {}", setting.allowed(now)))
     }
 }
 

@@ -36,44 +36,6 @@ use std::time::{Duration, Instant};
 
 /// Most grains in one particles frame (thinned beyond).
 pub const MAX_PUBLISHED_PARTICLES: usize = 20_000;
-pub use lsc_shared::limits::{
-    MAX_END_TIME_S as MAX_END_TIME, MIN_CHECKPOINT_STEPS, MIN_STATUS_RATE_HZ,
-};
-use lsc_shared::limits::{RunNow, Setting};
-
-/// The rule of a publish or record rate (`lsc_shared::limits`): the status rate within
-/// [`MIN_STATUS_RATE_HZ`] to the maximum (never off), every other rate 0 (off) or within the
-/// lowest to the highest. The checkpoint loader applies it; the error says what is allowed.
-pub fn check_stream_rate(hz: f64, status: bool) -> Result<(), String> {
-    let setting = if status {
-        Setting::PublishRate(lsc_shared::protocol::Stream::Status)
-    } else {
-        Setting::RecordFieldsRate
-    };
-    allowed_or(setting, hz, RunNow::UNKNOWN)
-}
-
-/// Check a periodic checkpoint interval of `seconds` (simulated) for time step `dt`
-/// (`lsc_shared::limits`); the error says what is allowed (the caller names the field and value).
-pub fn check_checkpoint_every(seconds: f64, dt: f64) -> Result<(), String> {
-    allowed_or(
-        Setting::CheckpointEvery,
-        seconds,
-        RunNow {
-            sim_time_s: f64::NAN,
-            dt_s: dt,
-        },
-    )
-}
-
-fn allowed_or(setting: Setting, v: f64, now: RunNow) -> Result<(), String> {
-    if setting.contains(v, now) {
-        Ok(())
-    } else {
-        Err(format!("allowed {}", setting.allowed(now)))
-    }
-}
-
 /// What reaches the simulation thread.
 pub enum Inbox {
     /// A control request and where its reply goes.

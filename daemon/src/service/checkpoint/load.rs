@@ -1,197 +1,16 @@
-//! Checkpoints: everything `lscd run --resume` needs to continue a run bit for bit — the scene,
-//! the engine snapshot, the shear schedule, the run's settings and where its recording stands.
-//!
-//! Written atomically (temporary file + rename, owner-only permissions by default), so a crash
-//! or a full disk never leaves half a checkpoint. Self-checking: a SHA-256 over the content
-//! (`checksum`) and a digest of every key of the scene (`scene_digest`) tell an edited or
-//! damaged file from an intact one ([`Checkpoint::read`]), and every field is checked against
-//! the range the run itself allows ([`Checkpoint::validate`]) before anything is resumed.
+//! Reading a checkpoint: that it is one (kind, format), what differs from the content as written
+//! (checksum, scene digest), and every field against the range the run itself allows.
 
-use super::state_files::write_atomically;
+use super::digest::scene_edits;
+use super::{
+    CHECKPOINT_FORMAT, CHECKPOINT_KIND, Checkpoint, MAX_EVENTS, MAX_QUATERNION_NORM_ERROR,
+    MAX_SEGMENT, ReadCheckpoint, UNCHECKED_CHECKPOINT_FORMAT,
+};
 use lsc_engine::physics::EngineSnapshot;
-use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-/// The `kind` of a checkpoint file.
-pub const CHECKPOINT_KIND: &str = "lsc checkpoint";
-/// Layout version of the checkpoint file: 2 adds `checksum`, `scene_digest` and `halted_by`.
-pub const CHECKPOINT_FORMAT: u32 = 2;
-/// The layout before checksums: still read, but only with `--accept-edited` (nothing tells
-/// whether it was edited).
-pub const UNCHECKED_CHECKPOINT_FORMAT: u32 = 1;
-/// Prefix of the `checksum` member.
-pub const CHECKSUM_PREFIX: &str = "sha256:";
-/// Most events a run may have published (far beyond any run; the counter must not overflow).
-pub const MAX_EVENTS: u64 = 1 << 53;
-/// Highest recording segment number (a resume adds one).
-pub const MAX_SEGMENT: u32 = 1_000_000;
-/// Most worker threads a run may use (as `lscd run --threads`).
-pub const MAX_THREADS: usize = 1024;
-/// Largest deviation of a body orientation quaternion's norm from 1 (integration keeps it
-/// within about 1e-12).
-pub const MAX_QUATERNION_NORM_ERROR: f64 = 1e-6;
-
-/// The shear cell's schedule at the checkpoint.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ScheduleState {
-    /// Shear velocity V, m/s.
-    pub shear_velocity: f64,
-    /// Simulated time the walls started, s (`null`: still settling).
-    pub started_at: Option<f64>,
-}
-
-/// Publish and record rates, Hz (wall clock).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Rates {
-    /// Status publications per second.
-    pub status_hz: f64,
-    /// Field publications per second.
-    pub fields_hz: f64,
-    /// Particle publications per second.
-    pub particles_hz: f64,
-    /// Recorded particle snapshots per second.
-    pub record_particles_hz: f64,
-    /// Recorded field frames per second (status and events are recorded as published).
-    pub record_fields_hz: f64,
-}
-
-impl Default for Rates {
-    /// 10 Hz status, 1 Hz fields and particles live; fields and a particle snapshot recorded
-    /// every 5 s (a 10-minute demo records in about 4 MB, a 19-hour paper run in a few GB).
-    fn default() -> Self {
-        Self {
-            status_hz: 10.0,
-            fields_hz: 1.0,
-            particles_hz: 1.0,
-            record_particles_hz: 0.2,
-            record_fields_hz: 0.2,
-        }
-    }
-}
-
-/// A checkpoint file.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Checkpoint {
-    /// Always [`CHECKPOINT_KIND`].
-    pub kind: String,
-    /// [`CHECKPOINT_FORMAT`].
-    pub format: u32,
-    /// `lscd` version that wrote it.
-    pub version: String,
-    /// Daemon name.
-    pub daemon: String,
-    /// The scene, as TOML.
-    pub scene_toml: String,
-    /// Whether the scene's time step was forced past the stability limit.
-    pub force_dt: bool,
-    /// Simulated end time, s.
-    pub until: f64,
-    /// Step at which the run ends (kept, not recomputed, so a resumed run ends where the
-    /// uninterrupted one would).
-    pub end_step: u64,
-    /// Whether the run was paused.
-    pub paused: bool,
-    /// The shear schedule (`null` without a cell).
-    pub schedule: Option<ScheduleState>,
-    /// Start of the averaging window, s (`null`: when the walls start).
-    pub average_from: Option<f64>,
-    /// Sampling interval of the averages, steps.
-    pub sample_every: Option<u64>,
-    /// Batch length of the standard errors, s (`null`: 1 s).
-    #[serde(default)]
-    pub batch_duration: Option<f64>,
-    /// The running averages so far (`null`: none), so they continue across the resume.
-    pub averages: Option<lsc_engine::analysis::AveragingState>,
-    /// Simulated seconds between periodic checkpoints (0: none).
-    pub checkpoint_every: f64,
-    /// Publish and record rates.
-    pub rates: Rates,
-    /// Events published so far (numbering continues after a resume).
-    pub events: u64,
-    /// The recording being written, if any.
-    pub recording: Option<PathBuf>,
-    /// Its segment number (1 for the first file of a run).
-    pub segment: u32,
-    /// Worker threads of the run (the bitwise continuation holds for the same count).
-    pub threads: usize,
-    /// How the time step in force was chosen (`null` in checkpoints of older versions); a
-    /// resumed `dt = "auto"` run takes the step of the shear phase from here after checking it.
-    #[serde(default)]
-    pub timestep: Option<lsc_engine::physics::TimeStepReport>,
-    /// `--average-from auto`: the window restarts while it is not in steady state.
-    #[serde(default)]
-    pub average_auto: bool,
-    /// Targets of `--until-error` (empty: none; absent in checkpoints of older versions).
-    #[serde(default)]
-    pub until_error: crate::args::ErrorGoals,
-    /// The engine state.
-    pub snapshot: EngineSnapshot,
-    /// Set when the checkpoint was written while the stability guard had halted the run: the
-    /// trip. Such a state goes to a side file ([`tripped_path`]), never over the last good one.
-    #[serde(default)]
-    pub halted_by: Option<String>,
-    /// Digest of every key of `scene_toml` ([`scene_digest`]), so that an edited scene is
-    /// detected and what changed is named.
-    #[serde(default)]
-    pub scene_digest: BTreeMap<String, String>,
-    /// `sha256:HEX` of the file's content without this member ([`Checkpoint::content_checksum`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub checksum: Option<String>,
-}
-
-/// A checkpoint read from a file, with what its checks found.
-#[derive(Debug, Clone)]
-pub struct ReadCheckpoint {
-    /// The checkpoint (every field valid: [`Checkpoint::validate`]).
-    pub checkpoint: Checkpoint,
-    /// What differs from the content as written: a checksum that does not match, each scene key
-    /// changed, added or removed. Empty for an intact file.
-    pub edits: Vec<String>,
-}
+use lsc_shared::limits::{MAX_END_TIME_S, MAX_THREADS, check_checkpoint_every, check_stream_rate};
+use std::path::Path;
 
 impl Checkpoint {
-    /// Write atomically to `path` with permission bits `mode`, sealed with its checksum.
-    pub fn write(&self, path: &Path, mode: u32) -> Result<(), String> {
-        let text = self.sealed_text(path)?;
-        write_atomically(path, mode, |file| {
-            use std::io::Write;
-            file.write_all(text.as_bytes())?;
-            file.write_all(b"\n")
-        })
-    }
-
-    /// The JSON text of the checkpoint with its `checksum` member first: the SHA-256 of the text
-    /// without it, which is the text itself after `{` (serialising one value is deterministic).
-    pub fn sealed_text(&self, path: &Path) -> Result<String, String> {
-        let text = self.unsealed_text(path)?;
-        let checksum = sha256_hex(text.as_bytes());
-        Ok(format!(
-            "{{\"checksum\":\"{CHECKSUM_PREFIX}{checksum}\",{}",
-            &text[1..]
-        ))
-    }
-
-    /// The checksum of the content: `sha256:HEX` of the JSON of every member but `checksum`.
-    pub fn content_checksum(&self) -> Result<String, String> {
-        let text = self.unsealed_text(Path::new("checkpoint"))?;
-        Ok(format!("{CHECKSUM_PREFIX}{}", sha256_hex(text.as_bytes())))
-    }
-
-    fn unsealed_text(&self, path: &Path) -> Result<String, String> {
-        let encode = |c: &Checkpoint| {
-            serde_json::to_string(c).map_err(|e| format!("cannot encode {}: {e}", path.display()))
-        };
-        if self.checksum.is_none() {
-            return encode(self);
-        }
-        // Only the member of a read checkpoint is left out (rare: tests, re-sealing).
-        let mut bare = self.clone();
-        bare.checksum = None;
-        encode(&bare)
-    }
-
     /// Read a checkpoint, check that it is one (kind, format), what differs from the content
     /// as written (checksum, scene digest) and every field ([`Checkpoint::validate`]). Errors
     /// start with the file's path and name the field, its value and what is allowed. An edited file is returned with
@@ -245,7 +64,6 @@ impl Checkpoint {
     /// field, its value and what is allowed. What needs the scene (array lengths, the time step
     /// of its materials, the averages' layout) is checked when it is restored.
     pub fn validate(&self) -> Result<(), String> {
-        use crate::service::runner::{MAX_END_TIME, check_checkpoint_every, check_stream_rate};
         use lsc_shared::format::clipped;
         use lsc_shared::protocol::MAX_WALL_VELOCITY;
         let fail = |field: &str, value: String, allowed: String| {
@@ -272,18 +90,18 @@ impl Checkpoint {
                 ),
             );
         }
-        if !(self.until.is_finite() && self.until > 0.0 && self.until <= MAX_END_TIME) {
+        if !(self.until.is_finite() && self.until > 0.0 && self.until <= MAX_END_TIME_S) {
             return fail(
                 "until",
                 format!("{:?} s", self.until),
-                format!("an end time above 0 and at most {MAX_END_TIME:e} s"),
+                format!("an end time above 0 and at most {MAX_END_TIME_S:e} s"),
             );
         }
-        if !(s.start_time.is_finite() && s.start_time.abs() <= MAX_END_TIME) {
+        if !(s.start_time.is_finite() && s.start_time.abs() <= MAX_END_TIME_S) {
             return fail(
                 "snapshot.start_time",
                 format!("{:?} s", s.start_time),
-                format!("a finite time within ±{MAX_END_TIME:e} s"),
+                format!("a finite time within ±{MAX_END_TIME_S:e} s"),
             );
         }
         let expected_end = lsc_engine::physics::end_step(self.until, s.start_time, s.dt);
@@ -337,12 +155,12 @@ impl Checkpoint {
             }
         }
         if let Some(t) = self.average_from
-            && !(t.is_finite() && (0.0..=MAX_END_TIME).contains(&t))
+            && !(t.is_finite() && (0.0..=MAX_END_TIME_S).contains(&t))
         {
             return fail(
                 "average_from",
                 format!("{t:?} s"),
-                format!("null or a time from 0 to {MAX_END_TIME:e} s"),
+                format!("null or a time from 0 to {MAX_END_TIME_S:e} s"),
             );
         }
         if self.sample_every == Some(0) {
@@ -471,130 +289,12 @@ fn check_snapshot_values(s: &EngineSnapshot) -> Result<(), String> {
     Ok(())
 }
 
-/// Hex SHA-256 of `bytes`.
-fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
-
-/// Hex digits kept of each scene key's SHA-256 (64 bits: an accidental match is out of reach).
-const SCENE_DIGEST_HEX: usize = 16;
-
-/// A digest of every key of a scene's TOML: dotted key (`material.friction`, `body[2].position`)
-/// → the first [`SCENE_DIGEST_HEX`] hex digits of the SHA-256 of its value. Text that is not
-/// TOML gives one key, `(scene_toml)`, of the whole text.
-pub fn scene_digest(scene_toml: &str) -> BTreeMap<String, String> {
-    scene_leaves(scene_toml)
-        .into_iter()
-        .map(|(key, text)| {
-            (
-                key,
-                sha256_hex(text.as_bytes())[..SCENE_DIGEST_HEX].to_string(),
-            )
-        })
-        .collect()
-}
-
-/// Every leaf of a scene's TOML by dotted key, as JSON text (what [`scene_digest`] hashes).
-fn scene_leaves(scene_toml: &str) -> BTreeMap<String, String> {
-    let mut out = BTreeMap::new();
-    match scene_toml.parse::<toml::Table>() {
-        Ok(table) => flatten_toml("", &toml::Value::Table(table), &mut out),
-        Err(_) => {
-            out.insert("(scene_toml)".to_string(), scene_toml.to_string());
-        }
-    }
-    out
-}
-
-fn flatten_toml(key: &str, value: &toml::Value, out: &mut BTreeMap<String, String>) {
-    let join = |k: &str| {
-        if key.is_empty() {
-            k.to_string()
-        } else {
-            format!("{key}.{k}")
-        }
-    };
-    match value {
-        toml::Value::Table(t) => {
-            for (k, v) in t {
-                flatten_toml(&join(k), v, out);
-            }
-        }
-        toml::Value::Array(items) if items.iter().any(toml::Value::is_table) => {
-            for (k, v) in items.iter().enumerate() {
-                flatten_toml(&format!("{key}[{k}]"), v, out);
-            }
-        }
-        leaf => {
-            let text = serde_json::to_string(leaf).unwrap_or_else(|_| leaf.to_string());
-            out.insert(key.to_string(), text);
-        }
-    }
-}
-
-/// What differs between the scene digest written (`written`) and the scene now in the file
-/// (`scene_toml`): one line per key changed or added (with its value now) or removed.
-fn scene_edits(written: &BTreeMap<String, String>, scene_toml: &str) -> Vec<String> {
-    let leaves = scene_leaves(scene_toml);
-    let now = scene_digest(scene_toml);
-    let mut edits = Vec::new();
-    for (key, digest) in &now {
-        let value = lsc_shared::format::clipped(&leaves[key]);
-        match written.get(key) {
-            Some(d) if d == digest => {}
-            Some(_) => edits.push(format!("scene_toml: {key} changed (now {value})")),
-            None => edits.push(format!("scene_toml: {key} added (= {value})")),
-        }
-    }
-    for key in written.keys().filter(|k| !now.contains_key(*k)) {
-        edits.push(format!("scene_toml: {key} removed"));
-    }
-    edits
-}
-
-/// Where a checkpoint taken while the guard has halted the run goes, beside the last good one:
-/// `NAME.checkpoint.json` → `NAME.tripped.checkpoint.json` (any other name gets `.tripped`
-/// before its extension).
-pub fn tripped_path(checkpoint: &Path) -> PathBuf {
-    let name = checkpoint
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "checkpoint.json".to_string());
-    let tripped = if let Some(stem) = name.strip_suffix(".checkpoint.json") {
-        format!("{stem}.tripped.checkpoint.json")
-    } else if let Some((stem, ext)) = name.rsplit_once('.') {
-        format!("{stem}.tripped.{ext}")
-    } else {
-        format!("{name}.tripped")
-    };
-    checkpoint.with_file_name(tripped)
-}
-
-/// The recording file of segment `segment` of a run first recorded to `first`: the first
-/// segment is `first` itself, segment k > 1 is `<stem>.<k>.mcap` beside it.
-pub fn segment_path(first: &Path, segment: u32) -> PathBuf {
-    if segment <= 1 {
-        return first.to_path_buf();
-    }
-    let stem = first
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "recording".to_string());
-    // A resumed segment's own path is `<stem>.<k>.mcap`: strip an earlier segment number.
-    let base = match stem.rsplit_once('.') {
-        Some((b, n)) if n.parse::<u32>().is_ok() => b.to_string(),
-        _ => stem,
-    };
-    first.with_file_name(format!("{base}.{segment}.mcap"))
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::{Rates, ScheduleState, scene_digest};
     use super::*;
     use std::os::unix::fs::PermissionsExt;
+    use std::path::PathBuf;
 
     /// A checkpoint of the demo cell after 3 steps, as the runner writes it.
     fn demo_checkpoint() -> Checkpoint {
@@ -789,25 +489,5 @@ mod tests {
             let e = c.validate().expect_err(message);
             assert!(e.starts_with(message), "{message}\n  got: {e}");
         }
-    }
-
-    #[test]
-    fn a_tripped_state_goes_beside_the_last_good_checkpoint() {
-        let p = |s: &str| tripped_path(Path::new(s));
-        assert_eq!(
-            p("/r/demo.checkpoint.json"),
-            Path::new("/r/demo.tripped.checkpoint.json")
-        );
-        assert_eq!(p("ck.json"), Path::new("ck.tripped.json"));
-        assert_eq!(p("ck"), Path::new("ck.tripped"));
-    }
-
-    #[test]
-    fn segments_sit_beside_the_first_file() {
-        let first = Path::new("/tmp/run/demo.mcap");
-        assert_eq!(segment_path(first, 1), first);
-        assert_eq!(segment_path(first, 2), Path::new("/tmp/run/demo.2.mcap"));
-        let second = segment_path(first, 2);
-        assert_eq!(segment_path(&second, 3), Path::new("/tmp/run/demo.3.mcap"));
     }
 }
