@@ -26,6 +26,9 @@ pub const REFUSAL_LOG_WINDOW: Duration = Duration::from_secs(10);
 /// coalescing) and the refusals not yet logged.
 #[derive(Debug, Default)]
 pub(super) struct Floods {
+    /// Changes made by control requests (and guard trips) so far: a checkpoint request is
+    /// coalesced with the last one only while this has not moved.
+    pub(super) revision: u64,
     /// The last checkpoint written on request: when, how long it took, the revision of the
     /// settings then, the step and the reply's text.
     last_checkpoint: Option<(Instant, Duration, u64, u64, String)>,
@@ -85,7 +88,7 @@ impl Loop {
         let (at, took, revision, step, text) = self.floods.last_checkpoint.as_ref()?;
         let wait = MIN_CHECKPOINT_REQUEST_INTERVAL.max(*took * CHECKPOINT_REQUEST_COST_FACTOR);
         let age = at.elapsed();
-        if *revision != self.revision || age >= wait {
+        if *revision != self.floods.revision || age >= wait {
             return None;
         }
         Some(self.reply(
@@ -103,8 +106,8 @@ impl Loop {
     /// What the limits of a setting depend on: the simulated time and time step now.
     fn now(&self) -> RunNow {
         RunNow {
-            sim_time_s: self.r.sim.stats().time,
-            dt_s: self.r.sim.dt(),
+            sim_time_s: self.run.sim.stats().time,
+            dt_s: self.run.sim.dt(),
         }
     }
 
@@ -133,7 +136,7 @@ impl Loop {
     }
 
     fn reply(&self, code: ReplyCode, value: f64, message: impl AsRef<str>) -> ControlReply {
-        let s = self.r.sim.stats();
+        let s = self.run.sim.stats();
         ControlReply {
             header: FrameHeader::new(0, s.steps, s.time),
             code: code.code(),
@@ -186,7 +189,7 @@ impl Loop {
                 ),
             );
         };
-        let s = self.r.sim.stats();
+        let s = self.run.sim.stats();
         let state = self.state();
         let not_in = |me: &Self, what: &str| {
             me.reply(
@@ -199,7 +202,7 @@ impl Loop {
             Command::Pause => match state {
                 RunState::Paused => self.reply(Ok, f64::NAN, "already paused"),
                 RunState::Halted => {
-                    self.paused = true;
+                    self.phase.paused = true;
                     self.reply(
                         Ok,
                         f64::NAN,
@@ -207,8 +210,8 @@ impl Loop {
                     )
                 }
                 RunState::Running | RunState::Filling => {
-                    self.paused = true;
-                    self.stepping = 0;
+                    self.phase.paused = true;
+                    self.phase.stepping = 0;
                     let text = format!("paused at step {}, t = {:.6} s", s.steps, s.time);
                     self.emit(EventKind::Paused, f64::NAN, f64::NAN, text.clone());
                     self.reply(Ok, f64::NAN, text)
@@ -220,21 +223,21 @@ impl Loop {
                     self.reply(Ok, f64::NAN, "already running")
                 }
                 RunState::Paused => {
-                    self.paused = false;
+                    self.phase.paused = false;
                     let text = format!("resumed at step {}, t = {:.6} s", s.steps, s.time);
                     self.emit(EventKind::Resumed, f64::NAN, f64::NAN, text.clone());
                     self.reply(Ok, f64::NAN, text)
                 }
                 RunState::Halted => {
-                    if matches!(self.halted, Some(GuardTrip::NonFinite { .. })) {
+                    if matches!(self.phase.halted, Some(GuardTrip::NonFinite { .. })) {
                         return self.reply(
                             NotAllowed,
                             f64::NAN,
                             "resume is not allowed after non-finite values: the state is lost past the last checkpoint; stop and resume from the checkpoint with a smaller time step",
                         );
                     }
-                    self.halted = None;
-                    self.paused = false;
+                    self.phase.halted = None;
+                    self.phase.paused = false;
                     let text = format!(
                         "resumed after the guard trip at step {}, t = {:.6} s, from the tripped state (the guard keeps watching; lsc ctl rewind goes back to the last good checkpoint instead)",
                         s.steps, s.time
@@ -255,7 +258,7 @@ impl Loop {
                 if let Err(e) = check_step_count(q.count) {
                     return self.reply(InvalidValue, f64::NAN, e);
                 }
-                let room = self.r.end_step.saturating_sub(s.steps);
+                let room = self.run.end_step.saturating_sub(s.steps);
                 if room == 0 {
                     return self.reply(
                         NotAllowed,
@@ -263,13 +266,13 @@ impl Loop {
                         "the run is at its end time: set a later end-time first",
                     );
                 }
-                self.stepping = q.count.min(room);
+                self.phase.stepping = q.count.min(room);
                 self.reply(
                     Ok,
-                    self.stepping as f64,
+                    self.phase.stepping as f64,
                     format!(
                         "stepping {} steps from step {}, then paused",
-                        self.stepping, s.steps
+                        self.phase.stepping, s.steps
                     ),
                 )
             }
@@ -279,7 +282,7 @@ impl Loop {
                 if let Some(refusal) = self.refusal(Setting::AveragingFrom, v) {
                     return refusal;
                 }
-                if self.r.averages.is_none() {
+                if self.averaging.averages.is_none() {
                     return self.reply(
                         NotAllowed,
                         f64::NAN,
@@ -290,8 +293,8 @@ impl Loop {
                 match self.restart_averages(from) {
                     Err(e) => self.reply(Failed, f64::NAN, e),
                     Result::Ok(()) => {
-                        let old = self.r.average_from.unwrap_or(f64::NAN);
-                        self.r.average_from = Some(from);
+                        let old = self.averaging.from.unwrap_or(f64::NAN);
+                        self.averaging.from = Some(from);
                         let text = format!("averaging window restarted from t = {from:.6} s");
                         self.emit(EventKind::AveragingWindow, from, old, text.clone());
                         self.reply(Ok, from, text)
@@ -316,7 +319,7 @@ impl Loop {
                 if let Some(refusal) = self.refusal(setting, v) {
                     return refusal;
                 }
-                let rates = &self.r.rates;
+                let rates = &self.run.rates;
                 let now = match stream {
                     Stream::Status => rates.status_hz,
                     Stream::Fields => rates.fields_hz,
@@ -326,9 +329,9 @@ impl Loop {
                     return self.unchanged(setting, v);
                 }
                 let old = match stream {
-                    Stream::Status => std::mem::replace(&mut self.r.rates.status_hz, v),
-                    Stream::Fields => std::mem::replace(&mut self.r.rates.fields_hz, v),
-                    _ => std::mem::replace(&mut self.r.rates.particles_hz, v),
+                    Stream::Status => std::mem::replace(&mut self.run.rates.status_hz, v),
+                    Stream::Fields => std::mem::replace(&mut self.run.rates.fields_hz, v),
+                    _ => std::mem::replace(&mut self.run.rates.particles_hz, v),
                 };
                 let text = format!("{stream:?} publish rate {} → {} Hz", number(old), number(v));
                 self.emit(EventKind::Rate, v, old, text.clone());
@@ -344,7 +347,7 @@ impl Loop {
                 if let Some(refusal) = self.refusal(setting, v) {
                     return refusal;
                 }
-                if self.r.recorder.is_none() {
+                if !self.out.recording() {
                     return self.reply(
                         NotAllowed,
                         f64::NAN,
@@ -352,9 +355,9 @@ impl Loop {
                     );
                 }
                 let rate = if command == Command::SetRecordFieldsRate {
-                    &mut self.r.rates.record_fields_hz
+                    &mut self.run.rates.record_fields_hz
                 } else {
-                    &mut self.r.rates.record_particles_hz
+                    &mut self.run.rates.record_particles_hz
                 };
                 if *rate == v {
                     return self.unchanged(setting, v);
@@ -369,17 +372,17 @@ impl Loop {
                 if let Some(refusal) = self.refusal(Setting::EndTime, v) {
                     return refusal;
                 }
-                let old = self.r.scene.time.until;
+                let old = self.run.scene.time.until;
                 if old == v {
                     return self.unchanged(Setting::EndTime, v);
                 }
-                self.r.scene.time.until = v;
-                let dt = self.r.sim.dt();
-                self.r.end_step =
+                self.run.scene.time.until = v;
+                let dt = self.run.sim.dt();
+                self.run.end_step =
                     lsc_engine::physics::end_step(v, s.time - s.steps as f64 * dt, dt);
-                if self.finished {
-                    self.finished = false;
-                    self.paused = true;
+                if self.phase.finished {
+                    self.phase.finished = false;
+                    self.phase.paused = true;
                 }
                 let text = format!("end time {} → {} s", number(old), number(v));
                 self.emit(EventKind::EndTime, v, old, text.clone());
@@ -390,11 +393,11 @@ impl Loop {
                 if let Some(refusal) = self.refusal(Setting::CheckpointEvery, v) {
                     return refusal;
                 }
-                if self.r.checkpoint_every == v {
+                if self.checkpoints.every == v {
                     return self.unchanged(Setting::CheckpointEvery, v);
                 }
-                let old = std::mem::replace(&mut self.r.checkpoint_every, v);
-                self.next_checkpoint_time = if v > 0.0 { s.time + v } else { f64::INFINITY };
+                let old = std::mem::replace(&mut self.checkpoints.every, v);
+                self.checkpoints.schedule_from(s.time);
                 let text = format!(
                     "periodic checkpoints every {} → {} s of simulated time",
                     number(old),
@@ -404,7 +407,7 @@ impl Loop {
                 self.reply(Ok, v, text)
             }
             Command::Checkpoint => {
-                if matches!(self.halted, Some(GuardTrip::NonFinite { .. })) {
+                if matches!(self.phase.halted, Some(GuardTrip::NonFinite { .. })) {
                     return self.reply(
                         NotAllowed,
                         f64::NAN,
@@ -420,7 +423,7 @@ impl Loop {
                         self.floods.last_checkpoint = Some((
                             Instant::now(),
                             started.elapsed(),
-                            self.revision,
+                            self.floods.revision,
                             s.steps,
                             text.clone(),
                         ));
@@ -430,12 +433,12 @@ impl Loop {
                 }
             }
             Command::Stop => {
-                self.checkpoint_on_exit = true;
-                self.stopping = Some("stop requested".to_string());
-                let checkpoint = if self.halted.is_some() {
+                self.checkpoints.on_exit = true;
+                self.phase.stopping = Some("stop requested".to_string());
+                let checkpoint = if self.phase.halted.is_some() {
                     format!(
                         "writing the tripped state to {} (the last good checkpoint is kept)",
-                        tripped_path(&self.r.files.checkpoint).display()
+                        tripped_path(&self.run.files.checkpoint).display()
                     )
                 } else {
                     "writing the checkpoint".to_string()
@@ -462,7 +465,7 @@ impl Loop {
                 }
                 match self.rewind() {
                     Result::Ok(text) => {
-                        let s = self.r.sim.stats();
+                        let s = self.run.sim.stats();
                         self.emit(EventKind::Resumed, s.steps as f64, f64::NAN, text.clone());
                         self.reply(Ok, s.steps as f64, text)
                     }
@@ -477,7 +480,7 @@ impl Loop {
         if let Some(refusal) = self.refusal(Setting::WallVelocity, v) {
             return refusal;
         }
-        let Some(schedule) = self.r.schedule.as_mut() else {
+        let Some(schedule) = self.run.schedule.as_mut() else {
             return self.reply(
                 NotAllowed,
                 f64::NAN,
@@ -489,7 +492,7 @@ impl Loop {
             return self.unchanged(Setting::WallVelocity, v);
         }
         let text = if schedule.started_at.is_some() {
-            if let Err(e) = schedule.set_walls(self.r.sim.as_mut(), v) {
+            if let Err(e) = schedule.set_walls(self.run.sim.as_mut(), v) {
                 return self.reply(Failed, f64::NAN, e);
             }
             format!(
