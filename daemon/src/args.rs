@@ -28,6 +28,20 @@ pub fn gib_above_zero(text: &str) -> Result<f64, String> {
     }
 }
 
+/// An interval between recorded field frames, s: finite and > 0, and its rate (1 / interval)
+/// within the record rates of `lsc_shared::limits` (as `lsc ctl set record-fields-rate`).
+pub fn record_interval(text: &str) -> Result<f64, String> {
+    let t = seconds_above_zero(text)?;
+    lsc_shared::limits::check_stream_rate(1.0 / t, false).map_err(|_| {
+        format!(
+            "allowed {} to {} s",
+            1.0 / lsc_shared::protocol::MAX_RATE_HZ,
+            1.0 / lsc_shared::protocol::MIN_RATE_HZ
+        )
+    })?;
+    Ok(t)
+}
+
 /// Shortest and longest flush interval of a recording, s.
 pub const FLUSH_INTERVAL_RANGE: (f64, f64) = (1e-3, 3600.0);
 
@@ -72,6 +86,12 @@ mod tests {
         assert!(seconds_above_zero("0").unwrap_err().contains("> 0"));
         assert_eq!(seconds_above_zero("2.5"), Ok(2.5));
         assert_eq!(count_at_least_one::<u64>("3"), Ok(3));
+        assert_eq!(record_interval("0.5"), Ok(0.5));
+        assert_eq!(
+            record_interval("1e30").unwrap_err(),
+            "allowed 0.01 to 1000 s"
+        );
+        assert!(record_interval("0").unwrap_err().contains("> 0"));
         assert!(count_at_least_one::<usize>("0").is_err());
         assert!(count_at_least_one::<u64>("-2").is_err());
         assert_eq!(file_mode("0644"), Ok(0o644));

@@ -4,7 +4,7 @@
 //! the throughput ratio of the medians is the overhead figure (target: at least 97 %).
 
 use crate::error::CommandError;
-use crate::launch::{RunArgs, load_scene};
+use crate::run::{RunArgs, load_scene};
 use crate::service::state_files::{SETTLED_STATE_KIND, SettledState, write_json_atomically};
 use lsc_engine::scene::{BuildOptions, build};
 use serde::Serialize;
@@ -126,7 +126,7 @@ pub fn daemon_overhead(
     let mut recording_bytes = 0;
     for r in 0..repeats {
         let cpu0 = process_cpu_seconds();
-        let outcome = crate::launch::run(RunArgs {
+        let outcome = crate::run::run(RunArgs {
             headless: true,
             fields_out: Some(dir.join("fields.json")),
             ..base.clone()
@@ -136,7 +136,7 @@ pub fn daemon_overhead(
         let record: PathBuf = dir.join(format!("run{r}.mcap"));
         let _ = std::fs::remove_file(&record);
         let cpu0 = process_cpu_seconds();
-        let outcome = crate::launch::run(RunArgs {
+        let outcome = crate::run::run(RunArgs {
             name: Some(format!("bench-{}", std::process::id())),
             record: Some(record.clone()),
             ..base.clone()

@@ -157,7 +157,7 @@ impl SweepRequest {
             for run in &self.runs {
                 if run.ends_with(".toml") || Path::new(run).is_file() {
                     let path = PathBuf::from(run);
-                    let scene = crate::launch::load_scene(Some(&path), None)?;
+                    let scene = crate::run::load_scene(Some(&path), None)?;
                     let name = if scene.name.is_empty() {
                         path.file_stem()
                             .map(|s| s.to_string_lossy().into_owned())
@@ -324,7 +324,7 @@ impl Sweep {
         let mut scenes = Vec::new();
         for run in &manifest.runs {
             let scene_path = RunFiles::new(dir, &run.name).scene();
-            scenes.push(crate::launch::load_scene(Some(&scene_path), None)?);
+            scenes.push(crate::run::load_scene(Some(&scene_path), None)?);
         }
         Ok(Self {
             dir: dir.to_path_buf(),

@@ -27,7 +27,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene as a daemon (live services, control, optional recording), or --headless.
-    Run(Box<lsc_daemon::launch::RunArgs>),
+    Run(Box<lsc_daemon::run::RunArgs>),
     /// Run the verification suite: analytic cases (default), stability, work-precision,
     /// statistics.
     Verify(commands::verify::VerifyArgs),
