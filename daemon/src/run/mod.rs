@@ -2,10 +2,10 @@
 //! services, control, recording, checkpoints) or headless.
 //!
 //! The arguments are checked once, at the edge, and flow one way: the command line (clap's
-//! value parsers, `crate::args`) → the scene and its engine ([`engine`], with [`resume`] for
-//! `--resume`) → the run's settings checked against `lsc_shared::limits` ([`settings`]) → the
-//! service ([`crate::service::serve`]). This is the command, not the service: the flags and
-//! their messages stay here, and `service` knows nothing of the command line.
+//! value parsers, `crate::args`) → the scene and its engine (`engine`, with `resume` for
+//! `--resume`) → the run's settings checked against `lsc_shared::limits` (`settings`) → the
+//! service ([`crate::service::serve`]). This is the command, not the service: the flags, their
+//! defaults and their messages live here; `service` takes the settings already checked.
 
 mod engine;
 mod resume;

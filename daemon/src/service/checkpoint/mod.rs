@@ -7,8 +7,8 @@
 //! damaged file from an intact one ([`Checkpoint::read`]), and every field is checked against
 //! the range the run itself allows ([`Checkpoint::validate`]) before anything is resumed.
 //!
-//! This file holds the format (what a checkpoint file is and where it goes); [`load`] reads and
-//! checks one, [`write`] seals and writes one, [`digest`] hashes its content and its scene.
+//! This file holds the format (what a checkpoint file is and where it goes); `load` reads and
+//! checks one, `write` seals and writes one, `digest` hashes its content and its scene.
 
 mod digest;
 mod load;

@@ -6,10 +6,10 @@
 //! steps, so a run is the same whatever the clients did apart from those requests, and a resumed
 //! checkpoint continues bit for bit (same thread count).
 //!
-//! The loop is here; each part owns its state in a file of its own: [`publisher`] (status,
-//! fields, particles at their rates; [`status`] builds the frame), [`events`], [`checkpointer`]
-//! (with rewind), [`goals`] (the averaging window, steady state, `--until-error`), [`retime`]
-//! (the shear phase's time step), [`requests`] (control) and [`shutdown`].
+//! The loop is here; each part owns its state in a file of its own: `publisher` (status,
+//! fields, particles at their rates; `status` builds the frame), `events`, `checkpointer`
+//! (with rewind), `goals` (the averaging window, steady state, `--until-error`), `retime`
+//! (the shear phase's time step), `requests` (control) and `shutdown`.
 
 mod checkpointer;
 mod events;

@@ -43,48 +43,8 @@ impl Loop {
             lsc_shared::format::duration(wall),
             stats.neighbour_builds
         );
-        if let (Some(path), Some(a)) = (self.run.files.fields_out.clone(), &self.averaging.averages)
-        {
-            let mut fields = a.averages();
-            fields.run = Some(lsc_engine::analysis::average::RunInfo::of_scene(
-                &self.run.scene,
-            ));
-            let written = fields
-                .to_json()
-                .map_err(|e| format!("cannot encode {}: {e}", path.display()))
-                .and_then(|text| {
-                    write_atomically(&path, self.run.files.file_mode, |file| {
-                        std::io::Write::write_all(file, text.as_bytes())
-                    })
-                });
-            match written {
-                Ok(()) => {
-                    tracing::info!("{}", fields.summary().replace('\n', "\n  "));
-                    tracing::info!("field averages written to {}", path.display());
-                }
-                Err(e) => self.write_failed("field averages", e),
-            }
-        }
-        if let Some(path) = self.run.files.final_state.clone() {
-            let report = RunReport {
-                time: stats.time,
-                steps: stats.steps,
-                dt: self.run.sim.dt(),
-                wall_seconds: wall,
-                stopped_by_guard: self.phase.halted.clone(),
-                complete: self.phase.finished,
-            };
-            let fs = FinalState::new(
-                self.run.sim.as_ref(),
-                &report,
-                self.timing.timestep,
-                self.run.wall_spheres.clone(),
-            );
-            match write_json_atomically(&path, &fs, self.run.files.file_mode) {
-                Ok(()) => tracing::info!("final state written to {}", path.display()),
-                Err(e) => self.write_failed("final state", e),
-            }
-        }
+        self.write_fields_out();
+        self.write_final_state(wall);
         if self.publisher.dropped_particles > 0 {
             tracing::warn!(
                 "{} recorded particle snapshots were left out because the recorder lagged",
@@ -102,6 +62,59 @@ impl Loop {
             steps,
             wall_seconds: wall,
             failed_writes: self.events.failed_writes.into_values().collect(),
+        }
+    }
+
+    /// `--fields-out`: the running averages as JSON, and their summary in the log.
+    fn write_fields_out(&mut self) {
+        let (Some(path), Some(a)) = (self.run.files.fields_out.clone(), &self.averaging.averages)
+        else {
+            return;
+        };
+        let mut fields = a.averages();
+        fields.run = Some(lsc_engine::analysis::average::RunInfo::of_scene(
+            &self.run.scene,
+        ));
+        let written = fields
+            .to_json()
+            .map_err(|e| format!("cannot encode {}: {e}", path.display()))
+            .and_then(|text| {
+                write_atomically(&path, self.run.files.file_mode, |file| {
+                    std::io::Write::write_all(file, text.as_bytes())
+                })
+            });
+        match written {
+            Ok(()) => {
+                tracing::info!("{}", fields.summary().replace('\n', "\n  "));
+                tracing::info!("field averages written to {}", path.display());
+            }
+            Err(e) => self.write_failed("field averages", e),
+        }
+    }
+
+    /// `--final-state`: positions, velocities and the run's statistics after `wall` seconds.
+    fn write_final_state(&mut self, wall: f64) {
+        let Some(path) = self.run.files.final_state.clone() else {
+            return;
+        };
+        let stats = self.run.sim.stats();
+        let report = RunReport {
+            time: stats.time,
+            steps: stats.steps,
+            dt: self.run.sim.dt(),
+            wall_seconds: wall,
+            stopped_by_guard: self.phase.halted.clone(),
+            complete: self.phase.finished,
+        };
+        let fs = FinalState::new(
+            self.run.sim.as_ref(),
+            &report,
+            self.timing.timestep,
+            self.run.wall_spheres.clone(),
+        );
+        match write_json_atomically(&path, &fs, self.run.files.file_mode) {
+            Ok(()) => tracing::info!("final state written to {}", path.display()),
+            Err(e) => self.write_failed("final state", e),
         }
     }
 }
