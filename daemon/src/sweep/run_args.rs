@@ -3,7 +3,7 @@
 //! status 2, naming the argument, the value and what is allowed) rather than failing every run.
 
 use crate::error::CommandError;
-use crate::launch::RunArgs;
+use crate::run::RunArgs;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use std::error::Error as _;
 
