@@ -4,7 +4,7 @@
 
 use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
 use lsc_daemon::error::CommandError;
-use lsc_daemon::launch::load_scene;
+use lsc_daemon::run::load_scene;
 use lsc_daemon::service::state_files::{SETTLED_STATE_KIND, SettledState};
 use std::path::PathBuf;
 
