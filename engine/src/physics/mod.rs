@@ -16,10 +16,13 @@ pub use body::{BodySet, NewBody};
 pub(crate) use boundary::{Periodicity, PlaneWall};
 pub(crate) use contact::{Frictionless, MindlinCoulomb};
 pub(crate) use engine::Engine;
-pub use engine::{EngineSnapshot, GuardTrip, RENUMBER_MIN_SPHERES};
+pub use engine::RENUMBER_MIN_SPHERES;
 pub use material::PairCoefficients;
 pub(crate) use material::PairTable;
 pub(crate) use simulation::EngineSettings;
-pub use simulation::{ContactView, OverlapRecord, Simulation, StepStats, bed_speeds, end_step};
+pub use simulation::{
+    ContactView, EngineSnapshot, GuardTrip, OverlapRecord, Simulation, StepStats, bed_speeds,
+    end_step,
+};
 pub use state::{SphereInit, SphereState};
 pub use timestep::TimeStepReport;

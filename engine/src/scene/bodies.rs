@@ -381,7 +381,12 @@ mod tests {
     /// the centre of a sphere of `probe` diameters could occupy without touching a wall sphere.
     /// None of them: that plane is closed to the sphere, so it cannot pass the floor (a
     /// sufficient condition: a free point need not open a way through).
-    fn free_points_of_the_floor_plane(cell: &CellSpec, max_depth: f64, seed: u64, probe: f64) -> usize {
+    fn free_points_of_the_floor_plane(
+        cell: &CellSpec,
+        max_depth: f64,
+        seed: u64,
+        probe: f64,
+    ) -> usize {
         let d = cell.wall_sphere_diameter;
         let mut state = SphereState::default();
         add_walls_with_floor_depth(cell, 0, max_depth, seed, &mut state);
@@ -434,7 +439,10 @@ mod tests {
             1,
             SMALLEST_SUBSPHERE,
         );
-        assert!(free > 0, "a floor lowered up to 1.2 d should show free points");
+        assert!(
+            free > 0,
+            "a floor lowered up to 1.2 d should show free points"
+        );
     }
 
     #[test]
@@ -454,7 +462,11 @@ mod tests {
         let mean = a.iter().sum::<f64>() / a.len() as f64;
         let spread = (a.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
         // Uniform depths in 0 … d/2: a spread of d/(4√3) = 0.144 d.
-        assert!(spread > 0.12 * d && spread < 0.17 * d, "spread {:.3} d", spread / d);
+        assert!(
+            spread > 0.12 * d && spread < 0.17 * d,
+            "spread {:.3} d",
+            spread / d
+        );
         assert_eq!(a, heights(1), "the same seed builds the same floor");
         assert_ne!(a, heights(2), "another seed builds another floor");
         let mut square = SphereState::default();

@@ -3,8 +3,8 @@
 //! Every preset is an ordinary [`Scene`]; `lscd run --preset P --dump-scene` prints it as TOML.
 
 use lsc_shared::scene::{
-    Arrangement, CellSpec, Domain, FillSpec, Floor, GenerateSpec, Layout, Material, Scene, ShapeSpec,
-    TimeSettings,
+    Arrangement, CellSpec, Domain, FillSpec, Floor, GenerateSpec, Layout, Material, Scene,
+    ShapeSpec, TimeSettings,
 };
 
 use super::paper::{

@@ -12,14 +12,14 @@ mod order;
 mod passes;
 mod snapshot;
 
-pub use guard::GuardTrip;
 pub use order::RENUMBER_MIN_SPHERES;
-pub use snapshot::EngineSnapshot;
 
 use super::body::BodySet;
 use super::contact::TangentialLaw;
 use super::neighbour::{CHUNK, VerletList};
-use super::simulation::{ContactView, EngineSettings, OverlapRecord, Simulation, StepStats};
+use super::simulation::{
+    ContactView, EngineSettings, EngineSnapshot, GuardTrip, OverlapRecord, Simulation, StepStats,
+};
 use super::state::SphereState;
 use crate::math::{Vec3, ZERO, is_finite, norm2, scale, sub};
 use order::MemoryOrder;
