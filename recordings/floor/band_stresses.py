@@ -3,13 +3,14 @@
 files of `lscd run --fields-out` (one per replica), with errors from the scatter between the
 replicas (Student t, K - 1 degrees of freedom; the replicas are fillings with distinct seeds).
 
-usage: band_stresses.py SWEEP_DIR   (runs named <anything>-<floor>-s<seed>, each with fields.json)
+usage: band_stresses.py DIR   (a sweep directory, runs named <anything>-<floor>-s<seed>, each with
+fields.json; or a directory of <run>.fields.json[.gz] files, as recordings/floor/fields/)
 
 Band cells: shear_band = 1 and phi >= 0.3, as `lscd report`. "Above 2 d": band cells whose
 centre is at least 2 d_p above the floor (z = 0). Outside: bulk cells (phi >= 0.3) not in the
 band and at least 2 d from the side walls. N1 = sxx - syy, N2 = syy - szz, N3 = szz - sxx.
 """
-import json, math, os, re, sys
+import gzip, json, math, os, re, sys
 from statistics import mean, stdev
 
 D = 8.55e-3
@@ -31,7 +32,7 @@ def scalar(f, name):
 
 
 def run_values(path):
-    f = json.load(open(path))
+    f = json.load(gzip.open(path) if path.endswith(".gz") else open(path))
     ye, ze = f["grid"]["y_edges"], f["grid"]["z_edges"]
     ny, nz = len(ye) - 1, len(ze) - 1
     yc = [(ye[i] + ye[i + 1]) / 2 for i in range(ny)]
@@ -67,9 +68,12 @@ def run_values(path):
 def main():
     root = sys.argv[1]
     groups = {}
-    for run in sorted(os.listdir(root)):
-        m = re.match(r".*-(square|jittered|random|hexagonal)-s(\d+)$", run)
-        path = os.path.join(root, run, "fields.json")
+    for entry in sorted(os.listdir(root)):
+        run = re.sub(r"\.fields\.json(\.gz)?$", "", entry)
+        m = re.match(r".*-(square|jittered)-s(\d+)$", run)
+        path = os.path.join(root, entry)
+        if os.path.isdir(path):
+            path = os.path.join(path, "fields.json")
         if m and os.path.exists(path):
             groups.setdefault(m.group(1), []).append((run, run_values(path)))
     for floor, runs in groups.items():
