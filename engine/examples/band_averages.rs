@@ -2,7 +2,7 @@
 //! band averages of the exact coarse-graining (± batch-means standard errors of this one run).
 //!
 //! `cargo run --release -p lsc-engine --example band_averages -- [PRESET] [SHEAR_SECONDS]`
-//! (default `study-ar1-overlap`, 1 s of shear after the filling settles; `lscd presets` lists
+//! (default `study-ar1`, 1 s of shear after the filling settles; `lscd presets` lists
 //! the presets). The averages start when the walls do.
 
 use lsc_engine::analysis::all_fields_average;
@@ -11,9 +11,7 @@ use lsc_engine::scene::{BuildOptions, build};
 
 fn main() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
-    let name = args
-        .next()
-        .unwrap_or_else(|| "study-ar1-overlap".to_string());
+    let name = args.next().unwrap_or_else(|| "study-ar1".to_string());
     let shear_seconds: f64 = match args.next() {
         Some(text) => text
             .parse()

@@ -46,7 +46,7 @@ fn presets_are_listed_and_dump_as_valid_scenes() {
         .collect();
     for n in [
         "demo",
-        "paper-ar1-overlap",
+        "paper-ar1",
         "paper-ar1.2-overlap",
         "paper-ar5-overlap",
         "paper-ar5-touching",

@@ -90,6 +90,20 @@ pub struct SweepRequest {
     pub run_args: Vec<String>,
     /// Simulated seconds between checkpoints.
     pub checkpoint_every: f64,
+    /// Independent fillings of every scene: replica k has seed `scene seed + k` and is named
+    /// `NAME-s<seed>` (`None`: the scene once, under its own name and seed).
+    pub replicas: Option<usize>,
+    /// Explicit seeds of the replicas (named `NAME-s<seed>`), instead of `replicas`.
+    pub seeds: Vec<u64>,
+}
+
+/// The suffix that marks a replica of a scene in a run's name: `-s<seed>`. The report groups
+/// runs whose names differ only by it (see `report::input`).
+pub const REPLICA_SUFFIX: &str = "-s";
+
+/// `NAME-s<seed>`: the name of the replica of scene `name` filled with `seed`.
+pub fn replica_name(name: &str, seed: u64) -> String {
+    format!("{name}{REPLICA_SUFFIX}{seed}")
 }
 
 /// A planned sweep: its directory, manifest and scenes.
@@ -182,12 +196,14 @@ impl SweepRequest {
             ));
         }
         let mut out: Vec<(String, String, Scene)> = Vec::new();
-        for (name, source, scene) in wanted {
+        for (name, source, scene) in self.with_replicas(wanted)? {
             validate_daemon_name(&name)
                 .map_err(|e| bad_input(format!("sweep run name = {name}: {e}")))?;
             let same_scene = out.iter().find(|(_, _, s)| same_apart_from_name(s, &scene));
             if let Some((first, _, _)) = same_scene {
-                eprintln!("lscd sweep: {name} is the same scene as {first}: run once");
+                if *first != name {
+                    eprintln!("lscd sweep: {name} is the same scene as {first}: run once");
+                }
                 continue;
             }
             if out.iter().any(|(n, _, _)| *n == name) {
@@ -196,6 +212,70 @@ impl SweepRequest {
                 )));
             }
             out.push((name, source, scene));
+        }
+        Ok(out)
+    }
+}
+
+impl SweepRequest {
+    /// Every planned scene as its replicas (`--replicas K` or `--seeds`), each with its own
+    /// seed and the name `NAME-s<seed>`; the scenes themselves when neither is asked for.
+    fn with_replicas(
+        &self,
+        planned: Vec<(String, String, Scene)>,
+    ) -> Result<Vec<(String, String, Scene)>, CommandError> {
+        let seeds_of = |scene: &Scene| -> Result<Option<Vec<u64>>, CommandError> {
+            match (self.replicas, self.seeds.is_empty()) {
+                (None, true) => Ok(None),
+                (Some(0), _) => Err(bad_input(
+                    "--replicas = 0: allowed 1 or more (independent fillings of each scene)",
+                )),
+                (Some(k), true) => (0..k as u64)
+                    .map(|i| {
+                        scene.seed.checked_add(i).ok_or_else(|| {
+                            bad_input(format!(
+                                "--replicas = {k}: scene seed {} + {i} overflows; allowed a smaller seed or fewer replicas",
+                                scene.seed
+                            ))
+                        })
+                    })
+                    .collect::<Result<Vec<u64>, _>>()
+                    .map(Some),
+                (Some(k), false) if k != self.seeds.len() => Err(bad_input(format!(
+                    "--replicas = {k} with --seeds {:?}: allowed one of them, or as many seeds as replicas",
+                    self.seeds
+                ))),
+                (_, false) => {
+                    let mut distinct = self.seeds.clone();
+                    distinct.sort_unstable();
+                    distinct.dedup();
+                    if distinct.len() != self.seeds.len() {
+                        return Err(bad_input(format!(
+                            "--seeds = {:?}: a seed appears twice; allowed distinct seeds (each replica an independent filling)",
+                            self.seeds
+                        )));
+                    }
+                    Ok(Some(self.seeds.clone()))
+                }
+            }
+        };
+        let mut out = Vec::new();
+        for (name, source, scene) in planned {
+            match seeds_of(&scene)? {
+                None => out.push((name, source, scene)),
+                Some(seeds) => {
+                    for seed in seeds {
+                        let mut replica = scene.clone();
+                        replica.seed = seed;
+                        replica.name = replica_name(&name, seed);
+                        out.push((
+                            replica.name.clone(),
+                            format!("{source}, seed {seed}"),
+                            replica,
+                        ));
+                    }
+                }
+            }
         }
         Ok(out)
     }
@@ -448,6 +528,8 @@ mod tests {
             layouts: layouts.iter().map(|s| s.to_string()).collect(),
             run_args: Vec::new(),
             checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+            replicas: None,
+            seeds: Vec::new(),
         }
     }
 
@@ -460,12 +542,63 @@ mod tests {
         assert_eq!(
             names,
             [
-                "study-ar1-overlap",
+                "study-ar1",
                 "study-ar2-overlap",
                 "study-ar2-touching",
                 "study-ar5-overlap",
                 "study-ar5-touching"
             ]
+        );
+    }
+
+    #[test]
+    fn replicas_are_independent_fillings_named_by_their_seed() {
+        let mut r = request(&["study-ar1", "study-ar3-touching"], &[], &[]);
+        r.replicas = Some(3);
+        let plan = r.plan().unwrap();
+        let seed = presets::preset("study-ar1").unwrap().scene.seed;
+        let names: Vec<String> = plan.iter().map(|(n, _, _)| n.clone()).collect();
+        assert_eq!(names.len(), 6);
+        assert_eq!(names[0], format!("study-ar1-s{seed}"));
+        assert_eq!(names[2], format!("study-ar1-s{}", seed + 2));
+        assert!(names[3].starts_with("study-ar3-touching-s"));
+        let seeds: Vec<u64> = plan[..3].iter().map(|(_, _, s)| s.seed).collect();
+        assert_eq!(seeds, [seed, seed + 1, seed + 2]);
+        // Explicit seeds, in the order given.
+        let mut r = request(&["study-ar1"], &[], &[]);
+        r.seeds = vec![2024, 7, 11];
+        let plan = r.plan().unwrap();
+        let names: Vec<&str> = plan.iter().map(|(n, _, _)| n.as_str()).collect();
+        assert_eq!(names, ["study-ar1-s2024", "study-ar1-s7", "study-ar1-s11"]);
+        assert_eq!(plan[1].2.seed, 7);
+        // Refused: no replica, a repeated seed, a count that contradicts the seeds.
+        let mut r = request(&["study-ar1"], &[], &[]);
+        r.replicas = Some(0);
+        assert!(r.plan().unwrap_err().to_string().contains("--replicas = 0"));
+        let mut r = request(&["study-ar1"], &[], &[]);
+        r.seeds = vec![7, 7];
+        assert!(r.plan().unwrap_err().to_string().contains("appears twice"));
+        let mut r = request(&["study-ar1"], &[], &[]);
+        r.seeds = vec![1, 2];
+        r.replicas = Some(3);
+        assert!(r.plan().unwrap_err().to_string().contains("--replicas = 3"));
+    }
+
+    #[test]
+    fn the_sphere_presets_keep_their_old_names_as_aliases() {
+        for old in [
+            "study-ar1-overlap",
+            "study-ar1-touching",
+            "paper-ar1-overlap",
+        ] {
+            let p = presets::preset(old).unwrap();
+            assert!(p.name.ends_with("-ar1"), "{old} -> {}", p.name);
+        }
+        assert!(presets::preset("study-ar2-touching").is_ok());
+        assert!(
+            presets::presets()
+                .iter()
+                .all(|p| !p.name.ends_with("-ar1-overlap") && !p.name.ends_with("-ar1-touching"))
         );
     }
 
@@ -489,7 +622,7 @@ mod tests {
     fn a_sweep_directory_refuses_another_sweep_and_keeps_its_scenes() {
         let dir = std::env::temp_dir().join(format!("lsc-sweep-test-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let first = request(&["study-ar1-overlap", "study-ar2-touching"], &[], &[]);
+        let first = request(&["study-ar1", "study-ar2-touching"], &[], &[]);
         let sweep = Sweep::prepare(&dir, &first).unwrap();
         assert_eq!(sweep.manifest.runs.len(), 2);
         assert_eq!(sweep.files(1).progress(), RunProgress::Fresh);

@@ -178,6 +178,7 @@ mod tests {
             layouts: vec!["overlap".into(), "touching".into()],
             run_args: vec![],
             checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+            ..SweepRequest::default()
         };
         let sweep = Sweep::prepare(&dir, &request).unwrap();
         let options = SlurmOptions {

@@ -22,20 +22,37 @@ pub struct Preset {
     pub scene: Scene,
 }
 
-/// The paper's shapes as presets: (name suffix, shape), the overlapping series then the touching
-/// one; AR 1 is a sphere in both series.
+/// The paper's shapes as presets: (name suffix, shape): the sphere once (`ar1`: it belongs to
+/// both series, so it has no layout in its name), then the overlapping series, then the touching
+/// one.
 fn paper_shapes() -> Vec<(String, ShapeSpec)> {
     [Layout::Overlapping, Layout::Touching]
         .into_iter()
         .flat_map(|layout| {
             paper_series(layout).into_iter().map(move |shape| {
-                (
-                    format!("ar{}-{}", shape.aspect_ratio, layout_suffix(layout)),
-                    shape,
-                )
+                let suffix = if shape.subspheres == 1 {
+                    format!("ar{}", shape.aspect_ratio)
+                } else {
+                    format!("ar{}-{}", shape.aspect_ratio, layout_suffix(layout))
+                };
+                (suffix, shape)
             })
         })
-        .collect()
+        .fold(Vec::new(), |mut out, (suffix, shape)| {
+            if !out.iter().any(|(s, _)| *s == suffix) {
+                out.push((suffix, shape));
+            }
+            out
+        })
+}
+
+/// The sphere presets' names before they lost their layout (`paper-ar1-overlap`,
+/// `study-ar1-touching`, …): still accepted, as the sphere preset of the family.
+fn sphere_alias(name: &str) -> Option<String> {
+    ["-ar1-overlap", "-ar1-touching"]
+        .into_iter()
+        .find_map(|old| name.strip_suffix(old))
+        .map(|family| format!("{family}-ar1"))
 }
 
 /// `AR 5 overlapping (n = 9)`, `AR 1 sphere (n = 1)`: a shape in a preset's description.
@@ -245,9 +262,12 @@ material: Material::default(),
 }
 
 /// The preset called `name`, or the list of known names.
+/// The sphere presets also answer to their old names with a layout (`paper-ar1-overlap` is
+/// `paper-ar1`).
 pub fn preset(name: &str) -> Result<Preset, Vec<String>> {
     let all = presets();
-    match all.iter().position(|p| p.name == name) {
+    let canonical = sphere_alias(name).unwrap_or_else(|| name.to_string());
+    match all.iter().position(|p| p.name == canonical) {
         Some(k) => Ok(all[k].clone()),
         None => Err(all.into_iter().map(|p| p.name).collect()),
     }

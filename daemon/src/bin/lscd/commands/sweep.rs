@@ -22,6 +22,14 @@ pub struct SweepArgs {
     /// Subsphere layouts to expand the families over: `overlap`, `touching` (comma separated).
     #[arg(long, value_delimiter = ',')]
     layout: Vec<String>,
+    /// Independent fillings of every run: replica k has the scene's seed + k and is named
+    /// `NAME-s<seed>` (the report takes its errors from the scatter between replicas).
+    #[arg(long, value_parser = count_at_least_one::<usize>)]
+    replicas: Option<usize>,
+    /// Seeds of the replicas (comma separated, distinct), named `NAME-s<seed>`: instead of
+    /// --replicas, or as many as it says.
+    #[arg(long, value_delimiter = ',')]
+    seeds: Vec<u64>,
     /// The sweep directory (results of every run; created if missing).
     #[arg(long)]
     out: PathBuf,
@@ -85,6 +93,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), CommandError> {
         layouts: args.layout,
         run_args: args.run_args,
         checkpoint_every: args.checkpoint_every,
+        replicas: args.replicas,
+        seeds: args.seeds,
     };
     if args.status {
         print!("{}", Sweep::open(&args.out)?.status_table());
