@@ -73,7 +73,7 @@ pub fn build_report(inputs: &[PathBuf], out: &Path) -> Result<ReportOutcome, Com
             Err(skip) => skipped.push(skip),
         }
     }
-    let warnings: Vec<String> = skipped
+    let mut warnings: Vec<String> = skipped
         .iter()
         .map(|s| format!("{}: skipped: {}", s.source.display(), s.reason))
         .collect();
@@ -84,6 +84,8 @@ pub fn build_report(inputs: &[PathBuf], out: &Path) -> Result<ReportOutcome, Com
             warnings.join("; ")
         )));
     }
+    let (mut runs, replica_warnings) = input::replicas::group_replicas(runs);
+    warnings.extend(replica_warnings);
     runs.sort_by(|a, b| {
         (a.grain.layout.map(|l| l.as_str()), a.grain.aspect_ratio)
             .partial_cmp(&(b.grain.layout.map(|l| l.as_str()), b.grain.aspect_ratio))
@@ -115,13 +117,25 @@ fn write_file(path: &Path, text: &str) -> Result<(), CommandError> {
         .map_err(|e| CommandError::failed(format!("{}: cannot write it: {e}", path.display())))
 }
 
-/// Text of a cell of a Markdown table (pipes escaped, empty as a dash).
+/// Text of a cell of a Markdown table: pipes escaped, `<`, `>` and `&` as HTML entities (a
+/// name is never markup), control characters (newlines, escape sequences) as `\u{..}` so
+/// they neither break the table nor reach a terminal that prints the file; empty as a dash.
 fn cell(text: &str) -> String {
     if text.is_empty() {
-        "—".to_string()
-    } else {
-        text.replace('|', "\\|")
+        return "—".to_string();
     }
+    let mut out = String::with_capacity(text.len());
+    for ch in text.chars() {
+        match ch {
+            '|' => out.push_str("\\|"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// The claims table alone (what `lscd report` prints).
@@ -155,7 +169,9 @@ pub fn markdown(findings: &Findings) -> String {
     let _ = writeln!(s, "# LSC report: the paper's claims against these runs\n");
     let _ = writeln!(
         s,
-        "Verdicts use 95 % Student-t intervals with ν = B − 1 for B complete batches (Welch–Satterthwaite ν for combinations of runs). \
+        "Verdicts use 95 % Student-t intervals. A result that merges K ≥ 2 replicas (independent fillings, runs named NAME-s<seed>) takes every error from the scatter between its replicas, ν = K − 1; \
+         a single run has its batch-means error, ν = B − 1 for B complete batches, which understates the scatter between trajectories (see the replica table), and a fit over its cells has none. \
+         Combinations of results use Welch–Satterthwaite ν. A result without any error, or whose window drifts, is not fit to judge: its rows are inconclusive and say why. \
          A sign claim **agrees** when the whole interval has the claimed sign, **disagrees** when the whole interval has the opposite sign, \
          else it is **inconclusive**; **not measured** means the inputs lack what the claim needs. \
          Band quantities are the band averages of the runs (cells with shear_band = 1 and φ ≥ {}).\n",
@@ -164,9 +180,12 @@ pub fn markdown(findings: &Findings) -> String {
     let _ = writeln!(s, "## Runs\n");
     let _ = writeln!(
         s,
-        "| run | scene | AR | layout | subspheres | V (m/s) | batches B | batch (s) | steady state | band I range | band cells | source |"
+        "| run | replicas | scene | AR | layout | subspheres | floor | V (m/s) | batches B | batch (s) | steady state | band I range | band cells | source |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in &findings.runs {
         let steady = match r.largest_drift {
             Some(d) => format!("{} (largest drift {:.2} SE)", r.steady_state, d),
@@ -175,14 +194,21 @@ pub fn markdown(findings: &Findings) -> String {
         let range = r.band_inertial_number.map_or("—".to_string(), |[a, b]| {
             format!("{} – {}", sig(a), sig(b))
         });
+        let replicas = if r.replicas.is_empty() {
+            "1".to_string()
+        } else {
+            format!("{} ({})", r.replicas.len(), r.replicas.join(", "))
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(&r.name),
+            cell(&replicas),
             cell(&r.scene),
             r.aspect_ratio,
             r.layout,
             r.subspheres,
+            r.floor.as_deref().unwrap_or("—"),
             r.shear_velocity.map_or("—".to_string(), sig),
             r.complete_batches,
             match (r.batch_duration, r.origin) {
@@ -200,11 +226,41 @@ pub fn markdown(findings: &Findings) -> String {
     if !findings.skipped.is_empty() {
         let _ = writeln!(s, "\nSkipped:\n");
         for k in &findings.skipped {
-            let _ = writeln!(s, "* {}: {}", k.source.display(), k.reason);
+            let _ = writeln!(
+                s,
+                "* {}: {}",
+                cell(&k.source.display().to_string()),
+                cell(&k.reason)
+            );
         }
     }
     let _ = writeln!(s, "\n## Claims\n");
     s.push_str(&claims_table(findings));
+    if !findings.replica_checks.is_empty() {
+        let _ = writeln!(s, "\n## Replicas against batch means\n");
+        let _ = writeln!(
+            s,
+            "For each result with replicas: the standard error of the replica mean from the scatter between the replicas (between, what the verdicts use) \
+             and the one the runs' own batch-means errors give, √(Σ SEᵢ²)/K (within). A ratio above 1 is how far batch means of one run understate the error.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| result | quantity | K | between | within | between / within |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for c in &findings.replica_checks {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                cell(&c.run),
+                c.quantity,
+                c.replicas,
+                sig(c.between),
+                sig(c.within),
+                sig(c.ratio)
+            );
+        }
+    }
     let _ = writeln!(s, "\n## Batch independence\n");
     let _ = writeln!(
         s,
@@ -339,6 +395,7 @@ mod tests {
         let file = input::InputFile {
             path: dir.join("ar3t/fields.json"),
             explicit: true,
+            shown: PathBuf::from("ar3t/fields.json"),
         };
         let run = input::read_run(&file)
             .unwrap_or_else(|e| panic!("{e}"))
@@ -455,6 +512,7 @@ mod tests {
         let file = input::InputFile {
             path,
             explicit: true,
+            shown: PathBuf::from("demo.mcap"),
         };
         let run = input::read_run(&file)
             .unwrap_or_else(|e| panic!("{e}"))
@@ -490,14 +548,15 @@ mod tests {
         let outcome = build_report(std::slice::from_ref(&dir), &dir.join("out"))
             .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(outcome.findings.runs.len(), 1);
-        // θx in the band has a value but no error: inconclusive, not a panic or an agreement.
+        // θx is read off the profile, which this file lacks: not measured, not a panic or an
+        // agreement.
         let theta = outcome
             .findings
             .findings
             .iter()
             .find(|f| f.claim == "theta_band_value")
             .unwrap_or_else(|| panic!("theta finding"));
-        assert_eq!(theta.verdict, verdicts::Verdict::Inconclusive);
+        assert_eq!(theta.verdict, verdicts::Verdict::NotMeasured);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

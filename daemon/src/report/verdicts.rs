@@ -54,63 +54,78 @@ pub fn sign_verdict(estimate: &Estimate, claimed: Sign) -> Verdict {
     }
 }
 
-/// Largest half-width of the 95 % interval, as a fraction of the reference magnitude, for a
-/// "≈ 0" claim to count as resolved.
-pub const NEAR_ZERO_RESOLUTION: f64 = 0.25;
+/// Largest |N|/P for a normal stress difference to count as "nearly zero" (the paper's
+/// spheres): 5 % of the pressure of the same cells.
+pub const NEAR_ZERO_PRESSURE_FRACTION: f64 = 0.05;
 
-/// Largest |value| + half-width, as a fraction of the reference magnitude, for a value whose
-/// interval excludes 0 still to count as "nearly zero".
-pub const NEAR_ZERO_SMALL: f64 = 0.1;
-
-/// A "≈ 0" claim against `reference` (the magnitude of the same quantity where the paper finds
-/// it large): agrees when the 95 % interval contains 0 and its half-width is at most
-/// [`NEAR_ZERO_RESOLUTION`] × |reference|, or when it excludes 0 but lies within
-/// ±[`NEAR_ZERO_SMALL`] × |reference|; inconclusive when it contains 0 but is wider; disagrees
-/// when it excludes 0 and reaches beyond that. The second item says which case applied.
-pub fn near_zero_verdict(estimate: &Estimate, reference: f64) -> (Verdict, String) {
-    if !estimate.is_usable() || !reference.is_finite() || reference == 0.0 {
-        return (
-            Verdict::Inconclusive,
-            "no error or no reference magnitude".to_string(),
-        );
+/// A "≈ 0" claim as an equivalence test with margin `margin` (same unit as the estimate):
+/// agrees when the whole 95 % interval lies within ±margin, disagrees when the whole interval
+/// lies beyond it (|value| > margin for sure), else — an interval that straddles a margin, or
+/// an unknown error — inconclusive. The second item says which case applied.
+pub fn within_margin_verdict(estimate: &Estimate, margin: f64) -> (Verdict, String) {
+    if !estimate.is_usable() || !margin.is_finite() || margin <= 0.0 {
+        return (Verdict::Inconclusive, "no error or no margin".to_string());
     }
-    let scale = reference.abs();
-    let h = estimate.half_width_95();
-    let contains_zero = estimate.value.abs() <= h;
-    let relative = (estimate.value.abs() + h) / scale;
-    if contains_zero && h <= NEAR_ZERO_RESOLUTION * scale {
+    let [low, high] = estimate.interval_95();
+    if low >= -margin && high <= margin {
         (
             Verdict::Agrees,
             format!(
-                "interval contains 0, half-width {:.0} % of the reference",
-                100.0 * h / scale
+                "95 % interval inside ±{}",
+                crate::report::findings::sig(margin)
             ),
         )
-    } else if contains_zero {
+    } else if low > margin || high < -margin {
         (
-            Verdict::Inconclusive,
+            Verdict::Disagrees,
             format!(
-                "interval contains 0 but its half-width is {:.0} % of the reference (> {:.0} %)",
-                100.0 * h / scale,
-                100.0 * NEAR_ZERO_RESOLUTION
-            ),
-        )
-    } else if relative <= NEAR_ZERO_SMALL {
-        (
-            Verdict::Agrees,
-            format!(
-                "nonzero at this error, but |value| + half-width is only {:.0} % of the reference",
-                100.0 * relative
+                "95 % interval beyond ±{}",
+                crate::report::findings::sig(margin)
             ),
         )
     } else {
         (
-            Verdict::Disagrees,
+            Verdict::Inconclusive,
             format!(
-                "interval excludes 0 and reaches {:.0} % of the reference",
-                100.0 * relative
+                "95 % interval straddles ±{}",
+                crate::report::findings::sig(margin)
             ),
         )
+    }
+}
+
+/// A monotone trend against AR, judged by contrasts rather than a line: the endpoint contrast
+/// (largest AR − smallest) must have the claimed sign and no step between neighbouring ARs
+/// may have the opposite one. Agrees when the endpoint contrast's 95 % interval has the sign
+/// and no step's interval has the opposite sign; disagrees when the endpoint contrast or any
+/// step has the opposite sign at 95 %; else inconclusive.
+pub fn monotone_verdict(endpoint: &Estimate, steps: &[Estimate], claimed: Sign) -> Verdict {
+    let end = sign_verdict(endpoint, claimed);
+    let against = steps
+        .iter()
+        .any(|s| sign_verdict(s, claimed) == Verdict::Disagrees);
+    if end == Verdict::Disagrees || against {
+        Verdict::Disagrees
+    } else if end == Verdict::Agrees {
+        Verdict::Agrees
+    } else {
+        Verdict::Inconclusive
+    }
+}
+
+/// Saturation of a rising quantity: the last step (per unit AR) smaller than the first, while
+/// still not falling. Agrees when first − last > 0 at 95 % and the last step is not < 0 at
+/// 95 %; disagrees when the last step is < 0 at 95 % (a maximum, not saturation) or
+/// first − last < 0 at 95 % (the rise steepens); else inconclusive.
+pub fn saturation_verdict(first_minus_last: &Estimate, last_step: &Estimate) -> Verdict {
+    let slowing = sign_verdict(first_minus_last, Sign::Positive);
+    let falling = sign_verdict(last_step, Sign::Negative) == Verdict::Agrees;
+    if falling || slowing == Verdict::Disagrees {
+        Verdict::Disagrees
+    } else if slowing == Verdict::Agrees {
+        Verdict::Agrees
+    } else {
+        Verdict::Inconclusive
     }
 }
 
@@ -170,13 +185,27 @@ mod tests {
             sign_verdict(&e(1.0, f64::NAN), Sign::Positive),
             Verdict::Inconclusive
         );
-        assert_eq!(near_zero_verdict(&e(0.01, 0.01), 1.0).0, Verdict::Agrees);
+        // ≈ 0 within ±0.05: inside, beyond, straddling.
         assert_eq!(
-            near_zero_verdict(&e(0.01, 0.2), 1.0).0,
+            within_margin_verdict(&e(0.01, 0.005), 0.05).0,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            within_margin_verdict(&e(0.2, 0.01), 0.05).0,
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            within_margin_verdict(&e(-0.2, 0.01), 0.05).0,
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            within_margin_verdict(&e(0.04, 0.01), 0.05).0,
             Verdict::Inconclusive
         );
-        assert_eq!(near_zero_verdict(&e(0.5, 0.01), 1.0).0, Verdict::Disagrees);
-        assert_eq!(near_zero_verdict(&e(0.05, 0.001), 1.0).0, Verdict::Agrees);
+        assert_eq!(
+            within_margin_verdict(&e(0.0, f64::NAN), 0.05).0,
+            Verdict::Inconclusive
+        );
         let paper = 0.15 * std::f64::consts::PI;
         assert_eq!(value_verdict(&e(paper, 0.001), paper, 0.1), Verdict::Agrees);
         assert_eq!(
@@ -192,5 +221,54 @@ mod tests {
             Verdict::Inconclusive
         );
         assert_eq!(all_of(&[Verdict::Agrees, Verdict::Agrees]), Verdict::Agrees);
+    }
+
+    #[test]
+    fn monotone_trends_are_judged_by_contrasts() {
+        let e = |v: f64, se: f64| Estimate::new(v, se, 4.0);
+        // Falling at both steps: agrees; one step rising clearly: disagrees though the ends fall.
+        let falling = [e(-0.05, 0.005), e(-0.04, 0.005)];
+        assert_eq!(
+            monotone_verdict(&e(-0.09, 0.007), &falling, Sign::Negative),
+            Verdict::Agrees
+        );
+        let kinked = [e(-0.2, 0.005), e(0.1, 0.005)];
+        assert_eq!(
+            monotone_verdict(&e(-0.1, 0.007), &kinked, Sign::Negative),
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            monotone_verdict(&e(0.1, 0.007), &[], Sign::Negative),
+            Verdict::Disagrees
+        );
+        // Ends within the error: inconclusive.
+        assert_eq!(
+            monotone_verdict(&e(-0.01, 0.05), &[e(-0.01, 0.05)], Sign::Negative),
+            Verdict::Inconclusive
+        );
+    }
+
+    #[test]
+    fn saturation_is_a_smaller_last_step_not_a_maximum() {
+        let e = |v: f64, se: f64| Estimate::new(v, se, 4.0);
+        // First step 0.1 per AR, last 0.01: saturating.
+        assert_eq!(
+            saturation_verdict(&e(0.09, 0.01), &e(0.01, 0.005)),
+            Verdict::Agrees
+        );
+        // The last step falls: a maximum, however much smaller than the first.
+        assert_eq!(
+            saturation_verdict(&e(0.15, 0.01), &e(-0.05, 0.005)),
+            Verdict::Disagrees
+        );
+        // The rise steepens.
+        assert_eq!(
+            saturation_verdict(&e(-0.09, 0.01), &e(0.2, 0.005)),
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            saturation_verdict(&e(0.01, 0.05), &e(0.01, 0.05)),
+            Verdict::Inconclusive
+        );
     }
 }

@@ -97,13 +97,23 @@ pub struct SweepRequest {
     pub seeds: Vec<u64>,
 }
 
-/// The suffix that marks a replica of a scene in a run's name: `-s<seed>`. The report groups
-/// runs whose names differ only by it (see `report::input`).
+/// The suffix that marks a replica of a scene in a run's name: `-s<seed>`. The report merges
+/// runs whose names differ only by it (`report::input::replicas`).
 pub const REPLICA_SUFFIX: &str = "-s";
 
 /// `NAME-s<seed>`: the name of the replica of scene `name` filled with `seed`.
 pub fn replica_name(name: &str, seed: u64) -> String {
     format!("{name}{REPLICA_SUFFIX}{seed}")
+}
+
+/// `(scene name, seed)` of a replica's name `NAME-s<seed>` ([`replica_name`]); `None` for any
+/// other name.
+pub fn replica_of(name: &str) -> Option<(&str, u64)> {
+    let (base, seed) = name.rsplit_once(REPLICA_SUFFIX)?;
+    if base.is_empty() || seed.is_empty() || !seed.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    Some((base, seed.parse().ok()?))
 }
 
 /// A planned sweep: its directory, manifest and scenes.
@@ -582,6 +592,20 @@ mod tests {
         r.seeds = vec![1, 2];
         r.replicas = Some(3);
         assert!(r.plan().unwrap_err().to_string().contains("--replicas = 3"));
+    }
+
+    #[test]
+    fn replica_names_carry_the_seed() {
+        assert_eq!(replica_name("study-ar1", 2024), "study-ar1-s2024");
+        assert_eq!(replica_of("study-ar1-s2024"), Some(("study-ar1", 2024)));
+        assert_eq!(
+            replica_of("paper-ar5-touching-s7"),
+            Some(("paper-ar5-touching", 7))
+        );
+        assert_eq!(replica_of("study-ar1"), None);
+        assert_eq!(replica_of("study-ar1-s"), None);
+        assert_eq!(replica_of("-s7"), None);
+        assert_eq!(replica_of("run-sx7"), None);
     }
 
     #[test]

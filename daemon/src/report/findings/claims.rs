@@ -4,8 +4,8 @@
 use super::estimates::{describe, scalar_estimate, sig};
 use super::{Finding, LAYOUTS};
 use crate::report::input::RunResult;
-use crate::report::verdicts::{Sign, Verdict, sign_verdict};
-use crate::stats::{Estimate, weighted_line_fit};
+use crate::report::verdicts::{Sign, Verdict, monotone_verdict, sign_verdict};
+use crate::stats::{Estimate, difference};
 use lsc_shared::scene::Layout;
 
 /// The runs of the `layout` series (spheres included), by aspect ratio.
@@ -31,7 +31,8 @@ pub(super) struct Claim {
     pub(super) statement: &'static str,
 }
 
-/// What one test of a claim found on one subject: the [`Finding`] but its claim.
+/// What one test of a claim found on one subject: the [`Finding`] but its claim, and the runs
+/// its verdict rests on (a run unfit to judge turns an agree or disagree into inconclusive).
 pub(super) struct Measurement {
     pub(super) subject: String,
     pub(super) method: String,
@@ -39,6 +40,35 @@ pub(super) struct Measurement {
     pub(super) estimate: Option<Estimate>,
     pub(super) verdict: Verdict,
     pub(super) note: String,
+    pub(super) judged_on: Vec<String>,
+}
+
+/// Why `run` cannot feed an agree or disagree verdict (None when it can): no error at all
+/// (one run with fewer than two complete batches), or a window that is not steady.
+pub fn unfit_reason(run: &RunResult) -> Option<String> {
+    if run.replicas.len() < 2 && run.complete_batches < 2 {
+        return Some(format!(
+            "{}: {} complete batches and no replicas, so no error to judge by",
+            run.name, run.complete_batches
+        ));
+    }
+    if run.steady_state.starts_with("drifting") {
+        return Some(format!("{}: not steady ({})", run.name, run.steady_state));
+    }
+    None
+}
+
+/// A trend claim against AR ([`Claims::trend`]): the claim, the unit and claimed sign of the
+/// change, the estimate per result, what it is (for the method) and what follows
+/// `<layout> series` in the subject.
+#[derive(Clone, Copy)]
+pub(super) struct Trend<'f> {
+    pub(super) claim: Claim,
+    pub(super) unit: &'f str,
+    pub(super) sign: Sign,
+    pub(super) estimate_of: &'f dyn Fn(&RunResult) -> Option<Estimate>,
+    pub(super) what: &'f str,
+    pub(super) subject_suffix: &'f str,
 }
 
 /// Builder of the findings list.
@@ -54,9 +84,25 @@ impl<'a> Claims<'a> {
             method,
             measured,
             estimate,
-            verdict,
-            note,
+            mut verdict,
+            mut note,
+            judged_on,
         } = measurement;
+        let unfit: Vec<String> = judged_on
+            .iter()
+            .filter_map(|name| self.runs.iter().find(|r| r.name == *name))
+            .filter_map(unfit_reason)
+            .collect();
+        if !unfit.is_empty() && matches!(verdict, Verdict::Agrees | Verdict::Disagrees) {
+            note = join_notes(&[
+                format!(
+                    "not fit to judge ({}): would be {verdict}",
+                    unfit.join("; ")
+                ),
+                note,
+            ]);
+            verdict = Verdict::Inconclusive;
+        }
         self.out.push(Finding {
             claim: claim.id,
             statement: claim.statement,
@@ -85,6 +131,7 @@ impl<'a> Claims<'a> {
                 estimate: None,
                 verdict: Verdict::NotMeasured,
                 note,
+                judged_on: Vec::new(),
             },
         );
     }
@@ -128,6 +175,7 @@ impl<'a> Claims<'a> {
                     estimate: Some(e),
                     verdict: sign_verdict(&e, sign),
                     note,
+                    judged_on: vec![run.name.clone()],
                 },
             );
         }
@@ -140,82 +188,81 @@ impl<'a> Claims<'a> {
         }
     }
 
-    /// A trend claim: the sign of the weighted least-squares slope of scalar estimates against
-    /// AR, per layout series.
-    pub(super) fn trend(
-        &mut self,
-        claim: Claim,
-        unit: &str,
-        sign: Sign,
-        estimate_of: &dyn Fn(&RunResult) -> Option<Estimate>,
-        what: &str,
-    ) {
+    /// A monotone trend claim against AR in each layout series, by contrasts: the endpoint
+    /// contrast (largest AR − smallest) and the steps between neighbouring ARs (independent
+    /// results, Welch ν); see [`monotone_verdict`].
+    pub(super) fn trend(&mut self, trend: Trend) {
         for layout in LAYOUTS {
-            let points: Vec<(f64, Estimate)> = series(self.runs, layout)
+            self.trend_in(layout, &trend);
+        }
+    }
+
+    /// [`Self::trend`] in the `layout` series alone.
+    pub(super) fn trend_in(&mut self, layout: Layout, trend: &Trend) {
+        let Trend {
+            claim,
+            unit,
+            sign,
+            estimate_of,
+            what,
+            subject_suffix,
+        } = *trend;
+        {
+            let members: Vec<(&RunResult, Estimate)> = series(self.runs, layout)
                 .into_iter()
-                .filter_map(|r| Some((r.grain.aspect_ratio, estimate_of(r)?)))
+                .filter_map(|r| Some((r, estimate_of(r)?)))
                 .filter(|(_, e)| e.value.is_finite())
                 .collect();
-            let members: Vec<&RunResult> = series(self.runs, layout)
-                .into_iter()
-                .filter(|r| estimate_of(r).is_some_and(|e| e.value.is_finite()))
-                .collect();
-            let distinct = distinct_count(points.iter().map(|p| p.0));
-            let subject = format!("{} series", layout.as_str());
-            if distinct < 2 {
+            let subject = format!("{} series{subject_suffix}", layout.as_str());
+            if distinct_count(members.iter().map(|m| m.0.grain.aspect_ratio)) < 2 {
                 let note = format!(
                     "needs ≥ 2 aspect ratios with {what} in the {} series ({})",
                     layout.as_str(),
                     available(self.runs)
                 );
                 self.not_measured_in(claim, subject, note);
-                continue;
+                return;
             }
-            let ars: Vec<String> = points.iter().map(|p| p.0.to_string()).collect();
+            let (first, last) = (&members[0], &members[members.len() - 1]);
+            let endpoint = difference(last.1, first.1);
+            let steps: Vec<Estimate> = members
+                .windows(2)
+                .map(|w| difference(w[1].1, w[0].1))
+                .collect();
+            let ars: Vec<String> = members
+                .iter()
+                .map(|m| m.0.grain.aspect_ratio.to_string())
+                .collect();
+            let direction = match sign {
+                Sign::Negative => "falls",
+                Sign::Positive => "rises",
+            };
             let method = format!(
-                "weighted least-squares slope of {what} against AR ({}), t interval with Welch ν",
-                ars.join(", ")
+                "{what} at AR {}: {direction} if the endpoint contrast (AR {} − AR {}) has that sign at 95 % and no step between neighbouring ARs the opposite one (Welch ν)",
+                ars.join(", "),
+                last.0.grain.aspect_ratio,
+                first.0.grain.aspect_ratio
             );
-            match weighted_line_fit(&points) {
-                Some(fit) => {
-                    let scaled = if fit.reduced_chi_squared > 1.0 {
-                        format!(
-                            "SE scaled by √χ²_red = {:.2} (scatter beyond the errors)",
-                            fit.reduced_chi_squared.sqrt()
-                        )
-                    } else {
-                        String::new()
-                    };
-                    let note = join_notes(&[scaled, comparability_note(&members)]);
-                    let slope_unit = if unit == "1" {
-                        "per unit AR".to_string()
-                    } else {
-                        format!("{unit} per unit AR")
-                    };
-                    self.push(
-                        claim,
-                        Measurement {
-                            subject,
-                            method: method.to_string(),
-                            measured: format!("slope {}", describe(&fit.slope, &slope_unit)),
-                            estimate: Some(fit.slope),
-                            verdict: sign_verdict(&fit.slope, sign),
-                            note,
-                        },
-                    );
-                }
-                None => self.push(
-                    claim,
-                    Measurement {
-                        subject,
-                        method: method.to_string(),
-                        measured: "—".to_string(),
-                        estimate: None,
-                        verdict: Verdict::Inconclusive,
-                        note: "no usable standard errors for a weighted fit".to_string(),
-                    },
-                ),
-            }
+            let step_text: Vec<String> = steps.iter().map(|s| sig(s.value)).collect();
+            let unit_text = if unit == "1" { "" } else { unit };
+            let judged_on = members.iter().map(|m| m.0.name.clone()).collect();
+            let members_only: Vec<&RunResult> = members.iter().map(|m| m.0).collect();
+            self.push(
+                claim,
+                Measurement {
+                    subject,
+                    method,
+                    measured: format!(
+                        "endpoint {}; steps {}",
+                        describe(&endpoint, unit_text),
+                        step_text.join(", ")
+                    ),
+                    estimate: Some(endpoint),
+                    verdict: monotone_verdict(&endpoint, &steps, sign),
+                    note: comparability_note(&members_only),
+                    judged_on,
+                },
+            );
         }
     }
 }

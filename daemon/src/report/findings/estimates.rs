@@ -1,9 +1,12 @@
-//! The estimates the claims use, from one run: scalars with their batch-means errors (inflated
-//! where the batch means are correlated), batch-wise differences, the band's stress ratio and
-//! viscosity points, the batch-independence checks, and how an estimate is written.
+//! The estimates the claims use from one result: scalars and within-run differences with the
+//! scatter between replicas as their error (ν = K − 1) when the result merges replicas, else
+//! the run's batch-means error (inflated where the batch means are correlated); the viscosity
+//! points; the batch-independence checks; and how an estimate is written.
 
 use super::BatchCheck;
-use crate::report::input::{RunResult, band_mean};
+use super::readings::batch_dof;
+use crate::report::input::RunResult;
+use crate::report::input::replicas::replica_estimate;
 use crate::stats::{
     Estimate, autocorrelation_inflation, batch_mean_estimate, lag1_autocorrelation,
 };
@@ -22,15 +25,6 @@ pub const CHECKED_QUANTITIES: [&str; 11] = [
     "friction_coefficient_band",
     "viscosity_band",
 ];
-
-/// Degrees of freedom of a run's batch-means errors, B − 1 (NaN below two batches).
-fn batch_dof(run: &RunResult) -> f64 {
-    if run.complete_batches >= 2 {
-        (run.complete_batches - 1) as f64
-    } else {
-        f64::NAN
-    }
-}
 
 /// The batch check of `series` (batch means in time order) of `quantity` in `run`.
 fn check_series(run: &RunResult, quantity: &str, series: Option<Vec<f64>>) -> BatchCheck {
@@ -100,8 +94,18 @@ fn inflation_note(check: &BatchCheck) -> String {
     }
 }
 
-/// Scalar `name` of `run` as an estimate (SE inflated for autocorrelation) with its note.
+/// The note of an estimate whose error is the scatter between `k` replicas.
+fn replica_note(k: f64) -> String {
+    format!("error from the scatter of {k} replicas")
+}
+
+/// Scalar `name` of `run` as an estimate with its note: the replicas' mean and scatter
+/// (ν = K − 1) for a merged result, else the batch-means SE inflated for autocorrelation.
 pub fn scalar_estimate(run: &RunResult, name: &str) -> Option<(Estimate, String)> {
+    if run.replicas.len() >= 2 {
+        let e = replica_estimate(run, |r| r.scalar(name).map(|s| s.value))?;
+        return Some((e, replica_note(e.dof + 1.0)));
+    }
     let s = run.scalar(name)?;
     let check = batch_check(run, name);
     let estimate = Estimate::new(s.value, s.standard_error, batch_dof(run))
@@ -109,13 +113,23 @@ pub fn scalar_estimate(run: &RunResult, name: &str) -> Option<(Estimate, String)
     let mut note = inflation_note(&check);
     if !estimate.standard_error.is_finite() {
         note = "no standard error (fewer than 2 batches)".to_string();
+    } else {
+        note = super::claims::join_notes(&[
+            "one run: batch-means error (understates the scatter between fillings)".to_string(),
+            note,
+        ]);
     }
     Some((estimate, note))
 }
 
-/// `a − b` within one run: batch by batch when the batch means hold both (SE of the batch
+/// `a − b` within one run: replica by replica for a merged result (mean and scatter of the
+/// replicas' differences), else batch by batch when the batch means hold both (SE of the batch
 /// differences, inflated for their autocorrelation), else the two SEs as if independent.
 pub fn paired_difference(run: &RunResult, a: &str, b: &str) -> Option<(Estimate, String)> {
+    if run.replicas.len() >= 2 {
+        let e = replica_estimate(run, |r| Some(r.scalar(a)?.value - r.scalar(b)?.value))?;
+        return Some((e, replica_note(e.dof + 1.0)));
+    }
     let (sa, sb) = (run.scalar(a)?, run.scalar(b)?);
     let value = sa.value - sb.value;
     let columns = run
@@ -142,29 +156,6 @@ pub fn paired_difference(run: &RunResult, a: &str, b: &str) -> Option<(Estimate,
     Some((
         Estimate::new(value, ea.standard_error.hypot(eb.standard_error), ea.dof),
         "no batch means: SEs combined as if independent".to_string(),
-    ))
-}
-
-/// Band mean of σxx/P over the band cells (cell error from the two relative errors as if
-/// independent; the mean of the cell errors as the error of the mean), ν = B − 1.
-pub fn band_stress_ratio(run: &RunResult) -> Option<Estimate> {
-    let (sxx, p) = (run.cell("stress_xx")?, run.cell("pressure")?);
-    let n = sxx.value.len().min(p.value.len());
-    let ratio = crate::report::input::FieldValues {
-        unit: "1".to_string(),
-        value: (0..n).map(|k| sxx.at(k) / p.at(k)).collect(),
-        standard_error: (0..n)
-            .map(|k| {
-                let r = sxx.at(k) / p.at(k);
-                r.abs() * (sxx.error_at(k) / sxx.at(k)).hypot(p.error_at(k) / p.at(k))
-            })
-            .collect(),
-    };
-    let mean = band_mean(&ratio, &run.band_cells())?;
-    Some(Estimate::new(
-        mean.value,
-        mean.standard_error,
-        batch_dof(run),
     ))
 }
 

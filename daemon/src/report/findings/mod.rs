@@ -2,22 +2,30 @@
 //! with the measured value ± error, its 95 % interval and a [`Verdict`], plus the per-run list
 //! and the batch-independence check behind the errors.
 //!
-//! Errors: a scalar of a fields file has the batch-means SE with ν = B − 1; where the lag-1
-//! autocorrelation r₁ of its batch means is positive the SE is first multiplied by
-//! √((1 + r₁)/(1 − r₁)). A difference within one run (band − outside) is formed batch by batch
-//! when the batch means are there (so the correlation of the two is accounted for), else from the
-//! two SEs as if independent. Differences and trends across runs use Welch–Satterthwaite ν.
+//! Errors: for a result that merges K ≥ 2 replicas (independent fillings, see
+//! [`crate::report::input::replicas`]) every quantity is read off each replica and its error is
+//! the scatter between them, s/√K with ν = K − 1; a difference within a run (band − outside) is
+//! formed replica by replica. For a single run a scalar has its batch-means SE with ν = B − 1
+//! (where the lag-1 autocorrelation r₁ of its batch means is positive the SE is first multiplied
+//! by √((1 + r₁)/(1 − r₁))), which understates the scatter between trajectories; a fit over its
+//! cells has no error (the cells are not independent) and cannot decide. Differences and trends
+//! across results use Welch–Satterthwaite ν. A result with no error at all or a drifting window
+//! is not fit to judge: its rows are inconclusive and say why.
 
 mod claims;
 mod estimates;
+pub mod readings;
 mod rheology;
 mod structure;
+#[cfg(test)]
+mod tests;
 
-pub use claims::{comparability_note, series};
+pub use claims::{comparability_note, series, unfit_reason};
 pub use estimates::{
-    CHECKED_QUANTITIES, band_stress_ratio, band_viscosity_points, batch_check, describe,
-    paired_difference, scalar_estimate, sig,
+    CHECKED_QUANTITIES, band_viscosity_points, batch_check, describe, paired_difference,
+    scalar_estimate, sig,
 };
+pub use structure::flat_surface_tolerance;
 
 use super::verdicts::Verdict;
 use crate::report::input::{RunResult, SkippedRun};
@@ -89,6 +97,23 @@ pub struct BatchCheck {
     pub status: String,
 }
 
+/// The scatter between the replicas of one result against the errors the runs claim.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplicaCheck {
+    /// Result (scene) name.
+    pub run: String,
+    /// Scalar name.
+    pub quantity: String,
+    /// Replicas K.
+    pub replicas: usize,
+    /// SE of the replica mean from the scatter between replicas.
+    pub between: f64,
+    /// SE of the replica mean from the runs' own batch-means errors.
+    pub within: f64,
+    /// between / within.
+    pub ratio: f64,
+}
+
 /// One run in the report's list.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunRow {
@@ -120,6 +145,10 @@ pub struct RunRow {
     pub band_inertial_number: Option<[f64; 2]>,
     /// Band cells used for the local plots.
     pub band_cells: usize,
+    /// The replicas merged into this result (names), empty for a single run.
+    pub replicas: Vec<String>,
+    /// How the cell's floor is built, when the input says.
+    pub floor: Option<String>,
 }
 
 /// Everything `findings.md` and `findings.json` hold.
@@ -131,6 +160,8 @@ pub struct Findings {
     pub skipped: Vec<SkippedRun>,
     /// Batch independence of the quantities the claims use.
     pub batch_checks: Vec<BatchCheck>,
+    /// Replica scatter against the batch errors, per result with replicas and quantity.
+    pub replica_checks: Vec<ReplicaCheck>,
     /// The claims, subject by subject.
     pub findings: Vec<Finding>,
     /// File names of the figures written next to the findings.
@@ -149,10 +180,28 @@ pub fn evaluate(runs: &[RunResult], skipped: Vec<SkippedRun>) -> Findings {
     friction_claims(&mut c);
     viscosity_claims(&mut c);
     let mut batch_checks = Vec::new();
+    let mut replica_checks = Vec::new();
     for run in runs {
+        let members: Vec<&RunResult> = if run.replicas.is_empty() {
+            vec![run]
+        } else {
+            run.replicas.iter().collect()
+        };
         for q in CHECKED_QUANTITIES {
-            if run.scalar(q).is_some() {
-                batch_checks.push(batch_check(run, q));
+            for member in &members {
+                if member.scalar(q).is_some() {
+                    batch_checks.push(batch_check(member, q));
+                }
+            }
+            if let Some(scatter) = crate::report::input::replicas::replica_scatter(run, q) {
+                replica_checks.push(ReplicaCheck {
+                    run: run.name.clone(),
+                    quantity: q.to_string(),
+                    replicas: scatter.replicas,
+                    between: scatter.between,
+                    within: scatter.within,
+                    ratio: scatter.ratio(),
+                });
             }
         }
     }
@@ -177,10 +226,13 @@ pub fn evaluate(runs: &[RunResult], skipped: Vec<SkippedRun>) -> Findings {
                 largest_drift: r.largest_drift,
                 band_inertial_number: r.band_inertial_number_range(),
                 band_cells: r.band_cells().len(),
+                replicas: r.replicas.iter().map(|m| m.name.clone()).collect(),
+                floor: r.floor.map(|f| format!("{f:?}").to_lowercase()),
             })
             .collect(),
         skipped,
         batch_checks,
+        replica_checks,
         findings: c.out,
         figures: Vec::new(),
     }

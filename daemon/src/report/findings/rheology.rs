@@ -1,80 +1,110 @@
-//! The claims on the rheology: normal stress differences, the friction coefficient and the
-//! viscosity.
+//! The claims on the rheology: normal stress differences (over the band above the bottom 2 d,
+//! where the floor's layering does not set them), the friction coefficient (as the slope of
+//! τ(P) and as the mean τ/P) and the viscosity.
 
 use super::LAYOUTS;
 use super::claims::{
-    Claim, Claims, Measurement, available, comparability_note, distinct_count, join_notes,
-    scalar_only, series,
+    Claim, Claims, Measurement, Trend, available, distinct_count, join_notes, series,
 };
-use super::estimates::{band_stress_ratio, band_viscosity_points, describe, scalar_estimate, sig};
-use super::structure::largest_ar_reference;
+use super::estimates::{describe, sig};
+use super::readings::{
+    Reading, common_shear_stress, estimate_of, friction_mean_ratio, friction_slope,
+    log_viscosity_at, log_viscosity_points, normal_stress, normal_stress_ratio,
+    rate_independent_viscosity_slope, sigma_xx_at, stress_cells, viscosity_slope,
+};
+use super::structure::reading_only;
 use crate::report::input::RunResult;
-use crate::report::verdicts::{Sign, Verdict, all_of, near_zero_verdict, sign_verdict};
-use crate::stats::{
-    Estimate, difference, linear_combination, ordinary_line_fit, weighted_line_fit,
+use crate::report::verdicts::{
+    NEAR_ZERO_PRESSURE_FRACTION, Sign, all_of, saturation_verdict, sign_verdict,
+    within_margin_verdict,
 };
+use crate::stats::{Estimate, difference, linear_combination};
 use lsc_shared::scene::Layout;
 
+/// The band the verdicts on N1–N3 use, and why.
+const STRESS_BAND: &str = "over the band above the bottom 2 d (the layers below order against the floor, with N of ±100 Pa alternating layer by layer on every floor tried; the paper does not say how its floor is built)";
+
+/// A sign claim on one normal stress difference, per run, with the whole band in the note.
+fn normal_stress_sign(c: &mut Claims, claim: Claim, n: &'static str, sign: Sign) {
+    let runs: &[RunResult] = c.runs;
+    let mut any = false;
+    for run in runs {
+        let Some((e, note)) = estimate_of(run, |r| normal_stress(r, n, true)) else {
+            continue;
+        };
+        any = true;
+        let whole = estimate_of(run, |r| normal_stress(r, n, false))
+            .map(|(w, _)| format!("whole band {}", describe(&w, "Pa")))
+            .unwrap_or_default();
+        let (_, which) = stress_cells(run, true);
+        c.push(
+            claim,
+            Measurement {
+                subject: run.grain.label(),
+                method: format!(
+                    "{n} {STRESS_BAND}; agrees if the 95 % interval is {}",
+                    if sign == Sign::Negative { "< 0" } else { "> 0" }
+                ),
+                measured: describe(&e, "Pa"),
+                estimate: Some(e),
+                verdict: sign_verdict(&e, sign),
+                note: join_notes(&[format!("cells: {which}"), whole, note]),
+                judged_on: vec![run.name.clone()],
+            },
+        );
+    }
+    if !any {
+        c.not_measured(claim, "a run with the diagonal stresses");
+    }
+}
+
 pub(super) fn normal_stress_claims(c: &mut Claims) {
-    c.sign_per_run(
+    normal_stress_sign(
+        c,
         Claim {
             id: "n1_negative",
             statement: "N1 = σxx − σyy < 0 for all AR",
         },
-        None,
-        "Pa",
-        "n1_band; agrees if the 95 % interval is < 0",
+        "n1",
         Sign::Negative,
-        |r| scalar_estimate(r, "n1_band"),
     );
-    c.trend(
-        Claim {
+    c.trend(Trend {
+        claim: Claim {
             id: "n1_magnitude_grows_with_ar",
             statement: "|N1| increases with AR",
         },
-        "Pa",
-        Sign::Negative,
-        &|r| scalar_only(r, "n1_band"),
-        "n1_band (N1 < 0, so a growing |N1| is a negative slope)",
-    );
-    c.sign_per_run(
+        unit: "Pa",
+        sign: Sign::Negative,
+        estimate_of: &|r| reading_only(r, |x| normal_stress(x, "n1", true)),
+        what: "N1 above the bottom 2 d (N1 < 0, so a growing |N1| falls)",
+        subject_suffix: "",
+    });
+    normal_stress_sign(
+        c,
         Claim {
             id: "n2_positive",
             statement: "N2 = σyy − σzz > 0 for all AR",
         },
-        None,
-        "Pa",
-        "n2_band; agrees if the 95 % interval is > 0",
+        "n2",
         Sign::Positive,
-        |r| scalar_estimate(r, "n2_band"),
     );
-    const N3: &str = "N3 = σzz − σxx goes from negative to positive as AR rises from 1 to 5";
+    let n3 = Claim {
+        id: "n3_changes_sign",
+        statement: "N3 = σzz − σxx goes from negative to positive as AR rises from 1 to 5",
+    };
     for layout in LAYOUTS {
-        let points: Vec<(f64, Estimate, String)> = series(c.runs, layout)
+        let points: Vec<(&RunResult, Estimate)> = series(c.runs, layout)
             .into_iter()
-            .filter_map(|r| {
-                Some((
-                    r.grain.aspect_ratio,
-                    scalar_only(r, "n3_band")?,
-                    r.grain.label(),
-                ))
-            })
+            .filter_map(|r| Some((r, reading_only(r, |x| normal_stress(x, "n3", true))?)))
             .collect();
         let subject = format!("{} series", layout.as_str());
-        if distinct_count(points.iter().map(|p| p.0)) < 2 {
+        if distinct_count(points.iter().map(|p| p.0.grain.aspect_ratio)) < 2 {
             let note = format!(
                 "needs ≥ 2 aspect ratios in the {} series ({})",
                 layout.as_str(),
                 available(c.runs)
             );
-            c.not_measured_in(
-                Claim {
-                    id: "n3_changes_sign",
-                    statement: N3,
-                },
-                subject,
-                note,
-            );
+            c.not_measured_in(n3, subject, note);
             continue;
         }
         let (first, last) = (&points[0], &points[points.len() - 1]);
@@ -83,271 +113,302 @@ pub(super) fn normal_stress_claims(c: &mut Claims) {
             sign_verdict(&last.1, Sign::Positive),
         ]);
         c.push(
-            Claim {
-                id: "n3_changes_sign",
-                statement: N3,
-            },
+            n3,
             Measurement {
                 subject,
-                method:
-                    "n3_band at the smallest AR < 0 and at the largest AR > 0 (both 95 % intervals)"
-                        .to_string(),
+                method: format!(
+                    "n3 {STRESS_BAND} at the smallest AR < 0 and at the largest AR > 0 (both 95 % intervals)"
+                ),
                 measured: format!(
                     "{}: {}; {}: {}",
-                    first.2,
+                    first.0.grain.label(),
                     describe(&first.1, "Pa"),
-                    last.2,
+                    last.0.grain.label(),
                     describe(&last.1, "Pa")
                 ),
                 estimate: None,
                 verdict,
                 note: String::new(),
+                judged_on: vec![first.0.name.clone(), last.0.name.clone()],
             },
         );
     }
-    const ZERO: &str = "AR 1: N1, N2, N3 all nearly zero for spheres";
+    let zero = Claim {
+        id: "n_zero_for_spheres",
+        statement: "AR 1: N1, N2, N3 all nearly zero for spheres",
+    };
     let spheres: Vec<&RunResult> = c.runs.iter().filter(|r| r.grain.is_sphere()).collect();
     if spheres.is_empty() {
-        c.not_measured(
-            Claim {
-                id: "n_zero_for_spheres",
-                statement: ZERO,
-            },
-            "a run of spheres (AR 1)",
-        );
+        c.not_measured(zero, "a run of spheres (AR 1)");
     }
     for run in spheres {
-        for name in ["n1_band", "n2_band", "n3_band"] {
-            let Some((e, inflation)) = scalar_estimate(run, name) else {
+        for n in ["n1", "n2", "n3"] {
+            let Some((e, note)) = estimate_of(run, |r| normal_stress_ratio(r, n, true)) else {
                 continue;
             };
-            let (reference, reference_note) = match largest_ar_reference(c.runs, name) {
-                Some((v, label)) => (v, format!("reference |{name}| of {label} = {} Pa", sig(v))),
-                None => match run.scalar("pressure_band") {
-                    Some(p) => (
-                        0.1 * p.value,
-                        format!(
-                            "no larger AR: reference 0.1 × pressure_band = {} Pa",
-                            sig(0.1 * p.value)
-                        ),
+            let (verdict, why) = within_margin_verdict(&e, NEAR_ZERO_PRESSURE_FRACTION);
+            let whole = estimate_of(run, |r| normal_stress_ratio(r, n, false))
+                .map(|(w, _)| format!("whole band {n}/P = {}", describe(&w, "")))
+                .unwrap_or_default();
+            c.push(
+                zero,
+                Measurement {
+                    subject: format!("{} {n}/P", run.grain.label()),
+                    method: format!(
+                        "{n}/P {STRESS_BAND}: ≈ 0 if the 95 % interval lies within ±{NEAR_ZERO_PRESSURE_FRACTION} (|N| below 5 % of the pressure), not ≈ 0 if it lies beyond"
                     ),
-                    None => (f64::NAN, "no reference".to_string()),
+                    measured: describe(&e, ""),
+                    estimate: Some(e),
+                    verdict,
+                    note: join_notes(&[why, whole, note]),
+                    judged_on: vec![run.name.clone()],
                 },
-            };
-            let (verdict, why) = near_zero_verdict(&e, reference);
-            let note = [reference_note, why, inflation]
-                .into_iter()
-                .filter(|s| !s.is_empty())
-                .collect::<Vec<_>>()
-                .join("; ");
-            c.push(Claim { id: "n_zero_for_spheres", statement: ZERO }, Measurement { subject: format!("{} {name}", run.grain.label()), method: "≈ 0: agrees if the 95 % interval contains 0 with a half-width ≤ 25 % of the reference (or lies within ±10 % of it)".to_string(), measured: describe(&e, "Pa"), estimate: Some(e), verdict, note });
+            );
         }
     }
-    c.trend(
-        Claim {
-            id: "sigma_xx_falls_with_ar",
-            statement: "σxx at a given shear stress decreases with AR (alignment eases the flow)",
-        },
-        "1",
-        Sign::Negative,
-        &band_stress_ratio,
-        "σxx/P over the band cells",
-    );
+    let sigma = Claim {
+        id: "sigma_xx_falls_with_ar",
+        statement: "σxx at a given shear stress decreases with AR (alignment eases the flow)",
+    };
+    for layout in LAYOUTS {
+        let members = series(c.runs, layout);
+        let Some(tau_ref) = common_shear_stress(&members) else {
+            c.not_measured_in(
+                sigma,
+                format!("{} series", layout.as_str()),
+                "needs band cells with τ".to_string(),
+            );
+            continue;
+        };
+        let what = format!(
+            "σxx at τ = {} Pa (the median band τ of the series) from each run's line σxx(τ) over its band cells",
+            sig(tau_ref)
+        );
+        c.trend_in(
+            layout,
+            &Trend {
+                claim: sigma,
+                unit: "Pa",
+                sign: Sign::Negative,
+                estimate_of: &|r| reading_only(r, |x| sigma_xx_at(x, tau_ref)),
+                what: &what,
+                subject_suffix: "",
+            },
+        );
+    }
 }
 
+/// The two readings of μ: the slope of τ(P) over the band cells (the paper's Fig. 6a) and the
+/// band mean of τ/P.
+const FRICTION_READINGS: [(&str, fn(&RunResult) -> Option<Reading>); 2] = [
+    ("μ = slope of τ(P) over the band cells", friction_slope),
+    ("μ = band mean of τ/P", friction_mean_ratio),
+];
+
 pub(super) fn friction_claims(c: &mut Claims) {
-    c.trend(
-        Claim {
-            id: "mu_rises_with_ar",
-            statement: "μ increases with AR",
-        },
-        "1",
-        Sign::Positive,
-        &|r| scalar_only(r, "friction_coefficient_band"),
-        "friction_coefficient_band",
-    );
-    const SATURATES: &str = "μ nearly saturates at large AR";
-    for layout in LAYOUTS {
-        let mut points: Vec<(f64, Estimate)> = series(c.runs, layout)
-            .into_iter()
-            .filter_map(|r| {
-                Some((
-                    r.grain.aspect_ratio,
-                    scalar_only(r, "friction_coefficient_band")?,
-                ))
-            })
-            .collect();
-        points.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-6);
-        let subject = format!("{} series", layout.as_str());
-        if points.len() < 3 {
-            let note = format!(
-                "needs ≥ 3 aspect ratios in the {} series ({})",
-                layout.as_str(),
-                available(c.runs)
-            );
-            c.not_measured_in(
-                Claim {
-                    id: "mu_saturates",
-                    statement: SATURATES,
+    for (what, read) in FRICTION_READINGS {
+        for layout in LAYOUTS {
+            let suffix = format!(" ({what})");
+            c.trend_in(
+                layout,
+                &Trend {
+                    claim: Claim {
+                        id: "mu_rises_with_ar",
+                        statement: "μ increases with AR",
+                    },
+                    unit: "1",
+                    sign: Sign::Positive,
+                    estimate_of: &|r| reading_only(r, read),
+                    what,
+                    subject_suffix: &suffix,
                 },
-                subject,
-                note,
             );
-            continue;
         }
-        let n = points.len();
-        // (μ_n − μ_{n−1})/Δ_last − (μ_2 − μ_1)/Δ_first, the coefficients merged per run.
-        let mut coefficients = vec![0.0; n];
-        let last = points[n - 1].0 - points[n - 2].0;
-        let first = points[1].0 - points[0].0;
-        coefficients[n - 1] += 1.0 / last;
-        coefficients[n - 2] -= 1.0 / last;
-        coefficients[1] -= 1.0 / first;
-        coefficients[0] += 1.0 / first;
-        let terms: Vec<(f64, Estimate)> = coefficients
-            .iter()
-            .zip(&points)
-            .map(|(k, p)| (*k, p.1))
-            .collect();
-        let contrast = linear_combination(&terms);
-        c.push(Claim { id: "mu_saturates", statement: SATURATES }, Measurement { subject, method: "pairwise: slope between the two largest AR minus slope between the two smallest (Welch ν); agrees if the 95 % interval is < 0".to_string(), measured: format!("slope change {}", describe(&contrast, "per unit AR")), estimate: Some(contrast), verdict: sign_verdict(&contrast, Sign::Negative), note: String::new() });
     }
-    const OVERLAP: &str = "μ of overlapping subspheres > μ of touching ones at the same AR";
+    let saturates = Claim {
+        id: "mu_saturates",
+        statement: "μ nearly saturates at large AR",
+    };
+    for (what, read) in FRICTION_READINGS {
+        for layout in LAYOUTS {
+            let mut points: Vec<(&RunResult, Estimate)> = series(c.runs, layout)
+                .into_iter()
+                .filter_map(|r| Some((r, reading_only(r, read)?)))
+                .collect();
+            points.dedup_by(|a, b| (a.0.grain.aspect_ratio - b.0.grain.aspect_ratio).abs() < 1e-6);
+            let subject = format!("{} series ({what})", layout.as_str());
+            if points.len() < 3 {
+                let note = format!(
+                    "needs ≥ 3 aspect ratios in the {} series ({})",
+                    layout.as_str(),
+                    available(c.runs)
+                );
+                c.not_measured_in(saturates, subject, note);
+                continue;
+            }
+            let n = points.len();
+            let ar = |k: usize| points[k].0.grain.aspect_ratio;
+            let step = |a: usize, b: usize| {
+                linear_combination(&[
+                    (1.0 / (ar(b) - ar(a)), points[b].1),
+                    (-1.0 / (ar(b) - ar(a)), points[a].1),
+                ])
+            };
+            let (first, last) = (step(0, 1), step(n - 2, n - 1));
+            // first − last, the coefficients merged per result (they share none when n ≥ 4).
+            let mut coefficients = vec![0.0; n];
+            coefficients[1] += 1.0 / (ar(1) - ar(0));
+            coefficients[0] -= 1.0 / (ar(1) - ar(0));
+            coefficients[n - 1] -= 1.0 / (ar(n - 1) - ar(n - 2));
+            coefficients[n - 2] += 1.0 / (ar(n - 1) - ar(n - 2));
+            let terms: Vec<(f64, Estimate)> = coefficients
+                .iter()
+                .zip(&points)
+                .map(|(k, p)| (*k, p.1))
+                .collect();
+            let slowing = linear_combination(&terms);
+            c.push(
+                saturates,
+                Measurement {
+                    subject,
+                    method: "the last step of μ per unit AR smaller than the first while not falling: agrees if first − last > 0 and the last step is not < 0 (95 %, Welch ν); a last step < 0 is a maximum, not saturation".to_string(),
+                    measured: format!(
+                        "first step {} per AR, last step {} per AR; first − last {}",
+                        sig(first.value),
+                        sig(last.value),
+                        describe(&slowing, "")
+                    ),
+                    estimate: Some(slowing),
+                    verdict: saturation_verdict(&slowing, &last),
+                    note: String::new(),
+                    judged_on: points.iter().map(|p| p.0.name.clone()).collect(),
+                },
+            );
+        }
+    }
+    let overlap = Claim {
+        id: "mu_overlapping_above_touching",
+        statement: "μ of overlapping subspheres > μ of touching ones at the same AR",
+    };
     let mut any = false;
-    for run in c
-        .runs
-        .iter()
-        .filter(|r| r.grain.layout == Some(Layout::Overlapping))
-    {
-        let Some(other) = c.runs.iter().find(|r| {
-            r.grain.layout == Some(Layout::Touching)
-                && (r.grain.aspect_ratio - run.grain.aspect_ratio).abs() < 1e-6
-        }) else {
-            continue;
-        };
-        let (Some(a), Some(b)) = (
-            scalar_estimate(run, "friction_coefficient_band"),
-            scalar_estimate(other, "friction_coefficient_band"),
-        ) else {
-            continue;
-        };
-        any = true;
-        let d = difference(a.0, b.0);
-        c.push(Claim { id: "mu_overlapping_above_touching", statement: OVERLAP }, Measurement { subject: format!("AR {}", run.grain.aspect_ratio), method: "μ_band(overlapping) − μ_band(touching), independent runs, Welch ν; agrees if the 95 % interval is > 0".to_string(), measured: describe(&d, ""), estimate: Some(d), verdict: sign_verdict(&d, Sign::Positive), note: join_notes(&[a.1, b.1, comparability_note(&[run, other])]) });
+    for (what, read) in FRICTION_READINGS {
+        for run in c
+            .runs
+            .iter()
+            .filter(|r| r.grain.layout == Some(Layout::Overlapping))
+        {
+            let Some(other) = c.runs.iter().find(|r| {
+                r.grain.layout == Some(Layout::Touching)
+                    && (r.grain.aspect_ratio - run.grain.aspect_ratio).abs() < 1e-6
+            }) else {
+                continue;
+            };
+            let (Some(a), Some(b)) = (estimate_of(run, read), estimate_of(other, read)) else {
+                continue;
+            };
+            any = true;
+            let d = difference(a.0, b.0);
+            c.push(
+                overlap,
+                Measurement {
+                    subject: format!("AR {} ({what})", run.grain.aspect_ratio),
+                    method: "μ(overlapping) − μ(touching), independent results, Welch ν; agrees if the 95 % interval is > 0".to_string(),
+                    measured: describe(&d, ""),
+                    estimate: Some(d),
+                    verdict: sign_verdict(&d, Sign::Positive),
+                    note: join_notes(&[
+                        a.1,
+                        super::claims::comparability_note(&[run, other]),
+                    ]),
+                    judged_on: vec![run.name.clone(), other.name.clone()],
+                },
+            );
+        }
     }
     if !any {
         c.not_measured(
-            Claim {
-                id: "mu_overlapping_above_touching",
-                statement: OVERLAP,
-            },
+            overlap,
             "an overlapping and a touching run of the same AR > 1",
         );
     }
 }
 
 pub(super) fn viscosity_claims(c: &mut Claims) {
-    const FALLS: &str = "η(I) decreases with I for all AR (shear thinning)";
+    let falls = Claim {
+        id: "eta_falls_with_i",
+        statement: "η(I) decreases with I for all AR (shear thinning)",
+    };
     let mut any = false;
-    for run in c.runs {
-        let points: Vec<(f64, f64)> = band_viscosity_points(run)
-            .into_iter()
-            .map(|(i, e)| (i.ln(), e.ln()))
-            .collect();
-        let Some((fit, _)) = ordinary_line_fit(&points, 0.0) else {
+    let runs: &[RunResult] = c.runs;
+    for run in runs {
+        let Some((e, note)) = estimate_of(run, viscosity_slope) else {
             continue;
         };
         any = true;
-        c.push(Claim { id: "eta_falls_with_i", statement: FALLS }, Measurement { subject: run.grain.label(), method: "ordinary least-squares slope of ln η against ln I over the band cells (ν = cells − 2, cells taken as independent); agrees if the 95 % interval is < 0".to_string(), measured: format!("d ln η / d ln I = {}", describe(&fit.slope, "")), estimate: Some(fit.slope), verdict: sign_verdict(&fit.slope, Sign::Negative), note: format!("{} band cells", fit.points) });
-    }
-    if !any {
-        c.not_measured(
-            Claim {
-                id: "eta_falls_with_i",
-                statement: FALLS,
+        let construction = estimate_of(run, rate_independent_viscosity_slope)
+            .map(|(r, _)| {
+                format!(
+                    "a rate-independent μ gives {} on the same cells (η = μ d √(ρP)/I): d ln μ / d ln I = {}",
+                    sig(r.value),
+                    sig(e.value - r.value)
+                )
+            })
+            .unwrap_or_default();
+        c.push(
+            falls,
+            Measurement {
+                subject: run.grain.label(),
+                method: "slope of ln η against ln I over the band cells, per run; agrees if the 95 % interval is < 0, disagrees if > 0 (a μ that rises faster than I)".to_string(),
+                measured: format!("d ln η / d ln I = {}", describe(&e, "")),
+                estimate: Some(e),
+                verdict: sign_verdict(&e, Sign::Negative),
+                note: join_notes(&[construction, note]),
+                judged_on: vec![run.name.clone()],
             },
-            "a run with ≥ 3 band cells of positive η and I",
         );
     }
-    const RISES: &str = "at a given I, η increases with AR";
+    if !any {
+        c.not_measured(falls, "a run with ≥ 3 band cells of positive η and I");
+    }
+    let rises = Claim {
+        id: "eta_rises_with_ar",
+        statement: "at a given I, η increases with AR",
+    };
     for layout in LAYOUTS {
-        let fits: Vec<(&RunResult, Vec<(f64, f64)>)> = series(c.runs, layout)
+        let members: Vec<&RunResult> = series(c.runs, layout)
             .into_iter()
-            .map(|r| {
-                let p: Vec<(f64, f64)> = band_viscosity_points(r)
-                    .into_iter()
-                    .map(|(i, e)| (i.ln(), e.ln()))
-                    .collect();
-                (r, p)
-            })
-            .filter(|(_, p)| p.len() >= 3)
+            .filter(|r| log_viscosity_points(r).len() >= 3)
             .collect();
         let subject = format!("{} series", layout.as_str());
-        if distinct_count(fits.iter().map(|f| f.0.grain.aspect_ratio)) < 2 {
+        if distinct_count(members.iter().map(|r| r.grain.aspect_ratio)) < 2 {
             let note = format!(
                 "needs ≥ 2 aspect ratios with band cells in the {} series ({})",
                 layout.as_str(),
                 available(c.runs)
             );
-            c.not_measured_in(
-                Claim {
-                    id: "eta_rises_with_ar",
-                    statement: RISES,
-                },
-                subject,
-                note,
-            );
+            c.not_measured_in(rises, subject, note);
             continue;
         }
-        let low = fits
+        let mut all: Vec<f64> = members
             .iter()
-            .map(|f| f.1.iter().map(|p| p.0).fold(f64::INFINITY, f64::min))
-            .fold(f64::NEG_INFINITY, f64::max);
-        let high = fits
-            .iter()
-            .map(|f| f.1.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max))
-            .fold(f64::INFINITY, f64::min);
-        let (reference, note) = if low <= high {
-            (
-                0.5 * (low + high),
-                "I_ref inside the common I range of the runs".to_string(),
-            )
-        } else {
-            let mut all: Vec<f64> = fits.iter().flat_map(|f| f.1.iter().map(|p| p.0)).collect();
-            all.sort_by(f64::total_cmp);
-            (
-                all[all.len() / 2],
-                "the runs' I ranges do not overlap: I_ref is the median, some fits extrapolate"
-                    .to_string(),
-            )
-        };
-        let points: Vec<(f64, Estimate)> = fits
-            .iter()
-            .filter_map(|(r, p)| Some((r.grain.aspect_ratio, ordinary_line_fit(p, reference)?.1)))
+            .flat_map(|r| log_viscosity_points(r).into_iter().map(|p| p.0))
             .collect();
-        let Some(fit) = weighted_line_fit(&points) else {
-            c.push(
-                Claim {
-                    id: "eta_rises_with_ar",
-                    statement: RISES,
-                },
-                Measurement {
-                    subject,
-                    method: "—".to_string(),
-                    measured: "—".into(),
-                    estimate: None,
-                    verdict: Verdict::Inconclusive,
-                    note: "no usable errors".into(),
-                },
-            );
-            continue;
-        };
-        c.push(Claim { id: "eta_rises_with_ar", statement: RISES }, Measurement { subject, method: format!(
-                "ln η at I_ref = {} from each run's ln η–ln I fit, weighted least-squares slope against AR (Welch ν); agrees if the 95 % interval is > 0",
-                sig(reference.exp())
-            ), measured: format!("d ln η / d AR = {}", describe(&fit.slope, "")), estimate: Some(fit.slope), verdict: sign_verdict(&fit.slope, Sign::Positive), note: join_notes(&[
-                note,
-                comparability_note(&fits.iter().map(|f| f.0).collect::<Vec<_>>()),
-            ]) });
+        all.sort_by(f64::total_cmp);
+        let reference = all[all.len() / 2];
+        let what = format!(
+            "ln η at I = {} (the median band I of the series) from each run's ln η–ln I line",
+            sig(reference.exp())
+        );
+        c.trend_in(
+            layout,
+            &Trend {
+                claim: rises,
+                unit: "1",
+                sign: Sign::Positive,
+                estimate_of: &|r| reading_only(r, |x| log_viscosity_at(x, reference)),
+                what: &what,
+                subject_suffix: "",
+            },
+        );
     }
 }

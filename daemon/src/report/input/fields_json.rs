@@ -36,6 +36,8 @@ struct RunJson {
     shapes: Vec<ShapeJson>,
     shear_velocity: Option<f64>,
     end_time: Option<f64>,
+    wall_sphere_diameter: Option<f64>,
+    floor: Option<lsc_shared::scene::Floor>,
 }
 
 #[derive(Deserialize)]
@@ -168,6 +170,8 @@ pub(super) fn read_fields_json(
             .collect(),
         shear_velocity: run.shear_velocity,
         end_time: run.end_time.unwrap_or(f64::NAN),
+        wall_sphere_diameter: run.wall_sphere_diameter,
+        floor: run.floor,
     };
     let grain = match grain_of(&info) {
         Ok(g) => g,
@@ -194,6 +198,10 @@ pub(super) fn read_fields_json(
         scene: info.scene,
         grain,
         shear_velocity: info.shear_velocity,
+        wall_sphere_diameter: info
+            .wall_sphere_diameter
+            .filter(|d| d.is_finite() && *d > 0.0),
+        floor: info.floor,
         y_edges: numbers(&file.grid.y_edges),
         z_edges: numbers(&file.grid.z_edges),
         cells: named_values(file.cell_fields),
@@ -211,6 +219,7 @@ pub(super) fn read_fields_json(
             names: b.names,
             rows: b.values.iter().map(|r| numbers(r)).collect(),
         }),
+        replicas: Vec::new(),
     };
     result.complete_derived();
     Ok(Ok(result))

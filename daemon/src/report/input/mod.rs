@@ -10,6 +10,7 @@
 
 mod fields_json;
 mod recording;
+pub mod replicas;
 
 use crate::error::CommandError;
 use fields_json::read_fields_json;
@@ -133,6 +134,10 @@ pub struct RunResult {
     pub grain: Grain,
     /// Shear velocity V, m/s (None without a cell).
     pub shear_velocity: Option<f64>,
+    /// The cell's wall sphere diameter d_p, m (None when the input does not say).
+    pub wall_sphere_diameter: Option<f64>,
+    /// How the cell's floor is built (None when the input does not say).
+    pub floor: Option<lsc_shared::scene::Floor>,
     /// Cell edges along y, m.
     pub y_edges: Vec<f64>,
     /// Cell edges along z, m.
@@ -155,6 +160,10 @@ pub struct RunResult {
     pub largest_drift: Option<f64>,
     /// Batch means (fields JSON only).
     pub batch_means: Option<BatchMeans>,
+    /// The replicas this result merges (independent fillings of one scene; see [`replicas`]):
+    /// empty for a single run. With two or more, every value is the mean of the replicas' and
+    /// every standard error the scatter between them, s/√K with ν = K − 1.
+    pub replicas: Vec<RunResult>,
 }
 
 impl RunResult {
@@ -311,6 +320,22 @@ pub struct InputFile {
     pub path: PathBuf,
     /// Named explicitly rather than found in a directory.
     pub explicit: bool,
+    /// How the report names it: relative to the directory it was found in, or as given on the
+    /// command line when that is relative (never a path of the machine the report was made on).
+    pub shown: PathBuf,
+}
+
+/// `path` as the report shows it: relative to `root` when under it, else as given when
+/// relative, else its last two components (`run/fields.json`).
+fn shown_path(path: &Path, root: Option<&Path>) -> PathBuf {
+    if let Some(relative) = root.and_then(|r| path.strip_prefix(r).ok()) {
+        return relative.to_path_buf();
+    }
+    if path.is_relative() {
+        return path.to_path_buf();
+    }
+    let parts: Vec<_> = path.components().rev().take(2).collect();
+    parts.into_iter().rev().collect()
 }
 
 /// The input files named by `paths`: a directory gives its `*/fields.json`, its `*.json` and
@@ -318,9 +343,14 @@ pub struct InputFile {
 /// all, is bad input.
 pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
     let mut files: Vec<InputFile> = Vec::new();
-    let mut add = |path: PathBuf, explicit: bool| {
+    let mut add = |path: PathBuf, explicit: bool, root: Option<&Path>| {
         if !files.iter().any(|f| f.path == path) {
-            files.push(InputFile { path, explicit });
+            let shown = shown_path(&path, root);
+            files.push(InputFile {
+                path,
+                explicit,
+                shown,
+            });
         }
     };
     for path in paths {
@@ -348,10 +378,10 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
             }
             found.sort();
             for p in found {
-                add(p, false);
+                add(p, false, Some(path));
             }
         } else if path.is_file() {
-            add(path.clone(), true);
+            add(path.clone(), true, None);
         } else {
             return Err(CommandError::bad_input(format!(
                 "{}: no such file or directory (allowed: a directory of runs, a fields JSON file or an MCAP recording)",
@@ -377,11 +407,21 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
 /// be read but not placed in a series (no run description, several shapes), or a JSON file
 /// found in a directory that is no fields file, is `Ok(Err(..))`.
 pub fn read_run(file: &InputFile) -> Result<Result<RunResult, SkippedRun>, CommandError> {
-    if file.path.extension().and_then(|e| e.to_str()) == Some("mcap") {
+    let read = if file.path.extension().and_then(|e| e.to_str()) == Some("mcap") {
         read_recording(&file.path)
     } else {
         read_fields_json(&file.path, file.explicit)
-    }
+    }?;
+    Ok(match read {
+        Ok(mut run) => {
+            run.source = file.shown.clone();
+            Ok(run)
+        }
+        Err(mut skip) => {
+            skip.source = file.shown.clone();
+            Err(skip)
+        }
+    })
 }
 
 /// The short name of a run read from `path`.

@@ -102,6 +102,8 @@ pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun
         scene: info.scene,
         grain,
         shear_velocity: info.shear_velocity,
+        wall_sphere_diameter: info.wall_sphere_diameter,
+        floor: info.floor,
         y_edges: to_f64(frame.y_edges()),
         z_edges: to_f64(frame.z_edges()),
         cells,
@@ -113,6 +115,7 @@ pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun
         steady_state: "not recorded".to_string(),
         largest_drift: None,
         batch_means: None,
+        replicas: Vec::new(),
     };
     result.complete_derived();
     Ok(Ok(result))

@@ -92,6 +92,13 @@ pub struct RunInfo {
     pub shear_velocity: Option<f64>,
     /// Simulated end time, s.
     pub end_time: f64,
+    /// Diameter of the cell's wall spheres, the paper's grain diameter d_p, m (None without a
+    /// cell): the unit of depth of the report's "above the bottom 2 d".
+    #[serde(default)]
+    pub wall_sphere_diameter: Option<f64>,
+    /// How the cell's floor is built (`square`, `jittered`; None without a cell).
+    #[serde(default)]
+    pub floor: Option<lsc_shared::scene::Floor>,
 }
 
 /// Grains of one shape in a scene.
@@ -153,6 +160,8 @@ impl RunInfo {
             shapes,
             shear_velocity: scene.cell.as_ref().map(|c| c.shear_velocity),
             end_time: scene.time.until,
+            wall_sphere_diameter: scene.cell.as_ref().map(|c| c.wall_sphere_diameter),
+            floor: scene.cell.as_ref().map(|c| c.floor),
         }
     }
 }
