@@ -481,7 +481,7 @@ mod tests {
             .findings
             .findings
             .iter()
-            .find(|f| f.claim == "n1_negative" && f.subject == "AR 3 touching")
+            .find(|f| f.claim == "n1_negative" && f.subject.starts_with("AR 3 touching"))
             .unwrap_or_else(|| panic!("n1 finding"));
         assert_eq!(n1.verdict, verdicts::Verdict::Agrees);
         let _ = std::fs::remove_dir_all(&dir);

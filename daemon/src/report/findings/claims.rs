@@ -15,6 +15,12 @@ pub fn series(runs: &[RunResult], layout: Layout) -> Vec<&RunResult> {
     out
 }
 
+/// The subject of a claim tested on one result: its grain and name, `AR 3 touching
+/// (study-ar3-touching)`.
+pub(super) fn subject_of(run: &RunResult) -> String {
+    format!("{} ({})", run.grain.label(), run.name)
+}
+
 /// `AR 1, 3 (touching)`: the aspect ratios of the inputs, for "not measured" notes.
 pub(super) fn available(runs: &[RunResult]) -> String {
     if runs.is_empty() {
@@ -169,7 +175,7 @@ impl<'a> Claims<'a> {
             self.push(
                 claim,
                 Measurement {
-                    subject: run.grain.label(),
+                    subject: subject_of(run),
                     method: method.to_string(),
                     measured: describe(&e, unit),
                     estimate: Some(e),

@@ -4,7 +4,7 @@
 
 use super::LAYOUTS;
 use super::claims::{
-    Claim, Claims, Measurement, Trend, available, distinct_count, join_notes, series,
+    Claim, Claims, Measurement, Trend, available, distinct_count, join_notes, series, subject_of,
 };
 use super::estimates::{describe, sig};
 use super::readings::{
@@ -40,7 +40,7 @@ fn normal_stress_sign(c: &mut Claims, claim: Claim, n: &'static str, sign: Sign)
         c.push(
             claim,
             Measurement {
-                subject: run.grain.label(),
+                subject: subject_of(run),
                 method: format!(
                     "{n} {STRESS_BAND}; agrees if the 95 % interval is {}",
                     if sign == Sign::Negative { "< 0" } else { "> 0" }
@@ -153,7 +153,7 @@ pub(super) fn normal_stress_claims(c: &mut Claims) {
             c.push(
                 zero,
                 Measurement {
-                    subject: format!("{} {n}/P", run.grain.label()),
+                    subject: format!("{} {n}/P", subject_of(run)),
                     method: format!(
                         "{n}/P {STRESS_BAND}: ≈ 0 if the 95 % interval lies within ±{NEAR_ZERO_PRESSURE_FRACTION} (|N| below 5 % of the pressure), not ≈ 0 if it lies beyond"
                     ),
@@ -198,9 +198,12 @@ pub(super) fn normal_stress_claims(c: &mut Claims) {
     }
 }
 
+/// A reading of one run.
+type ReadingOf = fn(&RunResult) -> Option<Reading>;
+
 /// The two readings of μ: the slope of τ(P) over the band cells (the paper's Fig. 6a) and the
 /// band mean of τ/P.
-const FRICTION_READINGS: [(&str, fn(&RunResult) -> Option<Reading>); 2] = [
+const FRICTION_READINGS: [(&str, ReadingOf); 2] = [
     ("μ = slope of τ(P) over the band cells", friction_slope),
     ("μ = band mean of τ/P", friction_mean_ratio),
 ];
@@ -357,7 +360,7 @@ pub(super) fn viscosity_claims(c: &mut Claims) {
         c.push(
             falls,
             Measurement {
-                subject: run.grain.label(),
+                subject: subject_of(run),
                 method: "slope of ln η against ln I over the band cells, per run; agrees if the 95 % interval is < 0, disagrees if > 0 (a μ that rises faster than I)".to_string(),
                 measured: format!("d ln η / d ln I = {}", describe(&e, "")),
                 estimate: Some(e),

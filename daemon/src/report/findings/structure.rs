@@ -1,7 +1,7 @@
 //! The claims on the structure of the band: orientation θx (read off the z-averaged profile
 //! θx(y), as the paper's Fig. 3a) and packing φ and the surface.
 
-use super::claims::{Claim, Claims, Measurement, Trend, join_notes, scalar_only};
+use super::claims::{Claim, Claims, Measurement, Trend, join_notes, scalar_only, subject_of};
 use super::estimates::{describe, paired_difference, scalar_estimate, sig};
 use super::readings::{Reading, ThetaProfile, estimate_of, theta_profile};
 use super::{
@@ -43,7 +43,7 @@ pub(super) fn orientation_claims(c: &mut Claims) {
         c.push(
             below,
             Measurement {
-                subject: run.grain.label(),
+                subject: subject_of(run),
                 method: format!(
                     "θx_band − θx_outside from {THETA_READING}; agrees if the 95 % interval is < 0"
                 ),
@@ -94,7 +94,7 @@ pub(super) fn orientation_claims(c: &mut Claims) {
             c.push(
                 claim,
                 Measurement {
-                    subject: run.grain.label(),
+                    subject: subject_of(run),
                     method,
                     measured: format!("{} = {:.3}π", describe(&e, "rad"), e.value / PI),
                     estimate: Some(e),
@@ -180,7 +180,7 @@ pub(super) fn packing_claims(c: &mut Claims) {
         c.push(
             flat,
             Measurement {
-                subject: run.grain.label(),
+                subject: subject_of(run),
                 method: format!(
                     "surface_depression_band within ± one grid cell in z ({} m, the resolution of the surface height): agrees if the 95 % interval lies inside, disagrees if it lies beyond",
                     sig(tolerance)
