@@ -488,6 +488,67 @@ mod tests {
     }
 
     #[test]
+    fn report_refuses_impossible_fields_files_naming_the_entry() {
+        let dir = scratch("impossible");
+        let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+            (
+                "scalars[n1_band].standard_error = -1",
+                Box::new(|v| v["scalars"][6]["standard_error"] = json!(-1.0)),
+            ),
+            (
+                "aspect_ratio = 1e308",
+                Box::new(|v| v["run"]["shapes"][0]["aspect_ratio"] = json!(1e308)),
+            ),
+            (
+                "cell_fields[pressure].value has 1 entries: allowed 12",
+                Box::new(|v| v["cell_fields"][5]["value"] = json!([100.0])),
+            ),
+            (
+                "grid.y_edges = 5 values",
+                Box::new(|v| v["grid"]["y_edges"] = json!([0.0, 0.02, 0.01, 0.03, 0.04])),
+            ),
+            (
+                "complete_batches = 9223372036854775808",
+                Box::new(|v| v["complete_batches"] = json!(9_223_372_036_854_775_808u64)),
+            ),
+        ];
+        for (k, (expected, damage)) in cases.iter().enumerate() {
+            let mut bad = synthetic_fields(3.0, "touching", 3, -5.0);
+            damage(&mut bad);
+            let run = format!("case{k}");
+            write_run(&dir, &run, &bad);
+            let err = build_report(&[dir.join(&run).join("fields.json")], &dir.join("out"))
+                .expect_err(expected);
+            assert_eq!(err.exit_status(), 2, "{err}");
+            assert!(err.to_string().contains(expected), "{expected}: {err}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn report_escapes_names_in_its_tables() {
+        let dir = scratch("escape");
+        let mut odd = synthetic_fields(3.0, "touching", 3, -5.0);
+        odd["run"]["scene"] = json!("evil\n| x |\u{1b}[2J<script>alert(1)</script>");
+        write_run(&dir, "ar3t", &odd);
+        let out = dir.join("out");
+        build_report(std::slice::from_ref(&dir), &out).unwrap_or_else(|e| panic!("{e}"));
+        let md = std::fs::read_to_string(out.join("findings.md")).unwrap_or_default();
+        assert!(!md.contains('\u{1b}'), "a raw escape reached findings.md");
+        assert!(!md.contains("<script>"), "raw markup in findings.md");
+        assert!(
+            md.contains("&lt;script&gt;") && md.contains("\\u{1b}"),
+            "{md}"
+        );
+        let row = md
+            .lines()
+            .find(|l| l.starts_with("| ar3t |"))
+            .unwrap_or_else(|| panic!("no run row in {md}"));
+        assert!(row.contains("evil\\u{a}\\| x \\|"), "{row}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn report_refuses_another_format_version() {
         let dir = scratch("version");
         let mut old = synthetic_fields(3.0, "touching", 3, -5.0);
@@ -536,7 +597,7 @@ mod tests {
         let dir = scratch("odd");
         let mut odd = synthetic_fields(5.0, "overlapping", 9, -5.0);
         odd["grid"]["y_edges"] = json!([]);
-        odd["grid"]["z_edges"] = json!([null, null]);
+        odd["grid"]["z_edges"] = json!([]);
         odd["cell_fields"] =
             json!([{"name": "packing_fraction", "unit": "1", "value": [], "standard_error": []}]);
         odd["scalars"] = json!([{"name": "n1_band", "unit": "Pa", "value": null, "standard_error": null},

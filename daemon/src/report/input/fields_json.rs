@@ -112,6 +112,87 @@ fn named_values(list: Vec<ValuesJson>) -> BTreeMap<String, FieldValues> {
         .collect()
 }
 
+/// Most complete batches a fields file may claim (a billion: far beyond any run).
+pub const MAX_COMPLETE_BATCHES: u64 = 1_000_000_000;
+
+/// Largest aspect ratio the report takes (a rod of a hundred subspheres).
+pub const MAX_ASPECT_RATIO: f64 = 100.0;
+
+/// Refuse what no run can have written: a grid whose edges are not finite and increasing,
+/// fields or profiles whose length is not the grid's, negative standard errors, more batches
+/// than [`MAX_COMPLETE_BATCHES`]. The error names the entry, the value and what is allowed.
+fn check_consistent(file: &FieldsJson, shown: &str) -> Result<(), CommandError> {
+    let bad = |what: String| Err(CommandError::bad_input(format!("{shown}: {what}")));
+    for (name, edges) in [
+        ("grid.y_edges", &file.grid.y_edges),
+        ("grid.z_edges", &file.grid.z_edges),
+    ] {
+        let values = numbers(edges);
+        let increasing = values.windows(2).all(|w| w[1] > w[0]);
+        if !values.is_empty()
+            && (values.len() < 2 || !values.iter().all(|v| v.is_finite()) || !increasing)
+        {
+            return bad(format!(
+                "{name} = {} values: allowed two or more finite, strictly increasing edges (m)",
+                values.len()
+            ));
+        }
+    }
+    let ny = file.grid.y_edges.len().saturating_sub(1);
+    let nz = file.grid.z_edges.len().saturating_sub(1);
+    for (section, list, expected) in [
+        ("cell_fields", &file.cell_fields, ny * nz),
+        ("y_profiles", &file.y_profiles, ny),
+        ("z_profiles", &file.z_profiles, nz),
+    ] {
+        for v in list {
+            for (part, values) in [("value", &v.value), ("standard_error", &v.standard_error)] {
+                if !values.is_empty() && values.len() != expected && expected > 0 {
+                    return bad(format!(
+                        "{section}[{}].{part} has {} entries: allowed {expected} (the grid's {ny} × {nz} cells)",
+                        v.name,
+                        values.len()
+                    ));
+                }
+            }
+            if let Some(e) = v.standard_error.iter().flatten().find(|e| **e < 0.0) {
+                return bad(format!(
+                    "{section}[{}].standard_error = {}: allowed ≥ 0 or null",
+                    v.name,
+                    lsc_shared::format::number(*e)
+                ));
+            }
+        }
+    }
+    for s in &file.scalars {
+        if let Some(e) = s.standard_error.filter(|e| *e < 0.0) {
+            return bad(format!(
+                "scalars[{}].standard_error = {}: allowed ≥ 0 or null",
+                s.name,
+                lsc_shared::format::number(e)
+            ));
+        }
+    }
+    if file.complete_batches > MAX_COMPLETE_BATCHES {
+        return bad(format!(
+            "complete_batches = {}: allowed 0 to {MAX_COMPLETE_BATCHES}",
+            file.complete_batches
+        ));
+    }
+    if let Some(shape) = file.run.as_ref().and_then(|r| {
+        r.shapes.iter().find(|s| {
+            s.aspect_ratio
+                .is_some_and(|a| !(1.0..=MAX_ASPECT_RATIO).contains(&a))
+        })
+    }) {
+        return bad(format!(
+            "run.shapes aspect_ratio = {}: allowed 1 to {MAX_ASPECT_RATIO}",
+            lsc_shared::format::number(shape.aspect_ratio.unwrap_or(f64::NAN))
+        ));
+    }
+    Ok(())
+}
+
 /// Read a fields JSON file (format version [`FIELDS_FORMAT_VERSION`] only).
 pub(super) fn read_fields_json(
     path: &Path,
@@ -147,6 +228,7 @@ pub(super) fn read_fields_json(
             "{shown}: not a fields JSON file of version {FIELDS_FORMAT_VERSION}: {e}"
         ))
     })?;
+    check_consistent(&file, &shown.to_string())?;
     let skip = |reason: String| {
         Ok(Err(SkippedRun {
             source: path.to_path_buf(),
