@@ -490,7 +490,8 @@ mod tests {
     #[test]
     fn report_refuses_impossible_fields_files_naming_the_entry() {
         let dir = scratch("impossible");
-        let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+        type Damage = Box<dyn Fn(&mut serde_json::Value)>;
+        let cases: Vec<(&str, Damage)> = vec![
             (
                 "scalars[n1_band].standard_error = -1",
                 Box::new(|v| v["scalars"][6]["standard_error"] = json!(-1.0)),
