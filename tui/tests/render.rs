@@ -426,7 +426,7 @@ fn the_whole_event_log_opens_over_the_views() {
     key(&mut app, KeyCode::Char('L'));
     assert_eq!(app.mode, Mode::Log);
     let text = draw(&app, 80, 24);
-    assert!(text.contains("event log · 37 lines"), "{text}");
+    assert!(text.contains("event log · lines 20–37 of 37"), "{text}");
     assert!(
         text.contains("note 29") && text.contains("note 12"),
         "{text}"
@@ -517,4 +517,161 @@ fn a_seek_in_replay_keeps_the_history_up_to_there() {
         app.apply(u);
     }
     assert!(app.history.len() <= 1, "{}", app.history.len());
+}
+
+/// The first line of a screen.
+fn header_of(text: &str) -> &str {
+    text.lines().next().unwrap_or("")
+}
+
+#[test]
+fn a_stopped_daemon_with_a_long_name_keeps_the_whole_header() {
+    for (w, h) in SIZES {
+        let mut app = live(Palette::Indexed, 6.0);
+        app.kind = SourceKind::Live {
+            daemon: "demo-shear-2".into(),
+        };
+        app.apply(Update::Event(synthetic::event(
+            7,
+            6.0,
+            lsc_shared::protocol::EventKind::Stopping,
+            "stop requested",
+        )));
+        app.apply(Update::Link {
+            up: false,
+            reason: "daemon demo-shear-2 went away".into(),
+        });
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("stopped-long-name-{w}x{h}"), &text);
+        let first = header_of(&text);
+        assert!(
+            first.contains("demo-shear-2 · stopped") && first.ends_with("(q quits)"),
+            "header cut at {w}×{h}: {first:?}"
+        );
+    }
+}
+
+#[test]
+fn band_values_units_and_sparkline_scales_are_labelled() {
+    for (w, h) in SIZES {
+        let app = live(Palette::Indexed, 6.0);
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("labels-{w}x{h}"), &text);
+        let wall = if w >= 100 {
+            "wall 0.050 m/s"
+        } else {
+            "V 0.050 m/s"
+        };
+        assert!(header_of(&text).contains(wall), "{}", header_of(&text));
+        for part in [
+            "θx band 0.500±0.015",
+            "φ band 0.570±0.0020",
+            "μ band 0.410±0.0100",
+            // The scales: kinetic energy decays from the filling, the band's values hold.
+            "↓3.1e-6 ↑1.6e-5",
+            "= 0.50",
+        ] {
+            assert!(text.contains(part), "{part:?} missing at {w}×{h}:\n{text}");
+        }
+        if h >= 40 {
+            // The standard errors' sparklines, on a log scale with theirs.
+            assert!(text.contains("SE ↓0.015 ↑0.027 log"), "{text}");
+        }
+    }
+}
+
+#[test]
+fn a_finished_run_shows_no_time_left() {
+    for (w, h) in SIZES {
+        let mut app = live(Palette::Indexed, 10.0);
+        app.apply(Update::Status(Box::new(synthetic::status(10.0, 200))));
+        let first = draw(&app, w, h).lines().next().unwrap_or("").to_string();
+        assert!(first.contains("finished"), "{first}");
+        assert!(
+            !first.contains("ETA") && !first.contains("--:--"),
+            "an ETA for a finished run at {w}×{h}: {first}"
+        );
+    }
+}
+
+/// `app` with a viscosity spanning four and a half decades: 1.5 Pa s at the band's centre
+/// rising tenfold every 2/9 of the half width towards the walls.
+fn with_decades_of_viscosity(app: &mut App) {
+    let Some(frame) = app.fields.as_mut() else {
+        panic!("no fields")
+    };
+    let layout = frame.layout();
+    let y: Vec<f64> = frame.y_edges().iter().map(|&e| f64::from(e)).collect();
+    let half = (y[layout.ny] - y[0]) / 2.0;
+    let index = lsc_shared::fields::index_of("viscosity").expect("viscosity");
+    let (values, _) = layout.entry(index);
+    for (c, k) in values.enumerate() {
+        let iy = c % layout.ny;
+        let yc = 0.5 * (y[iy] + y[iy + 1]);
+        if frame.data[k].is_finite() {
+            frame.data[k] = (1.5 * 10f64.powf(4.5 * yc.abs() / half)) as f32;
+        }
+    }
+    app.field = lsc_tui::app::HEATMAP_FIELDS
+        .iter()
+        .position(|f| *f == "viscosity")
+        .expect("viscosity is a heat-map field");
+}
+
+#[test]
+fn fields_spanning_decades_get_a_log_colour_scale() {
+    for (w, h) in SIZES {
+        let mut app = live(Palette::Indexed, 6.0);
+        with_decades_of_viscosity(&mut app);
+        let mut terminal = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+        terminal.draw(|f| views::draw(f, &app)).expect("draw");
+        let buf = terminal.backend().buffer();
+        let text = common::screen(buf);
+        check_snapshot(&format!("log-scale-{w}x{h}"), &text);
+        let legend = text.lines().nth(1).unwrap_or("");
+        assert!(legend.contains("η viscosity"), "{legend}");
+        assert!(legend.contains("φ≥0.3 log "), "no log scale: {legend}");
+        // Spread over the ramp: no colour holds most of the map (linearly, the lowest colour
+        // holds about three cells in four).
+        let mut count: std::collections::BTreeMap<String, usize> = Default::default();
+        for y in 0..h {
+            for x in 0..w {
+                if buf[(x, y)].symbol() == "▀" {
+                    *count.entry(format!("{:?}", buf[(x, y)].fg)).or_default() += 1;
+                }
+            }
+        }
+        let total: usize = count.values().sum();
+        let most = count.values().copied().max().unwrap_or(0);
+        assert!(
+            total > 0 && most * 3 < total,
+            "{most} of {total} cells in one colour at {w}×{h}: {count:?}"
+        );
+    }
+}
+
+#[test]
+fn a_profile_height_above_the_bed_says_so() {
+    for (w, h) in SIZES {
+        let mut app = live(Palette::Indexed, 6.0);
+        key(&mut app, KeyCode::Char('v'));
+        for _ in 0..20 {
+            key(&mut app, KeyCode::Up);
+        }
+        let text = draw(&app, w, h);
+        check_snapshot(&format!("profile-above-{w}x{h}"), &text);
+        assert!(text.contains("φ(y) at z ="), "{text}");
+        assert!(
+            text.contains("above the surface") && !text.contains("no values yet"),
+            "at {w}×{h}:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn a_monochrome_map_keeps_rows_for_the_bed() {
+    // One cell row per text row without colour: the map takes rows from the profiles.
+    let text = draw(&live(Palette::Mono, 6.0), 80, 24);
+    let rows = heat_rows(&text, '|');
+    assert!(rows >= 6, "{rows} rows of map:\n{text}");
 }

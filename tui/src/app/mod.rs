@@ -29,6 +29,10 @@ pub const HEATMAP_FIELDS: [&str; 12] = [
     "inertial_number",
 ];
 
+/// Heat-map fields that span decades in one bed (η from ~1 Pa s in the band to ~10⁵ Pa s in the
+/// creeping bed, I and γ̇ alike): coloured on a log scale, which their legend says.
+pub const LOG_SCALE_FIELDS: [&str; 3] = ["strain_rate", "viscosity", "inertial_number"];
+
 /// Step of `+`/`-` on the wall velocity, m/s.
 pub(crate) const WALL_VELOCITY_STEP_M_S: f64 = 0.005;
 /// Steps taken by `s` while paused.
@@ -247,6 +251,7 @@ impl App {
         }
     }
 
+    /// The row of cells the height profiles use: half the mean surface height (inside the bed,
     /// following it), moved by ↑/↓.
     pub fn profile_row(&self) -> usize {
         let Some(f) = self.fields.as_ref() else {

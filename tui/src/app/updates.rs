@@ -95,7 +95,6 @@ impl App {
         }
     }
 
-    /// The row of cells the height profiles use: half the mean surface height (inside the bed,
     fn reply(&mut self, request: ControlRequest, outcome: Result<ControlReply, String>) {
         let command = Command::from_code(request.command).map_or("?", Command::name);
         let (text, ok) = match &outcome {

@@ -79,10 +79,24 @@ fn rows_of(l: &LogLine, width: usize) -> Vec<Line<'static>> {
 
 /// The last `rows` rows of the log at `width` columns, `scroll` rows up from the newest.
 pub fn lines(app: &App, rows: usize, width: usize, scroll: usize) -> Vec<Line<'static>> {
-    let mut out: Vec<Line<'static>> = Vec::new();
+    numbered_rows(app, rows, width, scroll)
+        .into_iter()
+        .map(|(_, line)| line)
+        .collect()
+}
+
+/// [`lines`], each row with the index in the log of the line it belongs to.
+fn numbered_rows(
+    app: &App,
+    rows: usize,
+    width: usize,
+    scroll: usize,
+) -> Vec<(usize, Line<'static>)> {
+    let mut out: Vec<(usize, Line<'static>)> = Vec::new();
     // From the newest back, only as far as needed.
-    for l in app.log.iter().rev() {
-        let mut r = rows_of(l, width);
+    for (i, l) in app.log.iter().enumerate().rev() {
+        let mut r: Vec<(usize, Line<'static>)> =
+            rows_of(l, width).into_iter().map(|row| (i, row)).collect();
         r.extend(out);
         out = r;
         if out.len() >= rows + scroll {
@@ -126,16 +140,27 @@ pub fn draw_overlay(f: &mut Frame, app: &App, area: Rect) {
     let inner_rows = usize::from(area.height.saturating_sub(2));
     let rows = inner_rows.saturating_sub(head.len());
     let scroll = app.log_scroll;
-    let body = lines(app, rows, width, scroll);
+    let body = numbered_rows(app, rows, width, scroll);
+    // Which lines of the log are in view: a line may wrap over several rows, and the files
+    // above take rows too, so a count of rows would not be one of lines.
+    let shown = match (body.first(), body.last()) {
+        (Some((first, _)), Some((last, _))) if first == last => {
+            format!("line {} of {}", first + 1, app.log.len())
+        }
+        (Some((first, _)), Some((last, _))) => {
+            format!("lines {}–{} of {}", first + 1, last + 1, app.log.len())
+        }
+        _ => "no lines yet".to_string(),
+    };
     let block = Block::bordered().title(format!(
-        " event log · {} lines{} · PgUp/PgDn scroll · any other key closes ",
-        app.log.len(),
+        " event log · {shown}{} · PgUp/PgDn scroll · any other key closes ",
         if scroll > 0 {
             format!(" · {scroll} rows up")
         } else {
             String::new()
         }
     ));
+    let body: Vec<Line<'static>> = body.into_iter().map(|(_, line)| line).collect();
     head.extend(body);
     f.render_widget(Clear, area);
     f.render_widget(Paragraph::new(head).block(block), area);

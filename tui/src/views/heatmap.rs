@@ -6,6 +6,7 @@
 //! are coloured and set the scale: the near-empty cells at the surface would swamp it (an
 //! inertial number of 1e18 there, 1e-3 in the bed); `b` shows every cell.
 
+use crate::app::LOG_SCALE_FIELDS;
 use crate::palette::{Palette, RAMP};
 use lsc_shared::fields::{BULK_MIN_PACKING_FRACTION, FieldsFrame};
 use lsc_shared::format;
@@ -74,17 +75,63 @@ pub fn visible_top(frame: &FieldsFrame) -> Option<f64> {
     (h > z0).then(|| (h + 0.1 * (h - z0) + dz).min(z1))
 }
 
-/// The value range over the cells below `top` (all cells without one).
-pub fn visible_range(frame: &FieldsFrame, values: &[f32], top: Option<f64>) -> Option<(f64, f64)> {
+/// The cells below `top` (all cells without one): the rows of cells the map shows.
+pub fn visible_cells<'v>(frame: &FieldsFrame, values: &'v [f32], top: Option<f64>) -> &'v [f32] {
     let Some(top) = top else {
-        return range(values);
+        return values;
     };
     let layout = frame.layout();
     let z = frame.z_edges();
     let rows = (0..layout.nz)
         .take_while(|&iz| f64::from(z[iz]) < top)
         .count();
-    range(&values[..(rows * layout.ny).min(values.len())])
+    &values[..(rows * layout.ny).min(values.len())]
+}
+
+/// How values become positions 0…1 on the colour ramp: linear between the lowest and highest
+/// shown, or by their logarithm for the fields of [`LOG_SCALE_FIELDS`] (a linear scale over
+/// four decades is one colour with two bright cells). A log scale needs a positive maximum; its
+/// lowest colour is the lowest positive value, and values at or below zero take it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourScale {
+    /// Value at the bottom of the ramp (display units as given).
+    pub lo: f64,
+    /// Value at the top of the ramp.
+    pub hi: f64,
+    /// Logarithmic.
+    pub log: bool,
+}
+
+impl ColourScale {
+    /// The scale of `values` (the shown cells) for `field`; None without a finite value.
+    pub fn of(field: &str, values: &[f32]) -> Option<Self> {
+        let (lo, hi) = range(values)?;
+        let positive = values
+            .iter()
+            .filter(|v| v.is_finite() && **v > 0.0)
+            .map(|&v| f64::from(v))
+            .fold(f64::INFINITY, f64::min);
+        if LOG_SCALE_FIELDS.contains(&field) && hi > 0.0 && positive < hi {
+            return Some(Self {
+                lo: positive,
+                hi,
+                log: true,
+            });
+        }
+        Some(Self { lo, hi, log: false })
+    }
+
+    /// Position of `v` on the ramp, 0…1 (clamped).
+    pub fn position(&self, v: f64) -> f64 {
+        let x = if self.log {
+            (v.max(self.lo).log10() - self.lo.log10()) / (self.hi.log10() - self.lo.log10())
+        } else if self.hi > self.lo {
+            (v - self.lo) / (self.hi - self.lo)
+        } else {
+            0.0
+        };
+        x.clamp(0.0, 1.0)
+    }
 }
 
 /// The heat map of `field` (a catalogue name of a cell field).
@@ -158,16 +205,17 @@ impl Widget for HeatMap<'_> {
             )),
         ]);
         let top = visible_top(frame);
-        let range = visible_range(frame, cells, top);
+        let scale_of_values = ColourScale::of(self.field, visible_cells(frame, cells, top));
         let which = if self.bulk_only {
             format!("φ≥{BULK_MIN_PACKING_FRACTION} ")
         } else {
             "all ".to_string()
         };
-        let scale_line = match range {
-            Some((lo, hi)) => {
+        let scale_line = match scale_of_values {
+            Some(ColourScale { lo, hi, log }) => {
                 let mut spans = vec![Span::raw(format!(
-                    " {which}{} ",
+                    " {which}{}{} ",
+                    if log { "log " } else { "" },
                     format::significant(lo * scale, 3)
                 ))];
                 for k in 0..6 {
@@ -213,8 +261,6 @@ impl Widget for HeatMap<'_> {
             height: inner.height - 1,
         };
         let ny = frame.layout().ny;
-        let (lo, hi) = range.unwrap_or((0.0, 1.0));
-        let span = if hi > lo { hi - lo } else { 1.0 };
         let sub_rows = if self.palette.is_mono() { 1 } else { 2 };
         let rows = usize::from(plot.height) * sub_rows;
         let value_at = |cx: u16, r: usize| -> Option<f64> {
@@ -223,7 +269,8 @@ impl Widget for HeatMap<'_> {
             let iy = cell_of(y_edges, y)?;
             let iz = cell_of(z_edges, z)?;
             let v = *cells.get(iz * ny + iy)?;
-            v.is_finite().then(|| (f64::from(v) - lo) / span)
+            let colour_scale = scale_of_values?;
+            v.is_finite().then(|| colour_scale.position(f64::from(v)))
         };
         for cy in 0..plot.height {
             for cx in 0..plot.width {

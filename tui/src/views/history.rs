@@ -1,6 +1,7 @@
 //! The run at a glance: sparklines (ratatui's own widget) of kinetic energy, steps per second and
-//! the band's θx, φ and μ over the whole run, each with its value now; the band's sparklines
-//! have their standard error's beneath when there is room, so convergence is visible.
+//! the band's θx, φ and μ over the whole run, each with its value now and its scale (lowest and
+//! highest shown); the band's sparklines have their standard error's beneath when there is room,
+//! on a log scale, so convergence is visible.
 
 use crate::app::App;
 use crate::history::Series;
@@ -11,16 +12,19 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Sparkline};
 
-/// Rows of the history strip for a terminal `height` rows high.
+/// Rows of the history strip for a terminal `height` rows high: the labels, the sparklines and
+/// their scales (at 40 rows and more also the standard errors' sparklines with theirs).
 pub fn rows(height: u16) -> u16 {
-    if height >= 40 { 5 } else { 2 }
+    if height >= 40 { 6 } else { 3 }
 }
 
 /// `values` resampled to `width` columns (evenly over the run) and scaled to 0..=100 between
-/// their finite minimum and maximum; `None` where a value is not finite.
-pub fn bars(values: &[f64], width: usize) -> Vec<Option<u64>> {
+/// their finite minimum and maximum (of their logarithms when `log`: a standard error falls
+/// over decades as the window grows); `None` where a value is not finite (or not positive on a
+/// log scale). With the range the bars span, for the sparkline's scale.
+pub fn bars(values: &[f64], width: usize, log: bool) -> (Vec<Option<u64>>, Option<(f64, f64)>) {
     if values.is_empty() || width == 0 {
-        return Vec::new();
+        return (Vec::new(), None);
     }
     let picked: Vec<f64> = if values.len() <= width {
         values.to_vec()
@@ -29,26 +33,43 @@ pub fn bars(values: &[f64], width: usize) -> Vec<Option<u64>> {
             .map(|i| values[i * (values.len() - 1) / (width - 1).max(1)])
             .collect()
     };
-    let finite = picked.iter().copied().filter(|v| v.is_finite());
+    let shown = |v: f64| v.is_finite() && (!log || v > 0.0);
+    let axis = |v: f64| if log { v.log10() } else { v };
+    let finite = picked.iter().copied().filter(|&v| shown(v));
     let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
     });
-    picked
+    let (a, b) = (axis(lo), axis(hi));
+    let heights = picked
         .iter()
         .map(|&v| {
-            v.is_finite().then(|| {
-                if hi > lo {
+            shown(v).then(|| {
+                if b > a {
                     // At least one eighth so that the lowest point still shows.
-                    (12.0 + 88.0 * (v - lo) / (hi - lo)).round() as u64
+                    (12.0 + 88.0 * (axis(v) - a) / (b - a)).round() as u64
                 } else {
                     50
                 }
             })
         })
-        .collect()
+        .collect();
+    (heights, lo.is_finite().then_some((lo, hi)))
 }
 
-/// One sparkline with its label above: `label` and the value now.
+/// The scale of a sparkline: `↓lowest ↑highest` of what it shows (`= value` when flat),
+/// `prefix` before it and `log` after it on a log scale.
+fn scale_text(prefix: &str, range: Option<(f64, f64)>, log: bool) -> String {
+    let v = |x: f64| format::significant(x, 2);
+    let tag = if log { " log" } else { "" };
+    match range {
+        Some((lo, hi)) if hi > lo => format!(" {prefix}↓{} ↑{}{tag}", v(lo), v(hi)),
+        Some((lo, _)) => format!(" {prefix}= {}", v(lo)),
+        None => String::new(),
+    }
+}
+
+/// One sparkline with its label above and its scale below, and the standard errors' under it
+/// when given and there is room (on a log scale, with their scale).
 fn column(f: &mut Frame, area: Rect, label: String, values: &[f64], errors: Option<&[f64]>) {
     if area.height == 0 || area.width < 4 {
         return;
@@ -62,34 +83,56 @@ fn column(f: &mut Frame, area: Rect, label: String, values: &[f64], errors: Opti
         head,
     );
     let width = usize::from(body.width.saturating_sub(1));
-    let (value_area, error_area) = match errors {
-        Some(_) if body.height >= 3 => {
-            let [v, e] = Layout::vertical([Constraint::Min(1), Constraint::Length(1)]).areas(body);
-            (v, Some(e))
-        }
-        _ => (body, None),
+    let errors = errors.filter(|_| body.height >= 5);
+    let [value_area, value_scale, error_area, error_scale] = match errors {
+        Some(_) => Layout::vertical([
+            Constraint::Min(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+        ])
+        .areas(body),
+        None => Layout::vertical([
+            Constraint::Min(1),
+            Constraint::Length(1),
+            Constraint::Length(0),
+            Constraint::Length(0),
+        ])
+        .areas(body),
     };
+    let dim = Style::default().add_modifier(Modifier::DIM);
+    let (heights, range) = bars(values, width, false);
     f.render_widget(
         Sparkline::default()
-            .data(bars(values, width))
+            .data(heights)
             .max(100)
             .absent_value_symbol(" ")
             .style(Style::default().fg(Color::Cyan)),
         value_area,
     );
-    if let (Some(area), Some(errors)) = (error_area, errors) {
+    f.render_widget(
+        Paragraph::new(Line::from(scale_text("", range, false)).style(dim)),
+        value_scale,
+    );
+    if let Some(errors) = errors {
+        let (heights, range) = bars(errors, width, true);
         f.render_widget(
             Sparkline::default()
-                .data(bars(errors, width))
+                .data(heights)
                 .max(100)
                 .absent_value_symbol(" ")
-                .style(Style::default().fg(Color::DarkGray)),
-            area,
+                .style(Style::default().fg(Color::Magenta)),
+            error_area,
+        );
+        f.render_widget(
+            Paragraph::new(Line::from(scale_text("SE ", range, true)).style(dim)),
+            error_scale,
         );
     }
 }
 
-/// Draw the history strip into `area`.
+/// Draw the history strip into `area`: kinetic energy, steps per second (from 120 columns; the
+/// header has them at every width) and the band's θx, φ and μ, each labelled as the band's.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     if area.height == 0 {
         return;
@@ -104,8 +147,19 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     }
     let now = |s: Series| h.series(s).last().copied().unwrap_or(f64::NAN);
     let e = |v: Series, err: Series| format::with_error(now(v), now(err), 3).replace(" ± ", "±");
-    let columns = Layout::horizontal([Constraint::Ratio(1, 5); 5]).split(area);
     let wide = area.width >= 120;
+    let columns = if wide {
+        Layout::horizontal([Constraint::Ratio(1, 5); 5]).split(area)
+    } else {
+        // At 80 columns: KE 17, each band value 21 (`θx band 0.577±0.018`).
+        Layout::horizontal([
+            Constraint::Ratio(17, 80),
+            Constraint::Ratio(21, 80),
+            Constraint::Ratio(21, 80),
+            Constraint::Ratio(21, 80),
+        ])
+        .split(area)
+    };
     let ke = h.series(Series::KineticEnergy);
     column(
         f,
@@ -117,13 +171,18 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         &ke,
         None,
     );
-    column(
-        f,
-        columns[1],
-        format!(" {} st/s", format::rate(now(Series::StepsPerSecond))),
-        &h.series(Series::StepsPerSecond),
-        None,
-    );
+    let band_from = if wide {
+        column(
+            f,
+            columns[1],
+            format!(" {} st/s", format::rate(now(Series::StepsPerSecond))),
+            &h.series(Series::StepsPerSecond),
+            None,
+        );
+        2
+    } else {
+        1
+    };
     let band = [
         ("θx", Series::ThetaXBand, Series::ThetaXBandError),
         (
@@ -138,9 +197,15 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         let label = if wide {
             format!(" {name} band {} (SE below)", e(v, err))
         } else {
-            format!(" {name} {}", e(v, err))
+            format!(" {name} band {}", e(v, err))
         };
-        column(f, columns[2 + i], label, &h.series(v), Some(&errors));
+        column(
+            f,
+            columns[band_from + i],
+            label,
+            &h.series(v),
+            Some(&errors),
+        );
     }
 }
 
@@ -151,12 +216,26 @@ mod tests {
     #[test]
     fn bars_span_the_run_and_leave_gaps_for_missing_values() {
         let v: Vec<f64> = (0..1000).map(f64::from).collect();
-        let b = bars(&v, 10);
+        let (b, range) = bars(&v, 10, false);
         assert_eq!(b.len(), 10);
         assert_eq!((b[0], b[9]), (Some(12), Some(100)));
-        let b = bars(&[1.0, f64::NAN, 3.0], 10);
+        assert_eq!(range, Some((0.0, 999.0)));
+        let (b, _) = bars(&[1.0, f64::NAN, 3.0], 10, false);
         assert_eq!(b, vec![Some(12), None, Some(100)]);
-        assert_eq!(bars(&[2.0, 2.0], 5), vec![Some(50), Some(50)]);
-        assert!(bars(&[], 5).is_empty());
+        assert_eq!(bars(&[2.0, 2.0], 5, false).0, vec![Some(50), Some(50)]);
+        assert!(bars(&[], 5, false).0.is_empty());
+    }
+
+    #[test]
+    fn a_log_scale_spreads_a_decaying_error_over_the_bar() {
+        // 1/√n from 1 to 0.01: linearly, all but the first point sit on the bottom.
+        let v: Vec<f64> = (1..=10_000).map(|n| 1.0 / f64::from(n).sqrt()).collect();
+        let (linear, _) = bars(&v, 20, false);
+        let (log, range) = bars(&v, 20, true);
+        let second = |b: &[Option<u64>]| b[1].unwrap_or(0);
+        assert!(second(&linear) < 20, "{linear:?}");
+        assert!(second(&log) > 35, "{log:?}");
+        assert_eq!(range, Some((0.01, 1.0)));
+        assert_eq!(bars(&[0.0, -1.0], 5, true), (vec![None, None], None));
     }
 }

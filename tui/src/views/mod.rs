@@ -1,5 +1,5 @@
 //! Drawing: the whole screen from an [`App`], nothing else (no state, no I/O). Laid out for 80×24
-//! at least and growing with the terminal: status line, heat map, two profiles (at least 5
+//! at least and growing with the terminal: status line, heat map, two profiles (at least 3
 //! rows), the history sparklines, details, event log, the replay timeline, the key line; help,
 //! editor and the whole log as overlays.
 
@@ -44,9 +44,17 @@ pub fn draw(f: &mut Frame, app: &App) {
     let area = f.area();
     let replay = app.is_replay();
     let h = area.height;
-    // 80×24: header 1, heat map 7, profiles 8 (5 rows of plot), history 2, details 2, log 3,
-    // keys 1 (a replay's timeline takes a row of the map); the heat map takes what grows.
-    let profile_rows = if h >= 40 { h / 4 } else { 8 };
+    // 80×24: header 1, heat map 6, profiles 8 (5 rows of plot), history 3, details 2, log 3,
+    // keys 1 (a replay's timeline takes a row of the map); the heat map takes what grows. A
+    // monochrome map has one cell row per text row (a colour one two): it takes two rows of the
+    // profiles, which keep three rows of plot.
+    let profile_rows = if h >= 40 {
+        h / 4
+    } else if app.palette.is_mono() {
+        6
+    } else {
+        8
+    };
     let log_rows = if h >= 40 { h / 6 } else { 3 };
     let [
         header,

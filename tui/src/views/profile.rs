@@ -67,6 +67,19 @@ pub fn points(
     (pts, label, unit.to_string())
 }
 
+/// True when row `row` of cells starts at or above the highest point of the surface (no grain
+/// there, so a profile at that height has no values).
+fn above_surface(frame: &FieldsFrame, row: usize) -> bool {
+    let z = frame.z_edges();
+    let Some(bottom) = z.get(row.min(z.len().saturating_sub(2))) else {
+        return false;
+    };
+    frame
+        .get("surface_height")
+        .and_then(|h| range(h.value))
+        .is_some_and(|(_, top)| f64::from(*bottom) >= top)
+}
+
 /// Draw `profile` of `frame` into `area`.
 pub fn draw(f: &mut Frame, area: Rect, frame: Option<&FieldsFrame>, profile: Profile, row: usize) {
     // The title on the top border only: at 80×24 the plot keeps five rows of eight.
@@ -89,7 +102,12 @@ pub fn draw(f: &mut Frame, area: Rect, frame: Option<&FieldsFrame>, profile: Pro
     );
     let ys: Vec<f32> = pts.iter().map(|p| p.1 as f32).collect();
     let Some((lo, hi)) = range(&ys) else {
-        f.render_widget(Paragraph::new("no values yet").block(block), area);
+        let text = if profile.at_height() && above_surface(frame, row) {
+            "above the surface: ↓ lowers it"
+        } else {
+            "no values yet"
+        };
+        f.render_widget(Paragraph::new(text).block(block), area);
         return;
     };
     let pad = if hi > lo {

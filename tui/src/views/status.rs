@@ -20,32 +20,45 @@ fn state_style(state: RunState) -> Style {
     }
 }
 
+/// Levels of brevity of the top line (see [`header_in`]).
+const HEADER_LEVELS: u8 = 5;
+
 /// The top line, in short forms when `width` is too narrow for the long one. Its pieces have
-/// fixed widths, so that it keeps its shape as the digits change.
+/// fixed widths, so that it keeps its shape as the digits change; when even the shortest form is
+/// too long (a long daemon name), it ends in `…` rather than being cut mid-word.
 pub fn header(app: &App, width: u16) -> Line<'static> {
-    for level in 0..3 {
+    for level in 0..HEADER_LEVELS {
         let line = header_in(app, level);
         if line.width() <= usize::from(width) {
             return line;
         }
     }
-    header_in(app, 3)
+    let line = header_in(app, HEADER_LEVELS - 1);
+    let text: String = line.spans.iter().map(|s| s.content.as_ref()).collect();
+    let kept: String = text
+        .chars()
+        .take(usize::from(width).saturating_sub(1))
+        .collect();
+    Line::from(format!("{kept}…"))
 }
 
-/// The top line at `level` of brevity: 0 long, 1 short forms, 2 also without "done at" and the
-/// wall velocity, 3 also without the client's name. Steps per second stay at every level.
+/// The top line at `level` of brevity: 0 long, 1 short forms (without the client's name), 2
+/// also without "done at", 3 also without the wall velocity, 4 also without the leading space.
+/// Steps per second stay at every level.
 fn header_in(app: &App, level: u8) -> Line<'static> {
     let short = level >= 1;
     let dot = || Span::raw(" · ");
     let mut spans = Vec::new();
-    if !short {
-        spans.push(Span::styled(
-            " lsc",
-            Style::default().add_modifier(Modifier::BOLD),
-        ));
-        spans.push(dot());
-    } else {
-        spans.push(Span::raw(" "));
+    match level {
+        0 => {
+            spans.push(Span::styled(
+                " lsc",
+                Style::default().add_modifier(Modifier::BOLD),
+            ));
+            spans.push(dot());
+        }
+        1..=3 => spans.push(Span::raw(" ")),
+        _ => {}
     }
     match &app.kind {
         SourceKind::Live { daemon } => {
@@ -53,9 +66,11 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
             if app.daemon_stopped && !app.connected {
                 spans.push(dot());
                 spans.push(Span::styled("stopped", state_style(RunState::Stopping)));
-                spans.push(Span::raw(
-                    " — the daemon has exited; its last frames stay (q quits)",
-                ));
+                spans.push(Span::raw(match level {
+                    0 => " — the daemon has exited; its last frames stay (q quits)",
+                    1 => " — the daemon exited; last frames shown (q quits)",
+                    _ => " — exited (q quits)",
+                }));
                 return Line::from(spans);
             }
             if !app.connected {
@@ -102,7 +117,9 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
         "{:>6} {steps}",
         format::rate(s.steps_per_second)
     )));
-    if !(short && app.is_replay()) {
+    // A run that is over has no time left to estimate.
+    let over = matches!(state, RunState::Finished | RunState::Stopping);
+    if !(over || short && app.is_replay()) {
         spans.push(dot());
         spans.push(Span::raw(format!("ETA {:>8}", format::duration(s.eta_s))));
         let running = matches!(state, RunState::Running | RunState::Filling);
@@ -119,21 +136,18 @@ fn header_in(app: &App, level: u8) -> Line<'static> {
             }));
         }
     }
-    if level < 2 {
+    if level < 3 {
         spans.push(dot());
         let wall = format::fixed(s.wall_velocity_m_s, 3);
         let target = format::fixed(s.target_wall_velocity_m_s, 3);
-        let (name, unit) = if short { ("V", "") } else { ("wall", " m/s") };
+        let name = if short { "V" } else { "wall" };
         spans.push(Span::raw(
             if wall == target || !s.target_wall_velocity_m_s.is_finite() {
-                format!("{name} {wall}{unit}")
+                format!("{name} {wall} m/s")
             } else {
-                format!("{name} {wall} → {target}{unit}")
+                format!("{name} {wall} → {target} m/s")
             },
         ));
-    }
-    if level >= 3 {
-        spans.remove(0);
     }
     // Late: three status intervals (at least 3 s) without one.
     let interval = if s.status_rate_hz > 0.0 {
