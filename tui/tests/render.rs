@@ -529,7 +529,7 @@ fn a_stopped_daemon_with_a_long_name_keeps_the_whole_header() {
     for (w, h) in SIZES {
         let mut app = live(Palette::Indexed, 6.0);
         app.kind = SourceKind::Live {
-            daemon: "demo-shear-2".into(),
+            daemon: "demo-shear-run-2".into(),
         };
         app.apply(Update::Event(synthetic::event(
             7,
@@ -539,13 +539,13 @@ fn a_stopped_daemon_with_a_long_name_keeps_the_whole_header() {
         )));
         app.apply(Update::Link {
             up: false,
-            reason: "daemon demo-shear-2 went away".into(),
+            reason: "daemon demo-shear-run-2 went away".into(),
         });
         let text = draw(&app, w, h);
         check_snapshot(&format!("stopped-long-name-{w}x{h}"), &text);
         let first = header_of(&text);
         assert!(
-            first.contains("demo-shear-2 · stopped") && first.ends_with("(q quits)"),
+            first.contains("demo-shear-run-2 · stopped") && first.ends_with("(q quits)"),
             "header cut at {w}×{h}: {first:?}"
         );
     }
