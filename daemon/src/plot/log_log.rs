@@ -46,8 +46,8 @@ pub fn log_log_svg(
             .y_desc(y_desc)
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 20))
-            .x_label_formatter(&|v| format!("{v:.0e}"))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .x_label_formatter(&|v| super::log_tick_label(*v))
+            .y_label_formatter(&|v| super::log_tick_label(*v))
             .draw()
             .map_err(|e| err(&e))?;
         let legend_font = ("sans-serif", 16).into_font();

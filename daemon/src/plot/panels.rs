@@ -2,6 +2,9 @@
 //! document (the report's figures 3, 5, 6 and 7), and the binning of local values into points.
 
 use super::draw_error;
+use super::ticks::{TickedAxis, log_tick_label, log_ticks};
+use plotters::coord::ranged1d::Ranged;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// A marker shape: one per layout, so runs of one AR in the two layouts stay apart.
@@ -172,12 +175,27 @@ where
     // Headroom for the legend in the upper right, so it does not hide the data.
     let entries = panel.series.len() + panel.lines.iter().filter(|l| !l.label.is_empty()).count();
     let y1 = y1 + (y1 - y0) * (0.06 * entries as f64).min(0.45);
+    // Ticks: plotters' own on a linear axis; decades (and 2, 5 times them when few show) on a
+    // log axis, whose coordinates are the log10 of the values.
+    let ticks = |low: f64, high: f64, log: bool| -> Vec<f64> {
+        if log {
+            log_ticks(10f64.powf(low), 10f64.powf(high))
+                .into_iter()
+                .map(f64::log10)
+                .collect()
+        } else {
+            RangedCoordf64::from(low..high).key_points(6)
+        }
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(78)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(
+            TickedAxis::new(x0..x1, ticks(x0, x1, lx)),
+            TickedAxis::new(y0..y1, ticks(y0, y1, ly)),
+        )
         .map_err(draw_error)?;
     let (x_span, y_span) = (x1 - x0, y1 - y0);
     let x_format = move |v: &f64| tick_label(*v, lx, x_span);
@@ -186,8 +204,6 @@ where
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .x_labels(6)
-        .y_labels(6)
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
         .x_label_formatter(&x_format)
@@ -316,15 +332,18 @@ fn marker_element<DB: DrawingBackend, C: Clone + 'static>(
     }
 }
 
-/// A tick label: the value, or 10^value on a log axis; on a linear axis a value within rounding
-/// of zero (relative to the axis `span`) is 0.
+/// A tick label: the value, or on a log axis (whose coordinate `v` is log10 of the value) the
+/// value as [`log_tick_label`] writes it; on a linear axis a value within rounding of zero
+/// (relative to the axis `span`) is 0.
 fn tick_label(v: f64, log: bool, span: f64) -> String {
-    if !log && v.abs() < 1e-9 * span {
+    if log {
+        return log_tick_label(10f64.powf(v));
+    }
+    if v.abs() < 1e-9 * span {
         return "0".to_string();
     }
-    let v = if log { 10f64.powf(v) } else { v };
     let a = v.abs();
-    if a != 0.0 && !(1e-2..1e4).contains(&a) {
+    if !(1e-2..1e4).contains(&a) {
         format!("{v:.1e}")
     } else {
         let s = format!("{v:.3}");
@@ -364,6 +383,39 @@ pub fn binned(points: &[(f64, f64)], bins: usize) -> Vec<PlotPoint> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn report_log_axes_are_ticked_at_decades() {
+        let points = [0.063, 1.0, 31.623, 316.228]
+            .iter()
+            .map(|&y| PlotPoint {
+                x: y,
+                y,
+                y_error: f64::NAN,
+            })
+            .collect();
+        let panel = Panel {
+            log_x: true,
+            log_y: true,
+            series: vec![PlotSeries {
+                label: "AR 3 touching".into(),
+                colour: (0, 0, 0),
+                marker: Marker::Triangle,
+                points,
+                connect: false,
+            }],
+            ..Panel::default()
+        };
+        let svg = panels_svg(&[panel], 1, (600, 400)).unwrap_or_else(|e| panic!("{e}"));
+        // plotters writes each text on the line after its <text> tag.
+        let lines: Vec<&str> = svg.lines().map(str::trim).collect();
+        for tick in ["0.1", "1", "10", "10²"] {
+            assert!(lines.contains(&tick), "no tick {tick}");
+        }
+        for bad in ["316.228", "31.623", "0.063"] {
+            assert!(!svg.contains(bad), "tick {bad}");
+        }
+    }
 
     #[test]
     fn report_binning_means_and_errors() {

@@ -6,7 +6,7 @@
 //! drawn as the mean with the standard error of the mean of its cells.
 
 use super::findings::{LAYOUTS, band_viscosity_points, series};
-use super::input::RunResult;
+use super::input::{Grain, RunResult};
 use crate::plot::{
     HEAT_LEVELS, LINE_COLOURS, Marker, Panel, PlotLine, PlotPoint, PlotSeries, binned,
     compact_rectangles, draw_error, panels_svg, ramp,
@@ -19,28 +19,52 @@ use std::path::{Path, PathBuf};
 /// Bins of the local (per-cell) values per run.
 pub const LOCAL_BINS: usize = 6;
 
-/// The colour and marker of each run: colour by aspect ratio, marker by layout.
+/// The colour and marker of each run: a colour of its own for each aspect ratio and layout (the
+/// two layouts of one AR differ in colour as well as marker; the legend names both), marker by
+/// layout.
 pub struct Palette {
-    aspect_ratios: Vec<f64>,
+    /// Aspect ratio and layout of each colour, in colour order (by AR, then layout).
+    kinds: Vec<(f64, Option<Layout>)>,
+}
+
+/// A layout's place in the colour order (spheres first).
+fn layout_rank(layout: Option<Layout>) -> u8 {
+    match layout {
+        None => 0,
+        Some(Layout::Overlapping) => 1,
+        Some(Layout::Touching) => 2,
+    }
 }
 
 impl Palette {
-    /// A palette over the aspect ratios of `runs`.
-    pub fn new(runs: &[RunResult]) -> Self {
-        let mut aspect_ratios: Vec<f64> = runs.iter().map(|r| r.grain.aspect_ratio).collect();
-        aspect_ratios.sort_by(f64::total_cmp);
-        aspect_ratios.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
-        Self { aspect_ratios }
+    /// A palette over the grains of the runs.
+    pub fn new<'a>(grains: impl IntoIterator<Item = &'a Grain>) -> Self {
+        let mut kinds: Vec<(f64, Option<Layout>)> = grains
+            .into_iter()
+            .map(|g| (g.aspect_ratio, g.layout))
+            .collect();
+        kinds.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(layout_rank(a.1).cmp(&layout_rank(b.1)))
+        });
+        kinds.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-6 && a.1 == b.1);
+        Self { kinds }
     }
 
-    /// Colour of aspect ratio `ar`.
-    pub fn colour(&self, ar: f64) -> (u8, u8, u8) {
+    /// Colour of a run of `grain`: one of [`LINE_COLOURS`], darkened on each further pass
+    /// through them when there are more kinds of grain than colours.
+    pub fn colour(&self, grain: &Grain) -> (u8, u8, u8) {
         let k = self
-            .aspect_ratios
+            .kinds
             .iter()
-            .position(|a| (a - ar).abs() < 1e-6)
+            .position(|&(ar, layout)| {
+                (ar - grain.aspect_ratio).abs() < 1e-6 && layout == grain.layout
+            })
             .unwrap_or(0);
-        LINE_COLOURS[k % LINE_COLOURS.len()]
+        let (r, g, b) = LINE_COLOURS[k % LINE_COLOURS.len()];
+        let pass = (k / LINE_COLOURS.len()) as u32;
+        let dim = |c: u8| (u32::from(c) * 2 / (2 + pass)) as u8;
+        (dim(r), dim(g), dim(b))
     }
 
     /// Colour of a layout series in the plots against AR.
@@ -154,7 +178,7 @@ fn against_aspect_ratio(runs: &[RunResult], name: &str, title: &str, y_label: &s
 fn run_series(palette: &Palette, run: &RunResult, points: Vec<PlotPoint>) -> PlotSeries {
     PlotSeries {
         label: run.grain.label(),
-        colour: palette.colour(run.grain.aspect_ratio),
+        colour: palette.colour(&run.grain),
         marker: Palette::marker(run),
         points,
         connect: true,
@@ -248,7 +272,7 @@ fn shear_against_pressure(runs: &[RunResult], palette: &Palette) -> Panel {
                     mu.value,
                     run.grain.label()
                 ),
-                colour: palette.colour(run.grain.aspect_ratio),
+                colour: palette.colour(&run.grain),
                 dashed: true,
                 points: vec![(0.0, 0.0), (p_max, mu.value * p_max)],
             });
@@ -506,7 +530,7 @@ where
 
 /// Write every figure of `runs` into `out`, returning the files written.
 pub fn write_figures(runs: &[RunResult], out: &Path) -> Result<Vec<PathBuf>, String> {
-    let palette = Palette::new(runs);
+    let palette = Palette::new(runs.iter().map(|r| &r.grain));
     let single = (900, 620);
     let documents: Vec<(&str, String)> = vec![
         (
@@ -565,4 +589,42 @@ pub fn write_figures(runs: &[RunResult], out: &Path) -> Result<Vec<PathBuf>, Str
         written.push(path);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grain(aspect_ratio: f64, layout: Option<Layout>) -> Grain {
+        Grain {
+            aspect_ratio,
+            subspheres: 3,
+            layout,
+        }
+    }
+
+    #[test]
+    fn report_runs_of_one_aspect_ratio_in_two_layouts_differ_in_colour() {
+        let grains = [
+            grain(3.0, Some(Layout::Touching)),
+            grain(3.0, Some(Layout::Overlapping)),
+            grain(1.0, None),
+            grain(2.0, Some(Layout::Overlapping)),
+            grain(3.0, Some(Layout::Touching)),
+        ];
+        let palette = Palette::new(&grains);
+        let colours: Vec<(u8, u8, u8)> = grains.iter().map(|g| palette.colour(g)).collect();
+        assert_ne!(colours[0], colours[1], "AR 3 touching and overlapping");
+        assert_eq!(colours[0], colours[4], "one colour per kind of grain");
+        let mut distinct = colours.clone();
+        distinct.sort();
+        distinct.dedup();
+        assert_eq!(distinct.len(), 4, "{colours:?}");
+        // Beyond the sixteen colours, darker shades rather than repeats.
+        let many: Vec<Grain> = (1..=20)
+            .map(|k| grain(f64::from(k), Some(Layout::Overlapping)))
+            .collect();
+        let palette = Palette::new(&many);
+        assert_ne!(palette.colour(&many[0]), palette.colour(&many[16]));
+    }
 }
