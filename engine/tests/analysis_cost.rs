@@ -115,3 +115,45 @@ fn analysis_cost_on_the_bench_bed_and_the_paper_cell() {
         200,
     );
 }
+
+/// The cost of deriving the headline scalars from one sample (what a per-sample time series of
+/// them would cost) against the cost of the sample itself, on the reduced study's sphere cell
+/// after 0.2 s of filling (the grains in contact).
+#[test]
+#[ignore = "timing on the study-ar1 cell (a minute); run with --ignored --nocapture"]
+fn deriving_one_sample_against_making_it() {
+    let preset = lsc_engine::scene::presets::preset("study-ar1-overlap")
+        .unwrap_or_else(|names| panic!("no preset study-ar1-overlap among {names:?}"));
+    let mut sim = simulation(&preset.scene);
+    let steps = (0.2 / sim.dt()).round() as u64;
+    for _ in 0..steps {
+        sim.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+    let g = grid(GridSpec::for_scene(&preset.scene, None));
+    let grainer = CoarseGrainer::new(g.clone(), FieldSelection::all(), SamplingOptions::default());
+    let derive = DeriveSettings::for_particles(sim.state(), sim.bodies());
+    let repeats = 50;
+    let t = Instant::now();
+    let mut last = None;
+    for _ in 0..repeats {
+        let contacts = sim.contacts();
+        last = Some(grainer.sample(sim.stats().time, sim.state(), sim.bodies(), &contacts));
+    }
+    let sample_seconds = t.elapsed().as_secs_f64() / repeats as f64;
+    let sample = last.unwrap_or_else(|| panic!("no sample"));
+    let t = Instant::now();
+    for _ in 0..repeats {
+        std::hint::black_box(grainer.derive(sample.values(), &derive));
+    }
+    let derive_seconds = t.elapsed().as_secs_f64() / repeats as f64;
+    eprintln!(
+        "study-ar1 cell: {} contacts, grid {} × {}: one sample (contacts + coarse-graining) {:.3} ms, \
+         deriving its fields and scalars {:.3} ms = {:.0} % of the sample",
+        sim.stats().contacts,
+        g.ny(),
+        g.nz(),
+        1e3 * sample_seconds,
+        1e3 * derive_seconds,
+        100.0 * derive_seconds / sample_seconds
+    );
+}

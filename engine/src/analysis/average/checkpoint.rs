@@ -1,6 +1,7 @@
 //! What a running average has accumulated, for checkpoints, and continuing from it.
 
 use super::RunningAverage;
+use super::series::ScalarSeries;
 use super::statistics::{PrimarySums, RunningStatistics, flatten};
 use crate::analysis::grid::AnalysisError;
 use serde::Serialize;
@@ -32,11 +33,15 @@ pub struct AveragingState {
     /// batch (no band found) is NaN, written `null`.
     #[serde(default, with = "nullable_rows")]
     pub(super) scalar_batches: Vec<Vec<f64>>,
+    /// The fine series of the headline scalars behind their autocorrelation times (absent in
+    /// checkpoints of older versions: it then starts afresh at the resume).
+    #[serde(default)]
+    pub(super) series: ScalarSeries,
 }
 
 /// Serde of rows of numbers that may be NaN (`null` in JSON, read back as NaN): without it a
 /// checkpoint holding an undefined batch scalar was written but could not be read.
-mod nullable_rows {
+pub(super) mod nullable_rows {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     #[derive(Serialize, Deserialize)]
@@ -72,6 +77,7 @@ impl RunningAverage {
             first_sample_time: self.first_sample_time,
             last_sample_time: self.last_sample_time,
             scalar_batches: self.scalar_batches.clone(),
+            series: self.series.clone(),
         }
     }
 
@@ -207,6 +213,7 @@ impl RunningAverage {
                 format!("at least first_sample_time = {first} s"),
             ));
         }
+        state.series.check(len, scalar_names.len())?;
         self.settings.start_time = state.start_time;
         self.total = state.total;
         self.batch = state.batch;
@@ -218,6 +225,7 @@ impl RunningAverage {
         self.last_sample = None;
         self.scalar_batches = state.scalar_batches;
         self.scalar_names = scalar_names;
+        self.series = state.series;
         Ok(())
     }
 }

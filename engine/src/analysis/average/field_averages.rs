@@ -29,9 +29,20 @@
 //!   `band_cell_fraction`, `theta_x_band`, `theta_x_outside_band`, `surface_depression_band`.
 //! * `batches`: `names` (the scalars' names) and `values` (one row per complete batch, in time
 //!   order): the batch means behind the errors, for autocorrelation and drift checks.
+//! * `autocorrelation` ([`AutocorrelationTimes`]): the integrated autocorrelation time of every
+//!   scalar from its fine series inside the window (a point per block of samples, see
+//!   `series.rs`): `estimator` (Sokal's automatic windowing, Madras–Sokal error: see
+//!   `autocorrelation.rs`), `window_factor`, `min_points`, `max_window_fraction`,
+//!   `series_time_step` (s), `samples_per_point`, `points`, `series_duration` (s),
+//!   `batch_length_in_tau` (10), `batch_duration` (the run's, s), `batch_duration_needed` (s, the
+//!   longest τ_int's), `limited_by`, `batches_long_enough`, and `scalars`: a list of `{name,
+//!   tau_int (s), tau_int_error (s), window (points), undefined_points, effective_samples
+//!   (T/(2 τ_int)), batch_duration_needed (s), batches_long_enough, not_estimated (null, or
+//!   why: too_few_points, not_finite, no_spread, series_too_short)}`.
 //!
 //! Only the fields computed for the selection appear.
 
+use super::series::AutocorrelationTimes;
 use super::settings::AveragingSettings;
 use super::steady_state::{
     STEADY_STATE_LIMIT, STEADY_STATE_MIN_BATCHES, SteadyState, SteadyVerdict,
@@ -216,6 +227,9 @@ pub struct FieldAverages {
     pub steady_state: SteadyState,
     /// The batch means of the headline scalars.
     pub batches: BatchSeries,
+    /// Integrated autocorrelation times of the headline scalars and the batch length they ask
+    /// for.
+    pub autocorrelation: AutocorrelationTimes,
 }
 
 impl FieldAverages {

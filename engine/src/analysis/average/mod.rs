@@ -12,20 +12,36 @@
 //!   longer than the correlation time, which a user checks by seeing the error settle as batches
 //!   are added (and can cross-check by doubling `batch_duration`).
 //!
+//! * a finer time series of the headline scalars (one point per block of a few samples, halved
+//!   when it grows long), for their integrated autocorrelation times τ_int by Sokal's automatic
+//!   windowing and the batch length those ask for (≥ 10 τ_int).
+//!
 //! The value reported includes the samples of the batch in progress; the error uses complete
 //! batches only (NaN until two are complete). Everything returned is plain `serde::Serialize`
 //! data for the daemon's publisher and recorder.
 //!
 //! `settings` has the window and batch length, `statistics` the running sums and batch
 //! statistics, `field_averages` what is reported ([`FieldAverages`], the fields JSON),
-//! `steady_state` the drift check between the halves of the window, `checkpoint` the accumulated
-//! state a checkpoint keeps.
+//! `steady_state` the drift check between the halves of the window, `series` the fine series of
+//! the scalars, `autocorrelation` the estimator of τ_int, `checkpoint` the accumulated state a
+//! checkpoint keeps.
 
+mod autocorrelation;
 mod checkpoint;
 mod field_averages;
+mod series;
 mod settings;
 mod statistics;
 mod steady_state;
+
+pub use autocorrelation::{
+    CannotEstimate, IntegratedAutocorrelation, MAX_WINDOW_FRACTION, MIN_POINTS, WINDOW_FACTOR,
+    integrated_autocorrelation_time,
+};
+pub use series::{
+    AutocorrelationTimes, BATCH_LENGTH_IN_TAU, ESTIMATOR, SERIES_BLOCK_SAMPLES, SERIES_MAX_POINTS,
+    ScalarAutocorrelation,
+};
 
 pub use checkpoint::AveragingState;
 pub use field_averages::{
@@ -38,6 +54,7 @@ pub use steady_state::{HalfComparison, STEADY_STATE_LIMIT, SteadyState, SteadyVe
 use super::fields::{CoarseGrainer, DeriveSettings, Derived, Sample};
 use super::grid::AnalysisError;
 use crate::physics::Simulation;
+use series::ScalarSeries;
 use statistics::{PrimarySums, RunningStatistics, flatten};
 
 /// Time averages of coarse-grained fields with batch-means errors.
@@ -59,6 +76,8 @@ pub struct RunningAverage {
     scalar_names: Vec<&'static str>,
     /// Values of the derived scalars of each complete batch.
     scalar_batches: Vec<Vec<f64>>,
+    /// The fine series of the derived scalars.
+    series: ScalarSeries,
 }
 
 impl RunningAverage {
@@ -83,6 +102,7 @@ impl RunningAverage {
             last_sample: None,
             scalar_names: Vec::new(),
             scalar_batches: Vec::new(),
+            series: ScalarSeries::default(),
         })
     }
 
@@ -145,6 +165,11 @@ impl RunningAverage {
         }
         self.total.add(sample.values());
         self.batch.add(sample.values());
+        let (grainer, derive) = (&self.grainer, &self.derive);
+        self.series.add(sample.time, sample.values(), |mean| {
+            let scalars = grainer.derive(mean, derive).scalars;
+            scalars.into_iter().map(|s| s.value).collect()
+        });
         self.last_sample_time = Some(sample.time);
         self.last_sample = Some(Sample {
             values: Vec::new(),
@@ -177,6 +202,7 @@ impl RunningAverage {
         self.last_sample_time = None;
         self.last_sample = None;
         self.scalar_batches.clear();
+        self.series = ScalarSeries::default();
     }
 
     /// Batches complete so far (the errors use these).
@@ -230,6 +256,10 @@ impl RunningAverage {
                 }
             })
             .collect();
+        let scalar_names: Vec<&'static str> = derived.scalars.iter().map(|s| s.name).collect();
+        let autocorrelation = self
+            .series
+            .autocorrelation(&scalar_names, self.settings.batch_duration);
         let first = self.first_sample_time.unwrap_or(f64::NAN);
         let last = self.last_sample_time.unwrap_or(f64::NAN);
         FieldAverages {
@@ -259,6 +289,7 @@ impl RunningAverage {
                 names: self.scalar_names.clone(),
                 values: self.scalar_batches.clone(),
             },
+            autocorrelation,
         }
     }
 }

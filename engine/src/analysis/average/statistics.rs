@@ -62,7 +62,7 @@ pub(super) fn flatten(d: &Derived) -> Vec<f64> {
 }
 
 /// Sums of the primary quantities over some samples.
-#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
 pub(super) struct PrimarySums {
     pub(super) sum: Vec<f64>,
     pub(super) samples: u64,

@@ -29,7 +29,7 @@ fn demo_average() -> (RunningAverage, AveragingState) {
 fn averages_cut_short_in_a_checkpoint_are_refused_naming_the_array() {
     let (avg, state) = demo_average();
     type Cut = fn(&mut AveragingState);
-    let cuts: [(&str, Cut); 6] = [
+    let cuts: [(&str, Cut); 8] = [
         ("averages.total.sum", |s| s.total.sum.truncate(3)),
         ("averages.batch.sum", |s| {
             s.batch.sum.pop();
@@ -45,6 +45,12 @@ fn averages_cut_short_in_a_checkpoint_are_refused_naming_the_array() {
         }),
         ("averages.batch_statistics.mean[0]", |s| {
             s.batch_statistics.mean[0] = f64::NAN
+        }),
+        ("averages.series.points[0]", |s| {
+            s.series.points[0].truncate(1)
+        }),
+        ("averages.series.blocks_per_point", |s| {
+            s.series.blocks_per_point = 3
         }),
     ];
     for (field, cut) in cuts {
@@ -211,6 +217,8 @@ fn json_has_the_documented_keys_and_nulls_for_undefined_values() {
         "y_profiles",
         "z_profiles",
         "scalars",
+        "batches",
+        "autocorrelation",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -261,4 +269,86 @@ fn settings_are_checked() {
     ] {
         assert!(bad.validate().is_err(), "{bad:?}");
     }
+}
+
+/// A series fed `samples` samples 0.01 s apart whose block scalars are `value(block)`.
+fn fed_series(samples: u64, value: impl Fn(u64) -> f64) -> series::ScalarSeries {
+    let mut s = series::ScalarSeries::default();
+    for k in 0..samples {
+        let block = k / SERIES_BLOCK_SAMPLES;
+        s.add(0.01 * k as f64, &[1.0], |_| vec![value(block), f64::NAN]);
+    }
+    s
+}
+
+#[test]
+fn the_series_halves_at_its_cap_by_pair_averages_and_continues_alike_after_a_checkpoint() {
+    let per_cap = SERIES_BLOCK_SAMPLES * SERIES_MAX_POINTS as u64;
+    // One block short of the cap: every block its own point; the last sample completes the cap
+    // and halves the series.
+    let before = fed_series(per_cap - SERIES_BLOCK_SAMPLES, |b| b as f64);
+    assert_eq!(before.points.len(), SERIES_MAX_POINTS - 1);
+    let s = fed_series(per_cap, |b| b as f64);
+    assert_eq!(s.points.len(), SERIES_MAX_POINTS / 2);
+    assert_eq!(s.blocks_per_point, 2);
+    assert_eq!(s.points[0][0], 0.5);
+    assert_eq!(s.points[10][0], 20.5);
+    assert!(s.points[0][1].is_nan(), "undefined stays undefined");
+    // A sample spacing of 0.01 s: 4 per block, 2 blocks per point.
+    let a = s.autocorrelation(&["x", "y"], 1.0);
+    assert!((a.series_time_step - 0.08).abs() < 1e-9, "{a:?}");
+    assert_eq!(a.samples_per_point, 8);
+    assert_eq!(
+        a.scalars[1].not_estimated,
+        Some(CannotEstimate::TooFewPoints)
+    );
+    assert_eq!(a.scalars[1].undefined_points, SERIES_MAX_POINTS / 2);
+    // Through a checkpoint's JSON mid-block and mid-point, then on: the same bits as straight on.
+    let value = |b: u64| ((b * 7919) % 113) as f64 * 0.1;
+    let mut straight = fed_series(per_cap + 6, value);
+    let text = serde_json::to_string(&straight).unwrap_or_else(|e| panic!("{e}"));
+    let mut resumed: series::ScalarSeries =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(resumed.check(1, 2), Ok(()));
+    for k in per_cap + 6..per_cap + 100 {
+        let block = k / SERIES_BLOCK_SAMPLES;
+        for s in [&mut straight, &mut resumed] {
+            s.add(0.01 * k as f64, &[1.0], |_| vec![value(block), f64::NAN]);
+        }
+    }
+    assert_eq!(
+        serde_json::to_string(&straight).ok(),
+        serde_json::to_string(&resumed).ok()
+    );
+}
+
+#[test]
+fn the_autocorrelation_of_an_ar1_series_comes_out_in_seconds_with_the_batch_rule() {
+    // φ = 0.8 block values (τ_int = 4.5 blocks of 4 samples 0.01 s apart = 0.18 s), 4000
+    // blocks: τ_int within 4 of its standard errors, batches of 1 s too short
+    // (10 τ_int = 1.8 s), of 2 s long enough.
+    let x = autocorrelation::tests::ar1(0.8, 4000, 11);
+    let s = fed_series(4 * x.len() as u64, |b| x[b as usize]);
+    let a = s.autocorrelation(&["x", "y"], 1.0);
+    let tau = &a.scalars[0];
+    assert!(
+        (tau.tau_int - 0.18).abs() < 4.0 * tau.tau_int_error,
+        "{tau:?}"
+    );
+    assert!((tau.batch_duration_needed - 10.0 * tau.tau_int).abs() < 1e-12);
+    assert_eq!(tau.batches_long_enough, Some(false));
+    assert_eq!(a.batches_long_enough, Some(false));
+    assert_eq!(a.limited_by, Some("x"));
+    assert!((tau.effective_samples - 0.5 * a.series_duration / tau.tau_int).abs() < 1e-6);
+    let a = s.autocorrelation(&["x", "y"], 2.0);
+    assert_eq!(a.scalars[0].batches_long_enough, Some(true));
+    // Too short: 20 points.
+    let short = fed_series(80, |b| x[b as usize]);
+    let a = short.autocorrelation(&["x", "y"], 1.0);
+    assert!(a.scalars[0].tau_int.is_nan());
+    assert_eq!(
+        a.scalars[0].not_estimated,
+        Some(CannotEstimate::TooFewPoints)
+    );
+    assert_eq!(a.batches_long_enough, None);
 }
