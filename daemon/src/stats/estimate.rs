@@ -1,12 +1,19 @@
 //! Estimates with their standard errors and degrees of freedom: Student-t 95 % intervals,
 //! Welch–Satterthwaite combinations of independent estimates, batch means and their lag-1
-//! autocorrelation.
+//! autocorrelation, and (the engine's) integrated autocorrelation time of a series.
 //!
 //! Plain arithmetic on `f64` that never panics: undefined inputs (NaN, too few points) give
 //! `None` or NaN.
 
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// The integrated autocorrelation time of a series (Sokal's automatic windowing, c = 5, with
+/// the Madras–Sokal error): the engine's, which writes it into the fields JSON, so that the
+/// report and the engine estimate it the same way.
+pub use lsc_engine::analysis::average::{
+    CannotEstimate, IntegratedAutocorrelation, integrated_autocorrelation_time,
+};
 
 /// The standard normal 0.975 quantile (the limit of t_{0.975, ν} for ν → ∞).
 const NORMAL_975: f64 = 1.959_963_984_540_054;
@@ -219,5 +226,20 @@ mod tests {
         let b = batch_mean_estimate(&[1.0, 2.0, 3.0]).unwrap_or_else(|| panic!("mean"));
         assert!((b.value - 2.0).abs() < 1e-12 && (b.dof - 2.0).abs() < 1e-12);
         assert!((b.standard_error - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn report_integrated_autocorrelation_time_is_the_engines() {
+        // An alternating series: ρ(1) = −39/40, so τ_int(1) = ½ + ρ(1) < 0 already meets
+        // M ≥ 5 τ_int at M = 1 (anti-correlated: its mean is better known than white noise's);
+        // 40 points are enough, 6 batch means are not.
+        let alternating: Vec<f64> = (0..40).map(|k| f64::from(k % 2)).collect();
+        let e = integrated_autocorrelation_time(&alternating).unwrap_or_else(|e| panic!("{e}"));
+        assert!((e.tau_steps - (0.5 - 39.0 / 40.0)).abs() < 1e-12, "{e:?}");
+        assert_eq!(e.window, 1);
+        assert_eq!(
+            integrated_autocorrelation_time(&alternating[..6]),
+            Err(CannotEstimate::TooFewPoints)
+        );
     }
 }

@@ -197,6 +197,7 @@ fn run(name: &str, ar: f64, layout: Option<Layout>, k: Knobs) -> RunResult {
         largest_drift: Some(1.0),
         batch_means: None,
         replicas: Vec::new(),
+        autocorrelation: BTreeMap::new(),
     }
 }
 

@@ -1,7 +1,8 @@
 //! Reading a fields JSON file (`lscd run --fields-out`) into a [`RunResult`].
 
 use super::{
-    BatchMeans, FieldValues, Origin, RunResult, ScalarValue, SkippedRun, grain_of, run_name,
+    AutocorrelationTime, BatchMeans, FieldValues, Origin, RunResult, ScalarValue, SkippedRun,
+    grain_of, run_name,
 };
 use crate::error::CommandError;
 use lsc_engine::analysis::average::{FIELDS_FORMAT_VERSION, RunInfo};
@@ -27,6 +28,7 @@ pub(super) struct FieldsJson {
     complete_batches: u64,
     steady_state: Option<SteadyJson>,
     batches: Option<BatchesJson>,
+    autocorrelation: Option<AutocorrelationJson>,
 }
 
 #[derive(Deserialize)]
@@ -91,6 +93,52 @@ struct BatchesJson {
     names: Vec<String>,
     #[serde(default)]
     values: Vec<Vec<Option<f64>>>,
+}
+
+#[derive(Deserialize)]
+struct AutocorrelationJson {
+    series_time_step: Option<f64>,
+    #[serde(default)]
+    scalars: Vec<ScalarAutocorrelationJson>,
+}
+
+#[derive(Deserialize)]
+struct ScalarAutocorrelationJson {
+    name: String,
+    tau_int: Option<f64>,
+    tau_int_error: Option<f64>,
+    effective_samples: Option<f64>,
+    batch_duration_needed: Option<f64>,
+    batches_long_enough: Option<bool>,
+    not_estimated: Option<String>,
+}
+
+/// The `autocorrelation` section by scalar name (empty when the file has none).
+fn autocorrelation_times(
+    section: Option<AutocorrelationJson>,
+) -> BTreeMap<String, AutocorrelationTime> {
+    let Some(section) = section else {
+        return BTreeMap::new();
+    };
+    let step = section.series_time_step.unwrap_or(f64::NAN);
+    section
+        .scalars
+        .into_iter()
+        .map(|s| {
+            (
+                s.name,
+                AutocorrelationTime {
+                    tau_int: s.tau_int.unwrap_or(f64::NAN),
+                    tau_int_error: s.tau_int_error.unwrap_or(f64::NAN),
+                    series_time_step: step,
+                    effective_samples: s.effective_samples.unwrap_or(f64::NAN),
+                    batch_duration_needed: s.batch_duration_needed.unwrap_or(f64::NAN),
+                    batches_long_enough: s.batches_long_enough,
+                    not_estimated: s.not_estimated,
+                },
+            )
+        })
+        .collect()
 }
 
 pub(super) fn numbers(values: &[Option<f64>]) -> Vec<f64> {
@@ -302,7 +350,88 @@ pub(super) fn read_fields_json(
             rows: b.values.iter().map(|r| numbers(r)).collect(),
         }),
         replicas: Vec::new(),
+        autocorrelation: autocorrelation_times(file.autocorrelation),
     };
     result.complete_derived();
     Ok(Ok(result))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lsc_engine::scene::{BuildOptions, build, presets};
+
+    /// The fields JSON of the demo averaged over `steps` steps (a sample every step), with its
+    /// run description, as `lscd run --fields-out` writes it.
+    fn demo_fields_json(steps: usize) -> serde_json::Value {
+        let scene = presets::preset("demo")
+            .unwrap_or_else(|known| panic!("demo not in {known:?}"))
+            .scene;
+        let mut sim = build(&scene, BuildOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"))
+            .simulation;
+        let mut average = lsc_engine::analysis::all_fields_average(
+            &scene,
+            sim.as_ref(),
+            0.0,
+            Some(1),
+            Some(3.0 * sim.dt()),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        for _ in 0..steps {
+            sim.step().unwrap_or_else(|e| panic!("{e}"));
+            average.observe(sim.as_ref());
+        }
+        let mut fields = average.averages();
+        fields.run = Some(RunInfo::of_scene(&scene));
+        let text = fields.to_json().unwrap_or_else(|e| panic!("{e}"));
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn read(dir: &str, value: &serde_json::Value) -> RunResult {
+        let dir =
+            std::env::temp_dir().join(format!("lsc-fields-json-{dir}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        let path = dir.join("fields.json");
+        std::fs::write(&path, value.to_string()).unwrap_or_else(|e| panic!("{e}"));
+        let run = read_fields_json(&path, true)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|s| panic!("skipped: {}", s.reason));
+        let _ = std::fs::remove_dir_all(&dir);
+        run
+    }
+
+    #[test]
+    fn the_engines_autocorrelation_section_is_read_into_the_run() {
+        // 8 points of 4 samples: too few for an estimate, every scalar says why.
+        let json = demo_fields_json(32);
+        let run = read("short", &json);
+        let mu = run
+            .autocorrelation
+            .get("friction_coefficient_band")
+            .unwrap_or_else(|| panic!("{:?}", run.autocorrelation.keys()));
+        assert!(mu.tau_int.is_nan() && mu.batches_long_enough.is_none());
+        assert_eq!(mu.not_estimated.as_deref(), Some("too_few_points"));
+        assert!(mu.series_time_step > 0.0, "{mu:?}");
+        assert_eq!(
+            run.autocorrelation.len(),
+            json["scalars"].as_array().map_or(0, |s| s.len())
+        );
+        // A section with an estimate, as the engine writes one.
+        let mut edited = json.clone();
+        edited["autocorrelation"]["scalars"][0] = serde_json::json!({
+            "name": "theta_x_mean", "tau_int": 0.05, "tau_int_error": 0.004,
+            "window": 30, "undefined_points": 0, "effective_samples": 40.0,
+            "batch_duration_needed": 0.5, "batches_long_enough": false, "not_estimated": null
+        });
+        let run = read("estimated", &edited);
+        let theta = &run.autocorrelation["theta_x_mean"];
+        assert_eq!((theta.tau_int, theta.tau_int_error), (0.05, 0.004));
+        assert_eq!(theta.batches_long_enough, Some(false));
+        assert_eq!(theta.not_estimated, None);
+        // Files without the section (written before it) still read, with none.
+        let mut older = json;
+        older.as_object_mut().map(|o| o.remove("autocorrelation"));
+        assert!(read("older", &older).autocorrelation.is_empty());
+    }
 }

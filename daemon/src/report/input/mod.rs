@@ -119,6 +119,27 @@ impl BatchMeans {
     }
 }
 
+/// The integrated autocorrelation time of one headline scalar, from its fine series inside the
+/// averaging window (fields JSON only: Sokal's automatic windowing with the Madras–Sokal error,
+/// [`lsc_engine::analysis::average::integrated_autocorrelation_time`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutocorrelationTime {
+    /// τ_int, s (NaN when not estimated).
+    pub tau_int: f64,
+    /// Its standard error, s (NaN when not estimated).
+    pub tau_int_error: f64,
+    /// Spacing of the series it was estimated from, s.
+    pub series_time_step: f64,
+    /// Effective number of independent samples in the window, N_eff = T/(2 τ_int).
+    pub effective_samples: f64,
+    /// Batch length this τ_int asks for (10 τ_int), s.
+    pub batch_duration_needed: f64,
+    /// Whether the run's batches are at least that long (None when not estimated).
+    pub batches_long_enough: Option<bool>,
+    /// Why it was not estimated (`series_too_short`, `too_few_points`, …; None when it was).
+    pub not_estimated: Option<String>,
+}
+
 /// One run, whichever file it came from: what the figures and findings need.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
@@ -164,6 +185,10 @@ pub struct RunResult {
     /// empty for a single run. With two or more, every value is the mean of the replicas' and
     /// every standard error the scatter between them, s/√K with ν = K − 1.
     pub replicas: Vec<RunResult>,
+    /// Integrated autocorrelation times of the headline scalars by name (fields JSON with an
+    /// `autocorrelation` section only; empty otherwise, and for merged replicas: see each
+    /// replica's).
+    pub autocorrelation: BTreeMap<String, AutocorrelationTime>,
 }
 
 impl RunResult {

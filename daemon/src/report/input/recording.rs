@@ -116,6 +116,7 @@ pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun
         largest_drift: None,
         batch_means: None,
         replicas: Vec::new(),
+        autocorrelation: BTreeMap::new(),
     };
     result.complete_derived();
     Ok(Ok(result))

@@ -151,6 +151,8 @@ fn merge(base: &str, members: Vec<RunResult>) -> RunResult {
             .filter_map(|m| m.largest_drift)
             .reduce(f64::max),
         batch_means: None,
+        // Each replica keeps its own τ_int (in `replicas`); a mean of them would hide the longest.
+        autocorrelation: BTreeMap::new(),
         replicas: members,
     }
 }
@@ -301,6 +303,7 @@ mod tests {
             largest_drift: Some(1.0),
             batch_means: None,
             replicas: Vec::new(),
+            autocorrelation: BTreeMap::new(),
         }
     }
 
