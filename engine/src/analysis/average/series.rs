@@ -6,8 +6,10 @@
 //! so a point is not one sample but a *block* of [`SERIES_BLOCK_SAMPLES`] consecutive samples:
 //! the scalars derived from the block's mean primary values, as a batch's are from its own (so a
 //! point is a short batch, and its series has the correlations the batch means have). At the
-//! default sampling (every 200 steps of about 1.4e-5 s) a block is about 11 ms, well below the
-//! band's correlation times (tens of ms and more; measured in `docs/daemon.md`).
+//! default sampling (every 200 steps) a block is 4–11 ms of simulated time (dt 5e-6 to 1.4e-5
+//! s): on the reduced study's sphere cell (7.7 ms blocks) the band's τ_int came out 11–36 ms
+//! where estimated (`docs/daemon.md`). A block comparable to τ_int biases it up (conservative):
+//! by about 20 % at τ_int = 1.5 blocks, 7 % at 5 blocks (for an exponential decay).
 //!
 //! When the series reaches [`SERIES_MAX_POINTS`] points it is halved: neighbouring points are
 //! averaged pairwise and each later point spans twice as many blocks. Deterministic (the same
