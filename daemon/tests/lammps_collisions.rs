@@ -151,3 +151,87 @@ fn an_exported_tiny_cell_runs_in_lammps_without_losing_atoms() {
         }
     }
 }
+
+/// LAMMPS's dumps of an exported sphere cell, coarse-grained by our engine
+/// (`lscd coarse-grain`): at the exported state (LAMMPS's `run 0`) the packing fraction of
+/// every cell is ours to 1e-9, and a sheared stretch averages into a fields file.
+#[test]
+#[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
+fn lammps_dumps_coarse_grain_into_our_fields() {
+    use lsc_daemon::crosscheck::dumps::{ATOMS_DUMP, CONTACTS_DUMP, coarse_grain_dumps};
+    use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
+    use lsc_daemon::crosscheck::lammps::{ScratchDir, run_lmp};
+    use lsc_engine::analysis::all_fields_average;
+    use lsc_engine::scene::paper::PAPER_DIAMETER;
+    use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
+    use lsc_engine::scene::{BuildOptions, build};
+    use lsc_shared::scene::{Layout, Material, ShapeSpec};
+    let scene = cell_scene(CellSceneSpec {
+        name: "tiny",
+        shape: ShapeSpec {
+            aspect_ratio: 1.0,
+            layout: Layout::Touching,
+            subspheres: 1,
+        },
+        count: 60,
+        cells_x: 6,
+        cells_y: 6,
+        fill_height: 6.0 * PAPER_DIAMETER,
+        shear_velocity: 0.1,
+        until: 1.0,
+        material: Material::default(),
+    });
+    let mut sim = build(&scene, BuildOptions::default())
+        .expect("the tiny cell builds")
+        .simulation;
+    for _ in 0..2000 {
+        sim.step().expect("the engine steps");
+    }
+    let files = export(&scene, Some(&sim.snapshot())).expect("the state exports");
+    let t0 = files.clock.start_time;
+    let mut ours =
+        all_fields_average(&scene, sim.as_ref(), t0, Some(1), Some(1.0)).expect("our averages");
+    let sample = ours
+        .grainer()
+        .sample(t0, sim.state(), sim.bodies(), &sim.contacts());
+    ours.add(sample);
+    let ours = ours.averages();
+    for (shear_steps, frames) in [("0", 1u64), ("200", 5)] {
+        let dir = ScratchDir::new("lammps-dumps").expect("scratch directory");
+        std::fs::write(dir.path().join(DATA_FILE), &files.data).expect("data file");
+        std::fs::write(dir.path().join(INPUT_FILE), &files.input).expect("input");
+        run_lmp(
+            dir.path(),
+            INPUT_FILE,
+            &[("shear_steps", shear_steps), ("dump_every", "50")],
+        )
+        .expect("LAMMPS runs the exported cell");
+        let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).expect(name);
+        let theirs = coarse_grain_dumps(
+            &scene,
+            &read(ATOMS_DUMP),
+            &read(CONTACTS_DUMP),
+            files.clock,
+            t0,
+            1.0,
+        )
+        .expect("the dumps coarse-grain");
+        assert_eq!(theirs.samples, frames);
+        if frames == 1 {
+            let phi = |f: &lsc_engine::analysis::FieldAverages| {
+                f.cell_field("packing_fraction")
+                    .expect("packing fraction")
+                    .value
+                    .clone()
+            };
+            let (a, b) = (phi(&ours), phi(&theirs));
+            assert_eq!(a.len(), b.len());
+            let worst = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-9, "packing fraction differs by {worst}");
+        }
+    }
+}

@@ -4,6 +4,7 @@
 //! (y < 0) and right wall spheres, frozen (so LAMMPS takes m_eff = the grain's mass) and moved at
 //! ∓V/2 along x by `fix move linear` once the settling is over.
 
+use super::dumps::{DUMP_INTERVAL, DumpClock, dump_commands};
 use super::lammps::{self, DataSphere, PairStyle};
 use lsc_engine::physics::{EngineSnapshot, PairCoefficients};
 use lsc_engine::scene::{BuildOptions, build};
@@ -15,6 +16,8 @@ use std::fmt::Write as _;
 pub const DATA_FILE: &str = "scene.data";
 /// File name of the input script in the export directory.
 pub const INPUT_FILE: &str = "in.scene";
+/// File name of the exported scene (ours) in the export directory, for reading the dumps back.
+pub const SCENE_FILE: &str = "scene.toml";
 
 /// The files of an exported scene and what they hold.
 #[derive(Debug, Clone)]
@@ -30,6 +33,9 @@ pub struct LammpsExport {
     pub grains: usize,
     /// Time step, s (the engine's for this scene).
     pub dt: f64,
+    /// The simulated time of LAMMPS's step 0 and its step, for reading the dumps back
+    /// ([`super::dumps`]).
+    pub clock: DumpClock,
 }
 
 /// The material named `name` in `scene` (`default` is the scene's own).
@@ -147,6 +153,7 @@ pub fn export(scene: &Scene, settled: Option<&EngineSnapshot>) -> Result<LammpsE
         (cell.settle_max_time / dt).ceil() as u64
     };
     let shear_steps = ((scene.time.until - time).max(0.0) / dt).ceil() as u64;
+    let dump_every = ((DUMP_INTERVAL / dt).round() as u64).max(1);
     let v = cell.shear_velocity;
     let g_norm = (d.gravity.iter().map(|c| c * c).sum::<f64>()).sqrt();
 
@@ -164,6 +171,7 @@ pub fn export(scene: &Scene, settled: Option<&EngineSnapshot>) -> Result<LammpsE
     let _ = writeln!(
         s,
         "variable settle_steps index {settle_steps}\nvariable shear_steps index {shear_steps}\n\
+         variable dump_every index {dump_every}\n\
          units si\natom_style sphere\natom_modify map array\nboundary {boundary}\nnewton off\n\
          comm_modify vel yes"
     );
@@ -217,9 +225,11 @@ pub fn export(scene: &Scene, settled: Option<&EngineSnapshot>) -> Result<LammpsE
          run ${{settle_steps}}\n\
          fix left_motion left_wall move linear {:.17e} 0 0\n\
          fix right_motion right_wall move linear {:.17e} 0 0\n\
+         {}\n\
          run ${{shear_steps}}",
         -0.5 * v,
-        0.5 * v
+        0.5 * v,
+        dump_commands()
     );
     Ok(LammpsExport {
         data,
@@ -227,5 +237,9 @@ pub fn export(scene: &Scene, settled: Option<&EngineSnapshot>) -> Result<LammpsE
         atoms: spheres.len(),
         grains: grain_mass.len(),
         dt,
+        clock: DumpClock {
+            start_time: time,
+            dt,
+        },
     })
 }

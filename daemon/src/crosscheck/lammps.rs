@@ -236,7 +236,8 @@ pub struct DumpFrame {
     pub rows: Vec<Vec<f64>>,
 }
 
-/// Parse a `dump custom` file whose ATOMS header names `columns` in this order.
+/// Parse a `dump custom` file whose ATOMS header (or a `dump local` file whose ENTRIES header)
+/// names `columns` in this order.
 pub fn parse_dump(text: &str, columns: &[&str]) -> Result<Vec<DumpFrame>, String> {
     let mut frames = Vec::new();
     let mut lines = text.lines();
@@ -245,12 +246,17 @@ pub fn parse_dump(text: &str, columns: &[&str]) -> Result<Vec<DumpFrame>, String
     while let Some(line) = lines.next() {
         if line.starts_with("ITEM: TIMESTEP") {
             step = lines.next().and_then(|l| l.trim().parse::<u64>().ok());
-        } else if line.starts_with("ITEM: NUMBER OF ATOMS") {
+        } else if line.starts_with("ITEM: NUMBER OF ATOMS")
+            || line.starts_with("ITEM: NUMBER OF ENTRIES")
+        {
             atoms = lines
                 .next()
                 .and_then(|l| l.trim().parse().ok())
                 .ok_or("bad atom count in dump")?;
-        } else if let Some(header) = line.strip_prefix("ITEM: ATOMS") {
+        } else if let Some(header) = line
+            .strip_prefix("ITEM: ATOMS")
+            .or_else(|| line.strip_prefix("ITEM: ENTRIES"))
+        {
             let names: Vec<&str> = header.split_whitespace().collect();
             if names != columns {
                 return Err(format!("dump columns {names:?}, expected {columns:?}"));

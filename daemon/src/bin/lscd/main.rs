@@ -1,5 +1,5 @@
 //! `lscd`: the LSC simulation daemon and its tools (run, sweep, report, verify, bench, presets,
-//! shapes).
+//! shapes, export, coarse-grain).
 //!
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
 //! 3 the bus (iceoryx2 shared memory) cannot be used: permission denied, a damaged segment, or no
@@ -44,6 +44,8 @@ enum Command {
     Report(commands::report::ReportArgs),
     /// Write a shear-cell scene as a LAMMPS data file and input script (--lammps).
     Export(commands::export::ExportArgs),
+    /// Coarse-grain LAMMPS's dumps of an exported scene into our fields file (--lammps DIR).
+    CoarseGrain(commands::coarse_grain::CoarseGrainArgs),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => commands::sweep::sweep(*args),
         Command::Report(args) => commands::report::report(args),
         Command::Export(args) => commands::export::export_scene(args),
+        Command::CoarseGrain(args) => commands::coarse_grain::coarse_grain(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,7 +2,8 @@
 //! LAMMPS data file and input script with our contact law mapped onto `pair_style granular`
 //! (docs/lammps.md), optionally from a settled bed so both codes shear the same packing.
 
-use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
+use lsc_daemon::crosscheck::dumps::CLOCK_FILE;
+use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, SCENE_FILE, export};
 use lsc_daemon::error::CommandError;
 use lsc_daemon::run::load_scene;
 use lsc_daemon::service::state_files::{SETTLED_STATE_KIND, SettledState};
@@ -16,7 +17,8 @@ pub struct ExportArgs {
     pub lammps: bool,
     /// A preset name, or a scene file (a path ending in .toml).
     pub scene: String,
-    /// Directory to write scene.data and in.scene into (created if missing).
+    /// Directory to write scene.data, in.scene, scene.toml and clock.json into (created if
+    /// missing); LAMMPS writes its dumps there.
     pub dir: PathBuf,
     /// Start from this settled filling (`lscd run --settled-state`): the walls move from the
     /// first step.
@@ -37,13 +39,21 @@ pub fn export_scene(args: ExportArgs) -> Result<(), CommandError> {
         .map_err(|e| CommandError::bad_input(format!("export of {}: {e}", args.scene)))?;
     std::fs::create_dir_all(&args.dir)
         .map_err(|e| CommandError::failed(format!("cannot create {}: {e}", args.dir.display())))?;
-    for (name, text) in [(DATA_FILE, &files.data), (INPUT_FILE, &files.input)] {
+    let clock = serde_json::to_string_pretty(&files.clock)
+        .map_err(|e| CommandError::failed(format!("cannot serialise the clock: {e}")))?;
+    let scene_text = scene.to_toml();
+    for (name, text) in [
+        (DATA_FILE, &files.data),
+        (INPUT_FILE, &files.input),
+        (SCENE_FILE, &scene_text),
+        (CLOCK_FILE, &clock),
+    ] {
         let target = args.dir.join(name);
         std::fs::write(&target, text)
             .map_err(|e| CommandError::failed(format!("cannot write {}: {e}", target.display())))?;
     }
     println!(
-        "{}: {} atoms ({} grains), dt = {:.4e} s; run with: cd {} && lmp -in {INPUT_FILE}",
+        "{}: {} atoms ({} grains), dt = {:.4e} s; run with: cd {} && lmp -in {INPUT_FILE}, then `lscd coarse-grain --lammps DIR --fields-out FILE`",
         scene.name,
         files.atoms,
         files.grains,

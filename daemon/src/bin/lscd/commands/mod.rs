@@ -2,6 +2,7 @@
 //! pool.
 
 pub mod bench;
+pub mod coarse_grain;
 pub mod export;
 pub mod presets;
 pub mod report;
