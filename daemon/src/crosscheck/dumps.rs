@@ -138,7 +138,7 @@ fn contacts_of(state: &SphereState, frame: &DumpFrame) -> Result<Vec<ContactView
         let distance = branch.iter().map(|c| c * c).sum::<f64>().sqrt();
         let (ri, rj) = (state.radius[i], state.radius[j]);
         let overlap = ri + rj - distance;
-        if distance == 0.0 || !(overlap >= 0.0) {
+        if distance == 0.0 || overlap.is_nan() || overlap < 0.0 {
             continue;
         }
         let reach = (ri - 0.5 * overlap) / distance;
