@@ -261,34 +261,38 @@ pub fn markdown(findings: &Findings) -> String {
             );
         }
     }
-    let _ = writeln!(s, "\n## Batch independence\n");
+    let _ = writeln!(s, "\n## Autocorrelation and batch length (single runs)\n");
     let _ = writeln!(
         s,
-        "Lag-1 autocorrelation r1 of the batch means; batches look independent when |r1| < 2/√B. \
-         Where r1 > 0 the standard error is multiplied by √((1 + r1)/(1 − r1)) before the verdicts; \
-         the autocorrelation time is estimated as −T_batch / ln r1 (r1 > 0) or < T_batch (r1 ≤ 0). \
-         Cell-derived quantities (σxx/P, η(I) fits) have no batch means and are not inflated.\n"
+        "τ_int is the integrated autocorrelation time of each scalar's fine series inside the window (Sokal's automatic windowing, c = 5, error by Madras–Sokal); \
+         batches shorter than 10 τ_int are merged into blocks that long before the batch-means error of a single run is formed (ν = blocks − 1), \
+         and without a τ_int there is no error. Results with replicas take their errors from the replicas instead (table above).\n"
     );
     let _ = writeln!(
         s,
-        "| run | quantity | batch (s) | B | r1 | independent | autocorrelation time | SE factor | status |"
+        "| run | quantity | batch (s) | B | τ_int (s) | N_eff | 10 τ_int (s) | batches per block | blocks | status |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let opt = |v: Option<f64>| v.map_or("—".to_string(), sig);
     for c in &findings.batch_checks {
+        let tau = match (c.tau_int, c.tau_int_error) {
+            (Some(t), Some(e)) => format!("{} ± {}", sig(t), sig(e)),
+            (Some(t), None) => sig(t),
+            _ => "—".to_string(),
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(&c.run),
             c.quantity,
-            c.batch_duration.map_or("—".to_string(), sig),
+            opt(c.batch_duration),
             c.batches,
-            c.r1.map_or("—".to_string(), |r| format!("{r:.2}")),
-            c.independent
-                .map_or("—".to_string(), |i| if i { "yes" } else { "no" }
-                    .to_string()),
-            c.autocorrelation_time,
-            c.error_inflation,
-            c.status
+            tau,
+            opt(c.effective_samples),
+            opt(c.batch_needed),
+            c.merged,
+            c.blocks,
+            cell(&c.status)
         );
     }
     let _ = writeln!(s, "\n## Figures\n");

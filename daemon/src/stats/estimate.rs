@@ -145,31 +145,6 @@ pub fn batch_mean_estimate(batch_means: &[f64]) -> Option<Estimate> {
     Some(Estimate::new(mean, (variance / n).sqrt(), n - 1.0))
 }
 
-/// Lag-1 autocorrelation r₁ = Σ (xₖ − x̄)(xₖ₊₁ − x̄) / Σ (xₖ − x̄)² of a series in time order
-/// (non-finite values skipped); `None` with fewer than three values or no spread.
-pub fn lag1_autocorrelation(series: &[f64]) -> Option<f64> {
-    let x: Vec<f64> = series.iter().copied().filter(|v| v.is_finite()).collect();
-    if x.len() < 3 {
-        return None;
-    }
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let denominator: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
-    if denominator <= 0.0 {
-        return None;
-    }
-    let numerator: f64 = x.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum();
-    Some(numerator / denominator)
-}
-
-/// The factor √((1 + r₁)/(1 − r₁)) by which positively correlated batch means understate the
-/// standard error (AR(1) model); 1 for r₁ ≤ 0, capped at 10 for r₁ near 1.
-pub fn autocorrelation_inflation(r1: f64) -> f64 {
-    if r1.is_nan() || r1 <= 0.0 {
-        return 1.0;
-    }
-    ((1.0 + r1) / (1.0 - r1).max(1e-9)).sqrt().min(10.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,20 +187,11 @@ mod tests {
     }
 
     #[test]
-    fn report_autocorrelation_of_batch_means() {
-        // Alternating series: r1 < 0, no inflation; a trend: r1 > 0, inflation > 1.
-        let alternating = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
-        let r = lag1_autocorrelation(&alternating).unwrap_or(0.0);
-        assert!(r < -0.5, "{r}");
-        assert_eq!(autocorrelation_inflation(r), 1.0);
-        let trend = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let r = lag1_autocorrelation(&trend).unwrap_or(0.0);
-        assert!(r > 0.4, "{r}");
-        assert!(autocorrelation_inflation(r) > 1.5);
-        assert!(lag1_autocorrelation(&[1.0, 2.0]).is_none());
+    fn report_batch_means_give_mean_error_and_dof() {
         let b = batch_mean_estimate(&[1.0, 2.0, 3.0]).unwrap_or_else(|| panic!("mean"));
         assert!((b.value - 2.0).abs() < 1e-12 && (b.dof - 2.0).abs() < 1e-12);
         assert!((b.standard_error - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert!(batch_mean_estimate(&[1.0, f64::NAN]).is_none());
     }
 
     #[test]

@@ -9,8 +9,7 @@ pub mod estimate;
 pub mod fit;
 
 pub use estimate::{
-    CannotEstimate, Estimate, IntegratedAutocorrelation, autocorrelation_inflation,
-    batch_mean_estimate, difference, integrated_autocorrelation_time, lag1_autocorrelation,
-    linear_combination, student_t_975,
+    CannotEstimate, Estimate, IntegratedAutocorrelation, batch_mean_estimate, difference,
+    integrated_autocorrelation_time, linear_combination, student_t_975,
 };
 pub use fit::{LineFit, log_log_slope, ordinary_line_fit, weighted_line_fit};

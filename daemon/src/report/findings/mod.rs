@@ -5,9 +5,9 @@
 //! Errors: for a result that merges K ≥ 2 replicas (independent fillings, see
 //! [`crate::report::input::replicas`]) every quantity is read off each replica and its error is
 //! the scatter between them, s/√K with ν = K − 1; a difference within a run (band − outside) is
-//! formed replica by replica. For a single run a scalar has its batch-means SE with ν = B − 1
-//! (where the lag-1 autocorrelation r₁ of its batch means is positive the SE is first multiplied
-//! by √((1 + r₁)/(1 − r₁))), which understates the scatter between trajectories; a fit over its
+//! formed replica by replica. For a single run a scalar has its batch-means SE from blocks of
+//! batches at least 10 τ_int long (τ_int, the integrated autocorrelation time of its fine
+//! series; ν = blocks − 1), which still understates the scatter between trajectories; a fit over its
 //! cells has no error (the cells are not independent) and cannot decide. Differences and trends
 //! across results use Welch–Satterthwaite ν. A result with no error at all or a drifting window
 //! is not fit to judge: its rows are inconclusive and say why.
@@ -74,7 +74,9 @@ pub struct Finding {
     pub note: String,
 }
 
-/// The batch-independence check of one quantity of one run.
+/// How the batch-means error of one quantity of one run is formed: its integrated
+/// autocorrelation time τ_int (from the run's fine series), the batch length that asks for
+/// (10 τ_int) and the blocks of batches the error comes from.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchCheck {
     /// Run name.
@@ -85,15 +87,19 @@ pub struct BatchCheck {
     pub batch_duration: Option<f64>,
     /// Complete batches B.
     pub batches: u64,
-    /// Lag-1 autocorrelation of the batch means.
-    pub r1: Option<f64>,
-    /// |r₁| < 2/√B.
-    pub independent: Option<bool>,
-    /// Autocorrelation time, as text: `≈ x s` (−T_batch / ln r₁) or `< T_batch`.
-    pub autocorrelation_time: String,
-    /// Factor applied to the SE before the verdicts (1 when r₁ ≤ 0).
-    pub error_inflation: f64,
-    /// `ok`, `correlated`, `too few batches`, `not available (recording)`.
+    /// τ_int, s (None when not estimated or not in the input).
+    pub tau_int: Option<f64>,
+    /// Its standard error, s.
+    pub tau_int_error: Option<f64>,
+    /// Independent samples in the window, T / (2 τ_int).
+    pub effective_samples: Option<f64>,
+    /// Batch length τ_int asks for, 10 τ_int, s.
+    pub batch_needed: Option<f64>,
+    /// Batches merged per block (1 when the batches are long enough).
+    pub merged: u64,
+    /// Blocks behind the error.
+    pub blocks: u64,
+    /// What was done, or why there is no error.
     pub status: String,
 }
 
