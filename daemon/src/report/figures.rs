@@ -5,8 +5,8 @@
 //! readable and small they are binned along the abscissa into groups of about equal count, each
 //! drawn as the mean with the standard error of the mean of its cells.
 
-use super::findings::{LAYOUTS, band_viscosity_points, series};
-use super::input::{Grain, RunResult};
+use super::findings::{LAYOUTS, band_viscosity_points, distinct_count, series};
+use super::input::{Grain, MIN_BULK_PACKING_FRACTION, RunResult};
 use crate::plot::{
     HEAT_LEVELS, LINE_COLOURS, Marker, Panel, PlotLine, PlotPoint, PlotSeries, binned,
     compact_rectangles, draw_error, panels_svg, ramp,
@@ -15,6 +15,10 @@ use crate::stats::{Estimate, weighted_line_fit};
 use lsc_shared::scene::Layout;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
+
+/// Fewest distinct aspect ratios through which the figures draw the a + b/AR curve (two
+/// parameters: with two points it would pass through both whatever the data).
+pub const MIN_POINTS_FOR_FIT: usize = 3;
 
 /// Bins of the local (per-cell) values per run.
 pub const LOCAL_BINS: usize = 6;
@@ -154,7 +158,11 @@ fn against_aspect_ratio(runs: &[RunResult], name: &str, title: &str, y_label: &s
             connect: false,
         });
         let inverse: Vec<(f64, Estimate)> = points.iter().map(|(x, e)| (1.0 / x, *e)).collect();
-        if let Some(fit) = weighted_line_fit(&inverse) {
+        // A two-parameter curve through two points says nothing: three ARs or no fit.
+        let fitted = (distinct_count(points.iter().map(|p| p.0)) >= MIN_POINTS_FOR_FIT)
+            .then(|| weighted_line_fit(&inverse))
+            .flatten();
+        if let Some(fit) = fitted {
             let low = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
             let high = points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
             let (a, b) = (fit.intercept.value, fit.slope.value);
@@ -355,7 +363,8 @@ struct HeatPanel<'a> {
     run: &'a RunResult,
 }
 
-/// fig4: φ over y–z per run, band edges dashed, one colour bar.
+/// fig4: φ over y–z per run (bulk cells; the colour bar spans the bulk's φ), band edges
+/// dashed, the surface height h(y) black, one colour bar.
 fn packing_maps(runs: &[RunResult]) -> Result<String, String> {
     let panels: Vec<HeatPanel> = runs
         .iter()
@@ -366,10 +375,17 @@ fn packing_maps(runs: &[RunResult]) -> Result<String, String> {
         })
         .map(|run| HeatPanel { run })
         .collect();
+    // The colour range is the bulk's (φ ≥ the bulk threshold), so that a contrast of ±0.01
+    // between band and outside spans levels; the dilute cells above are left white, so the
+    // surface shows.
     let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
     for p in &panels {
         if let Some(phi) = p.run.cell("packing_fraction") {
-            for &v in phi.value.iter().filter(|v| v.is_finite()) {
+            for &v in phi
+                .value
+                .iter()
+                .filter(|v| v.is_finite() && **v >= MIN_BULK_PACKING_FRACTION)
+            {
                 low = low.min(v);
                 high = high.max(v);
             }
@@ -466,8 +482,8 @@ where
         .draw()
         .map_err(draw_error)?;
     let level = |v: f64| -> Option<usize> {
-        v.is_finite().then(|| {
-            (((v - low) / (high - low) * HEAT_LEVELS as f64) as usize).min(HEAT_LEVELS - 1)
+        (v.is_finite() && v >= MIN_BULK_PACKING_FRACTION).then(|| {
+            (((v - low) / (high - low) * HEAT_LEVELS as f64).max(0.0) as usize).min(HEAT_LEVELS - 1)
         })
     };
     // Runs of one level along y, merged with identical runs of the rows above: few rectangles.
@@ -506,6 +522,20 @@ where
         open = still_open;
     }
     chart.draw_series(rectangles).map_err(draw_error)?;
+    if let Some(h) = run.y_profiles.get("surface_height") {
+        let surface: Vec<(f64, f64)> = run
+            .y_centres()
+            .into_iter()
+            .enumerate()
+            .map(|(k, y)| (y, h.at(k)))
+            .filter(|p| p.1.is_finite())
+            .collect();
+        if surface.len() > 1 {
+            chart
+                .draw_series(LineSeries::new(surface, BLACK.stroke_width(2)))
+                .map_err(draw_error)?;
+        }
+    }
     if let (Some(centre), Some(width)) = (
         run.z_profiles.get("band_centre"),
         run.z_profiles.get("band_width"),
@@ -552,8 +582,24 @@ pub fn write_figures(runs: &[RunResult], out: &Path) -> Result<Vec<PathBuf>, Str
         ),
         ("fig4_packing.svg", compact_rectangles(&packing_maps(runs)?)),
         (
+            "fig4b_surface_height.svg",
+            panels_svg(
+                &[super::profiles::surface_height(runs, &palette)],
+                1,
+                single,
+            )?,
+        ),
+        (
             "fig5_normal_stress.svg",
             panels_svg(&normal_stresses(runs, &palette), 2, (760, 540))?,
+        ),
+        (
+            "fig5e_normal_stress_profiles.svg",
+            panels_svg(
+                &super::profiles::normal_stress_profiles(runs, &palette),
+                3,
+                (640, 480),
+            )?,
         ),
         (
             "fig6a_tau_vs_p.svg",

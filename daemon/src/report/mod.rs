@@ -14,6 +14,7 @@
 pub mod figures;
 pub mod findings;
 pub mod input;
+pub mod profiles;
 pub mod verdicts;
 
 pub use findings::{Findings, evaluate};
@@ -459,6 +460,8 @@ mod tests {
             "fig6b_mu.svg",
             "fig7a_viscosity.svg",
             "fig7b_scaled_viscosity.svg",
+            "fig4b_surface_height.svg",
+            "fig5e_normal_stress_profiles.svg",
             "findings.md",
             "findings.json",
         ] {
@@ -473,7 +476,7 @@ mod tests {
             &std::fs::read_to_string(out.join("findings.json")).unwrap_or_default(),
         )
         .unwrap_or_else(|e| panic!("findings.json: {e}"));
-        assert_eq!(json["figures"].as_array().map(|a| a.len()), Some(8));
+        assert_eq!(json["figures"].as_array().map(|a| a.len()), Some(10));
         assert!(json["findings"].as_array().is_some_and(|a| a.len() > 15));
         let md = std::fs::read_to_string(out.join("findings.md")).unwrap_or_default();
         assert!(

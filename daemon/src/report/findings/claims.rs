@@ -319,7 +319,7 @@ pub fn comparability_note(runs: &[&RunResult]) -> String {
 }
 
 /// Number of distinct values (to 1e-6) in `values`.
-pub(super) fn distinct_count(values: impl Iterator<Item = f64>) -> usize {
+pub fn distinct_count(values: impl Iterator<Item = f64>) -> usize {
     let mut v: Vec<f64> = values.collect();
     v.sort_by(f64::total_cmp);
     v.dedup_by(|a, b| (*a - *b).abs() < 1e-6);

@@ -20,7 +20,7 @@ mod structure;
 #[cfg(test)]
 mod tests;
 
-pub use claims::{comparability_note, series, unfit_reason};
+pub use claims::{comparability_note, distinct_count, series, unfit_reason};
 pub use estimates::{
     CHECKED_QUANTITIES, band_viscosity_points, batch_check, describe, paired_difference,
     scalar_estimate, sig,
