@@ -19,6 +19,18 @@ pub enum Shape {
     Scalar,
 }
 
+impl Shape {
+    /// The name of the `shape` column of docs/protocol.md: `cells`, `y`, `z` or `scalar`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cells => "cells",
+            Self::AlongY => "y",
+            Self::AlongZ => "z",
+            Self::Scalar => "scalar",
+        }
+    }
+}
+
 /// One published quantity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Entry {
@@ -30,14 +42,23 @@ pub struct Entry {
     pub unit: &'static str,
     /// Cells, profile or scalar.
     pub shape: Shape,
+    /// What it is, in a line (the `meaning` column of docs/protocol.md).
+    pub meaning: &'static str,
 }
 
-const fn e(name: &'static str, label: &'static str, unit: &'static str, shape: Shape) -> Entry {
+const fn e(
+    name: &'static str,
+    label: &'static str,
+    unit: &'static str,
+    shape: Shape,
+    meaning: &'static str,
+) -> Entry {
     Entry {
         name,
         label,
         unit,
         shape,
+        meaning,
     }
 }
 
@@ -48,37 +69,188 @@ pub const BULK_MIN_PACKING_FRACTION: f64 = 0.3;
 
 /// Every published quantity, in slice order (see [`FieldsLayout`]).
 pub const CATALOGUE: &[Entry] = &[
-    e("packing_fraction", "φ", "1", Shape::Cells),
-    e("theta_x", "θx", "rad", Shape::Cells),
-    e("stress_xx", "σxx", "Pa", Shape::Cells),
-    e("stress_yy", "σyy", "Pa", Shape::Cells),
-    e("stress_zz", "σzz", "Pa", Shape::Cells),
-    e("shear_stress", "τ", "Pa", Shape::Cells),
-    e("pressure", "P", "Pa", Shape::Cells),
-    e("friction_coefficient", "μ", "1", Shape::Cells),
-    e("strain_rate", "γ̇", "1/s", Shape::Cells),
-    e("velocity_x", "v_x", "m/s", Shape::Cells),
-    e("viscosity", "η", "Pa s", Shape::Cells),
-    e("inertial_number", "I", "1", Shape::Cells),
-    e("shear_band", "band", "1", Shape::Cells),
-    e("theta_x_profile", "θx(y)", "rad", Shape::AlongY),
-    e("surface_height", "h(y)", "m", Shape::AlongY),
-    e("band_centre", "band centre", "m", Shape::AlongZ),
-    e("band_width", "band width", "m", Shape::AlongZ),
-    e("theta_x_mean", "θx mean", "rad", Shape::Scalar),
-    e("theta_x_band", "θx band", "rad", Shape::Scalar),
-    e("theta_x_outside_band", "θx outside", "rad", Shape::Scalar),
-    e("packing_fraction_band", "φ band", "1", Shape::Scalar),
+    e(
+        "packing_fraction",
+        "φ",
+        "1",
+        Shape::Cells,
+        "solid volume fraction of the cell (exact union of the subspheres)",
+    ),
+    e(
+        "theta_x",
+        "θx",
+        "rad",
+        Shape::Cells,
+        "mean θx of the grains whose centre of mass is in the cell (NaN for spheres)",
+    ),
+    e(
+        "stress_xx",
+        "σxx",
+        "Pa",
+        Shape::Cells,
+        "xx component of the stress σ = kinetic + contact, compression positive",
+    ),
+    e(
+        "stress_yy",
+        "σyy",
+        "Pa",
+        Shape::Cells,
+        "yy component of the stress, compression positive",
+    ),
+    e(
+        "stress_zz",
+        "σzz",
+        "Pa",
+        Shape::Cells,
+        "zz component of the stress, compression positive",
+    ),
+    e(
+        "shear_stress",
+        "τ",
+        "Pa",
+        Shape::Cells,
+        "τ = √(σxy² + σxz²)",
+    ),
+    e(
+        "pressure",
+        "P",
+        "Pa",
+        Shape::Cells,
+        "P = (σxx + σyy + σzz)/3",
+    ),
+    e(
+        "friction_coefficient",
+        "μ",
+        "1",
+        Shape::Cells,
+        "μ = τ/P (NaN where P ≤ 0)",
+    ),
+    e(
+        "strain_rate",
+        "γ̇",
+        "1/s",
+        Shape::Cells,
+        "γ̇ = ½√((∂v_x/∂y)² + (∂v_x/∂z)²)",
+    ),
+    e(
+        "velocity_x",
+        "v_x",
+        "m/s",
+        Shape::Cells,
+        "mean velocity along the flow direction x",
+    ),
+    e(
+        "viscosity",
+        "η",
+        "Pa s",
+        Shape::Cells,
+        "η = τ/γ̇ (NaN where γ̇ = 0)",
+    ),
+    e(
+        "inertial_number",
+        "I",
+        "1",
+        Shape::Cells,
+        "I = γ̇ d/√(P/ρ), d and ρ of the grains (NaN where P ≤ 0)",
+    ),
+    e(
+        "shear_band",
+        "band",
+        "1",
+        Shape::Cells,
+        "band mask: 1 where a bulk cell's γ̇ exceeds 0.8 of its row's largest, else 0",
+    ),
+    e(
+        "theta_x_profile",
+        "θx(y)",
+        "rad",
+        Shape::AlongY,
+        "θx(y): mean θx of the grains of each y column",
+    ),
+    e(
+        "surface_height",
+        "h(y)",
+        "m",
+        Shape::AlongY,
+        "h(y): height z where φ falls to half the mean bulk φ",
+    ),
+    e(
+        "band_centre",
+        "band centre",
+        "m",
+        Shape::AlongZ,
+        "band centre y per height z, from an erf fit of v_x(y)",
+    ),
+    e(
+        "band_width",
+        "band width",
+        "m",
+        Shape::AlongZ,
+        "band width W per height z, from the same fit",
+    ),
+    e(
+        "theta_x_mean",
+        "θx mean",
+        "rad",
+        Shape::Scalar,
+        "mean θx of all grains",
+    ),
+    e(
+        "theta_x_band",
+        "θx band",
+        "rad",
+        Shape::Scalar,
+        "mean θx of the grains whose centre is in a band cell",
+    ),
+    e(
+        "theta_x_outside_band",
+        "θx outside",
+        "rad",
+        Shape::Scalar,
+        "mean θx of the grains whose centre is in a bulk cell outside the band",
+    ),
+    e(
+        "packing_fraction_band",
+        "φ band",
+        "1",
+        Shape::Scalar,
+        "mean φ over the band cells",
+    ),
     e(
         "packing_fraction_outside_band",
         "φ outside",
         "1",
         Shape::Scalar,
+        "mean φ over the bulk cells outside the band",
     ),
-    e("friction_coefficient_band", "μ band", "1", Shape::Scalar),
-    e("shear_stress_band", "τ band", "Pa", Shape::Scalar),
-    e("pressure_band", "P band", "Pa", Shape::Scalar),
-    e("surface_depression_band", "depression", "m", Shape::Scalar),
+    e(
+        "friction_coefficient_band",
+        "μ band",
+        "1",
+        Shape::Scalar,
+        "mean μ over the band cells",
+    ),
+    e(
+        "shear_stress_band",
+        "τ band",
+        "Pa",
+        Shape::Scalar,
+        "mean τ over the band cells",
+    ),
+    e(
+        "pressure_band",
+        "P band",
+        "Pa",
+        Shape::Scalar,
+        "mean P over the band cells",
+    ),
+    e(
+        "surface_depression_band",
+        "depression",
+        "m",
+        Shape::Scalar,
+        "mean h of the columns topped outside the band minus h at the band",
+    ),
 ];
 
 /// Index of `name` in [`CATALOGUE`].

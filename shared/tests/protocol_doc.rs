@@ -4,11 +4,14 @@
 //! either shows up here.
 
 use iceoryx2::prelude::*;
+use lsc_shared::fields::CATALOGUE;
+use lsc_shared::limits::{RunNow, Setting};
 use lsc_shared::protocol::layout::{TypeLayout, layouts};
 use lsc_shared::protocol::{
-    Command, EventKind, PROTOCOL_ATTRIBUTE, PROTOCOL_VERSION, ReplyCode, RunState, ServiceNames,
-    attribute, client_requirements, control_service, events_service, fields_service,
-    grains_service, notify_service, particles_service, status_service,
+    Command, EventKind, MAX_STEP_REQUEST, PROTOCOL_ATTRIBUTE, PROTOCOL_VERSION, ReplyCode,
+    RunState, ServiceNames, StatusFrame, Stream, attribute, client_requirements, control_service,
+    events_service, fields_service, grains_service, notify_service, particles_service,
+    status_service,
 };
 use std::collections::BTreeMap;
 
@@ -19,7 +22,11 @@ fn document() -> String {
 
 /// The lines of the section headed `### {title}`, up to the next heading.
 fn section<'a>(doc: &'a str, title: &str) -> Vec<&'a str> {
-    let heading = format!("### {title}");
+    under(doc, &format!("### {title}"))
+}
+
+/// The lines under the heading line `heading` (with its `#`s), up to the next heading.
+fn under<'a>(doc: &'a str, heading: &str) -> Vec<&'a str> {
     let mut lines = doc.lines().skip_while(|l| l.trim() != heading);
     assert!(
         lines.next().is_some(),
@@ -122,6 +129,140 @@ fn every_code_table_is_the_rust_enum() {
         "ReplyCode codes",
         &ReplyCode::ALL.map(ReplyCode::name),
     );
+    let steady = [0, 1, 2].map(|code| {
+        StatusFrame {
+            steady_state: code,
+            ..StatusFrame::default()
+        }
+        .steady_state_name()
+    });
+    check_codes(&doc, "SteadyState codes", &steady);
+    assert_ne!(
+        StatusFrame {
+            steady_state: 3,
+            ..StatusFrame::default()
+        }
+        .steady_state_name(),
+        "",
+        "an unknown verdict has a name"
+    );
+}
+
+#[test]
+fn the_fields_catalogue_table_is_the_catalogue() {
+    let doc = document();
+    let documented = rows(&section(&doc, "Fields catalogue"));
+    let expected: Vec<Vec<String>> = CATALOGUE
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            vec![
+                i.to_string(),
+                e.name.to_string(),
+                e.label.to_string(),
+                e.unit.to_string(),
+                e.shape.name().to_string(),
+                e.meaning.to_string(),
+            ]
+        })
+        .collect();
+    assert_eq!(
+        documented, expected,
+        "docs/protocol.md, section Fields catalogue: update it to lsc_shared::fields::CATALOGUE"
+    );
+}
+
+/// The setting a row of the commands table sets: by the command, and for `set publish-rate` by
+/// the stream id that opens its count cell.
+fn setting_of(command: Command, count: &str) -> Option<Setting> {
+    let stream = || {
+        let id: usize = count.split(' ').next()?.parse().ok()?;
+        Stream::from_id(id)
+    };
+    Some(match command {
+        Command::SetWallVelocity => Setting::WallVelocity,
+        Command::SetAveragingFrom => Setting::AveragingFrom,
+        Command::SetEndTime => Setting::EndTime,
+        Command::SetCheckpointEvery => Setting::CheckpointEvery,
+        Command::SetRecordParticlesRate => Setting::RecordParticlesRate,
+        Command::SetRecordFieldsRate => Setting::RecordFieldsRate,
+        Command::SetPublishRate => Setting::PublishRate(stream()?),
+        _ => return None,
+    })
+}
+
+#[test]
+fn the_commands_table_has_every_command_with_the_ranges_the_daemon_enforces() {
+    let doc = document();
+    let table = rows(&under(&doc, "## Control"));
+    let mut seen = Vec::new();
+    let mut streams = Vec::new();
+    for r in &table {
+        let code: u32 = r[0].parse().unwrap_or(u32::MAX);
+        let command = Command::from_code(code)
+            .unwrap_or_else(|| panic!("docs/protocol.md, Control: no command code {code}"));
+        assert_eq!(r[1], command.name(), "Control, code {code}");
+        let (count, allowed) = (&r[3], &r[4]);
+        match (command, setting_of(command, count)) {
+            (Command::Step, _) => {
+                assert_eq!(
+                    *allowed,
+                    format!("1 to {MAX_STEP_REQUEST}"),
+                    "Control, step"
+                )
+            }
+            (Command::SetPublishRate, None) => {
+                panic!("Control, set publish-rate: count {count:?} names no stream")
+            }
+            (_, Some(setting)) => {
+                assert_eq!(
+                    *allowed,
+                    setting.allowed(RunNow::UNKNOWN),
+                    "Control, {}: the range of lsc_shared::limits",
+                    setting.name()
+                );
+                assert!(
+                    r[2].ends_with(setting.unit()),
+                    "Control, {}: unit",
+                    setting.name()
+                );
+                if let Setting::PublishRate(s) = setting {
+                    assert_eq!(*count, format!("{} ({})", s as usize, s.name()));
+                    streams.push(s);
+                }
+            }
+            (_, None) => assert_eq!(allowed, "—", "Control, {}: no value", command.name()),
+        }
+        if seen.last() != Some(&command) {
+            seen.push(command);
+        }
+    }
+    assert_eq!(
+        seen,
+        Command::ALL.to_vec(),
+        "Control: every command, in code order"
+    );
+    // The streams the daemon sets a publish rate of (events are not rate-limited, grains go
+    // with the particles).
+    assert_eq!(
+        streams,
+        vec![Stream::Status, Stream::Fields, Stream::Particles]
+    );
+}
+
+#[test]
+fn the_event_values_table_has_every_kind() {
+    let doc = document();
+    let kinds: Vec<(usize, String)> = rows(&under(&doc, "## Event values"))
+        .into_iter()
+        .map(|r| (r[0].parse().unwrap_or(usize::MAX), r[1].clone()))
+        .collect();
+    let expected: Vec<(usize, String)> = EventKind::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (i, k.name().to_string()))
+        .collect();
+    assert_eq!(kinds, expected, "docs/protocol.md, Event values");
 }
 
 /// The settings of a service by the names the table uses.
@@ -132,12 +273,7 @@ type ServiceRow = (String, String, String, Settings);
 
 /// The service rows of the "Services" table by service name (with N).
 fn service_rows(doc: &str) -> BTreeMap<String, ServiceRow> {
-    let lines: Vec<&str> = doc
-        .lines()
-        .skip_while(|l| l.trim() != "## Services")
-        .take_while(|l| !l.starts_with("## Types"))
-        .collect();
-    rows(&lines)
+    rows(&under(doc, "## Services"))
         .into_iter()
         .map(|r| {
             let settings = r[4]
@@ -296,6 +432,9 @@ fn every_service_row_is_what_the_daemon_creates() -> Result<(), Box<dyn std::err
             ]),
         ),
     );
+    // The document says a killed daemon is not announced on notify: no dead-notifier event.
+    assert_eq!(e.notifier_dead_event(), None);
+    assert!(!doc.contains("dead-notifier event tells"));
     assert_eq!(
         documented, actual,
         "docs/protocol.md, table Services: update it to shared/src/protocol/services.rs"

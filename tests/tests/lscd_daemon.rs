@@ -105,7 +105,7 @@ fn control_requests_are_answered_and_recorded() {
     let mut wrong_magic = request(&name, Command::Pause);
     wrong_magic.magic = 0xdead_beef;
     let r = ask(&name, wrong_magic);
-    assert_eq!(r.reply_code(), ReplyCode::VersionMismatch);
+    assert_eq!(r.reply_code(), ReplyCode::BadMagic);
     assert!(
         r.message
             .as_str()

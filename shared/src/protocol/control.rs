@@ -176,6 +176,10 @@ pub enum ReplyCode {
     VersionMismatch,
     /// The request could be carried out only in part (e.g. a checkpoint write failed).
     Failed,
+    /// The request does not start with [`MAGIC`]: not an LSC request at all (another program's
+    /// bytes, or a client whose layout is off), so no version can be read from it either.
+    #[strum(serialize = "bad magic")]
+    BadMagic,
 }
 
 wire_codes!(ReplyCode, "reply code");

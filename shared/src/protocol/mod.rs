@@ -166,6 +166,7 @@ mod tests {
                 "unknown command",
                 "version mismatch",
                 "failed",
+                "bad magic",
             ]
         );
         let streams = [1, 2, 3, 4, 5, 6].map(|id| Stream::from_id(id).map(Stream::name));

@@ -84,11 +84,13 @@ pub fn particles_service<S: iceoryx2::service::Service>(
     slice_service(builder)
 }
 
-/// Grains service: a [`slice_service`] of [`GrainsHeader`].
+/// Grains service: a [`slice_service`] of [`GrainsHeader`] without a history. The daemon builds
+/// grains only while someone subscribes, so a kept frame would be as old as the last subscriber:
+/// a new subscriber gets the next frame built for it instead, never a stale one.
 pub fn grains_service<S: iceoryx2::service::Service>(
     builder: iceoryx2::service::builder::Builder<S>,
 ) -> pubsub_builder::Builder<[f32], GrainsHeader, S> {
-    slice_service(builder)
+    slice_service(builder).history_size(0)
 }
 
 /// Events service: the last [`EVENT_HISTORY`] kept for late subscribers.

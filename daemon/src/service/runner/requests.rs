@@ -158,7 +158,7 @@ impl Loop {
         use ReplyCode::*;
         if q.magic != MAGIC {
             return self.reply(
-                VersionMismatch,
+                BadMagic,
                 f64::NAN,
                 format!(
                     "not an LSC request: magic {:#010x}, allowed {MAGIC:#010x} (\"LSC\\0\"); use lsc, or a client that follows the wire contract",
