@@ -11,6 +11,13 @@ iceoryx2 refuses a service whose type name, size or alignment differ. Needs the 
         print(d.control("pause").message_text())
         print(d.control("resume").message_text())
 
+The fields slice is cut by the fields catalogue of docs/protocol.md, read from the document at
+run time (`fields_catalogue()`; the document's table is checked against the daemon's catalogue by
+`cargo test -p lsc-shared --test protocol_doc`), so entries are found by name:
+
+        f = d.fields()
+        f["fields"]["packing_fraction"]["value"]   # ny * nz floats, cell (iy, iz) at iz * ny + iy
+
 Run as a script it prints the layout of every type as JSON (`--layout`), which the end-to-end
 test compares with the Rust types.
 """
@@ -50,8 +57,18 @@ COMMANDS = [
     "set record-fields-rate", "rewind",
 ]
 """Names of the Command codes 0, 1, 2, ... (as `lsc ctl` spells them)."""
-REPLY_CODES = ["ok", "invalid value", "not allowed", "unknown command", "version mismatch", "failed"]
-"""Names of the ReplyCode codes 0, 1, 2, ..."""
+REPLY_CODES = [
+    "ok", "invalid value", "not allowed", "unknown command", "version mismatch", "failed",
+    "bad magic",
+]
+"""Names of the ReplyCode codes 0, 1, 2, ... (a code not listed reads as "failed")."""
+STEADY_STATES = ["unknown", "steady", "drifting"]
+"""Names of the SteadyState codes 0, 1, 2 of StatusFrame.steady_state."""
+SHAPES = {"cells", "y", "z", "scalar"}
+"""Shapes of a fields catalogue entry: one value per y-z cell, per y column, per z row, or one."""
+PROTOCOL_DOC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs",
+                            "protocol.md")
+"""Where the wire contract is (override with `LSC_PROTOCOL_DOC` or the `doc` argument)."""
 STREAMS = {"status": 1, "fields": 2, "particles": 3, "events": 4, "grains": 5}
 """Event ids on `lsc/N/notify`: which stream has a new sample."""
 
@@ -61,6 +78,90 @@ MAX_VIEWS = 16
 MAX_CONTROLLERS = 16
 MAX_NODES = MAX_STATUS_READERS + MAX_CONTROLLERS + 2
 EVENT_HISTORY = 64
+
+
+def fields_catalogue(doc=None):
+    """The fields catalogue of the wire contract (docs/protocol.md, section "Fields catalogue"),
+    in slice order: a list of dicts with `index`, `name`, `symbol`, `unit`, `shape` (one of
+    SHAPES) and `meaning`. Raises ValueError when the document has no such table."""
+    path = doc or os.environ.get("LSC_PROTOCOL_DOC") or PROTOCOL_DOC
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    heading = "### Fields catalogue"
+    if heading not in lines:
+        raise ValueError(f"{path}: no section {heading!r}")
+    table = []
+    for line in lines[lines.index(heading) + 1 :]:
+        if line.startswith("#"):
+            break
+        if line.startswith("|"):
+            table.append([c.strip().replace("`", "") for c in line.strip().strip("|").split("|")])
+    if len(table) < 3:
+        raise ValueError(f"{path}: the fields catalogue has no rows")
+    columns, entries = table[0], []
+    for i, row in enumerate(table[2:]):
+        entry = dict(zip(columns, row))
+        if entry.get("index") != str(i) or entry.get("shape") not in SHAPES:
+            raise ValueError(f"{path}: fields catalogue row {i} is {row}")
+        entry["index"] = i
+        entries.append(entry)
+    return entries
+
+
+def _values_of(shape, ny, nz):
+    """Values of an entry of `shape` on a grid of ny x nz cells."""
+    return {"cells": ny * nz, "y": ny, "z": nz, "scalar": 1}[shape]
+
+
+def decode_fields(header, data, catalogue):
+    """A fields slice `data` (floats) with its FieldsHeader, cut by `catalogue`: a dict with
+    `header`, `y_edges`, `z_edges` (m) and `fields`, by name: {"value", "error" (lists of
+    floats, NaN where undefined), "unit", "shape", "symbol"}."""
+    ny, nz = header.ny, header.nz
+    at = ny + nz + 2
+    fields = {}
+    for e in catalogue:
+        n = _values_of(e["shape"], ny, nz)
+        fields[e["name"]] = {
+            "value": data[at : at + n],
+            "error": data[at + n : at + 2 * n],
+            "unit": e["unit"],
+            "shape": e["shape"],
+            "symbol": e["symbol"],
+        }
+        at += 2 * n
+    if len(data) < at:
+        raise ValueError(f"fields slice of {len(data)} floats for {ny} x {nz} cells: needs {at}")
+    return {
+        "header": header,
+        "y_edges": data[: ny + 1],
+        "z_edges": data[ny + 1 : ny + nz + 2],
+        "fields": fields,
+    }
+
+
+def process_alive(pid):
+    """True when process `pid` exists and is not a zombie (Linux /proc): how a client tells
+    that a daemon died, since a killed daemon announces nothing."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="utf-8", errors="replace") as f:
+            stat = f.read()
+    except OSError:
+        return False
+    state = stat.rsplit(")", 1)[-1].split()
+    return bool(state) and state[0] not in ("Z", "X")
+
+
+def _floats(sample, expected, what):
+    """The first `expected` floats of a slice sample (raises ValueError when it has fewer)."""
+    payload = sample.payload()
+    # Python iceoryx2 0.10 gives a slice's length in bytes, not in elements.
+    present = payload.number_of_elements
+    if present not in (expected, expected * ctypes.sizeof(ctypes.c_float)):
+        raise ValueError(
+            f"{what} frame of {present} (bytes or floats): allowed {expected} floats"
+        )
+    return (ctypes.c_float * expected).from_address(payload.data_ptr)[:]
 
 
 def _named(rust_name):
@@ -378,6 +479,10 @@ class Daemon:
         self._service = service
         self._required = required
         self._grains = None
+        self._fields = None
+        self._particles = None
+        self._notify = None
+        self._catalogue = None
         self._latest = None
         self._next_id = 1
 
@@ -389,7 +494,9 @@ class Daemon:
 
     def close(self):
         """Release the ports (the node goes with the last reference to it)."""
-        for port in (self._control, self._events, self._status, self._grains):
+        ports = (self._control, self._events, self._status, self._grains, self._fields,
+                 self._particles, self._notify)
+        for port in ports:
             if port is not None:
                 port.delete()
         self.node = None
@@ -417,7 +524,8 @@ class Daemon:
         """The next grains frame, as a dict: `header` (the GrainsHeader) and `grains`, a list of
         {"id", "axis", "theta_x_rad", "spheres": [(x, y, z, r, vx, vy, vz), ...]}; grain k is
         grain k * stride of the run. The daemon builds grains only while someone subscribes, so
-        the first call subscribes and waits (up to `timeout_s`) for the next particles period."""
+        the first call subscribes and waits (up to `timeout_s`) for the next particles period
+        (the service keeps no history: the frame is never older than the subscription)."""
         iox2 = self._iox2
         if self._grains is None:
             self._grains = (
@@ -427,7 +535,7 @@ class Daemon:
                 .max_publishers(1)
                 .max_subscribers(MAX_VIEWS)
                 .max_nodes(MAX_NODES)
-                .history_size(1)
+                .history_size(0)
                 .subscriber_max_buffer_size(2)
                 .enable_safe_overflow(True)
                 .open_with_attributes(self._required)
@@ -446,16 +554,10 @@ class Daemon:
         header.header.check()
         n, m = header.grain_count, header.sphere_count
         expected = n * (FLOATS_PER_GRAIN + 1) + m * FLOATS_PER_SPHERE
-        payload = sample.payload()
-        # Python iceoryx2 0.10 gives a slice's length in bytes, not in elements.
-        if payload.number_of_elements not in (expected, expected * ctypes.sizeof(ctypes.c_float)):
+        try:
+            data = _floats(sample, expected, f"grains ({n} grains, {m} spheres)")
+        finally:
             sample.delete()
-            raise ValueError(
-                f"grains frame of {payload.number_of_elements} (bytes or floats) for {n} grains "
-                f"and {m} spheres: allowed {expected} floats"
-            )
-        data = (ctypes.c_float * expected).from_address(payload.data_ptr)[:]
-        sample.delete()
         counts = [int(c) for c in data[n * FLOATS_PER_GRAIN : n * (FLOATS_PER_GRAIN + 1)]]
         spheres = data[n * (FLOATS_PER_GRAIN + 1) :]
         grains, first = [], 0
@@ -471,6 +573,108 @@ class Daemon:
             )
         return {"header": header, "grains": grains}
 
+    def _slice_subscriber(self, stream, header_type):
+        """A subscriber of slice service `stream` (fields or particles: history 1)."""
+        iox2 = self._iox2
+        return (
+            self._service(stream)
+            .publish_subscribe(iox2.Slice[ctypes.c_float])
+            .user_header(header_type)
+            .max_publishers(1)
+            .max_subscribers(MAX_VIEWS)
+            .max_nodes(MAX_NODES)
+            .history_size(1)
+            .subscriber_max_buffer_size(2)
+            .enable_safe_overflow(True)
+            .open_with_attributes(self._required)
+            .subscriber_builder()
+            .create()
+        )
+
+    def _newest(self, subscriber, what, timeout_s):
+        """The newest sample of `subscriber`, waiting up to `timeout_s` for one."""
+        deadline = time.monotonic() + timeout_s
+        newest = None
+        while True:
+            while True:
+                sample = subscriber.receive()
+                if sample is None:
+                    break
+                if newest is not None:
+                    newest.delete()
+                newest = sample
+            if newest is not None:
+                return newest
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no {what} from daemon {self.name} within {timeout_s} s")
+            time.sleep(0.02)
+
+    def fields(self, timeout_s=5.0, doc=None):
+        """The newest fields frame, cut by the fields catalogue of the document (see
+        `decode_fields`): entries by name, e.g. `["fields"]["theta_x"]["value"]`."""
+        if self._catalogue is None:
+            self._catalogue = fields_catalogue(doc)
+        if self._fields is None:
+            self._fields = self._slice_subscriber("fields", FieldsHeader)
+        sample = self._newest(self._fields, "fields", timeout_s)
+        try:
+            header = FieldsHeader.from_buffer_copy(sample.user_header().contents)
+            header.header.check()
+            ny, nz = header.ny, header.nz
+            length = ny + nz + 2 + sum(
+                2 * _values_of(e["shape"], ny, nz) for e in self._catalogue
+            )
+            data = _floats(sample, length, f"fields ({ny} x {nz} cells)")
+        finally:
+            sample.delete()
+        return decode_fields(header, data, self._catalogue)
+
+    def particles(self, timeout_s=5.0):
+        """The newest particles frame: `header` (the ParticlesHeader) and `particles`, a list of
+        (x, y, z, qw, qx, qy, qz) per grain sent (every stride-th)."""
+        if self._particles is None:
+            self._particles = self._slice_subscriber("particles", ParticlesHeader)
+        sample = self._newest(self._particles, "particles", timeout_s)
+        try:
+            header = ParticlesHeader.from_buffer_copy(sample.user_header().contents)
+            header.header.check()
+            n = FLOATS_PER_PARTICLE
+            data = _floats(sample, header.count * n, f"particles ({header.count} grains)")
+        finally:
+            sample.delete()
+        rows = [tuple(data[k * n : (k + 1) * n]) for k in range(header.count)]
+        return {"header": header, "particles": rows}
+
+    def notifications(self, wait_s=1.0):
+        """The stream names notified on `lsc/N/notify` within `wait_s` (the listener is created
+        by the first call; ids before it are not seen)."""
+        iox2 = self._iox2
+        if self._notify is None:
+            self._notify = (
+                self._service("notify")
+                .event()
+                .max_notifiers(1)
+                .max_listeners(MAX_STATUS_READERS)
+                .max_nodes(MAX_NODES)
+                .event_id_max_value(8)
+                .open_with_attributes(self._required)
+                .listener_builder()
+                .create()
+            )
+        names = {v: k for k, v in STREAMS.items()}
+        seen = []
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline:
+            for event_id in self._notify.try_wait():
+                seen.append(names.get(event_id.as_value, f"id {event_id.as_value}"))
+            time.sleep(0.02)
+        return seen
+
+    def alive(self):
+        """Whether the daemon's process (the `pid` of its last status) still exists: a daemon
+        killed with SIGKILL announces nothing, its status just stops."""
+        return process_alive(self.status().pid)
+
     def events(self):
         """The events received since the last call (the service keeps the last 64)."""
         out = []
@@ -481,12 +685,13 @@ class Daemon:
             out.append(EventFrame.from_buffer_copy(sample.payload().contents))
             sample.delete()
 
-    def control(self, command, value=math.nan, count=0, timeout_s=5.0):
-        """Send `command` (a name of COMMANDS) and return the ControlReply."""
+    def control(self, command, value=math.nan, count=0, timeout_s=5.0, magic=MAGIC):
+        """Send `command` (a name of COMMANDS) and return the ControlReply (`magic` other than
+        MAGIC only to see how the daemon answers a request that is not LSC's)."""
         if command not in COMMANDS:
             raise ValueError(f"command = {command!r}: allowed {', '.join(COMMANDS)}")
         request = ControlRequest(
-            magic=MAGIC,
+            magic=magic,
             version=PROTOCOL_VERSION,
             id=self._next_id,
             command=COMMANDS.index(command),

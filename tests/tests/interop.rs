@@ -2,7 +2,9 @@
 //! with the exact iceoryx2 type names, over Python iceoryx2 0.10) reads a live daemon's status
 //! and pauses and resumes it; every message of a fresh recording passes the JSON schema embedded
 //! in the file (Python `jsonschema`), `/grains` (a `foxglove.SceneUpdate`) too, and the one clock
-//! policy; a guard trip is logged at ERROR.
+//! policy; a guard trip is logged at ERROR; the client decodes every service by the document
+//! (the fields by the names of its catalogue), tells a killed daemon by its pid; a lingering
+//! daemon's recording stops growing.
 
 use lsc_shared::protocol::layout::layouts;
 use lsc_tests::{Daemon, client, python_with, scratch, unique_name, write_file};
@@ -275,5 +277,247 @@ fn a_guard_trip_is_recorded_at_level_error_and_validates() {
     assert!(
         report["states"].to_string().contains("\"halted\""),
         "{report}"
+    );
+}
+
+/// The Python client against a live demo, reading the document's contract only: the notify ids,
+/// the status, a bad magic, the fields slice cut by the document's fields catalogue (φ, θx and
+/// the band mask by name, while paused so that the Rust client reads the same frame), the
+/// particles, the grains (a new subscriber gets a fresh frame, never the one of an earlier
+/// subscriber), the events; every count is printed for the report.
+const EVERY_SERVICE: &str = r#"
+import json, math, sys, time
+import lsc_client
+def finite(xs):
+    return [x if math.isfinite(x) else None for x in xs]
+def wait_state(d, state):
+    deadline = time.time() + 30
+    while d.status().state_name() != state and time.time() < deadline:
+        time.sleep(0.05)
+    return d.status()
+out = {"decoded": {}}
+with lsc_client.Daemon(sys.argv[1]) as d:
+    out["notified"] = sorted(set(d.notifications(wait_s=2.0)))
+    out["decoded"]["notify"] = len(out["notified"])
+    s = d.status(timeout_s=30)
+    out["status"] = [s.state_name(), lsc_client.STEADY_STATES[min(s.steady_state, 2)]]
+    out["decoded"]["status"] = len(lsc_client.StatusFrame._fields_)
+    r = d.control("pause", magic=0x1234)
+    out["bad_magic"] = [r.code_name(), r.message_text(), r.header.seq]
+    r = d.control("pause")
+    out["decoded"]["control"] = 2
+    wait_state(d, "paused")
+    p = d.particles(timeout_s=10)
+    out["particles"] = [p["header"].total, len(p["particles"])]
+    out["decoded"]["particles"] = len(p["particles"])
+    g = d.grains(timeout_s=10)
+    out["decoded"]["grains"] = len(g["grains"])
+    old_step = g["header"].header.step
+    # Let go of the grains, step on, pause again: a new subscriber must get this step's grains.
+    d._grains.delete()
+    d._grains = None
+    d.control("resume")
+    deadline = time.time() + 30
+    while d.status().header.step <= old_step and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.5)
+    d.control("pause")
+    paused = wait_state(d, "paused")
+    time.sleep(1.5)
+    g = d.grains(timeout_s=10)
+    out["grains_steps"] = [old_step, g["header"].header.step, paused.header.step]
+    # Paused for 1.5 s: the last fields frame is the paused run's, the one the Rust client reads
+    # after this script.
+    f = d.fields(timeout_s=10)
+    h = f["header"]
+    out["fields"] = {
+        "seq": h.header.seq, "ny": h.ny, "nz": h.nz,
+        "phi": finite(f["fields"]["packing_fraction"]["value"]),
+        "theta_x": finite(f["fields"]["theta_x"]["value"]),
+        "band": finite(f["fields"]["shear_band"]["value"]),
+        "theta_x_band": finite(f["fields"]["theta_x_band"]["value"]),
+        "units": [f["fields"][n]["unit"] for n in ("packing_fraction", "theta_x", "shear_band")],
+    }
+    out["decoded"]["fields"] = len(f["fields"])
+    events = d.events()
+    out["events"] = [e.kind_name() for e in events]
+    out["decoded"]["events"] = len(events)
+print(json.dumps(out))
+"#;
+
+#[test]
+fn a_python_client_decodes_every_service_by_the_document() {
+    let dir = scratch("interop-every");
+    let name = unique_name("interop-every");
+    let mut d = Daemon::start(
+        &dir,
+        &name,
+        &[
+            "--preset",
+            "demo",
+            "--until",
+            "100",
+            "--threads",
+            "1",
+            "--average-from",
+            "0",
+        ],
+    );
+    client::wait_for(&name, 60, |s| s.averaging_samples >= 2);
+    let out = run_python(EVERY_SERVICE, &[&name]);
+    eprintln!("decoded: {}", out["decoded"]);
+    for stream in ["status", "fields", "particles"] {
+        assert!(
+            out["notified"].to_string().contains(stream),
+            "{stream} notified: {out}"
+        );
+    }
+    assert_eq!(out["bad_magic"][0], "bad magic", "{out}");
+    assert!(
+        out["bad_magic"][1]
+            .as_str()
+            .is_some_and(|m| m.contains("not an LSC request")),
+        "{out}"
+    );
+    // The Rust client reads the same (paused) frame: the Python one cut it by the names of the
+    // document's table.
+    let frame = client::fields(&name).expect("fields frame");
+    let f = &out["fields"];
+    assert_eq!(f["seq"], frame.header.header.seq, "{out}");
+    assert_eq!(f["units"], serde_json::json!(["1", "rad", "1"]), "{out}");
+    let as_json = |name: &str| -> Value {
+        let values = frame
+            .get(name)
+            .map(|v| v.value.to_vec())
+            .unwrap_or_default();
+        Value::Array(
+            values
+                .iter()
+                .map(|&x| {
+                    if x.is_finite() {
+                        serde_json::json!(f64::from(x))
+                    } else {
+                        Value::Null
+                    }
+                })
+                .collect(),
+        )
+    };
+    let cells = (frame.header.ny * frame.header.nz) as usize;
+    for (python, rust) in [
+        ("phi", "packing_fraction"),
+        ("theta_x", "theta_x"),
+        ("band", "shear_band"),
+        ("theta_x_band", "theta_x_band"),
+    ] {
+        assert_eq!(f[python], as_json(rust), "{python} by name: {out}");
+    }
+    assert_eq!(f["phi"].as_array().map(Vec::len), Some(cells), "{out}");
+    let band_values: Vec<f64> = f["band"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default();
+    assert!(
+        band_values.len() == cells && band_values.iter().all(|&b| b == 0.0 || b == 1.0),
+        "the band mask is 0 or 1 in every cell: {out}"
+    );
+    assert_eq!(out["particles"], serde_json::json!([600, 600]), "{out}");
+    // The second subscriber's first grains are of the step it subscribed at, not the first's.
+    let steps = &out["grains_steps"];
+    assert!(steps[0].as_u64() < steps[2].as_u64(), "{out}");
+    assert_eq!(
+        steps[1], steps[2],
+        "fresh grains for a new subscriber: {out}"
+    );
+    assert!(out["events"].to_string().contains("\"paused\""), "{out}");
+    let stop = lsc_shared::protocol::ControlRequest::new(1, lsc_shared::protocol::Command::Stop);
+    assert!(client::request(&name, stop).is_some(), "stop answered");
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+}
+
+/// The document's way to tell that a daemon died: a daemon killed with SIGKILL announces
+/// nothing on notify; the pid of its last status no longer runs.
+const KILLED: &str = r#"
+import json, os, signal, sys, time
+import lsc_client
+out = {}
+with lsc_client.Daemon(sys.argv[1]) as d:
+    s = d.status(timeout_s=30)
+    out["alive_before"] = d.alive()
+    d.notifications(wait_s=0.5)
+    os.kill(s.pid, signal.SIGKILL)
+    deadline = time.time() + 10
+    while d.alive() and time.time() < deadline:
+        time.sleep(0.05)
+    out["alive_after"] = d.alive()
+    time.sleep(0.5)
+    out["notified_after"] = d.notifications(wait_s=2.0)
+print(json.dumps(out))
+"#;
+
+#[test]
+fn a_python_client_tells_a_killed_daemon_by_its_pid() {
+    let dir = scratch("interop-killed");
+    let name = unique_name("interop-killed");
+    let mut d = Daemon::start(&dir, &name, &["--preset", "demo", "--threads", "1"]);
+    let out = run_python(KILLED, &[&name]);
+    assert_eq!(out["alive_before"], true, "{out}");
+    assert_eq!(out["alive_after"], false, "{out}");
+    // Nothing on notify after the kill (whatever was in flight had 0.5 s to arrive).
+    assert_eq!(out["notified_after"], serde_json::json!([]), "{out}");
+    assert_eq!(d.wait(10), None, "killed by a signal: no exit code");
+}
+
+/// A finished daemon that lingers records a status only when something changes: its recording
+/// stops growing (it once grew by 8.6 kB every 10 s, a status a second), and what comes after
+/// (the stop) is still recorded.
+#[test]
+fn a_finished_lingering_daemon_s_recording_stops_growing() {
+    let dir = scratch("interop-linger");
+    let name = unique_name("interop-linger");
+    let rec = dir.join("linger.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let mut d = Daemon::start(
+        &dir,
+        &name,
+        &[
+            "--preset",
+            "demo",
+            "--until",
+            "0.05",
+            "--linger",
+            "--threads",
+            "1",
+            "--record",
+            &rec_s,
+        ],
+    );
+    client::wait_for(&name, 120, |s| {
+        s.run_state() == lsc_shared::protocol::RunState::Finished
+    });
+    // What the end brings (the last averages, the end checkpoint) is flushed within a second.
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let size = || std::fs::metadata(&rec).map(|m| m.len()).unwrap_or(0);
+    let before = size();
+    std::thread::sleep(std::time::Duration::from_secs(6));
+    let after = size();
+    assert_eq!(
+        after,
+        before,
+        "{} bytes recorded in 6 s of lingering",
+        after.saturating_sub(before)
+    );
+    let r = client::request(
+        &name,
+        lsc_shared::protocol::ControlRequest::new(1, lsc_shared::protocol::Command::Stop),
+    );
+    assert!(r.is_some(), "stop answered");
+    assert_eq!(d.wait(60), Some(0), "{}", d.log_text());
+    let report = run_python(VALIDATE, &[&rec_s]);
+    assert_eq!(report["invalid"], Value::Array(vec![]), "{report}");
+    let states = report["states"].to_string();
+    assert!(
+        states.ends_with("\"finished\",\"stopping\"]"),
+        "the finished status, then the stop: {report}"
     );
 }
