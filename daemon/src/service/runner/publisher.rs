@@ -14,10 +14,6 @@ use std::time::{Duration, Instant};
 /// Most grains in one particles frame (thinned beyond).
 pub const MAX_PUBLISHED_PARTICLES: usize = 20_000;
 
-/// Longest wall time between two recorded status frames of a run that is not stepping (paused,
-/// halted or finished and lingering): a changed status is recorded at once.
-pub const IDLE_STATUS_RECORD_INTERVAL: Duration = Duration::from_secs(1);
-
 /// Longest period a rate may have, s (a century): beyond it a rate never comes due, and an
 /// `Instant` plus a longer period may overflow (1e-19 Hz panicked the simulation thread).
 const MAX_INTERVAL_S: f64 = 100.0 * 365.25 * 86_400.0;
@@ -84,10 +80,9 @@ pub(super) struct Publisher {
     pub(super) probe: ProcessProbe,
     /// The daemon's log file, if its standard error is one.
     pub(super) log_path: String,
-    /// While not stepping: when a status was last recorded and its content (without what
-    /// changes by itself), so that only changes are recorded, and the rest at most once a
-    /// second.
-    last_recorded_status: Option<(Instant, Vec<u8>)>,
+    /// While not stepping: the content of the last recorded status (without what changes by
+    /// itself), so that only changes are recorded: an idle daemon's recording does not grow.
+    last_recorded_status: Option<Vec<u8>>,
     /// Step of the last recorded particle snapshot (a paused run records it once).
     recorded_particles_step: Option<u64>,
     /// Particle snapshots recorded so far (`/grains` goes with every
@@ -165,14 +160,10 @@ impl Publisher {
         self.rate.clear();
     }
 
-    /// Whether to record `frame`: always while `stepping`; otherwise (paused, halted, finished)
-    /// when it says something new, or a second after the last one recorded.
-    fn status_worth_recording(
-        &mut self,
-        frame: &StatusFrame,
-        now: Instant,
-        stepping: bool,
-    ) -> bool {
+    /// Whether to record `frame`: always while `stepping`; otherwise (paused, halted, finished
+    /// and lingering) only when it says something new (a state, a setting, an event count), so
+    /// the last one recorded is the status until the next change and the one at the stop.
+    fn status_worth_recording(&mut self, frame: &StatusFrame, stepping: bool) -> bool {
         if stepping {
             self.last_recorded_status = None;
             return true;
@@ -186,14 +177,9 @@ impl Publisher {
         content.recording_bytes = 0;
         content.free_disk_bytes = 0;
         let content = lsc_shared::record::encode_status(&content);
-        let due = match &self.last_recorded_status {
-            None => true,
-            Some((at, last)) => {
-                *last != content || now.duration_since(*at) >= IDLE_STATUS_RECORD_INTERVAL
-            }
-        };
+        let due = self.last_recorded_status.as_ref() != Some(&content);
         if due {
-            self.last_recorded_status = Some((now, content));
+            self.last_recorded_status = Some(content);
         }
         due
     }
@@ -258,7 +244,7 @@ impl Loop {
             && (force || now >= self.publisher.clock.status)
         {
             self.publisher.clock.status = now + step;
-            self.publish_status(now);
+            self.publish_status();
         }
     }
 
@@ -308,13 +294,13 @@ impl Loop {
     }
 
     /// Publish the status frame, and record it when worth it.
-    fn publish_status(&mut self, now: Instant) {
+    fn publish_status(&mut self) {
         let frame = self.status();
         if let Some(live) = self.out.live.as_mut() {
             live.status(&frame);
         }
         let stepping = self.phase.is_stepping();
-        if self.out.recording() && self.publisher.status_worth_recording(&frame, now, stepping) {
+        if self.out.recording() && self.publisher.status_worth_recording(&frame, stepping) {
             self.out.record(Record::Status(Box::new(frame)));
         }
     }
