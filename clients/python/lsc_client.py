@@ -665,8 +665,9 @@ class Daemon:
         seen = []
         deadline = time.monotonic() + wait_s
         while time.monotonic() < deadline:
-            for event_id in self._notify.try_wait():
-                seen.append(names.get(event_id.as_value, f"id {event_id.as_value}"))
+            for activation in self._notify.try_wait():
+                value = activation.id.as_value
+                seen.append(names.get(value, f"id {value}"))
             time.sleep(0.02)
         return seen
 

@@ -495,8 +495,9 @@ fn a_finished_lingering_daemon_s_recording_stops_growing() {
     client::wait_for(&name, 120, |s| {
         s.run_state() == lsc_shared::protocol::RunState::Finished
     });
-    // What the end brings (the last averages, the end checkpoint) is flushed within a second.
-    std::thread::sleep(std::time::Duration::from_secs(3));
+    // What the end brings is recorded once: the last averages, the end checkpoint, and the
+    // particles of the last step with the next snapshot due (every 5 s), flushed a second later.
+    std::thread::sleep(std::time::Duration::from_secs(7));
     let size = || std::fs::metadata(&rec).map(|m| m.len()).unwrap_or(0);
     let before = size();
     std::thread::sleep(std::time::Duration::from_secs(6));
