@@ -15,13 +15,22 @@ pub fn export(file: &Path, vtk: &Path) -> Result<(), Failure> {
     for note in &summary.notes {
         eprintln!("lsc: {note}");
     }
+    // Only the collections written (one of the two may be empty, and then is not written).
+    let written = [
+        (summary.particles, PARTICLES_COLLECTION),
+        (summary.fields, FIELDS_COLLECTION),
+    ];
+    let open: Vec<&str> = written
+        .iter()
+        .filter(|(n, _)| *n > 0)
+        .map(|(_, c)| *c)
+        .collect();
     println!(
-        "{} particle files (.vtp) and {} field files (.vtr) written to {}: open {} and {} in ParaView",
+        "{} particle files (.vtp) and {} field files (.vtr) written to {}: open {} in ParaView",
         summary.particles,
         summary.fields,
         vtk.display(),
-        PARTICLES_COLLECTION,
-        FIELDS_COLLECTION
+        open.join(" and ")
     );
     Ok(())
 }
