@@ -31,7 +31,8 @@
 //!
 //! One module per payload, all re-exported here: `channels` (topics, schemas), `metadata`
 //! (metadata records, the clock), `codec` (the decode error, base64), `status`, `fields`,
-//! `particles`, `events` and `grains`.
+//! `particles`, `events` and `grains`; `reader`, the one reader of recordings, which checks what
+//! every record claims (sizes, CRC32s) and names the damage it meets.
 
 mod channels;
 mod codec;
@@ -40,6 +41,7 @@ mod fields;
 mod grains;
 mod metadata;
 mod particles;
+mod reader;
 mod status;
 
 pub use channels::{
@@ -54,6 +56,10 @@ pub use grains::{
 };
 pub use metadata::{CLOCK_POLICY, METADATA_BUILD, METADATA_SCENE};
 pub use particles::{decode_particles, encode_particles};
+pub use reader::{
+    Damage, MAX_CHUNK_BYTES, MAX_CHUNK_EXPANSION, NotMcap, RecordedItem, RecordingReader,
+    max_chunk_bytes,
+};
 pub use status::{decode_status, encode_status};
 
 #[cfg(test)]
