@@ -2,7 +2,8 @@
 //! VTK library itself (Python `vtk` from PyPI, the readers ParaView uses): point counts, a
 //! radius, a θx and a body id against the recording's `/grains`, the field arrays and the grid
 //! dimensions against its `/fields`, the `.pvd` times against the simulated times; and bad
-//! input (not an MCAP file, a directory that cannot be made) refused with exit status 2. And
+//! input (not an MCAP file, a directory that cannot be made) refused with exit status 2, a
+//! recording cut near its start named as damaged with exit status 4. And
 //! `lscd run --vtk-every`: the same files written as a run goes, continued by a resumed run.
 
 use lsc_shared::fields::{CATALOGUE, Shape};
@@ -433,6 +434,20 @@ fn bad_input_is_refused_with_status_2_naming_the_path() {
         err.contains(&format!("REC = {missing_s}: cannot read it")),
         "{err}"
     );
+
+    // Damage near the start is named, not hidden behind "nothing to export": exit 4.
+    let demo = std::fs::read("../recordings/demo.mcap").expect("the sample recording");
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &demo[..3000]).expect("write");
+    let cut_s = cut.to_string_lossy().into_owned();
+    let o = lsc(&["export", &cut_s, "--vtk", &out_s]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(4), "{err}");
+    assert!(
+        err.contains("damaged: ") && err.contains("\n  byte ") && err.contains(": chunk: claims"),
+        "{err}"
+    );
+    assert!(!err.contains("is it a recording"), "{err}");
 
     // A recording (just its magic and header) and a directory under a regular file.
     let rec = lsc_tests::write_file(&dir, "empty.mcap", "");

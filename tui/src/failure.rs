@@ -6,13 +6,16 @@ use std::fmt;
 pub const EXIT_REJECTED: u8 = 2;
 /// Exit status: no such daemon, or it did not answer in time.
 pub const EXIT_NO_DAEMON: u8 = 3;
+/// Exit status: the recording is damaged or cut short: what could be read was used (exported),
+/// and the message names every damaged place and how many bytes were skipped.
+pub const EXIT_DAMAGED: u8 = 4;
 /// Exit status: anything else (I/O, shared memory, a recording that cannot be read).
 pub const EXIT_OTHER: u8 = 1;
 
 /// A failed command: what to print on stderr and the exit status.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
-    /// Exit status ([`EXIT_REJECTED`], [`EXIT_NO_DAEMON`] or [`EXIT_OTHER`]).
+    /// Exit status ([`EXIT_REJECTED`], [`EXIT_NO_DAEMON`], [`EXIT_DAMAGED`] or [`EXIT_OTHER`]).
     pub exit: u8,
     /// The message, naming what was wrong.
     pub message: String,
@@ -34,6 +37,15 @@ impl Failure {
     pub fn no_daemon(message: impl Into<String>) -> Self {
         Self {
             exit: EXIT_NO_DAEMON,
+            message: message.into(),
+            stdout: String::new(),
+        }
+    }
+
+    /// A damaged recording (exit 4).
+    pub fn damaged(message: impl Into<String>) -> Self {
+        Self {
+            exit: EXIT_DAMAGED,
             message: message.into(),
             stdout: String::new(),
         }

@@ -3,15 +3,16 @@
 //!
 //! The whole recording is decoded when it is opened (a 10-minute demo holds a few thousand status
 //! frames and a few hundred field frames), so seeking is a binary search. A recording cut short
-//! (the daemon was killed: no footer) is read up to its last complete chunk.
+//! (the daemon was killed: no footer) is read up to its last complete chunk; a damaged one is
+//! read around the damage, which is named (the guarded reader of `lsc_shared::record`).
 
 use super::{Position, Source, SourceCommand, Timeline, Update};
 use crate::history::HISTORY_POINTS;
 use lsc_shared::fields::FieldsFrame;
 use lsc_shared::protocol::{EventFrame, ParticlesHeader, StatusFrame};
 use lsc_shared::record::{
-    METADATA_BUILD, METADATA_SCENE, TOPIC_EVENTS, TOPIC_FIELDS, TOPIC_PARTICLES, TOPIC_STATUS,
-    decode_event, decode_fields, decode_particles, decode_status,
+    METADATA_BUILD, METADATA_SCENE, RecordedItem, RecordingReader, TOPIC_EVENTS, TOPIC_FIELDS,
+    TOPIC_PARTICLES, TOPIC_STATUS, decode_event, decode_fields, decode_particles, decode_status,
 };
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -128,28 +129,27 @@ impl Recording {
         Self::from_bytes(&shown, &bytes)
     }
 
-    /// Decode a recording held in memory (`file` names it in messages).
+    /// Decode a recording held in memory (`file` names it in messages), with the guarded
+    /// reader: damage is skipped and named in [`Self::problems`]; refused when it is not MCAP or
+    /// no status could be read.
     pub fn from_bytes(file: &str, bytes: &[u8]) -> Result<Self, String> {
-        if !bytes.starts_with(mcap::MAGIC) {
-            return Err(format!(
-                "{file}: not an MCAP file (it does not start with the MCAP magic bytes); give a recording of `lscd run --record FILE.mcap`"
-            ));
-        }
-        let stream = mcap::MessageStream::new(bytes)
-            .map_err(|e| format!("{file}: not an MCAP recording: {e}"))?;
+        let mut reader = RecordingReader::new(bytes).map_err(|e| format!("{file}: {e}"))?;
         let mut problems = Vec::new();
         let (mut status, mut fields, mut particles, mut events) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut undecodable = 0usize;
         let mut first_error = None;
-        for m in stream {
-            let m = match m {
-                Ok(m) => m,
-                Err(e) => {
-                    problems.push(format!(
-                        "{file}: read up to a damaged or missing end ({e}); the rest is lost"
-                    ));
-                    break;
+        let (mut build_daemon, mut scene_name) = (None, None);
+        for item in reader.by_ref() {
+            let m = match item {
+                RecordedItem::Message(m) => m,
+                RecordedItem::Metadata(m) => {
+                    if m.name == METADATA_BUILD {
+                        build_daemon = build_daemon.or_else(|| m.metadata.get("daemon").cloned());
+                    } else if m.name == METADATA_SCENE {
+                        scene_name = scene_name.or_else(|| m.metadata.get("name").cloned());
+                    }
+                    continue;
                 }
             };
             let t = m.log_time;
@@ -165,6 +165,9 @@ impl Recording {
                 first_error.get_or_insert_with(|| format!("{} : {e}", m.channel.topic));
             }
         }
+        if let Some(damage) = reader.damage_report() {
+            problems.push(format!("{file}: {damage}"));
+        }
         if let Some(e) = first_error {
             problems.push(format!(
                 "{file}: {undecodable} messages could not be decoded (first: {e})"
@@ -172,7 +175,7 @@ impl Recording {
         }
         if status.is_empty() {
             return Err(match problems.first() {
-                Some(p) => format!("{file}: no lsc status in the recording ({p})"),
+                Some(p) => format!("{file}: no lsc status could be read ({p})"),
                 None => format!(
                     "{file}: no lsc status in the recording (is it from `lscd run --record`?)"
                 ),
@@ -190,10 +193,9 @@ impl Recording {
         let t1 = all().max().unwrap_or(0);
         status.sort_by_key(|(t, _)| *t);
         let clock = PlayClock::new(t0, &status);
-        let daemon = metadata_daemon(bytes).unwrap_or_else(|| {
-            let s = &status[0].1;
-            s.scene.as_str().to_string()
-        });
+        let daemon = build_daemon
+            .or(scene_name)
+            .unwrap_or_else(|| status[0].1.scene.as_str().to_string());
         Ok(Self {
             file: file.to_string(),
             daemon,
@@ -236,29 +238,6 @@ impl Recording {
                 .collect(),
         }
     }
-}
-
-/// The daemon (or scene) name from the `lsc.build` / `lsc.scene` metadata, if present.
-fn metadata_daemon(bytes: &[u8]) -> Option<String> {
-    let reader = mcap::read::LinearReader::new(bytes).ok()?;
-    let mut scene = None;
-    for record in reader {
-        // A damaged file yields errors from here on: stop at the first.
-        let m = match record {
-            Ok(mcap::records::Record::Metadata(m)) => m,
-            Ok(_) => continue,
-            Err(_) => break,
-        };
-        if m.name == METADATA_BUILD
-            && let Some(d) = m.metadata.get("daemon")
-        {
-            return Some(d.clone());
-        }
-        if m.name == METADATA_SCENE {
-            scene = m.metadata.get("name").cloned();
-        }
-    }
-    scene
 }
 
 /// Plays a [`Recording`].

@@ -4,23 +4,35 @@ use super::{FieldValues, Origin, RunResult, ScalarValue, SkippedRun, grain_of, r
 use crate::error::CommandError;
 use lsc_engine::analysis::average::RunInfo;
 use lsc_shared::fields::{CATALOGUE, Shape};
-use lsc_shared::record::{METADATA_SCENE, TOPIC_FIELDS, decode_fields};
+use lsc_shared::record::{
+    METADATA_SCENE, RecordedItem, RecordingReader, TOPIC_FIELDS, decode_fields,
+};
 use lsc_shared::scene::Scene;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Read the last fields frame of an MCAP recording and its scene.
+/// Read the last fields frame of an MCAP recording and its scene, with the guarded reader
+/// (`lsc_shared::record::RecordingReader`). A damaged recording is skipped with the damage as
+/// its reason: its last frame readable may not be the run's last.
 pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun>, CommandError> {
     let shown = path.display();
     let bytes = std::fs::read(path)
         .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
-    let stream = mcap::MessageStream::new(&bytes)
-        .map_err(|e| CommandError::bad_input(format!("{shown}: not an MCAP recording: {e}")))?;
+    let mut reader = RecordingReader::new(&bytes)
+        .map_err(|e| CommandError::bad_input(format!("{shown}: {e}")))?;
     let mut last = None;
     let mut undecodable = None;
-    for message in stream {
-        // A damaged end loses only what follows it: keep the frames read so far.
-        let Ok(message) = message else { break };
+    let mut scene_toml = None;
+    for item in reader.by_ref() {
+        let message = match item {
+            RecordedItem::Message(m) => m,
+            RecordedItem::Metadata(m) => {
+                if m.name == METADATA_SCENE && scene_toml.is_none() {
+                    scene_toml = Some(m.metadata.get("toml").cloned());
+                }
+                continue;
+            }
+        };
         if message.channel.topic != TOPIC_FIELDS {
             continue;
         }
@@ -31,22 +43,31 @@ pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun
             }
         }
     }
+    let damage = reader.damage_report();
     let Some(frame) = last else {
         return Err(CommandError::bad_input(format!(
-            "{shown}: no fields frames on {TOPIC_FIELDS}{} (allowed: a recording of a run with field averages)",
+            "{shown}: no fields frames on {TOPIC_FIELDS}{}{} (allowed: a recording of a run with field averages)",
             undecodable
                 .map(|e| format!(" that could be decoded (first error: {e})"))
+                .unwrap_or_default(),
+            damage
+                .as_ref()
+                .map(|d| format!("; {d}"))
                 .unwrap_or_default()
         )));
     };
-    let scene = scene_of_recording(&bytes);
     let skip = |reason: String| {
         Ok(Err(SkippedRun {
             source: path.to_path_buf(),
             reason,
         }))
     };
-    let scene = match scene {
+    if let Some(damage) = damage {
+        return skip(format!(
+            "the recording is {damage}\n  its last fields frame readable may not be the run's last"
+        ));
+    }
+    let scene = match scene_of_recording(scene_toml) {
         Ok(s) => s,
         Err(reason) => return skip(reason),
     };
@@ -122,24 +143,11 @@ pub(super) fn read_recording(path: &Path) -> Result<Result<RunResult, SkippedRun
     Ok(Ok(result))
 }
 
-/// The scene of a recording from its [`METADATA_SCENE`] record.
-fn scene_of_recording(bytes: &[u8]) -> Result<Scene, String> {
-    let reader = mcap::read::LinearReader::new(bytes)
-        .map_err(|e| format!("cannot read the metadata: {e}"))?;
-    for record in reader {
-        let Ok(record) = record else { break };
-        if let mcap::records::Record::Metadata(m) = record
-            && m.name == METADATA_SCENE
-        {
-            let toml = m
-                .metadata
-                .get("toml")
-                .ok_or_else(|| format!("metadata {METADATA_SCENE} has no `toml`"))?;
-            return Scene::from_toml(toml)
-                .map_err(|e| format!("the recorded scene does not parse: {e}"));
-        }
-    }
-    Err(format!(
-        "no {METADATA_SCENE} metadata: cannot tell the grain shape"
-    ))
+/// The scene of a recording from the `toml` of its [`METADATA_SCENE`] record (`None`: no such
+/// record; `Some(None)`: one without `toml`).
+fn scene_of_recording(toml: Option<Option<String>>) -> Result<Scene, String> {
+    let toml =
+        toml.ok_or_else(|| format!("no {METADATA_SCENE} metadata: cannot tell the grain shape"))?;
+    let toml = toml.ok_or_else(|| format!("metadata {METADATA_SCENE} has no `toml`"))?;
+    Scene::from_toml(&toml).map_err(|e| format!("the recorded scene does not parse: {e}"))
 }
