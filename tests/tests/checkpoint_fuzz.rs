@@ -191,3 +191,76 @@ fn mutated_checkpoints_are_resumed_or_refused_never_a_panic() {
     );
     assert!(outcomes[2] > 0, "no mutation was refused");
 }
+
+/// Write checkpoint `v` (a JSON value of one) as lscd would, its checksum and scene digest
+/// computed again: an edit made consistently, which only the loader's own checks can catch.
+fn rehashed(dir: &std::path::Path, name: &str, v: &Value) -> String {
+    let mut c: lsc_daemon::service::Checkpoint =
+        serde_json::from_value(v.clone()).expect("a checkpoint");
+    c.scene_digest = lsc_daemon::service::checkpoint::scene_digest(&c.scene_toml);
+    let path = dir.join(name);
+    c.write(&path, 0o600).expect("write the checkpoint");
+    path.to_string_lossy().into_owned()
+}
+
+#[test]
+fn inconsistent_checkpoints_rehashed_are_refused_naming_the_field() {
+    let dir = scratch("checkpoint-consistency");
+    let demo = String::from_utf8(lscd(&["run", "--dump-scene"]).stdout).unwrap();
+    let cell = demo.replace("count = 600", "count = 30");
+    let seed = seed_checkpoint(&dir, "cell", &cell, "0.02");
+    let until = "0.021".to_string();
+    let resume = |path: &str| {
+        let o = lscd_within_memory(
+            &dir,
+            1 << 30,
+            &["run", "--headless", "--resume", path, "--until", &until],
+        );
+        (o.status.code(), stderr(&o))
+    };
+    // Crafted but consistent: resumes.
+    let intact = rehashed(&dir, "intact.json", &seed);
+    let (code, err) = resume(&intact);
+    assert_eq!(code, Some(0), "the intact checkpoint rewritten: {err}");
+    type Edit = fn(&mut Value);
+    let cases: [(&str, Edit, &str); 4] = [
+        (
+            "a body moved without its subspheres",
+            |v| {
+                let x = v["snapshot"]["body_position"][0][0].as_f64().unwrap_or(0.0);
+                v["snapshot"]["body_position"][0][0] = serde_json::json!(x + 1e-3);
+            },
+            "disagree with its subsphere",
+        ),
+        (
+            "a body at 1e4 m/s",
+            |v| v["snapshot"]["body_velocity"][3] = serde_json::json!([1e4, 0.0, 0.0]),
+            "snapshot.body_velocity[3] = [10000.0, 0.0, 0.0] m/s: allowed at most",
+        ),
+        (
+            "a body spinning at 1e9 rad/s",
+            |v| v["snapshot"]["body_angular_momentum"][2] = serde_json::json!([0.0, 1e3, 0.0]),
+            "snapshot.body_angular_momentum[2]",
+        ),
+        (
+            "a recording outside the checkpoint's directory",
+            |v| v["recording"] = serde_json::json!("../../../../elsewhere/evil.mcap"),
+            "recording = \"../../../../elsewhere/evil.mcap\": allowed a file in the checkpoint's directory",
+        ),
+    ];
+    for (what, edit, expected) in cases {
+        let mut v = seed.clone();
+        edit(&mut v);
+        let path = rehashed(&dir, "edited.json", &v);
+        let (code, err) = resume(&path);
+        assert_eq!(code, Some(2), "{what}: {err}");
+        assert!(
+            err.contains(expected),
+            "{what}: expected «{expected}» in\n{err}"
+        );
+    }
+    assert!(
+        !dir.join("../../../../elsewhere").exists(),
+        "nothing written outside"
+    );
+}

@@ -170,7 +170,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
     let resume = args
         .resume
         .as_deref()
-        .map(|p| Resume::read(p, args.accept_edited))
+        .map(|p| Resume::read(p, args.accept_edited, args.record.is_some()))
         .transpose()?;
     let checkpoint = resume.as_ref().map(|r| &r.checkpoint);
     let mut scene = match &resume {

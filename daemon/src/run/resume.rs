@@ -5,7 +5,7 @@ use super::engine::Engine;
 use super::{bad_input, other};
 use crate::error::CommandError;
 use crate::service::Checkpoint;
-use crate::service::checkpoint::ScheduleState;
+use crate::service::checkpoint::{ScheduleState, check_restored};
 use lsc_engine::physics::TimeStepReport;
 use lsc_engine::scene::TimeStepModel;
 use lsc_shared::scene::Scene;
@@ -22,8 +22,13 @@ pub(super) struct Resume {
 impl Resume {
     /// Read the checkpoint of `--resume` ([`Checkpoint::read`]): an edited or damaged one (or
     /// one of format 1, without checksum) is refused unless `accept_edited`, which logs what
-    /// differs.
-    pub(super) fn read(path: &Path, accept_edited: bool) -> Result<Self, CommandError> {
+    /// differs. Its `recording` is resolved against the checkpoint's directory
+    /// ([`recording_beside`]) unless `record_given` (`--record` says where the segment goes).
+    pub(super) fn read(
+        path: &Path,
+        accept_edited: bool,
+        record_given: bool,
+    ) -> Result<Self, CommandError> {
         let read = Checkpoint::read(path).map_err(|e| bad_input(format!("--resume = {e}")))?;
         if !read.edits.is_empty() {
             if !accept_edited {
@@ -37,7 +42,12 @@ impl Resume {
                 tracing::warn!("--accept-edited: {}: {edit}", path.display());
             }
         }
-        let c = read.checkpoint;
+        let mut c = read.checkpoint;
+        if let Some(recording) = c.recording.take().filter(|_| !record_given) {
+            let beside = recording_beside(path, &recording)
+                .map_err(|e| bad_input(format!("--resume = {}: {e}", path.display())))?;
+            c.recording = Some(beside);
+        }
         if let Some(trip) = &c.halted_by {
             tracing::warn!(
                 "{} was written while the stability guard had halted the run ({}); it continues from that state",
@@ -79,6 +89,7 @@ impl Resume {
             .sim
             .restore(&c.snapshot)
             .map_err(|e| self.refused(format!("snapshot: {e}")))?;
+        check_restored(engine.sim.as_ref(), &c.snapshot).map_err(|e| self.refused(e))?;
         if let (
             Some(s),
             Some(ScheduleState {
@@ -103,6 +114,45 @@ impl Resume {
         }
         Ok(())
     }
+}
+
+/// Where the recording `recording` named by the checkpoint at `checkpoint` is: in the
+/// checkpoint's own directory, where lscd writes the two side by side. A path from a file is
+/// not followed elsewhere: one whose directory is another (`../x`, `/elsewhere/x`) is refused,
+/// naming the field and what is allowed.
+fn recording_beside(checkpoint: &Path, recording: &Path) -> Result<std::path::PathBuf, String> {
+    let dir = match checkpoint.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let refused = || {
+        format!(
+            "recording = \"{}\": allowed a file in the checkpoint's directory ({}), where lscd writes it; give --record FILE to write the next segment elsewhere",
+            lsc_shared::format::clipped(&recording.display().to_string()),
+            dir.display()
+        )
+    };
+    let name = match recording.file_name() {
+        Some(n)
+            if recording
+                .components()
+                .next_back()
+                .is_some_and(|c| matches!(c, std::path::Component::Normal(_))) =>
+        {
+            n
+        }
+        _ => return Err(refused()),
+    };
+    if let Some(parent) = recording.parent().filter(|p| !p.as_os_str().is_empty()) {
+        let same = match (parent.canonicalize(), dir.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if !same {
+            return Err(refused());
+        }
+    }
+    Ok(dir.join(name))
 }
 
 /// The checks of a checkpoint that need its scene: the end time is the scene's, and the shear

@@ -8,12 +8,15 @@
 //! the range the run itself allows ([`Checkpoint::validate`]) before anything is resumed.
 //!
 //! This file holds the format (what a checkpoint file is and where it goes); `load` reads and
-//! checks one, `write` seals and writes one, `digest` hashes its content and its scene.
+//! checks one, `write` seals and writes one, `digest` hashes its content and its scene,
+//! `consistency` checks the restored state against the engine its scene builds.
 
+mod consistency;
 mod digest;
 mod load;
 mod write;
 
+pub use consistency::{MAX_SUBSPHERE_OFFSET_ERROR, check_restored};
 pub use digest::scene_digest;
 use lsc_engine::physics::EngineSnapshot;
 use serde::{Deserialize, Serialize};
