@@ -2,6 +2,7 @@
 //! and its message is written once. `lscd` prints a refused value as `--flag = value: allowed …`
 //! (exit status 2).
 
+use lsc_shared::limits::MAX_END_TIME_S;
 use std::str::FromStr;
 
 /// A finite number of seconds ≥ 0 (end times, intervals where 0 means "never").
@@ -9,6 +10,18 @@ pub fn seconds_at_least_zero(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(t) if t.is_finite() && t >= 0.0 => Ok(t),
         _ => Err("allowed a finite number of seconds >= 0".into()),
+    }
+}
+
+/// A simulated end time, s: 0 to [`MAX_END_TIME_S`] (the latest `lsc ctl set end-time`
+/// accepts).
+pub fn end_time(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(t) if (0.0..=MAX_END_TIME_S).contains(&t) => Ok(t),
+        _ => Err(format!(
+            "allowed 0 to {} seconds",
+            lsc_shared::format::number(MAX_END_TIME_S)
+        )),
     }
 }
 
@@ -94,6 +107,15 @@ mod tests {
         assert!(record_interval("0").unwrap_err().contains("> 0"));
         assert!(count_at_least_one::<usize>("0").is_err());
         assert!(count_at_least_one::<u64>("-2").is_err());
+        assert_eq!(end_time("1e6"), Ok(1e6));
+        for bad in ["1e300", "1.1e6", "-1", "nan", "inf"] {
+            assert_eq!(
+                end_time(bad).unwrap_err(),
+                "allowed 0 to 1e6 seconds",
+                "{bad}"
+            );
+        }
+        assert!(average_from("1e300").unwrap_err().ends_with("or auto"));
         assert_eq!(file_mode("0644"), Ok(0o644));
         assert_eq!(file_mode("600"), Ok(0o600));
         assert_eq!(file_mode("0o640"), Ok(0o640));
@@ -226,12 +248,12 @@ pub enum AverageFrom {
     Auto,
 }
 
-/// `auto` or a finite number of seconds ≥ 0.
+/// `auto` or a time of 0 to [`MAX_END_TIME_S`] (the run checks it against its end time).
 pub fn average_from(text: &str) -> Result<AverageFrom, String> {
     if text.trim() == "auto" {
         return Ok(AverageFrom::Auto);
     }
-    seconds_at_least_zero(text)
+    end_time(text)
         .map(AverageFrom::At)
         .map_err(|e| format!("{e}, or auto"))
 }

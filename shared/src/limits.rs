@@ -13,8 +13,8 @@ use crate::protocol::{
 };
 
 /// Latest end time accepted, s (also the latest averaging start and the longest checkpoint
-/// interval).
-pub const MAX_END_TIME_S: f64 = 1.0e6;
+/// interval): the scene's own bound on `time.until`.
+pub const MAX_END_TIME_S: f64 = crate::scene::MAX_END_TIME_S;
 /// Lowest status rate accepted, Hz (never off: clients must see the state change).
 pub const MIN_STATUS_RATE_HZ: f64 = 0.2;
 /// Shortest periodic checkpoint interval, in time steps.
@@ -112,8 +112,17 @@ impl Setting {
                 number(MAX_END_TIME_S)
             ),
             Self::EndTime => format!("a time after now and at most {} s", number(MAX_END_TIME_S)),
+            Self::AveragingFrom if now.sim_time_s.is_finite() => format!(
+                "a time from now ({} s) to {} s: the window cannot open in the past (the samples before now were not kept)",
+                number(
+                    format!("{:.5e}", now.sim_time_s)
+                        .parse()
+                        .unwrap_or(now.sim_time_s)
+                ),
+                number(MAX_END_TIME_S)
+            ),
             Self::AveragingFrom => format!(
-                "0 to {} s (earlier than now means from now)",
+                "a time from now to {} s: the window cannot open in the past (the samples before now were not kept)",
                 number(MAX_END_TIME_S)
             ),
             Self::CheckpointEvery if now.dt_s.is_finite() => format!(
@@ -149,7 +158,11 @@ impl Setting {
             Self::EndTime => {
                 v > 0.0 && v <= MAX_END_TIME_S && (now.sim_time_s.is_nan() || v > now.sim_time_s)
             }
-            Self::AveragingFrom => (0.0..=MAX_END_TIME_S).contains(&v),
+            // Now as the message prints it (six digits) still counts as now.
+            Self::AveragingFrom => {
+                (0.0..=MAX_END_TIME_S).contains(&v)
+                    && (now.sim_time_s.is_nan() || v >= now.sim_time_s * (1.0 - 1e-5))
+            }
             Self::CheckpointEvery => {
                 let min = MIN_CHECKPOINT_STEPS * now.dt_s;
                 v == 0.0 || (v > 0.0 && v <= MAX_END_TIME_S && (min.is_nan() || v >= min))
@@ -316,6 +329,15 @@ mod tests {
         let e = Setting::WallVelocity.check(f64::NAN, NOW).unwrap_err();
         assert!(e.starts_with("wall-velocity = NaN m/s: allowed"), "{e}");
         assert!(Setting::AveragingFrom.check(1e300, NOW).is_err());
+        // The window cannot open in the past: the samples before now were not kept.
+        let e = Setting::AveragingFrom.check(2.0, NOW).unwrap_err();
+        assert!(
+            e.starts_with("averaging-from = 2 s: allowed a time from now (3.5 s) to 1e6 s"),
+            "{e}"
+        );
+        assert!(e.contains("samples before now were not kept"), "{e}");
+        assert_eq!(Setting::AveragingFrom.check(2.0, RunNow::UNKNOWN), Ok(2.0));
+        assert_eq!(Setting::AveragingFrom.check(3.49999, NOW), Ok(3.49999));
         assert_eq!(parse_step_count(" 20 "), Ok(20));
         assert!(
             parse_step_count("0")

@@ -112,12 +112,12 @@ fn bad_scenes_are_rejected_with_field_value_and_range() {
         (
             "modulus",
             format!("{SPHERES}\n[material]\nyoungs_modulus = -5\n"),
-            vec!["material.youngs_modulus = -5", "> 0"],
+            vec!["material.youngs_modulus = -5", "1 to 1e13 Pa"],
         ),
         (
             "diameter",
             SPHERES.replacen("diameter = 0.01", "diameter = 0", 1),
-            vec!["sphere[0].diameter = 0", "> 0"],
+            vec!["sphere[0].diameter = 0", "1e-7 to 1e3 m"],
         ),
         (
             "overlap",
@@ -299,23 +299,24 @@ fn zero_tiny_and_endless_time_steps_are_refused_naming_time_dt() {
             "[time]\nuntil = 0.002\ndt = 1e-300\n",
             "at least 1e-12 s",
         ),
-        // Damping so strong that the automatic step is 0.
+        // Every material constant in range, but spheres so small and stiff that the damped
+        // contact's stability limit sets an automatic step below the shortest: the keys that
+        // set it are named.
         (
             "[time]\n",
-            "[material]\nnormal_damping = 1e12\n[time]\n",
-            "auto = ",
-        ),
-        // A modulus so soft that one step outlasts the run (it once ended after 0 steps).
-        (
-            "[time]\n",
-            "[material]\nyoungs_modulus = 1e-300\n[time]\n",
-            "shorter than the run",
+            "[material]\nyoungs_modulus = 1e13\ndensity = 0.1\n[time]\n",
+            "the stability limit",
         ),
         // Too many steps for the run's length.
         ("until = 0.002", "until = 1e6", "at most 1e9 steps"),
     ];
     for (k, (from, to, needle)) in cases.into_iter().enumerate() {
-        let scene = write_file(&dir, &format!("s{k}.toml"), &SPHERES.replacen(from, to, 1));
+        let mut text = SPHERES.replacen(from, to, 1);
+        if k == 1 {
+            text = text.replace("diameter = 0.01", "diameter = 1e-7");
+            text = text.replace("0.0415, 0.05, 0.05", "0.05, 0.05, 0.05");
+        }
+        let scene = write_file(&dir, &format!("s{k}.toml"), &text);
         let o = lscd(&["run", "--headless", "--scene", &scene]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "case {k}: {err}");
@@ -323,6 +324,171 @@ fn zero_tiny_and_endless_time_steps_are_refused_naming_time_dt() {
             err.contains("time.dt") && err.contains(needle),
             "case {k}: {err}"
         );
+        if k == 1 {
+            assert!(
+                err.contains("set by normal_damping, youngs_modulus, density"),
+                "{err}"
+            );
+        }
+    }
+}
+
+/// Scene values that had no range (gravity, speeds, spins, material constants, sizes, times):
+/// each far-out value is refused before the run, naming its key, the value and the range,
+/// rather than ending in a guard trip or a time step blamed on other keys.
+#[test]
+fn far_out_scene_values_are_refused_naming_their_key() {
+    let dir = scratch("scene-ranges");
+    let plane = "[[plane]]\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\nvelocity = [1e9, 0.0, 0.0]\n";
+    let generate = "[[generate]]\ncount = 2\ndiameter = 0.01\nregion_min = [0.0, 0.0, 0.0]\n\
+                    region_max = [0.1, 0.1, 0.03]\nvelocity = [0.0, 0.0, -1e300]\n";
+    let rod = "[[body]]\nequivalent_diameter = 0.01\nposition = [0.07, 0.05, 0.05]\n\
+               angular_velocity = [0.0, 1e7, 0.0]\n\
+               [body.shape]\naspect_ratio = 3.0\nlayout = \"overlapping\"\nsubspheres = 5\n";
+    let with = |from: &str, to: &str| SPHERES.replacen(from, to, 1);
+    let cases: Vec<(String, &str, &str)> = vec![
+        (
+            with("[time]", "gravity = [0.0, 0.0, -1e300]\n[time]"),
+            "domain.gravity = [0, 0, -1e300]",
+            "an acceleration of at most 1e4 m/s²",
+        ),
+        (
+            with(
+                "velocity = [0.1, 0.0, 0.0]",
+                "velocity = [0.1, 0.0, 0.0]\nangular_velocity = [1e300, 0.0, 0.0]",
+            ),
+            "sphere[0].angular_velocity = [1e300, 0, 0]",
+            "surface speed",
+        ),
+        (
+            with("velocity = [0.1, 0.0, 0.0]", "velocity = [1e9, 0.0, 0.0]"),
+            "sphere[0].velocity = [1e9, 0, 0]",
+            "a velocity of at most 1e3 m/s",
+        ),
+        (
+            format!("{SPHERES}{generate}"),
+            "generate[0].velocity",
+            "m/s",
+        ),
+        (format!("{SPHERES}{plane}"), "plane[0].velocity", "m/s"),
+        (
+            format!("{SPHERES}{rod}"),
+            "body[0].angular_velocity",
+            "rad/s",
+        ),
+        (
+            with("[time]", "[material]\nyoungs_modulus = 1e300\n[time]"),
+            "material.youngs_modulus = 1e300",
+            "1 to 1e13 Pa",
+        ),
+        (
+            with("[time]", "[material]\nyoungs_modulus = 1e-300\n[time]"),
+            "material.youngs_modulus = 1e-300",
+            "1 to 1e13 Pa",
+        ),
+        (
+            with("[time]", "[material]\ndensity = 1e300\n[time]"),
+            "material.density = 1e300",
+            "kg/m³",
+        ),
+        (
+            with("[time]", "[material]\nnormal_damping = 1e12\n[time]"),
+            "material.normal_damping = 1e12",
+            "0 to 1 s",
+        ),
+        (
+            with("until = 0.002", "until = 0.002\nimpact_speed = 1e300"),
+            "time.impact_speed = 1e300",
+            "m/s",
+        ),
+        (
+            with("until = 0.002", "until = 1e300"),
+            "time.until = 1e300",
+            "0 to 1e6 s",
+        ),
+        (
+            SPHERES.replacen(
+                "diameter = 0.01\nposition = [0.0415",
+                "diameter = 1e300\nposition = [0.0415",
+                1,
+            ),
+            "sphere[1].diameter = 1e300",
+            "1e-7 to 1e3 m",
+        ),
+    ];
+    for (k, (text, key, range)) in cases.iter().enumerate() {
+        let scene = write_file(&dir, &format!("s{k}.toml"), text);
+        let o = lscd(&["run", "--headless", "--scene", &scene]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+        assert!(err.contains(key) && err.contains(range), "{key}: {err}");
+    }
+}
+
+/// Interval flags of `lscd run` out of their range (far too short for the time step, or far
+/// too long to mean anything) are refused, naming the flag, the value in a short form and the
+/// range: they once gave one batch and null errors, or echoed 300 digits.
+#[test]
+fn interval_flags_out_of_range_are_refused_with_short_numbers() {
+    let dir = scratch("interval-flags");
+    let d = dir.to_string_lossy().into_owned();
+    let fields = format!("{d}/f.json");
+    let vtk = format!("{d}/vtk");
+    let base = ["run", "--headless", "--preset", "demo"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["--batch-duration", "1e-300"],
+            "--batch-duration = 1e-300 s: allowed 1.",
+        ),
+        (
+            vec!["--batch-duration", "5e-324"],
+            "--batch-duration = 5e-324 s",
+        ),
+        (
+            vec!["--batch-duration", "1e300"],
+            "--batch-duration = 1e300 s",
+        ),
+        (
+            vec!["--batch-duration", "1e-9"],
+            "(one sample: --sample-every 200 steps",
+        ),
+        (
+            vec!["--checkpoint-every", "1e-300"],
+            "--checkpoint-every = 1e-300 s: allowed 0 (off)",
+        ),
+        (
+            vec!["--checkpoint-every", "1e300"],
+            "--checkpoint-every = 1e300 s",
+        ),
+        (vec!["--until", "1e300"], "--until = 1e300"),
+        (vec!["--average-from", "1e300"], "--average-from"),
+        (
+            vec!["--fields-out", &fields, "--average-from", "20"],
+            "--average-from = 20 s: allowed 0 to the end time (5e-3 s",
+        ),
+        (
+            vec!["--sample-every", "18446744073709551615"],
+            "--sample-every = 18446744073709551615",
+        ),
+        (
+            vec!["--vtk-every", "1e-300", &vtk],
+            "--vtk-every SECONDS = 1e-300 s: allowed one time step",
+        ),
+    ];
+    for (extra, needle) in cases {
+        let mut args = base.to_vec();
+        if !extra.contains(&"--until") {
+            args.extend(["--until", "0.005"]);
+        }
+        args.extend(&extra);
+        let o = lscd(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{extra:?}: missing {needle:?} in {err}"
+        );
+        assert!(!err.contains("0000000000"), "{extra:?}: {err}");
     }
 }
 
@@ -360,14 +526,18 @@ fn small_scene_files_never_allocate_gigabytes() {
         (
             one_sphere("0.0", "1.0", "").replace("diameter = 0.001", "diameter = 5e-324"),
             2,
-            "time.dt",
+            "sphere[0].diameter = 5e-324: allowed 1e-7 to 1e3 m",
         ),
         (
             "name = \"m\"\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n".to_string(),
             2,
             "no mobile sphere",
         ),
-        (demo.replace("width = 0.1197", "width = 1e12"), 2, "GiB"),
+        (
+            demo.replace("width = 0.1197", "width = 1e12"),
+            2,
+            "cell.width = 1e12: allowed 1e-7 to 1e3 m",
+        ),
         (
             demo.replace(
                 "wall_sphere_diameter = 0.00855",
@@ -409,7 +579,10 @@ fn huge_values_and_names_are_echoed_short() {
     let o = lscd(&["run", "--headless", "--scene", &scene, "--until", "1e300"]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("time.until = 1e300 s"), "{err}");
+    assert!(
+        err.contains("--until = 1e300: allowed 0 to 1e6 seconds"),
+        "{err}"
+    );
     // (an argument is at most 128 kB on Linux)
     let name = "x".repeat(100_000);
     let o = lscd(&["run", "--headless", "--scene", &scene, "--name", &name]);

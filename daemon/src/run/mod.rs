@@ -12,7 +12,7 @@ mod resume;
 mod settings;
 
 use crate::args::{
-    AverageFrom, ErrorGoals, average_from, count_at_least_one, error_goals, file_mode,
+    AverageFrom, ErrorGoals, average_from, count_at_least_one, end_time, error_goals, file_mode,
     flush_interval, gib_above_zero, record_interval, seconds_above_zero, seconds_at_least_zero,
 };
 use crate::error::CommandError;
@@ -80,8 +80,8 @@ pub struct RunArgs {
     /// Flush the recording every this many wall seconds (the most a SIGKILL can lose; default 1).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = flush_interval)]
     pub flush_every: Option<f64>,
-    /// Simulated end time, s (overrides the scene's time.until).
-    #[arg(long, allow_negative_numbers = true, value_parser = seconds_at_least_zero)]
+    /// Simulated end time, s (overrides the scene's time.until; at most 1e6).
+    #[arg(long, allow_negative_numbers = true, value_parser = end_time)]
     pub until: Option<f64>,
     /// Worker threads of the force computation (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=lsc_shared::limits::MAX_THREADS as i64))]
@@ -110,7 +110,8 @@ pub struct RunArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = average_from)]
     pub average_from: Option<AverageFrom>,
     /// Batch length of the batch-means standard errors, s (default 1; longer than the
-    /// correlation time of the averages).
+    /// correlation time of the averages): at least one sampling interval (--sample-every time
+    /// steps), at most 1e6 s.
     #[arg(long, value_name = "SECONDS", value_parser = seconds_above_zero)]
     pub batch_duration: Option<f64>,
     /// End the run once the batch-means standard errors of these headline averages are at or

@@ -14,8 +14,10 @@ use crate::service::vtk_output::VtkOutput;
 use crate::service::{
     Checkpoint, DEFAULT_FLUSH_EVERY, Inbox, RunFiles, Runner, ServeOptions, segment_path,
 };
+use lsc_engine::analysis::AveragingSettings;
 use lsc_engine::analysis::RunningAverage;
-use lsc_shared::limits::check_checkpoint_every;
+use lsc_shared::format::number;
+use lsc_shared::limits::{MAX_END_TIME_S, check_checkpoint_every};
 use lsc_shared::scene::Scene;
 use std::path::PathBuf;
 use std::sync::mpsc::Sender;
@@ -76,6 +78,7 @@ impl Launch<'_> {
             (None, None) => None,
         };
         let window = Window::resolve(args, resume, &scene);
+        window.check(args, dt, scene.time.until)?;
         let until_error = match (&args.until_error, resume) {
             (Some(g), _) => g.clone(),
             (None, Some(c)) => c.until_error.clone(),
@@ -104,7 +107,8 @@ impl Launch<'_> {
             .unwrap_or(0.0);
         check_checkpoint_every(checkpoint_every, dt).map_err(|allowed| {
             bad_input(format!(
-                "--checkpoint-every = {checkpoint_every}: {allowed}"
+                "--checkpoint-every = {} s: {allowed}",
+                number(checkpoint_every)
             ))
         })?;
         let mut rates = resume.map(|c| c.rates).unwrap_or_default();
@@ -113,7 +117,7 @@ impl Launch<'_> {
         }
         let vtk = match args.vtk_every.as_deref() {
             None => None,
-            Some([seconds, dir]) => Some(vtk_output(seconds, dir, stats.time)?),
+            Some([seconds, dir]) => Some(vtk_output(seconds, dir, stats.time, dt)?),
             Some(other) => {
                 return Err(bad_input(format!(
                     "--vtk-every = {}: allowed SECONDS DIR",
@@ -231,6 +235,52 @@ impl Window {
         }
     }
 
+    /// Check the window against the run's time step `dt` and end time `until` (s): a batch holds
+    /// at least one sample (`--sample-every` steps) and lasts at most [`MAX_END_TIME_S`], and the
+    /// window given on the command line opens no later than the end. The error names the flag
+    /// (or the checkpoint's field), the value and the range.
+    fn check(&self, args: &RunArgs, dt: f64, until: f64) -> Result<(), CommandError> {
+        let defaults = AveragingSettings::default();
+        let sample_every = self.sample_every.unwrap_or(defaults.sample_every_steps);
+        let batch = self.batch_duration.unwrap_or(defaults.batch_duration);
+        let interval = sample_every as f64 * dt;
+        let sampling = format!("{sample_every} steps of dt = {dt:.4e} s");
+        if !(interval <= MAX_END_TIME_S) {
+            let flag = if args.sample_every.is_some() {
+                "--sample-every"
+            } else {
+                "the checkpoint's sample_every"
+            };
+            return Err(bad_input(format!(
+                "{flag} = {sample_every}: {sampling} is {} s; allowed at most {} s between samples",
+                number(interval),
+                number(MAX_END_TIME_S)
+            )));
+        }
+        if !(batch >= interval && batch <= MAX_END_TIME_S) {
+            let flag = match (args.batch_duration, self.batch_duration) {
+                (Some(_), _) => "--batch-duration",
+                (None, Some(_)) => "the checkpoint's batch_duration",
+                (None, None) => "--batch-duration (default)",
+            };
+            return Err(bad_input(format!(
+                "{flag} = {} s: allowed {interval:.4e} s (one sample: --sample-every {sampling}) to {} s",
+                number(batch),
+                number(MAX_END_TIME_S)
+            )));
+        }
+        if let Some(AverageFrom::At(t)) = args.average_from
+            && t > until
+        {
+            return Err(bad_input(format!(
+                "--average-from = {} s: allowed 0 to the end time ({} s: --until or the scene's time.until), or auto; a window opening later averages nothing",
+                number(t),
+                number(until)
+            )));
+        }
+        Ok(())
+    }
+
     /// The running averages over this window; a resumed run continues its own (unless
     /// `--average-from` moves the window).
     fn averages(
@@ -273,11 +323,19 @@ impl Window {
     }
 }
 
-/// The output of `--vtk-every SECONDS DIR` from simulated time `start_s`: SECONDS a time above
-/// 0, DIR a directory that can be made and written in.
-fn vtk_output(seconds: &str, dir: &str, start_s: f64) -> Result<VtkOutput, CommandError> {
+/// The output of `--vtk-every SECONDS DIR` from simulated time `start_s`: SECONDS a time from
+/// one time step (`dt`, s) to [`MAX_END_TIME_S`], DIR a directory that can be made and written
+/// in.
+fn vtk_output(seconds: &str, dir: &str, start_s: f64, dt: f64) -> Result<VtkOutput, CommandError> {
     let every = seconds_above_zero(seconds)
         .map_err(|allowed| bad_input(format!("--vtk-every SECONDS = {seconds}: {allowed}")))?;
+    if !(every >= dt && every <= MAX_END_TIME_S) {
+        return Err(bad_input(format!(
+            "--vtk-every SECONDS = {} s: allowed one time step ({dt:.4e} s) to {} s",
+            number(every),
+            number(MAX_END_TIME_S)
+        )));
+    }
     VtkOutput::open(std::path::Path::new(dir), every, start_s)
         .map_err(|e| bad_input(format!("--vtk-every DIR = {dir}: {e}")))
 }

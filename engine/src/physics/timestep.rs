@@ -162,6 +162,32 @@ impl TimeStepReport {
     }
 }
 
+impl TimeStepReport {
+    /// What set the automatic step, naming the scene keys it comes from: the contact time at the
+    /// impact speed, the Rayleigh time of the smallest sphere or the stability limit of the
+    /// stiffest contact (so a refusal points at the key to change).
+    pub fn set_by(&self) -> String {
+        let by_contact = self.contact_time / self.steps_per_contact;
+        let by_rayleigh = RAYLEIGH_FRACTION * self.rayleigh_time;
+        if self.dt == by_contact && by_contact <= by_rayleigh {
+            format!(
+                "is t_c/{} for impacts at {:.4e} m/s: set by time.impact_speed, or else the fastest velocity, angular_velocity or free fall along domain.gravity, and by youngs_modulus and density",
+                self.steps_per_contact, self.impact_speed
+            )
+        } else if self.dt == by_rayleigh {
+            format!(
+                "is {RAYLEIGH_FRACTION} of the Rayleigh time {:.4e} s of the smallest sphere: set by its diameter, density and youngs_modulus",
+                self.rayleigh_time
+            )
+        } else {
+            format!(
+                "is the stability limit {:.4e} s of the stiffest contact: set by normal_damping, youngs_modulus, density and the impact speed {:.4e} m/s",
+                self.stability_limit, self.impact_speed
+            )
+        }
+    }
+}
+
 impl std::fmt::Display for TimeStepReport {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         write!(
@@ -378,10 +404,9 @@ pub(crate) fn check_step_count(
         format!("{dt:e} s")
     };
     let hint = if timestep.automatic {
-        " (the automatic step of these materials and time.impact_speed: check youngs_modulus, \
-         normal_damping, density)"
+        format!(" (the automatic step {})", timestep.set_by())
     } else {
-        ""
+        String::new()
     };
     if !(dt.is_finite() && dt >= MIN_TIME_STEP) {
         return Err(SceneError::new(

@@ -8,6 +8,10 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 mod validate;
+pub use validate::{
+    DENSITY_RANGE, LENGTH_RANGE, MAX_END_TIME_S, MAX_GRAVITY_M_S2, MAX_NORMAL_DAMPING_S,
+    MAX_SPEED_M_S, YOUNGS_MODULUS_RANGE,
+};
 
 /// Name of the material that `[material]` defines and that particles use unless told otherwise.
 pub const DEFAULT_MATERIAL: &str = "default";

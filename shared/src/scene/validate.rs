@@ -15,14 +15,6 @@ fn check_positive(field: &str, v: f64) -> Result<(), SceneError> {
     }
 }
 
-fn check_non_negative(field: &str, v: f64) -> Result<(), SceneError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(SceneError::new(field, number(v), "a finite number >= 0"))
-    }
-}
-
 fn check_finite3(field: &str, v: [f64; 3]) -> Result<(), SceneError> {
     if v.iter().all(|c| c.is_finite()) {
         Ok(())
@@ -31,10 +23,99 @@ fn check_finite3(field: &str, v: [f64; 3]) -> Result<(), SceneError> {
     }
 }
 
+/// Largest speed a scene may give or prescribe, m/s: initial and wall velocities, the surface
+/// speed of an initial spin, `time.impact_speed` (ten thousand times the paper's shear; a
+/// rifle bullet).
+pub const MAX_SPEED_M_S: f64 = 1.0e3;
+/// Largest gravitational acceleration, m/s² (about a thousand g: a centrifuge).
+pub const MAX_GRAVITY_M_S2: f64 = 1.0e4;
+/// Young's modulus from a soft gel to beyond diamond, Pa.
+pub const YOUNGS_MODULUS_RANGE: [f64; 2] = [1.0, 1.0e13];
+/// Mass density from an aerogel to beyond osmium, kg/m³.
+pub const DENSITY_RANGE: [f64; 2] = [0.1, 1.0e5];
+/// Largest normal dissipative constant A_n, s (the paper's is 3e-4 s; 1e-2 s is overdamped).
+pub const MAX_NORMAL_DAMPING_S: f64 = 1.0;
+/// Sphere, body and wall-sphere diameters and the cell's dimensions, m (a tenth of a micron
+/// to a kilometre).
+pub const LENGTH_RANGE: [f64; 2] = [1.0e-7, 1.0e3];
+/// Latest end time of a run, s (`time.until`, the cell's settling time; `lscd run --until` and
+/// `lsc ctl set end-time` use the same).
+pub const MAX_END_TIME_S: f64 = 1.0e6;
+
+fn norm(v: [f64; 3]) -> f64 {
+    v.iter().map(|c| c * c).sum::<f64>().sqrt()
+}
+
+/// `v` within `range` (a physical quantity in `unit`).
+fn check_range(field: &str, v: f64, [lo, hi]: [f64; 2], unit: &str) -> Result<(), SceneError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(SceneError::new(
+            field,
+            number(v),
+            format!("{} to {} {unit}", number(lo), number(hi)),
+        ))
+    }
+}
+
+/// A vector of finite components whose length is at most `max` (`what`, in `unit`).
+fn check_magnitude(
+    field: &str,
+    v: [f64; 3],
+    max: f64,
+    what: &str,
+    unit: &str,
+) -> Result<(), SceneError> {
+    check_finite3(field, v)?;
+    if norm(v) <= max {
+        Ok(())
+    } else {
+        Err(SceneError::new(
+            field,
+            vec_str(v),
+            format!(
+                "{what} of at most {} {unit} (this one's length is {:.4e})",
+                number(max),
+                norm(v)
+            ),
+        ))
+    }
+}
+
+/// A velocity of at most [`MAX_SPEED_M_S`].
+fn check_velocity(field: &str, v: [f64; 3]) -> Result<(), SceneError> {
+    check_magnitude(field, v, MAX_SPEED_M_S, "a velocity", "m/s")
+}
+
+/// An angular velocity whose surface speed on a sphere of `diameter` (m) is at most
+/// [`MAX_SPEED_M_S`].
+fn check_spin(field: &str, omega: [f64; 3], diameter: f64) -> Result<(), SceneError> {
+    check_finite3(field, omega)?;
+    let max = MAX_SPEED_M_S / (0.5 * diameter);
+    if norm(omega) <= max {
+        return Ok(());
+    }
+    Err(SceneError::new(
+        field,
+        vec_str(omega),
+        format!(
+            "an angular velocity of at most {max:.4e} rad/s for this diameter (a surface speed |ω| d/2 of at most {} m/s; this one's |ω| is {:.4e})",
+            number(MAX_SPEED_M_S),
+            norm(omega)
+        ),
+    ))
+}
+
 impl Material {
     /// Check every constant; `prefix` is the field path of this material in the scene.
     pub fn validate(&self, prefix: &str) -> Result<(), SceneError> {
-        check_positive(&format!("{prefix}.youngs_modulus"), self.youngs_modulus)?;
+        check_range(
+            &format!("{prefix}.youngs_modulus"),
+            self.youngs_modulus,
+            YOUNGS_MODULUS_RANGE,
+            "Pa",
+        )?;
         let nu = self.poisson_ratio;
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return Err(SceneError::new(
@@ -51,8 +132,18 @@ impl Material {
                 "a number in [0, 10]",
             ));
         }
-        check_positive(&format!("{prefix}.density"), self.density)?;
-        check_non_negative(&format!("{prefix}.normal_damping"), self.normal_damping)?;
+        check_range(
+            &format!("{prefix}.density"),
+            self.density,
+            DENSITY_RANGE,
+            "kg/m³",
+        )?;
+        check_range(
+            &format!("{prefix}.normal_damping"),
+            self.normal_damping,
+            [0.0, MAX_NORMAL_DAMPING_S],
+            "s",
+        )?;
         Ok(())
     }
 }
@@ -105,7 +196,13 @@ impl Scene {
         let d = &self.domain;
         check_finite3("domain.min", d.min)?;
         check_finite3("domain.max", d.max)?;
-        check_finite3("domain.gravity", d.gravity)?;
+        check_magnitude(
+            "domain.gravity",
+            d.gravity,
+            MAX_GRAVITY_M_S2,
+            "an acceleration",
+            "m/s²",
+        )?;
         for a in 0..3 {
             if d.max[a] <= d.min[a] {
                 return Err(SceneError::new(
@@ -139,9 +236,10 @@ impl Scene {
             TimeStep::Auto => {}
             TimeStep::Fixed(dt) => check_positive("time.dt", dt)?,
         }
-        check_non_negative("time.until", self.time.until)?;
+        check_range("time.until", self.time.until, [0.0, MAX_END_TIME_S], "s")?;
         if let Some(v) = self.time.impact_speed {
             check_positive("time.impact_speed", v)?;
+            check_range("time.impact_speed", v, [0.0, MAX_SPEED_M_S], "m/s")?;
         }
         let n = self.time.steps_per_contact;
         let [lo, hi] = STEPS_PER_CONTACT_RANGE;
@@ -194,19 +292,19 @@ impl Scene {
         }
         for (i, sp) in self.spheres.iter().enumerate() {
             let f = |k: &str| format!("sphere[{i}].{k}");
-            check_positive(&f("diameter"), sp.diameter)?;
+            check_range(&f("diameter"), sp.diameter, LENGTH_RANGE, "m")?;
             check_finite3(&f("position"), sp.position)?;
-            check_finite3(&f("velocity"), sp.velocity)?;
-            check_finite3(&f("angular_velocity"), sp.angular_velocity)?;
+            check_velocity(&f("velocity"), sp.velocity)?;
+            check_spin(&f("angular_velocity"), sp.angular_velocity, sp.diameter)?;
             self.check_material_name(&f("material"), &sp.material)?;
             self.check_inside_domain(&f("position"), sp.position)?;
         }
         for (i, block) in self.generated.iter().enumerate() {
             let f = |k: &str| format!("generate[{i}].{k}");
-            check_positive(&f("diameter"), block.diameter)?;
+            check_range(&f("diameter"), block.diameter, LENGTH_RANGE, "m")?;
             check_finite3(&f("region_min"), block.region_min)?;
             check_finite3(&f("region_max"), block.region_max)?;
-            check_finite3(&f("velocity"), block.velocity)?;
+            check_velocity(&f("velocity"), block.velocity)?;
             self.check_material_name(&f("material"), &block.material)?;
             for a in 0..3 {
                 if block.region_max[a] - block.region_min[a] < block.diameter {
@@ -239,10 +337,19 @@ impl Scene {
         }
         for (i, b) in self.bodies.iter().enumerate() {
             let f = |k: &str| format!("body[{i}].{k}");
-            check_positive(&f("equivalent_diameter"), b.equivalent_diameter)?;
+            check_range(
+                &f("equivalent_diameter"),
+                b.equivalent_diameter,
+                LENGTH_RANGE,
+                "m",
+            )?;
             check_finite3(&f("position"), b.position)?;
-            check_finite3(&f("velocity"), b.velocity)?;
-            check_finite3(&f("angular_velocity"), b.angular_velocity)?;
+            check_velocity(&f("velocity"), b.velocity)?;
+            check_spin(
+                &f("angular_velocity"),
+                b.angular_velocity,
+                b.equivalent_diameter,
+            )?;
             let q2: f64 = b.orientation.iter().map(|c| c * c).sum();
             if !(q2.is_finite() && q2 > 0.0) {
                 return Err(SceneError::new(
@@ -256,7 +363,12 @@ impl Scene {
         }
         for (i, fill) in self.fills.iter().enumerate() {
             let f = |k: &str| format!("fill[{i}].{k}");
-            check_positive(&f("equivalent_diameter"), fill.equivalent_diameter)?;
+            check_range(
+                &f("equivalent_diameter"),
+                fill.equivalent_diameter,
+                LENGTH_RANGE,
+                "m",
+            )?;
             check_finite3(&f("region_min"), fill.region_min)?;
             check_finite3(&f("region_max"), fill.region_max)?;
             for a in 0..3 {
@@ -276,10 +388,15 @@ impl Scene {
             self.check_material_name(&f("material"), &fill.material)?;
         }
         if let Some(c) = &self.cell {
-            check_positive("cell.length", c.length)?;
-            check_positive("cell.width", c.width)?;
-            check_positive("cell.wall_height", c.wall_height)?;
-            check_positive("cell.wall_sphere_diameter", c.wall_sphere_diameter)?;
+            check_range("cell.length", c.length, LENGTH_RANGE, "m")?;
+            check_range("cell.width", c.width, LENGTH_RANGE, "m")?;
+            check_range("cell.wall_height", c.wall_height, LENGTH_RANGE, "m")?;
+            check_range(
+                "cell.wall_sphere_diameter",
+                c.wall_sphere_diameter,
+                LENGTH_RANGE,
+                "m",
+            )?;
             let v = c.shear_velocity;
             if !(v.is_finite() && v.abs() <= 10.0) {
                 return Err(SceneError::new(
@@ -291,7 +408,12 @@ impl Scene {
             if let Some(e) = c.settle_kinetic_energy {
                 check_positive("cell.settle_kinetic_energy", e)?;
             }
-            check_non_negative("cell.settle_max_time", c.settle_max_time)?;
+            check_range(
+                "cell.settle_max_time",
+                c.settle_max_time,
+                [0.0, MAX_END_TIME_S],
+                "s",
+            )?;
             self.check_material_name("cell.material", &c.material)?;
             let cells_x = c.length / c.wall_sphere_diameter;
             if (cells_x - cells_x.round()).abs() > 1e-6 || cells_x.round() < 3.0 {
@@ -319,7 +441,7 @@ impl Scene {
             let f = |k: &str| format!("plane[{i}].{k}");
             check_finite3(&f("point"), p.point)?;
             check_finite3(&f("normal"), p.normal)?;
-            check_finite3(&f("velocity"), p.velocity)?;
+            check_velocity(&f("velocity"), p.velocity)?;
             let n2: f64 = p.normal.iter().map(|c| c * c).sum();
             if n2 <= 0.0 {
                 return Err(SceneError::new(

@@ -39,6 +39,19 @@ impl<T: TangentialLaw> Engine<T> {
                     }
                 }
             }
+            if spheres.is_empty() {
+                // Every number is finite, but ½ m v² summed overflowed: name the fastest sphere.
+                let (fastest, speed2) = (0..st.len())
+                    .map(|i| (i, norm2(st.velocity[i])))
+                    .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+                quantity = format!(
+                    "kinetic energy (its sum overflowed; the fastest sphere moves at {:.4e} m/s)",
+                    speed2.sqrt()
+                );
+                if st.len() > 0 {
+                    spheres.push(self.order.sphere(fastest));
+                }
+            }
             return Err(GuardTrip::NonFinite {
                 step,
                 time,
