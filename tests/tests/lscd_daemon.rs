@@ -138,6 +138,43 @@ fn control_requests_are_answered_and_recorded() {
         "{}",
         r.message.as_str()
     );
+    // -0 is 0: set and echoed without its sign.
+    let r = ask(
+        &name,
+        request(&name, Command::SetPublishRate)
+            .with_count(Stream::Fields as u64)
+            .with_value(-0.0),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    assert!(r.value == 0.0 && r.value.is_sign_positive(), "{}", r.value);
+    assert!(!r.message.as_str().contains("-0"), "{}", r.message.as_str());
+    let r = ask(
+        &name,
+        request(&name, Command::SetPublishRate)
+            .with_count(Stream::Fields as u64)
+            .with_value(1.0),
+    );
+    assert_eq!(r.reply_code(), ReplyCode::Ok, "{}", r.message.as_str());
+    // The averaging window cannot open in the past (the samples were not kept) nor after the
+    // end time: refused with the reason, the window as it was.
+    let before = client::wait_for(&name, 10, |s| s.header.sim_time_s > 0.0);
+    for (from, needle) in [
+        (0.0, "the window cannot open in the past"),
+        (1e6, "up to the end time (100 s)"),
+    ] {
+        let r = ask(
+            &name,
+            request(&name, Command::SetAveragingFrom).with_value(from),
+        );
+        assert_eq!(r.reply_code(), ReplyCode::InvalidValue, "{from}");
+        assert!(
+            r.message.as_str().contains(needle),
+            "{}",
+            r.message.as_str()
+        );
+    }
+    let after = client::wait_for(&name, 10, |s| s.header.seq > before.header.seq);
+    assert_eq!(after.averaging_from_s, 0.0);
     let before = client::status(&name).map(|s| s.header.step).unwrap_or(0);
     std::thread::sleep(Duration::from_millis(300));
     let after = client::status(&name).map(|s| s.header.step).unwrap_or(0);
@@ -730,6 +767,19 @@ fn the_guard_halts_the_daemon_which_keeps_serving() {
     assert_eq!(
         r.reply_code(),
         ReplyCode::NotAllowed,
+        "{}",
+        r.message.as_str()
+    );
+    // No good checkpoint was written before the trip: the checkpoint's reply does not promise
+    // one to rewind to, and rewind says there is none.
+    let r = ask(&name, request(&name, Command::Checkpoint));
+    let text = r.message.as_str().to_string();
+    assert!(!text.contains("rewind goes back to it"), "{text}");
+    assert!(text.contains("no good checkpoint was written"), "{text}");
+    let r = ask(&name, request(&name, Command::Rewind));
+    assert_eq!(r.reply_code(), ReplyCode::Failed, "{}", r.message.as_str());
+    assert!(
+        r.message.as_str().contains("no good checkpoint"),
         "{}",
         r.message.as_str()
     );

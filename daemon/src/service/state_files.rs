@@ -20,8 +20,9 @@ pub struct RunReport {
     pub wall_seconds: f64,
     /// Set when the stability guard stopped the run.
     pub stopped_by_guard: Option<GuardTrip>,
-    /// Whether the run reached its end (the end time or its error targets); false when it was
-    /// stopped (signal, `lsc ctl stop`) or halted before: such a run resumes from its checkpoint.
+    /// Whether the run reached its end (the end time or its error targets) with every output
+    /// written; false when it was stopped (signal, `lsc ctl stop`) or halted before (such a run
+    /// resumes from its checkpoint), or when a write failed.
     pub complete: bool,
 }
 

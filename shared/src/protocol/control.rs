@@ -31,8 +31,8 @@ pub enum Command {
     /// Set the shear velocity V (m/s, walls at ∓V/2) to `value`, from the next step.
     #[strum(serialize = "set wall-velocity")]
     SetWallVelocity,
-    /// Restart the running averages with the window starting at `value` (s; the current time if
-    /// it lies in the past).
+    /// Restart the running averages with the window starting at `value` (s; from now to the end
+    /// time: the samples before now were not kept, so a time in the past is refused).
     #[strum(serialize = "set averaging-from")]
     SetAveragingFrom,
     /// Set the publish rate of stream `count` ([`Stream`](super::Stream) id) to `value` Hz.

@@ -131,15 +131,12 @@ impl Loop {
         self.events.failed_writes.remove("checkpoint");
         let s = self.run.sim.stats();
         let text = if self.phase.halted.is_some() {
+            let good = self.last_good_text();
             format!(
-                "checkpoint ({why}) of the tripped state at step {}, t = {:.6} s: {} (the last good checkpoint {} is kept; lsc ctl rewind goes back to it)",
+                "checkpoint ({why}) of the tripped state at step {}, t = {:.6} s: {} ({good})",
                 s.steps,
                 s.time,
                 path.display(),
-                self.checkpoints
-                    .last_good
-                    .as_ref()
-                    .map_or_else(|| good.display().to_string(), |p| p.display().to_string())
             )
         } else {
             self.checkpoints.last_step = s.steps;
@@ -159,6 +156,21 @@ impl Loop {
             text.clone(),
         );
         Ok(text)
+    }
+
+    /// What a halted run has to go back to, in words: the last good checkpoint (kept, where
+    /// `lsc ctl rewind` goes), or that none was written before the trip.
+    pub(super) fn last_good_text(&self) -> String {
+        match &self.checkpoints.last_good {
+            Some(p) => format!(
+                "the last good checkpoint {} is kept; lsc ctl rewind goes back to it",
+                p.display()
+            ),
+            None => format!(
+                "no good checkpoint was written to {} before the trip, so lsc ctl rewind has none to go back to",
+                self.run.files.checkpoint.display()
+            ),
+        }
     }
 
     /// Go back to the last good checkpoint: its engine state, time step, schedule start and

@@ -149,12 +149,13 @@ impl Publisher {
     pub(super) fn averages_restarted(&mut self) {
         self.fields_samples_published = 0;
         self.fields_samples_recorded = 0;
+        // The headline was of the old window.
+        self.headline = ([(f64::NAN, f64::NAN); 3], 0.0);
     }
 
     /// Steps went back (a rewind): the headline is gone and the rate starts afresh.
     pub(super) fn rewound_to(&mut self, steps: u64) {
         self.averages_restarted();
-        self.headline = ([(f64::NAN, f64::NAN); 3], 0.0);
         self.clock.rate_from = (Instant::now(), steps);
         self.clock.steps_per_second = 0.0;
         self.rate.clear();

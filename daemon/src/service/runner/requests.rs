@@ -156,6 +156,11 @@ impl Loop {
 
     fn answer_inner(&mut self, q: &ControlRequest) -> ControlReply {
         use ReplyCode::*;
+        // -0 is 0: a value is set, compared and echoed without its sign bit.
+        let q = &ControlRequest {
+            value: q.value + 0.0,
+            ..*q
+        };
         if q.magic != MAGIC {
             return self.reply(
                 BadMagic,
@@ -289,13 +294,37 @@ impl Loop {
                         "this run computes no averages (start it with services or --fields-out)",
                     );
                 }
+                let until = self.run.scene.time.until;
+                if v > until {
+                    return self.reply(
+                        InvalidValue,
+                        f64::NAN,
+                        format!(
+                            "averaging-from = {} s: allowed up to the end time ({} s): a window opening later averages nothing; set end-time first",
+                            number(v),
+                            number(until)
+                        ),
+                    );
+                }
+                // Within the rounding of the time as printed, "now" is now.
                 let from = v.max(s.time);
                 match self.restart_averages(from) {
                     Err(e) => self.reply(Failed, f64::NAN, e),
                     Result::Ok(()) => {
                         let old = self.averaging.from.unwrap_or(f64::NAN);
                         self.averaging.from = Some(from);
-                        let text = format!("averaging window restarted from t = {from:.6} s");
+                        let text = if from > s.time {
+                            format!(
+                                "averaging window restarted: it opens at t = {from:.6} s (in {} s of simulated time)",
+                                number(
+                                    format!("{:.4e}", from - s.time)
+                                        .parse()
+                                        .unwrap_or(from - s.time)
+                                )
+                            )
+                        } else {
+                            format!("averaging window restarted from now, t = {from:.6} s")
+                        };
                         self.emit(EventKind::AveragingWindow, from, old, text.clone());
                         self.reply(Ok, from, text)
                     }
@@ -411,7 +440,10 @@ impl Loop {
                     return self.reply(
                         NotAllowed,
                         f64::NAN,
-                        "checkpoint is not allowed: the state holds non-finite values (the last good checkpoint is kept)",
+                        format!(
+                            "checkpoint is not allowed: the state holds non-finite values ({})",
+                            self.last_good_text()
+                        ),
                     );
                 }
                 if let Some(reply) = self.coalesced_checkpoint() {
@@ -437,8 +469,9 @@ impl Loop {
                 self.phase.stopping = Some("stop requested".to_string());
                 let checkpoint = if self.phase.halted.is_some() {
                     format!(
-                        "writing the tripped state to {} (the last good checkpoint is kept)",
-                        tripped_path(&self.run.files.checkpoint).display()
+                        "writing the tripped state to {} ({})",
+                        tripped_path(&self.run.files.checkpoint).display(),
+                        self.last_good_text()
                     )
                 } else {
                     "writing the checkpoint".to_string()

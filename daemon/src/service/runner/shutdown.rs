@@ -104,7 +104,11 @@ impl Loop {
             dt: self.run.sim.dt(),
             wall_seconds: wall,
             stopped_by_guard: self.phase.halted.clone(),
-            complete: self.phase.finished,
+            // Ended, and every output it promised written: a run whose fields, checkpoint or
+            // recording failed (a full disk) is not complete, whatever its clock says.
+            complete: self.phase.finished
+                && self.events.failed_writes.is_empty()
+                && (self.run.files.recording.is_none() || self.out.recording()),
         };
         let fs = FinalState::new(
             self.run.sim.as_ref(),
