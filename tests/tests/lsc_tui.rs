@@ -111,6 +111,10 @@ fn ctl_json(name: &str, args: &[&str]) -> serde_json::Value {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_tmux),
+    ignore = "needs tmux (apt-get install tmux; .ci/run installs it)"
+)]
 fn space_pauses_the_daemon_from_the_terminal_client_and_q_leaves_it_running() {
     if !tmux_available() {
         return;
@@ -195,6 +199,10 @@ fn space_pauses_the_daemon_from_the_terminal_client_and_q_leaves_it_running() {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_tmux),
+    ignore = "needs tmux (apt-get install tmux; .ci/run installs it)"
+)]
 fn a_recording_of_the_real_daemon_replays_with_the_same_views() {
     if !tmux_available() {
         return;
@@ -263,6 +271,10 @@ impl Drop for StopOnDrop {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_tmux),
+    ignore = "needs tmux (apt-get install tmux; .ci/run installs it)"
+)]
 fn lsc_demo_starts_the_daemon_in_the_background_and_attaches() {
     if !tmux_available() {
         return;

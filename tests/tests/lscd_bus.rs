@@ -77,11 +77,14 @@ fn second_user(user: &str) -> Option<u32> {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_second_user),
+    ignore = "needs root and useradd to add a second local user"
+)]
 fn another_local_user_neither_sees_nor_touches_the_bus_and_is_told_why() {
     let user = "lsc-test-other";
     let Some(uid) = second_user(user) else {
-        eprintln!("skipped: adding a second local user needs root and useradd");
-        return;
+        panic!("cannot add the second local user {user} although root with useradd");
     };
     let dir = scratch("other-user");
     let name = unique_name("other-user");

@@ -1,10 +1,12 @@
 //! End-to-end tests of `lscd sweep`: runs K at a time into one directory, an interrupted sweep
 //! carried on from its checkpoints, runs that die with a killed sweep, a killed run resumed, bad
 //! run arguments refused up front, a full disk, and a job array on a real one-node Slurm cluster
-//! (`tests/slurm/cluster.sh`; skipped with a message where Slurm is not installed).
+//! (`tests/slurm/cluster.sh`).
 //!
-//! The full-disk test mounts a small tmpfs, so it needs root (or CAP_SYS_ADMIN) and a system
-//! that lets it mount; where it cannot, it fails saying so rather than passing unrun.
+//! Where the machine cannot hold a test (tests/build.rs decides when it is built) the test is
+//! ignored with the reason, never passed unrun: the Slurm test needs Slurm, munge and root
+//! (`has_slurm`), the full-disk test root to mount a small tmpfs (`is_root`). Where they are
+//! present, a cluster that does not start or a mount that fails is a failure.
 
 use lsc_tests::{SmallDisk, binary, children_of, lscd, process_alive, scratch, stderr};
 use std::path::{Path, PathBuf};
@@ -221,7 +223,7 @@ impl Cluster {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("slurm/cluster.sh")
     }
 
-    /// Start one, or say why not (the test then skips).
+    /// Start one, or say why not.
     fn start(dir: &Path) -> Result<Self, String> {
         let available = Command::new(Self::script()).arg("available").output();
         match available {
@@ -273,15 +275,15 @@ impl Drop for Cluster {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_slurm),
+    ignore = "needs Slurm (slurmctld, slurmd, sbatch, squeue, sinfo), munged and root when built; .ci/run installs them"
+)]
 fn a_sweep_runs_as_a_job_array_on_a_real_slurm_cluster() {
     let dir = scratch("sweep-slurm");
-    let cluster = match Cluster::start(&dir.join("cluster")) {
-        Ok(c) => c,
-        Err(why) => {
-            eprintln!("SKIPPED: the Slurm job-array test needs a one-node Slurm cluster: {why}");
-            return;
-        }
-    };
+    // Built where Slurm is installed: a cluster that cannot start is a failure, not a skip.
+    let cluster = Cluster::start(&dir.join("cluster"))
+        .unwrap_or_else(|why| panic!("the one-node Slurm cluster did not start: {why}"));
     let tag = std::process::id();
     let runs = [
         scene_file(&dir, "demo", &format!("j{tag}-a")),
@@ -537,13 +539,11 @@ fn bad_run_arguments_are_refused_before_any_run_starts() {
 /// there is room again the sweep resumes it from that checkpoint to the end. Needs to mount a
 /// small tmpfs (root); fails saying why where it cannot.
 #[test]
+#[cfg_attr(not(is_root), ignore = "needs root to mount a small tmpfs")]
 fn a_full_disk_never_makes_a_run_done_and_the_rerun_completes_it() {
     let dir = scratch("sweep-diskfull");
-    let disk = SmallDisk::mount(&dir.join("disk"), 64 << 20).unwrap_or_else(|why| {
-        panic!(
-            "NOT RUN: this test needs a small tmpfs (run it as root where mount is allowed): {why}"
-        )
-    });
+    let disk = SmallDisk::mount(&dir.join("disk"), 64 << 20)
+        .unwrap_or_else(|why| panic!("cannot mount a small tmpfs although root: {why}"));
     let out = disk.dir.join("out");
     let name = format!("d{}", std::process::id());
     let scene = scene_file(&dir, "demo", &name);
@@ -557,21 +557,26 @@ fn a_full_disk_never_makes_a_run_done_and_the_rerun_completes_it() {
     assert_eq!(status.code(), Some(1), "{text}");
     assert!(text.contains(&format!("{name}: failed")), "{text}");
     assert!(text.contains("No space left on device"), "{text}");
-    // The failure is in failed.json, or (no room for it either) said so on stderr.
+    // The failure is in failed.json (the sweep kept room for it) with its reason, and the
+    // status says failed, not interrupted.
+    let failed = json(&run.join("failed.json"));
     assert!(
-        run.join("failed.json").exists() || text.contains("the failure is recorded only here"),
-        "{text}"
+        failed["reason"]
+            .as_str()
+            .is_some_and(|r| r.contains("No space left on device")),
+        "{failed}"
     );
+    assert!(!run.join(".failure-room").exists());
     let table = status_table(&out);
-    assert!(!table.contains(" done ("), "{table}");
-    let said_ended = std::fs::read_to_string(run.join("final.json"))
+    assert!(table.contains(&format!("{name}  failed: ")), "{table}");
+    assert!(table.contains("No space left on device"), "{table}");
+    // No final.json that says the run ended complete without its outputs.
+    let said_complete = std::fs::read_to_string(run.join("final.json"))
         .is_ok_and(|t| t.contains("\"complete\":true"));
-    if said_ended {
-        assert!(
-            table.contains("failed:") || table.contains("incomplete:"),
-            "{table}"
-        );
-    }
+    assert!(
+        !said_complete || run.join("fields.json").exists(),
+        "final.json says complete without fields.json"
+    );
     assert!(
         json(&run.join("checkpoint.json"))["snapshot"].is_object(),
         "the last good checkpoint"

@@ -214,6 +214,13 @@ impl Sweep {
             _ => 0.0,
         };
         let args = self.run_arguments(k, options.threads);
+        if let Err(e) = files.keep_failure_room() {
+            eprintln!(
+                "lscd sweep: {}: cannot keep room for failed.json ({}: {e}); if the disk fills, a failure may be told only here",
+                self.name(k),
+                files.failure_room().display()
+            );
+        }
         let log_start = attempt::log_length(&files.log());
         let log = std::fs::OpenOptions::new()
             .create(true)
@@ -265,6 +272,8 @@ impl Sweep {
         stopping: bool,
     ) {
         let files = self.files(r.run);
+        // The attempt is over: the room kept for its failure is free for failed.json.
+        files.release_failure_room();
         let wall = r.started.elapsed().as_secs_f64();
         let lines = attempt::attempt_lines(&files.log(), r.log_start);
         let done = matches!(files.progress(), RunProgress::Done { .. });

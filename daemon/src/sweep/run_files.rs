@@ -4,6 +4,10 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// Bytes kept free for `failed.json` while an attempt runs: its reason and log tail, and the
+/// temporary file of its atomic write, fit many times over.
+pub const FAILURE_ROOM_BYTES: usize = 64 * 1024;
+
 /// Files of one run in the sweep directory.
 #[derive(Debug, Clone)]
 pub struct RunFiles {
@@ -45,6 +49,26 @@ impl RunFiles {
     /// Written when the run failed: why.
     pub fn failed(&self) -> PathBuf {
         self.dir.join("failed.json")
+    }
+    /// Room kept for `failed.json` while an attempt runs: a file of [`FAILURE_ROOM_BYTES`]
+    /// that the sweep removes before it writes the failure.
+    pub fn failure_room(&self) -> PathBuf {
+        self.dir.join(".failure-room")
+    }
+
+    /// Keep [`FAILURE_ROOM_BYTES`] of the disk for `failed.json`, so that a run that fills the
+    /// disk still gets its failure written (see [`Self::release_failure_room`]).
+    pub fn keep_failure_room(&self) -> std::io::Result<()> {
+        use std::io::Write;
+        let mut file = std::fs::File::create(self.failure_room())?;
+        file.write_all(&[b' '; FAILURE_ROOM_BYTES])?;
+        file.sync_all()
+    }
+
+    /// Give the room kept by [`Self::keep_failure_room`] back (before `failed.json` is written,
+    /// or once the attempt is over).
+    pub fn release_failure_room(&self) {
+        let _ = std::fs::remove_file(self.failure_room());
     }
 }
 
