@@ -9,6 +9,38 @@ use lsc_shared::protocol::{
 };
 
 impl App {
+    /// The averaging window as the details line shows it (`short`: at 80 columns): its span
+    /// once open; before, when it opens (a start still ahead, or the walls' start).
+    pub fn averaging_window(&self, short: bool) -> String {
+        use lsc_shared::format::significant;
+        let Some(s) = &self.status else {
+            return String::new();
+        };
+        let from = s.averaging_from_s;
+        let ahead = from - s.header.sim_time_s;
+        if from.is_nan() {
+            if short {
+                "avg once the walls move"
+            } else {
+                "averaging from when the walls move"
+            }
+            .to_string()
+        } else if ahead > 0.0 && s.averaging_samples == 0 {
+            format!(
+                "{} {} s (opens in {} s)",
+                if short { "avg from" } else { "averaging from" },
+                significant(from, 3),
+                significant(ahead, 2)
+            )
+        } else {
+            format!(
+                "avg {}–{} s",
+                significant(from, 3),
+                significant(from + s.averaged_time_s, 3)
+            )
+        }
+    }
+
     /// Take in what a source reported.
     pub fn apply(&mut self, update: Update) {
         match update {
@@ -128,5 +160,45 @@ impl App {
             self.note(f64::NAN, text.clone(), true);
         }
         self.flash(text, !ok);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::app::{App, SourceKind};
+    use crate::palette::Palette;
+    use crate::source::Update;
+
+    /// The window's text with the status at `t` (s), the window from `from` with `samples`.
+    fn window(t: f64, from: f64, samples: u64, short: bool) -> String {
+        let mut app = App::new(
+            SourceKind::Live {
+                daemon: "demo".into(),
+            },
+            Palette::Indexed,
+        );
+        let mut s = crate::synthetic::status(t, 1);
+        s.averaging_from_s = from;
+        s.averaging_samples = samples;
+        s.averaged_time_s = 0.0;
+        app.apply(Update::Status(Box::new(s)));
+        app.averaging_window(short)
+    }
+
+    #[test]
+    fn a_window_not_yet_open_says_when_it_opens_not_an_empty_span() {
+        assert_eq!(
+            window(0.25, 0.6, 0, false),
+            "averaging from 0.600 s (opens in 0.35 s)"
+        );
+        assert_eq!(
+            window(0.25, 0.6, 0, true),
+            "avg from 0.600 s (opens in 0.35 s)"
+        );
+        assert_eq!(
+            window(0.25, f64::NAN, 0, false),
+            "averaging from when the walls move"
+        );
+        assert_eq!(window(0.7, 0.6, 3, true), "avg 0.600–0.600 s");
     }
 }

@@ -26,8 +26,7 @@ use ratatui::text::Line;
 use ratatui::widgets::{Block, Borders, Paragraph};
 
 /// Shown where fields would be before the first fields frame.
-pub(crate) const NO_FIELDS: &str =
-    "no field averages yet: they come once the averaging window opens (when the walls move)";
+pub(crate) const NO_FIELDS: &str = "no field averages yet: they come once the averaging window opens (its start is in the details)";
 
 /// The key line of live use.
 pub(crate) const LIVE_KEYS: &str =

@@ -273,23 +273,21 @@ pub fn details(app: &App, width: u16) -> Vec<Line<'static>> {
     let particles = if short { String::new() } else { particles };
     let first = if short {
         format!(
-            " overlap {} % R · {} contacts · {} grains · avg {}–{} s{}",
+            " overlap {} % R · {} contacts · {} grains · {}{}",
             format::significant(100.0 * s.max_overlap_fraction, 2),
             s.contacts,
             s.grains,
-            format::significant(s.averaging_from_s, 3),
-            format::significant(s.averaging_from_s + s.averaged_time_s, 3),
+            app.averaging_window(true),
             recording(app, &s)
         )
     } else {
         format!(
-            " KE {} J · overlap max {} % R · {} contacts · {} grains{particles} · avg {}–{} s ({} samples){}",
+            " KE {} J · overlap max {} % R · {} contacts · {} grains{particles} · {} ({} samples){}",
             format::significant(s.kinetic_energy_j, 2),
             format::significant(100.0 * s.max_overlap_fraction, 2),
             s.contacts,
             s.grains,
-            format::significant(s.averaging_from_s, 3),
-            format::significant(s.averaging_from_s + s.averaged_time_s, 3),
+            app.averaging_window(false),
             s.averaging_samples,
             recording(app, &s)
         )
