@@ -18,11 +18,20 @@ use std::time::{Duration, Instant};
 fn scene_file(dir: &Path, preset: &str, name: &str) -> String {
     let o = lscd(&["run", "--preset", preset, "--dump-scene"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout).replacen(
-        &format!("name = \"{preset}\""),
-        &format!("name = \"{name}\""),
-        1,
-    );
+    // The first line that names the scene (a preset may be an alias of another name).
+    let text: String = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .scan(false, |renamed, line| {
+            let out = if !*renamed && line.starts_with("name = ") {
+                *renamed = true;
+                format!("name = \"{name}\"")
+            } else {
+                line.to_string()
+            };
+            Some(out + "\n")
+        })
+        .collect();
+    assert!(text.contains(&format!("name = \"{name}\"")), "{text}");
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text).unwrap();
     path.to_string_lossy().into_owned()
@@ -482,7 +491,7 @@ fn bad_run_arguments_are_refused_before_any_run_starts() {
     let cases: [(&[&str], &[&str]); 5] = [
         (
             &["--until", "nan"],
-            &["--until = nan", "allowed a finite number of seconds >= 0"],
+            &["--until = nan", "allowed 0 to 1e6 seconds"],
         ),
         (
             &["--resume", "/etc/passwd"],
