@@ -461,6 +461,14 @@ fn interval_flags_out_of_range_are_refused_with_short_numbers() {
             "--checkpoint-every = 1e300 s",
         ),
         (vec!["--until", "1e300"], "--until = 1e300"),
+        (
+            vec!["--until", "1e-300"],
+            "time.until = 1e-300 s: allowed 0, or a run longer than one time step",
+        ),
+        (
+            vec!["--sample-every", "1000000000"],
+            "--sample-every = 1000000000: 1000000000 steps of dt",
+        ),
         (vec!["--average-from", "1e300"], "--average-from"),
         (
             vec!["--fields-out", &fields, "--average-from", "20"],

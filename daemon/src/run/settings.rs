@@ -245,7 +245,7 @@ impl Window {
         let batch = self.batch_duration.unwrap_or(defaults.batch_duration);
         let interval = sample_every as f64 * dt;
         let sampling = format!("{sample_every} steps of dt = {dt:.4e} s");
-        if !(interval <= MAX_END_TIME_S) {
+        if interval > MAX_END_TIME_S {
             let flag = if args.sample_every.is_some() {
                 "--sample-every"
             } else {
@@ -257,7 +257,14 @@ impl Window {
                 number(MAX_END_TIME_S)
             )));
         }
-        if !(batch >= interval && batch <= MAX_END_TIME_S) {
+        if batch < interval && args.batch_duration.is_none() && args.sample_every.is_some() {
+            return Err(bad_input(format!(
+                "--sample-every = {sample_every}: {sampling} is {} s between samples; allowed at most the batch length ({} s, --batch-duration), so that a batch holds a sample",
+                number(interval),
+                number(batch)
+            )));
+        }
+        if !(interval..=MAX_END_TIME_S).contains(&batch) {
             let flag = match (args.batch_duration, self.batch_duration) {
                 (Some(_), _) => "--batch-duration",
                 (None, Some(_)) => "the checkpoint's batch_duration",
@@ -329,7 +336,7 @@ impl Window {
 fn vtk_output(seconds: &str, dir: &str, start_s: f64, dt: f64) -> Result<VtkOutput, CommandError> {
     let every = seconds_above_zero(seconds)
         .map_err(|allowed| bad_input(format!("--vtk-every SECONDS = {seconds}: {allowed}")))?;
-    if !(every >= dt && every <= MAX_END_TIME_S) {
+    if !(dt..=MAX_END_TIME_S).contains(&every) {
         return Err(bad_input(format!(
             "--vtk-every SECONDS = {} s: allowed one time step ({dt:.4e} s) to {} s",
             number(every),

@@ -169,10 +169,7 @@ mod tests {
     #[test]
     fn bad_values_name_the_argument_the_value_and_what_is_allowed() {
         let e = check(&["--until", "nan"]).unwrap_err();
-        assert!(
-            e.contains("--until = nan: allowed a finite number of seconds >= 0"),
-            "{e}"
-        );
+        assert!(e.contains("--until = nan: allowed 0 to 1e6 seconds"), "{e}");
         let e = check(&["--sample-every", "0"]).unwrap_err();
         assert!(
             e.contains("--sample-every = 0: allowed an integer >= 1"),

@@ -417,10 +417,11 @@ pub(crate) fn check_step_count(
     }
     let until_text = lsc_shared::format::number(until);
     if until > 0.0 && dt >= until {
+        // The run is shorter than one step: its end time is what to change.
         return Err(SceneError::new(
-            "time.dt",
-            value,
-            format!("a step shorter than the run (time.until = {until_text} s){hint}"),
+            "time.until",
+            format!("{until_text} s"),
+            format!("0, or a run longer than one time step (dt = {value}{hint})"),
         ));
     }
     let steps = until / dt;

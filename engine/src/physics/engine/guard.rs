@@ -48,7 +48,7 @@ impl<T: TangentialLaw> Engine<T> {
                     "kinetic energy (its sum overflowed; the fastest sphere moves at {:.4e} m/s)",
                     speed2.sqrt()
                 );
-                if st.len() > 0 {
+                if !st.is_empty() {
                     spheres.push(self.order.sphere(fastest));
                 }
             }
