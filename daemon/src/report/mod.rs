@@ -556,6 +556,118 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// Numbers in `value`.
+    fn count_numbers(value: &serde_json::Value) -> usize {
+        match value {
+            serde_json::Value::Number(_) => 1,
+            serde_json::Value::Array(a) => a.iter().map(count_numbers).sum(),
+            serde_json::Value::Object(o) => o.values().map(count_numbers).sum(),
+            _ => 0,
+        }
+    }
+
+    /// Replace the `k`-th number of `value` (document order) with `with`; false when there are
+    /// fewer.
+    fn replace_number(
+        value: &mut serde_json::Value,
+        k: &mut usize,
+        with: &serde_json::Value,
+    ) -> bool {
+        match value {
+            serde_json::Value::Number(_) if *k == 0 => {
+                *value = with.clone();
+                true
+            }
+            serde_json::Value::Number(_) => {
+                *k -= 1;
+                false
+            }
+            serde_json::Value::Array(a) => a.iter_mut().any(|v| replace_number(v, k, with)),
+            serde_json::Value::Object(o) => o.values_mut().any(|v| replace_number(v, k, with)),
+            _ => false,
+        }
+    }
+
+    /// Seeded report-input fuzz: numbers of a fields file set to extremes, null, strings or
+    /// negatives, keys dropped, the text cut short. Every case either reports (exit 0) or is
+    /// refused as bad input (exit 2): no panic, no other failure. A failing case prints its
+    /// seed.
+    #[test]
+    fn report_inputs_fuzzed_are_reported_or_refused_never_a_panic() {
+        let dir = scratch("fuzz");
+        let extremes = [
+            json!(null),
+            json!(-1.0),
+            json!(0.0),
+            json!(1e308),
+            json!(-1e308),
+            json!(5e-324),
+            json!(9_223_372_036_854_775_807u64),
+            json!("x"),
+            json!([]),
+        ];
+        let (mut reported, mut refused) = (0, 0);
+        for seed in 0u64..120 {
+            // A small linear congruential generator: the seed replays the case.
+            let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let mut next = |n: usize| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                ((state >> 33) as usize) % n.max(1)
+            };
+            let mut value = synthetic_fields(1.0 + next(5) as f64, "touching", 3, -5.0);
+            let text = match seed % 4 {
+                0 | 1 => {
+                    for _ in 0..1 + next(6) {
+                        let mut k = next(count_numbers(&value));
+                        let with = extremes[next(extremes.len())].clone();
+                        replace_number(&mut value, &mut k, &with);
+                    }
+                    value.to_string()
+                }
+                2 => {
+                    let keys = [
+                        "grid",
+                        "cell_fields",
+                        "scalars",
+                        "run",
+                        "batches",
+                        "settings",
+                    ];
+                    if let Some(o) = value.as_object_mut() {
+                        o.remove(keys[next(keys.len())]);
+                    }
+                    value.to_string()
+                }
+                _ => {
+                    let text = value.to_string();
+                    text[..next(text.len())].to_string()
+                }
+            };
+            let run = format!("case{seed}");
+            std::fs::create_dir_all(dir.join(&run)).unwrap_or_else(|e| panic!("{e}"));
+            std::fs::write(dir.join(&run).join("fields.json"), &text)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let result = std::panic::catch_unwind(|| {
+                build_report(&[dir.join(&run).join("fields.json")], &dir.join("out"))
+            });
+            match result {
+                Ok(Ok(_)) => reported += 1,
+                Ok(Err(e)) => {
+                    assert_eq!(e.exit_status(), 2, "seed {seed}: {e}");
+                    refused += 1;
+                }
+                Err(_) => panic!("seed {seed}: the report panicked"),
+            }
+        }
+        assert!(
+            reported > 0 && refused > 0,
+            "{reported} reported, {refused} refused"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn report_refuses_another_format_version() {
         let dir = scratch("version");

@@ -242,7 +242,7 @@ impl Sweep {
             CommandError::failed(format!("cannot start {}: {e}", options.lscd.display()))
         })?;
         eprintln!(
-            "lscd sweep: {}: {} ({} threads; `lsc attach {}` to watch; log {})",
+            "lscd sweep: {}: {} ({} thread{}; `lsc attach {}` to watch; log {})",
             self.name(k),
             if from_time > 0.0 {
                 format!("resuming from t = {from_time:.3} s")
@@ -250,6 +250,7 @@ impl Sweep {
                 "starting".to_string()
             },
             options.threads,
+            if options.threads == 1 { "" } else { "s" },
             self.name(k),
             files.log().display()
         );
