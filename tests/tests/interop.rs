@@ -450,7 +450,8 @@ with lsc_client.Daemon(sys.argv[1]) as d:
     while d.alive() and time.time() < deadline:
         time.sleep(0.05)
     out["alive_after"] = d.alive()
-    time.sleep(0.5)
+    # What was sent before the kill may still be queued: drain it, then listen.
+    d.notifications(wait_s=0.5)
     out["notified_after"] = d.notifications(wait_s=2.0)
 print(json.dumps(out))
 "#;
@@ -463,7 +464,7 @@ fn a_python_client_tells_a_killed_daemon_by_its_pid() {
     let out = run_python(KILLED, &[&name]);
     assert_eq!(out["alive_before"], true, "{out}");
     assert_eq!(out["alive_after"], false, "{out}");
-    // Nothing on notify after the kill (whatever was in flight had 0.5 s to arrive).
+    // Nothing on notify after the kill (what was queued before it is drained first).
     assert_eq!(out["notified_after"], serde_json::json!([]), "{out}");
     assert_eq!(d.wait(10), None, "killed by a signal: no exit code");
 }
