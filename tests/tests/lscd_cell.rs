@@ -170,7 +170,7 @@ fn bad_shapes_and_cells_are_rejected_with_field_value_and_range() {
         (
             "zero-size cell",
             CELL.replace("width = 0.0513", "width = 0.0"),
-            vec!["cell.width = 0", "> 0"],
+            vec!["cell.width = 0", "allowed 1e-7 to 1e3 m"],
         ),
         (
             "cell length not whole diameters",

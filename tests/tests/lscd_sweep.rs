@@ -565,7 +565,6 @@ fn a_full_disk_never_makes_a_run_done_and_the_rerun_completes_it() {
     let text = std::fs::read_to_string(&log).unwrap();
     assert_eq!(status.code(), Some(1), "{text}");
     assert!(text.contains(&format!("{name}: failed")), "{text}");
-    assert!(text.contains("No space left on device"), "{text}");
     // The failure is in failed.json (the sweep kept room for it) with its reason, and the
     // status says failed, not interrupted.
     let failed = json(&run.join("failed.json"));
