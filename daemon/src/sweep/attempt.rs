@@ -49,7 +49,8 @@ pub fn log_length(log: &Path) -> u64 {
     std::fs::metadata(log).map_or(0, |m| m.len())
 }
 
-/// What an attempt wrote to `log` from byte `start` on, as lines (clipped, blank ones left out).
+/// What an attempt wrote to `log` from byte `start` on, as lines (clipped, blank ones left out;
+/// a last line without its newline, cut off as it was written — the disk filled — left out too).
 pub fn attempt_lines(log: &Path, start: u64) -> Vec<String> {
     let Ok(bytes) = std::fs::read(log) else {
         return Vec::new();
@@ -57,7 +58,11 @@ pub fn attempt_lines(log: &Path, start: u64) -> Vec<String> {
     let from = usize::try_from(start)
         .unwrap_or(usize::MAX)
         .min(bytes.len());
-    String::from_utf8_lossy(&bytes[from..])
+    let whole = bytes[from..]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(from, |k| from + k + 1);
+    String::from_utf8_lossy(&bytes[from..whole])
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
@@ -167,6 +172,13 @@ mod tests {
             .append(true)
             .open(&log)
             .and_then(|mut f| std::io::Write::write_all(&mut f, b"\nthis one\n"))
+            .unwrap();
+        assert_eq!(attempt_lines(&log, start), lines(&["this one"]));
+        // A line cut off as it was written (no newline: the disk filled) is not a line.
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&log)
+            .and_then(|mut f| std::io::Write::write_all(&mut f, b"ERROR cannot write /t"))
             .unwrap();
         assert_eq!(attempt_lines(&log, start), lines(&["this one"]));
         let many: Vec<String> = (0..30).map(|k| k.to_string()).collect();
