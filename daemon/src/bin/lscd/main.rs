@@ -11,6 +11,7 @@ mod commands;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Parser, Subcommand};
 use std::error::Error as _;
+use std::io::Write as _;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -69,7 +70,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("lscd: error: {e}");
+            // Not eprintln!: it panics when stderr cannot be written (a log on a full disk),
+            // and the exit status must stay the error's.
+            let _ = writeln!(std::io::stderr(), "lscd: error: {e}");
             ExitCode::from(e.exit_status())
         }
     }
@@ -86,7 +89,7 @@ fn refused_argument(e: clap::Error) -> ExitCode {
         && let Some(reason) = e.source()
     {
         let flag = arg.split_whitespace().next().unwrap_or(arg);
-        eprintln!("lscd: error: {flag} = {value}: {reason}");
+        let _ = writeln!(std::io::stderr(), "lscd: error: {flag} = {value}: {reason}");
         return ExitCode::from(2);
     }
     e.exit()
