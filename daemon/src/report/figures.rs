@@ -202,25 +202,30 @@ fn theta_profile(runs: &[RunResult], palette: &Palette) -> Panel {
         ..Panel::default()
     };
     for run in runs {
-        let Some(profile) = run.y_profiles.get("theta_x_profile") else {
-            continue;
-        };
-        let points: Vec<PlotPoint> = run
-            .y_centres()
-            .into_iter()
-            .enumerate()
-            .map(|(k, y)| PlotPoint {
-                x: y,
-                y: profile.at(k),
-                y_error: profile.error_at(k),
-            })
-            .filter(|p| p.y.is_finite())
-            .collect();
+        let points = y_profile_points(run, "theta_x_profile");
         if !points.is_empty() {
             panel.series.push(run_series(palette, run, points));
         }
     }
     panel
+}
+
+/// The finite values ± errors of y profile `name` of `run` against the y centres (empty
+/// without the profile).
+pub(super) fn y_profile_points(run: &RunResult, name: &str) -> Vec<PlotPoint> {
+    let Some(profile) = run.y_profiles.get(name) else {
+        return Vec::new();
+    };
+    run.y_centres()
+        .into_iter()
+        .enumerate()
+        .map(|(k, y)| PlotPoint {
+            x: y,
+            y: profile.at(k),
+            y_error: profile.error_at(k),
+        })
+        .filter(|p| p.y.is_finite())
+        .collect()
 }
 
 /// fig5: N1, N2, N3 and σxx against τ over the band cells.

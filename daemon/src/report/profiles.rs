@@ -2,7 +2,7 @@
 //! and N/P(z), with the bottom 1 and 2 d_p marked (the layers that order against the floor and
 //! that the verdicts leave out), and the surface height h(y).
 
-use super::figures::Palette;
+use super::figures::{Palette, y_profile_points};
 use super::input::RunResult;
 use crate::plot::{Panel, PlotLine, PlotPoint, PlotSeries};
 
@@ -120,20 +120,7 @@ pub fn surface_height(runs: &[RunResult], palette: &Palette) -> Panel {
         ..Panel::default()
     };
     for run in runs {
-        let Some(h) = run.y_profiles.get("surface_height") else {
-            continue;
-        };
-        let points: Vec<PlotPoint> = run
-            .y_centres()
-            .into_iter()
-            .enumerate()
-            .map(|(k, y)| PlotPoint {
-                x: y,
-                y: h.at(k),
-                y_error: h.error_at(k),
-            })
-            .filter(|p| p.y.is_finite())
-            .collect();
+        let points = y_profile_points(run, "surface_height");
         if !points.is_empty() {
             panel.series.push(PlotSeries {
                 label: run.name.clone(),
