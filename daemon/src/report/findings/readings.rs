@@ -239,9 +239,8 @@ pub fn common_shear_stress(runs: &[&RunResult]) -> Option<f64> {
 
 /// (ln I, ln η) of the band cells with positive η and I.
 pub fn log_viscosity_points(run: &RunResult) -> Vec<(f64, f64)> {
-    band_pairs(run, "inertial_number", "viscosity")
+    super::estimates::band_viscosity_points(run)
         .into_iter()
-        .filter(|&(i, e)| i > 0.0 && e > 0.0)
         .map(|(i, e)| (i.ln(), e.ln()))
         .collect()
 }
