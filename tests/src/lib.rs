@@ -602,3 +602,21 @@ impl Drop for SmallDisk {
         let _ = Command::new("umount").arg("-l").arg(&self.dir).output();
     }
 }
+
+/// The demo with the filling counted as settled at once (the walls start at the first check,
+/// 64 steps) and `from` replaced by `to`, written to `dir/early-walls.toml`: its path.
+pub fn early_walls_demo(dir: &std::path::Path, from: &str, to: &str) -> String {
+    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = String::from_utf8_lossy(&o.stdout)
+        .replace(
+            "settle_max_time = 5.0",
+            "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
+        )
+        .replace(from, to);
+    assert!(
+        toml.contains("settle_kinetic_energy = 1.0") && toml.contains(to),
+        "{toml}"
+    );
+    write_file(dir, "early-walls.toml", &toml)
+}

@@ -3,8 +3,9 @@
 //! recordings are read by the independent Python `mcap` package.
 
 use lsc_shared::protocol::{Command, ControlRequest, ReplyCode, RunState, Stream};
-use lsc_tests::{Daemon, client, lscd, python_mcap_report, scratch, stderr, unique_name};
-use std::path::PathBuf;
+use lsc_tests::{
+    Daemon, client, early_walls_demo, lscd, python_mcap_report, scratch, stderr, unique_name,
+};
 use std::time::Duration;
 
 fn request(name: &str, command: Command) -> ControlRequest {
@@ -411,50 +412,6 @@ fn clients_that_attach_detach_or_die_do_not_disturb_the_run() {
     }
 }
 
-#[test]
-fn a_resumed_checkpoint_continues_bit_for_bit() {
-    resumed_run_matches_the_uninterrupted_one("resume", &["--preset", "demo"]);
-}
-
-#[test]
-fn a_run_whose_time_step_changes_for_the_shear_resumes_bit_for_bit() {
-    // The demo with the walls started at once, so the automatic step is chosen again well
-    // before the checkpoint.
-    let dir = scratch("retime-scene");
-    let scene = early_walls_demo(&dir, "[time]\n", "[time]\nshear_step = \"auto\"\n");
-    let out = resumed_run_matches_the_uninterrupted_one("retime", &["--scene", &scene]);
-    // The final state carries the step of the shear phase, chosen for a slower impact than the
-    // filling's free fall.
-    let v: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("whole.json")).expect("final state"),
-    )
-    .expect("JSON");
-    let dt = v["dt"].as_f64().expect("dt");
-    let filling = v["timestep"]["dt"].as_f64().expect("timestep.dt");
-    assert!(
-        dt == filling && v["timestep"]["impact_speed"].as_f64() < Some(1.0),
-        "{v}"
-    );
-}
-
-/// The demo with the filling counted as settled at once (the walls start at the first check,
-/// 64 steps) and `from` replaced by `to`, written to `dir/early-walls.toml`: its path.
-fn early_walls_demo(dir: &std::path::Path, from: &str, to: &str) -> String {
-    let o = lscd(&["run", "--preset", "demo", "--dump-scene"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let toml = String::from_utf8_lossy(&o.stdout)
-        .replace(
-            "settle_max_time = 5.0",
-            "settle_max_time = 5.0\nsettle_kinetic_energy = 1.0",
-        )
-        .replace(from, to);
-    assert!(
-        toml.contains("settle_kinetic_energy = 1.0") && toml.contains(to),
-        "{toml}"
-    );
-    lsc_tests::write_file(dir, "early-walls.toml", &toml)
-}
-
 /// The reproduction: `set wall-velocity 10` on a settled bed trips the guard. While
 /// halted the wall velocity, end time and pause are taken; a checkpoint goes to a side file and
 /// the last good one stays; `rewind` goes back to it with the new settings, and the run goes on
@@ -628,95 +585,6 @@ fn floods_of_checkpoint_and_refused_requests_are_coalesced() {
         log.contains("39 more requests refused in the last"),
         "{log}"
     );
-}
-
-/// Run `scene` (lscd run arguments naming it) uninterrupted to 0.03 s, and again as a daemon to
-/// 0.013 s with a checkpoint, resumed to 0.03 s: the final states and averages must be the same.
-/// Returns the directory holding their files.
-fn resumed_run_matches_the_uninterrupted_one(tag: &str, scene: &[&str]) -> PathBuf {
-    let dir = scratch(tag);
-    let d = dir.to_string_lossy().into_owned();
-    let name = unique_name(tag);
-    let whole = format!("{d}/whole.json");
-    let whole_fields = format!("{d}/whole-fields.json");
-    let ck = format!("{d}/half.checkpoint.json");
-    let rec = format!("{d}/half.mcap");
-    let resumed = format!("{d}/resumed.json");
-    let resumed_fields = format!("{d}/resumed-fields.json");
-    let run = |args: &[&str]| {
-        let mut all = vec!["run", "--threads", "1", "--sample-every", "50"];
-        all.extend_from_slice(args);
-        let o = lscd(&all);
-        assert!(o.status.success(), "{}", stderr(&o));
-    };
-    let demo_averaged = [scene, &["--average-from", "0"]].concat();
-    // Uninterrupted: headless, 0.03 s.
-    run(&[
-        &demo_averaged[..],
-        &[
-            "--headless",
-            "--until",
-            "0.03",
-            "--final-state",
-            &whole,
-            "--fields-out",
-            &whole_fields,
-        ],
-    ]
-    .concat());
-    // Interrupted: a daemon to 0.013 s (checkpoint at the end), then resumed to 0.03 s.
-    run(&[
-        &demo_averaged[..],
-        &[
-            "--name",
-            &name,
-            "--until",
-            "0.013",
-            "--checkpoint",
-            &ck,
-            "--record",
-            &rec,
-        ],
-    ]
-    .concat());
-    run(&[
-        "--resume",
-        &ck,
-        "--until",
-        "0.03",
-        "--final-state",
-        &resumed,
-        "--fields-out",
-        &resumed_fields,
-    ]);
-    let read = |p: &str| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(p).expect("final state")).expect("JSON")
-    };
-    let (a, b) = (read(&whole), read(&resumed));
-    assert_eq!(a["steps"], b["steps"]);
-    assert_eq!(
-        a["particles"].as_array().map(|p| p.len()),
-        Some(600),
-        "every grain, finite"
-    );
-    assert_eq!(
-        a["particles"], b["particles"],
-        "positions, velocities, orientations bit for bit"
-    );
-    // The resumed run records to the next segment beside the first.
-    let second = dir.join("half.2.mcap");
-    let report = python_mcap_report(&second);
-    assert!(report["summary"].as_bool().unwrap_or(false), "{report}");
-    assert!(
-        report["metadata"].to_string().contains("\"segment\":\"2\""),
-        "{report}"
-    );
-    // Bad checkpoints are refused with the reason.
-    let bad = lsc_tests::write_file(&dir, "bad.json", "{\"kind\": \"nope\"}");
-    let o = lscd(&["run", "--resume", &bad]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--resume ="), "{}", stderr(&o));
-    dir
 }
 
 #[test]
