@@ -15,7 +15,9 @@
 //!   node; imports nothing;
 //! - `vtk` (feature `vtk`): grains and fields as VTK files for ParaView; imports [`fields`] and
 //!   [`record`];
-//! - [`nullable`]: the serde helper writing non-finite numbers as `null`; imports nothing.
+//! - [`nullable`]: the serde helper writing non-finite numbers as `null`; imports nothing;
+//! - [`console`]: standard output and error written without panicking (the [`note!`] line);
+//!   imports nothing.
 //!
 //! So `protocol ← fields ← record`, with `scene` beside them. Feature `wire` (on by default)
 //! brings the wire: `protocol`, `record`, `limits`, `bus` and the fields frame; the engine
@@ -26,6 +28,7 @@
 
 #[cfg(feature = "wire")]
 pub mod bus;
+pub mod console;
 pub mod fields;
 pub mod format;
 #[cfg(feature = "wire")]

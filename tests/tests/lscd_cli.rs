@@ -627,3 +627,59 @@ fn a_record_interval_beyond_the_rate_limits_is_refused() {
         );
     }
 }
+
+/// A stream that cannot be written (here `/dev/full`, a disk that is always full) costs its
+/// lines, never the run or the command: no panic (exit status 101). The run ends as usual with
+/// its log lost; a command whose output is lost fails (exit 1) and says so on stderr.
+#[test]
+fn an_unwritable_stdout_or_stderr_is_no_panic() {
+    let dir = scratch("full-streams");
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let out = dir.join("final.json");
+    let run = std::process::Command::new(lsc_tests::binary("lscd"))
+        .args([
+            "run",
+            "--headless",
+            "--preset",
+            "demo",
+            "--until",
+            "0.004",
+            "--name",
+            &lsc_tests::unique_name("full"),
+            "--final-state",
+            out.to_str().unwrap(),
+        ])
+        .stdout(full())
+        .stderr(full())
+        .status()
+        .unwrap();
+    assert_eq!(run.code(), Some(0), "lscd run with its log on a full disk");
+    assert!(out.exists());
+    for (program, args) in [
+        ("lscd", &["presets"][..]),
+        ("lscd", &["run", "--preset", "demo", "--dump-scene"][..]),
+        ("lsc", &["list", "--json"][..]),
+    ] {
+        let o = std::process::Command::new(lsc_tests::binary(program))
+            .args(args)
+            .stdout(full())
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "{program} {args:?}: {}",
+            stderr(&o)
+        );
+        assert!(
+            stderr(&o).contains("cannot write standard output: No space left on device"),
+            "{program} {args:?}: {}",
+            stderr(&o)
+        );
+    }
+}

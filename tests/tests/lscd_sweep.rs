@@ -574,6 +574,8 @@ fn a_full_disk_never_makes_a_run_done_and_the_rerun_completes_it() {
             .is_some_and(|r| r.contains("No space left on device")),
         "{failed}"
     );
+    // The daemon failed on its own terms (exit 1), not by a panic (101) of a log it could not write.
+    assert_eq!(failed["exit_status"], 1, "{failed}");
     assert!(!run.join(".failure-room").exists());
     let table = status_table(&out);
     assert!(table.contains(&format!("{name}  failed: ")), "{table}");

@@ -182,7 +182,7 @@ pub fn run(args: RunArgs) -> Result<RunOutcome, CommandError> {
         scene.time.until = t;
     }
     if args.dump_scene {
-        print!("{}", scene.to_toml());
+        lsc_shared::console::print_out(&scene.to_toml()).map_err(CommandError::failed)?;
         return Ok(RunOutcome::default());
     }
     let name = daemon_name(&args, checkpoint, &scene)?;
@@ -234,7 +234,9 @@ fn num_cpus() -> usize {
         .unwrap_or(1)
 }
 
-/// Start the log: `RUST_LOG`-style filter (default `info`), to standard error.
+/// Start the log: `RUST_LOG`-style filter (default `info`), to standard error. A log that cannot
+/// be written (stderr on a full disk) loses its lines, never the run: the subscriber's own
+/// report of a failed write is off, as it is an `eprintln!`, which panics on that same stderr.
 pub fn init_logging() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
@@ -245,5 +247,6 @@ pub fn init_logging() {
         .with_writer(std::io::stderr)
         .with_target(false)
         .with_ansi(colour)
+        .log_internal_errors(false)
         .try_init();
 }

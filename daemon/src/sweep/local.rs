@@ -115,11 +115,11 @@ impl Sweep {
             match self.files(k).progress() {
                 RunProgress::Done { .. } => {
                     outcome.done += 1;
-                    eprintln!("lscd sweep: {}: done before, kept", self.name(k));
+                    lsc_shared::note!("lscd sweep: {}: done before, kept", self.name(k));
                 }
                 RunProgress::Failed { reason } if !options.retry_failed => {
                     outcome.failed += 1;
-                    eprintln!(
+                    lsc_shared::note!(
                         "lscd sweep: {}: failed before ({reason}); skipped (--retry-failed starts it again)",
                         self.name(k)
                     );
@@ -162,7 +162,7 @@ impl Sweep {
                     terminate(&r.child);
                 }
                 queue.clear();
-                eprintln!(
+                lsc_shared::note!(
                     "lscd sweep: interrupted: the running runs write their checkpoints; run the same command again to carry on"
                 );
             }
@@ -178,9 +178,8 @@ impl Sweep {
             }
             if last_report.elapsed() >= options.progress_every && !running.is_empty() {
                 last_report = Instant::now();
-                eprint!(
-                    "{}",
-                    self.progress_report(&running, &queue, &outcome, &mut watch, &speed, options)
+                lsc_shared::console::print_err(
+                    &self.progress_report(&running, &queue, &outcome, &mut watch, &speed, options),
                 );
             }
             std::thread::sleep(Duration::from_millis(200));
@@ -188,7 +187,7 @@ impl Sweep {
         if stop.load(Ordering::SeqCst) {
             outcome.interrupted = selection.len() - outcome.done - outcome.failed;
         }
-        eprintln!(
+        lsc_shared::note!(
             "lscd sweep: {} done, {} failed, {} interrupted of {} in {}; results in {}",
             outcome.done,
             outcome.failed,
@@ -215,7 +214,7 @@ impl Sweep {
         };
         let args = self.run_arguments(k, options.threads);
         if let Err(e) = files.keep_failure_room() {
-            eprintln!(
+            lsc_shared::note!(
                 "lscd sweep: {}: cannot keep room for failed.json ({}: {e}); if the disk fills, a failure may be told only here",
                 self.name(k),
                 files.failure_room().display()
@@ -241,7 +240,7 @@ impl Sweep {
         let child = attempt::spawn_owned(&mut command).map_err(|e| {
             CommandError::failed(format!("cannot start {}: {e}", options.lscd.display()))
         })?;
-        eprintln!(
+        lsc_shared::note!(
             "lscd sweep: {}: {} ({} thread{}; `lsc attach {}` to watch; log {})",
             self.name(k),
             if from_time > 0.0 {
@@ -283,7 +282,7 @@ impl Sweep {
             let end = self.scenes[r.run].time.until;
             let fraction = ((end - r.from_time) / end).clamp(0.0, 1.0);
             speed.add(wall, self.estimated_wall_seconds(r.run) * fraction);
-            eprintln!(
+            lsc_shared::note!(
                 "lscd sweep: {}: done in {} (fields {})",
                 self.name(r.run),
                 duration(wall),
@@ -294,7 +293,7 @@ impl Sweep {
         let ending = match r.halted {
             Some(halted) => Unfinished::Failed(halted),
             None if stopping => {
-                eprintln!(
+                lsc_shared::note!(
                     "lscd sweep: {}: stopped ({status}); resumes from its checkpoint next time",
                     self.name(r.run)
                 );
@@ -305,7 +304,7 @@ impl Sweep {
         match ending {
             Unfinished::Interrupted(how) => {
                 outcome.interrupted += 1;
-                eprintln!(
+                lsc_shared::note!(
                     "lscd sweep: {}: interrupted ({how}); {}",
                     self.name(r.run),
                     match files.checkpoint_time() {
@@ -317,7 +316,7 @@ impl Sweep {
             }
             Unfinished::NameTaken(reason) => {
                 outcome.interrupted += 1;
-                eprintln!(
+                lsc_shared::note!(
                     "lscd sweep: {}: not started: {reason}; left as it was for a later sweep",
                     self.name(r.run)
                 );
@@ -329,18 +328,18 @@ impl Sweep {
                     reason: reason.clone(),
                     log_tail: attempt::tail(&lines),
                 };
-                eprintln!("lscd sweep: {}: failed: {reason}", self.name(r.run));
+                lsc_shared::note!("lscd sweep: {}: failed: {reason}", self.name(r.run));
                 if let Err(e) = crate::service::state_files::write_json_atomically(
                     &files.failed(),
                     &failure,
                     crate::service::state_files::DEFAULT_FILE_MODE,
                 ) {
-                    eprintln!(
+                    lsc_shared::note!(
                         "lscd sweep: {}: {e}: the failure is recorded only here; the run is not done, and the next sweep resumes it from its checkpoint",
                         self.name(r.run)
                     );
                     for line in &failure.log_tail {
-                        eprintln!("  {line}");
+                        lsc_shared::note!("  {line}");
                     }
                 }
             }

@@ -212,7 +212,7 @@ impl SweepRequest {
             let same_scene = out.iter().find(|(_, _, s)| same_apart_from_name(s, &scene));
             if let Some((first, _, _)) = same_scene {
                 if *first != name {
-                    eprintln!("lscd sweep: {name} is the same scene as {first}: run once");
+                    lsc_shared::note!("lscd sweep: {name} is the same scene as {first}: run once");
                 }
                 continue;
             }

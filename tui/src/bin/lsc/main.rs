@@ -17,8 +17,9 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            print!("{}", f.stdout);
-            eprintln!("lsc: {}", f.message);
+            // The reply still goes to stdout; if stdout is gone, stderr says why we failed.
+            let _ = lsc_shared::console::print_out(&f.stdout);
+            lsc_shared::note!("lsc: {}", f.message);
             ExitCode::from(f.exit)
         }
     }

@@ -109,7 +109,7 @@ fn bench_in_pool(args: &BenchArgs) -> Result<(), CommandError> {
     if args.no_energy_balance {
         scene.guard.energy_creation = 0.0;
     }
-    eprintln!(
+    lsc_shared::note!(
         "lscd bench: scene \"{}\": settling for {settle} s, then timing {} steps on {} threads",
         scene.name,
         args.steps,

@@ -73,12 +73,12 @@ pub fn coarse_grain(args: CoarseGrainArgs) -> Result<(), CommandError> {
     std::fs::write(&args.fields_out, json).map_err(|e| {
         CommandError::failed(format!("cannot write {}: {e}", args.fields_out.display()))
     })?;
-    println!(
-        "{}: {} samples, {} complete batches, from t = {average_from} s -> {}",
+    lsc_shared::console::print_out(&format!(
+        "{}: {} samples, {} complete batches, from t = {average_from} s -> {}\n",
         scene.name,
         fields.samples,
         fields.complete_batches,
         args.fields_out.display()
-    );
-    Ok(())
+    ))
+    .map_err(CommandError::failed)
 }

@@ -52,15 +52,15 @@ pub fn export_scene(args: ExportArgs) -> Result<(), CommandError> {
         std::fs::write(&target, text)
             .map_err(|e| CommandError::failed(format!("cannot write {}: {e}", target.display())))?;
     }
-    println!(
-        "{}: {} atoms ({} grains), dt = {:.4e} s; run with: cd {} && lmp -in {INPUT_FILE}, then `lscd coarse-grain --lammps DIR --fields-out FILE`",
+    lsc_shared::console::print_out(&format!(
+        "{}: {} atoms ({} grains), dt = {:.4e} s; run with: cd {} && lmp -in {INPUT_FILE}, then `lscd coarse-grain --lammps DIR --fields-out FILE`\n",
         scene.name,
         files.atoms,
         files.grains,
         files.dt,
         args.dir.display()
-    );
-    Ok(())
+    ))
+    .map_err(CommandError::failed)
 }
 
 fn read_settled(path: &PathBuf) -> Result<SettledState, CommandError> {

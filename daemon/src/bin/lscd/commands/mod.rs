@@ -21,12 +21,17 @@ pub struct JsonFlag {
     pub json: bool,
 }
 
+/// Print `text` on standard output; a stream that cannot be written (a closed pipe, a full disk)
+/// is an error of the command, not a panic.
+pub fn print_text(text: &str) -> Result<(), CommandError> {
+    lsc_shared::console::print_out(text).map_err(CommandError::failed)
+}
+
 /// Print `value` as pretty JSON on standard output.
 pub fn print_json(value: &impl serde::Serialize) -> Result<(), CommandError> {
     let text =
         serde_json::to_string_pretty(value).map_err(|e| CommandError::failed(e.to_string()))?;
-    println!("{text}");
-    Ok(())
+    print_text(&format!("{text}\n"))
 }
 
 /// Print `report` as JSON with `json`, else as its text.
@@ -37,8 +42,7 @@ pub fn print_report(
     if json {
         print_json(report)
     } else {
-        print!("{report}");
-        Ok(())
+        print_text(&report.to_string())
     }
 }
 

@@ -89,7 +89,6 @@ pub fn presets(json: bool) -> Result<(), CommandError> {
     if json {
         print_json(&table)
     } else {
-        print!("{table}");
-        Ok(())
+        super::print_text(&table.to_string())
     }
 }

@@ -21,12 +21,12 @@ pub struct ReportArgs {
 pub fn report(args: ReportArgs) -> Result<(), CommandError> {
     let outcome = report::build_report(&args.inputs, &args.out)?;
     for warning in &outcome.warnings {
-        eprintln!("lscd: warning: {warning}");
+        lsc_shared::note!("lscd: warning: {warning}");
     }
-    print!("{}", report::claims_table(&outcome.findings));
-    println!("\nwritten:");
+    let mut text = report::claims_table(&outcome.findings);
+    text.push_str("\nwritten:\n");
     for path in &outcome.written {
-        println!("  {}", path.display());
+        text.push_str(&format!("  {}\n", path.display()));
     }
-    Ok(())
+    super::print_text(&text)
 }

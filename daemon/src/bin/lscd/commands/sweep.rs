@@ -97,8 +97,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), CommandError> {
         seeds: args.seeds,
     };
     if args.status {
-        print!("{}", Sweep::open(&args.out)?.status_table());
-        return Ok(());
+        return super::print_text(&Sweep::open(&args.out)?.status_table());
     }
     let sweep = Sweep::prepare(&args.out, &request)?;
     let lscd = std::env::current_exe()
@@ -110,19 +109,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), CommandError> {
             cpus: args.cpus,
         };
         let script = sweep.write_slurm_script(&options, &lscd)?;
-        println!(
-            "{} runs as a Slurm job array: {}",
+        super::print_text(&format!(
+            "{} runs as a Slurm job array: {}\n",
             sweep.manifest.runs.len(),
             script.display()
-        );
+        ))?;
         if args.submit {
             let job = slurm::submit(&script)?;
-            println!(
-                "submitted job array {job}; follow it with `squeue -j {job}` and `lscd sweep --out {} --status`",
+            super::print_text(&format!(
+                "submitted job array {job}; follow it with `squeue -j {job}` and `lscd sweep --out {} --status`\n",
                 args.out.display()
-            );
+            ))?;
         } else {
-            println!("submit it with `sbatch {}`", script.display());
+            super::print_text(&format!("submit it with `sbatch {}`\n", script.display()))?;
         }
         return Ok(());
     }

@@ -121,7 +121,7 @@ pub fn verify(args: VerifyArgs) -> Result<(), CommandError> {
             if json {
                 super::print_json(&report.cases)?;
             } else {
-                print!("{report}");
+                super::print_text(&report.to_string())?;
             }
             if report.all_passed() {
                 Ok(())
@@ -234,6 +234,6 @@ fn write_plot(path: &Path, svg: Result<String, String>) -> Result<(), CommandErr
     std::fs::write(path, text).map_err(|e| {
         CommandError::failed(format!("--svg = {}: cannot write it: {e}", path.display()))
     })?;
-    eprintln!("lscd: plot written to {}", path.display());
+    lsc_shared::note!("lscd: plot written to {}", path.display());
     Ok(())
 }

@@ -10,7 +10,7 @@ use lsc_tui::failure::Failure;
 use lsc_tui::palette::Palette;
 use lsc_tui::source::{self, LiveSource};
 use lsc_tui::view_options::ViewOptions;
-use std::io::{BufRead, IsTerminal, Write};
+use std::io::{BufRead, IsTerminal};
 use std::time::Duration;
 
 /// `lsc` without a subcommand: attach to the only running daemon, or to one the user picks.
@@ -39,17 +39,16 @@ fn choose_daemon() -> Result<String, Failure> {
                 )));
             }
             let table = list_text(&daemons);
-            eprintln!("lsc: {n} daemons are running:");
+            lsc_shared::note!("lsc: {n} daemons are running:");
             for (i, line) in table.lines().enumerate() {
                 let number = if i == 0 {
                     "    ".to_string()
                 } else {
                     format!("{i:>3} ")
                 };
-                eprintln!("{number}{line}");
+                lsc_shared::note!("{number}{line}");
             }
-            eprint!("attach to which one (1–{n})? ");
-            let _ = std::io::stderr().flush();
+            lsc_shared::console::print_err(&format!("attach to which one (1–{n})? "));
             let mut answer = String::new();
             std::io::stdin()
                 .lock()
@@ -102,14 +101,14 @@ pub fn attach(name: &str, view: &ViewOptions, launched: Option<Launched>) -> Res
     let handle = source::spawn(move || LiveSource::new(&daemon));
     let app = event_loop::interactive(app, handle, view).map_err(Failure::other)?;
     if app.daemon_stopped {
-        eprintln!("lsc: daemon {name} stopped");
+        lsc_shared::note!("lsc: daemon {name} stopped");
     } else {
-        eprintln!(
+        lsc_shared::note!(
             "lsc: detached from daemon {name}; it keeps running (`lsc ctl {name} stop` ends it)"
         );
     }
     if let Some(l) = launched {
-        eprintln!(
+        lsc_shared::note!(
             "lsc: demo log {} · recording {} (replay it with `lsc replay {}`)",
             l.log.display(),
             l.recording.display(),

@@ -20,8 +20,7 @@ use std::time::Duration;
 /// with exit 2 whose message carries the daemon's reason.
 pub fn ctl(args: &CtlArgs) -> Result<(), Failure> {
     let text = ctl_output(args)?;
-    print!("{text}");
-    Ok(())
+    lsc_shared::console::print_out(&text).map_err(Failure::other)
 }
 
 /// What `lsc ctl` prints on stdout on success.

@@ -109,7 +109,7 @@ pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Fail
     lsc_shared::protocol::validate_daemon_name(name)
         .map_err(|e| Failure::rejected(format!("--name: {e}")))?;
     if client.status(name, Duration::from_millis(1500)).is_ok() {
-        eprintln!("lsc: the demo daemon {name} runs already; attaching");
+        lsc_shared::note!("lsc: the demo daemon {name} runs already; attaching");
         return Ok(None);
     }
     let lscd = find_lscd().ok_or_else(|| {
@@ -141,13 +141,13 @@ pub fn ensure_demo(client: &Client, name: &str) -> Result<Option<Launched>, Fail
         .spawn()
         .map_err(|e| Failure::other(format!("cannot start {}: {e}", lscd.display())))?;
     let pid = child.id();
-    eprintln!(
+    lsc_shared::note!(
         "lsc: started the demo daemon (pid {pid}): {} run --preset demo --name {name} --linger --record {} --checkpoint {}",
         lscd.display(),
         recording.display(),
         checkpoint.display()
     );
-    eprintln!("lsc: its log: {}", log.display());
+    lsc_shared::note!("lsc: its log: {}", log.display());
     // Reap it if it ends while this client runs (no zombie that looks alive).
     let exited = Arc::new(AtomicBool::new(false));
     let flag = exited.clone();

@@ -18,7 +18,7 @@ use std::path::Path;
 pub fn export(file: &Path, vtk: &Path) -> Result<(), Failure> {
     let summary = export_vtk(file, vtk)?;
     for note in &summary.notes {
-        eprintln!("lsc: {note}");
+        lsc_shared::note!("lsc: {note}");
     }
     // Only the collections written (one of the two may be empty, and then is not written).
     let written = [
@@ -30,13 +30,14 @@ pub fn export(file: &Path, vtk: &Path) -> Result<(), Failure> {
         .filter(|(n, _)| *n > 0)
         .map(|(_, c)| *c)
         .collect();
-    println!(
-        "{} particle files (.vtp) and {} field files (.vtr) written to {}: open {} in ParaView",
+    lsc_shared::console::print_out(&format!(
+        "{} particle files (.vtp) and {} field files (.vtr) written to {}: open {} in ParaView\n",
         summary.particles,
         summary.fields,
         vtk.display(),
         open.join(" and ")
-    );
+    ))
+    .map_err(Failure::other)?;
     match summary.damage {
         Some(damage) => Err(Failure::damaged(format!(
             "REC = {}: {damage}\nwhat could be read was exported",

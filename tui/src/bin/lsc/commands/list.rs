@@ -11,10 +11,9 @@ use serde_json::{Value, json};
 pub fn list(json: bool) -> Result<(), Failure> {
     let text = list_output(json)?;
     if text.is_empty() && !json {
-        eprintln!("lsc: {}", nobody_running());
+        lsc_shared::note!("lsc: {}", nobody_running());
     }
-    print!("{text}");
-    Ok(())
+    lsc_shared::console::print_out(&text).map_err(Failure::other)
 }
 
 /// The running daemons as the text for stdout.
