@@ -12,7 +12,8 @@
 //! * `<run>/recording.mcap` (and segments `recording.<k>.mcap` of resumed attempts),
 //!   `<run>/fields.json` (`--fields-out`), `<run>/final.json` (`--final-state`),
 //!   `<run>/checkpoint.json`, `<run>/run.log` (the daemon's output, appended per attempt),
-//!   `<run>/failed.json` when a run failed.
+//!   `<run>/settled.json` of a shear cell (`--settled-state`: the bed when the walls start, for
+//!   `lscd export --lammps --start-from`), `<run>/failed.json` when a run failed.
 //!
 //! A run is **done** when its `final.json` says it reached its end and its `fields.json` is a
 //! fields document of that run (and no `failed.json` came after them); done runs are never
@@ -464,6 +465,9 @@ impl Sweep {
         args.extend(["--checkpoint".into(), path(files.checkpoint())]);
         args.extend(["--fields-out".into(), path(files.fields())]);
         args.extend(["--final-state".into(), path(files.final_state())]);
+        if self.scenes[k].cell.is_some() {
+            args.extend(["--settled-state".into(), path(files.settled())]);
+        }
         args.extend(["--threads".into(), threads.to_string()]);
         if !resumes {
             args.extend(self.manifest.run_args.iter().cloned());

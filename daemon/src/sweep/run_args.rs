@@ -28,6 +28,7 @@ const SET_BY_THE_SWEEP: &[(&str, &str)] = &[
     ("--checkpoint", "the sweep writes <run>/checkpoint.json"),
     ("--fields-out", "the sweep writes <run>/fields.json"),
     ("--final-state", "the sweep writes <run>/final.json"),
+    ("--settled-state", "the sweep writes <run>/settled.json"),
     ("--threads", "use the sweep's --threads"),
     ("--checkpoint-every", "use the sweep's --checkpoint-every"),
     (

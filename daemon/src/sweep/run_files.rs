@@ -38,6 +38,11 @@ impl RunFiles {
     pub fn final_state(&self) -> PathBuf {
         self.dir.join("final.json")
     }
+    /// The settled filling of a shear cell, written when its walls start: another code (or
+    /// another shear velocity, `lscd run --start-from`) can shear the same bed.
+    pub fn settled(&self) -> PathBuf {
+        self.dir.join("settled.json")
+    }
     /// The checkpoint.
     pub fn checkpoint(&self) -> PathBuf {
         self.dir.join("checkpoint.json")

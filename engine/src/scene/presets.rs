@@ -92,7 +92,7 @@ pub struct CellSceneSpec<'a> {
 }
 
 /// A shear cell of `cells_x` × `cells_y` wall-sphere diameters filled with `count` grains of
-/// `shape`, sheared at `shear_velocity` until `until`.
+/// `shape`, sheared at `shear_velocity` until `until`, on the jittered floor.
 pub fn cell_scene(spec: CellSceneSpec) -> Scene {
     let CellSceneSpec {
         name,
@@ -134,7 +134,10 @@ pub fn cell_scene(spec: CellSceneSpec) -> Scene {
         settle_kinetic_energy: None,
         settle_max_time: 5.0,
         material: "default".into(),
-        floor: Floor::Square,
+        // Not the square lattice (a scene file's default): its identical hollows template a
+        // crystalline first layer of spheres, which sets the band's normal stresses
+        // (recordings/floor/README.md).
+        floor: Floor::Jittered,
     });
     let region_min = [0.0, -0.5 * width, 0.02 * d];
     let region_max = [length, 0.5 * width, fill_height];
