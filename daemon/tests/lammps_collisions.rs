@@ -235,3 +235,95 @@ fn lammps_dumps_coarse_grain_into_our_fields() {
         }
     }
 }
+
+/// LAMMPS's dumps of an exported cell of AR-3 touching rods (`fix rigid/small`): at the
+/// exported state (`run 0`) the bodies posed from their atoms give our packing fraction,
+/// alignment θx and streaming velocity of every cell to 1e-9, and a sheared stretch averages
+/// (its bodies stay rods LAMMPS keeps rigid).
+#[test]
+#[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
+fn lammps_dumps_of_rods_pose_their_bodies() {
+    use lsc_daemon::crosscheck::dumps::{ATOMS_DUMP, CONTACTS_DUMP, coarse_grain_dumps};
+    use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
+    use lsc_daemon::crosscheck::lammps::{ScratchDir, run_lmp};
+    use lsc_engine::analysis::{FieldAverages, all_fields_average};
+    use lsc_engine::scene::paper::PAPER_DIAMETER;
+    use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
+    use lsc_engine::scene::{BuildOptions, build};
+    use lsc_shared::scene::{Layout, Material, ShapeSpec};
+    let scene = cell_scene(CellSceneSpec {
+        name: "rods",
+        shape: ShapeSpec {
+            aspect_ratio: 3.0,
+            layout: Layout::Touching,
+            subspheres: 3,
+        },
+        count: 40,
+        cells_x: 6,
+        cells_y: 6,
+        fill_height: 8.0 * PAPER_DIAMETER,
+        shear_velocity: 0.1,
+        until: 1.0,
+        material: Material::default(),
+    });
+    let mut sim = build(&scene, BuildOptions::default())
+        .expect("the rod cell builds")
+        .simulation;
+    // Long enough for rods to lie across the periodic boundary and turn.
+    for _ in 0..4000 {
+        sim.step().expect("the engine steps");
+    }
+    let files = export(&scene, Some(&sim.snapshot())).expect("the state exports");
+    let t0 = files.clock.start_time;
+    let mut ours =
+        all_fields_average(&scene, sim.as_ref(), t0, Some(1), Some(1.0)).expect("our averages");
+    let sample = ours
+        .grainer()
+        .sample(t0, sim.state(), sim.bodies(), &sim.contacts());
+    ours.add(sample);
+    let ours = ours.averages();
+    for (shear_steps, frames) in [("0", 1u64), ("200", 5)] {
+        let dir = ScratchDir::new("lammps-rod-dumps").expect("scratch directory");
+        std::fs::write(dir.path().join(DATA_FILE), &files.data).expect("data file");
+        std::fs::write(dir.path().join(INPUT_FILE), &files.input).expect("input");
+        run_lmp(
+            dir.path(),
+            INPUT_FILE,
+            &[("shear_steps", shear_steps), ("dump_every", "50")],
+        )
+        .expect("LAMMPS runs the exported cell");
+        let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).expect(name);
+        let theirs = coarse_grain_dumps(
+            &scene,
+            &read(ATOMS_DUMP),
+            &read(CONTACTS_DUMP),
+            files.clock,
+            t0,
+            1.0,
+        )
+        .unwrap_or_else(|e| panic!("the dumps coarse-grain: {e}"));
+        assert_eq!(theirs.samples, frames);
+        if frames > 1 {
+            continue;
+        }
+        for name in ["packing_fraction", "theta_x", "velocity_x"] {
+            let field = |f: &FieldAverages| {
+                f.cell_field(name)
+                    .unwrap_or_else(|| panic!("no {name}"))
+                    .value
+                    .clone()
+            };
+            let (a, b) = (field(&ours), field(&theirs));
+            assert_eq!(a.len(), b.len());
+            let (mut worst, mut compared) = (0.0f64, 0);
+            for (x, y) in a.iter().zip(&b) {
+                if x.is_finite() || y.is_finite() {
+                    worst = worst.max((x - y).abs());
+                    compared += 1;
+                }
+            }
+            assert!(compared > 0, "{name}: no cell holds a value");
+            assert!(worst < 1e-9, "{name} differs by {worst}");
+        }
+    }
+}

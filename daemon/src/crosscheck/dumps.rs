@@ -8,10 +8,11 @@
 //! LAMMPS's `pair/local fx fy fz` of `pair_style granular` is the normal force on atom I from
 //! atom J, `p1 p2 p3` the tangential force on I, `p10 p11 p12` the branch vector x_I − x_J
 //! (minimum image); with `cutoff radius` both computes list only touching pairs, in the same
-//! order. Spheres only so far: the atoms of `fix rigid/small` bodies would also need their
-//! bodies' poses.
+//! order. The atoms of `fix rigid/small` bodies are posed into their bodies by
+//! [`super::rigid::pose_bodies`].
 
 use super::lammps::{DumpFrame, parse_dump};
+use super::rigid::pose_bodies;
 use lsc_engine::analysis::all_fields_average;
 use lsc_engine::analysis::average::{FieldAverages, RunInfo};
 use lsc_engine::physics::{ContactView, SphereState};
@@ -167,11 +168,8 @@ pub fn coarse_grain_dumps(
 ) -> Result<FieldAverages, String> {
     let built = build(scene, BuildOptions::default()).map_err(|e| format!("scene: {e}"))?;
     let sim = built.simulation;
-    if sim.body_count() > 0 {
-        return Err(
-            "multisphere bodies: the dump reader takes scenes of spheres so far".to_string(),
-        );
-    }
+    let domain = &scene.domain;
+    let period_x = domain.periodic[0].then(|| (domain.min[0], domain.max[0] - domain.min[0]));
     let atom_frames = parse_dump(atoms, &ATOM_COLUMNS).map_err(|e| format!("{ATOMS_DUMP}: {e}"))?;
     let contact_frames =
         parse_dump(contacts, &CONTACT_COLUMNS).map_err(|e| format!("{CONTACTS_DUMP}: {e}"))?;
@@ -189,15 +187,15 @@ pub fn coarse_grain_dumps(
         if time < average_from {
             continue;
         }
-        let state = state_of(sim.state(), frame)?;
+        let mut state = state_of(sim.state(), frame)?;
+        let bodies = pose_bodies(sim.bodies(), &mut state, period_x)
+            .map_err(|e| format!("atoms frame at step {}: {e}", frame.step))?;
         let contact_frame = contact_frames
             .iter()
             .find(|c| c.step == frame.step)
             .ok_or_else(|| format!("{CONTACTS_DUMP}: no frame at step {}", frame.step))?;
         let contacts = contacts_of(&state, contact_frame)?;
-        let sample = average
-            .grainer()
-            .sample(time, &state, sim.bodies(), &contacts);
+        let sample = average.grainer().sample(time, &state, &bodies, &contacts);
         average.add(sample);
         used += 1;
     }
