@@ -73,7 +73,8 @@ pub struct SweepArgs {
     /// Extra arguments of every run's first attempt, after `--` (e.g. `-- --average-from auto`);
     /// checked with `lscd run`'s parser before any run starts. What the sweep sets itself
     /// (--scene, --name, --resume, --record, --checkpoint, --fields-out, --final-state,
-    /// --threads, --checkpoint-every; --linger, --paused, --dump-scene) is refused.
+    /// --settled-state, --threads, --checkpoint-every; --linger, --paused, --dump-scene) is
+    /// refused.
     #[arg(last = true)]
     run_args: Vec<String>,
 }
