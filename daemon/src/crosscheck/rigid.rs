@@ -63,7 +63,8 @@ pub fn pose_bodies(
             let arm = orientation.transform_vector(&Vector3::from(template.offsets[s - base]));
             let expected = Vector3::from(centre) + arm;
             let miss = (Vector3::from(at[k]) - expected).norm();
-            if !(miss <= POSE_TOLERANCE_RADII * state.radius[s]) {
+            // A NaN position is as wrong as a far one.
+            if miss.is_nan() || miss > POSE_TOLERANCE_RADII * state.radius[s] {
                 return Err(format!(
                     "atom {}: {miss:.3e} m from where body {b}'s shape puts it (allowed {POSE_TOLERANCE_RADII} of its radius; only rods of subspheres along their axis are read)",
                     s + 1
