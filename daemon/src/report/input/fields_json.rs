@@ -241,13 +241,37 @@ fn check_consistent(file: &FieldsJson, shown: &str) -> Result<(), CommandError> 
     Ok(())
 }
 
+/// Most bytes a gzipped fields file may inflate to (1 GiB: a 200 × 200 grid of every field is
+/// well under 100 MB), so that a damaged or hostile archive cannot fill the memory.
+pub const MAX_INFLATED_BYTES: u64 = 1 << 30;
+
+/// The text of `path`, inflated when its name ends in `.gz` (`*.fields.json.gz`).
+fn read_text(path: &Path) -> Result<String, String> {
+    if !super::is_gzip(path) {
+        return std::fs::read_to_string(path).map_err(|e| e.to_string());
+    }
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(file)
+        .take(MAX_INFLATED_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| format!("not a gzipped text file: {e}"))?;
+    if text.len() as u64 > MAX_INFLATED_BYTES {
+        return Err(format!(
+            "inflates to more than {MAX_INFLATED_BYTES} bytes (allowed: at most that)"
+        ));
+    }
+    Ok(text)
+}
+
 /// Read a fields JSON file (format version [`FIELDS_FORMAT_VERSION`] only).
 pub(super) fn read_fields_json(
     path: &Path,
     explicit: bool,
 ) -> Result<Result<RunResult, SkippedRun>, CommandError> {
     let shown = path.display();
-    let text = std::fs::read_to_string(path)
+    let text = read_text(path)
         .map_err(|e| CommandError::bad_input(format!("{shown}: cannot read it: {e}")))?;
     let document: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| CommandError::bad_input(format!("{shown}: not a fields JSON file: {e}")))?;
@@ -433,5 +457,72 @@ mod tests {
         let mut older = json;
         older.as_object_mut().map(|o| o.remove("autocorrelation"));
         assert!(read("older", &older).autocorrelation.is_empty());
+    }
+
+    #[test]
+    fn gzipped_fields_files_in_a_directory_read_as_replicas_of_one_scene() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/floor/fields");
+        let files = crate::report::input::discover(&[dir]).unwrap_or_else(|e| panic!("{e}"));
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.shown.display().to_string())
+            .collect();
+        assert_eq!(names.len(), 6, "{names:?}");
+        assert_eq!(names[0], "study-ar1-jittered-s11.fields.json.gz");
+        let runs: Vec<RunResult> = files
+            .iter()
+            .map(|f| {
+                crate::report::input::read_run(f)
+                    .unwrap_or_else(|e| panic!("{e}"))
+                    .unwrap_or_else(|s| panic!("skipped: {}", s.reason))
+            })
+            .collect();
+        assert_eq!(runs[0].name, "study-ar1-jittered-s11");
+        let (scenes, warnings) = crate::report::input::replicas::group_replicas(runs);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        let grouped: Vec<(&str, usize)> = scenes
+            .iter()
+            .map(|s| (s.name.as_str(), s.replicas.len()))
+            .collect();
+        assert_eq!(
+            grouped,
+            [("study-ar1-jittered", 3), ("study-ar1-square", 3)]
+        );
+        // The same bytes unzipped read alike.
+        let plain =
+            std::env::temp_dir().join(format!("lsc-plain-{}.fields.json", std::process::id()));
+        let mut text = String::new();
+        use std::io::Read as _;
+        flate2::read::GzDecoder::new(
+            std::fs::File::open(&files[0].path).unwrap_or_else(|e| panic!("{e}")),
+        )
+        .read_to_string(&mut text)
+        .unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(&plain, text).unwrap_or_else(|e| panic!("{e}"));
+        let read = read_fields_json(&plain, true)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|s| panic!("skipped: {}", s.reason));
+        let _ = std::fs::remove_file(&plain);
+        // (NaN cells: compared bit by bit.)
+        let bits = |r: &RunResult| -> Vec<(String, Vec<u64>)> {
+            r.cells
+                .iter()
+                .map(|(k, f)| (k.clone(), f.value.iter().map(|v| v.to_bits()).collect()))
+                .collect()
+        };
+        assert_eq!(bits(&read), bits(&scenes[0].replicas[0]));
+        // A file that is no gzip is refused by name.
+        let bad =
+            std::env::temp_dir().join(format!("lsc-bad-{}.fields.json.gz", std::process::id()));
+        std::fs::write(&bad, "{}").unwrap_or_else(|e| panic!("{e}"));
+        let err = read_fields_json(&bad, true)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        let _ = std::fs::remove_file(&bad);
+        assert!(
+            err.contains("cannot read it: not a gzipped text file"),
+            "{err}"
+        );
     }
 }

@@ -363,8 +363,8 @@ fn shown_path(path: &Path, root: Option<&Path>) -> PathBuf {
     parts.into_iter().rev().collect()
 }
 
-/// The input files named by `paths`: a directory gives its `*/fields.json`, its `*.json` and
-/// its `*.mcap` (in name order); a file is taken as it is. A missing path, or nothing found at
+/// The input files named by `paths`: a directory gives its `*/fields.json`, its `*.json`, `*.json.gz`
+/// and `*.mcap` (in name order); a file is taken as it is. A missing path, or nothing found at
 /// all, is bad input.
 pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
     let mut files: Vec<InputFile> = Vec::new();
@@ -397,7 +397,8 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
                 } else if matches!(
                     p.extension().and_then(|e| e.to_str()),
                     Some("json") | Some("mcap")
-                ) {
+                ) || is_gzip(&p)
+                {
                     found.push(p);
                 }
             }
@@ -417,7 +418,7 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<InputFile>, CommandError> {
     if files.is_empty() {
         let shown: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
         return Err(CommandError::bad_input(format!(
-            "no inputs found in {}: allowed are <run>/fields.json and *.json fields files in a directory, or *.mcap recordings",
+            "no inputs found in {}: allowed are <run>/fields.json, *.json and *.json.gz fields files in a directory, or *.mcap recordings",
             if shown.is_empty() {
                 "(none given)".to_string()
             } else {
@@ -449,12 +450,27 @@ pub fn read_run(file: &InputFile) -> Result<Result<RunResult, SkippedRun>, Comma
     })
 }
 
-/// The short name of a run read from `path`.
+/// True for a gzipped fields file, `*.json.gz`.
+fn is_gzip(path: &Path) -> bool {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.ends_with(".json.gz"))
+}
+
+/// The short name of a run read from `path`: the file name without `.gz`, `.json` and
+/// `.fields` (`x-s7.fields.json.gz` is the replica `x-s7`), or the directory of a
+/// `<run>/fields.json`.
 fn run_name(path: &Path) -> String {
-    let stem = path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("run")
+    let file = path.file_name().and_then(|s| s.to_str()).unwrap_or("run");
+    let file = file.strip_suffix(".gz").unwrap_or(file);
+    let stem = match file.rsplit_once('.') {
+        Some((stem, _)) if !stem.is_empty() => stem,
+        _ => file,
+    };
+    let stem = stem
+        .strip_suffix(".fields")
+        .filter(|s| !s.is_empty())
+        .unwrap_or(stem)
         .to_string();
     if stem == "fields"
         && let Some(dir) = path

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 /// Options of `lscd report`.
 #[derive(clap::Args)]
 pub struct ReportArgs {
-    /// Inputs: directories (every `<run>/fields.json`, `*.json` and `*.mcap` in them), fields
-    /// JSON files (`lscd run --fields-out`) or MCAP recordings.
+    /// Inputs: directories (every `<run>/fields.json`, `*.json`, `*.json.gz` and `*.mcap` in
+    /// them), fields JSON files (`lscd run --fields-out`, gzipped or not) or MCAP recordings.
     #[arg(required = true, value_name = "DIR|FIELDS.json|REC.mcap")]
     inputs: Vec<PathBuf>,
     /// Directory of the report (created if missing).
