@@ -7,6 +7,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod compare;
 pub mod crosscheck;
 pub mod error;
 pub mod plot;

@@ -121,7 +121,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), CommandError> {
 /// Text of a cell of a Markdown table: pipes escaped, `<`, `>` and `&` as HTML entities (a
 /// name is never markup), control characters (newlines, escape sequences) as `\u{..}` so
 /// they neither break the table nor reach a terminal that prints the file; empty as a dash.
-fn cell(text: &str) -> String {
+pub(crate) fn cell(text: &str) -> String {
     if text.is_empty() {
         return "—".to_string();
     }

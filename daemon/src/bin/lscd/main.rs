@@ -1,5 +1,5 @@
-//! `lscd`: the LSC simulation daemon and its tools (run, sweep, report, verify, bench, presets,
-//! shapes, export, coarse-grain).
+//! `lscd`: the LSC simulation daemon and its tools (run, sweep, report, compare, verify, bench,
+//! presets, shapes, export, coarse-grain).
 //!
 //! Exit status: 0 ok; 2 bad input (the message names the field, the value and what is allowed);
 //! 3 the bus (iceoryx2 shared memory) cannot be used: permission denied, a damaged segment, or no
@@ -43,6 +43,9 @@ enum Command {
     Sweep(Box<commands::sweep::SweepArgs>),
     /// Figures 3–7 of the paper and its claims tested against runs (fields JSON or MCAP).
     Report(commands::report::ReportArgs),
+    /// One cell from two sources (codes, builds, settings) side by side, each difference in
+    /// units of the combined replica error.
+    Compare(commands::compare::CompareArgs),
     /// Write a shear-cell scene as a LAMMPS data file and input script (--lammps).
     Export(commands::export::ExportArgs),
     /// Coarse-grain LAMMPS's dumps of an exported scene into our fields file (--lammps DIR).
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Command::Shapes(args) => commands::shapes::shapes(args.json),
         Command::Sweep(args) => commands::sweep::sweep(*args),
         Command::Report(args) => commands::report::report(args),
+        Command::Compare(args) => commands::compare::compare(args),
         Command::Export(args) => commands::export::export_scene(args),
         Command::CoarseGrain(args) => commands::coarse_grain::coarse_grain(args),
     };

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod coarse_grain;
+pub mod compare;
 pub mod export;
 pub mod presets;
 pub mod report;
