@@ -271,14 +271,20 @@ pub mod client {
         let names = ServiceNames::new(name).ok()?;
         let node = node();
         let service_name: ServiceName = names.control.as_str().try_into().ok()?;
-        let client = control_service(node.service_builder(&service_name))
-            .open_with_attributes(&client_requirements().ok()?)
-            .ok()?
-            .client_builder()
-            .create()
-            .ok()?;
-        let pending = client.send_copy(request).ok()?;
         let deadline = Instant::now() + Duration::from_secs(10);
+        // The service may still be coming up on a loaded machine: try again until the deadline.
+        let client = loop {
+            let opened = control_service(node.service_builder(&service_name))
+                .open_with_attributes(&client_requirements().ok()?)
+                .ok()
+                .and_then(|service| service.client_builder().create().ok());
+            match opened {
+                Some(client) => break client,
+                None if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+                None => return None,
+            }
+        };
+        let pending = client.send_copy(request).ok()?;
         while Instant::now() < deadline {
             if let Ok(Some(reply)) = pending.receive() {
                 return Some(*reply);

@@ -47,7 +47,8 @@ const SET_BY_THE_SWEEP: &[(&str, &str)] = &[
 
 /// Which of [`SET_BY_THE_SWEEP`] `run` sets.
 fn set_by_the_sweep(run: &RunArgs) -> Vec<&'static str> {
-    let given = [
+    // One entry per flag of SET_BY_THE_SWEEP, in its order (the type makes the count agree).
+    let given: [bool; SET_BY_THE_SWEEP.len()] = [
         run.scene.is_some(),
         run.preset.is_some(),
         run.resume.is_some(),
@@ -56,6 +57,7 @@ fn set_by_the_sweep(run: &RunArgs) -> Vec<&'static str> {
         run.checkpoint.is_some(),
         run.fields_out.is_some(),
         run.final_state.is_some(),
+        run.settled_state.is_some(),
         run.threads.is_some(),
         run.checkpoint_every.is_some(),
         run.dump_scene,
@@ -187,6 +189,10 @@ mod tests {
             (vec!["--name", "../../x"], "--name = ../../x"),
             (vec!["--record=r.mcap"], "--record = r.mcap"),
             (vec!["--fields-out", "f.json"], "--fields-out = f.json"),
+            (
+                vec!["--settled-state", "s.json"],
+                "--settled-state = s.json",
+            ),
             (vec!["--threads", "4"], "--threads = 4"),
             (vec!["--linger"], "--linger"),
         ] {
