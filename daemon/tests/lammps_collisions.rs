@@ -152,19 +152,97 @@ fn an_exported_tiny_cell_runs_in_lammps_without_losing_atoms() {
     }
 }
 
+/// Our fields of `scene` after `settle_steps` engine steps (one sample at the exported state),
+/// and LAMMPS's dumps of that exported state coarse-grained by our analysis after each of
+/// `shear_steps` (`lscd export --lammps --start-from`, dumps every 50 steps), with the number of
+/// samples each holds.
+fn ours_and_lammps(
+    scene: &lsc_shared::scene::Scene,
+    settle_steps: usize,
+    shear_steps: &[&str],
+) -> (
+    lsc_engine::analysis::FieldAverages,
+    Vec<lsc_engine::analysis::FieldAverages>,
+) {
+    use lsc_daemon::crosscheck::dumps::{ATOMS_DUMP, CONTACTS_DUMP, coarse_grain_dumps};
+    use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
+    use lsc_daemon::crosscheck::lammps::{ScratchDir, run_lmp};
+    use lsc_engine::analysis::all_fields_average;
+    use lsc_engine::scene::{BuildOptions, build};
+    let mut sim = build(scene, BuildOptions::default())
+        .expect("the cell builds")
+        .simulation;
+    for _ in 0..settle_steps {
+        sim.step().expect("the engine steps");
+    }
+    let files = export(scene, Some(&sim.snapshot())).expect("the state exports");
+    let t0 = files.clock.start_time;
+    let mut ours =
+        all_fields_average(scene, sim.as_ref(), t0, Some(1), Some(1.0)).expect("our averages");
+    let sample = ours
+        .grainer()
+        .sample(t0, sim.state(), sim.bodies(), &sim.contacts());
+    ours.add(sample);
+    let theirs = shear_steps
+        .iter()
+        .map(|&steps| {
+            let dir = ScratchDir::new("lammps-dumps").expect("scratch directory");
+            std::fs::write(dir.path().join(DATA_FILE), &files.data).expect("data file");
+            std::fs::write(dir.path().join(INPUT_FILE), &files.input).expect("input");
+            run_lmp(
+                dir.path(),
+                INPUT_FILE,
+                &[("shear_steps", steps), ("dump_every", "50")],
+            )
+            .expect("LAMMPS runs the exported cell");
+            let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).expect(name);
+            coarse_grain_dumps(
+                scene,
+                &read(ATOMS_DUMP),
+                &read(CONTACTS_DUMP),
+                files.clock,
+                t0,
+                1.0,
+            )
+            .unwrap_or_else(|e| panic!("the dumps coarse-grain: {e}"))
+        })
+        .collect();
+    (ours.averages(), theirs)
+}
+
+/// The largest difference between two fields files in cell field `name` over the cells where
+/// either holds a value, and how many such cells there are.
+fn largest_difference(
+    a: &lsc_engine::analysis::FieldAverages,
+    b: &lsc_engine::analysis::FieldAverages,
+    name: &str,
+) -> (f64, usize) {
+    let field = |f: &lsc_engine::analysis::FieldAverages| {
+        f.cell_field(name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .value
+            .clone()
+    };
+    let (a, b) = (field(a), field(b));
+    assert_eq!(a.len(), b.len());
+    let (mut worst, mut compared) = (0.0f64, 0);
+    for (x, y) in a.iter().zip(&b) {
+        if x.is_finite() || y.is_finite() {
+            worst = worst.max((x - y).abs());
+            compared += 1;
+        }
+    }
+    (worst, compared)
+}
+
 /// LAMMPS's dumps of an exported sphere cell, coarse-grained by our engine
 /// (`lscd coarse-grain`): at the exported state (LAMMPS's `run 0`) the packing fraction of
 /// every cell is ours to 1e-9, and a sheared stretch averages into a fields file.
 #[test]
 #[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
 fn lammps_dumps_coarse_grain_into_our_fields() {
-    use lsc_daemon::crosscheck::dumps::{ATOMS_DUMP, CONTACTS_DUMP, coarse_grain_dumps};
-    use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
-    use lsc_daemon::crosscheck::lammps::{ScratchDir, run_lmp};
-    use lsc_engine::analysis::all_fields_average;
     use lsc_engine::scene::paper::PAPER_DIAMETER;
     use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
-    use lsc_engine::scene::{BuildOptions, build};
     use lsc_shared::scene::{Layout, Material, ShapeSpec};
     let scene = cell_scene(CellSceneSpec {
         name: "tiny",
@@ -181,59 +259,11 @@ fn lammps_dumps_coarse_grain_into_our_fields() {
         until: 1.0,
         material: Material::default(),
     });
-    let mut sim = build(&scene, BuildOptions::default())
-        .expect("the tiny cell builds")
-        .simulation;
-    for _ in 0..2000 {
-        sim.step().expect("the engine steps");
-    }
-    let files = export(&scene, Some(&sim.snapshot())).expect("the state exports");
-    let t0 = files.clock.start_time;
-    let mut ours =
-        all_fields_average(&scene, sim.as_ref(), t0, Some(1), Some(1.0)).expect("our averages");
-    let sample = ours
-        .grainer()
-        .sample(t0, sim.state(), sim.bodies(), &sim.contacts());
-    ours.add(sample);
-    let ours = ours.averages();
-    for (shear_steps, frames) in [("0", 1u64), ("200", 5)] {
-        let dir = ScratchDir::new("lammps-dumps").expect("scratch directory");
-        std::fs::write(dir.path().join(DATA_FILE), &files.data).expect("data file");
-        std::fs::write(dir.path().join(INPUT_FILE), &files.input).expect("input");
-        run_lmp(
-            dir.path(),
-            INPUT_FILE,
-            &[("shear_steps", shear_steps), ("dump_every", "50")],
-        )
-        .expect("LAMMPS runs the exported cell");
-        let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).expect(name);
-        let theirs = coarse_grain_dumps(
-            &scene,
-            &read(ATOMS_DUMP),
-            &read(CONTACTS_DUMP),
-            files.clock,
-            t0,
-            1.0,
-        )
-        .expect("the dumps coarse-grain");
-        assert_eq!(theirs.samples, frames);
-        if frames == 1 {
-            let phi = |f: &lsc_engine::analysis::FieldAverages| {
-                f.cell_field("packing_fraction")
-                    .expect("packing fraction")
-                    .value
-                    .clone()
-            };
-            let (a, b) = (phi(&ours), phi(&theirs));
-            assert_eq!(a.len(), b.len());
-            let worst = a
-                .iter()
-                .zip(&b)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max);
-            assert!(worst < 1e-9, "packing fraction differs by {worst}");
-        }
-    }
+    let (ours, theirs) = ours_and_lammps(&scene, 2000, &["0", "200"]);
+    assert_eq!(theirs[0].samples, 1);
+    assert_eq!(theirs[1].samples, 5);
+    let (worst, _) = largest_difference(&ours, &theirs[0], "packing_fraction");
+    assert!(worst < 1e-9, "packing fraction differs by {worst}");
 }
 
 /// LAMMPS's dumps of an exported cell of AR-3 touching rods (`fix rigid/small`): at the
@@ -243,13 +273,8 @@ fn lammps_dumps_coarse_grain_into_our_fields() {
 #[test]
 #[cfg_attr(not(has_lmp), ignore = "lmp (Debian package lammps) not found")]
 fn lammps_dumps_of_rods_pose_their_bodies() {
-    use lsc_daemon::crosscheck::dumps::{ATOMS_DUMP, CONTACTS_DUMP, coarse_grain_dumps};
-    use lsc_daemon::crosscheck::export::{DATA_FILE, INPUT_FILE, export};
-    use lsc_daemon::crosscheck::lammps::{ScratchDir, run_lmp};
-    use lsc_engine::analysis::{FieldAverages, all_fields_average};
     use lsc_engine::scene::paper::PAPER_DIAMETER;
     use lsc_engine::scene::presets::{CellSceneSpec, cell_scene};
-    use lsc_engine::scene::{BuildOptions, build};
     use lsc_shared::scene::{Layout, Material, ShapeSpec};
     let scene = cell_scene(CellSceneSpec {
         name: "rods",
@@ -266,64 +291,13 @@ fn lammps_dumps_of_rods_pose_their_bodies() {
         until: 1.0,
         material: Material::default(),
     });
-    let mut sim = build(&scene, BuildOptions::default())
-        .expect("the rod cell builds")
-        .simulation;
     // Long enough for rods to lie across the periodic boundary and turn.
-    for _ in 0..4000 {
-        sim.step().expect("the engine steps");
-    }
-    let files = export(&scene, Some(&sim.snapshot())).expect("the state exports");
-    let t0 = files.clock.start_time;
-    let mut ours =
-        all_fields_average(&scene, sim.as_ref(), t0, Some(1), Some(1.0)).expect("our averages");
-    let sample = ours
-        .grainer()
-        .sample(t0, sim.state(), sim.bodies(), &sim.contacts());
-    ours.add(sample);
-    let ours = ours.averages();
-    for (shear_steps, frames) in [("0", 1u64), ("200", 5)] {
-        let dir = ScratchDir::new("lammps-rod-dumps").expect("scratch directory");
-        std::fs::write(dir.path().join(DATA_FILE), &files.data).expect("data file");
-        std::fs::write(dir.path().join(INPUT_FILE), &files.input).expect("input");
-        run_lmp(
-            dir.path(),
-            INPUT_FILE,
-            &[("shear_steps", shear_steps), ("dump_every", "50")],
-        )
-        .expect("LAMMPS runs the exported cell");
-        let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).expect(name);
-        let theirs = coarse_grain_dumps(
-            &scene,
-            &read(ATOMS_DUMP),
-            &read(CONTACTS_DUMP),
-            files.clock,
-            t0,
-            1.0,
-        )
-        .unwrap_or_else(|e| panic!("the dumps coarse-grain: {e}"));
-        assert_eq!(theirs.samples, frames);
-        if frames > 1 {
-            continue;
-        }
-        for name in ["packing_fraction", "theta_x", "velocity_x"] {
-            let field = |f: &FieldAverages| {
-                f.cell_field(name)
-                    .unwrap_or_else(|| panic!("no {name}"))
-                    .value
-                    .clone()
-            };
-            let (a, b) = (field(&ours), field(&theirs));
-            assert_eq!(a.len(), b.len());
-            let (mut worst, mut compared) = (0.0f64, 0);
-            for (x, y) in a.iter().zip(&b) {
-                if x.is_finite() || y.is_finite() {
-                    worst = worst.max((x - y).abs());
-                    compared += 1;
-                }
-            }
-            assert!(compared > 0, "{name}: no cell holds a value");
-            assert!(worst < 1e-9, "{name} differs by {worst}");
-        }
+    let (ours, theirs) = ours_and_lammps(&scene, 4000, &["0", "200"]);
+    assert_eq!(theirs[0].samples, 1);
+    assert_eq!(theirs[1].samples, 5);
+    for name in ["packing_fraction", "theta_x", "velocity_x"] {
+        let (worst, compared) = largest_difference(&ours, &theirs[0], name);
+        assert!(compared > 0, "{name}: no cell holds a value");
+        assert!(worst < 1e-9, "{name} differs by {worst}");
     }
 }
